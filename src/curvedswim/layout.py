@@ -1,0 +1,492 @@
+"""Reading and validating layout files (the TOML schema of DESIGN.md).
+
+A layout says where the point masses sit on the surface as SymPy expressions
+in the shape variables, which rigid parts move with the body, and the numbers
+(SI units) of every parameter.  Loading parses every expression once, checks
+it, and returns a frozen :class:`Layout`; nothing downstream re-reads the file.
+
+Every problem is raised as one :class:`LayoutError` naming the file, the key
+and what is wrong.
+
+>>> layout = load_layout("paper2022")
+>>> [variable.name for variable in layout.shape]
+['theta_h', 'theta_v']
+>>> layout.values[layout.radius]
+0.46
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+from sympy.parsing.sympy_parser import parse_expr, standard_transformations
+
+__all__ = [
+    "Layout",
+    "LayoutError",
+    "PointMass",
+    "RigidBody",
+    "ShapeVariable",
+    "Surface",
+    "load_layout",
+    "shipped_layouts",
+]
+
+MOTIONS = ("rotation_z", "so3")
+SURFACES = ("sphere", "cylinder")
+# The coordinates that place a point mass, per surface kind.  Either the
+# surface's own pair or a Cartesian `position = ["x", "y", "z"]` (body frame, m).
+SURFACE_COORDINATES = {"sphere": ("longitude", "latitude"), "cylinder": ("angle", "height")}
+
+TOP_KEYS = ("name", "description", "motion", "surface", "parameters", "shape", "mass", "body")
+SURFACE_KEYS = ("kind", "radius")
+SHAPE_KEYS = ("min", "max")
+MASS_KEYS = ("name", "mass", "longitude", "latitude", "angle", "height", "position")
+BODY_KEYS = ("name", "mass", "inertia_zz", "inertia")
+
+# The functions an expression may call: the elementary ones a track shape needs.
+FUNCTIONS = {
+    name: getattr(sp, name)
+    for name in (
+        "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh",
+        "exp", "log", "sqrt", "Abs", "sign", "Min", "Max", "pi", "E",
+    )
+}
+RADIUS_NAME = "R"
+
+
+class LayoutError(ValueError):
+    """A layout file that cannot be used, with the file, key and problem."""
+
+    def __init__(self, source: str, key: str, problem: str):
+        self.source, self.key, self.problem = source, key, problem
+        where = f"{source}: {key}" if key else source
+        super().__init__(f"{where}: {problem}")
+
+
+@dataclass(frozen=True)
+class Surface:
+    """The surface the masses are confined to; its symmetry axis is +z."""
+
+    kind: str  # "sphere" or "cylinder"
+    radius: float  # m
+
+
+@dataclass(frozen=True)
+class ShapeVariable:
+    """One shape variable s_j with its limits (rad, or m for a length)."""
+
+    name: str
+    symbol: sp.Symbol
+    min: float
+    max: float
+
+
+@dataclass(frozen=True)
+class PointMass:
+    """A point mass on the surface.
+
+    ``coordinates`` maps the coordinate names of the surface (``longitude`` and
+    ``latitude`` in rad on a sphere; ``angle`` in rad and ``height`` in m on a
+    cylinder) or ``position`` (a 3-vector, m, body frame) to SymPy expressions
+    in the shape variables and parameters.
+    """
+
+    name: str
+    mass: sp.Expr  # kg, in parameters only
+    coordinates: dict
+
+
+@dataclass(frozen=True)
+class RigidBody:
+    """A rigid part moving with the body frame (no shape dependence)."""
+
+    name: str
+    inertia_zz: sp.Expr  # kg m^2, about the symmetry axis
+    inertia: sp.Matrix | None  # kg m^2, 3x3 about the surface's centre (motion = "so3")
+    mass: sp.Expr | None  # kg, used by the gravity well
+
+
+@dataclass(frozen=True)
+class Layout:
+    """A validated layout.  Parameters stay symbolic; ``values`` holds their numbers.
+
+    ``values`` maps every parameter symbol (including the radius ``R``) to its
+    value in SI units.
+    """
+
+    name: str
+    description: str
+    motion: str
+    surface: Surface
+    radius: sp.Symbol
+    shape: tuple  # of ShapeVariable, in declaration order
+    masses: tuple  # of PointMass
+    bodies: tuple  # of RigidBody
+    values: dict  # sp.Symbol -> float
+    source: str
+
+    @property
+    def shape_symbols(self) -> tuple:
+        return tuple(variable.symbol for variable in self.shape)
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower limits of the shape variables, shape (n,)."""
+        return np.array([variable.min for variable in self.shape])
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper limits of the shape variables, shape (n,)."""
+        return np.array([variable.max for variable in self.shape])
+
+    def error(self, key: str, problem: str) -> LayoutError:
+        """A LayoutError about this layout's file."""
+        return LayoutError(self.source, key, problem)
+
+
+def shipped_layouts() -> list[str]:
+    """Names of the layouts that ship inside the package."""
+    folder = resources.files("curvedswim") / "layouts"
+    return sorted(entry.name[: -len(".toml")] for entry in folder.iterdir() if entry.name.endswith(".toml"))
+
+
+def load_layout(name_or_path: str | Path) -> Layout:
+    """Load a shipped layout by NAME, or any layout file by path."""
+    text, source = _read(name_or_path)
+    try:
+        table = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as problem:
+        raise LayoutError(source, "", f"not a valid TOML file ({problem})") from None
+    return _Parser(table, source).layout()
+
+
+def _read(name_or_path) -> tuple[str, str]:
+    path = Path(name_or_path)
+    looks_like_path = path.suffix == ".toml" or len(path.parts) > 1
+    if not looks_like_path:
+        shipped = resources.files("curvedswim") / "layouts" / f"{name_or_path}.toml"
+        if shipped.is_file():
+            return shipped.read_text(encoding="utf-8"), f"{name_or_path} (shipped layout)"
+        if not path.exists():
+            raise LayoutError(
+                str(name_or_path), "", f"no such layout; shipped layouts are {', '.join(shipped_layouts())}, "
+                "or give a path to a .toml file")
+    try:
+        return path.read_text(encoding="utf-8"), str(path)
+    except FileNotFoundError:
+        raise LayoutError(str(path), "", "no such file") from None
+    except (OSError, UnicodeDecodeError) as problem:
+        raise LayoutError(str(path), "", f"cannot be read ({problem})") from None
+
+
+class _Parser:
+    """Turns one parsed TOML table into a Layout, raising on the first problem."""
+
+    def __init__(self, table: dict, source: str):
+        self.table, self.source = table, source
+
+    def fail(self, key: str, problem: str):
+        raise LayoutError(self.source, key, problem)
+
+    # -- small checks --------------------------------------------------------
+
+    def check_keys(self, table: dict, allowed: tuple, where: str):
+        for key in table:
+            if key not in allowed:
+                close = difflib.get_close_matches(key, allowed, n=1)
+                hint = f" (did you mean '{close[0]}'?)" if close else ""
+                self.fail(f"{where}{key}", f"unknown key{hint}; allowed here: {', '.join(allowed)}")
+
+    def number(self, value, key: str, positive=False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(key, f"must be a number, not {value!r}")
+        if not math.isfinite(value):
+            self.fail(key, f"must be finite, not {value!r}")
+        if positive and value <= 0:
+            self.fail(key, f"must be positive, not {value!r}")
+        return float(value)
+
+    def identifier(self, value, key: str) -> str:
+        if not isinstance(value, str) or not value.isidentifier():
+            self.fail(key, f"must be a name made of letters, digits and _, not {value!r}")
+        if value in FUNCTIONS or value == RADIUS_NAME:
+            self.fail(key, f"'{value}' is reserved (a function, a constant or the radius R)")
+        return value
+
+    def expression(self, value, key: str, allowed: set, what: str) -> sp.Expr:
+        """Parse a number or a string into SymPy, using only ``allowed`` symbols."""
+        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+            self.fail(key, f"must be a number or an expression in quotes, not {value!r}")
+        if not isinstance(value, str):
+            self.number(value, key)
+            return sp.Float(value) if isinstance(value, float) else sp.Integer(value)
+        names = {symbol.name: symbol for symbol in allowed}
+        try:
+            expr = parse_expr(value, local_dict=dict(names), global_dict=_parse_globals(),
+                              transformations=standard_transformations)
+        except Exception as problem:  # SymPy's parser raises many kinds
+            self.fail(key, f"expression {value!r} does not parse ({type(problem).__name__}: {problem})")
+        if not isinstance(expr, sp.Expr):
+            self.fail(key, f"expression {value!r} is not a number-valued expression")
+        unknown = sorted(symbol.name for symbol in expr.free_symbols if symbol not in allowed)
+        if unknown:
+            self.fail(key, f"expression {value!r} uses undeclared symbol(s) {', '.join(unknown)}; {what}")
+        return expr
+
+    # -- the sections ----------------------------------------------------------
+
+    def layout(self) -> Layout:
+        table = self.table
+        self.check_keys(table, TOP_KEYS, "")
+        for key in ("name", "surface", "shape", "mass"):
+            if key not in table:
+                self.fail(key, "missing (required)")
+        name = table["name"]
+        if not isinstance(name, str) or not name:
+            self.fail("name", f"must be a non-empty string, not {name!r}")
+        description = table.get("description", "")
+        if not isinstance(description, str):
+            self.fail("description", "must be a string")
+        motion = table.get("motion", "rotation_z")
+        if motion not in MOTIONS:
+            self.fail("motion", f"must be one of {', '.join(MOTIONS)}, not {motion!r}")
+
+        surface = self.surface(table["surface"])
+        radius = sp.Symbol(RADIUS_NAME)
+        values = {radius: surface.radius}
+        values.update(self.parameters(table.get("parameters", {})))
+        shape = self.shape(table["shape"], set(values))
+        parameter_symbols = set(values)
+        all_symbols = parameter_symbols | {variable.symbol for variable in shape}
+
+        masses = self.items(table["mass"], "mass")
+        if not masses:
+            self.fail("mass", "at least one [[mass]] is required")
+        point_masses = []
+        for index, entry in enumerate(masses):
+            point_masses.append(self.point_mass(entry, index, surface, parameter_symbols, all_symbols, values))
+        bodies = []
+        for index, entry in enumerate(self.items(table.get("body", []), "body")):
+            bodies.append(self.rigid_body(entry, index, motion, parameter_symbols, values))
+        names = [item.name for item in point_masses + bodies]
+        for item_name in names:
+            if names.count(item_name) > 1:
+                self.fail("mass/body", f"the name '{item_name}' is used twice; names must be unique")
+
+        layout = Layout(
+            name=name, description=description, motion=motion, surface=surface, radius=radius,
+            shape=tuple(shape), masses=tuple(point_masses), bodies=tuple(bodies), values=values,
+            source=self.source)
+        _check_on_surface(layout)
+        return layout
+
+    def items(self, value, key) -> list:
+        if not isinstance(value, list) or not all(isinstance(entry, dict) for entry in value):
+            self.fail(key, f"must be an array of tables, written [[{key}]]")
+        return value
+
+    def surface(self, table) -> Surface:
+        if not isinstance(table, dict):
+            self.fail("surface", "must be a table, written [surface]")
+        self.check_keys(table, SURFACE_KEYS, "surface.")
+        kind = table.get("kind")
+        if kind not in SURFACES:
+            self.fail("surface.kind", f"must be one of {', '.join(SURFACES)}, not {kind!r}")
+        if "radius" not in table:
+            self.fail("surface.radius", "missing (required, in m)")
+        return Surface(kind=kind, radius=self.number(table["radius"], "surface.radius", positive=True))
+
+    def parameters(self, table) -> dict:
+        if not isinstance(table, dict):
+            self.fail("parameters", "must be a table of name = number")
+        values = {}
+        for key, value in table.items():
+            name = self.identifier(key, f"parameters.{key}")
+            values[sp.Symbol(name)] = self.number(value, f"parameters.{key}")
+        return values
+
+    def shape(self, table, parameter_symbols) -> list[ShapeVariable]:
+        if not isinstance(table, dict) or not table:
+            self.fail("shape", "must hold one table per shape variable, written [shape.NAME]")
+        taken = {symbol.name for symbol in parameter_symbols}
+        variables = []
+        for key, limits in table.items():
+            where = f"shape.{key}"
+            name = self.identifier(key, where)
+            if name in taken:
+                self.fail(where, f"'{name}' is already a parameter")
+            if not isinstance(limits, dict):
+                self.fail(where, "must be a table with min and max")
+            self.check_keys(limits, SHAPE_KEYS, where + ".")
+            for bound in SHAPE_KEYS:
+                if bound not in limits:
+                    self.fail(f"{where}.{bound}", "missing (required)")
+            lower = self.number(limits["min"], f"{where}.min")
+            upper = self.number(limits["max"], f"{where}.max")
+            if lower >= upper:
+                self.fail(where, f"min ({lower}) must be less than max ({upper})")
+            variables.append(ShapeVariable(name, sp.Symbol(name), lower, upper))
+        return variables
+
+    def point_mass(self, entry, index, surface, parameter_symbols, all_symbols, values) -> PointMass:
+        label = entry.get("name", f"#{index + 1}")
+        where = f"mass[{index}] ({label})" if "name" in entry else f"mass[{index}]"
+        self.check_keys(entry, MASS_KEYS, where + ".")
+        name = self.identifier(entry.get("name", f"mass_{index + 1}"), f"{where}.name")
+        mass = self.constant(entry, "mass", where, f"m_{name}", parameter_symbols, values, required=True)
+        own = SURFACE_COORDINATES[surface.kind]
+        other = [key for pair in SURFACE_COORDINATES.values() if pair != own for key in pair]
+        for key in other:
+            if key in entry:
+                self.fail(f"{where}.{key}", f"is a {_kind_of(key)} coordinate; on a {surface.kind} use "
+                          f"{' and '.join(own)} (or position)")
+        hint = "a coordinate may use the shape variables, the parameters and R"
+        if "position" in entry:
+            for key in own:
+                if key in entry:
+                    self.fail(f"{where}.{key}", "give either position or the surface coordinates, not both")
+            position = entry["position"]
+            if not isinstance(position, list) or len(position) != 3:
+                self.fail(f"{where}.position", "must be a list of three expressions [x, y, z] (m)")
+            coordinates = {"position": sp.Matrix([
+                self.expression(component, f"{where}.position[{axis}]", all_symbols, hint)
+                for axis, component in enumerate(position)])}
+        else:
+            coordinates = {}
+            for key in own:
+                if key not in entry:
+                    self.fail(f"{where}.{key}", f"missing (a mass on a {surface.kind} needs {' and '.join(own)})")
+                coordinates[key] = self.expression(entry[key], f"{where}.{key}", all_symbols, hint)
+        return PointMass(name=name, mass=mass, coordinates=coordinates)
+
+    def constant(self, entry, key, where, default_name, parameter_symbols, values, required, positive=True):
+        """A mass or an inertia: a number (becomes parameter ``default_name``) or an
+        expression in the parameters; must be positive (or non-negative)."""
+        full_key = f"{where}.{key}"
+        if key not in entry:
+            if required:
+                self.fail(full_key, "missing (required)")
+            return None
+        raw = entry[key]
+        if isinstance(raw, (int, float)) and not isinstance(raw, bool):
+            symbol = sp.Symbol(default_name)
+            if symbol in values:
+                self.fail(full_key, f"the parameter name {default_name} it would get is taken; "
+                          "give the value in [parameters] and refer to it by name")
+            values[symbol] = self.number(raw, full_key)
+            expr = symbol
+        else:
+            expr = self.expression(raw, full_key, parameter_symbols,
+                                   "a mass or inertia may use only the parameters and R")
+        value = float(expr.subs(values)) if expr.free_symbols <= set(values) else math.nan
+        if not math.isfinite(value) or (value <= 0 if positive else value < 0):
+            self.fail(full_key, f"must be {'positive' if positive else 'non-negative'}, but it is {value}")
+        return expr
+
+    def rigid_body(self, entry, index, motion, parameter_symbols, values) -> RigidBody:
+        label = entry.get("name")
+        where = f"body[{index}] ({label})" if label else f"body[{index}]"
+        self.check_keys(entry, BODY_KEYS, where + ".")
+        name = self.identifier(entry.get("name", f"body_{index + 1}"), f"{where}.name")
+        mass = self.constant(entry, "mass", where, f"m_{name}", parameter_symbols, values, required=False)
+        inertia = None
+        if "inertia" in entry:
+            inertia = self.inertia_matrix(entry["inertia"], f"{where}.inertia", parameter_symbols, values)
+        elif motion == "so3":
+            self.fail(f"{where}.inertia", "missing: with motion = \"so3\" a body needs its full 3x3 inertia")
+        if "inertia_zz" in entry:
+            inertia_zz = self.constant(entry, "inertia_zz", where, f"I_{name}", parameter_symbols, values,
+                                       required=True, positive=False)
+        elif inertia is not None:
+            inertia_zz = inertia[2, 2]
+        else:
+            self.fail(f"{where}.inertia_zz", "missing: a body needs inertia_zz (kg m^2) or a 3x3 inertia")
+        return RigidBody(name=name, inertia_zz=inertia_zz, inertia=inertia, mass=mass)
+
+    def inertia_matrix(self, rows, key, parameter_symbols, values) -> sp.Matrix:
+        if not (isinstance(rows, list) and len(rows) == 3 and all(isinstance(r, list) and len(r) == 3 for r in rows)):
+            self.fail(key, "must be a 3x3 array of numbers or expressions (kg m^2)")
+        matrix = sp.Matrix([[self.expression(rows[i][j], f"{key}[{i}][{j}]", parameter_symbols,
+                                             "an inertia may use only the parameters and R")
+                             for j in range(3)] for i in range(3)])
+        numbers = np.array(matrix.subs(values).evalf(), dtype=float)
+        if not np.allclose(numbers, numbers.T, rtol=0, atol=1e-12 * max(1.0, np.abs(numbers).max())):
+            self.fail(key, "must be symmetric")
+        if np.linalg.eigvalsh(numbers).min() < -1e-12 * max(1.0, np.abs(numbers).max()):
+            self.fail(key, "must be positive semi-definite")
+        return matrix
+
+
+def _kind_of(coordinate: str) -> str:
+    return next(kind for kind, pair in SURFACE_COORDINATES.items() if coordinate in pair)
+
+
+def _parse_globals() -> dict:
+    names = {}
+    exec("from sympy import Integer, Float, Rational, Symbol", names)  # what parse_expr's output calls
+    names.update(FUNCTIONS)
+    return names
+
+
+def shape_samples(layout: Layout, points_per_variable: int | None = None) -> np.ndarray:
+    """A grid over the shape box, corners included: array of shape (n, N)."""
+    n = len(layout.shape)
+    if points_per_variable is None:
+        points_per_variable = max(3, min(41, int(round(4000 ** (1.0 / n)))))
+    axes = [np.linspace(v.min, v.max, points_per_variable) for v in layout.shape]
+    return np.array([grid.ravel() for grid in np.meshgrid(*axes, indexing="ij")])
+
+
+def evaluate_on_box(layout: Layout, expr: sp.Expr, samples: np.ndarray) -> np.ndarray:
+    """Values of ``expr`` (parameters substituted) at the shape samples, shape (N,)."""
+    function = sp.lambdify(layout.shape_symbols, expr.subs(layout.values), modules="numpy")
+    with np.errstate(all="ignore"):
+        values = np.asarray(function(*samples), dtype=complex)
+    return np.broadcast_to(values, samples.shape[1:]).copy()
+
+
+def describe_point(layout: Layout, point) -> str:
+    return ", ".join(f"{v.name}={x:.4g}" for v, x in zip(layout.shape, point))
+
+
+def _check_on_surface(layout: Layout):
+    """Every coordinate must be real and finite over the shape box, latitudes
+    within [-pi/2, pi/2], and Cartesian positions on the surface."""
+    samples = shape_samples(layout)
+    radius = layout.surface.radius
+    for index, mass in enumerate(layout.masses):
+        where = f"mass[{index}] ({mass.name})"
+        for key, expr in mass.coordinates.items():
+            components = list(expr) if key == "position" else [expr]
+            values = []
+            for axis, component in enumerate(components):
+                label = f"{where}.{key}" + (f"[{axis}]" if key == "position" else "")
+                value = evaluate_on_box(layout, component, samples)
+                bad = ~np.isfinite(value) | (np.abs(value.imag) > 1e-12)
+                if bad.any():
+                    point = samples[:, np.argmax(bad)]
+                    raise layout.error(label, f"is not a finite real number at {describe_point(layout, point)}")
+                values.append(value.real)
+            if key == "latitude":
+                worst = np.argmax(np.abs(values[0]))
+                if abs(values[0][worst]) > math.pi / 2 + 1e-12:
+                    raise layout.error(
+                        f"{where}.latitude", f"off the surface: latitude {values[0][worst]:.4g} rad is beyond "
+                        f"+-pi/2 at {describe_point(layout, samples[:, worst])}")
+            if key == "position":
+                x, y, z = values
+                distance = np.hypot(x, y) if layout.surface.kind == "cylinder" else np.sqrt(x * x + y * y + z * z)
+                worst = np.argmax(np.abs(distance - radius))
+                if abs(distance[worst] - radius) > 1e-9 * radius:
+                    measured = "distance from the axis" if layout.surface.kind == "cylinder" else "distance from the centre"
+                    raise layout.error(
+                        f"{where}.position", f"off the surface: {measured} is {distance[worst]:.6g} m, not the "
+                        f"radius {radius} m, at {describe_point(layout, samples[:, worst])}")

@@ -1,0 +1,190 @@
+"""Shape dynamics about the symmetry axis (paper Methods "Shape dynamics", SI S3).
+
+For point masses m_i at body-frame positions r_i(s) and rigid parts with
+moments I_b about +z, a body turning at phi_dot about +z has angular momentum
+
+    L z = [sum_i m_i r_i x (z x r_i)] phi_dot + sum_i m_i r_i x dr_i/dt
+        = I(s) phi_dot + sum_j A_j(s) s_dot_j
+
+so the locked moment of inertia and the momentum coupling are
+
+    I(s)   = sum_i m_i (x_i^2 + y_i^2) + sum_b I_b,
+    A_j(s) = sum_i m_i (x_i dy_i/ds_j - y_i dx_i/ds_j).
+
+With no torque (L = 0) the body turns by phi_dot = -A.s_dot / I, so a closed
+loop of shapes gives the geometric phase  Delta phi = -oint A.ds / I  and, by
+Stokes' theorem, the curvature 2-form  F_ij = d_i(-A_j/I) - d_j(-A_i/I).  For
+two shape variables the height function F = F_12 gives Delta phi = iint F ds1 ds2
+over the region a loop run counter-clockwise in the (s1, s2) plane encloses.
+
+>>> from curvedswim.layout import load_layout
+>>> model = ShapeDynamics(load_layout("paper2022"))
+>>> model.inertia_zz
+2*R**2*m_v*cos(theta_v)**2 + 2*R**2*m_h + R**2*m_track
+>>> model.alpha
+2*R**2*m_h*theta_h
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+import sympy as sp
+from scipy.optimize import minimize
+
+from ..layout import Layout, describe_point, evaluate_on_box, shape_samples
+from .kinematics import mass_position
+
+__all__ = ["ShapeDynamics"]
+
+z_axis = sp.Matrix([0, 0, 1])
+
+
+def _tidy(expr: sp.Expr) -> sp.Expr:
+    """Collapse cos^2 + sin^2 and collect; the result must stay equal to expr."""
+    return sp.trigsimp(sp.expand(expr))
+
+
+class ShapeDynamics:
+    """The symbolic model of a layout turning about +z (``motion = "rotation_z"``).
+
+    Every result is a SymPy expression in the shape variables (``shape``) and
+    the parameters; ``parameters`` maps each parameter symbol to its SI value
+    and :meth:`evaluate` substitutes them.
+
+    Results, each computed once on first use:
+
+    - ``positions``: name -> body-frame position r_i(s), 3x1 Matrix (m)
+    - ``inertia_zz``: I(s), kg m^2
+    - ``connection``: (A_1, ..., A_n), kg m^2 per unit of s_j, the momentum coupling
+    - ``local_connection``: (-A_1/I, ..., -A_n/I), rad per unit of s_j
+    - ``alpha``: alpha(s) with d alpha = A.ds where A is exact, else None (kg m^2)
+    - ``curvature``: n x n antisymmetric Matrix F_ij (rad per unit of s_i s_j)
+    - ``height_function``: F_12, for two shape variables
+    - ``total_mass``: m_s, the sum of all masses (kg), for the gravity well
+    """
+
+    def __init__(self, layout: Layout, check=True):
+        if layout.motion != "rotation_z":
+            raise layout.error("motion", f"'{layout.motion}' is not derived yet; ShapeDynamics models "
+                               "motion = \"rotation_z\"")
+        self.layout = layout
+        self.shape = layout.shape_symbols
+        self.parameters = dict(layout.values)
+        if check:
+            self.check_inertia_positive()
+
+    # -- kinematics and momentum map --------------------------------------------
+
+    @cached_property
+    def positions(self) -> dict:
+        return {mass.name: mass_position(self.layout, mass) for mass in self.layout.masses}
+
+    @cached_property
+    def inertia_zz(self) -> sp.Expr:
+        point_masses = sum(
+            mass.mass * _tidy(position.cross(z_axis.cross(position)).dot(z_axis))
+            for mass, position in zip(self.layout.masses, self.positions.values()))
+        return point_masses + sum(body.inertia_zz for body in self.layout.bodies)
+
+    @cached_property
+    def connection(self) -> tuple:
+        return tuple(
+            sum(mass.mass * _tidy(position.cross(position.diff(s_j)).dot(z_axis))
+                for mass, position in zip(self.layout.masses, self.positions.values()))
+            for s_j in self.shape)
+
+    @cached_property
+    def local_connection(self) -> tuple:
+        return tuple(-A_j / self.inertia_zz for A_j in self.connection)
+
+    def angular_momentum(self, phi_dot, shape_rates) -> sp.Expr:
+        """L = I(s) phi_dot + A(s).s_dot, kg m^2/s; ``shape_rates`` in shape order."""
+        return self.inertia_zz * phi_dot + sum(A_j * rate for A_j, rate in zip(self.connection, shape_rates))
+
+    # -- exactness and curvature --------------------------------------------------
+
+    @cached_property
+    def is_exact(self) -> bool:
+        """True when dA = 0, i.e. A.s_dot = d alpha/dt for some alpha(s)."""
+        A = self.connection
+        return all(sp.simplify(sp.diff(A[j], self.shape[i]) - sp.diff(A[i], self.shape[j])) == 0
+                   for i in range(len(A)) for j in range(i + 1, len(A)))
+
+    @cached_property
+    def alpha(self) -> sp.Expr | None:
+        if not self.is_exact:
+            return None
+        potential = sp.Integer(0)
+        for s_j, A_j in zip(self.shape, self.connection):
+            # what d_j alpha still lacks; independent of s_1..s_{j-1} since dA = 0
+            remainder = sp.simplify(A_j - sp.diff(potential, s_j))
+            potential += sp.integrate(remainder, s_j)
+        return potential
+
+    @cached_property
+    def curvature(self) -> sp.Matrix:
+        n = len(self.shape)
+        omega = self.local_connection
+
+        def component(i, j):
+            if i == j:
+                return sp.Integer(0)
+            return sp.factor(sp.diff(omega[j], self.shape[i]) - sp.diff(omega[i], self.shape[j]))
+
+        upper = {(i, j): component(i, j) for i in range(n) for j in range(i + 1, n)}
+        return sp.Matrix(n, n, lambda i, j: upper[(i, j)] if i < j else (-upper[(j, i)] if i > j else 0))
+
+    @property
+    def height_function(self) -> sp.Expr:
+        if len(self.shape) != 2:
+            raise ValueError(f"the height function needs two shape variables; {self.layout.name} has "
+                             f"{len(self.shape)}: use curvature (the 2-form)")
+        return self.curvature[0, 1]
+
+    @cached_property
+    def total_mass(self) -> sp.Expr:
+        return sum(mass.mass for mass in self.layout.masses) + sum(
+            body.mass for body in self.layout.bodies if body.mass is not None)
+
+    # -- closed paths ------------------------------------------------------------------
+
+    def geometric_phase(self, path, t: sp.Symbol, t_start, t_end) -> sp.Integral:
+        """Delta phi_g = -oint A.ds / I along s(t), t from t_start to t_end, as an
+        unevaluated Integral (``.doit()`` or ``.evalf()`` it; parameters stay symbolic).
+
+        ``path`` gives s(t) for each shape variable, in shape order.
+        """
+        if len(path) != len(self.shape):
+            raise ValueError(f"the path needs {len(self.shape)} components, one per shape variable")
+        along = dict(zip(self.shape, path))
+        integrand = sum(omega_j.subs(along) * sp.diff(s_j, t) for omega_j, s_j in zip(self.local_connection, path))
+        return sp.Integral(integrand, (t, t_start, t_end))
+
+    # -- numbers -------------------------------------------------------------------------
+
+    def evaluate(self, expr):
+        """``expr`` with every parameter replaced by its value."""
+        return sp.sympify(expr).subs(self.parameters)
+
+    def check_inertia_positive(self):
+        """Raise a LayoutError when I(s) can reach zero inside the shape limits."""
+        layout = self.layout
+        inertia = self.evaluate(self.inertia_zz)
+        samples = shape_samples(layout)
+        values = evaluate_on_box(layout, inertia, samples).real
+        scale = float(self.evaluate(sum(mass.mass for mass in layout.masses) * layout.radius**2
+                                    + sum(body.inertia_zz for body in layout.bodies)))
+        best = int(np.argmin(values))
+        point, smallest = samples[:, best], values[best]
+        if inertia.free_symbols:
+            function = sp.lambdify([self.shape], inertia, modules="numpy")
+            result = minimize(lambda s: float(function(s)), point, method="L-BFGS-B",
+                              bounds=list(zip(layout.lower, layout.upper)))
+            if result.fun < smallest:
+                point, smallest = result.x, float(result.fun)
+        if smallest <= 1e-9 * scale:
+            raise layout.error("mass", f"the moment of inertia about the axis reaches {smallest:.3g} kg m^2 at "
+                               f"{describe_point(layout, point)}, inside the shape limits: "
+                               "phi_dot = (L - A.s_dot)/I is undefined there; add a body or narrow the limits")
