@@ -25,7 +25,7 @@ def _stack(components, *shape):
 
 def inertia_zz(theta_h, theta_v):
     """I(s), kg m^2: moment of inertia about +z with the shape locked."""
-    return _stack([R**2*m_track + 2*R**2*m_v*numpy.cos(theta_v)**2 + 2*m_h*(R**2*numpy.sin(theta_h + 0.35)**2*numpy.cos(gamma)**2 + R**2*numpy.cos(theta_h + 0.35)**2)], theta_h, theta_v)[0]
+    return _stack([2*R**2*m_h*(-numpy.cos(gamma)**2*numpy.cos(theta_h + 0.35)**2 + numpy.cos(gamma)**2 + numpy.cos(theta_h + 0.35)**2) + R**2*m_track + 2*R**2*m_v*numpy.cos(theta_v)**2], theta_h, theta_v)[0]
 
 
 def connection(theta_h, theta_v):
@@ -35,7 +35,7 @@ def connection(theta_h, theta_v):
 
 def local_connection(theta_h, theta_v):
     """-A(s)/I(s), shape (n, ...): phi_dot per unit s_dot_j when L = 0."""
-    return _stack([-2*R**2*m_h*numpy.cos(gamma)/(R**2*m_track + 2*R**2*m_v*numpy.cos(theta_v)**2 + 2*m_h*(R**2*numpy.sin(theta_h + 0.35)**2*numpy.cos(gamma)**2 + R**2*numpy.cos(theta_h + 0.35)**2)), 0], theta_h, theta_v)
+    return _stack([-2*R**2*m_h*numpy.cos(gamma)/(2*R**2*m_h*(-numpy.cos(gamma)**2*numpy.cos(theta_h + 0.35)**2 + numpy.cos(gamma)**2 + numpy.cos(theta_h + 0.35)**2) + R**2*m_track + 2*R**2*m_v*numpy.cos(theta_v)**2), 0], theta_h, theta_v)
 
 
 def alpha(theta_h, theta_v):
@@ -45,12 +45,12 @@ def alpha(theta_h, theta_v):
 
 def curvature(theta_h, theta_v):
     """F_ij(s) for i < j in the order (theta_h, theta_v), shape (n(n-1)/2, ...): curvature 2-form of -A/I."""
-    return _stack([8*m_h*m_v*numpy.sin(theta_v)*numpy.cos(gamma)*numpy.cos(theta_v)/(2*m_h*numpy.sin(theta_h + 0.35)**2*numpy.cos(gamma)**2 + 2*m_h*numpy.cos(theta_h + 0.35)**2 + m_track + 2*m_v*numpy.cos(theta_v)**2)**2], theta_h, theta_v)
+    return _stack([8*m_h*m_v*numpy.sin(theta_v)*numpy.cos(gamma)*numpy.cos(theta_v)/(2*m_h*(-numpy.cos(gamma)**2*numpy.cos(theta_h + 0.35)**2 + numpy.cos(gamma)**2 + numpy.cos(theta_h + 0.35)**2) + m_track + 2*m_v*numpy.cos(theta_v)**2)**2], theta_h, theta_v)
 
 
 def height_function(theta_h, theta_v):
     """F(s) = d(-A_2/I)/dtheta_h - d(-A_1/I)/dtheta_v, rad per unit area: Delta phi = iint F ds1 ds2 for a counter-clockwise loop."""
-    return _stack([8*m_h*m_v*numpy.sin(theta_v)*numpy.cos(gamma)*numpy.cos(theta_v)/(2*m_h*numpy.sin(theta_h + 0.35)**2*numpy.cos(gamma)**2 + 2*m_h*numpy.cos(theta_h + 0.35)**2 + m_track + 2*m_v*numpy.cos(theta_v)**2)**2], theta_h, theta_v)[0]
+    return _stack([8*m_h*m_v*numpy.sin(theta_v)*numpy.cos(gamma)*numpy.cos(theta_v)/(2*m_h*(-numpy.cos(gamma)**2*numpy.cos(theta_h + 0.35)**2 + numpy.cos(gamma)**2 + numpy.cos(theta_h + 0.35)**2) + m_track + 2*m_v*numpy.cos(theta_v)**2)**2], theta_h, theta_v)[0]
 
 
 def positions(theta_h, theta_v):

@@ -20,7 +20,7 @@ over the region a loop run counter-clockwise in the (s1, s2) plane encloses.
 >>> from curvedswim.layout import load_layout
 >>> model = ShapeDynamics(load_layout("paper2022"))
 >>> model.inertia_zz
-2*R**2*m_v*cos(theta_v)**2 + 2*R**2*m_h + R**2*m_track
+2*R**2*m_h + R**2*m_track + 2*R**2*m_v*cos(theta_v)**2
 >>> model.alpha
 2*R**2*m_h*theta_h
 """
@@ -41,9 +41,31 @@ __all__ = ["ShapeDynamics"]
 z_axis = sp.Matrix([0, 0, 1])
 
 
+def _is_even_power_of_sine(expr) -> bool:
+    return expr.is_Pow and isinstance(expr.base, sp.sin) and expr.exp.is_Integer and expr.exp % 2 == 0
+
+
 def _tidy(expr: sp.Expr) -> sp.Expr:
-    """Collapse cos^2 + sin^2 and collect; the result must stay equal to expr."""
-    return sp.trigsimp(sp.expand(expr))
+    """expr with sin^2 u -> 1 - cos^2 u and expanded, so that sin^2 + cos^2 collapses
+    to 1 and cross terms cancel.  Cheap and exact (trigsimp is slow on floats)."""
+    expanded = sp.expand(expr)
+    replaced = expanded.replace(_is_even_power_of_sine,
+                                lambda power: (1 - sp.cos(power.base.args[0]) ** 2) ** (power.exp // 2))
+    return sp.expand(replaced)
+
+
+def _vanishes(expr: sp.Expr, symbols) -> bool:
+    """True when expr is identically zero: structurally after _tidy, else by
+    simplify once random numbers show it is zero."""
+    tidy = _tidy(expr)
+    if tidy == 0:
+        return True
+    rng = np.random.default_rng(0)
+    function = sp.lambdify(sorted(tidy.free_symbols, key=str), tidy, "numpy")
+    for _ in range(3):
+        if abs(complex(function(*rng.uniform(0.1, 0.9, len(tidy.free_symbols))))) > 1e-9:
+            return False
+    return sp.simplify(tidy) == 0
 
 
 class ShapeDynamics:
@@ -84,14 +106,14 @@ class ShapeDynamics:
     @cached_property
     def inertia_zz(self) -> sp.Expr:
         point_masses = sum(
-            mass.mass * _tidy(position.cross(z_axis.cross(position)).dot(z_axis))
+            mass.mass * sp.factor_terms(_tidy(position.cross(z_axis.cross(position)).dot(z_axis)))
             for mass, position in zip(self.layout.masses, self.positions.values()))
         return point_masses + sum(body.inertia_zz for body in self.layout.bodies)
 
     @cached_property
     def connection(self) -> tuple:
         return tuple(
-            sum(mass.mass * _tidy(position.cross(position.diff(s_j)).dot(z_axis))
+            sum(mass.mass * sp.factor_terms(_tidy(position.cross(position.diff(s_j)).dot(z_axis)))
                 for mass, position in zip(self.layout.masses, self.positions.values()))
             for s_j in self.shape)
 
@@ -108,8 +130,8 @@ class ShapeDynamics:
     @cached_property
     def is_exact(self) -> bool:
         """True when dA = 0, i.e. A.s_dot = d alpha/dt for some alpha(s)."""
-        A = self.connection
-        return all(sp.simplify(sp.diff(A[j], self.shape[i]) - sp.diff(A[i], self.shape[j])) == 0
+        A, s = self.connection, self.shape
+        return all(_vanishes(sp.diff(A[j], s[i]) - sp.diff(A[i], s[j]), s)
                    for i in range(len(A)) for j in range(i + 1, len(A)))
 
     @cached_property
@@ -119,19 +141,21 @@ class ShapeDynamics:
         potential = sp.Integer(0)
         for s_j, A_j in zip(self.shape, self.connection):
             # what d_j alpha still lacks; independent of s_1..s_{j-1} since dA = 0
-            remainder = sp.simplify(A_j - sp.diff(potential, s_j))
+            remainder = _tidy(A_j - sp.diff(potential, s_j))
             potential += sp.integrate(remainder, s_j)
         return potential
 
     @cached_property
     def curvature(self) -> sp.Matrix:
-        n = len(self.shape)
-        omega = self.local_connection
+        # F_ij = d_i(-A_j/I) - d_j(-A_i/I), written over the common denominator I^2:
+        #      = [I (d_j A_i - d_i A_j) + A_j d_i I - A_i d_j I] / I^2
+        n, s, A, I = len(self.shape), self.shape, self.connection, self.inertia_zz
+        denominator = sp.factor_terms(I) ** 2
 
         def component(i, j):
-            if i == j:
-                return sp.Integer(0)
-            return sp.factor(sp.diff(omega[j], self.shape[i]) - sp.diff(omega[i], self.shape[j]))
+            numerator = (I * (sp.diff(A[i], s[j]) - sp.diff(A[j], s[i]))
+                         + A[j] * sp.diff(I, s[i]) - A[i] * sp.diff(I, s[j]))
+            return sp.factor_terms(_tidy(numerator)) / denominator
 
         upper = {(i, j): component(i, j) for i in range(n) for j in range(i + 1, n)}
         return sp.Matrix(n, n, lambda i, j: upper[(i, j)] if i < j else (-upper[(j, i)] if i > j else 0))
