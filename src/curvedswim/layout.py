@@ -192,6 +192,7 @@ class _Parser:
 
     def __init__(self, table: dict, source: str):
         self.table, self.source = table, source
+        self.item_names = set()  # of masses and bodies, which must be unique
 
     def fail(self, key: str, problem: str):
         raise LayoutError(self.source, key, problem)
@@ -220,6 +221,13 @@ class _Parser:
         if value in FUNCTIONS or value == RADIUS_NAME:
             self.fail(key, f"'{value}' is reserved (a function, a constant or the radius R)")
         return value
+
+    def item_name(self, value, key: str) -> str:
+        name = self.identifier(value, key)
+        if name in self.item_names:
+            self.fail(key, f"the name '{name}' is used twice; masses and bodies need unique names")
+        self.item_names.add(name)
+        return name
 
     def expression(self, value, key: str, allowed: set, what: str) -> sp.Expr:
         """Parse a number or a string into SymPy, using only ``allowed`` symbols."""
@@ -276,10 +284,6 @@ class _Parser:
         bodies = []
         for index, entry in enumerate(self.items(table.get("body", []), "body")):
             bodies.append(self.rigid_body(entry, index, motion, parameter_symbols, values))
-        names = [item.name for item in point_masses + bodies]
-        for item_name in names:
-            if names.count(item_name) > 1:
-                self.fail("mass/body", f"the name '{item_name}' is used twice; names must be unique")
 
         layout = Layout(
             name=name, description=description, motion=motion, surface=surface, radius=radius,
@@ -340,7 +344,7 @@ class _Parser:
         label = entry.get("name", f"#{index + 1}")
         where = f"mass[{index}] ({label})" if "name" in entry else f"mass[{index}]"
         self.check_keys(entry, MASS_KEYS, where + ".")
-        name = self.identifier(entry.get("name", f"mass_{index + 1}"), f"{where}.name")
+        name = self.item_name(entry.get("name", f"mass_{index + 1}"), f"{where}.name")
         mass = self.constant(entry, "mass", where, f"m_{name}", parameter_symbols, values, required=True)
         own = SURFACE_COORDINATES[surface.kind]
         other = [key for pair in SURFACE_COORDINATES.values() if pair != own for key in pair]
@@ -395,7 +399,7 @@ class _Parser:
         label = entry.get("name")
         where = f"body[{index}] ({label})" if label else f"body[{index}]"
         self.check_keys(entry, BODY_KEYS, where + ".")
-        name = self.identifier(entry.get("name", f"body_{index + 1}"), f"{where}.name")
+        name = self.item_name(entry.get("name", f"body_{index + 1}"), f"{where}.name")
         mass = self.constant(entry, "mass", where, f"m_{name}", parameter_symbols, values, required=False)
         inertia = None
         if "inertia" in entry:

@@ -1,0 +1,76 @@
+"""The `curvedswim derive` command: its JSON contract, LaTeX and --write."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import sympy as sp
+
+from curvedswim import ShapeDynamics, load_layout
+from curvedswim.cli import main
+from conftest import RandomLayout
+
+
+def derive_json(capsys, *arguments):
+    assert main(["derive", *arguments, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_json_has_the_contract_keys(capsys):
+    summary = derive_json(capsys, "paper2022")
+    for key in ("layout", "shape", "inertia", "connection", "curvature", "parameters"):
+        assert key in summary, key
+    assert summary["layout"] == "paper2022"
+    assert summary["shape"] == ["theta_h", "theta_v"]
+    assert summary["parameters"] == {"R": 0.46, "m_v": 0.116, "m_h": 0.116, "m_track": 0.388}
+
+
+def test_json_strings_parse_back_to_the_substituted_model(capsys):
+    summary = derive_json(capsys, "paper2022")
+    model = ShapeDynamics(load_layout("paper2022"))
+    theta_v = sp.Symbol("theta_v")
+    inertia = sp.sympify(summary["inertia"])
+    assert inertia.free_symbols == {theta_v}
+    for value in (0.0, 0.3, 0.7):
+        assert float(inertia.subs(theta_v, value)) == float(model.evaluate(model.inertia_zz).subs(theta_v, value))
+    assert float(sp.sympify(summary["connection"]["theta_h"])) == 2 * 0.116 * 0.46**2
+    assert sp.sympify(summary["connection"]["theta_v"]) == 0
+    curvature = sp.sympify(summary["curvature"])
+    assert abs(float(curvature.subs(theta_v, 0.35))
+               - float(model.evaluate(model.height_function).subs(theta_v, 0.35))) < 1e-15
+    assert sp.sympify(summary["symbolic"]["inertia"]) == model.inertia_zz
+
+
+def test_json_for_a_layout_the_project_has_never_seen(tmp_path, capsys):
+    path = RandomLayout(7, "sphere", 3).write(tmp_path)
+    summary = derive_json(capsys, path)
+    assert summary["shape"] == ["s1", "s2", "s3"]
+    assert summary["curvature"] is None  # three shape variables: see curvature_form
+    assert set(summary["curvature_form"]) == {"s1,s2", "s1,s3", "s2,s3"}
+    assert sp.sympify(summary["inertia"]).free_symbols <= {sp.Symbol(s) for s in summary["shape"]}
+
+
+def test_latex_prints_the_papers_inertia_and_alpha(capsys):
+    assert main(["derive", "paper2022", "--latex"]) == 0
+    out = capsys.readouterr().out
+    assert r"2 R^{2} m_{v} \cos^{2}{\left(\theta_{v} \right)}" in out
+    assert r"\alpha &= 2 R^{2} m_{h} \theta_{h}" in out
+
+
+def test_write_out_writes_what_the_derivation_makes(tmp_path, capsys):
+    assert main(["derive", "cylinder2022", "--write", "--out", str(tmp_path)]) == 0
+    written = sorted(path.name for path in tmp_path.iterdir())
+    assert written == ["cylinder2022.tex", "cylinder2022_model.py"]
+    committed = Path(__file__).resolve().parent.parent / "generated" / "cylinder2022.tex"
+    assert (tmp_path / "cylinder2022.tex").read_text() == committed.read_text()
+
+
+def test_console_script_runs_as_a_module():
+    result = subprocess.run([sys.executable, "-m", "curvedswim", "derive", "cylinder2022"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "A_theta_h = 2*R**2*m_h" in result.stdout
+    bad = subprocess.run([sys.executable, "-m", "curvedswim", "derive", "nosuch"],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "no such layout" in bad.stderr and "Traceback" not in bad.stderr
