@@ -128,3 +128,147 @@ def write_atomic(path: Path, text: str):
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
+
+
+# -- SymPy -> CasADi -------------------------------------------------------------------
+
+def _casadi_functions():
+    import casadi as ca
+
+    return {
+        sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.asin: ca.asin, sp.acos: ca.acos,
+        sp.atan: ca.atan, sp.sinh: ca.sinh, sp.cosh: ca.cosh, sp.tanh: ca.tanh, sp.exp: ca.exp,
+        sp.log: ca.log, sp.Abs: ca.fabs, sp.sign: ca.sign, sp.atan2: ca.atan2,
+        sp.Min: lambda *a: _fold(ca.fmin, a), sp.Max: lambda *a: _fold(ca.fmax, a),
+    }
+
+
+def _fold(binary, arguments):
+    result = arguments[0]
+    for argument in arguments[1:]:
+        result = binary(result, argument)
+    return result
+
+
+def to_casadi(expr, symbols: dict):
+    """Translate a SymPy expression into CasADi.
+
+    ``symbols`` maps each free SymPy symbol to a CasADi expression (SX or MX);
+    numbers become floats.  Piecewise becomes nested if_else (both branches are
+    evaluated, so each must be finite wherever the expression is used).
+    """
+    import casadi as ca
+
+    functions = _casadi_functions()
+
+    def walk(node):
+        if node in symbols:
+            return symbols[node]
+        if node.is_Symbol:
+            raise ValueError(f"no CasADi value given for the symbol {node}")
+        if node.is_Number or node in (sp.pi, sp.E):
+            return float(node)
+        if node.is_Add:
+            return _fold(lambda a, b: a + b, [walk(a) for a in node.args])
+        if node.is_Mul:
+            return _fold(lambda a, b: a * b, [walk(a) for a in node.args])
+        if node.is_Pow:
+            base, exponent = node.args
+            if exponent == sp.Rational(1, 2):
+                return ca.sqrt(walk(base))
+            if exponent.is_Integer:
+                return ca.constpow(walk(base), int(exponent)) if exponent > 0 else 1 / ca.constpow(
+                    walk(base), int(-exponent))
+            return walk(base) ** walk(exponent)
+        if isinstance(node, sp.Piecewise):
+            result = None
+            for value, condition in reversed(node.args):
+                branch = walk(value)
+                result = branch if condition == sp.true and result is None else ca.if_else(
+                    walk_condition(condition), branch, result if result is not None else float("nan"))
+            return result
+        head = type(node)
+        if head in functions:
+            return functions[head](*[walk(a) for a in node.args])
+        raise ValueError(f"cannot translate {head.__name__} ({node}) to CasADi")
+
+    def walk_condition(condition):
+        if condition == sp.true:
+            return 1.0
+        relations = {sp.StrictLessThan: lambda a, b: a < b, sp.LessThan: lambda a, b: a <= b,
+                     sp.StrictGreaterThan: lambda a, b: a > b, sp.GreaterThan: lambda a, b: a >= b}
+        if type(condition) in relations:
+            return relations[type(condition)](walk(condition.args[0]), walk(condition.args[1]))
+        if isinstance(condition, sp.And):
+            return _fold(ca.logic_and, [walk_condition(c) for c in condition.args])
+        if isinstance(condition, sp.Or):
+            return _fold(ca.logic_or, [walk_condition(c) for c in condition.args])
+        raise ValueError(f"cannot translate the condition {condition} to CasADi")
+
+    return walk(sp.sympify(expr))
+
+
+# -- CasADi -> compiled C, cached by content --------------------------------------------
+
+COMPILE_FLAGS = ("-O3", "-fPIC", "-shared")
+
+
+def cache_folder() -> Path:
+    """Where compiled models live: $CURVEDSWIM_CACHE, else the user's cache folder."""
+    if os.environ.get("CURVEDSWIM_CACHE"):
+        return Path(os.environ["CURVEDSWIM_CACHE"])
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "curvedswim"
+
+
+def compile_functions(name: str, functions: list):
+    """The CasADi ``functions`` compiled to C in one shared library, as a dict
+    name -> casadi.Function loaded from it.
+
+    The library is named by the hash of its C source and the compiler flags, so
+    a changed model never loads stale code; it is built in a temporary file and
+    renamed into place, so two processes building at once both succeed; a cached
+    file that does not load is rebuilt.  Without a C compiler this warns and
+    returns the functions as they are (CasADi's virtual machine).
+    """
+    import hashlib
+    import shutil
+    import subprocess
+    import warnings
+
+    import casadi as ca
+
+    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        warnings.warn("no C compiler found (set CC): running CasADi's virtual machine, which is slower",
+                      RuntimeWarning, stacklevel=2)
+        return {function.name(): function for function in functions}
+    generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    for function in functions:
+        generator.add(function)
+    source = generator.dump()
+    digest = hashlib.sha256("\n".join([source, ca.__version__, *COMPILE_FLAGS]).encode()).hexdigest()[:20]
+    folder = cache_folder()
+    folder.mkdir(parents=True, exist_ok=True)
+    library = folder / f"{name}_{digest}.so"
+
+    def load():
+        return {function.name(): ca.external(function.name(), str(library)) for function in functions}
+
+    if library.is_file():
+        try:
+            return load()
+        except RuntimeError:
+            library.unlink(missing_ok=True)  # corrupt or truncated: rebuild below
+    with tempfile.TemporaryDirectory(dir=folder) as work:
+        c_file = Path(work) / f"{name}.c"
+        c_file.write_text(source)
+        built = Path(work) / library.name
+        result = subprocess.run([compiler, *COMPILE_FLAGS, str(c_file), "-o", str(built), "-lm"],
+                                capture_output=True, text=True)
+        if result.returncode != 0:
+            warnings.warn(f"compiling {name} failed ({result.stderr.strip()[:500]}): running CasADi's "
+                          "virtual machine", RuntimeWarning, stacklevel=2)
+            return {function.name(): function for function in functions}
+        os.replace(built, library)
+    return load()

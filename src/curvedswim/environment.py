@@ -1,0 +1,184 @@
+"""Torques from the environment: friction laws in phi_dot and potentials in phi.
+
+    dL/dt = tau_friction(phi_dot) + tau_potential(phi)        (kg m^2 / s^2)
+
+Each law's ``torque`` works on CasADi expressions (SX, MX, DM) and on floats,
+so the same law is compiled into an integrator and evaluated by the theory;
+``numpy`` evaluates it on an array.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+__all__ = [
+    "Coulomb", "Environment", "EnvironmentError", "FrictionSum", "GravityWell", "SmoothCoulomb",
+    "Tabulated", "Viscous", "STANDARD_GRAVITY",
+]
+
+STANDARD_GRAVITY = 9.81  # m/s^2, as in DESIGN.md
+
+
+class EnvironmentError(ValueError):
+    """A friction law or potential with unusable parameters."""
+
+
+def _finite(value, name, positive=False, non_negative=False) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise EnvironmentError(f"{name} must be a number, not {value!r}") from None
+    if not math.isfinite(value):
+        raise EnvironmentError(f"{name} must be finite, not {value}")
+    if positive and value <= 0:
+        raise EnvironmentError(f"{name} must be positive, not {value}")
+    if non_negative and value < 0:
+        raise EnvironmentError(f"{name} must be non-negative, not {value}")
+    return value
+
+
+class FrictionLaw:
+    """A torque law tau(phi_dot); laws add with ``+``."""
+
+    sharp = False  # True where the torque jumps at phi_dot = 0 (stick-slip)
+
+    def torque(self, phi_dot):
+        raise NotImplementedError
+
+    def numpy(self, phi_dot) -> np.ndarray:
+        """The torque on an array of phi_dot (rad/s), same shape, kg m^2/s^2."""
+        phi_dot = np.asarray(phi_dot, dtype=float)
+        x = ca.MX.sym("phi_dot")
+        function = ca.Function("torque", [x], [self.torque(x)])
+        return np.asarray(function(phi_dot.ravel()[None, :])).reshape(phi_dot.shape)
+
+    def __add__(self, other):
+        return FrictionSum((self, other))
+
+
+@dataclass(frozen=True)
+class Coulomb(FrictionLaw):
+    """Sharp Coulomb friction -tau_c sgn(phi_dot) (tau_c in kg m^2/s^2)."""
+
+    tau_c: float
+    sharp = True
+
+    def __post_init__(self):
+        object.__setattr__(self, "tau_c", _finite(self.tau_c, "tau_c", non_negative=True))
+
+    def torque(self, phi_dot):
+        return -self.tau_c * ca.sign(phi_dot)
+
+
+@dataclass(frozen=True)
+class SmoothCoulomb(FrictionLaw):
+    """The paper's smoothed Coulomb law -tau_c (2/pi) atan(phi_dot / v_s); v_s in rad/s."""
+
+    tau_c: float
+    v_s: float = 0.01
+
+    def __post_init__(self):
+        object.__setattr__(self, "tau_c", _finite(self.tau_c, "tau_c", non_negative=True))
+        object.__setattr__(self, "v_s", _finite(self.v_s, "v_s", positive=True))
+
+    def torque(self, phi_dot):
+        return -self.tau_c * (2 / math.pi) * ca.atan(phi_dot / self.v_s)
+
+
+@dataclass(frozen=True)
+class Viscous(FrictionLaw):
+    """Viscous friction -eta phi_dot; eta in kg m^2/s."""
+
+    eta: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "eta", _finite(self.eta, "eta", non_negative=True))
+
+    def torque(self, phi_dot):
+        return -self.eta * phi_dot
+
+
+@dataclass(frozen=True)
+class Tabulated(FrictionLaw):
+    """Friction torque measured against phi_dot, interpolated linearly; beyond the
+    table the end values hold.  ``velocities`` (rad/s) strictly increasing."""
+
+    velocities: tuple
+    torques: tuple
+
+    def __post_init__(self):
+        velocities = np.asarray(self.velocities, dtype=float)
+        torques = np.asarray(self.torques, dtype=float)
+        if velocities.ndim != 1 or velocities.shape != torques.shape or len(velocities) < 2:
+            raise EnvironmentError("a friction table needs two equal-length columns of at least 2 rows")
+        if not (np.all(np.isfinite(velocities)) and np.all(np.isfinite(torques))):
+            raise EnvironmentError("a friction table must hold finite numbers")
+        if np.any(np.diff(velocities) <= 0):
+            row = int(np.argmax(np.diff(velocities) <= 0)) + 1
+            raise EnvironmentError(f"friction table velocities must increase strictly (row {row})")
+        object.__setattr__(self, "velocities", tuple(velocities))
+        object.__setattr__(self, "torques", tuple(torques))
+
+    def torque(self, phi_dot):
+        table = ca.interpolant("friction_table", "linear", [list(self.velocities)], list(self.torques))
+        clamped = ca.fmin(ca.fmax(phi_dot, self.velocities[0]), self.velocities[-1])
+        return table(clamped)
+
+
+@dataclass(frozen=True)
+class FrictionSum(FrictionLaw):
+    """The sum of several friction laws."""
+
+    laws: tuple
+
+    @property
+    def sharp(self):
+        return any(law.sharp for law in self.laws)
+
+    def torque(self, phi_dot):
+        return sum((law.torque(phi_dot) for law in self.laws[1:]), self.laws[0].torque(phi_dot))
+
+
+@dataclass(frozen=True)
+class GravityWell:
+    """The residual gravity of a tilt theta_g (rad): tau_g = m_s g R sin(theta_g) and
+    a torque -tau_g phi (``small_angle``, the paper's) or -tau_g sin(phi) (``full``)."""
+
+    theta_g: float
+    total_mass: float  # kg, m_s
+    radius: float  # m
+    law: str = "small_angle"
+    gravity: float = STANDARD_GRAVITY
+
+    def __post_init__(self):
+        _finite(self.theta_g, "theta_g")
+        if self.law not in ("small_angle", "full"):
+            raise EnvironmentError(f"the gravity law must be small_angle or full, not {self.law!r}")
+
+    @property
+    def tau_g(self) -> float:
+        """m_s g R sin(theta_g), kg m^2/s^2."""
+        return self.total_mass * self.gravity * self.radius * math.sin(self.theta_g)
+
+    def torque(self, phi):
+        return -self.tau_g * (phi if self.law == "small_angle" else ca.sin(phi))
+
+
+@dataclass(frozen=True)
+class Environment:
+    """Friction and potential acting on the body; either may be absent."""
+
+    friction: FrictionLaw | None = None
+    potential: GravityWell | None = None
+
+    def torque(self, phi, phi_dot):
+        total = 0.0
+        if self.friction is not None:
+            total = total + self.friction.torque(phi_dot)
+        if self.potential is not None:
+            total = total + self.potential.torque(phi)
+        return total
