@@ -238,7 +238,8 @@ def compile_functions(name: str, functions: list):
 
     import casadi as ca
 
-    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    requested = os.environ.get("CC")
+    compiler = shutil.which(requested) if requested else (shutil.which("cc") or shutil.which("gcc"))
     if compiler is None:
         warnings.warn("no C compiler found (set CC): running CasADi's virtual machine, which is slower",
                       RuntimeWarning, stacklevel=2)
