@@ -1,0 +1,130 @@
+"""Physics of the simulator against independent computations: the geometric
+phase by quadrature, convergence orders, the cylinder control, cycle averages."""
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.interpolate import CubicHermiteSpline
+
+from curvedswim import ShapeDynamics, load_layout
+from curvedswim.environment import Environment, GravityWell, SmoothCoulomb
+from curvedswim.gaits import paper_gait
+from curvedswim.numeric import NumericModel
+from curvedswim.simulate import SimulationError, simulate
+
+GENERATED = Path(__file__).resolve().parent.parent / "generated"
+PERIOD = 10.73
+
+
+@pytest.fixture(scope="module")
+def paper_numeric():
+    return NumericModel(ShapeDynamics(load_layout("paper2022")))
+
+
+@pytest.fixture(scope="module")
+def paper_environment(paper_numeric):
+    return Environment(SmoothCoulomb(3.4e-3), GravityWell(1.2e-4, paper_numeric.total_mass, paper_numeric.radius))
+
+
+def _generated(name):
+    spec = importlib.util.spec_from_file_location(f"generated_{name}_sim", GENERATED / f"{name}_model.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_force_free_swimmer_advances_by_the_geometric_phase_every_cycle(paper_numeric):
+    gait = paper_gait(paper_numeric.layout)
+    module = _generated("paper2022")
+
+    def integrand(t):  # -A(s) . s_dot / I(s), from the generated NumPy functions
+        s, s_dot, _ = gait(t)
+        return float(module.local_connection(*s) @ s_dot)
+
+    phase = quad(integrand, 0, PERIOD, epsabs=1e-14, limit=200)[0]
+    assert phase < -1e-3  # phi_d = +pi/2 swims towards negative phi
+    cycles = 5
+    run = simulate(paper_numeric, gait, Environment(), cycles * PERIOD, PERIOD / 1000, "rk4",
+                   output_dt=PERIOD)
+    assert np.all(run.L == 0.0)
+    np.testing.assert_allclose(np.diff(run.phi), phase, rtol=0, atol=1e-9)
+
+
+def test_cylinder_makes_no_net_progress():
+    numeric = NumericModel(ShapeDynamics(load_layout("cylinder2022")))
+    run = simulate(numeric, paper_gait(numeric.layout), Environment(), 4 * PERIOD, PERIOD / 500, "rk4",
+                   output_dt=PERIOD / 50)
+    whole_cycles = np.isclose(run.t % PERIOD, 0, atol=1e-9) | np.isclose(run.t % PERIOD, PERIOD, atol=1e-9)
+    assert np.abs(run.phi[whole_cycles]).max() < 1e-12
+    assert np.abs(run.phi).max() > 0.01  # it does move within a cycle
+    assert np.nanmax(np.abs(run.phi_bar)) < 1e-9  # and its cycle average is zero
+
+
+def _final_phi(numeric, environment, dt, method, t_end=3 * PERIOD):
+    return simulate(numeric, paper_gait(numeric.layout), environment, t_end, dt, method).phi[-1]
+
+
+def test_convergence_orders_on_the_smoothed_law(paper_numeric, paper_environment):
+    reference = _final_phi(paper_numeric, paper_environment, PERIOD / 16000, "rk4")
+    rk4 = [abs(_final_phi(paper_numeric, paper_environment, PERIOD / n, "rk4") - reference) for n in (250, 500)]
+    euler = [abs(_final_phi(paper_numeric, paper_environment, PERIOD / n, "euler") - reference)
+             for n in (4000, 8000)]
+    assert math.log2(rk4[0] / rk4[1]) == pytest.approx(4, abs=0.3)
+    assert math.log2(euler[0] / euler[1]) == pytest.approx(1, abs=0.15)
+
+
+def test_paper_euler_step_is_close_to_converged(paper_numeric, paper_environment):
+    t_end = 200.0
+    reference = simulate(paper_numeric, paper_gait(paper_numeric.layout), paper_environment, t_end, 0.002, "rk4")
+    euler = simulate(paper_numeric, paper_gait(paper_numeric.layout), paper_environment, t_end, 3.1e-4, "euler")
+    reference_phi = CubicHermiteSpline(reference.t, reference.phi, reference.phi_dot)(euler.t)
+    relative = np.mean(np.abs(euler.phi[1:] - reference_phi[1:])) / np.mean(np.abs(reference_phi[1:]))
+    # Measured 8.8e-5 for this sinusoidal gait at tau_C = 3.4e-3 (the paper reports 1.8 % for its
+    # square gait at 8.6e-3 with a pointwise relative metric); it must stay below the paper's number
+    # and above RK4's round-off, i.e. the Euler error really is there and really is small.
+    assert 1e-6 < relative < 0.018
+
+
+def test_plateau_and_momentum_have_opposite_signs(paper_numeric, paper_environment):
+    run = simulate(paper_numeric, paper_gait(paper_numeric.layout), paper_environment, 600.0, 0.01, "rk4")
+    steady = run.steady_state()
+    assert steady.converged, steady.how
+    assert steady.phi_ss < 0 < steady.L_ss
+
+
+def test_output_is_decimated(paper_numeric):
+    run = simulate(paper_numeric, paper_gait(paper_numeric.layout), Environment(), 100 * PERIOD, PERIOD / 4000,
+                   "euler", output_dt=PERIOD / 10)
+    assert run.steps == 400_000
+    assert len(run.t) == 1001
+    assert run.t[-1] == pytest.approx(100 * PERIOD, rel=1e-15)
+
+
+def test_final_time_is_exact_when_dt_does_not_divide_it(paper_numeric):
+    run = simulate(paper_numeric, paper_gait(paper_numeric.layout), Environment(), 1.0, 0.3, "rk4")
+    assert run.t[-1] == 1.0 and run.steps == 4 and run.dt == 0.25
+
+
+@pytest.mark.parametrize("settings,words", [
+    ({"method": "leapfrog"}, "method must be one of euler, rk4"),
+    ({"t_end": -1.0}, "must be positive"),
+    ({"dt": float("nan")}, "dt must be finite"),
+])
+def test_bad_settings(paper_numeric, settings, words):
+    arguments = {"t_end": 1.0, "dt": 0.01, "method": "rk4", **settings}
+    with pytest.raises(SimulationError, match=words):
+        simulate(paper_numeric, paper_gait(paper_numeric.layout), Environment(), **arguments)
+
+
+def test_csv_and_npz_export(paper_numeric, tmp_path):
+    run = simulate(paper_numeric, paper_gait(paper_numeric.layout), Environment(), 2 * PERIOD, 0.01, "rk4")
+    run.to_csv(tmp_path / "run.csv")
+    table = np.genfromtxt(tmp_path / "run.csv", delimiter=",", names=True)
+    np.testing.assert_array_equal(table["phi"], run.phi)
+    assert set(table.dtype.names) == {"t", "phi", "phi_bar", "L", "phi_dot", "theta_h", "theta_v"}
+    run.to_npz(tmp_path / "run.npz")
+    np.testing.assert_array_equal(np.load(tmp_path / "run.npz")["L"], run.L)
