@@ -74,3 +74,43 @@ def test_console_script_runs_as_a_module():
     bad = subprocess.run([sys.executable, "-m", "curvedswim", "derive", "nosuch"],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "no such layout" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_simulate_json_contract(capsys):
+    arguments = ["simulate", "paper2022", "--t-end", "120", "--method", "rk4", "--dt", "0.01", "--json"]
+    assert main(arguments) == 0
+    result = json.loads(capsys.readouterr().out)
+    for key in ("t_end", "phi_end", "L_end", "phi_ss", "L_ss", "steps", "method"):
+        assert key in result, key
+    assert result["t_end"] == 120.0 and result["steps"] == 12000 and result["method"] == "rk4"
+    assert result["phi_end"] < 0  # phi_d = +90 deg swims towards negative phi
+
+
+def test_simulate_writes_csv_and_plot(tmp_path, capsys):
+    csv, plot = tmp_path / "run.csv", tmp_path / "phi.png"
+    assert main(["simulate", "paper2022", "--t-end", "30", "--method", "rk4", "--dt", "0.01",
+                 "--csv", str(csv), "--plot", str(plot)]) == 0
+    assert csv.read_text().startswith("t,phi,phi_bar,L,phi_dot,theta_h,theta_v\n")
+    assert plot.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_simulate_bad_input_exits_2(capsys):
+    for arguments, words in [
+        (["--dt", "nan"], "must be finite"),
+        (["--method", "adaptive"], "invalid choice"),
+        (["--tau-c", "-1"], "tau_c must be non-negative"),
+        (["--phase-offset-deg", "x"], "not a number"),
+        (["--gait", "wobble"], "--gait must be"),
+    ]:
+        assert main(["simulate", "paper2022", "--t-end", "1", *arguments]) == 2, arguments
+        err = capsys.readouterr().err
+        assert words in err and "Traceback" not in err, (arguments, err)
+
+
+def test_simulate_gait_outside_the_limits_exits_2(tmp_path, capsys):
+    gait = tmp_path / "wide.toml"
+    gait.write_text('kind = "sinusoid"\nperiod = 10.0\n[theta_h]\namplitude = 0.5\n'
+                    '[theta_v]\namplitude = 0.3\ncentre = 0.35\n')
+    assert main(["simulate", "paper2022", "--t-end", "1", "--gait", f"file:{gait}"]) == 2
+    err = capsys.readouterr().err
+    assert "theta_h" in err and "Traceback" not in err

@@ -1,6 +1,7 @@
 """The ``curvedswim`` command.
 
     curvedswim derive LAYOUT [--latex] [--json] [--write [--out DIR]]
+    curvedswim simulate LAYOUT [--t-end S] [gait and environment flags] [--json] [--csv F] [--plot F]
 
 Bad input (a layout file, a flag) prints one message to stderr and exits with
 status 2.
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import runpy
 import sys
 from pathlib import Path
@@ -49,7 +51,45 @@ def build_parser() -> argparse.ArgumentParser:
     derive.add_argument("--out", metavar="DIR", type=Path,
                         help="with --write: the folder to write into (default: the checkout's generated/)")
     derive.set_defaults(run=run_derive)
+
+    simulate = commands.add_parser(
+        "simulate", help="integrate the body's motion for a gait",
+        description="Integrate phi_dot = (L - A.s_dot)/I, dL/dt = tau_friction + tau_gravity. Defaults are "
+        "the paper's (DESIGN.md): the sinusoidal gait with phi_d = 90 deg and T = 10.73 s, smoothed Coulomb "
+        "tau_C = 3.4e-3 with v_s = 0.01, theta_g = 1.2e-4, forward Euler with h = 3.1e-4 s.")
+    simulate.add_argument("layout", metavar="LAYOUT")
+    simulate.add_argument("--t-end", type=_finite_float, default=1000.0, help="s (default 1000)")
+    simulate.add_argument("--gait", default="sinusoid",
+                          help="sinusoid | null | strokes | file:PATH (a gait TOML or a CSV of commands)")
+    simulate.add_argument("--phase-offset-deg", type=_finite_float, default=90.0,
+                          help="phase offset phi_d of the sinusoidal gait, degrees (default 90; 0 is the null gait)")
+    simulate.add_argument("--period", type=_finite_float, default=10.73, help="gait period T, s (default 10.73)")
+    simulate.add_argument("--friction", choices=("smooth", "coulomb", "viscous", "none"), default="smooth")
+    simulate.add_argument("--tau-c", type=_finite_float, default=3.4e-3, help="Coulomb torque, kg m^2/s^2")
+    simulate.add_argument("--v-s", type=_finite_float, default=0.01, help="smoothing speed of the atan law, rad/s")
+    simulate.add_argument("--eta", type=_finite_float, default=0.0, help="viscous coefficient, kg m^2/s")
+    simulate.add_argument("--theta-g", type=_finite_float, default=1.2e-4, help="tilt of the equator, rad")
+    simulate.add_argument("--gravity-law", choices=("small_angle", "full"), default="small_angle")
+    simulate.add_argument("--method", choices=("euler", "rk4"), default="euler")
+    simulate.add_argument("--dt", type=_finite_float, default=3.1e-4, help="step, s (default 3.1e-4)")
+    simulate.add_argument("--phi0", type=_finite_float, default=0.0, help="phi(0), rad")
+    simulate.add_argument("--L0", type=_finite_float, default=0.0, help="L(0), kg m^2/s")
+    simulate.add_argument("--json", action="store_true", help="print one JSON object")
+    simulate.add_argument("--csv", type=Path, metavar="F", help="write the trajectory as CSV")
+    simulate.add_argument("--npz", type=Path, metavar="F", help="write the trajectory as NPZ")
+    simulate.add_argument("--plot", type=Path, metavar="F", help="plot phi, phi_bar and L against t")
+    simulate.set_defaults(run=run_simulate)
     return parser
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, not {text!r}")
+    return value
 
 
 def main(argv=None) -> int:
@@ -57,9 +97,17 @@ def main(argv=None) -> int:
     try:
         options = parser.parse_args(argv)
         return options.run(options)
-    except (_BadInput, LayoutError) as problem:
+    except _bad_input_errors() as problem:
         print(f"curvedswim: error: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+def _bad_input_errors() -> tuple:
+    from .environment import EnvironmentError
+    from .gaits import GaitError
+    from .simulate import SimulationError
+
+    return (_BadInput, LayoutError, GaitError, EnvironmentError, SimulationError)
 
 
 # -- derive ---------------------------------------------------------------------
@@ -149,6 +197,78 @@ def _write_generated(options):
     derivation = runpy.run_path(str(script), run_name="curvedswim_derivation")
     for path in derivation["write"]([options.layout], out):
         print(f"wrote {path}", file=sys.stderr)
+
+
+# -- simulate -------------------------------------------------------------------
+
+
+def _gait(options, layout):
+    from . import gaits
+
+    choice = options.gait
+    if choice.startswith("file:"):
+        gait = gaits.load_gait(choice[len("file:"):], layout)
+    elif choice in ("sinusoid", "null"):
+        offset = 0.0 if choice == "null" else math.radians(options.phase_offset_deg)
+        gait = gaits.paper_gait(layout, phase_offset=offset, period=options.period)
+    elif choice == "strokes":
+        gait = gaits.square_strokes(names=tuple(v.name for v in layout.shape),
+                                    durations=options.period / 4)
+    else:
+        raise _BadInput(f"--gait must be sinusoid, null, strokes or file:PATH, not {choice!r}")
+    gait.check_limits(layout)
+    return gait
+
+
+def _environment(options, numeric):
+    from .environment import Coulomb, Environment, GravityWell, SmoothCoulomb, Viscous
+
+    friction = {
+        "smooth": lambda: SmoothCoulomb(options.tau_c, options.v_s),
+        "coulomb": lambda: Coulomb(options.tau_c),
+        "viscous": lambda: Viscous(options.eta),
+        "none": lambda: None,
+    }[options.friction]()
+    if options.friction in ("smooth", "coulomb") and options.eta:
+        friction = friction + Viscous(options.eta)
+    potential = GravityWell(options.theta_g, numeric.total_mass, numeric.radius, law=options.gravity_law)
+    return Environment(friction, potential)
+
+
+def run_simulate(options) -> int:
+    from .numeric import NumericModel
+    from .simulate import simulate
+    from .symbolic import ShapeDynamics
+
+    layout = load_layout(options.layout)
+    gait = _gait(options, layout)
+    numeric = NumericModel(ShapeDynamics(layout))
+    environment = _environment(options, numeric)
+    run = simulate(numeric, gait, environment, options.t_end, options.dt, options.method,
+                   phi0=options.phi0, L0=options.L0)
+    steady = run.steady_state()
+    warnings = []
+    if options.friction == "coulomb":
+        warnings.append("sharp Coulomb is integrated with sgn at fixed steps, without locating stick-slip events")
+    result = {
+        "layout": layout.name, "t_end": float(run.t[-1]), "phi_end": float(run.phi[-1]),
+        "L_end": float(run.L[-1]), "phi_ss": steady.phi_ss, "L_ss": steady.L_ss,
+        "steady_converged": steady.converged, "steady_how": steady.how, "steps": run.steps,
+        "method": run.method, "dt": run.dt, "period": gait.period, "warnings": warnings,
+    }
+    for path, write in ((options.csv, run.to_csv), (options.npz, run.to_npz), (options.plot, run.plot)):
+        if path is not None:
+            write(path)
+    if options.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f"{layout.name}: {run.steps} {run.method} steps of {run.dt:.4g} s to t = {run.t[-1]:.6g} s")
+        print(f"  phi_end = {run.phi[-1]:.6g} rad, L_end = {run.L[-1]:.6g} kg m^2/s")
+        print(f"  phi_ss = {steady.phi_ss:.6g} rad, L_ss = {steady.L_ss:.6g} kg m^2/s "
+              f"({'converged' if steady.converged else 'NOT converged'}: {steady.how})")
+        for warning in warnings:
+            print(f"  warning: {warning}")
+    return 0
 
 
 if __name__ == "__main__":

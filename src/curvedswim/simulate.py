@@ -232,7 +232,7 @@ def simulate(numeric: NumericModel, gait, environment: Environment, t_end: float
     if steps % output_steps:
         samples.append(state)
     data = np.array(samples)
-    t = data[:, 0] * dt
+    t = data[:, 0] / steps * t_end  # = k dt, and exactly t_end at the end
     shape, shape_rate, _ = gait(t)
     shape, shape_rate = np.atleast_2d(shape), np.atleast_2d(shape_rate)
     phi_dot = np.asarray(numeric.phi_dot.map(len(t))(shape, shape_rate, data[:, 2][None, :])).ravel()
