@@ -159,10 +159,9 @@ def _plain(model) -> str:
     n = len(model.shape)
     if n == 2:
         lines.append(f"  F = {model.height_function}")
-    for i in range(n):
-        for j in range(i + 1, n):
-            if n != 2:
-                lines.append(f"  F_{model.shape[i]},{model.shape[j]} = {model.curvature[i, j]}")
+    else:
+        lines += [f"  F_{model.shape[i]},{model.shape[j]} = {model.curvature[i, j]}"
+                  for i in range(n) for j in range(i + 1, n)]
     values = ", ".join(f"{symbol} = {value:g}" for symbol, value in model.parameters.items())
     lines.append(f"  parameters (SI): {values}")
     return "\n".join(lines)
