@@ -3,10 +3,24 @@ built independently in NumPy so a test can check the derivation against them."""
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from curvedswim import ShapeDynamics, load_layout
+
+
+GENERATED = Path(__file__).resolve().parent.parent / "generated"
+
+
+def generated_module(name: str):
+    """The committed generated/NAME_model.py, imported from its file."""
+    spec = importlib.util.spec_from_file_location(f"generated_{name}", GENERATED / f"{name}_model.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.fixture(scope="session")

@@ -2,7 +2,6 @@
 finite-difference computation, and the generated NumPy modules against SymPy;
 and the drift check of generated/."""
 
-import importlib.util
 import runpy
 from pathlib import Path
 
@@ -11,10 +10,9 @@ import pytest
 import sympy as sp
 
 from curvedswim import ShapeDynamics, load_layout, shipped_layouts
-from conftest import RandomLayout
+from conftest import GENERATED, RandomLayout, generated_module
 
 ROOT = Path(__file__).resolve().parent.parent
-GENERATED = ROOT / "generated"
 
 
 @pytest.mark.parametrize("seed,kind,n_shape", [
@@ -37,17 +35,12 @@ def test_inertia_and_coupling_match_finite_differences_of_positions(seed, kind, 
             assert connection(*s)[j] == pytest.approx(expected, rel=1e-7, abs=1e-10)
 
 
-def _generated_module(name):
-    spec = importlib.util.spec_from_file_location(f"generated_{name}", GENERATED / f"{name}_model.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.mark.parametrize("name", shipped_layouts())
 def test_generated_module_agrees_with_sympy(name):
     model = ShapeDynamics(load_layout(name))
-    module = _generated_module(name)
+    module = generated_module(name)
     assert module.SHAPE == tuple(s.name for s in model.shape)
     n = len(model.shape)
     rng = np.random.default_rng(1)
@@ -74,7 +67,7 @@ def test_generated_module_agrees_with_sympy(name):
 
 
 def test_generated_functions_broadcast_scalars_and_arrays():
-    module = _generated_module("paper2022")
+    module = generated_module("paper2022")
     assert module.connection(0.1, 0.2).shape == (2,)
     assert module.connection(np.zeros(4), 0.3).shape == (2, 4)
     assert module.inertia_zz(0.0, np.zeros((2, 3))).shape == (2, 3)

@@ -1,35 +1,28 @@
 """Agreement between backends: CasADi (VM and compiled C) against the generated
 NumPy module and SymPy; the compile cache; the friction laws' closed forms."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 import pytest
 import sympy as sp
 
+from conftest import generated_module
 from curvedswim import ShapeDynamics, load_layout, shipped_layouts
 from curvedswim.codegen import compile_functions, to_casadi
 from curvedswim.environment import (Coulomb, EnvironmentError, Environment, GravityWell, SmoothCoulomb,
                                     Tabulated, Viscous)
 from curvedswim.numeric import NumericModel
 
-GENERATED = Path(__file__).resolve().parent.parent / "generated"
 
 
-def _generated(name):
-    spec = importlib.util.spec_from_file_location(f"generated_{name}_numeric", GENERATED / f"{name}_model.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.mark.parametrize("name", shipped_layouts())
 def test_casadi_model_agrees_with_generated_numpy(name):
     numeric = NumericModel(ShapeDynamics(load_layout(name)))
-    module = _generated(name)
+    module = generated_module(name)
     rng = np.random.default_rng(2)
     for _ in range(10):
         s = rng.uniform(numeric.layout.lower, numeric.layout.upper)

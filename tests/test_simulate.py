@@ -1,22 +1,20 @@
 """Physics of the simulator against independent computations: the geometric
 phase by quadrature, convergence orders, the cylinder control, cycle averages."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import quad
 from scipy.interpolate import CubicHermiteSpline
 
+from conftest import generated_module
 from curvedswim import ShapeDynamics, load_layout
 from curvedswim.environment import Environment, GravityWell, SmoothCoulomb
 from curvedswim.gaits import paper_gait
 from curvedswim.numeric import NumericModel
 from curvedswim.simulate import SimulationError, simulate
 
-GENERATED = Path(__file__).resolve().parent.parent / "generated"
 PERIOD = 10.73
 
 
@@ -30,16 +28,11 @@ def paper_environment(paper_numeric):
     return Environment(SmoothCoulomb(3.4e-3), GravityWell(1.2e-4, paper_numeric.total_mass, paper_numeric.radius))
 
 
-def _generated(name):
-    spec = importlib.util.spec_from_file_location(f"generated_{name}_sim", GENERATED / f"{name}_model.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_force_free_swimmer_advances_by_the_geometric_phase_every_cycle(paper_numeric):
     gait = paper_gait(paper_numeric.layout)
-    module = _generated("paper2022")
+    module = generated_module("paper2022")
 
     def integrand(t):  # -A(s) . s_dot / I(s), from the generated NumPy functions
         s, s_dot, _ = gait(t)

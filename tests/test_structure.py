@@ -1,6 +1,5 @@
 """Structure: symbolic identities of the derived shape dynamics."""
 
-import numpy as np
 import pytest
 import sympy as sp
 from scipy.integrate import dblquad, quad

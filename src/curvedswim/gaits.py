@@ -1148,7 +1148,7 @@ def _gait_from_table(table: Mapping, names: tuple, source: str, folder: Path) ->
             fail(key, f"unknown shape variable{_suggest(key, names)}; the layout has {', '.join(names)}")
         else:
             other = sorted({k for keys in TOP_KEYS.values() for k in keys} - set(top))
-            hint = f" (it belongs to another kind of gait)" if key in other else _suggest(key, top)
+            hint = " (it belongs to another kind of gait)" if key in other else _suggest(key, top)
             fail(key, f"unknown key{hint}; a {kind} gait takes {', '.join(top)} and a table per shape variable")
     if per_variable:
         missing = [name for name in names if name not in table]
