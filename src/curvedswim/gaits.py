@@ -1126,6 +1126,13 @@ def _gait_from_table(table: Mapping, names: tuple, source: str, folder: Path) ->
     def fail(key, problem):
         raise GaitError(f"{source}: {key}: {problem}" if key else f"{source}: {problem}")
 
+    def require(key, hint, in_each_variable=False):
+        """Fail unless ``key`` is in the table (or in every shape variable's table)."""
+        for container, label in ([(table[name], f"{name}.{key}") for name in names] if in_each_variable
+                                 else [(table, key)]):
+            if key not in container:
+                fail(label, f"missing ({hint})")
+
     kind = table.get("kind")
     if kind is None:
         fail("kind", f"missing; one of {', '.join(TOP_KEYS)}")
@@ -1157,24 +1164,17 @@ def _gait_from_table(table: Mapping, names: tuple, source: str, folder: Path) ->
                  f"of the layout ({', '.join(names)})")
     try:
         if kind == "sinusoid":
-            if "period" not in table:
-                fail("period", "missing (s)")
-            for name in names:
-                if "amplitude" not in table[name]:
-                    fail(f"{name}.amplitude", "missing (rad; 0 holds the variable at its centre)")
+            require("period", "s")
+            require("amplitude", "rad; 0 holds the variable at its centre", in_each_variable=True)
             return Sinusoid(names, table["period"], {name: table[name]["amplitude"] for name in names},
                             {name: table[name].get("centre", 0.0) for name in names},
                             {name: table[name].get("phase", 0.0) for name in names})
         if kind == "fourier":
-            if "period" not in table:
-                fail("period", "missing (s)")
+            require("period", "s")
             return Fourier(names, table["period"], {name: dict(table[name]) for name in names})
         if kind == "strokes":
-            if "durations" not in table:
-                fail("durations", "missing (s, one per stroke, or one number for all)")
-            for name in names:
-                if "corners" not in table[name]:
-                    fail(f"{name}.corners", "missing (rad, one value per corner)")
+            require("durations", "s, one per stroke, or one number for all")
+            require("corners", "rad, one value per corner", in_each_variable=True)
             return Strokes(names, {name: table[name]["corners"] for name in names}, table["durations"],
                            profile=table.get("profile", "cycloidal"))
         # sampled
