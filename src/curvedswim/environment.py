@@ -4,7 +4,8 @@
 
 Each law's ``torque`` works on CasADi expressions (SX, MX, DM) and on floats,
 so the same law is compiled into an integrator and evaluated by the theory;
-``numpy`` evaluates it on an array.
+``numpy`` evaluates it on an array.  A parameter may be a CasADi symbol, so that
+a sweep compiles one integrator for all its values.
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ class EnvironmentError(ValueError):
 
 
 def _finite(value, name, positive=False, non_negative=False) -> float:
+    if isinstance(value, (ca.SX, ca.MX)):  # a sweep's symbol: each of its values is checked on its own
+        return value
     try:
         value = float(value)
     except (TypeError, ValueError):
@@ -162,7 +165,7 @@ class GravityWell:
     @property
     def tau_g(self) -> float:
         """m_s g R sin(theta_g), kg m^2/s^2."""
-        return self.total_mass * self.gravity * self.radius * math.sin(self.theta_g)
+        return self.total_mass * self.gravity * self.radius * ca.sin(self.theta_g)
 
     def torque(self, phi):
         return -self.tau_g * (phi if self.law == "small_angle" else ca.sin(phi))

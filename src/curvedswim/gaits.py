@@ -72,6 +72,8 @@ __all__ = [
     "horizontal_null_gait",
     "load_gait",
     "paper_gait",
+    "paper_gait_casadi",
+    "sinusoid_casadi",
     "square_strokes",
 ]
 
@@ -349,15 +351,39 @@ class Sinusoid(Gait):
                 self._acceleration_amplitude[:, None] * sine)
 
     def _casadi(self, t):
-        angle = self.angular_frequency * t + casadi.DM(self.phase)
-        sine, cosine = casadi.sin(angle), casadi.cos(angle)
-        return (casadi.DM(self.centre) + casadi.DM(self.amplitude) * sine,
-                casadi.DM(self._velocity_amplitude) * cosine,
-                casadi.DM(self._acceleration_amplitude) * sine)
+        return sinusoid_casadi(t, self.period, casadi.DM(self.amplitude), casadi.DM(self.centre),
+                               casadi.DM(self.phase))
 
     def _critical_times(self):
         peaks = np.concatenate([(math.pi / 2 - self.phase), (3 * math.pi / 2 - self.phase)]) / self.angular_frequency
         return np.mod(peaks, self.period)
+
+
+def sinusoid_casadi(t, period, amplitude, centre, phase) -> tuple:
+    """(s, s_dot, s_ddot) of s_j = centre_j + amplitude_j sin(2 pi t / period + phase_j) as
+    CasADi columns, where any argument may be a CasADi symbol (a sweep over the period,
+    the amplitudes or the phases compiles one function for all its values)."""
+    angular_frequency = TWO_PI / period
+    angle = angular_frequency * t + phase
+    sine, cosine = casadi.sin(angle), casadi.cos(angle)
+    return (centre + amplitude * sine,
+            amplitude * angular_frequency * cosine,
+            -amplitude * angular_frequency ** 2 * sine)
+
+
+def paper_gait_casadi(t, layout_or_names=("theta_h", "theta_v"), phase_offset=math.pi / 2,
+                      period=PAPER_PERIOD, horizontal_amplitude=PAPER_AMPLITUDE,
+                      vertical_amplitude=PAPER_AMPLITUDE, vertical_centre=PAPER_AMPLITUDE) -> tuple:
+    """``paper_gait(...).casadi(t)`` with symbols allowed for every parameter.
+
+    Nothing is checked here: build the numeric gait with :func:`paper_gait` for
+    each value to check its parameters and limits.
+    """
+    _, horizontal, vertical = _paper_roles(layout_or_names)
+    amplitude, centre, phase = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
+    amplitude[horizontal], amplitude[vertical] = horizontal_amplitude, vertical_amplitude
+    centre[vertical], phase[vertical] = vertical_centre, phase_offset
+    return sinusoid_casadi(t, period, casadi.vertcat(*amplitude), casadi.vertcat(*centre), casadi.vertcat(*phase))
 
 
 def _paper_roles(layout_or_names) -> tuple[tuple, int, int]:

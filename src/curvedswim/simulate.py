@@ -23,9 +23,10 @@ from .codegen import compile_functions, write_atomic
 from .environment import Environment
 from .numeric import NumericModel
 
-__all__ = ["SimulationError", "SteadyState", "Trajectory", "simulate", "METHODS"]
+__all__ = ["FixedStepIntegrator", "METHODS", "SimulationError", "SteadyState", "Trajectory", "fixed_step_grid",
+           "fixed_step_integrator", "simulate"]
 
-METHODS = ("euler", "rk4")
+METHODS = ("euler", "rk4", "adaptive")
 BLOCK = 256  # outputs per call of the compiled block (bounded memory, few Python calls)
 
 
@@ -161,83 +162,175 @@ class Trajectory:
         temporary.replace(path)
 
 
-def _right_hand_side(numeric: NumericModel, gait, environment: Environment):
-    """f(t, x) for x = (phi, L, Phi, Lambda), a CasADi SX Function."""
+def _right_hand_side(numeric: NumericModel, shape_path, environment: Environment, parameters):
+    """f(t, x, p) for x = (phi, L, Phi, Lambda): a CasADi SX Function.
+
+    shape_path(t) gives (s, s_dot, s_ddot) (a gait's ``casadi``); p, a column of
+    SX symbols (possibly empty), holds the parameters a sweep varies.
+    """
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", 4)
     phi, L = x[0], x[1]
-    s, s_dot, _ = gait.casadi(t)
+    s, s_dot, _ = shape_path(t)
     phi_dot = numeric.phi_dot(s, s_dot, L)
     L_dot = environment.torque(phi, phi_dot)
-    return ca.Function("rhs", [t, x], [ca.vertcat(phi_dot, L_dot, phi, L)], ["t", "x"], ["x_dot"])
+    return ca.Function("rhs", [t, x, parameters], [ca.vertcat(phi_dot, L_dot, phi, L)], ["t", "x", "p"], ["x_dot"])
 
 
 def _step(rhs, dt: float, method: str):
     """One step on X = (k, phi, L, Phi, Lambda) with t = k dt."""
     X = ca.SX.sym("X", 5)
+    p = ca.SX.sym("p", rhs.size1_in(2))
     k, x = X[0], X[1:]
     t = k * dt
     if method == "euler":
-        x_next = x + dt * rhs(t, x)
+        x_next = x + dt * rhs(t, x, p)
     else:
-        k1 = rhs(t, x)
-        k2 = rhs(t + dt / 2, x + dt / 2 * k1)
-        k3 = rhs(t + dt / 2, x + dt / 2 * k2)
-        k4 = rhs((k + 1) * dt, x + dt * k3)
+        k1 = rhs(t, x, p)
+        k2 = rhs(t + dt / 2, x + dt / 2 * k1, p)
+        k3 = rhs(t + dt / 2, x + dt / 2 * k2, p)
+        k4 = rhs((k + 1) * dt, x + dt * k3, p)
         x_next = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("step", [X], [ca.vertcat(k + 1, x_next)])
+    # cse: k2 and k3 share the gait terms at t + dt/2
+    return ca.Function("step", [X, p], [ca.vertcat(k + 1, x_next)], {"cse": True})
+
+
+def fixed_step_grid(t_end: float, dt: float) -> tuple[int, float]:
+    """(steps, dt): dt shortened to t_end / ceil(t_end / dt) so the run ends at t_end."""
+    for name, value in (("t_end", t_end), ("dt", dt)):
+        if not math.isfinite(value):
+            raise SimulationError(f"{name} must be finite, not {value}")
+        if value <= 0:
+            raise SimulationError(f"{name} must be positive (s), not {value}")
+    steps = max(1, math.ceil(t_end / dt - 1e-9))
+    return steps, t_end / steps
+
+
+@dataclass
+class FixedStepIntegrator:
+    """Compiled fixed-step functions of X = (k, phi, L, Phi, Lambda) and the parameters p:
+    ``step`` (one step), ``chunk`` (output_steps steps) and ``block`` (BLOCK chunks,
+    returning every chunk's end state)."""
+
+    functions: dict
+    steps: int
+    dt: float
+    output_steps: int
+    parameters: int  # the length of p
+
+    def march(self, states: np.ndarray, parameters: np.ndarray, workers: int = 1, progress=None) -> np.ndarray:
+        """Integrate N runs from t = 0 to t_end.  states (5, N), parameters (len p, N).
+
+        Returns the samples, shape (outputs + 1, 5, N): every ``output_steps``
+        steps and the final state.  Runs are spread over ``workers`` threads.
+        ``progress(n)`` is called with the number of steps done since the last call.
+        """
+        runs = states.shape[1]
+        functions = self.functions if runs == 1 else {
+            name: function.map(runs, "thread", max(1, min(workers, runs))) for name, function in self.functions.items()}
+        parameters = ca.DM(parameters)
+        samples = [states]
+        state = states
+        outputs = self.steps // self.output_steps
+        while outputs - (len(samples) - 1) >= BLOCK:
+            block = np.asarray(functions["block"](state, parameters)).reshape(5, runs, BLOCK)
+            samples.extend(block.transpose(2, 0, 1))
+            state = samples[-1]
+            if progress:
+                progress(BLOCK * self.output_steps)
+        while len(samples) - 1 < outputs:
+            state = np.asarray(functions["chunk"](state, parameters)).reshape(5, runs)
+            samples.append(state)
+            if progress:
+                progress(self.output_steps)
+        for _ in range(self.steps - outputs * self.output_steps):  # the last steps after the last sample
+            state = np.asarray(functions["step"](state, parameters)).reshape(5, runs)
+        if self.steps % self.output_steps:
+            samples.append(state)
+            if progress:
+                progress(self.steps % self.output_steps)
+        return np.array(samples)
+
+
+def fixed_step_integrator(numeric: NumericModel, shape_path, environment: Environment, parameters,
+                          t_end: float, dt: float, method: str, output_dt: float, compile: bool = True,
+                          name: str = "simulate") -> FixedStepIntegrator:
+    """Generate (and compile, by content hash) the fixed-step integrator of a scenario."""
+    steps, dt = fixed_step_grid(t_end, dt)
+    output_steps = max(1, min(steps, round(output_dt / dt)))
+    step = _step(_right_hand_side(numeric, shape_path, environment, parameters), dt, method)
+    X = ca.MX.sym("X", 5)
+    p = ca.MX.sym("p", parameters.numel())
+    chunk = ca.Function("chunk", [X, p], [step.fold(output_steps)(X, p)])
+    block = ca.Function("block", [X, p], [chunk.mapaccum(BLOCK)(X, ca.repmat(p, 1, BLOCK))])
+    functions = {"step": step, "chunk": chunk, "block": block}
+    if compile:
+        functions = compile_functions(f"{name}_{numeric.layout.name}_{method}", list(functions.values()))
+    return FixedStepIntegrator(functions, steps, dt, output_steps, parameters.numel())
+
+
+def _adaptive_samples(numeric, shape_path, environment, t_end, output_dt, x0, rtol, atol):
+    """CVODES (variable order BDF/Adams with error control) on the output grid.
+    Returns (times, samples (M, 4), internal steps)."""
+    rhs = _right_hand_side(numeric, shape_path, environment, ca.SX(0, 1))
+    t, x = ca.SX.sym("t"), ca.SX.sym("x", 4)
+    outputs = max(1, math.ceil(t_end / output_dt - 1e-9))
+    times = np.linspace(0.0, t_end, outputs + 1)
+    integrator = ca.integrator("adaptive", "cvodes", {"t": t, "x": x, "ode": rhs(t, x, ca.DM(0, 1))},
+                               0.0, times[1:], {"reltol": rtol, "abstol": atol, "max_num_steps": 100000,
+                                                "linear_multistep_method": "adams"})
+    try:
+        result = integrator(x0=x0)
+    except RuntimeError as failure:
+        raise SimulationError(f"the adaptive integrator (CVODES) failed: {failure}") from None
+    samples = np.column_stack([x0, np.asarray(result["xf"])]).T
+    return times, samples, int(integrator.stats().get("nsteps", 0) or 0)
 
 
 def simulate(numeric: NumericModel, gait, environment: Environment, t_end: float, dt: float,
              method: str = "rk4", phi0: float = 0.0, L0: float = 0.0, output_dt: float | None = None,
-             compile: bool = True) -> Trajectory:
-    """Integrate from t = 0 to t_end (s) with fixed steps of at most dt (s).
+             compile: bool = True, rtol: float = 1e-10, atol: float = 1e-13) -> Trajectory:
+    """Integrate from t = 0 to t_end (s).
 
-    The step is shortened to t_end / ceil(t_end / dt) so the run ends at t_end
-    exactly.  Samples are kept every ``output_dt`` (default: period / 64), so
-    memory does not grow with the number of steps.
+    ``euler`` and ``rk4`` take fixed steps of at most dt (s), shortened to
+    t_end / ceil(t_end / dt) so the run ends at t_end exactly.  ``adaptive``
+    is CVODES with relative and absolute tolerances rtol and atol (dt unused).
+    Samples are kept every ``output_dt`` (default: period / 64), so memory
+    does not grow with the number of steps.
     """
     if method not in METHODS:
         raise SimulationError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
-    for name, value in (("t_end", t_end), ("dt", dt), ("phi0", phi0), ("L0", L0)):
+    for name, value in (("phi0", phi0), ("L0", L0), ("rtol", rtol), ("atol", atol)):
         if not math.isfinite(value):
             raise SimulationError(f"{name} must be finite, not {value}")
-    if t_end <= 0 or dt <= 0:
-        raise SimulationError(f"t_end and dt must be positive (t_end = {t_end}, dt = {dt})")
-    steps = max(1, math.ceil(t_end / dt - 1e-9))
-    dt = t_end / steps
     output_dt = gait.period / 64 if output_dt is None else output_dt
-    output_steps = max(1, min(steps, round(output_dt / dt)))
+    settings = {"t_end": t_end, "dt": dt, "method": method, "phi0": phi0, "L0": L0}
+    if method == "adaptive":
+        if environment.friction is not None and environment.friction.sharp:
+            raise SimulationError("the adaptive integrator is for smooth friction laws; "
+                                  "use rk4 for sharp Coulomb friction")
+        if not (0 < rtol < 1 and atol > 0):
+            raise SimulationError(f"tolerances must satisfy 0 < rtol < 1 and atol > 0 (rtol = {rtol}, atol = {atol})")
+        fixed_step_grid(t_end, output_dt)
+        t, samples, steps = _adaptive_samples(numeric, gait.casadi, environment, t_end, output_dt,
+                                              [phi0, L0, 0.0, 0.0], rtol, atol)
+        settings.update(rtol=rtol, atol=atol, dt=None)
+        return _trajectory(numeric, gait, t, samples, method, math.nan, steps, 1, settings)
+    integrator = fixed_step_integrator(numeric, gait.casadi, environment, ca.SX(0, 1), t_end, dt, method,
+                                       output_dt, compile)
+    data = integrator.march(np.array([[0.0, phi0, L0, 0.0, 0.0]]).T, np.zeros((0, 1)))[:, :, 0]
+    t = data[:, 0] / integrator.steps * t_end  # = k dt, and exactly t_end at the end
+    settings["dt"] = integrator.dt
+    return _trajectory(numeric, gait, t, data[:, 1:], method, integrator.dt, integrator.steps,
+                       integrator.output_steps, settings)
 
-    step = _step(_right_hand_side(numeric, gait, environment), dt, method)
-    X = ca.MX.sym("X", 5)
-    chunk = ca.Function("chunk", [X], [step.fold(output_steps)(X)])
-    block = chunk.mapaccum("block", BLOCK)
-    functions = {"step": step, "chunk": chunk, "block": block}
-    if compile:
-        functions = compile_functions(f"simulate_{numeric.layout.name}_{method}", list(functions.values()))
 
-    samples = [np.array([0.0, phi0, L0, 0.0, 0.0])]
-    state = samples[0]
-    outputs = steps // output_steps
-    while outputs - (len(samples) - 1) >= BLOCK:
-        states = np.asarray(functions["block"](state))
-        samples.extend(states.T)
-        state = states[:, -1]
-    while len(samples) - 1 < outputs:
-        state = np.asarray(functions["chunk"](state)).ravel()
-        samples.append(state)
-    for _ in range(steps - outputs * output_steps):  # the last few steps after the last sample
-        state = np.asarray(functions["step"](state)).ravel()
-    if steps % output_steps:
-        samples.append(state)
-    data = np.array(samples)
-    t = data[:, 0] / steps * t_end  # = k dt, and exactly t_end at the end
+def _trajectory(numeric, gait, t, samples, method, dt, steps, output_steps, settings) -> Trajectory:
+    """A Trajectory from samples (M, 4) of (phi, L, Phi, Lambda) at times t (M,)."""
     shape, shape_rate, _ = gait(t)
     shape, shape_rate = np.atleast_2d(shape), np.atleast_2d(shape_rate)
-    phi_dot = np.asarray(numeric.phi_dot.map(len(t))(shape, shape_rate, data[:, 2][None, :])).ravel()
+    phi_dot = np.asarray(numeric.phi_dot(shape, shape_rate, samples[:, 1][None, :])).ravel()  # maps over columns
     return Trajectory(
-        t=t, phi=data[:, 1], L=data[:, 2], phi_dot=phi_dot, shape=shape, phi_integral=data[:, 3],
-        L_integral=data[:, 4], names=numeric.names, period=gait.period, method=method, dt=dt,
-        steps=steps, output_steps=output_steps,
-        settings={"t_end": t_end, "dt": dt, "method": method, "phi0": phi0, "L0": L0})
+        t=t, phi=samples[:, 0], L=samples[:, 1], phi_dot=phi_dot, shape=shape, phi_integral=samples[:, 2],
+        L_integral=samples[:, 3], names=numeric.names, period=gait.period, method=method, dt=dt,
+        steps=steps, output_steps=output_steps, settings=settings)
