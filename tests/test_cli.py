@@ -97,10 +97,11 @@ def test_simulate_writes_csv_and_plot(tmp_path, capsys):
 def test_simulate_bad_input_exits_2(capsys):
     for arguments, words in [
         (["--dt", "nan"], "must be finite"),
-        (["--method", "adaptive"], "invalid choice"),
+        (["--method", "leapfrog"], "invalid choice"),
+        (["--method", "adaptive", "--rtol", "2"], "0 < rtol < 1"),
         (["--tau-c", "-1"], "tau_c must be non-negative"),
         (["--phase-offset-deg", "x"], "not a number"),
-        (["--gait", "wobble"], "--gait must be"),
+        (["--gait", "wobble"], "gait must be sinusoid, null, strokes or file:PATH"),
     ]:
         assert main(["simulate", "paper2022", "--t-end", "1", *arguments]) == 2, arguments
         err = capsys.readouterr().err
@@ -114,3 +115,26 @@ def test_simulate_gait_outside_the_limits_exits_2(tmp_path, capsys):
     assert main(["simulate", "paper2022", "--t-end", "1", "--gait", f"file:{gait}"]) == 2
     err = capsys.readouterr().err
     assert "theta_h" in err and "Traceback" not in err
+
+
+def test_sweep_writes_its_table_and_reports_bad_input(tmp_path, capsys):
+    out = tmp_path / "sweep.csv"
+    arguments = ["sweep", "paper2022", "--parameter", "tau_c", "--values", "2e-3,4e-3", "--t-end", "30",
+                 "--out", str(out), "--no-progress"]
+    assert main([*arguments, "--json", "--plot", str(tmp_path / "sweep.png")]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["parameter"] == "tau_c" and [float(row["value"]) for row in printed["rows"]] == [2e-3, 4e-3]
+    assert out.read_text().splitlines()[1].startswith("value,phi_end,L_end,phi_ss,L_ss")
+    assert (tmp_path / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+    for extra, words in [
+        ([], "exists: give --resume"),
+        (["--resume", "--theta-g", "0"], "holds another sweep"),
+        (["--parameter", "radius"], "cannot sweep 'radius'"),
+        (["--values", "1:2"], "values must be"),
+        (["--values", "1e-3,nan"], "must be finite"),
+        (["--method", "adaptive"], "fixed-step method"),
+        (["--workers", "0"], "--workers must be at least 1"),
+    ]:
+        assert main([*arguments, *extra]) == 2, extra
+        err = capsys.readouterr().err
+        assert words in err and "Traceback" not in err, (extra, err)

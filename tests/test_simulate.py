@@ -121,3 +121,23 @@ def test_csv_and_npz_export(paper_numeric, tmp_path):
     assert set(table.dtype.names) == {"t", "phi", "phi_bar", "L", "phi_dot", "theta_h", "theta_v"}
     run.to_npz(tmp_path / "run.npz")
     np.testing.assert_array_equal(np.load(tmp_path / "run.npz")["L"], run.L)
+
+
+def test_rk4_and_adaptive_agree_on_the_paper_scenario(paper_numeric, paper_environment):
+    gait = paper_gait(paper_numeric.layout)
+    every_10_s = {"output_dt": 10.0}  # the same sample times for both
+    rk4 = simulate(paper_numeric, gait, paper_environment, 1000.0, 0.005, "rk4", **every_10_s)
+    adaptive = simulate(paper_numeric, gait, paper_environment, 1000.0, 0.005, "adaptive", rtol=1e-11,
+                        atol=1e-14, **every_10_s)
+    np.testing.assert_array_equal(adaptive.t, rk4.t)
+    assert rk4.t[-1] == 1000.0 and len(rk4.t) == 101
+    assert np.abs(adaptive.phi - rk4.phi).max() < 1e-8
+    assert np.abs(adaptive.L - rk4.L).max() < 1e-10
+
+
+def test_adaptive_refuses_sharp_coulomb(paper_numeric):
+    from curvedswim.environment import Coulomb
+
+    with pytest.raises(SimulationError, match="smooth friction laws"):
+        simulate(paper_numeric, paper_gait(paper_numeric.layout), Environment(Coulomb(3.4e-3)), 10.0, 0.01,
+                 "adaptive")

@@ -2,6 +2,7 @@
 
     curvedswim derive LAYOUT [--latex] [--json] [--write [--out DIR]]
     curvedswim simulate LAYOUT [--t-end S] [gait and environment flags] [--json] [--csv F] [--plot F]
+    curvedswim sweep LAYOUT --parameter NAME --values LIST [simulate's flags] [--out F] [--resume] [--plot F]
 
 Bad input (a layout file, a flag) prints one message to stderr and exits with
 status 2.
@@ -58,28 +59,66 @@ def build_parser() -> argparse.ArgumentParser:
         "the paper's (DESIGN.md): the sinusoidal gait with phi_d = 90 deg and T = 10.73 s, smoothed Coulomb "
         "tau_C = 3.4e-3 with v_s = 0.01, theta_g = 1.2e-4, forward Euler with h = 3.1e-4 s.")
     simulate.add_argument("layout", metavar="LAYOUT")
-    simulate.add_argument("--t-end", type=_finite_float, default=1000.0, help="s (default 1000)")
-    simulate.add_argument("--gait", default="sinusoid",
-                          help="sinusoid | null | strokes | file:PATH (a gait TOML or a CSV of commands)")
-    simulate.add_argument("--phase-offset-deg", type=_finite_float, default=90.0,
-                          help="phase offset phi_d of the sinusoidal gait, degrees (default 90; 0 is the null gait)")
-    simulate.add_argument("--period", type=_finite_float, default=10.73, help="gait period T, s (default 10.73)")
-    simulate.add_argument("--friction", choices=("smooth", "coulomb", "viscous", "none"), default="smooth")
-    simulate.add_argument("--tau-c", type=_finite_float, default=3.4e-3, help="Coulomb torque, kg m^2/s^2")
-    simulate.add_argument("--v-s", type=_finite_float, default=0.01, help="smoothing speed of the atan law, rad/s")
-    simulate.add_argument("--eta", type=_finite_float, default=0.0, help="viscous coefficient, kg m^2/s")
-    simulate.add_argument("--theta-g", type=_finite_float, default=1.2e-4, help="tilt of the equator, rad")
-    simulate.add_argument("--gravity-law", choices=("small_angle", "full"), default="small_angle")
-    simulate.add_argument("--method", choices=("euler", "rk4"), default="euler")
-    simulate.add_argument("--dt", type=_finite_float, default=3.1e-4, help="step, s (default 3.1e-4)")
-    simulate.add_argument("--phi0", type=_finite_float, default=0.0, help="phi(0), rad")
-    simulate.add_argument("--L0", type=_finite_float, default=0.0, help="L(0), kg m^2/s")
+    _add_scenario_flags(simulate)
     simulate.add_argument("--json", action="store_true", help="print one JSON object")
     simulate.add_argument("--csv", type=Path, metavar="F", help="write the trajectory as CSV")
     simulate.add_argument("--npz", type=Path, metavar="F", help="write the trajectory as NPZ")
     simulate.add_argument("--plot", type=Path, metavar="F", help="plot phi, phi_bar and L against t")
     simulate.set_defaults(run=run_simulate)
+
+    sweep = commands.add_parser(
+        "sweep", help="simulate for many values of one parameter",
+        description="Run the simulate scenario for each value of one parameter, all values through one "
+        "compiled integrator, batched over threads. The table (CSV) is rewritten after every batch, so an "
+        "interrupted sweep keeps its finished runs; --resume runs only the missing values.")
+    sweep.add_argument("layout", metavar="LAYOUT")
+    sweep.add_argument("--parameter", required=True, metavar="NAME",
+                       help="one of: " + ", ".join(_sweepable()))
+    sweep.add_argument("--values", required=True, metavar="LIST",
+                       help="a,b,c or start:stop:count or log:start:stop:count")
+    _add_scenario_flags(sweep, method_default="rk4", dt_default=0.01)
+    sweep.add_argument("--out", type=Path, metavar="F", default=Path("sweep.csv"),
+                       help="the results table (default sweep.csv)")
+    sweep.add_argument("--resume", action="store_true", help="continue the table in --out")
+    sweep.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
+    sweep.add_argument("--plot", type=Path, metavar="F", help="plot phi_ss and L_ss against the parameter")
+    sweep.add_argument("--json", action="store_true", help="print the rows as one JSON object")
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.set_defaults(run=run_sweep)
     return parser
+
+
+def _sweepable():
+    from .scenario import SWEEPABLE
+
+    return SWEEPABLE
+
+
+def _add_scenario_flags(parser, method_default="euler", dt_default=3.1e-4):
+    """The flags of a Scenario (gait, environment, integrator, initial state)."""
+    add = parser.add_argument
+    add("--t-end", type=_finite_float, default=1000.0, help="s (default 1000)")
+    add("--gait", default="sinusoid", help="sinusoid | null | strokes | file:PATH (a gait TOML or a CSV of commands)")
+    add("--phase-offset-deg", type=_finite_float, default=90.0,
+        help="phase offset phi_d of the sinusoidal gait, degrees (default 90; 0 is the null gait)")
+    add("--period", type=_finite_float, default=10.73, help="gait period T, s (default 10.73)")
+    add("--amplitude-h", type=_finite_float, default=0.35, help="amplitude of theta_h, rad (default 0.35)")
+    add("--amplitude-v", type=_finite_float, default=0.35, help="amplitude of theta_v, rad (default 0.35)")
+    add("--centre-v", type=_finite_float, default=0.35, help="centre of theta_v, rad (default 0.35)")
+    add("--friction", choices=("smooth", "coulomb", "viscous", "none"), default="smooth",
+        help="smooth: -tau_C (2/pi) atan(phi_dot/v_s); coulomb: sharp, with stick-slip events (default smooth)")
+    add("--tau-c", type=_finite_float, default=3.4e-3, help="Coulomb torque, kg m^2/s^2 (default 3.4e-3)")
+    add("--v-s", type=_finite_float, default=0.01, help="smoothing speed of the atan law, rad/s (default 0.01)")
+    add("--eta", type=_finite_float, default=0.0, help="viscous coefficient, kg m^2/s (added to Coulomb laws)")
+    add("--theta-g", type=_finite_float, default=1.2e-4, help="tilt of the equator, rad (default 1.2e-4)")
+    add("--gravity-law", choices=("small_angle", "full"), default="small_angle")
+    add("--method", choices=("euler", "rk4", "adaptive"), default=method_default,
+        help=f"integrator (default {method_default}); adaptive is CVODES with --rtol/--atol")
+    add("--dt", type=_finite_float, default=dt_default, help=f"fixed step, s (default {dt_default:g})")
+    add("--rtol", type=_finite_float, default=1e-10, help="relative tolerance of adaptive (default 1e-10)")
+    add("--atol", type=_finite_float, default=1e-13, help="absolute tolerance of adaptive (default 1e-13)")
+    add("--phi0", type=_finite_float, default=0.0, help="phi(0), rad")
+    add("--L0", type=_finite_float, default=0.0, help="L(0), kg m^2/s")
 
 
 def _finite_float(text: str) -> float:
@@ -106,8 +145,9 @@ def _bad_input_errors() -> tuple:
     from .environment import EnvironmentError
     from .gaits import GaitError
     from .simulate import SimulationError
+    from .sweep import SweepError
 
-    return (_BadInput, LayoutError, GaitError, EnvironmentError, SimulationError)
+    return (_BadInput, LayoutError, GaitError, EnvironmentError, SimulationError, SweepError)
 
 
 # -- derive ---------------------------------------------------------------------
@@ -201,50 +241,19 @@ def _write_generated(options):
 # -- simulate -------------------------------------------------------------------
 
 
-def _gait(options, layout):
-    from . import gaits
-
-    choice = options.gait
-    if choice.startswith("file:"):
-        gait = gaits.load_gait(choice[len("file:"):], layout)
-    elif choice in ("sinusoid", "null"):
-        offset = 0.0 if choice == "null" else math.radians(options.phase_offset_deg)
-        gait = gaits.paper_gait(layout, phase_offset=offset, period=options.period)
-    elif choice == "strokes":
-        gait = gaits.square_strokes(names=tuple(v.name for v in layout.shape),
-                                    durations=options.period / 4)
-    else:
-        raise _BadInput(f"--gait must be sinusoid, null, strokes or file:PATH, not {choice!r}")
-    gait.check_limits(layout)
-    return gait
-
-
-def _environment(options, numeric):
-    from .environment import Coulomb, Environment, GravityWell, SmoothCoulomb, Viscous
-
-    friction = {
-        "smooth": lambda: SmoothCoulomb(options.tau_c, options.v_s),
-        "coulomb": lambda: Coulomb(options.tau_c),
-        "viscous": lambda: Viscous(options.eta),
-        "none": lambda: None,
-    }[options.friction]()
-    if options.friction in ("smooth", "coulomb") and options.eta:
-        friction = friction + Viscous(options.eta)
-    potential = GravityWell(options.theta_g, numeric.total_mass, numeric.radius, law=options.gravity_law)
-    return Environment(friction, potential)
-
-
 def run_simulate(options) -> int:
     from .numeric import NumericModel
+    from .scenario import Scenario
     from .simulate import simulate
     from .symbolic import ShapeDynamics
 
+    scenario = Scenario.from_options(options)
     layout = load_layout(options.layout)
-    gait = _gait(options, layout)
+    gait = scenario.build_gait(layout)
     numeric = NumericModel(ShapeDynamics(layout))
-    environment = _environment(options, numeric)
-    run = simulate(numeric, gait, environment, options.t_end, options.dt, options.method,
-                   phi0=options.phi0, L0=options.L0)
+    environment = scenario.build_environment(numeric)
+    run = simulate(numeric, gait, environment, scenario.t_end, scenario.dt, scenario.method,
+                   phi0=scenario.phi0, L0=scenario.L0, rtol=scenario.rtol, atol=scenario.atol)
     steady = run.steady_state()
     warnings = []
     if options.friction == "coulomb":
@@ -253,7 +262,7 @@ def run_simulate(options) -> int:
         "layout": layout.name, "t_end": float(run.t[-1]), "phi_end": float(run.phi[-1]),
         "L_end": float(run.L[-1]), "phi_ss": steady.phi_ss, "L_ss": steady.L_ss,
         "steady_converged": steady.converged, "steady_how": steady.how, "steps": run.steps,
-        "method": run.method, "dt": run.dt, "period": gait.period, "warnings": warnings,
+        "method": run.method, "dt": run.settings["dt"], "period": gait.period, "warnings": warnings,
     }
     for path, write in ((options.csv, run.to_csv), (options.npz, run.to_npz), (options.plot, run.plot)):
         if path is not None:
@@ -261,12 +270,45 @@ def run_simulate(options) -> int:
     if options.json:
         print(json.dumps(result, indent=2))
     else:
-        print(f"{layout.name}: {run.steps} {run.method} steps of {run.dt:.4g} s to t = {run.t[-1]:.6g} s")
+        step = "adaptive steps" if run.method == "adaptive" else f"{run.method} steps of {run.dt:.4g} s"
+        print(f"{layout.name}: {run.steps} {step} to t = {run.t[-1]:.6g} s")
         print(f"  phi_end = {run.phi[-1]:.6g} rad, L_end = {run.L[-1]:.6g} kg m^2/s")
         print(f"  phi_ss = {steady.phi_ss:.6g} rad, L_ss = {steady.L_ss:.6g} kg m^2/s "
               f"({'converged' if steady.converged else 'NOT converged'}: {steady.how})")
         for warning in warnings:
             print(f"  warning: {warning}")
+    return 0
+
+
+def run_sweep(options) -> int:
+    from .numeric import NumericModel
+    from .scenario import Scenario
+    from .sweep import parse_values, plot_sweep, run_sweep as sweep
+    from .symbolic import ShapeDynamics
+
+    if options.workers is not None and options.workers < 1:
+        raise _BadInput(f"--workers must be at least 1, not {options.workers}")
+    scenario = Scenario.from_options(options)
+    values = parse_values(options.values)
+    numeric = NumericModel(ShapeDynamics(load_layout(options.layout)))
+    try:
+        result = sweep(numeric, scenario, options.parameter, values, out=options.out, resume=options.resume,
+                       workers=options.workers, progress=not options.no_progress)
+    except KeyboardInterrupt:
+        print(f"curvedswim: interrupted; the finished runs are in {options.out}; "
+              "run the same command with --resume to continue", file=sys.stderr)
+        return 130
+    if options.plot is not None:
+        plot_sweep(result, options.plot, scenario)
+    if options.json:
+        print(json.dumps({"layout": numeric.layout.name, "parameter": result.parameter, "out": str(options.out),
+                          "ran": result.ran, "rows": result.rows}, indent=2))
+    else:
+        print(f"{numeric.layout.name}: {len(result.rows)} values of {result.parameter} "
+              f"({result.ran} run now) in {options.out}")
+        for row in result.rows:
+            print(f"  {result.parameter} = {float(row['value']):.6g}: phi_ss = {float(row['phi_ss']):.6g} rad, "
+                  f"L_ss = {float(row['L_ss']):.6g} kg m^2/s")
     return 0
 
 

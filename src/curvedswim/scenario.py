@@ -53,6 +53,8 @@ class Scenario:
     method: str = "euler"
     dt: float = 3.1e-4
     t_end: float = 1000.0
+    rtol: float = 1e-10  # of the adaptive method
+    atol: float = 1e-13
     phi0: float = 0.0
     L0: float = 0.0
 

@@ -26,7 +26,7 @@ import casadi as ca
 import numpy as np
 
 from .codegen import write_atomic
-from .scenario import SWEEPABLE, Scenario
+from .scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
 from .simulate import _trajectory, fixed_step_integrator
 
 __all__ = ["COLUMNS", "SweepError", "SweepResult", "parse_values", "plot_sweep", "read_table", "run_sweep"]
@@ -154,6 +154,9 @@ def run_sweep(numeric, scenario: Scenario, parameter: str, values, *, out=None, 
     """
     if parameter not in SWEEPABLE:
         raise SweepError(f"cannot sweep {parameter!r}: the sweepable parameters are {', '.join(SWEEPABLE)}")
+    if parameter in SWEEPABLE_GAIT and not scenario.is_sinusoid:
+        raise SweepError(f"only the sinusoid's parameters can be swept; {parameter} of the gait "
+                         f"{scenario.gait!r} cannot")
     if scenario.method not in ("euler", "rk4"):
         raise SweepError(f"a sweep runs a fixed-step method (euler or rk4), not {scenario.method!r}")
     if scenario.friction == "coulomb":
