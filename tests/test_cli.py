@@ -138,3 +138,11 @@ def test_sweep_writes_its_table_and_reports_bad_input(tmp_path, capsys):
         assert main([*arguments, *extra]) == 2, extra
         err = capsys.readouterr().err
         assert words in err and "Traceback" not in err, (extra, err)
+
+
+def test_simulate_sharp_coulomb_reports_its_events(capsys):
+    assert main(["simulate", "paper2022", "--t-end", "40", "--friction", "coulomb", "--method", "rk4",
+                 "--dt", "0.01", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["events"] >= 4 and 0 < result["stick_time"] < 40
+    assert {"t_end", "phi_end", "L_end", "phi_ss", "L_ss", "steps", "method"} <= set(result)

@@ -255,15 +255,16 @@ def run_simulate(options) -> int:
     run = simulate(numeric, gait, environment, scenario.t_end, scenario.dt, scenario.method,
                    phi0=scenario.phi0, L0=scenario.L0, rtol=scenario.rtol, atol=scenario.atol)
     steady = run.steady_state()
-    warnings = []
-    if options.friction == "coulomb":
-        warnings.append("sharp Coulomb is integrated with sgn at fixed steps, without locating stick-slip events")
+    warnings = [] if steady.converged else [f"the steady state is not converged: {steady.how}"]
     result = {
         "layout": layout.name, "t_end": float(run.t[-1]), "phi_end": float(run.phi[-1]),
         "L_end": float(run.L[-1]), "phi_ss": steady.phi_ss, "L_ss": steady.L_ss,
         "steady_converged": steady.converged, "steady_how": steady.how, "steps": run.steps,
         "method": run.method, "dt": run.settings["dt"], "period": gait.period, "warnings": warnings,
     }
+    if run.modes is not None:  # sharp Coulomb: the located stick-slip events
+        result["events"] = len(run.events)
+        result["stick_time"] = run.stick_time
     for path, write in ((options.csv, run.to_csv), (options.npz, run.to_npz), (options.plot, run.plot)):
         if path is not None:
             write(path)

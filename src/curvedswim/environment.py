@@ -52,6 +52,11 @@ class FrictionLaw:
     def torque(self, phi_dot):
         raise NotImplementedError
 
+    def split(self) -> tuple:
+        """(tau_c, rest): the total torque of the sharp Coulomb parts (kg m^2/s^2) and the
+        smooth rest of the law (None if nothing is left)."""
+        return (self.tau_c, None) if self.sharp else (0.0, self)
+
     def numpy(self, phi_dot) -> np.ndarray:
         """The torque on an array of phi_dot (rad/s), same shape, kg m^2/s^2."""
         phi_dot = np.asarray(phi_dot, dtype=float)
@@ -145,6 +150,12 @@ class FrictionSum(FrictionLaw):
     def torque(self, phi_dot):
         return sum((law.torque(phi_dot) for law in self.laws[1:]), self.laws[0].torque(phi_dot))
 
+    def split(self):
+        parts = [law.split() for law in self.laws]
+        rest = [law for _, law in parts if law is not None]
+        smooth = None if not rest else rest[0] if len(rest) == 1 else FrictionSum(tuple(rest))
+        return sum(tau_c for tau_c, _ in parts), smooth
+
 
 @dataclass(frozen=True)
 class GravityWell:
@@ -177,6 +188,14 @@ class Environment:
 
     friction: FrictionLaw | None = None
     potential: GravityWell | None = None
+
+    def split(self) -> tuple:
+        """(tau_c, smooth): the sharp Coulomb torque (kg m^2/s^2) and the environment of
+        everything else, for the stick-slip integrator."""
+        if self.friction is None:
+            return 0.0, self
+        tau_c, rest = self.friction.split()
+        return tau_c, Environment(rest, self.potential)
 
     def torque(self, phi, phi_dot):
         total = 0.0

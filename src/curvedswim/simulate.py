@@ -66,6 +66,8 @@ class Trajectory:
     steps: int
     output_steps: int
     settings: dict = field(default_factory=dict)
+    events: list = field(default_factory=list)  # sharp Coulomb: (t, mode before, mode after); modes +1, -1, 0 = stick
+    modes: np.ndarray | None = None  # sharp Coulomb: the mode at each sample
 
     def _cycle_average(self, values, integral):
         """(F(t) - F(t - T)) / T with F' = values known at every sample: cubic Hermite
@@ -109,6 +111,15 @@ class Trajectory:
                f"(t >= {self.t[half[0]]:.4g} s); drift between its halves {drift:.3g} rad "
                f"{'<=' if converged else '>'} {tolerance:g} x {scale:.3g} rad")
         return SteadyState(phi_ss, L_ss, converged, how)
+
+    @property
+    def stick_time(self) -> float | None:
+        """The time spent stuck (s), from the located events; None for smooth laws."""
+        if self.modes is None:
+            return None
+        times = [self.t[0], *(event[0] for event in self.events), self.t[-1]]
+        modes = [self.modes[0], *(event[2] for event in self.events)]
+        return float(sum(end - start for start, end, mode in zip(times, times[1:], modes) if mode == 0))
 
     def columns(self) -> dict:
         table = {"t": self.t, "phi": self.phi, "phi_bar": self.phi_bar, "L": self.L, "phi_dot": self.phi_dot}
@@ -316,6 +327,9 @@ def simulate(numeric: NumericModel, gait, environment: Environment, t_end: float
                                               [phi0, L0, 0.0, 0.0], rtol, atol)
         settings.update(rtol=rtol, atol=atol, dt=None)
         return _trajectory(numeric, gait, t, samples, method, math.nan, steps, 1, settings)
+    if environment.friction is not None and environment.friction.sharp:
+        return _simulate_stick_slip(numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile,
+                                    settings)
     integrator = fixed_step_integrator(numeric, gait.casadi, environment, ca.SX(0, 1), t_end, dt, method,
                                        output_dt, compile)
     data = integrator.march(np.array([[0.0, phi0, L0, 0.0, 0.0]]).T, np.zeros((0, 1)))[:, :, 0]
@@ -323,6 +337,23 @@ def simulate(numeric: NumericModel, gait, environment: Environment, t_end: float
     settings["dt"] = integrator.dt
     return _trajectory(numeric, gait, t, data[:, 1:], method, integrator.dt, integrator.steps,
                        integrator.output_steps, settings)
+
+
+def _simulate_stick_slip(numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile, settings):
+    from .stick_slip import StickSlipError, stick_slip_integrator
+
+    steps, dt = fixed_step_grid(t_end, dt)
+    output_steps = max(1, min(steps, round(output_dt / dt)))
+    integrator = stick_slip_integrator(numeric, gait.casadi, environment, steps, dt, method, output_steps, compile)
+    try:
+        samples, ks, modes, events = integrator.march([phi0, L0, 0.0, 0.0])
+    except StickSlipError as problem:
+        raise SimulationError(str(problem)) from None
+    settings.update(dt=dt, events=len(events))
+    run = _trajectory(numeric, gait, ks / steps * t_end, samples, method, dt, steps, output_steps, settings)
+    run.phi_dot[modes == 0] = 0.0  # stuck: L = A . s_dot, up to the rounding of recomputing it
+    run.events, run.modes = events, modes
+    return run
 
 
 def _trajectory(numeric, gait, t, samples, method, dt, steps, output_steps, settings) -> Trajectory:

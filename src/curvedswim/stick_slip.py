@@ -1,0 +1,213 @@
+"""Sharp Coulomb friction with stick and slip, every event located (SI S3).
+
+With a = A(s) . s_dot the momentum of the masses (alpha_dot) and I = I(s),
+
+    slip, direction m = sgn(phi_dot) = +-1:   phi_dot = (L - a) / I,
+                                              dL/dt = -tau_C m + f(phi, phi_dot),
+    stick:                                    phi_dot = 0, so L = a and dL/dt = a_dot,
+
+where f holds the smooth laws and the potential.  Sticking needs a Coulomb torque
+
+    c(t, phi) = a_dot(t) - f(phi, 0)        with |c| <= tau_C.
+
+Events: a slip ends when m (L - a) reaches 0 (phi_dot crosses 0); a stick ends
+when |c| reaches tau_C.  At a slip end the body sticks if |c| <= tau_C and
+otherwise slips on in the direction m = -sgn(c); a stick always ends in slip
+m = -sgn(c).
+
+The fixed-step scheme (Euler or RK4) runs in compiled folds that stop at the
+first step whose end leaves the current mode.  That step is redone in Python:
+the event time is found by Brent's method on the scheme's own step of variable
+length, the mode is switched, and the rest of the step is taken in the new mode,
+so every sample stays on the grid t = k h and the scheme keeps its order between
+events.  (CasADi's integrator events are not used: casadi issues #4393, #2669.)
+
+A sign change of the switching function inside one step that returns before
+the step's end (two events closer than h) is not seen; h well below the gait's
+period avoids it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import brentq
+
+from .codegen import compile_functions
+
+__all__ = ["STICK", "StickSlipError", "StickSlipIntegrator", "stick_slip_integrator"]
+
+STICK = 0
+MAX_EVENTS_PER_STEP = 50  # beyond this the modes chatter: refuse rather than loop
+TIME_RESOLUTION = 1e-13  # of an event, as a fraction of the step
+
+
+def _scheme(rhs, t, x, dt, method):
+    if method == "euler":
+        return x + dt * rhs(t, x)
+    k1 = rhs(t, x)
+    k2 = rhs(t + dt / 2, x + dt / 2 * k1)
+    k3 = rhs(t + dt / 2, x + dt / 2 * k2)
+    k4 = rhs(t + dt, x + dt * k3)
+    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+@dataclass
+class StickSlipIntegrator:
+    """Compiled pieces of the stick-slip scheme for one scenario and grid (see module doc)."""
+
+    functions: dict
+    tau_c: float
+    steps: int
+    dt: float
+    output_steps: int
+
+    def _next_mode(self, t, x, coming_from):
+        """The mode after an event at time t in state x = (phi, L, Phi, Lambda)."""
+        holding = float(self.functions["holding"](t, x))
+        if coming_from != STICK and abs(holding) <= self.tau_c:
+            return STICK
+        return -1 if holding > 0 else 1
+
+    def _advance(self, mode, t, x, length):
+        if mode == STICK:
+            return np.asarray(self.functions["advance_stick"](t, x, length)).ravel()
+        return np.asarray(self.functions["advance_slip"](t, x, length, mode)).ravel()
+
+    def _switching(self, mode, t, x):
+        if mode == STICK:
+            return float(self.functions["switching_stick"](t, x))
+        return float(self.functions["switching_slip"](t, x, mode))
+
+    def _initial_mode(self, x):
+        phi_dot = float(self.functions["phi_dot"](0.0, x))
+        if phi_dot != 0.0:
+            return 1 if phi_dot > 0 else -1
+        return self._next_mode(0.0, x, coming_from=1)
+
+    def _event_step(self, k, x, mode, events):
+        """Take grid step k -> k + 1 from x in ``mode``, stopping at every event on the way."""
+        t, t_next = k * self.dt, (k + 1) * self.dt
+        for _ in range(MAX_EVENTS_PER_STEP):
+            length = t_next - t
+            end = self._advance(mode, t, x, length)
+            if self._switching(mode, t_next, end) >= 0:
+                return end, mode
+
+            def switching(fraction):
+                return self._switching(mode, t + fraction * length, self._advance(mode, t, x, fraction * length))
+
+            start = 0.0
+            while switching(start) < 0 and start < 1:  # rounding right after an event: step off it
+                start = max(2 * start, TIME_RESOLUTION)
+            if start >= 1:
+                fraction = 0.0
+            else:
+                fraction = brentq(switching, start, 1.0, xtol=TIME_RESOLUTION, rtol=4 * np.finfo(float).eps)
+            x = self._advance(mode, t, x, fraction * length)
+            t = t + fraction * length
+            new_mode = self._next_mode(t, x, mode)
+            if new_mode == STICK:
+                x[1] = float(self.functions["internal_momentum"](t))  # L = a: phi_dot = 0 exactly
+            events.append((t, mode, new_mode))
+            mode = new_mode
+        raise StickSlipError(f"stick-slip events pile up at t = {t:.9g} s (more than {MAX_EVENTS_PER_STEP} "
+                             "in one step): the modes chatter; use a smoothed law or a shorter step")
+
+    def march(self, x0, progress=None):
+        """Integrate from t = 0; x0 = (phi, L, 0, 0).  Returns (samples (M, 4) at the grid
+        samples, their step numbers k (M,), their modes (M,), events [(t, mode before,
+        mode after)])."""
+        x = np.asarray(x0, dtype=float)
+        mode = self._initial_mode(x)
+        k, events = 0, []
+        samples, ks, modes = [x.copy()], [0], [mode]
+        boundaries = list(range(self.output_steps, self.steps + 1, self.output_steps))
+        if boundaries[-1] != self.steps:
+            boundaries.append(self.steps)
+        for boundary in boundaries:
+            while k < boundary:
+                chunk = self.functions["chunk_stick"] if mode == STICK else self.functions["chunk_slip"]
+                X = np.concatenate([[k], x, [0.0]])
+                arguments = (X, boundary) if mode == STICK else (X, boundary, mode)
+                X = np.asarray(chunk(*arguments)).ravel()
+                k, x = int(round(X[0])), X[1:5]
+                if X[5] and k < boundary:  # stopped before the step that leaves the mode
+                    x, mode = self._event_step(k, x, mode, events)
+                    k += 1
+            samples.append(x.copy())
+            ks.append(k)
+            modes.append(mode)
+            if progress:
+                progress(boundary - ks[-2])
+        return np.array(samples), np.array(ks), np.array(modes), events
+
+
+class StickSlipError(RuntimeError):
+    """Events that cannot be resolved (chattering between modes)."""
+
+
+def stick_slip_integrator(numeric, shape_path, environment, steps: int, dt: float, method: str,
+                          output_steps: int, compile: bool = True) -> StickSlipIntegrator:
+    """Build (and compile) the stick-slip functions on the grid t = k dt, k <= steps."""
+    tau_c, smooth = environment.split()
+    t, length, mode, limit = ca.SX.sym("t"), ca.SX.sym("length"), ca.SX.sym("mode"), ca.SX.sym("k_limit")
+    x = ca.SX.sym("x", 4)
+
+    def gait_terms(time):
+        s, s_dot, s_ddot = shape_path(time)
+        return (numeric.inertia_zz(s), ca.dot(numeric.connection(s), s_dot),
+                numeric.internal_momentum_rate(s, s_dot, s_ddot))
+
+    def slip_rhs(time, state):
+        inertia, momentum, _ = gait_terms(time)
+        phi_dot = (state[1] - momentum) / inertia
+        return ca.vertcat(phi_dot, -tau_c * mode + smooth.torque(state[0], phi_dot), state[0], state[1])
+
+    def stick_rhs(time, state):
+        return ca.vertcat(0, gait_terms(time)[2], state[0], state[1])
+
+    def stick_end(time, state, step):
+        end = _scheme(stick_rhs, time, state, step, method)
+        return ca.vertcat(end[0], gait_terms(time + step)[1], end[2], end[3])  # L = a exactly
+
+    def holding(time, state):
+        return gait_terms(time)[2] - smooth.torque(state[0], 0)
+
+    def slip_switching(time, state):
+        return mode * (state[1] - gait_terms(time)[1])
+
+    def stick_switching(time, state):
+        return tau_c - ca.fabs(holding(time, state))
+
+    functions = [
+        ca.Function("advance_slip", [t, x, length, mode], [_scheme(slip_rhs, t, x, length, method)]),
+        ca.Function("advance_stick", [t, x, length], [stick_end(t, x, length)]),
+        ca.Function("switching_slip", [t, x, mode], [slip_switching(t, x)]),
+        ca.Function("switching_stick", [t, x], [stick_switching(t, x)]),
+        ca.Function("holding", [t, x], [holding(t, x)]),
+        ca.Function("internal_momentum", [t], [gait_terms(t)[1]]),
+        ca.Function("phi_dot", [t, x], [(x[1] - gait_terms(t)[1]) / gait_terms(t)[0]]),
+    ]
+    # Guarded grid steps on X = (k, phi, L, Phi, Lambda, stopped): nothing happens once stopped
+    # or at k_limit; a step whose end leaves the mode is not taken and sets stopped.
+    X = ca.SX.sym("X", 6)
+    k, state, stopped = X[0], X[1:5], X[5]
+    active = ca.logic_and(stopped == 0, k < limit)
+    for name, end, switching, inputs in (
+            ("slip", _scheme(slip_rhs, k * dt, state, dt, method), slip_switching, [limit, mode]),
+            ("stick", stick_end(k * dt, state, dt), stick_switching, [limit])):
+        leaves = switching((k + 1) * dt, end) < 0
+        take = ca.logic_and(active, ca.logic_not(leaves))
+        stop = ca.logic_or(stopped, ca.logic_and(active, leaves))
+        step = ca.Function(f"step_{name}", [X, *inputs],
+                           [ca.vertcat(ca.if_else(take, k + 1, k), ca.if_else(take, end, state), stop)])
+        symbols = [ca.MX.sym("X", 6)] + [ca.MX.sym(item.name()) for item in inputs]
+        functions.append(ca.Function(f"chunk_{name}", symbols, [step.fold(output_steps)(*symbols)]))
+    named = {function.name(): function for function in functions}
+    if compile:
+        named = compile_functions(f"stick_slip_{numeric.layout.name}_{method}", functions)
+    return StickSlipIntegrator(named, float(tau_c), steps, dt, output_steps)
