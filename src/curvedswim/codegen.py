@@ -273,3 +273,20 @@ def compile_functions(name: str, functions: list):
             return {function.name(): function for function in functions}
         os.replace(built, library)
     return load()
+
+
+_LOADED: dict = {}  # functions this process compiled or loaded, by their key
+
+
+def compiled_once(name: str, key: str, build, compile: bool = True) -> dict:
+    """``build()`` (a list of CasADi Functions) compiled with :func:`compile_functions`, as a
+    dict name -> Function, kept in memory by ``key`` (a text naming everything the functions
+    depend on): building folds, generating C and loading a library cost more than a short run."""
+    import hashlib
+
+    digest = hashlib.sha256(f"{name}|{key}|{compile}".encode()).hexdigest()
+    if digest not in _LOADED:
+        functions = build()
+        _LOADED[digest] = (compile_functions(name, functions) if compile
+                           else {function.name(): function for function in functions})
+    return _LOADED[digest]

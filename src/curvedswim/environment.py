@@ -176,7 +176,8 @@ class GravityWell:
     @property
     def tau_g(self) -> float:
         """m_s g R sin(theta_g), kg m^2/s^2."""
-        return self.total_mass * self.gravity * self.radius * ca.sin(self.theta_g)
+        symbolic = isinstance(self.theta_g, (ca.SX, ca.MX))  # a sweep's symbol
+        return self.total_mass * self.gravity * self.radius * (ca.sin if symbolic else math.sin)(self.theta_g)
 
     def torque(self, phi):
         return -self.tau_g * (phi if self.law == "small_angle" else ca.sin(phi))

@@ -6,6 +6,7 @@ substituted:
 
     inertia_zz(s) -> I                  kg m^2
     connection(s) -> A (n x 1)          kg m^2 per unit of s_j;  L = I phi_dot + A . s_dot
+    internal_momentum(s, s_dot) -> a    kg m^2/s, A . s_dot (alpha_dot where A is exact)
     phi_dot(s, s_dot, L) -> phi_dot     rad/s, (L - A . s_dot) / I
 """
 
@@ -35,6 +36,8 @@ class NumericModel:
         coupling = ca.vertcat(*[to_casadi(model.evaluate(A_j), symbols) for A_j in model.connection])
         self.inertia_zz = ca.Function("inertia_zz", [s], [inertia], ["s"], ["I"])
         self.connection = ca.Function("connection", [s], [coupling], ["s"], ["A"])
+        self.internal_momentum = ca.Function("internal_momentum", [s, s_dot], [ca.dot(coupling, s_dot)],
+                                             ["s", "s_dot"], ["alpha_dot"])
         self.phi_dot = ca.Function("phi_dot", [s, s_dot, L], [(L - ca.dot(coupling, s_dot)) / inertia],
                                    ["s", "s_dot", "L"], ["phi_dot"])
         # d(A . s_dot)/dt = (dA/ds s_dot) . s_dot + A . s_ddot: the torque that holds phi_dot = 0

@@ -19,15 +19,16 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .codegen import compile_functions, write_atomic
+from .codegen import compiled_once, write_atomic
 from .environment import Environment
 from .numeric import NumericModel
+from .schemes import fixed_step
 
 __all__ = ["FixedStepIntegrator", "METHODS", "SimulationError", "SteadyState", "Trajectory", "fixed_step_grid",
            "fixed_step_integrator", "simulate"]
 
 METHODS = ("euler", "rk4", "adaptive")
-BLOCK = 256  # outputs per call of the compiled block (bounded memory, few Python calls)
+BLOCKS = (256, 16)  # outputs per call of the compiled blocks (bounded memory, few Python calls)
 
 
 class SimulationError(ValueError):
@@ -173,35 +174,32 @@ class Trajectory:
         temporary.replace(path)
 
 
-def _right_hand_side(numeric: NumericModel, shape_path, environment: Environment, parameters):
-    """f(t, x, p) for x = (phi, L, Phi, Lambda): a CasADi SX Function.
-
-    shape_path(t) gives (s, s_dot, s_ddot) (a gait's ``casadi``); p, a column of
-    SX symbols (possibly empty), holds the parameters a sweep varies.
-    """
+def _gait_terms(numeric: NumericModel, shape_path, parameters):
+    """(I, a)(t, p) as one SX Function: I(s(t)) (kg m^2) and a = A(s(t)) . s_dot(t) (kg m^2/s),
+    the only way the gait enters the body's motion.  shape_path(t) gives (s, s_dot, s_ddot),
+    possibly depending on the swept parameters p."""
     t = ca.SX.sym("t")
-    x = ca.SX.sym("x", 4)
-    phi, L = x[0], x[1]
     s, s_dot, _ = shape_path(t)
-    phi_dot = numeric.phi_dot(s, s_dot, L)
-    L_dot = environment.torque(phi, phi_dot)
-    return ca.Function("rhs", [t, x, parameters], [ca.vertcat(phi_dot, L_dot, phi, L)], ["t", "x", "p"], ["x_dot"])
+    terms = ca.vertcat(numeric.inertia_zz(s), numeric.internal_momentum(s, s_dot))
+    return ca.Function("gait_terms", [t, parameters], [terms], ["t", "p"], ["terms"])
 
 
-def _step(rhs, dt: float, method: str):
-    """One step on X = (k, phi, L, Phi, Lambda) with t = k dt."""
+def _dynamics(environment: Environment, parameters):
+    """x_dot = f(x, terms, p) for x = (phi, L, Phi, Lambda) and terms = (I, a): a CasADi SX
+    Function.  p, a column of SX symbols (possibly empty), holds what a sweep varies."""
+    x, terms = ca.SX.sym("x", 4), ca.SX.sym("terms", 2)
+    phi, L = x[0], x[1]
+    phi_dot = (L - terms[1]) / terms[0]
+    x_dot = ca.vertcat(phi_dot, environment.torque(phi, phi_dot), phi, L)
+    return ca.Function("dynamics", [x, terms, parameters], [x_dot], ["x", "terms", "p"], ["x_dot"])
+
+
+def _grid_step(dynamics, gait_terms, dt: float, method: str):
+    """One step on X = (k, phi, L, Phi, Lambda), the gait evaluated at t = (k + fraction) dt."""
     X = ca.SX.sym("X", 5)
-    p = ca.SX.sym("p", rhs.size1_in(2))
+    p = ca.SX.sym("p", dynamics.size1_in(2))
     k, x = X[0], X[1:]
-    t = k * dt
-    if method == "euler":
-        x_next = x + dt * rhs(t, x, p)
-    else:
-        k1 = rhs(t, x, p)
-        k2 = rhs(t + dt / 2, x + dt / 2 * k1, p)
-        k3 = rhs(t + dt / 2, x + dt / 2 * k2, p)
-        k4 = rhs((k + 1) * dt, x + dt * k3, p)
-        x_next = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    x_next = fixed_step(lambda state, fraction: dynamics(state, gait_terms((k + fraction) * dt, p), p), x, dt, method)
     # cse: k2 and k3 share the gait terms at t + dt/2
     return ca.Function("step", [X, p], [ca.vertcat(k + 1, x_next)], {"cse": True})
 
@@ -220,8 +218,8 @@ def fixed_step_grid(t_end: float, dt: float) -> tuple[int, float]:
 @dataclass
 class FixedStepIntegrator:
     """Compiled fixed-step functions of X = (k, phi, L, Phi, Lambda) and the parameters p:
-    ``step`` (one step), ``chunk`` (output_steps steps) and ``block`` (BLOCK chunks,
-    returning every chunk's end state)."""
+    ``step`` (one step), ``chunk`` (output_steps steps), ``block256`` and ``block16``
+    (that many chunks, returning every chunk's end state)."""
 
     functions: dict
     steps: int
@@ -241,19 +239,14 @@ class FixedStepIntegrator:
             name: function.map(runs, "thread", max(1, min(workers, runs))) for name, function in self.functions.items()}
         parameters = ca.DM(parameters)
         samples = [states]
-        state = states
         outputs = self.steps // self.output_steps
-        while outputs - (len(samples) - 1) >= BLOCK:
-            block = np.asarray(functions["block"](state, parameters)).reshape(5, runs, BLOCK)
-            samples.extend(block.transpose(2, 0, 1))
-            state = samples[-1]
-            if progress:
-                progress(BLOCK * self.output_steps)
-        while len(samples) - 1 < outputs:
-            state = np.asarray(functions["chunk"](state, parameters)).reshape(5, runs)
-            samples.append(state)
-            if progress:
-                progress(self.output_steps)
+        for name, size in [*((f"block{size}", size) for size in BLOCKS), ("chunk", 1)]:
+            while outputs - (len(samples) - 1) >= size:
+                block = np.asarray(functions[name](samples[-1], parameters)).reshape(5, runs, size)
+                samples.extend(block.transpose(2, 0, 1))
+                if progress:
+                    progress(size * self.output_steps)
+        state = samples[-1]
         for _ in range(self.steps - outputs * self.output_steps):  # the last steps after the last sample
             state = np.asarray(functions["step"](state, parameters)).reshape(5, runs)
         if self.steps % self.output_steps:
@@ -269,25 +262,30 @@ def fixed_step_integrator(numeric: NumericModel, shape_path, environment: Enviro
     """Generate (and compile, by content hash) the fixed-step integrator of a scenario."""
     steps, dt = fixed_step_grid(t_end, dt)
     output_steps = max(1, min(steps, round(output_dt / dt)))
-    step = _step(_right_hand_side(numeric, shape_path, environment, parameters), dt, method)
-    X = ca.MX.sym("X", 5)
-    p = ca.MX.sym("p", parameters.numel())
-    chunk = ca.Function("chunk", [X, p], [step.fold(output_steps)(X, p)])
-    block = ca.Function("block", [X, p], [chunk.mapaccum(BLOCK)(X, ca.repmat(p, 1, BLOCK))])
-    functions = {"step": step, "chunk": chunk, "block": block}
-    if compile:
-        functions = compile_functions(f"{name}_{numeric.layout.name}_{method}", list(functions.values()))
+    step = _grid_step(_dynamics(environment, parameters), _gait_terms(numeric, shape_path, parameters), dt, method)
+
+    def build():
+        X, p = ca.MX.sym("X", 5), ca.MX.sym("p", parameters.numel())
+        chunk = ca.Function("chunk", [X, p], [step.fold(output_steps)(X, p)])
+        blocks = [ca.Function(f"block{size}", [X, p], [chunk.mapaccum(size)(X, ca.repmat(p, 1, size))])
+                  for size in BLOCKS]
+        return [step, chunk, *blocks]
+
+    functions = compiled_once(f"{name}_{numeric.layout.name}_{method}", f"{step.serialize()}|{output_steps}",
+                              build, compile)
     return FixedStepIntegrator(functions, steps, dt, output_steps, parameters.numel())
 
 
 def _adaptive_samples(numeric, shape_path, environment, t_end, output_dt, x0, rtol, atol):
     """CVODES (variable order BDF/Adams with error control) on the output grid.
     Returns (times, samples (M, 4), internal steps)."""
-    rhs = _right_hand_side(numeric, shape_path, environment, ca.SX(0, 1))
+    no_parameters = ca.SX(0, 1)
+    gait_terms = _gait_terms(numeric, shape_path, no_parameters)
+    dynamics = _dynamics(environment, no_parameters)
     t, x = ca.SX.sym("t"), ca.SX.sym("x", 4)
     outputs = max(1, math.ceil(t_end / output_dt - 1e-9))
     times = np.linspace(0.0, t_end, outputs + 1)
-    integrator = ca.integrator("adaptive", "cvodes", {"t": t, "x": x, "ode": rhs(t, x, ca.DM(0, 1))},
+    integrator = ca.integrator("adaptive", "cvodes", {"t": t, "x": x, "ode": dynamics(x, gait_terms(t, []), [])},
                                0.0, times[1:], {"reltol": rtol, "abstol": atol, "max_num_steps": 100000,
                                                 "linear_multistep_method": "adams"})
     try:

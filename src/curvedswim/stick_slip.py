@@ -17,8 +17,8 @@ m = -sgn(c).
 
 The fixed-step scheme (Euler or RK4) runs in compiled folds that stop at the
 first step whose end leaves the current mode.  That step is redone in Python:
-the event time is found by Brent's method on the scheme's own step of variable
-length, the mode is switched, and the rest of the step is taken in the new mode,
+the event time is found by bisection (compiled) on the scheme's own step of
+variable length, the mode is switched, and the rest of the step is taken in the new mode,
 so every sample stays on the grid t = k h and the scheme keeps its order between
 events.  (CasADi's integrator events are not used: casadi issues #4393, #2669.)
 
@@ -29,30 +29,26 @@ period avoids it.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import brentq
 
-from .codegen import compile_functions
+from .codegen import compiled_once
+from .schemes import fixed_step
 
 __all__ = ["STICK", "StickSlipError", "StickSlipIntegrator", "stick_slip_integrator"]
 
 STICK = 0
 MAX_EVENTS_PER_STEP = 50  # beyond this the modes chatter: refuse rather than loop
-TIME_RESOLUTION = 1e-13  # of an event, as a fraction of the step
+TIME_RESOLUTION = 1e-13  # a fraction of a step: how far to step off an event the rounding hides
+BISECTIONS = 60  # halvings of the step that locate an event: 2^-60 of it, below the rounding of t
+EVENT_BLOCK = 16  # output intervals per call between events
 
 
-def _scheme(rhs, t, x, dt, method):
-    if method == "euler":
-        return x + dt * rhs(t, x)
-    k1 = rhs(t, x)
-    k2 = rhs(t + dt / 2, x + dt / 2 * k1)
-    k3 = rhs(t + dt / 2, x + dt / 2 * k2)
-    k4 = rhs(t + dt, x + dt * k3)
-    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+def _scheme(rhs, t, x, length, method):
+    """A step of ``length`` from time t of x' = rhs(time, x)."""
+    return fixed_step(lambda state, fraction: rhs(t + fraction * length, state), x, length, method)
 
 
 @dataclass
@@ -72,15 +68,10 @@ class StickSlipIntegrator:
             return STICK
         return -1 if holding > 0 else 1
 
-    def _advance(self, mode, t, x, length):
-        if mode == STICK:
-            return np.asarray(self.functions["advance_stick"](t, x, length)).ravel()
-        return np.asarray(self.functions["advance_slip"](t, x, length, mode)).ravel()
-
-    def _switching(self, mode, t, x):
-        if mode == STICK:
-            return float(self.functions["switching_stick"](t, x))
-        return float(self.functions["switching_slip"](t, x, mode))
+    def _try(self, mode, t, x, length):
+        """(x after a step of ``length`` from t in ``mode``, the switching function there)."""
+        end, switching = self.functions["try_step"](t, x, length, mode)
+        return np.asarray(end).ravel(), float(switching)
 
     def _initial_mode(self, x):
         phi_dot = float(self.functions["phi_dot"](0.0, x))
@@ -93,21 +84,15 @@ class StickSlipIntegrator:
         t, t_next = k * self.dt, (k + 1) * self.dt
         for _ in range(MAX_EVENTS_PER_STEP):
             length = t_next - t
-            end = self._advance(mode, t, x, length)
-            if self._switching(mode, t_next, end) >= 0:
+            end, switching = self._try(mode, t, x, length)
+            if switching >= 0:
                 return end, mode
-
-            def switching(fraction):
-                return self._switching(mode, t + fraction * length, self._advance(mode, t, x, fraction * length))
-
-            start = 0.0
-            while switching(start) < 0 and start < 1:  # rounding right after an event: step off it
+            start = 0.0  # rounding right after an event can leave the switching function just below 0
+            while self._try(mode, t, x, start * length)[1] < 0 and start < 1:
                 start = max(2 * start, TIME_RESOLUTION)
-            if start >= 1:
-                fraction = 0.0
-            else:
-                fraction = brentq(switching, start, 1.0, xtol=TIME_RESOLUTION, rtol=4 * np.finfo(float).eps)
-            x = self._advance(mode, t, x, fraction * length)
+            # the first fraction of the step past the event, to the last bit (compiled bisection)
+            fraction = float(self.functions["locate"](t, x, length, mode, min(start, 1.0))) if start < 1 else 0.0
+            x = self._try(mode, t, x, fraction * length)[0]
             t = t + fraction * length
             new_mode = self._next_mode(t, x, mode)
             if new_mode == STICK:
@@ -128,21 +113,33 @@ class StickSlipIntegrator:
         boundaries = list(range(self.output_steps, self.steps + 1, self.output_steps))
         if boundaries[-1] != self.steps:
             boundaries.append(self.steps)
-        for boundary in boundaries:
-            while k < boundary:
-                chunk = self.functions["chunk_stick"] if mode == STICK else self.functions["chunk_slip"]
-                X = np.concatenate([[k], x, [0.0]])
-                arguments = (X, boundary) if mode == STICK else (X, boundary, mode)
-                X = np.asarray(chunk(*arguments)).ravel()
-                k, x = int(round(X[0])), X[1:5]
-                if X[5] and k < boundary:  # stopped before the step that leaves the mode
-                    x, mode = self._event_step(k, x, mode, events)
-                    k += 1
-            samples.append(x.copy())
-            ks.append(k)
-            modes.append(mode)
-            if progress:
-                progress(boundary - ks[-2])
+        next_boundary = 0
+        while next_boundary < len(boundaries):
+            # as many output intervals as are left, up to EVENT_BLOCK, in one call; the fold
+            # stops at the step whose end leaves the mode, and so do all intervals after it
+            count = EVENT_BLOCK if len(boundaries) - next_boundary >= EVENT_BLOCK else 1
+            limits = np.array([boundaries[next_boundary:next_boundary + count]], dtype=float)
+            block = self.functions[f"{'stick' if mode == STICK else 'slip'}{count}"]
+            X = np.concatenate([[k], x, [0.0]])
+            ends = np.asarray(block(X, limits) if mode == STICK else block(X, limits, mode)).reshape(6, count)
+            for column in range(count):
+                k, x = int(round(ends[0, column])), ends[1:5, column]
+                if k == limits[0, column]:  # reached its sample
+                    samples.append(x.copy())
+                    ks.append(k)
+                    modes.append(mode)
+                    next_boundary += 1
+                    if progress:
+                        progress(ks[-1] - ks[-2])
+                    continue
+                x, mode = self._event_step(k, x, mode, events)  # stopped before step k -> k + 1
+                k += 1
+                if k == limits[0, column]:
+                    samples.append(x.copy())
+                    ks.append(k)
+                    modes.append(mode)
+                    next_boundary += 1
+                break
         return np.array(samples), np.array(ks), np.array(modes), events
 
 
@@ -159,7 +156,7 @@ def stick_slip_integrator(numeric, shape_path, environment, steps: int, dt: floa
 
     def gait_terms(time):
         s, s_dot, s_ddot = shape_path(time)
-        return (numeric.inertia_zz(s), ca.dot(numeric.connection(s), s_dot),
+        return (numeric.inertia_zz(s), numeric.internal_momentum(s, s_dot),
                 numeric.internal_momentum_rate(s, s_dot, s_ddot))
 
     def slip_rhs(time, state):
@@ -183,31 +180,54 @@ def stick_slip_integrator(numeric, shape_path, environment, steps: int, dt: floa
     def stick_switching(time, state):
         return tau_c - ca.fabs(holding(time, state))
 
-    functions = [
-        ca.Function("advance_slip", [t, x, length, mode], [_scheme(slip_rhs, t, x, length, method)]),
-        ca.Function("advance_stick", [t, x, length], [stick_end(t, x, length)]),
-        ca.Function("switching_slip", [t, x, mode], [slip_switching(t, x)]),
-        ca.Function("switching_stick", [t, x], [stick_switching(t, x)]),
-        ca.Function("holding", [t, x], [holding(t, x)]),
-        ca.Function("internal_momentum", [t], [gait_terms(t)[1]]),
-        ca.Function("phi_dot", [t, x], [(x[1] - gait_terms(t)[1]) / gait_terms(t)[0]]),
-    ]
-    # Guarded grid steps on X = (k, phi, L, Phi, Lambda, stopped): nothing happens once stopped
-    # or at k_limit; a step whose end leaves the mode is not taken and sets stopped.
-    X = ca.SX.sym("X", 6)
-    k, state, stopped = X[0], X[1:5], X[5]
-    active = ca.logic_and(stopped == 0, k < limit)
-    for name, end, switching, inputs in (
-            ("slip", _scheme(slip_rhs, k * dt, state, dt, method), slip_switching, [limit, mode]),
-            ("stick", stick_end(k * dt, state, dt), stick_switching, [limit])):
-        leaves = switching((k + 1) * dt, end) < 0
-        take = ca.logic_and(active, ca.logic_not(leaves))
-        stop = ca.logic_or(stopped, ca.logic_and(active, leaves))
-        step = ca.Function(f"step_{name}", [X, *inputs],
-                           [ca.vertcat(ca.if_else(take, k + 1, k), ca.if_else(take, end, state), stop)])
-        symbols = [ca.MX.sym("X", 6)] + [ca.MX.sym(item.name()) for item in inputs]
-        functions.append(ca.Function(f"chunk_{name}", symbols, [step.fold(output_steps)(*symbols)]))
-    named = {function.name(): function for function in functions}
-    if compile:
-        named = compile_functions(f"stick_slip_{numeric.layout.name}_{method}", functions)
+    def either(time, state, step):  # (end, switching at the end) in the mode of the input
+        slip_end, stick_end_state = _scheme(slip_rhs, time, state, step, method), stick_end(time, state, step)
+        end = ca.if_else(mode == STICK, stick_end_state, slip_end)
+        switching = ca.if_else(mode == STICK, stick_switching(time + step, end), slip_switching(time + step, end))
+        return end, switching
+
+    try_end, try_switching = either(t, x, length)
+    try_step = ca.Function("try_step", [t, x, length, mode], [try_end, try_switching])
+
+    def build():
+        # Bisection on [lo, hi] for the first fraction of the step at which the switching function is < 0
+        bracket = ca.SX.sym("bracket", 2)
+        middle = (bracket[0] + bracket[1]) / 2
+        below = either(t, x, middle * length)[1] < 0
+        halve = ca.Function("halve", [bracket, t, x, length, mode],
+                            [ca.vertcat(ca.if_else(below, bracket[0], middle),
+                                        ca.if_else(below, middle, bracket[1]))])
+        symbols = [ca.MX.sym("t"), ca.MX.sym("x", 4), ca.MX.sym("length"), ca.MX.sym("mode")]
+        lo = ca.MX.sym("lo")
+        locate = ca.Function("locate", [*symbols, lo], [halve.fold(BISECTIONS)(ca.vertcat(lo, 1.0), *symbols)[1]])
+        functions = [
+            try_step, locate,
+            ca.Function("holding", [t, x], [holding(t, x)]),
+            ca.Function("internal_momentum", [t], [gait_terms(t)[1]]),
+            ca.Function("phi_dot", [t, x], [(x[1] - gait_terms(t)[1]) / gait_terms(t)[0]]),
+        ]
+        # Guarded grid steps on X = (k, phi, L, Phi, Lambda, stopped): nothing happens once stopped
+        # or at k_limit; a step whose end leaves the mode is not taken and sets stopped.
+        X = ca.SX.sym("X", 6)
+        k, state, stopped = X[0], X[1:5], X[5]
+        active = ca.logic_and(stopped == 0, k < limit)
+        for name, end, switching, inputs in (
+                ("slip", _scheme(slip_rhs, k * dt, state, dt, method), slip_switching, [limit, mode]),
+                ("stick", stick_end(k * dt, state, dt), stick_switching, [limit])):
+            leaves = switching((k + 1) * dt, end) < 0
+            take = ca.logic_and(active, ca.logic_not(leaves))
+            stop = ca.logic_or(stopped, ca.logic_and(active, leaves))
+            step = ca.Function(f"step_{name}", [X, *inputs],
+                               [ca.vertcat(ca.if_else(take, k + 1, k), ca.if_else(take, end, state), stop)])
+            X_block, one_limit, limits = ca.MX.sym("X", 6), ca.MX.sym("limit"), ca.MX.sym("limits", 1, EVENT_BLOCK)
+            rest = [ca.MX.sym("mode")] if name == "slip" else []
+            chunk = ca.Function(f"{name}1", [X_block, one_limit, *rest],
+                                [step.fold(output_steps)(X_block, one_limit, *rest)])
+            functions.append(chunk)
+            functions.append(ca.Function(f"{name}{EVENT_BLOCK}", [X_block, limits, *rest],
+                                         [chunk.mapaccum(EVENT_BLOCK)(X_block, limits, *rest)]))
+        return functions
+
+    key = f"{try_step.serialize()}|{dt!r}|{output_steps}"
+    named = compiled_once(f"stick_slip_{numeric.layout.name}_{method}", key, build, compile)
     return StickSlipIntegrator(named, float(tau_c), steps, dt, output_steps)
