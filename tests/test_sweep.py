@@ -52,21 +52,21 @@ def test_threads_do_not_change_the_numbers(paper_numeric):
 def test_interrupted_sweep_keeps_finished_batches_and_resumes(paper_numeric, tmp_path, monkeypatch):
     values = [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3]
     out = tmp_path / "sweep.csv"
-    real_trajectory, calls = sweep_module._trajectory, []
+    real_steady_state, calls = sweep_module.steady_state, []
 
     def interrupt_in_the_third_batch(*arguments, **keywords):
         calls.append(1)
         if len(calls) == 5:  # batches of 2: the first run of the third batch
             raise KeyboardInterrupt
-        return real_trajectory(*arguments, **keywords)
+        return real_steady_state(*arguments, **keywords)
 
-    monkeypatch.setattr(sweep_module, "_trajectory", interrupt_in_the_third_batch)
+    monkeypatch.setattr(sweep_module, "steady_state", interrupt_in_the_third_batch)
     with pytest.raises(KeyboardInterrupt):
         run_sweep(paper_numeric, SHORT, "tau_c", values, out=out, batch=2, progress=False)
     header, rows = read_table(out)
     assert header["parameter"] == "tau_c" and [float(row["value"]) for row in rows] == values[:4]
 
-    monkeypatch.setattr(sweep_module, "_trajectory", real_trajectory)
+    monkeypatch.setattr(sweep_module, "steady_state", real_steady_state)
     resumed = run_sweep(paper_numeric, SHORT, "tau_c", values, out=out, resume=True, batch=2, progress=False)
     assert resumed.ran == 2
     fresh = run_sweep(paper_numeric, SHORT, "tau_c", values, progress=False)

@@ -24,8 +24,8 @@ from .environment import Environment
 from .numeric import NumericModel
 from .schemes import fixed_step
 
-__all__ = ["FixedStepIntegrator", "METHODS", "SimulationError", "SteadyState", "Trajectory", "fixed_step_grid",
-           "fixed_step_integrator", "simulate"]
+__all__ = ["FixedStepIntegrator", "METHODS", "SimulationError", "SteadyState", "Trajectory", "cycle_average",
+           "fixed_step_grid", "fixed_step_integrator", "simulate", "steady_state"]
 
 METHODS = ("euler", "rk4", "adaptive")
 BLOCKS = (256, 16)  # outputs per call of the compiled blocks (bounded memory, few Python calls)
@@ -43,6 +43,47 @@ class SteadyState:
     L_ss: float
     converged: bool
     how: str
+
+
+def cycle_average(t, values, integral, period, since=-math.inf) -> np.ndarray:
+    """(F(t) - F(t - T)) / T at the samples t >= since, with F the running integral of the
+    values (F' = values at every sample): F(t - T) by cubic Hermite interpolation.
+    NaN where t < t[0] + T or t < since.  t, values, integral: shape (N,)."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    average = np.full_like(t, np.nan)
+    ready = (t >= t[0] + period) & (t >= since)
+    if not ready.any():
+        return average
+    used = slice(max(0, int(np.searchsorted(t, t[ready][0] - period)) - 1), None)  # only what is needed
+    spline = CubicHermiteSpline(t[used], integral[used], values[used])
+    average[ready] = (integral[ready] - spline(t[ready] - period)) / period
+    return average
+
+
+def steady_state(t, phi, phi_integral, L, L_integral, period, window_fraction=0.2,
+                 tolerance=0.01) -> SteadyState:
+    """Mean of the cycle averages phi_bar and L_bar over the last ``window_fraction`` of the run.
+
+    Converged when phi_bar moved by less than ``tolerance`` of |phi_ss| (or of
+    its range in the window, if phi_ss is near 0) between the two halves of the window.
+    """
+    start = t[-1] - window_fraction * (t[-1] - t[0])
+    phi_bar = cycle_average(t, phi, phi_integral, period, since=start)
+    L_bar = cycle_average(t, L, L_integral, period, since=start)
+    window = np.isfinite(phi_bar)
+    if window.sum() < 4:
+        return SteadyState(math.nan, math.nan, False, "run shorter than one period past the window")
+    phi_ss, L_ss = float(np.mean(phi_bar[window])), float(np.mean(L_bar[window]))
+    half = np.flatnonzero(window)
+    first, second = half[: len(half) // 2], half[len(half) // 2:]
+    drift = abs(np.mean(phi_bar[second]) - np.mean(phi_bar[first]))
+    scale = max(abs(phi_ss), np.nanmax(np.abs(phi_bar)) * 1e-3, 1e-15)
+    converged = bool(drift <= tolerance * scale)
+    how = (f"mean of the cycle averages over the last {window_fraction:.0%} of the run "
+           f"(t >= {t[half[0]]:.4g} s); drift between its halves {drift:.3g} rad "
+           f"{'<=' if converged else '>'} {tolerance:g} x {scale:.3g} rad")
+    return SteadyState(phi_ss, L_ss, converged, how)
 
 
 @dataclass
@@ -70,48 +111,20 @@ class Trajectory:
     events: list = field(default_factory=list)  # sharp Coulomb: (t, mode before, mode after); modes +1, -1, 0 = stick
     modes: np.ndarray | None = None  # sharp Coulomb: the mode at each sample
 
-    def _cycle_average(self, values, integral):
-        """(F(t) - F(t - T)) / T with F' = values known at every sample: cubic Hermite
-        interpolation of F at t - T; NaN for t < T."""
-        from scipy.interpolate import CubicHermiteSpline
-
-        spline = CubicHermiteSpline(self.t, integral, values)
-        average = np.full_like(self.t, np.nan)
-        ready = self.t >= self.t[0] + self.period
-        average[ready] = (integral[ready] - spline(self.t[ready] - self.period)) / self.period
-        return average
-
     @property
     def phi_bar(self) -> np.ndarray:
         """The average of phi over the period ending at each t (rad); NaN in the first period."""
-        return self._cycle_average(self.phi, self.phi_integral)
+        return cycle_average(self.t, self.phi, self.phi_integral, self.period)
 
     @property
     def L_bar(self) -> np.ndarray:
         """The average of L over the period ending at each t (kg m^2/s)."""
-        return self._cycle_average(self.L, self.L_integral)
+        return cycle_average(self.t, self.L, self.L_integral, self.period)
 
     def steady_state(self, window_fraction=0.2, tolerance=0.01) -> SteadyState:
-        """Mean of phi_bar and L_bar over the last ``window_fraction`` of the run.
-
-        Converged when phi_bar moved by less than ``tolerance`` of |phi_ss| (or of
-        its range over the run, if phi_ss is near 0) between the two halves of the window.
-        """
-        phi_bar, L_bar = self.phi_bar, self.L_bar
-        window = self.t >= self.t[-1] - window_fraction * (self.t[-1] - self.t[0])
-        window &= np.isfinite(phi_bar)
-        if window.sum() < 4:
-            return SteadyState(math.nan, math.nan, False, "run shorter than one period past the window")
-        phi_ss, L_ss = float(np.mean(phi_bar[window])), float(np.mean(L_bar[window]))
-        half = np.flatnonzero(window)
-        first, second = half[: len(half) // 2], half[len(half) // 2:]
-        drift = abs(np.mean(phi_bar[second]) - np.mean(phi_bar[first]))
-        scale = max(abs(phi_ss), np.nanmax(np.abs(phi_bar)) * 1e-3, 1e-15)
-        converged = bool(drift <= tolerance * scale)
-        how = (f"mean of the cycle averages over the last {window_fraction:.0%} of the run "
-               f"(t >= {self.t[half[0]]:.4g} s); drift between its halves {drift:.3g} rad "
-               f"{'<=' if converged else '>'} {tolerance:g} x {scale:.3g} rad")
-        return SteadyState(phi_ss, L_ss, converged, how)
+        """See :func:`steady_state`."""
+        return steady_state(self.t, self.phi, self.phi_integral, self.L, self.L_integral, self.period,
+                            window_fraction, tolerance)
 
     @property
     def stick_time(self) -> float | None:

@@ -27,12 +27,13 @@ import numpy as np
 
 from .codegen import write_atomic
 from .scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
-from .simulate import _trajectory, fixed_step_integrator
+from .simulate import fixed_step_integrator, steady_state
 
 __all__ = ["COLUMNS", "SweepError", "SweepResult", "parse_values", "plot_sweep", "read_table", "run_sweep"]
 
 COLUMNS = ("value", "phi_end", "L_end", "phi_ss", "L_ss", "steady_converged", "t_end", "steps")
 HEADER_TAG = "# curvedswim sweep "
+SAMPLES_PER_PERIOD = 16  # enough for the cycle averages (Hermite error ~1e-6 of phi_ss), a quarter of simulate's
 
 
 class SweepError(ValueError):
@@ -147,7 +148,7 @@ def run_sweep(numeric, scenario: Scenario, parameter: str, values, *, out=None, 
     ``numeric``, with its fixed-step method (euler or rk4).
 
     out: the CSV table, rewritten atomically after each batch of ``batch`` runs
-    (default 4 per worker); resume: keep the rows the table already has and run
+    (default 8 per worker); resume: keep the rows the table already has and run
     the other values.  workers: threads (default: all cores).  Returns the rows
     of all values, in order.  KeyboardInterrupt leaves the finished batches in
     ``out`` and propagates.
@@ -184,9 +185,10 @@ def run_sweep(numeric, scenario: Scenario, parameter: str, values, *, out=None, 
     environment = scenario.build_environment(numeric, {parameter: symbol})
     periods = [gait.period for gait in gaits.values()] or [scenario.period]
     integrator = fixed_step_integrator(numeric, shape_path, environment, symbol, scenario.t_end, scenario.dt,
-                                       scenario.method, min(periods) / 64, compile, name=f"sweep_{parameter}")
+                                       scenario.method, min(periods) / SAMPLES_PER_PERIOD, compile,
+                                       name=f"sweep_{parameter}")
     workers = max(1, workers or os.cpu_count() or 1)
-    batch = max(1, batch or 4 * workers)
+    batch = max(1, batch or 8 * workers)
     rows = dict(done)
     bar = _progress_bar(len(todo) * integrator.steps, parameter, progress)
     try:
@@ -197,16 +199,14 @@ def run_sweep(numeric, scenario: Scenario, parameter: str, values, *, out=None, 
             for name, row in initial.items():
                 states[row] = [value if parameter == name else getattr(scenario, name) for value in chunk]
             samples = integrator.march(states, np.array([chunk]), workers, bar.update if bar else None)
+            t = samples[:, 0, 0] / integrator.steps * scenario.t_end  # the same grid for every run
             for column, value in enumerate(chunk):
-                data = samples[:, :, column]
-                t = data[:, 0] / integrator.steps * scenario.t_end
-                run = _trajectory(numeric, gaits[value], t, data[:, 1:], scenario.method, integrator.dt,
-                                  integrator.steps, integrator.output_steps, {})
-                steady = run.steady_state()
-                rows[value] = {"value": repr(value), "phi_end": repr(float(run.phi[-1])),
-                               "L_end": repr(float(run.L[-1])), "phi_ss": repr(steady.phi_ss),
-                               "L_ss": repr(steady.L_ss), "steady_converged": str(steady.converged),
-                               "t_end": repr(float(run.t[-1])), "steps": str(run.steps)}
+                phi, L, phi_integral, L_integral = samples[:, 1:, column].T
+                steady = steady_state(t, phi, phi_integral, L, L_integral, gaits[value].period)
+                rows[value] = {"value": repr(value), "phi_end": repr(float(phi[-1])), "L_end": repr(float(L[-1])),
+                               "phi_ss": repr(steady.phi_ss), "L_ss": repr(steady.L_ss),
+                               "steady_converged": str(steady.converged), "t_end": repr(float(t[-1])),
+                               "steps": str(integrator.steps)}
             if path is not None:
                 _write_table(path, header, list(rows.values()))
     finally:
