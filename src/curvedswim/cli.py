@@ -3,6 +3,7 @@
     curvedswim derive LAYOUT [--latex] [--json] [--write [--out DIR]]
     curvedswim simulate LAYOUT [--t-end S] [gait and environment flags] [--json] [--csv F] [--plot F]
     curvedswim sweep LAYOUT --parameter NAME --values LIST [simulate's flags] [--out F] [--resume] [--plot F]
+    curvedswim theory LAYOUT [simulate's flags] [--json]
 
 Bad input (a layout file, a flag) prints one message to stderr and exits with
 status 2.
@@ -17,6 +18,7 @@ import runpy
 import sys
 from pathlib import Path
 
+import numpy as np
 import sympy as sp
 
 from .layout import LayoutError, load_layout, shipped_layouts
@@ -64,7 +66,18 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--csv", type=Path, metavar="F", help="write the trajectory as CSV")
     simulate.add_argument("--npz", type=Path, metavar="F", help="write the trajectory as NPZ")
     simulate.add_argument("--plot", type=Path, metavar="F", help="plot phi, phi_bar and L against t")
+    simulate.add_argument("--compare-theory", action="store_true",
+                          help="add the averaged theory's predictions to the JSON and the plot")
     simulate.set_defaults(run=run_simulate)
+
+    theory = commands.add_parser(
+        "theory", help="the averaged (rotating-wave) theory for a gait and environment",
+        description="omega_g, <I0>, |alpha_ddot|, the plateau (the paper's formula and the averaged law "
+        "itself), L_ss, the ratio, the cutoff and the envelope period, with the assumptions that hold.")
+    theory.add_argument("layout", metavar="LAYOUT")
+    _add_scenario_flags(theory)
+    theory.add_argument("--json", action="store_true", help="print one JSON object")
+    theory.set_defaults(run=run_theory)
 
     sweep = commands.add_parser(
         "sweep", help="simulate for many values of one parameter",
@@ -146,8 +159,9 @@ def _bad_input_errors() -> tuple:
     from .gaits import GaitError
     from .simulate import SimulationError
     from .sweep import SweepError
+    from .theory import TheoryError
 
-    return (_BadInput, LayoutError, GaitError, EnvironmentError, SimulationError, SweepError)
+    return (_BadInput, LayoutError, GaitError, EnvironmentError, SimulationError, SweepError, TheoryError)
 
 
 # -- derive ---------------------------------------------------------------------
@@ -265,9 +279,24 @@ def run_simulate(options) -> int:
     if run.modes is not None:  # sharp Coulomb: the located stick-slip events
         result["events"] = len(run.events)
         result["stick_time"] = run.stick_time
-    for path, write in ((options.csv, run.to_csv), (options.npz, run.to_npz), (options.plot, run.plot)):
+    phi_lines, L_lines = [], []
+    if options.compare_theory:
+        from .theory import Theory
+
+        theory = Theory(numeric, gait, environment)
+        averaged = theory.averaged_trajectory(scenario.t_end, scenario.phi0, scenario.L0)
+        result["theory"] = _finite_or_none(theory.summary())
+        result["theory"]["phi_bar_end_averaged_model"] = float(averaged.phi_bar[-1])
+        phi_lines = [(r"averaged model $\bar\phi(t)$", averaged.t, averaged.phi_bar),
+                     (r"paper's $\phi_{ss}$", None, theory.phi_ss), (r"general $\phi_{ss}$", None, theory.phi_ss_general)]
+        L_lines = [("averaged model $L(t)$", averaged.t, averaged.L), (r"$L_{ss} = -\langle I^0\rangle\omega_g$", None,
+                                                                        theory.L_ss)]
+        phi_lines = [line for line in phi_lines if np.all(np.isfinite(line[2]))]
+    for path, write in ((options.csv, run.to_csv), (options.npz, run.to_npz)):
         if path is not None:
             write(path)
+    if options.plot is not None:
+        run.plot(options.plot, phi_lines, L_lines)
     if options.json:
         print(json.dumps(result, indent=2))
     else:
@@ -278,6 +307,47 @@ def run_simulate(options) -> int:
               f"({'converged' if steady.converged else 'NOT converged'}: {steady.how})")
         for warning in warnings:
             print(f"  warning: {warning}")
+    return 0
+
+
+def _finite_or_none(summary: dict) -> dict:
+    """JSON has no NaN or infinity: null instead."""
+    def clean(value):
+        if isinstance(value, float) and not math.isfinite(value):
+            return None
+        if isinstance(value, list):
+            return [clean(item) for item in value]
+        return value
+
+    return {key: clean(value) for key, value in summary.items()}
+
+
+def run_theory(options) -> int:
+    from .numeric import NumericModel
+    from .scenario import Scenario
+    from .symbolic import ShapeDynamics
+    from .theory import Theory
+
+    scenario = Scenario.from_options(options)
+    layout = load_layout(options.layout)
+    gait = scenario.build_gait(layout)
+    numeric = NumericModel(ShapeDynamics(layout))
+    theory = Theory(numeric, gait, scenario.build_environment(numeric))
+    summary = {"layout": layout.name, **_finite_or_none(theory.summary())}
+    if options.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(f"{layout.name}: averaged theory for the {scenario.gait} gait (T = {theory.period:g} s)")
+    rows = [("omega_g", "rad/s", "geometric phase rate, -(1/T) int A.s_dot / I dt"),
+            ("I0", "kg m^2", "<I^0> = 1 / mean(1/I)"), ("alpha_ddot", "kg m^2/s^2", "|alpha_ddot| at the zeros"),
+            ("phi_ss", "rad", "plateau, the paper's formula"), ("phi_ss_general", "rad", "plateau of the averaged law"),
+            ("L_ss", "kg m^2/s", "-<I^0> omega_g"), ("ratio", "rad s/(kg m^2)", "-phi_ss / L_ss"),
+            ("tau_c_cutoff", "kg m^2/s^2", "tau_C0 = |alpha_ddot|"), ("envelope_period", "s", "2 pi sqrt(<I0>/tau_g)")]
+    for key, unit, meaning in rows:
+        value = summary[key]
+        print(f"  {key:16s} = {'n/a' if value is None else f'{value:.6g}':>12s} {unit:15s} {meaning}")
+    for assumption in theory.assumptions():
+        print(f"  [{'holds' if assumption.holds else 'FAILS'}] {assumption.name}: {assumption.detail}")
     return 0
 
 

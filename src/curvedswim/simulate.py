@@ -162,8 +162,12 @@ class Trajectory:
             stream.write(buffer.getvalue())
         os.replace(temporary, path)
 
-    def plot(self, path):
-        """phi, phi_bar and L against t, written atomically to ``path`` (PNG, PDF, ...)."""
+    def plot(self, path, phi_lines=(), L_lines=()):
+        """phi, phi_bar and L against t, written atomically to ``path`` (PNG, PDF, ...).
+
+        phi_lines, L_lines: extra curves to compare with, each (label, t, values) or
+        (label, None, constant) for a horizontal line.
+        """
         import matplotlib
 
         matplotlib.use("Agg")
@@ -172,13 +176,20 @@ class Trajectory:
         figure, (upper, lower) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
         upper.plot(self.t, self.phi, lw=0.6, color="0.6", label=r"$\phi$")
         upper.plot(self.t, self.phi_bar, lw=1.8, color="k", label=r"$\bar\phi$ (cycle average)")
-        upper.set_ylabel(r"$\phi$ (rad)")
-        upper.legend(loc="best")
         lower.plot(self.t, self.L, lw=0.6, color="tab:blue", label="$L$")
         lower.plot(self.t, self.L_bar, lw=1.8, color="navy", label=r"$\bar L$")
+        for axis, lines in ((upper, phi_lines), (lower, L_lines)):
+            for index, (label, times, values) in enumerate(lines):
+                style = {"lw": 1.4, "ls": ("--", ":", "-.")[index % 3], "color": f"C{index + 1}", "label": label}
+                if times is None:
+                    axis.axhline(values, **style)
+                else:
+                    axis.plot(times, values, **style)
+        upper.set_ylabel(r"$\phi$ (rad)")
+        upper.legend(loc="best", fontsize=8)
         lower.set_ylabel(r"$L$ (kg m$^2$/s)")
         lower.set_xlabel("$t$ (s)")
-        lower.legend(loc="best")
+        lower.legend(loc="best", fontsize=8)
         figure.tight_layout()
         path = Path(path)
         temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")

@@ -1,0 +1,287 @@
+"""The averaged (rotating-wave) theory evaluated for a layout, a gait and an environment.
+
+Over one period T of a periodic gait, with a(t) = A(s) . s_dot (alpha_dot where A is
+exact) and I(t) = I(s(t)):
+
+    omega_g = -(1/T) int a / I dt                     the force-free swimming rate (rad/s)
+    <I^0>^-1 = (1/T) int 1 / I dt                     <I^2>^-1 = T^-3 int t^2 / I dt
+    phi_bar_dot = omega_g + L / <I^0>  (+ T^2 L_ddot / (2 <I^2>))
+    dL/dt = F(L) + tau_potential(phi_bar),            F(L) = (1/T) int f((L - a) / I) dt
+
+F is the friction law f averaged over a period with L held: exact (by quadrature,
+or by the crossing times of a = L for a sharp Coulomb law) for any law and any
+gait.  Linearised for a sharp law it is -(2 tau_C / T) sum_i 1/|a_dot(t_i)| L over
+the zeros t_i of a, which is the paper's -4 tau_C L / (T |alpha_ddot|) for two
+equal zeros.  The paper's closed forms (plateau, L_ss, ratio, cutoff, envelope)
+come from :class:`curvedswim.symbolic.RotatingWave`; the "general" plateau solves
+F(L_ss) + tau_potential(phi) = 0 with the averaged law itself.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from .environment import Coulomb, Environment, FrictionSum, GravityWell, SmoothCoulomb
+from .gaits import Sequence
+
+__all__ = ["Assumption", "Theory", "TheoryError", "AveragedTrajectory"]
+
+SAMPLES = 8192  # per period: the periodic trapezoid rule is spectrally accurate for smooth gaits
+LINEAR_REGIME = 0.05  # tau_C / |alpha_ddot| below which the paper's linearisation is expected to hold
+
+
+def _coulomb_torque(friction) -> float:
+    """tau_C of the Coulomb laws in a friction law, sharp or smoothed (kg m^2/s^2)."""
+    if isinstance(friction, FrictionSum):
+        return sum(_coulomb_torque(law) for law in friction.laws)
+    return float(friction.tau_c) if isinstance(friction, (Coulomb, SmoothCoulomb)) else 0.0
+
+
+class TheoryError(ValueError):
+    """A gait or environment the averaged theory cannot describe."""
+
+
+@dataclass(frozen=True)
+class Assumption:
+    """One assumption of the averaged theory, whether it holds here, and a sentence why."""
+
+    name: str
+    holds: bool
+    detail: str
+
+
+@dataclass
+class AveragedTrajectory:
+    """The averaged model's (phi_bar, L) at times t (s), arrays of shape (N,)."""
+
+    t: np.ndarray
+    phi_bar: np.ndarray
+    L: np.ndarray
+    steps: int  # right-hand-side evaluations of the ODE solver
+
+
+class Theory:
+    """Averaged theory for one periodic gait and environment on a numeric model.
+
+    Results are cached properties in SI units; ``summary()`` gives them as a dict
+    (the keys of ``curvedswim theory --json``).
+    """
+
+    def __init__(self, numeric, gait, environment: Environment, samples: int = SAMPLES):
+        if isinstance(gait, Sequence):
+            raise TheoryError("the averaged theory needs a periodic gait, not a Sequence")
+        self.numeric, self.gait, self.environment = numeric, gait, environment
+        self.period = float(gait.period)
+        self.samples = int(samples)
+        self.t = np.arange(self.samples) * (self.period / self.samples)  # one period, periodic grid
+        s, s_dot, s_ddot = gait(self.t)
+        self.inertia = np.asarray(numeric.inertia_zz(s)).ravel()  # I(t), kg m^2
+        self.momentum = np.asarray(numeric.internal_momentum(s, s_dot)).ravel()  # a(t), kg m^2/s
+        self.momentum_rate = np.asarray(numeric.internal_momentum_rate(s, s_dot, s_ddot)).ravel()  # a_dot
+        self.sharp_tau_c, self.smooth = environment.split()  # the part with stick-slip, and the rest
+        self.tau_c = _coulomb_torque(environment.friction)  # sharp or smoothed: the paper's tau_C
+        self.potential = environment.potential
+
+    # -- the gait's averages -------------------------------------------------------------
+
+    @cached_property
+    def omega_g(self) -> float:
+        """-(1/T) int a / I dt: the geometric phase per unit time (rad/s)."""
+        return float(-np.mean(self.momentum / self.inertia))
+
+    @cached_property
+    def I0(self) -> float:
+        """<I^0> = 1 / mean(1/I) (kg m^2)."""
+        return float(1.0 / np.mean(1.0 / self.inertia))
+
+    @cached_property
+    def I2(self) -> float:
+        """<I^2> with <I^2>^-1 = T^-3 int_{-T/2}^{T/2} t^2 / I dt, t from the gait's t = 0 (kg m^2)."""
+        centred = (self.t + self.period / 2) % self.period - self.period / 2
+        return float(1.0 / (np.mean(centred ** 2 / self.inertia) / self.period ** 2))
+
+    @cached_property
+    def zeros(self) -> list[tuple[float, float]]:
+        """[(t_i, a_dot(t_i))]: the times in [0, T) where a = 0 and the rate there (kg m^2/s^2)."""
+        return self._crossings(0.0)
+
+    def _crossings(self, level: float) -> list[tuple[float, float]]:
+        """Times where a(t) = level on one period, refined on the gait, with a_dot there."""
+        from scipy.optimize import brentq
+
+        values = self.momentum - level
+        following = np.roll(values, -1)
+        found = []
+        for j in np.flatnonzero(np.sign(values) != np.sign(following)):
+            if values[j] == 0.0:
+                found.append(self.t[j])
+                continue
+            start = self.t[j]
+            end = start + self.period / self.samples
+            found.append(brentq(lambda time: self._momentum_at(time) - level, start, end, xtol=1e-14))
+        rates = [float(self._momentum_rate_at(time)) for time in found]
+        return [(float(time) % self.period, rate) for time, rate in zip(found, rates)]
+
+    def _momentum_at(self, time):
+        s, s_dot, _ = self.gait(float(time))
+        return float(self.numeric.internal_momentum(s, s_dot))
+
+    def _momentum_rate_at(self, time):
+        s, s_dot, s_ddot = self.gait(float(time))
+        return float(self.numeric.internal_momentum_rate(s, s_dot, s_ddot))
+
+    @cached_property
+    def alpha_ddot(self) -> float:
+        """|alpha_ddot| at the zeros of a, as the paper uses it: the value that makes the
+        linearised sharp law -4 tau_C L / (T |alpha_ddot|), i.e. 2 / sum_i 1/|a_dot(t_i)|
+        (the common value when the two zeros are alike)."""
+        if not self.zeros:
+            return math.inf
+        return 2.0 / sum(1.0 / abs(rate) for _, rate in self.zeros)
+
+    # -- averaged friction ----------------------------------------------------------------
+
+    def averaged_friction(self, L) -> np.ndarray:
+        """F(L) = (1/T) int f((L - a(t)) / I(t)) dt for the environment's friction (kg m^2/s^2);
+        L a number or an array (kg m^2/s)."""
+        L = np.atleast_1d(np.asarray(L, dtype=float))
+        sharp = np.array([-self.sharp_tau_c * self._mean_sign(level) for level in L]) if self.sharp_tau_c else 0.0
+        return sharp + self._smooth_friction(L)
+
+    def _smooth_friction(self, L: np.ndarray) -> np.ndarray:
+        """The smooth laws' part of F(L), by the periodic trapezoid rule."""
+        if self.smooth.friction is None:
+            return np.zeros_like(L)
+        phi_dot = (L[:, None] - self.momentum[None, :]) / self.inertia[None, :]
+        return self.smooth.friction.numpy(phi_dot).mean(axis=1)
+
+    def _mean_sign(self, level: float) -> float:
+        """(1/T) int sgn(level - a(t)) dt, exactly: from the crossing times of a = level."""
+        crossings = sorted(time for time, _ in self._crossings(level))
+        if not crossings:
+            return 1.0 if level > self.momentum.mean() else -1.0
+        edges = np.array(crossings + [crossings[0] + self.period])
+        middles = (edges[:-1] + edges[1:]) / 2
+        signs = np.sign(level - np.array([self._momentum_at(time) for time in middles]))
+        return float(np.sum(signs * np.diff(edges)) / self.period)
+
+    @cached_property
+    def friction_slope(self) -> float:
+        """dF/dL at L = 0 (1/s): for a sharp law the exact linearisation
+        -(2 tau_C / T) sum_i 1/|a_dot(t_i)|, plus the smooth laws' slope by quadrature."""
+        sharp = -2.0 * self.sharp_tau_c / self.period * sum(1.0 / abs(rate) for _, rate in self.zeros)
+        step = 1e-7 * max(np.abs(self.momentum).max(), 1e-12)
+        smooth = self._smooth_friction(np.array([-step, step]))
+        return float(sharp + (smooth[1] - smooth[0]) / (2 * step))
+
+    # -- predictions ----------------------------------------------------------------------
+
+    @property
+    def tau_g(self) -> float:
+        return self.potential.tau_g if isinstance(self.potential, GravityWell) else 0.0
+
+    @cached_property
+    def L_ss(self) -> float:
+        """-<I^0> omega_g (kg m^2/s): where phi_bar stops moving."""
+        return -self.I0 * self.omega_g
+
+    @cached_property
+    def phi_ss(self) -> float:
+        """The paper's plateau 4 tau_C <I^0> omega_g / (tau_g T |alpha_ddot|) (rad)."""
+        if not self.tau_g:
+            return math.nan
+        return 4 * self.tau_c * self.I0 * self.omega_g / (self.tau_g * self.period * self.alpha_ddot)
+
+    @cached_property
+    def phi_ss_general(self) -> float:
+        """The plateau of the averaged law itself: F(L_ss) + tau_potential(phi) = 0 (rad)."""
+        if not self.tau_g:
+            return math.nan
+        torque = float(self.averaged_friction(self.L_ss)[0])
+        if self.potential.law == "full":
+            return math.asin(torque / self.tau_g) if abs(torque) <= self.tau_g else math.nan
+        return torque / self.tau_g
+
+    @cached_property
+    def ratio(self) -> float:
+        """-phi_ss / L_ss = 4 tau_C / (T |alpha_ddot| tau_g) (rad s / (kg m^2))."""
+        return 4 * self.tau_c / (self.period * self.alpha_ddot * self.tau_g) if self.tau_g else math.nan
+
+    @property
+    def tau_c_cutoff(self) -> float:
+        """tau_C0 = |alpha_ddot| (kg m^2/s^2): above it the body can stick at a zero of a."""
+        return self.alpha_ddot
+
+    @cached_property
+    def envelope_period(self) -> float:
+        """2 pi sqrt(<I^0> / tau_g) (s): the small-friction period of phi_bar in the well."""
+        return 2 * math.pi * math.sqrt(self.I0 / self.tau_g) if self.tau_g else math.nan
+
+    def assumptions(self) -> list[Assumption]:
+        """Which assumptions of the paper's first-order theory hold here."""
+        notes = []
+        if self.tau_c:
+            ratio = self.tau_c / self.alpha_ddot
+            notes.append(Assumption(
+                "linear friction regime", ratio <= LINEAR_REGIME,
+                f"tau_C/|alpha_ddot| = {ratio:.3g}: " + ("inside" if ratio <= LINEAR_REGIME else "outside")
+                + f" the linear regime (<= {LINEAR_REGIME:g}); " + ("the body can stick (>= 1)" if ratio >= 1 else
+                                                                   "it never sticks at a zero of a (< 1)")))
+        count = len(self.zeros)
+        alike = count == 2 and math.isclose(abs(self.zeros[0][1]), abs(self.zeros[1][1]), rel_tol=1e-6)
+        notes.append(Assumption("two alike simple zeros of alpha_dot", alike,
+                                f"{count} zeros per period with |alpha_ddot| = "
+                                + ", ".join(f"{abs(rate):.4g}" for _, rate in self.zeros)))
+        mirrored = np.allclose(self.inertia, np.roll(self.inertia[::-1], 1), rtol=1e-9, atol=0)
+        notes.append(Assumption("I(t) symmetric about t = 0", mirrored,
+                                "odd moments vanish" if mirrored else "odd moments do not vanish: <I^2> is approximate"))
+        if self.smooth.friction is not None:
+            notes.append(Assumption("sharp Coulomb law", False,
+                                    f"the law is {type(self.environment.friction).__name__}: the paper's formula "
+                                    "assumes sgn; phi_ss_general averages this law itself"))
+        return notes
+
+    def summary(self) -> dict:
+        """The results as a dict of floats (SI), with the assumptions as sentences."""
+        zero_rates = [abs(rate) for _, rate in self.zeros]
+        return {
+            "omega_g": self.omega_g, "phase_per_cycle": self.omega_g * self.period, "period": self.period,
+            "I0": self.I0, "I2": self.I2, "alpha_ddot": self.alpha_ddot, "alpha_ddot_at_zeros": zero_rates,
+            "tau_c": self.tau_c, "tau_g": self.tau_g, "initial_velocity": self.omega_g,
+            "phi_ss": self.phi_ss, "phi_ss_general": self.phi_ss_general, "L_ss": self.L_ss,
+            "ratio": self.ratio, "tau_c_cutoff": self.tau_c_cutoff, "envelope_period": self.envelope_period,
+            "friction_slope": self.friction_slope,
+            "assumptions": [{"name": a.name, "holds": a.holds, "detail": a.detail} for a in self.assumptions()],
+        }
+
+    # -- the averaged model as an ODE ---------------------------------------------------------
+
+    def averaged_trajectory(self, t_end: float, phi_bar0: float = 0.0, L0: float = 0.0, points: int = 400,
+                            table: int = 801) -> AveragedTrajectory:
+        """Integrate phi_bar_dot = omega_g + L / <I^0>, dL/dt = F(L) + tau_potential(phi_bar)
+        from t = 0 to t_end (s) with steps of many periods (RK45, rtol 1e-9).  F is
+        tabulated once on ``table`` values of L and interpolated by a cubic spline."""
+        from scipy.integrate import solve_ivp
+        from scipy.interpolate import CubicSpline
+
+        reach = 2 * max(abs(L0), abs(self.L_ss), 1e-3 * np.abs(self.momentum).max())
+        levels = np.linspace(-reach, reach, table)
+        friction = CubicSpline(levels, self.averaged_friction(levels))
+        potential = self.potential
+
+        def right_hand_side(_, state):
+            phi_bar, L = state
+            torque = float(friction(L)) if abs(L) <= reach else float(self.averaged_friction(L)[0])
+            if potential is not None:
+                torque += float(potential.torque(phi_bar))
+            return [self.omega_g + L / self.I0, torque]
+
+        times = np.linspace(0.0, t_end, points)
+        solution = solve_ivp(right_hand_side, (0.0, t_end), [phi_bar0, L0], t_eval=times, rtol=1e-9, atol=1e-12)
+        if not solution.success:
+            raise TheoryError(f"the averaged ODE failed: {solution.message}")
+        return AveragedTrajectory(solution.t, solution.y[0], solution.y[1], int(solution.nfev))
