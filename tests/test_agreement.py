@@ -78,11 +78,14 @@ def test_generated_files_match_a_fresh_derivation():
     expected = {}
     for name in shipped_layouts():
         expected.update(derivation["derive"](name))
+    rotating_wave = runpy.run_path(str(ROOT / "derivations" / "rotating_wave.py"), run_name="drift_check")
+    expected.update(rotating_wave["derive"]())
     for file_name, text in expected.items():
         path = GENERATED / file_name
-        assert path.is_file(), f"generated/{file_name} is missing: run `curvedswim derive NAME --write`"
+        assert path.is_file(), (f"generated/{file_name} is missing: run `curvedswim derive NAME --write` "
+                                "or `python derivations/rotating_wave.py`")
         assert path.read_text(encoding="utf-8") == text, (
-            f"generated/{file_name} differs from derivations/shape_dynamics.py: regenerate, never edit by hand")
+            f"generated/{file_name} differs from its script in derivations/: regenerate, never edit by hand")
     produced = {path.name for path in GENERATED.iterdir() if path.suffix in (".py", ".tex")}
     assert produced == set(expected), f"generated/ holds files no derivation makes: {produced - set(expected)}"
 

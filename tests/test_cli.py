@@ -146,3 +146,24 @@ def test_simulate_sharp_coulomb_reports_its_events(capsys):
     result = json.loads(capsys.readouterr().out)
     assert result["events"] >= 4 and 0 < result["stick_time"] < 40
     assert {"t_end", "phi_end", "L_end", "phi_ss", "L_ss", "steps", "method"} <= set(result)
+
+
+def test_theory_json_contract_and_bad_input(capsys):
+    assert main(["theory", "paper2022", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    keys = {"omega_g", "I0", "alpha_ddot", "phi_ss", "phi_ss_general", "L_ss", "tau_c_cutoff", "envelope_period"}
+    assert keys <= set(result) and all(isinstance(result[key], float) for key in keys)
+    assert result["assumptions"][0]["name"] == "linear friction regime" and not result["assumptions"][0]["holds"]
+    assert main(["theory", "paper2022", "--theta-g", "0", "--json"]) == 0  # no well: no plateau, JSON null
+    assert json.loads(capsys.readouterr().out)["phi_ss"] is None
+    assert main(["theory", "paper2022", "--tau-c", "nan"]) == 2
+    assert "must be finite" in capsys.readouterr().err
+
+
+def test_simulate_compare_theory_adds_the_predictions(tmp_path, capsys):
+    plot = tmp_path / "cmp.png"
+    assert main(["simulate", "paper2022", "--t-end", "60", "--method", "rk4", "--dt", "0.02", "--compare-theory",
+                 "--json", "--plot", str(plot)]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["theory"]["omega_g"] < 0 and "phi_bar_end_averaged_model" in result["theory"]
+    assert plot.read_bytes()[:4] == b"\x89PNG"

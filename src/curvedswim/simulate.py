@@ -66,7 +66,8 @@ def steady_state(t, phi, phi_integral, L, L_integral, period, window_fraction=0.
     """Mean of the cycle averages phi_bar and L_bar over the last ``window_fraction`` of the run.
 
     Converged when phi_bar moved by less than ``tolerance`` of |phi_ss| (or of
-    its range in the window, if phi_ss is near 0) between the two halves of the window.
+    1e-3 of the largest |phi| of the run, if phi_ss is near 0) between the two halves
+    of the window.
     """
     start = t[-1] - window_fraction * (t[-1] - t[0])
     phi_bar = cycle_average(t, phi, phi_integral, period, since=start)
@@ -78,7 +79,7 @@ def steady_state(t, phi, phi_integral, L, L_integral, period, window_fraction=0.
     half = np.flatnonzero(window)
     first, second = half[: len(half) // 2], half[len(half) // 2:]
     drift = abs(np.mean(phi_bar[second]) - np.mean(phi_bar[first]))
-    scale = max(abs(phi_ss), np.nanmax(np.abs(phi_bar)) * 1e-3, 1e-15)
+    scale = max(abs(phi_ss), np.max(np.abs(phi)) * 1e-3, 1e-15)
     converged = bool(drift <= tolerance * scale)
     how = (f"mean of the cycle averages over the last {window_fraction:.0%} of the run "
            f"(t >= {t[half[0]]:.4g} s); drift between its halves {drift:.3g} rad "

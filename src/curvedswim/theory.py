@@ -100,9 +100,15 @@ class Theory:
 
     @cached_property
     def I2(self) -> float:
-        """<I^2> with <I^2>^-1 = T^-3 int_{-T/2}^{T/2} t^2 / I dt, t from the gait's t = 0 (kg m^2)."""
-        centred = (self.t + self.period / 2) % self.period - self.period / 2
-        return float(1.0 / (np.mean(centred ** 2 / self.inertia) / self.period ** 2))
+        """<I^2> with <I^2>^-1 = T^-3 int_{-T/2}^{T/2} t^2 / I dt, t from the gait's t = 0 (kg m^2).
+        t^2 is not periodic, so this one is adaptive quadrature, not the periodic grid."""
+        from scipy.integrate import quad
+
+        def weighted(time):
+            return time * time / float(self.numeric.inertia_zz(self.gait(time)[0]))
+
+        half = self.period / 2
+        return float(self.period ** 3 / quad(weighted, -half, half, limit=200, epsabs=0, epsrel=1e-13)[0])
 
     @cached_property
     def zeros(self) -> list[tuple[float, float]]:
@@ -158,6 +164,20 @@ class Theory:
             return np.zeros_like(L)
         phi_dot = (L[:, None] - self.momentum[None, :]) / self.inertia[None, :]
         return self.smooth.friction.numpy(phi_dot).mean(axis=1)
+
+    def _tabulated_friction(self, levels: np.ndarray) -> np.ndarray:
+        """F on many levels at once, for the averaged ODE's table: the sharp part from the
+        time a spends below each level with a linear between samples (error ~ (T/N)^2)."""
+        a, following = self.momentum, np.roll(self.momentum, -1)
+        low, high = np.minimum(a, following), np.maximum(a, following)
+        span = np.where(high > low, high - low, 1.0)
+        sharp = np.zeros_like(levels)
+        if self.sharp_tau_c:
+            for chunk in np.array_split(np.arange(len(levels)), max(1, len(levels) // 64)):
+                below = np.clip((levels[chunk, None] - low[None, :]) / span[None, :], 0.0, 1.0)
+                below = np.where(high > low, below, (levels[chunk, None] > low[None, :]).astype(float))
+                sharp[chunk] = -self.sharp_tau_c * (2 * below.mean(axis=1) - 1)
+        return sharp + self._smooth_friction(levels)
 
     def _mean_sign(self, level: float) -> float:
         """(1/T) int sgn(level - a(t)) dt, exactly: from the crossing times of a = level."""
@@ -261,27 +281,35 @@ class Theory:
     # -- the averaged model as an ODE ---------------------------------------------------------
 
     def averaged_trajectory(self, t_end: float, phi_bar0: float = 0.0, L0: float = 0.0, points: int = 400,
-                            table: int = 801) -> AveragedTrajectory:
+                            table: int = 41) -> AveragedTrajectory:
         """Integrate phi_bar_dot = omega_g + L / <I^0>, dL/dt = F(L) + tau_potential(phi_bar)
-        from t = 0 to t_end (s) with steps of many periods (RK45, rtol 1e-9).  F is
-        tabulated once on ``table`` values of L and interpolated by a cubic spline."""
-        from scipy.integrate import solve_ivp
-        from scipy.interpolate import CubicSpline
+        from t = 0 to t_end (s) with CVODES (Adams, rtol 1e-9), whose steps span many periods.
+
+        F is tabulated once on ``table`` levels of L around 0 and L_ss and interpolated by
+        a cubic B-spline; beyond the table it continues with the slope at its ends.
+        Returns ``points`` samples from 0 to t_end.
+        """
+        import casadi as ca
 
         reach = 2 * max(abs(L0), abs(self.L_ss), 1e-3 * np.abs(self.momentum).max())
         levels = np.linspace(-reach, reach, table)
-        friction = CubicSpline(levels, self.averaged_friction(levels))
-        potential = self.potential
-
-        def right_hand_side(_, state):
-            phi_bar, L = state
-            torque = float(friction(L)) if abs(L) <= reach else float(self.averaged_friction(L)[0])
-            if potential is not None:
-                torque += float(potential.torque(phi_bar))
-            return [self.omega_g + L / self.I0, torque]
-
+        values = self._tabulated_friction(levels)
+        friction = ca.interpolant("averaged_friction", "bspline", [levels], values)
+        slopes = np.gradient(values, levels)[[0, -1]]
+        state = ca.MX.sym("state", 2)
+        phi_bar, L = state[0], state[1]
+        inside = ca.fmin(ca.fmax(L, -reach), reach)
+        torque = friction(inside) + ca.if_else(L > reach, slopes[1] * (L - reach), 0) \
+            + ca.if_else(L < -reach, slopes[0] * (L + reach), 0)
+        if self.potential is not None:
+            torque = torque + self.potential.torque(phi_bar)
         times = np.linspace(0.0, t_end, points)
-        solution = solve_ivp(right_hand_side, (0.0, t_end), [phi_bar0, L0], t_eval=times, rtol=1e-9, atol=1e-12)
-        if not solution.success:
-            raise TheoryError(f"the averaged ODE failed: {solution.message}")
-        return AveragedTrajectory(solution.t, solution.y[0], solution.y[1], int(solution.nfev))
+        integrator = ca.integrator("averaged", "cvodes", {"x": state, "ode": ca.vertcat(self.omega_g + L / self.I0,
+                                                                                          torque)},
+                                   0.0, times[1:], {"reltol": 1e-9, "abstol": 1e-13, "linear_multistep_method": "adams"})
+        try:
+            result = np.asarray(integrator(x0=[phi_bar0, L0])["xf"])
+        except RuntimeError as failure:
+            raise TheoryError(f"the averaged ODE failed: {failure}") from None
+        samples = np.column_stack([[phi_bar0, L0], result])
+        return AveragedTrajectory(times, samples[0], samples[1], int(integrator.stats().get("nsteps", 0) or 0))
