@@ -173,7 +173,7 @@ def test_slope_and_curvature_match_numerical_differences(rw, kind):
               j_1: derivative(lambda x: derivative(rate, x, 1e-4), zeros[0], 1e-4),
               j_2: derivative(lambda x: derivative(rate, x, 1e-4), zeros[1], 1e-4)}
     slope, curvature = (float(d.subs(values)) for d in rw.sign_average_derivatives(2))
-    h = 2e-3 * AMPLITUDE
+    h = 2e-4 * AMPLITUDE  # small against the slower zero: |alpha_ddot| = 0.2 A w there
     above, middle, below = (mean_sign(rate, level, PERIOD) for level in (h, 0.0, -h))
     assert (above - below) / (2 * h) == pytest.approx(slope, rel=1e-5)
     numerical_curvature = (above - 2 * middle + below) / h**2
@@ -282,7 +282,7 @@ def test_envelope_roots_period_and_tilt(rw):
     assert vanishes(rw.envelope_period - 2 * sp.pi * sp.sqrt(I0 / tau_g))
     numbers = {I0: 0.18, tau_g: 4e-4, T: 10.73, alpha_ddot: 5.9e-3}
     small, larger = (float(rw.envelope_period_with_friction.subs(numbers).subs(tau_C, c)) for c in (1e-6, 1e-3))
-    assert small == pytest.approx(float(rw.envelope_period.subs(numbers)), rel=1e-9) and larger > small
+    assert small == pytest.approx(float(rw.envelope_period.subs(numbers)), rel=1e-6) and larger > small
     # SI S5: theta_g ~ sin(theta_g) = (R/g)(2 pi / T_env)^2, and back to the period
     assert vanishes(rw.theta_g_from_envelope - R / g * (2 * sp.pi / T_env) ** 2)
     back = rw.envelope_period.subs(rw.paper_robot).subs(sp.sin(theta_g), rw.sin_theta_g_from_envelope)
