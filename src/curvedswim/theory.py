@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -32,6 +32,13 @@ __all__ = ["Assumption", "Theory", "TheoryError", "AveragedTrajectory"]
 
 SAMPLES = 8192  # per period: the periodic trapezoid rule is spectrally accurate for smooth gaits
 LINEAR_REGIME = 0.05  # tau_C / |alpha_ddot| below which the paper's linearisation is expected to hold
+
+
+@lru_cache(maxsize=1)
+def _rotating_wave():
+    from .symbolic import RotatingWave
+
+    return RotatingWave()
 
 
 def _coulomb_torque(friction) -> float:
@@ -204,17 +211,26 @@ class Theory:
     def tau_g(self) -> float:
         return self.potential.tau_g if isinstance(self.potential, GravityWell) else 0.0
 
+    def _formula(self, name: str) -> float:
+        """A closed form of the symbolic RotatingWave, evaluated with this gait's numbers."""
+        from .symbolic import rotating_wave as symbols
+
+        expression = getattr(_rotating_wave(), name)
+        values = {symbols.T: self.period, symbols.tau_C: self.tau_c, symbols.tau_g: self.tau_g,
+                  symbols.I0: self.I0, symbols.omega_g: self.omega_g, symbols.alpha_ddot: self.alpha_ddot}
+        if any(values[symbol] == 0 for symbol in expression.free_symbols & {symbols.tau_g, symbols.tau_C}):
+            return math.nan  # no well, or no Coulomb friction: the formula does not apply
+        return float(expression.subs(values))
+
     @cached_property
     def L_ss(self) -> float:
         """-<I^0> omega_g (kg m^2/s): where phi_bar stops moving."""
-        return -self.I0 * self.omega_g
+        return self._formula("L_ss")
 
     @cached_property
     def phi_ss(self) -> float:
         """The paper's plateau 4 tau_C <I^0> omega_g / (tau_g T |alpha_ddot|) (rad)."""
-        if not self.tau_g:
-            return math.nan
-        return 4 * self.tau_c * self.I0 * self.omega_g / (self.tau_g * self.period * self.alpha_ddot)
+        return self._formula("phi_ss")
 
     @cached_property
     def phi_ss_general(self) -> float:
@@ -229,17 +245,22 @@ class Theory:
     @cached_property
     def ratio(self) -> float:
         """-phi_ss / L_ss = 4 tau_C / (T |alpha_ddot| tau_g) (rad s / (kg m^2))."""
-        return 4 * self.tau_c / (self.period * self.alpha_ddot * self.tau_g) if self.tau_g else math.nan
+        return -1.0 / self._formula("L_ss_over_phi_ss")
 
     @property
+    def ratio_general(self) -> float:
+        """-phi_ss_general / L_ss (rad s / (kg m^2))."""
+        return -self.phi_ss_general / self.L_ss
+
+    @cached_property
     def tau_c_cutoff(self) -> float:
         """tau_C0 = |alpha_ddot| (kg m^2/s^2): above it the body can stick at a zero of a."""
-        return self.alpha_ddot
+        return self._formula("cutoff_friction")
 
     @cached_property
     def envelope_period(self) -> float:
         """2 pi sqrt(<I^0> / tau_g) (s): the small-friction period of phi_bar in the well."""
-        return 2 * math.pi * math.sqrt(self.I0 / self.tau_g) if self.tau_g else math.nan
+        return self._formula("envelope_period")
 
     def assumptions(self) -> list[Assumption]:
         """Which assumptions of the paper's first-order theory hold here."""
@@ -273,18 +294,29 @@ class Theory:
             "I0": self.I0, "I2": self.I2, "alpha_ddot": self.alpha_ddot, "alpha_ddot_at_zeros": zero_rates,
             "tau_c": self.tau_c, "tau_g": self.tau_g, "initial_velocity": self.omega_g,
             "phi_ss": self.phi_ss, "phi_ss_general": self.phi_ss_general, "L_ss": self.L_ss,
-            "ratio": self.ratio, "tau_c_cutoff": self.tau_c_cutoff, "envelope_period": self.envelope_period,
+            "ratio": self.ratio, "ratio_general": self.ratio_general, "tau_c_cutoff": self.tau_c_cutoff, "envelope_period": self.envelope_period,
             "friction_slope": self.friction_slope,
             "assumptions": [{"name": a.name, "holds": a.holds, "detail": a.detail} for a in self.assumptions()],
         }
 
     # -- the averaged model as an ODE ---------------------------------------------------------
 
+    def averaged_start(self, phi0: float = 0.0) -> float:
+        """phi_bar(0) for a run that starts at phi(0) = phi0 at the gait's t = 0: phi0 minus
+        the zero-mean periodic part of the force-free motion at t = 0 (the initial-phase
+        transform; rad)."""
+        wobble = np.cumsum(-self.momentum / self.inertia - self.omega_g) * (self.period / self.samples)
+        wobble = np.concatenate([[0.0], wobble[:-1]])  # int_0^t (-a/I - omega_g), on the grid
+        return float(phi0 + np.mean(wobble))
+
     def averaged_trajectory(self, t_end: float, phi_bar0: float = 0.0, L0: float = 0.0, points: int = 400,
-                            table: int = 41) -> AveragedTrajectory:
+                            table: int = 41, second_order: bool = False) -> AveragedTrajectory:
         """Integrate phi_bar_dot = omega_g + L / <I^0>, dL/dt = F(L) + tau_potential(phi_bar)
         from t = 0 to t_end (s) with CVODES (Adams, rtol 1e-9), whose steps span many periods.
 
+        second_order adds the paper's T^2 L_ddot / (2 <I^2>) to phi_bar_dot, with L_ddot
+        from the model itself.  phi_bar is the average over the period centred at t (a
+        cycle average over [t - T, t] of a simulation compares with phi_bar(t - T/2)).
         F is tabulated once on ``table`` levels of L around 0 and L_ss and interpolated by
         a cubic B-spline; beyond the table it continues with the slope at its ends.
         Returns ``points`` samples from 0 to t_end.
@@ -296,16 +328,22 @@ class Theory:
         values = self._tabulated_friction(levels)
         friction = ca.interpolant("averaged_friction", "bspline", [levels], values)
         slopes = np.gradient(values, levels)[[0, -1]]
-        state = ca.MX.sym("state", 2)
-        phi_bar, L = state[0], state[1]
+        phi_bar, L = ca.MX.sym("phi_bar"), ca.MX.sym("L")
+        state = ca.vertcat(phi_bar, L)
         inside = ca.fmin(ca.fmax(L, -reach), reach)
         torque = friction(inside) + ca.if_else(L > reach, slopes[1] * (L - reach), 0) \
             + ca.if_else(L < -reach, slopes[0] * (L + reach), 0)
+        friction_torque = torque
         if self.potential is not None:
             torque = torque + self.potential.torque(phi_bar)
+        phi_bar_dot = self.omega_g + L / self.I0
+        if second_order:  # phi_bar_dot = w + L/I0 + c L_ddot, L_ddot = F'(L) L_dot + d(tau_pot)/dphi phi_bar_dot
+            c = self.period ** 2 / (2 * self.I2)
+            L_dot_slope = ca.jacobian(friction_torque, L) * torque
+            well = ca.jacobian(torque - friction_torque, phi_bar)
+            phi_bar_dot = (phi_bar_dot + c * L_dot_slope) / (1 - c * well)
         times = np.linspace(0.0, t_end, points)
-        integrator = ca.integrator("averaged", "cvodes", {"x": state, "ode": ca.vertcat(self.omega_g + L / self.I0,
-                                                                                          torque)},
+        integrator = ca.integrator("averaged", "cvodes", {"x": state, "ode": ca.vertcat(phi_bar_dot, torque)},
                                    0.0, times[1:], {"reltol": 1e-9, "abstol": 1e-13, "linear_multistep_method": "adams"})
         try:
             result = np.asarray(integrator(x0=[phi_bar0, L0])["xf"])

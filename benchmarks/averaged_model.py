@@ -1,0 +1,154 @@
+"""How far the averaged model's envelope is from the full simulation's cycle average,
+what reduces the gap, and how much faster the averaged model is.
+
+The paper robot, default gait, sharp Coulomb friction (located stick-slip events),
+theta_g = 1.2e-4, from rest.  For tau_C / |alpha_ddot| in (0.05, 0.2, 0.58), the full
+model (RK4, h = T/1000) gives phi_bar(t), the average of phi over [t - T, t].  The
+averaged model (theory.Theory.averaged_trajectory) is compared with it four ways:
+
+    naive        phi_bar_avg(t) from (0, 0)
+    shifted      phi_bar_avg(t - T/2): a trailing cycle average is centred half a period back
+    + phase      and phi_bar_avg(0) from the initial-phase transform (Theory.averaged_start)
+    + T^2        and the paper's T^2 L_ddot / (2 <I^2>) term
+    from cycle 1 started from the full model's first cycle average (phi_bar, L_bar at t = T),
+                 which leaves out the start-up transient of the first cycle
+
+The deviation is max |phi_bar_full - phi_bar_avg| over t >= T, relative to |phi_ss|
+of the full model.  Timings are warm, best of 3: the averaged model (tabulating F
+included) against the full model at RK4 h = 0.02 s and at the paper's Euler h = 3.1e-4 s.
+
+    python benchmarks/averaged_model.py [--plot envelope.png] [--out table.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from curvedswim import ShapeDynamics, load_layout
+from curvedswim.environment import Coulomb, Environment, GravityWell
+from curvedswim.gaits import paper_gait
+from curvedswim.numeric import NumericModel
+from curvedswim.simulate import simulate
+from curvedswim.theory import Theory
+
+RATIOS = (0.05, 0.2, 0.58)
+T_END = 2000.0
+
+
+def best_time(job, repeats=3):
+    job()
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        job()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def variants(theory, t_end, run):
+    period = theory.period
+    start = theory.averaged_start(0.0)
+    first = int(np.argmin(np.abs(run.t - period)))  # the first full cycle average, centred at T/2
+    matched = {"phi_bar0": float(run.phi_bar[first]), "L0": float(run.L_bar[first])}
+    return {
+        "naive": (theory.averaged_trajectory(t_end), 0.0),
+        "shifted": (theory.averaged_trajectory(t_end), period / 2),
+        "+ phase": (theory.averaged_trajectory(t_end, phi_bar0=start), period / 2),
+        "+ T^2": (theory.averaged_trajectory(t_end, phi_bar0=start, second_order=True), period / 2),
+        "from cycle 1": (theory.averaged_trajectory(t_end, **matched), period),
+    }
+
+
+def compare(numeric, gait, ratio, alpha_ddot, well):
+    environment = Environment(Coulomb(ratio * alpha_ddot), well)
+    theory = Theory(numeric, gait, environment)
+    run = simulate(numeric, gait, environment, T_END, gait.period / 1000, "rk4")
+    steady = run.steady_state()
+    ready = np.isfinite(run.phi_bar)
+    deviations = {}
+    curves = {}
+    for name, (averaged, shift) in variants(theory, T_END, run).items():
+        model = np.interp(run.t[ready] - shift, averaged.t, averaged.phi_bar)
+        deviations[name] = float(np.max(np.abs(run.phi_bar[ready] - model)) / abs(steady.phi_ss))
+        curves[name] = (averaged.t + shift, averaged.phi_bar)
+    seconds = {
+        "averaged": best_time(lambda: Theory(numeric, gait, environment).averaged_trajectory(T_END)),
+        "rk4": best_time(lambda: simulate(numeric, gait, environment, T_END, 0.02, "rk4")),
+        "euler": best_time(lambda: simulate(numeric, gait, environment, T_END, 3.1e-4, "euler"), repeats=1),
+    }
+    return {"ratio": ratio, "phi_ss": steady.phi_ss, "theory": theory, "deviations": deviations,
+            "seconds": seconds, "run": run, "curves": curves}
+
+
+def markdown(results) -> str:
+    names = list(results[0]["deviations"])
+    lines = [f"Averaged model against the full model's cycle average, paper2022, sharp Coulomb, {T_END:g} s", "",
+             "| tau_C/|alpha_ddot| | phi_ss full (rad) | " + " | ".join(f"max dev. {n}" for n in names)
+             + " | averaged (ms) | full RK4 h=0.02 (ms) | full Euler h=3.1e-4 (ms) | speed-up vs RK4 | vs Euler |",
+             "|---" * (len(names) + 7) + "|"]
+    for result in results:
+        deviations = " | ".join(f"{result['deviations'][n]:.1%}" for n in names)
+        s = result["seconds"]
+        lines.append(f"| {result['ratio']:g} | {result['phi_ss']:.5f} | {deviations} | {s['averaged'] * 1e3:.1f} "
+                     f"| {s['rk4'] * 1e3:.0f} | {s['euler'] * 1e3:.0f} | {s['rk4'] / s['averaged']:.0f}x "
+                     f"| {s['euler'] / s['averaged']:.0f}x |")
+    lines.append("")
+    lines.append("max dev. = max over t >= T of |phi_bar_full - phi_bar_averaged| / |phi_ss full|.")
+    return "\n".join(lines) + "\n"
+
+
+def plot(results, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(len(results), 1, figsize=(8, 3 * len(results)), sharex=True)
+    for axis, result in zip(np.atleast_1d(axes), results):
+        run = result["run"]
+        axis.plot(run.t, run.phi_bar, "k", lw=2, label=r"full model $\bar\phi$")
+        for (name, (t, phi_bar)), style in zip(result["curves"].items(), ("--", ":", "-.", "-", "--")):
+            axis.plot(t, phi_bar, style, lw=1.2, label=f"averaged, {name}")
+        axis.set_ylabel(r"$\bar\phi$ (rad)")
+        axis.set_title(rf"$\tau_C/|\ddot\alpha|$ = {result['ratio']:g}", fontsize=10)
+        axis.set_xlim(0, 400)
+        axis.legend(fontsize=7)
+    np.atleast_1d(axes)[-1].set_xlabel("$t$ (s)")
+    figure.tight_layout()
+    temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    figure.savefig(temporary, dpi=120)
+    plt.close(figure)
+    temporary.replace(path)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, help="also write the table (Markdown)")
+    parser.add_argument("--plot", type=Path, help="draw the envelopes")
+    options = parser.parse_args(argv)
+    numeric = NumericModel(ShapeDynamics(load_layout("paper2022")))
+    gait = paper_gait(numeric.layout)
+    well = GravityWell(1.2e-4, numeric.total_mass, numeric.radius)
+    alpha_ddot = Theory(numeric, gait, Environment()).alpha_ddot
+    results = [compare(numeric, gait, ratio, alpha_ddot, well) for ratio in RATIOS]
+    text = markdown(results)
+    print(text)
+    if options.out:
+        handle, temporary = tempfile.mkstemp(dir=options.out.parent or ".", suffix=".tmp")
+        with os.fdopen(handle, "w") as stream:
+            stream.write(text)
+        os.replace(temporary, options.out)
+    if options.plot:
+        plot(results, options.plot)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
