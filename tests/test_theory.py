@@ -10,7 +10,7 @@ from scipy.integrate import quad
 from conftest import generated_module
 from curvedswim import ShapeDynamics, load_layout
 from curvedswim.environment import Coulomb, Environment, GravityWell, SmoothCoulomb, Viscous
-from curvedswim.gaits import paper_gait
+from curvedswim.gaits import Fourier, paper_gait
 from curvedswim.numeric import NumericModel
 from curvedswim.simulate import simulate
 from curvedswim.theory import Theory
@@ -177,3 +177,21 @@ def test_averaged_ode_reaches_the_full_models_plateau(paper_numeric, well, alpha
     steady = _steady(paper_numeric, environment, 2000.0)
     assert averaged.phi_bar[-1] == pytest.approx(steady.phi_ss, rel=tolerance)
     assert averaged.L[-1] == pytest.approx(steady.L_ss, rel=0.1 if ratio > 0.05 else 0.02)
+
+
+def test_a_gait_with_six_zeros_of_alpha_dot(paper_numeric, well):
+    # theta_h = 0.25 sin(w t) + 0.08 sin(3 w t): theta_h_dot has six simple zeros, unalike;
+    # the linearised law sums 1/|alpha_ddot_i| over them (measured 1.1 % from the simulation)
+    gait = Fourier(paper_numeric.layout, PERIOD, {"theta_h": {"sin": [0.25, 0.0, 0.08]},
+                                                   "theta_v": {"mean": 0.35, "cos": [0.3]}})
+    alpha_ddot = Theory(paper_numeric, gait, Environment()).alpha_ddot
+    environment = Environment(Coulomb(0.05 * alpha_ddot), well)
+    theory = Theory(paper_numeric, gait, environment)
+    assert len(theory.zeros) == 6
+    assert not theory.assumptions()[1].holds
+    run = simulate(paper_numeric, gait, environment, 3000.0, 0.01, "rk4")
+    steady = run.steady_state()
+    assert steady.converged
+    assert theory.phi_ss == pytest.approx(steady.phi_ss, rel=0.02)
+    assert theory.phi_ss_general == pytest.approx(steady.phi_ss, rel=0.02)
+    assert theory.L_ss == pytest.approx(steady.L_ss, rel=0.02)

@@ -154,6 +154,8 @@ class Theory:
         (the common value when the two zeros are alike)."""
         if not self.zeros:
             return math.inf
+        if any(rate == 0 for _, rate in self.zeros):
+            return 0.0
         return 2.0 / sum(1.0 / abs(rate) for _, rate in self.zeros)
 
     # -- averaged friction ----------------------------------------------------------------
@@ -220,6 +222,8 @@ class Theory:
                   symbols.I0: self.I0, symbols.omega_g: self.omega_g, symbols.alpha_ddot: self.alpha_ddot}
         if any(values[symbol] == 0 for symbol in expression.free_symbols & {symbols.tau_g, symbols.tau_C}):
             return math.nan  # no well, or no Coulomb friction: the formula does not apply
+        if symbols.alpha_ddot in expression.free_symbols and not 0 < self.alpha_ddot < math.inf:
+            return math.nan  # a_dot vanishes at a zero of a (not simple), or a has no zeros
         return float(expression.subs(values))
 
     @cached_property
@@ -273,10 +277,14 @@ class Theory:
                 + f" the linear regime (<= {LINEAR_REGIME:g}); " + ("the body can stick (>= 1)" if ratio >= 1 else
                                                                    "it never sticks at a zero of a (< 1)")))
         count = len(self.zeros)
-        alike = count == 2 and math.isclose(abs(self.zeros[0][1]), abs(self.zeros[1][1]), rel_tol=1e-6)
+        rates = [abs(rate) for _, rate in self.zeros]
+        alike = count == 2 and math.isclose(rates[0], rates[1], rel_tol=1e-6)
+        simple = bool(rates) and min(rates) > 1e-9 * max(rates)
         notes.append(Assumption("two alike simple zeros of alpha_dot", alike,
-                                f"{count} zeros per period with |alpha_ddot| = "
-                                + ", ".join(f"{abs(rate):.4g}" for _, rate in self.zeros)))
+                                f"{count} zeros per period with |alpha_ddot| = " + ", ".join(f"{r:.4g}" for r in rates)
+                                + ("" if alike else "; |alpha_ddot| here is 2 / sum 1/|alpha_ddot_i|, the value "
+                                   "that keeps the linearised law exact" if simple else
+                                   "; a zero is not simple: the law is not linear in L, use phi_ss_general")))
         mirrored = np.allclose(self.inertia, np.roll(self.inertia[::-1], 1), rtol=1e-9, atol=0)
         notes.append(Assumption("I(t) symmetric about t = 0", mirrored,
                                 "odd moments vanish" if mirrored else "odd moments do not vanish: <I^2> is approximate"))
