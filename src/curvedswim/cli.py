@@ -4,6 +4,8 @@
     curvedswim simulate LAYOUT [--t-end S] [gait and environment flags] [--json] [--csv F] [--plot F]
     curvedswim sweep LAYOUT --parameter NAME --values LIST [simulate's flags] [--out F] [--resume] [--plot F]
     curvedswim theory LAYOUT [simulate's flags] [--json]
+    curvedswim optimize LAYOUT --objective displacement|speed|plateau [--period T] [--v-max V] [--a-max A]
+                        [--intervals N] [--json] [--plot F] [--save GAIT.csv]
 
 Bad input (a layout file, a flag) prints one message to stderr and exits with
 status 2.
@@ -69,6 +71,31 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--compare-theory", action="store_true",
                           help="add the averaged theory's predictions to the JSON and the plot")
     simulate.set_defaults(run=run_simulate)
+
+    optimize = commands.add_parser(
+        "optimize", help="optimal periodic gaits (CasADi Opti + IPOPT)",
+        description="Find the gait that maximises an objective under the layout's limits and the motor limits. "
+        "displacement: force-free phi per cycle; speed: per second, with T free; plateau: the averaged theory's "
+        "plateau in the gravity well with smoothed Coulomb friction. Every optimum is re-simulated.")
+    optimize.add_argument("layout", metavar="LAYOUT")
+    optimize.add_argument("--objective", choices=("displacement", "speed", "plateau"), default="displacement")
+    optimize.add_argument("--period", type=_finite_float, default=10.73, help="T, s (the initial guess for speed)")
+    optimize.add_argument("--period-min", type=_finite_float, default=1.0, help="s, for speed (default 1)")
+    optimize.add_argument("--period-max", type=_finite_float, default=60.0, help="s, for speed (default 60)")
+    optimize.add_argument("--v-max", type=float, default=math.inf, help="|s_dot| limit, rad/s (default none)")
+    optimize.add_argument("--a-max", type=float, default=math.inf, help="|s_ddot| limit, rad/s^2 (default none)")
+    optimize.add_argument("--intervals", type=int, default=100, help="N (default 100)")
+    optimize.add_argument("--method", choices=("shooting", "collocation"), default="shooting")
+    optimize.add_argument("--direction", choices=("positive", "negative"), default=None,
+                          help="the sign of the displacement (default: that of the paper's gait)")
+    optimize.add_argument("--no-winding", action="store_true", help="drop the one-turn-per-period constraint")
+    optimize.add_argument("--tau-c", type=_finite_float, default=3.4e-3, help="for plateau, kg m^2/s^2")
+    optimize.add_argument("--v-s", type=_finite_float, default=0.01, help="for plateau, rad/s")
+    optimize.add_argument("--theta-g", type=_finite_float, default=1.2e-4, help="for plateau, rad")
+    optimize.add_argument("--json", action="store_true", help="print one JSON object")
+    optimize.add_argument("--plot", type=Path, metavar="F", help="draw the optimum on the curvature map")
+    optimize.add_argument("--save", type=Path, metavar="GAIT.csv", help="save the gait (for --gait file:GAIT.csv)")
+    optimize.set_defaults(run=run_optimize)
 
     theory = commands.add_parser(
         "theory", help="the averaged (rotating-wave) theory for a gait and environment",
@@ -159,9 +186,11 @@ def _bad_input_errors() -> tuple:
     from .gaits import GaitError
     from .simulate import SimulationError
     from .sweep import SweepError
+    from .optimal import OptimizationError
     from .theory import TheoryError
 
-    return (_BadInput, LayoutError, GaitError, EnvironmentError, SimulationError, SweepError, TheoryError)
+    return (_BadInput, LayoutError, GaitError, EnvironmentError, SimulationError, SweepError, TheoryError,
+            OptimizationError)
 
 
 # -- derive ---------------------------------------------------------------------
@@ -348,6 +377,48 @@ def run_theory(options) -> int:
         print(f"  {key:16s} = {'n/a' if value is None else f'{value:.6g}':>12s} {unit:15s} {meaning}")
     for assumption in theory.assumptions():
         print(f"  [{'holds' if assumption.holds else 'FAILS'}] {assumption.name}: {assumption.detail}")
+    return 0
+
+
+def run_optimize(options) -> int:
+    from .gaits import paper_gait
+    from .numeric import NumericModel
+    from .optimal import GaitProblem, optimize, plot_on_curvature_map
+    from .symbolic import ShapeDynamics
+
+    for name in ("v_max", "a_max"):
+        value = getattr(options, name)
+        if math.isnan(value) or value <= 0:
+            raise _BadInput(f"--{name.replace('_', '-')} must be positive, not {value}")
+    layout = load_layout(options.layout)
+    numeric = NumericModel(ShapeDynamics(layout))
+    problem = GaitProblem(
+        objective=options.objective, period=options.period, free_period=options.objective == "speed",
+        period_bounds=(options.period_min, options.period_max), v_max=options.v_max, a_max=options.a_max,
+        intervals=options.intervals, method=options.method,
+        direction=None if options.direction is None else (1 if options.direction == "positive" else -1),
+        winding=not options.no_winding, tau_c=options.tau_c, v_s=options.v_s, theta_g=options.theta_g)
+    result = optimize(numeric, problem)
+    if options.save is not None:
+        result.to_csv(options.save)
+    if options.plot is not None:
+        compare = []
+        try:
+            default = paper_gait(layout, period=result.period)
+            default.check_limits(layout)
+            compare.append((f"paper's gait (phi_d = 90 deg, T = {result.period:.4g} s)", default))
+        except ValueError:
+            pass  # a layout the paper's gait does not fit
+        plot_on_curvature_map(numeric, result, options.plot, compare)
+    summary = {"layout": layout.name, **_finite_or_none(result.summary())}
+    if options.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"{layout.name}: {problem.objective} optimum {result.value:.6g} ({result.ipopt_status}, "
+              f"{result.iterations} iterations, {result.solve_s:.2f} s)")
+        print(f"  T = {result.period:.6g} s, displacement per cycle {result.displacement:.6g} rad"
+              + (f", Stokes bound {result.stokes_bound:.6g} rad" if result.stokes_bound else ""))
+        print(f"  re-simulated: {result.resimulated}")
     return 0
 
 

@@ -684,7 +684,8 @@ class Sampled(Gait):
     samples and the wrap point: it passes through every sample and s, s_dot
     and s_ddot are continuous everywhere (C2), across t = 0 = period too.
     The CasADi expression is the same piecewise cubic (t reduced modulo the
-    period, the piece chosen by comparisons); it grows linearly with N.
+    period; the piece found by comparisons for N <= 8, otherwise looked up by
+    interpolants in O(log N), so long sampled commands compile quickly).
     """
 
     def __init__(self, names, times, values, period=None):
@@ -706,6 +707,7 @@ class Sampled(Gait):
         self.breakpoints = self.spline.x  # (N + 1,)
         c = self.spline.c  # (4, N, n): piece i is sum_k c[k, i] (t - x_i)^(3 - k)
         self._c3, self._c2, self._c1, self._c0 = c[0].T, c[1].T, c[2].T, c[3].T  # each (n, N)
+        self._interpolants = None  # CasADi lookups, made on first use
 
     @staticmethod
     def _check_times_array(times) -> np.ndarray:
@@ -848,13 +850,30 @@ class Sampled(Gait):
         tau = _reduce(t, self.period, casadi.floor)
         starts = self.breakpoints[:-1]
         rows = np.column_stack([starts, self._c3.T, self._c2.T, self._c1.T, self._c0.T])  # (N, 1 + 4n)
-        row = _select(tau, starts, rows)
+        row = self._lookup(tau, rows)
         start = row[0]
         c3, c2, c1, c0 = (row[1 + k * n:1 + (k + 1) * n] for k in range(4))
         d = tau - start
         return (((c3 * d + c2) * d + c1) * d + c0,
                 ((3.0 * c3) * d + 2.0 * c2) * d + c1,
                 (6.0 * c3) * d + 2.0 * c2)
+
+    def _lookup(self, tau, rows: np.ndarray):
+        """CasADi: rows[i] for the piece i holding tau, in O(log N) by two linear interpolants
+        (the piece number over the breakpoints, floored; then the rows over integer nodes,
+        exact there), so the expression does not grow with the number of samples."""
+        pieces = len(rows)
+        if pieces <= 8:
+            return _select(tau, self.breakpoints[:-1], rows)
+        if self._interpolants is None:
+            number = casadi.interpolant("sample_piece", "linear", [list(self.breakpoints)],
+                                        list(np.arange(pieces + 1, dtype=float)))
+            table = casadi.interpolant("sample_rows", "linear", [list(np.arange(pieces, dtype=float))],
+                                       list(rows.ravel()))  # output index fastest
+            self._interpolants = (number, table)
+        number, table = self._interpolants
+        index = casadi.fmin(casadi.floor(number(tau)), pieces - 1)
+        return table(index)
 
     def _critical_times(self):
         extremes = [self.times]

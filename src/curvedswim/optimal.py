@@ -1,0 +1,465 @@
+"""Optimal gaits: periodic shape trajectories found by CasADi Opti and IPOPT.
+
+A gait is discretised on N intervals of one period T.  The states are s and s_dot
+at the nodes, the control s_ddot is constant on each interval, so within an
+interval s is exactly quadratic in t:
+
+    ``shooting``     s_{k+1} = s_k + h s_dot_k + h^2 u_k / 2, s_dot_{k+1} = s_dot_k + h u_k
+                     (the exact flow of the double integrator; multiple shooting);
+    ``collocation``  the same path written as Hermite-Simpson defects with the
+                     midpoint as an extra variable (direct collocation).
+
+Integrals over the period (the displacement, the averaged friction) use three
+Gauss-Legendre points per interval on that quadratic path.  Limits: the layout's
+box on s at the nodes and the Gauss points, |s_dot| <= v_max, |s_ddot| <= a_max,
+T fixed or free within bounds.  For two shape variables a winding constraint
+(the loop turns the same way about its centroid at every step, so it keeps the
+initial guess's single turn) keeps an optimum from going round its loop several
+times per period.
+
+Objectives (:data:`OBJECTIVES`):
+
+* ``displacement``: force-free phi per cycle, int -A(s).s_dot / I(s) dt (L = 0);
+* ``speed``: displacement / T with T free;
+* ``plateau``: the plateau of the averaged theory in the gravity well,
+  F(L_ss) / tau_g with L_ss = -<I0> omega_g and F the smoothed Coulomb law averaged
+  over the period (the general averaged law of ``theory.py``, smooth, so IPOPT
+  can use it).
+
+Every result is re-simulated by the simulation engine (``simulate``) and both
+displacements are reported; an IPOPT failure raises :class:`OptimizationError`
+with its status and is never returned as a result.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["OBJECTIVES", "METHODS", "OptimalGait", "OptimizationError", "GaitProblem", "optimize",
+           "curvature_map", "stokes_bound"]
+
+OBJECTIVES = ("displacement", "speed", "plateau")
+METHODS = ("shooting", "collocation")
+GAUSS_POINTS = (0.5 - math.sqrt(15) / 10, 0.5, 0.5 + math.sqrt(15) / 10)  # on [0, 1]
+GAUSS_WEIGHTS = (5 / 18, 8 / 18, 5 / 18)
+SMALLEST_LOOP = 1e-3  # of the shape box: a loop that the motor limits keep smaller is refused
+SAMPLES_PER_INTERVAL = 4  # of the saved gait: a spline through these stays on the optimum's path
+
+
+class OptimizationError(ValueError):
+    """A request that cannot be solved, or a solve that failed (with IPOPT's status)."""
+
+
+@dataclass(frozen=True)
+class GaitProblem:
+    """What to optimise and under which limits.
+
+    period (s): fixed, or the initial guess when ``free_period``; period_bounds (s):
+    for a free period.  v_max (rad/s), a_max (rad/s^2): motor limits (inf: none).
+    direction: +1 or -1, the sign of phi's displacement wanted (None: the sign of
+    the paper's default gait on this layout).  tau_c, v_s, theta_g: the environment
+    of the plateau objective (smoothed Coulomb, gravity well).
+    """
+
+    objective: str = "displacement"
+    period: float = 10.73
+    free_period: bool = False
+    period_bounds: tuple = (1.0, 60.0)
+    v_max: float = math.inf
+    a_max: float = math.inf
+    intervals: int = 100
+    method: str = "shooting"
+    direction: int | None = None
+    winding: bool = True
+    tau_c: float = 3.4e-3
+    v_s: float = 0.01
+    theta_g: float = 1.2e-4
+    max_iterations: int = 3000
+    regularization: float = 1e-8  # weight of int |s_ddot|^2 dt (rad^2/s^3) added to the cost
+    margin: float = 1e-4  # fraction of the box kept clear at each wall (for the spline of the saved gait)
+
+
+@dataclass
+class OptimalGait:
+    """A solved gait: node values over one period, the objective and how it was found.
+
+    s, s_dot: (n, N + 1) at t_k = k T / N (the last equals the first); s_ddot: (n, N).
+    """
+
+    problem: GaitProblem
+    names: tuple
+    period: float
+    s: np.ndarray
+    s_dot: np.ndarray
+    s_ddot: np.ndarray
+    value: float
+    displacement: float  # force-free phi per cycle of the discretised path (rad)
+    ipopt_status: str
+    iterations: int
+    solve_s: float
+    stokes_bound: float | None = None
+    resimulated: dict = field(default_factory=dict)
+
+    @property
+    def times(self) -> np.ndarray:
+        return np.linspace(0.0, self.period, self.s.shape[1])
+
+    def samples(self, per_interval: int = SAMPLES_PER_INTERVAL) -> tuple[np.ndarray, np.ndarray]:
+        """(t (M,), s (n, M)): the exact piecewise-quadratic path at ``per_interval`` points per
+        interval over one period (t = period not repeated)."""
+        N = self.s_ddot.shape[1]
+        h = self.period / N
+        fraction = np.arange(per_interval) / per_interval
+        s = (self.s[:, :N, None] + (fraction * h)[None, None, :] * self.s_dot[:, :N, None]
+             + (fraction * h)[None, None, :] ** 2 / 2 * self.s_ddot[:, :, None])
+        t = (np.arange(N)[:, None] + fraction[None, :]) * h
+        return t.ravel(), s.reshape(len(self.names), -1)
+
+    def gait(self):
+        """The path as a Sampled gait (a periodic C2 spline through dense samples), which is
+        what simulate reads back from the CSV."""
+        from .gaits import Sampled
+
+        t, s = self.samples()
+        return Sampled(self.names, t, s, period=self.period)
+
+    def to_csv(self, path):
+        """t and the shape over one period, the format of ``--gait file:GAIT.csv``."""
+        from .codegen import write_atomic
+
+        times, shape = self.samples()
+        rows = [",".join(["t", *self.names])]
+        rows += [",".join(f"{value:.17g}" for value in (t, *shape[:, k])) for k, t in enumerate(times)]
+        write_atomic(Path(path), "\n".join(rows) + "\n")
+
+    def summary(self) -> dict:
+        return {"objective": self.problem.objective, "value": self.value, "displacement": self.displacement,
+                "period": self.period, "stokes_bound": self.stokes_bound, "resimulated": self.resimulated,
+                "ipopt_status": self.ipopt_status, "iterations": self.iterations, "solve_s": self.solve_s,
+                "intervals": self.problem.intervals, "method": self.problem.method,
+                "v_max": _finite_or_none(self.problem.v_max), "a_max": _finite_or_none(self.problem.a_max)}
+
+
+def _finite_or_none(value):
+    return value if math.isfinite(value) else None
+
+
+# -- geometry: the curvature map and the Stokes bound ----------------------------------------------
+
+
+def _height_function(numeric):
+    """F(s1, s2) of a two-variable layout as a NumPy function (the curvature 2-form F_12)."""
+    import sympy as sp
+
+    model = numeric.model
+    if len(model.shape) != 2:
+        raise OptimizationError(f"the curvature map and the Stokes bound need two shape variables, not "
+                                f"{len(model.shape)} ({', '.join(numeric.names)})")
+    return sp.lambdify(model.shape, model.evaluate(model.height_function), "numpy")
+
+
+def curvature_map(numeric, resolution: int = 400) -> tuple:
+    """(s1 (R,), s2 (R,), F (R, R)) on cell centres of the layout's box; F[j, i] at (s1_i, s2_j)."""
+    layout = numeric.layout
+    (low1, low2), (high1, high2) = layout.lower, layout.upper
+    s1 = low1 + (np.arange(resolution) + 0.5) * (high1 - low1) / resolution
+    s2 = low2 + (np.arange(resolution) + 0.5) * (high2 - low2) / resolution
+    grid1, grid2 = np.meshgrid(s1, s2)
+    F = np.broadcast_to(_height_function(numeric)(grid1, grid2), grid1.shape).astype(float)
+    return s1, s2, F
+
+
+def stokes_bound(numeric, resolution: int = 1200) -> tuple[float, float]:
+    """(int F+ ds, int F- ds) over the layout's box (rad), by the midpoint rule.
+
+    A simple loop's force-free displacement is the integral of F over what it
+    encloses (counter-clockwise in (s1, s2)), so it lies between the second and
+    the first of these.
+    """
+    s1, s2, F = curvature_map(numeric, resolution)
+    cell = (s1[1] - s1[0]) * (s2[1] - s2[0])
+    return float(np.sum(np.clip(F, 0, None)) * cell), float(np.sum(np.clip(F, None, 0)) * cell)
+
+
+# -- the NLP -----------------------------------------------------------------------------------------
+
+
+def _check(problem: GaitProblem, layout):
+    if problem.objective not in OBJECTIVES:
+        raise OptimizationError(f"the objective must be one of {', '.join(OBJECTIVES)}, not {problem.objective!r}")
+    if problem.method not in METHODS:
+        raise OptimizationError(f"the method must be one of {', '.join(METHODS)}, not {problem.method!r}")
+    if isinstance(problem.intervals, bool) or not isinstance(problem.intervals, int) or problem.intervals < 8:
+        raise OptimizationError(f"intervals must be an integer of at least 8, not {problem.intervals!r}")
+    for name in ("period", "v_max", "a_max"):
+        value = getattr(problem, name)
+        if not (value > 0) or math.isnan(value):
+            raise OptimizationError(f"{name} must be positive, not {value}")
+    if not math.isfinite(problem.period):
+        raise OptimizationError(f"period must be finite, not {problem.period}")
+    low, high = problem.period_bounds
+    free = problem.free_period or problem.objective == "speed"
+    if free and not 0 < low <= problem.period <= high < math.inf:
+        raise OptimizationError(f"a free period needs 0 < min <= period <= max < inf, not {low} <= "
+                                f"{problem.period} <= {high}")
+    if problem.direction not in (None, 1, -1):
+        raise OptimizationError(f"direction must be +1, -1 or None, not {problem.direction!r}")
+    # the largest circle the motors can trace in one period: radius r, w = 2 pi / T, r w <= v_max, r w^2 <= a_max
+    period = high if free else problem.period
+    omega = 2 * math.pi / period
+    radius = min(problem.v_max / omega, problem.a_max / omega ** 2)
+    box = float(np.min(layout.upper - layout.lower)) / 2
+    if radius < SMALLEST_LOOP * box:
+        raise OptimizationError(
+            f"the motor limits (v_max = {problem.v_max:g} rad/s, a_max = {problem.a_max:g} rad/s^2) allow only "
+            f"loops of radius {radius:.3g} rad in T = {period:g} s, below {SMALLEST_LOOP:g} of the shape box "
+            f"({box:.3g} rad): nothing to optimise; raise the limits or the period")
+
+
+def _region_centre(numeric, sign_of_region: int) -> np.ndarray:
+    """The centroid of the curvature of the wanted sign, weighted by |F| (the loop goes round it)."""
+    s1, s2, F = curvature_map(numeric, 200)
+    weight = np.clip(sign_of_region * F, 0, None)
+    grid1, grid2 = np.meshgrid(s1, s2)
+    return np.array([np.sum(weight * grid1), np.sum(weight * grid2)]) / np.sum(weight)
+
+
+def _initial_guess(numeric, problem, period, direction, sign_of_region, centre):
+    """An ellipse about ``centre``, inside the box and the motor limits, going round the way the
+    objective wants."""
+    layout = numeric.layout
+    half = np.minimum(centre - layout.lower, layout.upper - centre)
+    omega = 2 * math.pi / period
+    scale = min(0.8, problem.v_max / (omega * half.max()), problem.a_max / (omega ** 2 * half.max()))
+    t = np.linspace(0, period, problem.intervals + 1)
+    orientation = direction * sign_of_region  # +1: counter-clockwise in (s1, s2)
+    s = np.vstack([centre[0] + scale * half[0] * np.cos(omega * t),
+                   centre[1] + orientation * scale * half[1] * np.sin(omega * t)])
+    s_dot = np.vstack([-scale * half[0] * omega * np.sin(omega * t),
+                       orientation * scale * half[1] * omega * np.cos(omega * t)])
+    return s, s_dot, orientation
+
+
+def _paper_direction(numeric) -> int:
+    from .environment import Environment
+    from .gaits import paper_gait
+    from .theory import Theory
+
+    try:
+        omega_g = Theory(numeric, paper_gait(numeric.layout), Environment(), samples=1024).omega_g
+    except Exception:  # noqa: BLE001 - a layout where the paper's gait leaves the box: no default
+        return 1
+    return -1 if omega_g < 0 else 1
+
+
+def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalGait:
+    """Solve ``problem`` on the numeric model of a layout; see the module doc.
+
+    The saved gait is a C2 spline through the optimum's path, which rings a little
+    where s_ddot jumps; if it leaves the layout's box the problem is solved again
+    with a ten times wider margin at the walls (up to three times).
+    """
+    from .gaits import GaitError
+
+    _check(problem, numeric.layout)
+    for _ in range(3):
+        result = _solve(numeric, problem)
+        try:
+            result.gait().check_limits(numeric.layout)
+            break
+        except GaitError:
+            problem = dataclasses.replace(problem, margin=problem.margin * 10)
+    else:
+        raise OptimizationError(f"the optimum's spline leaves the layout's limits even with a margin of "
+                                f"{problem.margin / 10:g} of the box: use more intervals or lower a_max")
+    if resimulate:
+        result.resimulated = _resimulate(numeric, result)
+    return result
+
+
+def _solve(numeric, problem: GaitProblem) -> OptimalGait:
+    layout = numeric.layout
+    n, N = len(numeric.names), problem.intervals
+    free = problem.free_period or problem.objective == "speed"
+    bound = None
+    sign_of_region = 1
+    if n == 2:
+        positive, negative = stokes_bound(numeric)
+        sign_of_region = 1 if positive >= -negative else -1
+    direction = problem.direction or (_paper_direction(numeric) if n == 2 else 1)
+    if n == 2:
+        bound = max(positive, -negative)  # the largest |displacement| of one simple loop
+
+    margin = problem.margin * (layout.upper - layout.lower)  # keeps the spline through the nodes inside
+    lower, upper = layout.lower + margin, layout.upper - margin
+    opti = ca.Opti()
+    S, V, U = opti.variable(n, N + 1), opti.variable(n, N + 1), opti.variable(n, N)
+    T = opti.variable() if free else problem.period
+    h = T / N
+    # the path inside interval k at fraction tau: s = s_k + tau h v_k + (tau h)^2 u_k / 2
+    points = []  # (s, s_dot, weight) at the Gauss points
+    for k in range(N):
+        if problem.method == "shooting":
+            opti.subject_to(S[:, k + 1] == S[:, k] + h * V[:, k] + h ** 2 / 2 * U[:, k])
+            opti.subject_to(V[:, k + 1] == V[:, k] + h * U[:, k])
+        else:  # Hermite-Simpson: the midpoint state as a variable, defects on s and s_dot
+            middle_s, middle_v = opti.variable(n), opti.variable(n)
+            opti.subject_to(middle_s == (S[:, k] + S[:, k + 1]) / 2 + h / 8 * (V[:, k] - V[:, k + 1]))
+            opti.subject_to(middle_v == (V[:, k] + V[:, k + 1]) / 2)
+            opti.subject_to(S[:, k + 1] - S[:, k] == h / 6 * (V[:, k] + 4 * middle_v + V[:, k + 1]))
+            opti.subject_to(V[:, k + 1] - V[:, k] == h * U[:, k])
+        for tau, weight in zip(GAUSS_POINTS, GAUSS_WEIGHTS):
+            s_point = S[:, k] + tau * h * V[:, k] + (tau * h) ** 2 / 2 * U[:, k]
+            points.append((s_point, V[:, k] + tau * h * U[:, k], weight * h))
+        # the whole quadratic stays in the box when its Bernstein control point s_k + h v_k / 2
+        # and its ends do (convex hull); along a wall these constraints stay independent
+        opti.subject_to(opti.bounded(lower, S[:, k] + h / 2 * V[:, k], upper))
+    opti.subject_to(S[:, N] == S[:, 0])
+    opti.subject_to(V[:, N] == V[:, 0])
+    opti.subject_to(opti.bounded(lower, S, upper))
+    if math.isfinite(problem.v_max):
+        opti.subject_to(opti.bounded(-problem.v_max, V, problem.v_max))
+    if math.isfinite(problem.a_max):
+        opti.subject_to(opti.bounded(-problem.a_max, U, problem.a_max))
+    if free:
+        opti.subject_to(opti.bounded(problem.period_bounds[0], T, problem.period_bounds[1]))
+
+    # force-free displacement per cycle, int -A(s).s_dot / I(s) dt
+    displacement = sum(-ca.dot(numeric.connection(s), v) / numeric.inertia_zz(s) * w for s, v, w in points)
+    centre = _region_centre(numeric, sign_of_region) if n == 2 else (layout.lower + layout.upper) / 2
+    s0, v0, orientation = _initial_guess(numeric, problem, problem.period, direction, sign_of_region, centre)
+    if n == 2 and problem.winding:
+        # Seen from a fixed point c inside the wanted region the loop turns the chosen way at every
+        # step and keeps out of a small disc around c.  Its winding number about c then cannot
+        # change from the initial guess's 1: the optimiser cannot go round twice per period.  (An
+        # equality on the total turning would have a zero gradient, being a topological invariant.)
+        keep_out = (SMALLEST_LOOP * 10 * float(np.min(layout.upper - layout.lower))) ** 2
+        for k in range(N):
+            a, b = S[:, k] - centre, S[:, k + 1] - centre
+            opti.subject_to(orientation * (a[0] * b[1] - a[1] * b[0]) >= 0)
+            opti.subject_to(ca.sumsqr(a) >= keep_out)
+    if problem.objective == "displacement":
+        value = direction * displacement
+    elif problem.objective == "speed":
+        value = direction * displacement / T
+    else:
+        value = _plateau_expression(numeric, problem, points, T, direction)
+    # a tiny cost on s_ddot picks one time-parametrisation of the loop: with loose motor limits
+    # the displacement alone does not depend on it, and IPOPT would wander along that valley
+    effort = sum(h * ca.sumsqr(U[:, k]) for k in range(N))
+    opti.minimize(-value + problem.regularization * effort)
+
+    opti.set_initial(S, s0)
+    opti.set_initial(V, v0)
+    opti.set_initial(U, np.diff(v0, axis=1) / (problem.period / N))
+    if free:
+        opti.set_initial(T, problem.period)
+    opti.solver("ipopt", {"print_time": False, "expand": True}, {"print_level": 0, "max_iter": problem.max_iterations,
+                                                 "tol": 1e-10, "acceptable_tol": 1e-8, "sb": "yes"})
+    start = time.perf_counter()
+    try:
+        solution = opti.solve()
+    except RuntimeError:
+        status = opti.stats().get("return_status", "unknown")
+        raise OptimizationError(f"IPOPT did not solve the {problem.objective} problem: {status} after "
+                                f"{opti.stats().get('iter_count', '?')} iterations") from None
+    solve_s = time.perf_counter() - start
+    stats = solution.stats()
+    result = OptimalGait(
+        problem=problem, names=numeric.names, period=float(solution.value(T)) if free else problem.period,
+        s=np.atleast_2d(solution.value(S)), s_dot=np.atleast_2d(solution.value(V)),
+        s_ddot=np.atleast_2d(solution.value(U)), value=float(solution.value(value)),
+        displacement=float(solution.value(displacement)), ipopt_status=stats["return_status"],
+        iterations=int(stats["iter_count"]), solve_s=solve_s,
+        stokes_bound=bound if problem.objective in ("displacement", "speed") else None)
+    return result
+
+
+def _plateau_expression(numeric, problem, points, T, direction):
+    """F(L_ss)/tau_g: the smoothed Coulomb law averaged over the period at L = L_ss = -<I0> omega_g."""
+    from .environment import GravityWell, SmoothCoulomb
+
+    inverse_inertia = sum(w / numeric.inertia_zz(s) for s, _, w in points) / T  # 1 / <I0>
+    omega_g = sum(-ca.dot(numeric.connection(s), v) / numeric.inertia_zz(s) * w for s, v, w in points) / T
+    L_ss = -omega_g / inverse_inertia
+    law = SmoothCoulomb(problem.tau_c, problem.v_s)
+    averaged = sum(law.torque((L_ss - ca.dot(numeric.connection(s), v)) / numeric.inertia_zz(s)) * w
+                   for s, v, w in points) / T
+    tau_g = GravityWell(problem.theta_g, numeric.total_mass, numeric.radius).tau_g
+    return direction * averaged / tau_g
+
+
+def _resimulate(numeric, result: OptimalGait) -> dict:
+    """Run the optimum (as the Sampled gait a CSV would give) through the simulation engine."""
+    from .environment import Environment, GravityWell, SmoothCoulomb
+    from .simulate import simulate
+    from .theory import Theory
+
+    gait = result.gait()
+    cycles = 3
+    run = simulate(numeric, gait, Environment(), cycles * gait.period, gait.period / 2000, "rk4",
+                   output_dt=gait.period)
+    resimulated = {"displacement_per_cycle": float(np.mean(np.diff(run.phi))),
+                   "displacement_nlp": result.displacement}
+    if result.problem.objective == "plateau":
+        problem = result.problem
+        environment = Environment(SmoothCoulomb(problem.tau_c, problem.v_s),
+                                  GravityWell(problem.theta_g, numeric.total_mass, numeric.radius))
+        run = simulate(numeric, gait, environment, 1500.0, gait.period / 1000, "rk4")
+        steady = run.steady_state()
+        resimulated.update(phi_ss=steady.phi_ss, steady_converged=steady.converged,
+                           phi_ss_general=Theory(numeric, gait, environment).phi_ss_general)
+    return resimulated
+
+
+def plot_on_curvature_map(numeric, result: OptimalGait, path, compare=()):
+    """The optimum's loop on the curvature (height function) map of the shape box, with the
+    Stokes bound, next to other gaits ``compare`` = [(label, gait)], written atomically."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    s1, s2, F = curvature_map(numeric, 300)
+    figure, axis = plt.subplots(figsize=(6.5, 5.5))
+    limit = float(np.max(np.abs(F))) or 1.0
+    mesh = axis.pcolormesh(s1, s2, F, cmap="RdBu_r", vmin=-limit, vmax=limit, shading="auto")
+    figure.colorbar(mesh, ax=axis, label="curvature $F$ (rad per rad$^2$)")
+    _, path_s = result.samples()
+    closed = np.concatenate([path_s, path_s[:, :1]], axis=1)
+    label = f"optimum: |Δφ| = {abs(result.displacement):.4g} rad per cycle"
+    if result.stokes_bound:
+        label += f" ({abs(result.displacement) / result.stokes_bound:.1%} of the Stokes bound)"
+    axis.plot(closed[0], closed[1], "k-", lw=2, label=label)
+    for (name, gait), style in zip(compare, ("--", ":", "-.")):
+        t = np.linspace(0, gait.period, 400)
+        shape = gait(t)[0]
+        axis.plot(shape[0], shape[1], style, color="tab:green", lw=1.6, label=name)
+    names = numeric.names
+    axis.set_xlabel(f"${_latex_name(names[0])}$ (rad)")
+    axis.set_ylabel(f"${_latex_name(names[1])}$ (rad)")
+    problem = result.problem
+    title = f"{numeric.layout.name}: {problem.objective}, T = {result.period:.4g} s"
+    if result.stokes_bound:
+        title += f", Stokes bound {result.stokes_bound:.4g} rad"
+    axis.set_title(title, fontsize=10)
+    axis.legend(loc="lower center", fontsize=7, framealpha=0.9)
+    figure.tight_layout()
+    path = Path(path)
+    temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    figure.savefig(temporary, dpi=120)
+    plt.close(figure)
+    temporary.replace(path)
+
+
+def _latex_name(name: str) -> str:
+    head, _, tail = name.partition("_")
+    greek = {"theta": r"\theta", "phi": r"\phi", "alpha": r"\alpha"}.get(head, head)
+    return f"{greek}_{{{tail}}}" if tail else greek
