@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import sympy as sp
 
 from curvedswim import ShapeDynamics, load_layout
@@ -167,3 +168,29 @@ def test_simulate_compare_theory_adds_the_predictions(tmp_path, capsys):
     result = json.loads(capsys.readouterr().out)
     assert result["theory"]["omega_g"] < 0 and "phi_bar_end_averaged_model" in result["theory"]
     assert plot.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_optimize_json_save_and_simulate_the_saved_gait(tmp_path, capsys):
+    saved, plot = tmp_path / "gait.csv", tmp_path / "opt.png"
+    assert main(["optimize", "paper2022", "--objective", "displacement", "--v-max", "0.3", "--a-max", "0.3",
+                 "--intervals", "60", "--json", "--save", str(saved), "--plot", str(plot)]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert {"objective", "value", "stokes_bound", "resimulated", "ipopt_status", "solve_s"} <= set(result)
+    assert result["ipopt_status"] == "Solve_Succeeded" and 0 < result["value"] <= result["stokes_bound"]
+    assert plot.read_bytes()[:4] == b"\x89PNG"
+    assert main(["simulate", "paper2022", "--gait", f"file:{saved}", "--t-end", "21.46", "--method", "rk4",
+                 "--dt", "0.01", "--friction", "none", "--theta-g", "0", "--json"]) == 0
+    simulated = json.loads(capsys.readouterr().out)
+    assert simulated["phi_end"] == pytest.approx(-2 * result["value"], rel=1e-4)  # two cycles, the paper's way
+
+
+def test_optimize_bad_input_exits_2(capsys):
+    for arguments, words in [
+        (["--v-max", "0"], "--v-max must be positive"),
+        (["--v-max", "1e-6", "--a-max", "1e-6"], "allow only loops"),
+        (["--objective", "fastest"], "invalid choice"),
+        (["--intervals", "3"], "intervals must be an integer of at least 8"),
+    ]:
+        assert main(["optimize", "paper2022", *arguments]) == 2, arguments
+        err = capsys.readouterr().err
+        assert words in err and "Traceback" not in err, (arguments, err)

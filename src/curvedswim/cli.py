@@ -89,6 +89,8 @@ def build_parser() -> argparse.ArgumentParser:
     optimize.add_argument("--direction", choices=("positive", "negative"), default=None,
                           help="the sign of the displacement (default: that of the paper's gait)")
     optimize.add_argument("--no-winding", action="store_true", help="drop the one-turn-per-period constraint")
+    optimize.add_argument("--no-ratchet", action="store_true",
+                          help="plateau: forbid friction-driven propulsion (the averaged friction at L = 0 is 0)")
     optimize.add_argument("--tau-c", type=_finite_float, default=3.4e-3, help="for plateau, kg m^2/s^2")
     optimize.add_argument("--v-s", type=_finite_float, default=0.01, help="for plateau, rad/s")
     optimize.add_argument("--theta-g", type=_finite_float, default=1.2e-4, help="for plateau, rad")
@@ -397,7 +399,7 @@ def run_optimize(options) -> int:
         period_bounds=(options.period_min, options.period_max), v_max=options.v_max, a_max=options.a_max,
         intervals=options.intervals, method=options.method,
         direction=None if options.direction is None else (1 if options.direction == "positive" else -1),
-        winding=not options.no_winding, tau_c=options.tau_c, v_s=options.v_s, theta_g=options.theta_g)
+        winding=not options.no_winding, allow_ratchet=not options.no_ratchet, tau_c=options.tau_c, v_s=options.v_s, theta_g=options.theta_g)
     result = optimize(numeric, problem)
     if options.save is not None:
         result.to_csv(options.save)

@@ -24,7 +24,8 @@ Objectives (:data:`OBJECTIVES`):
 * ``plateau``: the plateau of the averaged theory in the gravity well,
   F(L_ss) / tau_g with L_ss = -<I0> omega_g and F the smoothed Coulomb law averaged
   over the period (the general averaged law of ``theory.py``, smooth, so IPOPT
-  can use it).
+  can use it).  Its part F(0) / tau_g is friction-driven (a ratchet, there even
+  without geometric phase); ``allow_ratchet=False`` holds it at 0.
 
 Every result is re-simulated by the simulation engine (``simulate``) and both
 displacements are reported; an IPOPT failure raises :class:`OptimizationError`
@@ -84,6 +85,8 @@ class GaitProblem:
     max_iterations: int = 3000
     regularization: float = 1e-8  # weight of int |s_ddot|^2 dt (rad^2/s^3) added to the cost
     margin: float = 1e-4  # fraction of the box kept clear at each wall (for the spline of the saved gait)
+    allow_ratchet: bool = True  # plateau: may friction alone (F(0) != 0) push the body?
+    initial_turns: int = 1  # of the initial guess about its centre (a study of the winding constraint)
 
 
 @dataclass
@@ -106,6 +109,7 @@ class OptimalGait:
     solve_s: float
     stokes_bound: float | None = None
     resimulated: dict = field(default_factory=dict)
+    parts: dict = field(default_factory=dict)  # plateau: F(L_ss)/tau_g split into ratchet F(0)/tau_g and the rest
 
     @property
     def times(self) -> np.ndarray:
@@ -143,7 +147,7 @@ class OptimalGait:
         return {"objective": self.problem.objective, "value": self.value, "displacement": self.displacement,
                 "period": self.period, "stokes_bound": self.stokes_bound, "resimulated": self.resimulated,
                 "ipopt_status": self.ipopt_status, "iterations": self.iterations, "solve_s": self.solve_s,
-                "intervals": self.problem.intervals, "method": self.problem.method,
+                "intervals": self.problem.intervals, "method": self.problem.method, "parts": self.parts,
                 "v_max": _finite_or_none(self.problem.v_max), "a_max": _finite_or_none(self.problem.a_max)}
 
 
@@ -240,10 +244,11 @@ def _initial_guess(numeric, problem, period, direction, sign_of_region, centre):
     scale = min(0.8, problem.v_max / (omega * half.max()), problem.a_max / (omega ** 2 * half.max()))
     t = np.linspace(0, period, problem.intervals + 1)
     orientation = direction * sign_of_region  # +1: counter-clockwise in (s1, s2)
-    s = np.vstack([centre[0] + scale * half[0] * np.cos(omega * t),
-                   centre[1] + orientation * scale * half[1] * np.sin(omega * t)])
-    s_dot = np.vstack([-scale * half[0] * omega * np.sin(omega * t),
-                       orientation * scale * half[1] * omega * np.cos(omega * t)])
+    turning = omega * problem.initial_turns
+    s = np.vstack([centre[0] + scale * half[0] * np.cos(turning * t),
+                   centre[1] + orientation * scale * half[1] * np.sin(turning * t)])
+    s_dot = np.vstack([-scale * half[0] * turning * np.sin(turning * t),
+                       orientation * scale * half[1] * turning * np.cos(turning * t)])
     return s, s_dot, orientation
 
 
@@ -350,7 +355,10 @@ def _solve(numeric, problem: GaitProblem) -> OptimalGait:
     elif problem.objective == "speed":
         value = direction * displacement / T
     else:
-        value = _plateau_expression(numeric, problem, points, T, direction)
+        plateau, ratchet = _plateau_expressions(opti, numeric, problem, points, T)
+        value = direction * plateau
+        if not problem.allow_ratchet:
+            opti.subject_to(ratchet == 0)
     # a tiny cost on s_ddot picks one time-parametrisation of the loop: with loose motor limits
     # the displacement alone does not depend on it, and IPOPT would wander along that valley
     effort = sum(h * ca.sumsqr(U[:, k]) for k in range(N))
@@ -361,8 +369,9 @@ def _solve(numeric, problem: GaitProblem) -> OptimalGait:
     opti.set_initial(U, np.diff(v0, axis=1) / (problem.period / N))
     if free:
         opti.set_initial(T, problem.period)
-    opti.solver("ipopt", {"print_time": False, "expand": True}, {"print_level": 0, "max_iter": problem.max_iterations,
-                                                 "tol": 1e-10, "acceptable_tol": 1e-8, "sb": "yes"})
+    options = {"print_level": 0, "max_iter": problem.max_iterations, "tol": 1e-10, "acceptable_tol": 1e-8,
+               "sb": "yes"}
+    opti.solver("ipopt", {"print_time": False, "expand": True}, options)
     start = time.perf_counter()
     try:
         solution = opti.solve()
@@ -379,21 +388,33 @@ def _solve(numeric, problem: GaitProblem) -> OptimalGait:
         displacement=float(solution.value(displacement)), ipopt_status=stats["return_status"],
         iterations=int(stats["iter_count"]), solve_s=solve_s,
         stokes_bound=bound if problem.objective in ("displacement", "speed") else None)
+    if problem.objective == "plateau":
+        result.parts = {"plateau": float(solution.value(plateau)), "ratchet": float(solution.value(ratchet)),
+                        "geometric": float(solution.value(plateau - ratchet))}
     return result
 
 
-def _plateau_expression(numeric, problem, points, T, direction):
-    """F(L_ss)/tau_g: the smoothed Coulomb law averaged over the period at L = L_ss = -<I0> omega_g."""
+def _plateau_expressions(opti, numeric, problem, points, T):
+    """(F(L_ss), F(0)) / tau_g (rad): the smoothed Coulomb law averaged over the period at
+    L = L_ss = -<I0> omega_g, and at L = 0.  F(0) is what friction does with no geometric
+    phase at all (a ratchet: the gait moves one way faster than the other)."""
     from .environment import GravityWell, SmoothCoulomb
 
     inverse_inertia = sum(w / numeric.inertia_zz(s) for s, _, w in points) / T  # 1 / <I0>
     omega_g = sum(-ca.dot(numeric.connection(s), v) / numeric.inertia_zz(s) * w for s, v, w in points) / T
-    L_ss = -omega_g / inverse_inertia
+    # L_ss as a variable of its own: written out, it would couple every point to every other
+    # in the terms below and make the exact Hessian dense
+    L_ss = opti.variable()
+    opti.subject_to(L_ss * inverse_inertia == -omega_g)
+    opti.set_initial(L_ss, 0.0)
     law = SmoothCoulomb(problem.tau_c, problem.v_s)
-    averaged = sum(law.torque((L_ss - ca.dot(numeric.connection(s), v)) / numeric.inertia_zz(s)) * w
-                   for s, v, w in points) / T
     tau_g = GravityWell(problem.theta_g, numeric.total_mass, numeric.radius).tau_g
-    return direction * averaged / tau_g
+
+    def averaged(L):
+        return sum(law.torque((L - ca.dot(numeric.connection(s), v)) / numeric.inertia_zz(s)) * w
+                   for s, v, w in points) / T / tau_g
+
+    return averaged(L_ss), averaged(0.0)
 
 
 def _resimulate(numeric, result: OptimalGait) -> dict:
