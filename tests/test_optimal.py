@@ -129,3 +129,28 @@ def test_infeasible_and_failed_requests_are_refused(paper_numeric):
     with pytest.raises(OptimizationError, match="free period needs"):
         optimize(paper_numeric, GaitProblem(objective="speed", period=100.0, period_bounds=(1.0, 60.0)))
     assert math.isinf(GaitProblem().v_max)
+
+
+@pytest.mark.parametrize("allow_ratchet", [False, True])
+def test_dynamic_optimum_with_friction(paper_numeric, bound, allow_ratchet):
+    result = optimize(paper_numeric, GaitProblem(objective="dynamic", allow_ratchet=allow_ratchet, **PAPER_MOTORS))
+    parts = result.parts
+    assert parts["displacement_per_cycle"] == pytest.approx(parts["geometric"] + parts["friction_driven"], rel=1e-9)
+    # the simulation engine, run with the friction until the orbit is periodic, moves as the NLP says
+    assert result.resimulated["friction_displacement_per_cycle"] == pytest.approx(parts["displacement_per_cycle"],
+                                                                                 rel=1e-4)
+    if not allow_ratchet:
+        assert abs(parts["displacement_per_cycle"]) <= bound * (1 + 1e-6)
+    else:  # measured: a ratchet, 0.216 rad per cycle, of which 0.0075 geometric (see the issue note)
+        assert abs(parts["displacement_per_cycle"]) > 2 * bound
+        assert abs(parts["friction_driven"]) > abs(parts["geometric"])
+
+
+def test_reach_gets_there_and_stops(paper_numeric, bound):
+    result = optimize(paper_numeric, GaitProblem(objective="reach", target=-0.05, intervals=200, **PAPER_MOTORS))
+    assert result.displacement == pytest.approx(-0.05, rel=1e-9)
+    np.testing.assert_allclose(result.s[:, -1], result.s[:, 0], atol=1e-9)  # back in its starting shape
+    assert np.abs(result.s_dot[:, [0, -1]]).max() < 1e-9  # from rest, to rest
+    assert result.resimulated["phi_end"] == pytest.approx(-0.05, rel=1e-6)
+    # faster than repeating the best loop of the paper's period (at most one Stokes bound per 10.73 s)
+    assert result.value < 0.05 / bound * PERIOD

@@ -78,7 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
         "displacement: force-free phi per cycle; speed: per second, with T free; plateau: the averaged theory's "
         "plateau in the gravity well with smoothed Coulomb friction. Every optimum is re-simulated.")
     optimize.add_argument("layout", metavar="LAYOUT")
-    optimize.add_argument("--objective", choices=("displacement", "speed", "plateau"), default="displacement")
+    optimize.add_argument("--objective", choices=("displacement", "speed", "plateau", "dynamic", "reach"),
+                          default="displacement")
+    optimize.add_argument("--target", type=_finite_float, default=0.05, help="reach: the phi to reach, rad")
     optimize.add_argument("--period", type=_finite_float, default=10.73, help="T, s (the initial guess for speed)")
     optimize.add_argument("--period-min", type=_finite_float, default=1.0, help="s, for speed (default 1)")
     optimize.add_argument("--period-max", type=_finite_float, default=60.0, help="s, for speed (default 60)")
@@ -90,9 +92,9 @@ def build_parser() -> argparse.ArgumentParser:
                           help="the sign of the displacement (default: that of the paper's gait)")
     optimize.add_argument("--no-winding", action="store_true", help="drop the one-turn-per-period constraint")
     optimize.add_argument("--no-ratchet", action="store_true",
-                          help="plateau: forbid friction-driven propulsion (the averaged friction at L = 0 is 0)")
-    optimize.add_argument("--tau-c", type=_finite_float, default=3.4e-3, help="for plateau, kg m^2/s^2")
-    optimize.add_argument("--v-s", type=_finite_float, default=0.01, help="for plateau, rad/s")
+                          help="plateau, dynamic: forbid friction-driven propulsion")
+    optimize.add_argument("--tau-c", type=_finite_float, default=3.4e-3, help="plateau, dynamic: kg m^2/s^2")
+    optimize.add_argument("--v-s", type=_finite_float, default=0.01, help="plateau, dynamic: rad/s")
     optimize.add_argument("--theta-g", type=_finite_float, default=1.2e-4, help="for plateau, rad")
     optimize.add_argument("--json", action="store_true", help="print one JSON object")
     optimize.add_argument("--plot", type=Path, metavar="F", help="draw the optimum on the curvature map")
@@ -399,7 +401,8 @@ def run_optimize(options) -> int:
         period_bounds=(options.period_min, options.period_max), v_max=options.v_max, a_max=options.a_max,
         intervals=options.intervals, method=options.method,
         direction=None if options.direction is None else (1 if options.direction == "positive" else -1),
-        winding=not options.no_winding, allow_ratchet=not options.no_ratchet, tau_c=options.tau_c, v_s=options.v_s, theta_g=options.theta_g)
+        winding=not options.no_winding, allow_ratchet=not options.no_ratchet, target=options.target,
+        tau_c=options.tau_c, v_s=options.v_s, theta_g=options.theta_g)
     result = optimize(numeric, problem)
     if options.save is not None:
         result.to_csv(options.save)

@@ -21,11 +21,20 @@ Objectives (:data:`OBJECTIVES`):
 
 * ``displacement``: force-free phi per cycle, int -A(s).s_dot / I(s) dt (L = 0);
 * ``speed``: displacement / T with T free;
+* ``dynamic``: the full dynamics with the smoothed Coulomb law (no well): a periodic orbit
+  of L (L(T) = L(0)) on which phi advances each cycle by the geometric part
+  int -A.s_dot / I dt plus the friction-driven part int L / I dt (both reported);
+  ``allow_ratchet=False`` keeps the friction-driven part from helping.  Warm-started
+  from the kinematic optimum, with L from a simulation of it;
 * ``plateau``: the plateau of the averaged theory in the gravity well,
   F(L_ss) / tau_g with L_ss = -<I0> omega_g and F the smoothed Coulomb law averaged
   over the period (the general averaged law of ``theory.py``, smooth, so IPOPT
   can use it).  Its part F(0) / tau_g is friction-driven (a ratchet, there even
   without geometric phase); ``allow_ratchet=False`` holds it at 0.
+
+* ``reach``: from rest, force-free, reach phi = target and stop, back in the starting
+  shape, in minimum time (T free; the path is not periodic; warm-started from
+  the loop optimum played as many times as the target needs).
 
 Every result is re-simulated by the simulation engine (``simulate``) and both
 displacements are reported; an IPOPT failure raises :class:`OptimizationError`
@@ -46,7 +55,7 @@ import numpy as np
 __all__ = ["OBJECTIVES", "METHODS", "OptimalGait", "OptimizationError", "GaitProblem", "optimize",
            "curvature_map", "stokes_bound"]
 
-OBJECTIVES = ("displacement", "speed", "plateau")
+OBJECTIVES = ("displacement", "speed", "plateau", "dynamic", "reach")
 METHODS = ("shooting", "collocation")
 GAUSS_POINTS = (0.5 - math.sqrt(15) / 10, 0.5, 0.5 + math.sqrt(15) / 10)  # on [0, 1]
 GAUSS_WEIGHTS = (5 / 18, 8 / 18, 5 / 18)
@@ -85,7 +94,8 @@ class GaitProblem:
     max_iterations: int = 3000
     regularization: float = 1e-8  # weight of int |s_ddot|^2 dt (rad^2/s^3) added to the cost
     margin: float = 1e-4  # fraction of the box kept clear at each wall (for the spline of the saved gait)
-    allow_ratchet: bool = True  # plateau: may friction alone (F(0) != 0) push the body?
+    allow_ratchet: bool = True  # plateau, dynamic: may friction-driven propulsion help?
+    target: float = 0.05  # reach: the phi to reach (rad)
     initial_turns: int = 1  # of the initial guess about its centre (a study of the winding constraint)
 
 
@@ -274,8 +284,16 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
     from .gaits import GaitError
 
     _check(problem, numeric.layout)
+    if problem.objective == "reach":
+        result = _solve_reach(numeric, problem)
+        if resimulate:
+            result.resimulated = _resimulate_reach(numeric, result)
+        return result
+    warm = None
+    if problem.objective == "dynamic":
+        warm = _solve(numeric, dataclasses.replace(problem, objective="displacement"))
     for _ in range(3):
-        result = _solve(numeric, problem)
+        result = _solve(numeric, problem, warm)
         try:
             result.gait().check_limits(numeric.layout)
             break
@@ -289,7 +307,57 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
     return result
 
 
-def _solve(numeric, problem: GaitProblem) -> OptimalGait:
+def _solve_reach(numeric, problem: GaitProblem) -> OptimalGait:
+    """From rest (s_dot = 0, phi = 0, L = 0) to phi = target at rest (s_dot = 0) and back in the
+    starting shape, in minimum time, force-free; the starting shape is free."""
+    layout = numeric.layout
+    n, N = len(numeric.names), problem.intervals
+    margin = problem.margin * (layout.upper - layout.lower)
+    lower, upper = layout.lower + margin, layout.upper - margin
+    loop = _solve(numeric, dataclasses.replace(problem, objective="displacement", intervals=max(20, N // 8),
+                                                direction=1 if problem.target > 0 else -1))
+    turns = max(1, math.ceil(abs(problem.target) / abs(loop.displacement) * 1.2))
+    opti = ca.Opti()
+    T = opti.variable()
+    S, V, U, points = _path(opti, problem, n, N, T / N, lower, upper)
+    displacement = sum(-ca.dot(numeric.connection(s), v) / numeric.inertia_zz(s) * w for s, v, w in points)
+    opti.subject_to(V[:, 0] == 0)
+    opti.subject_to(V[:, N] == 0)
+    # back to the starting shape: otherwise moving the masses across their tracks once would
+    # turn the body without any swimming (phi = -Delta(alpha)/I)
+    opti.subject_to(S[:, N] == S[:, 0])
+    opti.subject_to(displacement == problem.target)
+    opti.subject_to(opti.bounded(problem.period_bounds[0], T, turns * problem.period_bounds[1]))
+    opti.minimize(T + problem.regularization * sum(T / N * ca.sumsqr(U[:, k]) for k in range(N)))
+    # initial guess: the loop optimum played `turns` times, slowing to rest at both ends
+    guess_T = turns * loop.period
+    t = np.linspace(0, guess_T, N + 1)
+    times, shape = loop.samples()
+    phase = (t % loop.period)
+    s0 = np.vstack([np.interp(phase, times, shape[j], period=loop.period) for j in range(n)])
+    opti.set_initial(S, s0)
+    opti.set_initial(V, np.gradient(s0, t, axis=1))
+    opti.set_initial(T, guess_T)
+    opti.solver("ipopt", {"print_time": False, "expand": True},
+                {"print_level": 0, "max_iter": problem.max_iterations, "tol": 1e-10, "acceptable_tol": 1e-8,
+                 "sb": "yes"})
+    start = time.perf_counter()
+    try:
+        solution = opti.solve()
+    except RuntimeError:
+        stats = opti.stats()
+        raise OptimizationError(f"IPOPT did not solve the reach problem: {stats.get('return_status', 'unknown')} "
+                                f"after {stats.get('iter_count', '?')} iterations") from None
+    stats = solution.stats()
+    return OptimalGait(
+        problem=problem, names=numeric.names, period=float(solution.value(T)), s=np.atleast_2d(solution.value(S)),
+        s_dot=np.atleast_2d(solution.value(V)), s_ddot=np.atleast_2d(solution.value(U)),
+        value=float(solution.value(T)), displacement=float(solution.value(displacement)),
+        ipopt_status=stats["return_status"], iterations=int(stats["iter_count"]),
+        solve_s=time.perf_counter() - start, parts={"turns_of_the_initial_guess": turns})
+
+
+def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> OptimalGait:
     layout = numeric.layout
     n, N = len(numeric.names), problem.intervals
     free = problem.free_period or problem.objective == "speed"
@@ -305,34 +373,11 @@ def _solve(numeric, problem: GaitProblem) -> OptimalGait:
     margin = problem.margin * (layout.upper - layout.lower)  # keeps the spline through the nodes inside
     lower, upper = layout.lower + margin, layout.upper - margin
     opti = ca.Opti()
-    S, V, U = opti.variable(n, N + 1), opti.variable(n, N + 1), opti.variable(n, N)
     T = opti.variable() if free else problem.period
+    S, V, U, points = _path(opti, problem, n, N, T / N, lower, upper)
     h = T / N
-    # the path inside interval k at fraction tau: s = s_k + tau h v_k + (tau h)^2 u_k / 2
-    points = []  # (s, s_dot, weight) at the Gauss points
-    for k in range(N):
-        if problem.method == "shooting":
-            opti.subject_to(S[:, k + 1] == S[:, k] + h * V[:, k] + h ** 2 / 2 * U[:, k])
-            opti.subject_to(V[:, k + 1] == V[:, k] + h * U[:, k])
-        else:  # Hermite-Simpson: the midpoint state as a variable, defects on s and s_dot
-            middle_s, middle_v = opti.variable(n), opti.variable(n)
-            opti.subject_to(middle_s == (S[:, k] + S[:, k + 1]) / 2 + h / 8 * (V[:, k] - V[:, k + 1]))
-            opti.subject_to(middle_v == (V[:, k] + V[:, k + 1]) / 2)
-            opti.subject_to(S[:, k + 1] - S[:, k] == h / 6 * (V[:, k] + 4 * middle_v + V[:, k + 1]))
-            opti.subject_to(V[:, k + 1] - V[:, k] == h * U[:, k])
-        for tau, weight in zip(GAUSS_POINTS, GAUSS_WEIGHTS):
-            s_point = S[:, k] + tau * h * V[:, k] + (tau * h) ** 2 / 2 * U[:, k]
-            points.append((s_point, V[:, k] + tau * h * U[:, k], weight * h))
-        # the whole quadratic stays in the box when its Bernstein control point s_k + h v_k / 2
-        # and its ends do (convex hull); along a wall these constraints stay independent
-        opti.subject_to(opti.bounded(lower, S[:, k] + h / 2 * V[:, k], upper))
     opti.subject_to(S[:, N] == S[:, 0])
     opti.subject_to(V[:, N] == V[:, 0])
-    opti.subject_to(opti.bounded(lower, S, upper))
-    if math.isfinite(problem.v_max):
-        opti.subject_to(opti.bounded(-problem.v_max, V, problem.v_max))
-    if math.isfinite(problem.a_max):
-        opti.subject_to(opti.bounded(-problem.a_max, U, problem.a_max))
     if free:
         opti.subject_to(opti.bounded(problem.period_bounds[0], T, problem.period_bounds[1]))
 
@@ -354,16 +399,26 @@ def _solve(numeric, problem: GaitProblem) -> OptimalGait:
         value = direction * displacement
     elif problem.objective == "speed":
         value = direction * displacement / T
-    else:
+    elif problem.objective == "plateau":
         plateau, ratchet = _plateau_expressions(opti, numeric, problem, points, T)
         value = direction * plateau
         if not problem.allow_ratchet:
             opti.subject_to(ratchet == 0)
+    else:  # dynamic: a periodic orbit of L with friction; phi advances by the total each cycle
+        total, L_nodes = _dynamic_expressions(opti, numeric, problem, S, V, U, h, N)
+        friction_part = total - displacement  # int L / I dt: what friction's momentum adds
+        value = direction * total
+        if not problem.allow_ratchet:
+            opti.subject_to(direction * friction_part <= 0)
     # a tiny cost on s_ddot picks one time-parametrisation of the loop: with loose motor limits
     # the displacement alone does not depend on it, and IPOPT would wander along that valley
     effort = sum(h * ca.sumsqr(U[:, k]) for k in range(N))
     opti.minimize(-value + problem.regularization * effort)
 
+    if warm is not None:  # the kinematic optimum (the zero gait is a stationary point of the others)
+        s0, v0 = warm.s, warm.s_dot
+        if problem.objective == "dynamic":
+            opti.set_initial(L_nodes, _periodic_momentum(numeric, problem, warm))
     opti.set_initial(S, s0)
     opti.set_initial(V, v0)
     opti.set_initial(U, np.diff(v0, axis=1) / (problem.period / N))
@@ -391,7 +446,89 @@ def _solve(numeric, problem: GaitProblem) -> OptimalGait:
     if problem.objective == "plateau":
         result.parts = {"plateau": float(solution.value(plateau)), "ratchet": float(solution.value(ratchet)),
                         "geometric": float(solution.value(plateau - ratchet))}
+    elif problem.objective == "dynamic":
+        result.parts = {"displacement_per_cycle": float(solution.value(total)),
+                        "geometric": float(solution.value(displacement)),
+                        "friction_driven": float(solution.value(friction_part))}
     return result
+
+
+def _environment(numeric, problem):
+    """The smoothed Coulomb law of the dynamic objective, as an Environment (no well)."""
+    from .environment import Environment, SmoothCoulomb
+
+    return Environment(SmoothCoulomb(problem.tau_c, problem.v_s))
+
+
+def _dynamic_expressions(opti, numeric, problem, S, V, U, h, N, substeps=2):
+    """(phi's advance per cycle, the L node variables) on a periodic orbit of L with the
+    smoothed Coulomb law: RK4 on (phi, L) along each interval's exact quadratic path."""
+    from .schemes import fixed_step
+
+    law = _environment(numeric, problem).friction
+    L_nodes = opti.variable(1, N + 1)
+    opti.subject_to(L_nodes[0, N] == L_nodes[0, 0])
+    total = 0
+    step = h / substeps
+    for k in range(N):
+        state = ca.vertcat(0, L_nodes[0, k])
+        for j in range(substeps):
+            start = j * step
+
+            def rhs(x, fraction, start=start):
+                tau = start + fraction * step  # time into the interval
+                s = S[:, k] + tau * V[:, k] + tau ** 2 / 2 * U[:, k]
+                s_dot = V[:, k] + tau * U[:, k]
+                phi_dot = (x[1] - ca.dot(numeric.connection(s), s_dot)) / numeric.inertia_zz(s)
+                return ca.vertcat(phi_dot, law.torque(phi_dot))
+
+            state = fixed_step(rhs, state, step, "rk4")
+        opti.subject_to(L_nodes[0, k + 1] == state[1])
+        total += state[0]
+    return total, L_nodes
+
+
+def _periodic_momentum(numeric, problem, gait_result: OptimalGait) -> np.ndarray:
+    """L at the nodes once the gait has run long enough with the friction (simulation)."""
+    from .simulate import simulate
+
+    gait = gait_result.gait()
+    cycles = 40
+    N = gait_result.s_ddot.shape[1]
+    run = simulate(numeric, gait, _environment(numeric, problem), cycles * gait.period, gait.period / (4 * N),
+                   "rk4", output_dt=gait.period / N)
+    return run.L[-(N + 1):]
+
+
+def _path(opti, problem: GaitProblem, n: int, N: int, h, lower, upper):
+    """The shape path on N intervals of length h: variables S, V (n, N + 1) and U (n, N),
+    the interval constraints of the chosen method, the box and the motor limits.  Returns
+    (S, V, U, points) with points [(s, s_dot, weight)] at the Gauss points (weight in s).
+    Inside interval k at fraction tau: s = s_k + tau h v_k + (tau h)^2 u_k / 2."""
+    S, V, U = opti.variable(n, N + 1), opti.variable(n, N + 1), opti.variable(n, N)
+    points = []
+    for k in range(N):
+        if problem.method == "shooting":
+            opti.subject_to(S[:, k + 1] == S[:, k] + h * V[:, k] + h ** 2 / 2 * U[:, k])
+            opti.subject_to(V[:, k + 1] == V[:, k] + h * U[:, k])
+        else:  # Hermite-Simpson: the midpoint state as a variable, defects on s and s_dot
+            middle_s, middle_v = opti.variable(n), opti.variable(n)
+            opti.subject_to(middle_s == (S[:, k] + S[:, k + 1]) / 2 + h / 8 * (V[:, k] - V[:, k + 1]))
+            opti.subject_to(middle_v == (V[:, k] + V[:, k + 1]) / 2)
+            opti.subject_to(S[:, k + 1] - S[:, k] == h / 6 * (V[:, k] + 4 * middle_v + V[:, k + 1]))
+            opti.subject_to(V[:, k + 1] - V[:, k] == h * U[:, k])
+        for tau, weight in zip(GAUSS_POINTS, GAUSS_WEIGHTS):
+            s_point = S[:, k] + tau * h * V[:, k] + (tau * h) ** 2 / 2 * U[:, k]
+            points.append((s_point, V[:, k] + tau * h * U[:, k], weight * h))
+        # the whole quadratic stays in the box when its Bernstein control point s_k + h v_k / 2
+        # and its ends do (convex hull); along a wall these constraints stay independent
+        opti.subject_to(opti.bounded(lower, S[:, k] + h / 2 * V[:, k], upper))
+    opti.subject_to(opti.bounded(lower, S, upper))
+    if math.isfinite(problem.v_max):
+        opti.subject_to(opti.bounded(-problem.v_max, V, problem.v_max))
+    if math.isfinite(problem.a_max):
+        opti.subject_to(opti.bounded(-problem.a_max, U, problem.a_max))
+    return S, V, U, points
 
 
 def _plateau_expressions(opti, numeric, problem, points, T):
@@ -429,6 +566,11 @@ def _resimulate(numeric, result: OptimalGait) -> dict:
                    output_dt=gait.period)
     resimulated = {"displacement_per_cycle": float(np.mean(np.diff(run.phi))),
                    "displacement_nlp": result.displacement}
+    if result.problem.objective == "dynamic":
+        cycles = 60
+        run = simulate(numeric, gait, _environment(numeric, result.problem), cycles * gait.period,
+                       gait.period / 1000, "rk4", output_dt=gait.period)
+        resimulated["friction_displacement_per_cycle"] = float(np.mean(np.diff(run.phi)[-10:]))
     if result.problem.objective == "plateau":
         problem = result.problem
         environment = Environment(SmoothCoulomb(problem.tau_c, problem.v_s),
@@ -484,3 +626,21 @@ def _latex_name(name: str) -> str:
     head, _, tail = name.partition("_")
     greek = {"theta": r"\theta", "phi": r"\phi", "alpha": r"\alpha"}.get(head, head)
     return f"{greek}_{{{tail}}}" if tail else greek
+
+
+def _resimulate_reach(numeric, result: OptimalGait) -> dict:
+    """Run the manoeuvre through the simulation engine: the path, then a hold at its end, a
+    smooth return and a hold at its start, as one periodic Sampled gait simulated to T."""
+    from .environment import Environment
+    from .gaits import Sampled
+    from .simulate import simulate
+
+    times, shape = result.samples()
+    T, first, last = result.period, result.s[:, :1], result.s[:, -1:]
+    extra = np.linspace(0, 1, 200, endpoint=False)
+    blend = (1 - np.cos(np.pi * extra)) / 2
+    tail_t = np.concatenate([T + extra * T / 2, 1.5 * T + extra * T / 2, 2 * T + extra * T / 2])
+    tail_s = np.hstack([np.repeat(last, 200, axis=1), last + (first - last) * blend, np.repeat(first, 200, axis=1)])
+    gait = Sampled(result.names, np.concatenate([times, tail_t]), np.hstack([shape, tail_s]), period=2.5 * T)
+    run = simulate(numeric, gait, Environment(), T, T / 20000, "rk4", output_dt=T / 100)
+    return {"phi_end": float(run.phi[-1]), "phi_dot_end": float(run.phi_dot[-1]), "target": result.problem.target}
