@@ -279,7 +279,7 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
 
     The saved gait is a C2 spline through the optimum's path, which rings a little
     where s_ddot jumps; if it leaves the layout's box the problem is solved again
-    with a ten times wider margin at the walls (up to three times).
+    with the margin at the walls widened by twice the overshoot (up to three times).
     """
     from .gaits import GaitError
 
@@ -292,16 +292,21 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
     warm = None
     if problem.objective == "dynamic":
         warm = _solve(numeric, dataclasses.replace(problem, objective="displacement"))
-    for _ in range(3):
+    layout = numeric.layout
+    for _ in range(4):
         result = _solve(numeric, problem, warm)
         try:
-            result.gait().check_limits(numeric.layout)
+            result.gait().check_limits(layout)
             break
-        except GaitError:
-            problem = dataclasses.replace(problem, margin=problem.margin * 10)
+        except GaitError:  # widen the margin by twice what the spline overshoots, and solve again
+            gait = result.gait()
+            shape = gait(np.linspace(0, gait.period, 20001))[0]
+            excess = np.max(np.maximum(layout.lower[:, None] - shape, shape - layout.upper[:, None])
+                            / (layout.upper - layout.lower)[:, None])
+            problem = dataclasses.replace(problem, margin=problem.margin + 2 * max(excess, 0.0))
     else:
         raise OptimizationError(f"the optimum's spline leaves the layout's limits even with a margin of "
-                                f"{problem.margin / 10:g} of the box: use more intervals or lower a_max")
+                                f"{problem.margin:g} of the box: use more intervals or a lower a_max")
     if resimulate:
         result.resimulated = _resimulate(numeric, result)
     return result
@@ -386,15 +391,20 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
     centre = _region_centre(numeric, sign_of_region) if n == 2 else (layout.lower + layout.upper) / 2
     s0, v0, orientation = _initial_guess(numeric, problem, problem.period, direction, sign_of_region, centre)
     if n == 2 and problem.winding:
-        # Seen from a fixed point c inside the wanted region the loop turns the chosen way at every
-        # step and keeps out of a small disc around c.  Its winding number about c then cannot
-        # change from the initial guess's 1: the optimiser cannot go round twice per period.  (An
-        # equality on the total turning would have a zero gradient, being a topological invariant.)
+        # Seen from a fixed point c inside the wanted region, the loop turns the chosen way at every
+        # step (each step's angle in [0, pi]), keeps out of a small disc around c, and turns by at
+        # most 3 pi in all.  A closed loop turns by a whole number of turns, so any feasible loop
+        # turns exactly once: the optimiser cannot go round twice per period.  (An equality on the
+        # total would have a zero gradient, being a topological invariant.)
         keep_out = (SMALLEST_LOOP * 10 * float(np.min(layout.upper - layout.lower))) ** 2
+        turning = 0
         for k in range(N):
             a, b = S[:, k] - centre, S[:, k + 1] - centre
-            opti.subject_to(orientation * (a[0] * b[1] - a[1] * b[0]) >= 0)
+            cross = orientation * (a[0] * b[1] - a[1] * b[0])
+            opti.subject_to(cross >= 0)
             opti.subject_to(ca.sumsqr(a) >= keep_out)
+            turning += ca.atan2(cross, ca.dot(a, b))
+        opti.subject_to(turning <= 3 * math.pi)
     if problem.objective == "displacement":
         value = direction * displacement
     elif problem.objective == "speed":
