@@ -84,7 +84,7 @@ def main(argv=None) -> int:
     parser.add_argument("layouts", nargs="*", help="layout names or paths (default: every shipped layout)")
     parser.add_argument("--check", action="store_true", help="compare with generated/ and write nothing")
     options = parser.parse_args(argv)
-    names = options.layouts or shipped_layouts()
+    names = options.layouts or [name for name in shipped_layouts() if load_layout(name).motion == "rotation_z"]
     if options.check:
         stale = [file_name for name in names for file_name, text in derive(name).items()
                  if not (GENERATED / file_name).is_file()

@@ -13,6 +13,10 @@ from curvedswim import ShapeDynamics, load_layout, shipped_layouts
 from conftest import GENERATED, RandomLayout, generated_module
 
 ROOT = Path(__file__).resolve().parent.parent
+# ShapeDynamics and generated/NAME_model.py are for motion = "rotation_z"; the so3 layouts
+# have generated/NAME_so3.tex from derivations/so3_dynamics.py instead
+ROTATION_Z = [name for name in shipped_layouts() if load_layout(name).motion == "rotation_z"]
+SO3 = [name for name in shipped_layouts() if load_layout(name).motion == "so3"]
 
 
 @pytest.mark.parametrize("seed,kind,n_shape", [
@@ -37,7 +41,7 @@ def test_inertia_and_coupling_match_finite_differences_of_positions(seed, kind, 
 
 
 
-@pytest.mark.parametrize("name", shipped_layouts())
+@pytest.mark.parametrize("name", ROTATION_Z)
 def test_generated_module_agrees_with_sympy(name):
     model = ShapeDynamics(load_layout(name))
     module = generated_module(name)
@@ -76,14 +80,18 @@ def test_generated_functions_broadcast_scalars_and_arrays():
 def test_generated_files_match_a_fresh_derivation():
     derivation = runpy.run_path(str(ROOT / "derivations" / "shape_dynamics.py"), run_name="drift_check")
     expected = {}
-    for name in shipped_layouts():
+    for name in ROTATION_Z:
         expected.update(derivation["derive"](name))
+    so3 = runpy.run_path(str(ROOT / "derivations" / "so3_dynamics.py"), run_name="drift_check")
+    assert so3["so3_layouts"]() == SO3
+    for name in SO3:
+        expected.update(so3["derive"](name))
     rotating_wave = runpy.run_path(str(ROOT / "derivations" / "rotating_wave.py"), run_name="drift_check")
     expected.update(rotating_wave["derive"]())
     for file_name, text in expected.items():
         path = GENERATED / file_name
-        assert path.is_file(), (f"generated/{file_name} is missing: run `curvedswim derive NAME --write` "
-                                "or `python derivations/rotating_wave.py`")
+        assert path.is_file(), (f"generated/{file_name} is missing: run `curvedswim derive NAME --write`, "
+                                "`python derivations/so3_dynamics.py` or `python derivations/rotating_wave.py`")
         assert path.read_text(encoding="utf-8") == text, (
             f"generated/{file_name} differs from its script in derivations/: regenerate, never edit by hand")
     produced = {path.name for path in GENERATED.iterdir() if path.suffix in (".py", ".tex")}

@@ -19,7 +19,7 @@ from curvedswim.numeric import NumericModel
 
 
 
-@pytest.mark.parametrize("name", shipped_layouts())
+@pytest.mark.parametrize("name", [name for name in shipped_layouts() if load_layout(name).motion == "rotation_z"])
 def test_casadi_model_agrees_with_generated_numpy(name):
     numeric = NumericModel(ShapeDynamics(load_layout(name)))
     module = generated_module(name)

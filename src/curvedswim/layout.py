@@ -409,6 +409,11 @@ class _Parser:
         if "inertia_zz" in entry:
             inertia_zz = self.constant(entry, "inertia_zz", where, f"I_{name}", parameter_symbols, values,
                                        required=True, positive=False)
+            if inertia is not None:  # the rotation_z and the SO(3) models must see one body
+                given, full = float(inertia_zz.subs(values)), float(inertia[2, 2].subs(values))
+                if abs(given - full) > 1e-12 * max(1.0, abs(full)):
+                    self.fail(f"{where}.inertia_zz", f"is {given:.6g} kg m^2 but inertia[2][2] is {full:.6g}; "
+                              "give one of them, or make them agree")
         elif inertia is not None:
             inertia_zz = inertia[2, 2]
         else:

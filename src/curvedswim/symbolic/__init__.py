@@ -3,5 +3,6 @@
 from .kinematics import mass_position, rotation_z
 from .rotating_wave import RotatingWave
 from .shape_dynamics import ShapeDynamics
+from .so3_dynamics import SO3Dynamics
 
-__all__ = ["RotatingWave", "ShapeDynamics", "mass_position", "rotation_z"]
+__all__ = ["RotatingWave", "SO3Dynamics", "ShapeDynamics", "mass_position", "rotation_z"]
