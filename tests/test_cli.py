@@ -1,6 +1,7 @@
 """The `curvedswim derive` command: its JSON contract, LaTeX and --write."""
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -194,3 +195,22 @@ def test_optimize_bad_input_exits_2(capsys):
         assert main(["optimize", "paper2022", *arguments]) == 2, arguments
         err = capsys.readouterr().err
         assert words in err and "Traceback" not in err, (arguments, err)
+
+
+def test_so3_layouts_derive_and_simulate(capsys):
+    assert main(["derive", "three_tracks_free", "--json"]) == 0
+    derived = json.loads(capsys.readouterr().out)
+    assert derived["motion"] == "so3" and len(derived["inertia"]) == 3 and not derived["decoupled_z"]
+    assert {"layout", "shape", "inertia", "connection", "curvature", "parameters"} <= set(derived)
+    assert main(["simulate", "three_tracks_free", "--t-end", "21.46", "--method", "rk4", "--dt", "0.01",
+                 "--json"]) == 0
+    free = json.loads(capsys.readouterr().out)
+    x, y, z = free["rotation_per_cycle"]
+    assert math.hypot(x, y) > 0.5 * abs(z)  # turns about a tilted axis
+    assert free["orthogonality_error"] < 1e-12
+    assert main(["simulate", "paper2022_free", "--t-end", "21.46", "--method", "rk4", "--dt", "0.01",
+                 "--json"]) == 0
+    paper = json.loads(capsys.readouterr().out)
+    assert abs(paper["rotation_per_cycle"][0]) < 1e-10 and abs(paper["rotation_per_cycle"][1]) < 1e-10
+    assert main(["simulate", "paper2022_free", "--method", "adaptive"]) == 2
+    assert "Lie-group" in capsys.readouterr().err

@@ -257,6 +257,9 @@ def _plain(model) -> str:
 def run_derive(options) -> int:
     if options.out is not None and not options.write:
         raise _BadInput("--out is used with --write")
+    layout = load_layout(options.layout)
+    if layout.motion == "so3":
+        return _derive_so3(options, layout)
     model = _model(options.layout)
     if options.json:
         print(json.dumps(derive_summary(model), indent=2))
@@ -268,6 +271,62 @@ def run_derive(options) -> int:
         print(_plain(model))
     if options.write:
         _write_generated(options)
+    return 0
+
+
+def so3_summary(layout) -> dict:
+    """What ``derive --json`` prints for a free (so3) layout: the locked inertia tensor, the
+    momentum map and, where the z axis decouples, the local connection about z; the full
+    curvature (with its bracket term) as numbers at the centre of the shape box."""
+    import numpy as np
+
+    from .so3 import SO3Model
+    from .symbolic import SO3Dynamics
+
+    model = SO3Dynamics(layout)
+    numeric = SO3Model(model)
+    evaluate = model.evaluate
+    shape = [symbol.name for symbol in model.shape]
+    centre = (layout.lower + layout.upper) / 2
+    curvature = np.asarray(numeric.numbers("curvature", centre))  # (3, pairs)
+    summary = {
+        "layout": layout.name, "source": layout.source, "motion": layout.motion,
+        "surface": {"kind": layout.surface.kind, "radius": layout.surface.radius}, "shape": shape,
+        "limits": {v.name: [v.min, v.max] for v in layout.shape},
+        "inertia": [[str(evaluate(model.locked_inertia[a, b])) for b in range(3)] for a in range(3)],
+        "momentum_map": {name: [str(evaluate(model.momentum_map[a, j])) for a in range(3)]
+                         for j, name in enumerate(shape)},
+        "connection": ({name: str(evaluate(model.local_connection[2, j])) for j, name in enumerate(shape)}
+                       if model.decoupled_z else None),
+        "curvature": None,
+        "curvature_at_centre": {"s": centre.tolist(), "pairs": {
+            f"{shape[i]},{shape[j]}": curvature[:, k].tolist() for k, (i, j) in enumerate(numeric.pairs)}},
+        "decoupled_z": bool(model.decoupled_z),
+        "parameters": {symbol.name: value for symbol, value in model.parameters.items()},
+    }
+    return summary
+
+
+def _derive_so3(options, layout) -> int:
+    if options.write:
+        raise _BadInput(f"{layout.name} is an so3 layout: its files are written by derivations/so3_dynamics.py")
+    if options.latex:
+        script = CHECKOUT / "derivations" / "so3_dynamics.py"
+        if not script.is_file():
+            raise _BadInput(f"--latex for so3 layouts runs {script}, which this installation does not have")
+        derivation = runpy.run_path(str(script), run_name="curvedswim_derivation")
+        print("".join(derivation["derive"](options.layout).values()), end="")
+        return 0
+    summary = so3_summary(layout)
+    if options.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(f"{layout.name}: free rotation in SO(3) on a {layout.surface.kind} of radius R = "
+          f"{layout.surface.radius} m, shape ({', '.join(summary['shape'])})")
+    for a, row in zip("xyz", summary["inertia"]):
+        print(f"  I_{a}* = [{', '.join(row)}]")
+    for pair, vector in summary["curvature_at_centre"]["pairs"].items():
+        print(f"  F_{pair} at the box centre = ({', '.join(f'{v:.6g}' for v in vector)}) rad per unit area")
     return 0
 
 
@@ -297,6 +356,8 @@ def run_simulate(options) -> int:
     scenario = Scenario.from_options(options)
     layout = load_layout(options.layout)
     gait = scenario.build_gait(layout)
+    if layout.motion == "so3":
+        return _simulate_so3(options, scenario, layout, gait)
     numeric = NumericModel(ShapeDynamics(layout))
     environment = scenario.build_environment(numeric)
     run = simulate(numeric, gait, environment, scenario.t_end, scenario.dt, scenario.method,
@@ -341,6 +402,68 @@ def run_simulate(options) -> int:
         for warning in warnings:
             print(f"  warning: {warning}")
     return 0
+
+
+def _simulate_so3(options, scenario, layout, gait) -> int:
+    """A free swimmer: R(t) in SO(3) with no external torque, from rest (L_s = 0)."""
+    import numpy as np
+
+    from .so3 import SO3Model, rotation_vector, simulate_so3
+    from .symbolic import SO3Dynamics
+
+    if scenario.method == "adaptive":
+        raise _BadInput("so3 layouts are integrated with euler or rk4 (Lie-group schemes), not adaptive")
+    if options.compare_theory or options.npz or options.csv:
+        raise _BadInput("--compare-theory, --csv and --npz are for rotation_z layouts")
+    model = SO3Model(SO3Dynamics(layout))
+    run = simulate_so3(model, gait, scenario.t_end, scenario.dt, method=scenario.method)
+    per_cycle = run.rotation_per_cycle
+    angle = float(np.linalg.norm(per_cycle))
+    end = rotation_vector(run.R[-1])
+    result = {
+        "layout": layout.name, "motion": "so3", "t_end": float(run.t[-1]),
+        "phi_end": float(np.arctan2(run.R[-1][1, 0], run.R[-1][0, 0])),  # the turn about the lab z axis
+        "L_end": float(run.L_spatial[-1][2]), "phi_ss": None, "L_ss": None, "steps": run.steps,
+        "method": run.method, "dt": run.dt, "period": gait.period,
+        "rotation_per_cycle": per_cycle.tolist(), "rotation_angle_per_cycle": angle,
+        "rotation_axis": (per_cycle / angle).tolist() if angle > 0 else None,
+        "rotation_end": end.tolist(), "orthogonality_error": run.orthogonality_error,
+        "warnings": ["a free swimmer: no friction or gravity (those flags are for rotation_z layouts)"],
+    }
+    if options.plot is not None:
+        _plot_so3(run, options.plot)
+    if options.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f"{layout.name}: {run.steps} {run.method} steps (Munthe-Kaas on SO(3)) to t = {run.t[-1]:.6g} s")
+        print(f"  rotation per cycle (body frame) = ({', '.join(f'{v:.6g}' for v in per_cycle)}) rad, "
+              f"{angle:.6g} rad about ({', '.join(f'{v:.4f}' for v in result['rotation_axis'] or [0, 0, 0])})")
+        print(f"  orthogonality error {run.orthogonality_error:.2g}")
+    return 0
+
+
+def _plot_so3(run, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from .so3 import rotation_vector
+
+    vectors = np.array([rotation_vector(R) for R in run.R])
+    figure, axis = plt.subplots(figsize=(8, 4))
+    for k, name in enumerate("xyz"):
+        axis.plot(run.t, vectors[:, k], label=f"rotation vector, {name} (rad)")
+    axis.set_xlabel("$t$ (s)")
+    axis.set_ylabel("log R(t) (rad)")
+    axis.legend()
+    figure.tight_layout()
+    path = Path(path)
+    temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    figure.savefig(temporary, dpi=120)
+    plt.close(figure)
+    temporary.replace(path)
 
 
 def _finite_or_none(summary: dict) -> dict:

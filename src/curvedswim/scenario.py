@@ -85,6 +85,8 @@ class Scenario:
 
         if self.gait.startswith("file:"):
             gait = gaits.load_gait(self.gait[len("file:"):], layout)
+        elif self.is_sinusoid and len(layout.shape) != 2:
+            gait = self._staggered_sinusoid(layout)
         elif self.is_sinusoid:
             gait = gaits.paper_gait(layout, phase_offset=self.phase_offset, period=self.period,
                                     horizontal_amplitude=self.amplitude_h, vertical_amplitude=self.amplitude_v,
@@ -96,6 +98,16 @@ class Scenario:
             raise gaits.GaitError(f"the gait must be sinusoid, null, strokes or file:PATH, not {self.gait!r}")
         gait.check_limits(layout)
         return gait
+
+    def _staggered_sinusoid(self, layout):
+        """For n != 2 shape variables: s_j = centre_j + a_j sin(w t + j phi_d), each centred in
+        its range with amplitude_h, or 80 % of the half-range where that is smaller."""
+        from .gaits import Sinusoid
+
+        half = (layout.upper - layout.lower) / 2
+        amplitude = [min(self.amplitude_h, 0.8 * h) for h in half]
+        phases = [j * self.phase_offset for j in range(len(layout.shape))]
+        return Sinusoid(layout, self.period, amplitude, (layout.lower + layout.upper) / 2, phases)
 
     def gait_casadi(self, layout, t, symbols: dict):
         """(s, s_dot, s_ddot) at CasADi time t with some fields replaced by CasADi symbols
