@@ -1,5 +1,6 @@
 """The ``curvedswim`` command.
 
+    curvedswim reproduce [--out DIR] [--only NAME ...]
     curvedswim derive LAYOUT [--latex] [--json] [--write [--out DIR]]
     curvedswim simulate LAYOUT [--t-end S] [gait and environment flags] [--json] [--csv F] [--plot F]
     curvedswim sweep LAYOUT --parameter NAME --values LIST [simulate's flags] [--out F] [--resume] [--plot F]
@@ -42,6 +43,17 @@ class _BadInput(Exception):
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="curvedswim", description="Robots that swim on curved surfaces by changing shape.")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    reproduce = commands.add_parser(
+        "reproduce", help="the paper's figures and a table of theory against simulation",
+        description="Write the paper's simulation figures (Fig. 1b, 2c, 3b, 4a, 4b, 5a, 5b, SI S5, S6, S7) as "
+        "PNG and PDF and a summary table (Markdown and CSV) of theory against simulation. The paper's "
+        "experimental data are not public: these are its simulations and analyses, with its parameters.")
+    reproduce.add_argument("--out", type=Path, default=Path("reproduction"), metavar="DIR",
+                           help="the folder to write into (default ./reproduction)")
+    reproduce.add_argument("--only", nargs="+", metavar="NAME", help="some of: " + ", ".join(_figure_names()))
+    reproduce.add_argument("--no-progress", action="store_true", help="no progress bar")
+    reproduce.set_defaults(run=run_reproduce)
 
     derive = commands.add_parser(
         "derive", help="derive the shape dynamics of a layout",
@@ -130,6 +142,24 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.set_defaults(run=run_sweep)
     return parser
+
+
+def _figure_names():
+    from .reproduce import FIGURES
+
+    return tuple(FIGURES)
+
+
+def run_reproduce(options) -> int:
+    from .reproduce import FIGURES, reproduce
+
+    unknown = [name for name in options.only or () if name not in FIGURES]
+    if unknown:
+        raise _BadInput(f"--only: unknown figure {unknown[0]!r}; choose from {', '.join(FIGURES)}")
+    result = reproduce(options.out, options.only, progress=not options.no_progress)
+    for path in result.written:
+        print(path)
+    return 0
 
 
 def _sweepable():

@@ -264,6 +264,11 @@ class Gait(abc.ABC):
         """The number of shape variables."""
         return len(self.names)
 
+    @property
+    def cycle_period(self) -> float:
+        """The period of one stroke cycle (s): what cycle averages average over."""
+        return self.period
+
     def check_limits(self, layout: Layout, samples: int = 2001, tolerance: float = LIMIT_TOLERANCE) -> None:
         """Raise GaitError if s(t) leaves a layout limit [min, max] (by more than
         ``tolerance``, rad) over one period (a Sequence: over its whole duration).
@@ -1018,6 +1023,12 @@ class Sequence(Gait):
             if abs(v1[j] - v0[j]) > self.tolerance:
                 words.append(f"{name}_dot jumps by {v1[j] - v0[j]:+.6g} rad/s ({v0[j]:.6g} -> {v1[j]:.6g})")
         return "; ".join(words)
+
+    @property
+    def cycle_period(self) -> float:
+        """The shortest period of the gaits played (s): cycle averages of a sequence average
+        over a stroke, not over the whole sequence."""
+        return min(entry[1].period for entry in self.timeline if entry[0] == "gait")
 
     @property
     def duration(self) -> float:

@@ -337,7 +337,7 @@ def simulate(numeric: NumericModel, gait, environment: Environment, t_end: float
     for name, value in (("phi0", phi0), ("L0", L0), ("rtol", rtol), ("atol", atol)):
         if not math.isfinite(value):
             raise SimulationError(f"{name} must be finite, not {value}")
-    output_dt = gait.period / 64 if output_dt is None else output_dt
+    output_dt = gait.cycle_period / 64 if output_dt is None else output_dt
     settings = {"t_end": t_end, "dt": dt, "method": method, "phi0": phi0, "L0": L0}
     if method == "adaptive":
         if environment.friction is not None and environment.friction.sharp:
@@ -386,5 +386,5 @@ def _trajectory(numeric, gait, t, samples, method, dt, steps, output_steps, sett
     phi_dot = np.asarray(numeric.phi_dot(shape, shape_rate, samples[:, 1][None, :])).ravel()  # maps over columns
     return Trajectory(
         t=t, phi=samples[:, 0], L=samples[:, 1], phi_dot=phi_dot, shape=shape, phi_integral=samples[:, 2],
-        L_integral=samples[:, 3], names=numeric.names, period=gait.period, method=method, dt=dt,
+        L_integral=samples[:, 3], names=numeric.names, period=gait.cycle_period, method=method, dt=dt,
         steps=steps, output_steps=output_steps, settings=settings)

@@ -1,0 +1,405 @@
+"""Reproduce the paper's simulations and analyses: figures and a table of theory against simulation.
+
+The paper's experimental data are not public: every figure here is made from
+this package's simulations and theory, with the paper's parameters (DESIGN.md;
+its gait period and amplitudes are assumptions).  Each figure is written as PNG
+and PDF; the summary table as Markdown and CSV, each number with its source
+("formula", "simulation", "averaged law").
+
+    curvedswim reproduce [--out DIR] [--only NAME ...]
+
+Figures (:data:`FIGURES`): fig1b, fig2c, fig3b, fig4a, fig4b, fig5a, fig5b, s5, s6, s7;
+and ``table``.  Simulations use the paper's smoothed Coulomb law (SI S6) with RK4
+unless a figure says otherwise.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .codegen import write_atomic
+from .environment import Coulomb, Environment, GravityWell, SmoothCoulomb
+from .gaits import Blend, Segment, Sequence, horizontal_null_gait, paper_gait
+from .layout import load_layout
+from .numeric import NumericModel
+from .simulate import simulate
+from .symbolic import ShapeDynamics
+from .theory import Theory
+
+__all__ = ["FIGURES", "Reproduction", "reproduce"]
+
+TAU_C = 3.4e-3  # kg m^2/s^2, Fig. 4a
+THETA_G = 1.2e-4  # rad
+PERIOD = 10.73  # s (an assumption, DESIGN.md)
+DT = 0.01  # s, RK4
+PHASES_DEG = (-150, -120, -90, -60, -30, 30, 60, 90, 120, 150)
+
+
+@dataclass
+class Reproduction:
+    """Shared models and the rows of the summary table as figures add them."""
+
+    out: Path
+    rows: list = field(default_factory=list)  # (quantity, value, unit, source, note)
+    written: list = field(default_factory=list)
+
+    def __post_init__(self):
+        self.sphere = NumericModel(ShapeDynamics(load_layout("paper2022")))
+        self.cylinder = NumericModel(ShapeDynamics(load_layout("cylinder2022")))
+        self.well = GravityWell(THETA_G, self.sphere.total_mass, self.sphere.radius)
+
+    def environment(self, tau_c=TAU_C, sharp=False, well=True):
+        friction = Coulomb(tau_c) if sharp else SmoothCoulomb(tau_c, 0.01)
+        return Environment(friction, self.well if well else None)
+
+    def add(self, quantity, value, unit, source, note=""):
+        self.rows.append((quantity, float(value), unit, source, note))
+
+    def save(self, figure, name):
+        """Write ``figure`` as NAME.png and NAME.pdf, atomically."""
+        import matplotlib.pyplot as plt
+
+        for suffix in (".png", ".pdf"):
+            path = self.out / f"{name}{suffix}"
+            temporary = path.with_name(f".{path.stem}.tmp{suffix}")
+            figure.savefig(temporary, dpi=130)
+            temporary.replace(path)
+            self.written.append(path)
+        plt.close(figure)
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+# -- the figures -----------------------------------------------------------------------------------
+
+
+def fig1b(r: Reproduction):
+    """phi(t) over one force-free cycle, coloured by stroke quarter, and the gait diagram."""
+    plt = _plt()
+    gait = paper_gait(r.sphere.layout)
+    run = simulate(r.sphere, gait, Environment(), PERIOD, PERIOD / 2000, "rk4", output_dt=PERIOD / 400)
+    figure, (upper, lower) = plt.subplots(2, 1, sharex=True, figsize=(6.5, 5.5))
+    for quarter in range(4):
+        inside = (run.t >= quarter * PERIOD / 4) & (run.t <= (quarter + 1) * PERIOD / 4)
+        upper.plot(run.t[inside], run.phi[inside], lw=2.5, color=f"C{quarter}", label=f"stroke {quarter + 1}")
+    upper.set_ylabel(r"$\phi$ (rad)")
+    upper.set_title(r"one force-free cycle, $\varphi_d = 90^\circ$: net $\Delta\phi = $" + f"{run.phi[-1]:.4f} rad",
+                    fontsize=10)
+    upper.legend(fontsize=8)
+    lower.plot(run.t, run.shape[0], label=r"$\theta_h$")
+    lower.plot(run.t, run.shape[1], label=r"$\theta_v$")
+    lower.set_xlabel("$t$ (s)")
+    lower.set_ylabel("motor angle (rad)")
+    lower.legend(fontsize=8)
+    figure.tight_layout()
+    r.save(figure, "fig1b_one_cycle")
+    r.add("force-free phase per cycle", run.phi[-1], "rad", "simulation", "RK4, T/2000, phi_d = 90 deg")
+
+
+def fig2c(r: Reproduction):
+    """The curvature (height function) map with the loops of several phi_d and their phases."""
+    from .optimal import curvature_map
+
+    plt = _plt()
+    s1, s2, F = curvature_map(r.sphere, 300)
+    figure, axis = plt.subplots(figsize=(6.2, 5.2))
+    mesh = axis.pcolormesh(s1, s2, F, cmap="Reds", shading="auto")
+    figure.colorbar(mesh, ax=axis, label=r"curvature $F$ (rad$^{-1}$)")
+    t = np.linspace(0, PERIOD, 400)
+    for index, degrees in enumerate((30, 60, 90, 120, 150)):
+        gait = paper_gait(r.sphere.layout, phase_offset=math.radians(degrees))
+        shape = gait(t)[0]
+        phase = Theory(r.sphere, gait, Environment(), samples=2048).omega_g * PERIOD
+        axis.plot(shape[0], shape[1], color=f"C{index}", lw=1.6,
+                  label=rf"$\varphi_d$ = {degrees}$^\circ$: $\omega_g T$ = {phase:.4f} rad")
+    axis.set_xlabel(r"$\theta_h$ (rad)")
+    axis.set_ylabel(r"$\theta_v$ (rad)")
+    axis.legend(fontsize=7, loc="lower center")
+    axis.set_title("geometric phase = area integral of the curvature", fontsize=10)
+    figure.tight_layout()
+    r.save(figure, "fig2c_curvature_map")
+
+
+def fig3b(r: Reproduction):
+    """The initial velocity against phi_d: omega_g, the force-free first cycle, the first
+    cycle after a null gait with friction and tilt, and the cylinder."""
+    plt = _plt()
+    null = paper_gait(r.sphere.layout, phase_offset=0.0)
+    environment = r.environment()
+    rows = []
+    for degrees in PHASES_DEG:
+        swim = paper_gait(r.sphere.layout, phase_offset=math.radians(degrees))
+        omega_g = Theory(r.sphere, swim, Environment(), samples=2048).omega_g
+        free = simulate(r.sphere, swim, Environment(), PERIOD, PERIOD / 500, "rk4", output_dt=PERIOD).phi[-1] / PERIOD
+        switched = Sequence([Segment(null, cycles=10), Blend(PERIOD / 2), Segment(swim, cycles=4)])
+        start = 10 * PERIOD + PERIOD / 2
+        run = simulate(r.sphere, switched, environment, start + 3 * PERIOD, PERIOD / 500, "rk4",
+                       output_dt=PERIOD / 500)
+        marks = [int(np.argmin(np.abs(run.t - (start + k * PERIOD)))) for k in (0, 3)]
+        after_null = (run.phi[marks[1]] - run.phi[marks[0]]) / (3 * PERIOD)
+        cylinder_gait = paper_gait(r.cylinder.layout, phase_offset=math.radians(degrees))
+        cylinder = simulate(r.cylinder, cylinder_gait, Environment(), PERIOD, PERIOD / 500, "rk4",
+                            output_dt=PERIOD).phi[-1] / PERIOD
+        rows.append((degrees, omega_g, free, after_null, cylinder))
+    degrees, omega_g, free, after_null, cylinder = map(np.array, zip(*rows))
+    figure, axis = plt.subplots(figsize=(6.5, 4.5))
+    fine = np.linspace(-170, 170, 69)
+    curve = [Theory(r.sphere, paper_gait(r.sphere.layout, phase_offset=math.radians(d)), Environment(),
+                    samples=1024).omega_g for d in fine]
+    axis.plot(fine, curve, "k--", label=r"$\omega_g$ (geometric phase)")
+    axis.plot(degrees, free, "o", label="simulation, force-free, first cycle")
+    axis.plot(degrees, after_null, "s", label=r"simulation, after a null gait, $\tau_C$ = 3.4e-3, first 3 cycles")
+    axis.plot(degrees, cylinder, "^", label="cylinder, force-free")
+    axis.axhline(0, color="0.8", lw=0.8)
+    axis.set_xlabel(r"$\varphi_d$ (deg)")
+    axis.set_ylabel(r"initial velocity $\omega_i$ (rad/s)")
+    axis.legend(fontsize=7)
+    figure.tight_layout()
+    r.save(figure, "fig3b_initial_velocity")
+    r.add("max |omega_i - omega_g|, force-free", np.max(np.abs(free - omega_g)), "rad/s", "simulation vs formula")
+    r.add("omega_i / omega_g after a null gait, phi_d = 90 deg", after_null[degrees == 90][0] / omega_g[degrees == 90][0],
+          "", "simulation", "friction and tilt: start-up is not force-free (see the issue-4 note)")
+    r.add("max |omega_i| on the cylinder", np.max(np.abs(cylinder)), "rad/s", "simulation")
+
+
+def fig4a(r: Reproduction):
+    """phi(t) and phi_bar for several phi_d at tau_C = 3.4e-3, the cylinder as an inset."""
+    plt = _plt()
+    figure, axis = plt.subplots(figsize=(7, 4.5))
+    environment = r.environment()
+    for index, degrees in enumerate((30, 60, 90, 120)):
+        gait = paper_gait(r.sphere.layout, phase_offset=math.radians(degrees))
+        run = simulate(r.sphere, gait, environment, 1000.0, DT, "rk4")
+        axis.plot(run.t, run.phi, color=f"C{index}", lw=0.3, alpha=0.5)
+        axis.plot(run.t, run.phi_bar, color=f"C{index}", lw=2, label=rf"$\varphi_d$ = {degrees}$^\circ$")
+        if degrees == 90:
+            r.add("phi_ss, phi_d = 90 deg, tau_C = 3.4e-3 (smoothed)", run.steady_state().phi_ss, "rad", "simulation",
+                  "RK4 0.01 s, 1000 s")
+    axis.set_xlabel("$t$ (s)")
+    axis.set_ylabel(r"$\phi$, $\bar\phi$ (rad)")
+    axis.legend(fontsize=8, loc="lower left")
+    inset = axis.inset_axes([0.62, 0.55, 0.35, 0.38])
+    run = simulate(r.cylinder, paper_gait(r.cylinder.layout), environment, 1000.0, DT, "rk4")
+    inset.plot(run.t, run.phi, lw=0.3, color="0.5")
+    inset.plot(run.t, run.phi_bar, lw=1.5, color="k")
+    inset.set_title("cylinder", fontsize=8)
+    inset.tick_params(labelsize=6)
+    axis.set_title(r"$\tau_C$ = 3.4e-3 kg m$^2$/s$^2$, $\theta_g$ = 1.2e-4 rad (smoothed Coulomb)", fontsize=10)
+    figure.tight_layout()
+    r.save(figure, "fig4a_plateau")
+
+
+def _tau_c_sweep(r: Reproduction, alpha_ddot):
+    """phi_ss and L_ss from simulations over tau_C (sharp Coulomb with events, RK4), and the theories."""
+    gait = paper_gait(r.sphere.layout)
+    ratios = np.array([0.02, 0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7])
+    results = []
+    for ratio in ratios:
+        environment = r.environment(ratio * alpha_ddot, sharp=True)
+        t_end = min(6000.0, max(1500.0, 30 * PERIOD / (4 * ratio)))
+        steady = simulate(r.sphere, gait, environment, t_end, 0.02, "rk4").steady_state()
+        theory = Theory(r.sphere, gait, environment, samples=2048)
+        smooth_theory = Theory(r.sphere, gait, r.environment(ratio * alpha_ddot), samples=2048)
+        results.append((ratio * alpha_ddot, steady.phi_ss, steady.L_ss, theory.phi_ss, theory.phi_ss_general,
+                        smooth_theory.phi_ss_general, theory.L_ss, theory.ratio))
+    return np.array(results)
+
+
+def fig4b_5b_s7(r: Reproduction):
+    """phi_ss against tau_C (Fig. 4b), -phi_ss/L_ss (Fig. 5b) and L_ss (SI S7)."""
+    plt = _plt()
+    theory = Theory(r.sphere, paper_gait(r.sphere.layout), r.environment(sharp=True), samples=2048)
+    alpha_ddot = theory.alpha_ddot
+    table = _tau_c_sweep(r, alpha_ddot)
+    tau_c, phi_ss, L_ss, paper, general, _, L_theory, ratio_theory = table.T
+    figure, axis = plt.subplots(figsize=(6.5, 4.5))
+    axis.plot(tau_c, -phi_ss, "ko-", label="simulation (sharp Coulomb, stick-slip located)")
+    linear = tau_c <= alpha_ddot
+    axis.plot(tau_c[linear], -paper[linear], "b--", label="first-order theory (paper Eq. 4)")
+    axis.plot(tau_c, -general, "g:", lw=2, label="averaged law (general)")
+    axis.axvline(alpha_ddot, color="r", lw=1, label=r"cutoff $\tau_{C0} = |\ddot\alpha|$")
+    axis.set_xlabel(r"$\tau_C$ (kg m$^2$/s$^2$)")
+    axis.set_ylabel(r"$-\phi_{ss}$ (rad)")
+    axis.set_ylim(0, 1.3 * np.max(-phi_ss))
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    r.save(figure, "fig4b_plateau_vs_friction")
+
+    figure, axis = plt.subplots(figsize=(6.5, 4.5))
+    axis.plot(tau_c, -phi_ss / L_ss, "ko-", label="simulation")
+    axis.plot(tau_c, ratio_theory, "b--", label=r"theory $4\tau_C/(T|\ddot\alpha|\tau_g)$")
+    axis.set_xlabel(r"$\tau_C$ (kg m$^2$/s$^2$)")
+    axis.set_ylabel(r"$-\phi_{ss}/L_{ss}$ (rad s/(kg m$^2$))")
+    axis.set_yscale("log")
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    r.save(figure, "fig5b_ratio")
+
+    figure, axis = plt.subplots(figsize=(6.5, 4.5))
+    axis.plot(tau_c, L_ss, "ko-", label="simulation")
+    axis.plot(tau_c, L_theory, "b--", label=r"theory $L_{ss} = -\langle I^0\rangle\omega_g$")
+    axis.set_xlabel(r"$\tau_C$ (kg m$^2$/s$^2$)")
+    axis.set_ylabel(r"$L_{ss}$ (kg m$^2$/s)")
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    r.save(figure, "s7_momentum_vs_friction")
+    for row in table:
+        r.add(f"phi_ss at tau_C = {row[0]:.3g} (tau_C/|alpha_ddot| = {row[0] / alpha_ddot:.2f})", row[1], "rad",
+              "simulation", f"paper formula {row[3]:.4g} ({row[3] / row[1] - 1:+.1%}), general {row[4]:.4g}")
+    best = table[int(np.argmax(-phi_ss)), 0]
+    r.add("tau_C of the largest plateau / |alpha_ddot|", best / alpha_ddot, "", "simulation",
+          "the paper: the plateau levels off near the cutoff |alpha_ddot|")
+
+
+def fig5a(r: Reproduction):
+    """phi and L through null -> swim -> null at tau_C = 2.3e-3 and 8.9e-3."""
+    plt = _plt()
+    null, swim = paper_gait(r.sphere.layout, phase_offset=0.0), paper_gait(r.sphere.layout)
+    sequence = Sequence([Segment(null, cycles=5), Blend(PERIOD / 2), Segment(swim, cycles=70), Blend(PERIOD / 2),
+                         Segment(null, cycles=40)])
+    figure, axes = plt.subplots(2, 2, sharex=True, figsize=(9, 5.5))
+    for column, tau_c in enumerate((2.3e-3, 8.9e-3)):
+        run = simulate(r.sphere, sequence, r.environment(tau_c), sequence.period, DT, "rk4")
+        swim_end = 5 * PERIOD + PERIOD / 2 + 70 * PERIOD
+        window = (run.t > swim_end - 20 * PERIOD) & (run.t < swim_end) & np.isfinite(run.phi_bar)
+        phi_ss, L_ss = np.mean(run.phi_bar[window]), np.mean(run.L_bar[window])
+        axes[0, column].plot(run.t, run.phi, lw=0.3, color="0.6")
+        axes[0, column].plot(run.t, run.phi_bar, "k", lw=1.5)
+        axes[0, column].set_title(rf"$\tau_C$ = {tau_c:g}: $\phi_{{ss}}$ = {phi_ss:.3f} rad, "
+                                  rf"$L_{{ss}}$ = {L_ss:.2e}", fontsize=9)
+        axes[1, column].plot(run.t, run.L, lw=0.3, color="tab:blue")
+        axes[1, column].plot(run.t, run.L_bar, "navy", lw=1.5)
+        for axis in axes[:, column]:
+            axis.axvspan(5 * PERIOD, swim_end, color="0.93")
+        axes[1, column].set_xlabel("$t$ (s)")
+        r.add(f"phi_ss x L_ss < 0 at tau_C = {tau_c:g} (opposite signs)", phi_ss * L_ss, "rad kg m^2/s", "simulation",
+              "null -> swim -> null")
+        after = run.t > swim_end + 10 * PERIOD
+        r.add(f"swing back after the swim, tau_C = {tau_c:g}: max |phi_bar| then / |phi_ss|",
+              np.nanmax(np.abs(run.phi_bar[after] - phi_ss)) / abs(phi_ss), "", "simulation")
+    axes[0, 0].set_ylabel(r"$\phi$ (rad)")
+    axes[1, 0].set_ylabel(r"$L$ (kg m$^2$/s)")
+    figure.tight_layout()
+    r.save(figure, "fig5a_negative_momentum")
+
+
+def s5(r: Reproduction):
+    """theta_g inferred from the envelope period of a long null-gait run (SI S5)."""
+    plt = _plt()
+    gait = horizontal_null_gait(PERIOD, r.sphere.layout)
+    environment = r.environment(3e-4)
+    run = simulate(r.sphere, gait, environment, 1200.0, DT, "rk4", phi0=0.02)
+    theory = Theory(r.sphere, gait, environment, samples=2048)
+    ready = np.isfinite(run.phi_bar)
+    t, envelope = run.t[ready], run.phi_bar[ready] - np.mean(run.phi_bar[ready])
+    crossings = t[:-1][np.sign(envelope[:-1]) != np.sign(envelope[1:])]
+    period = 2 * float(np.mean(np.diff(crossings))) if len(crossings) > 2 else math.nan
+    tau_g = theory.I0 * (2 * math.pi / period) ** 2
+    theta_g = math.asin(tau_g / (r.sphere.total_mass * 9.81 * r.sphere.radius))
+    paper_estimate = r.sphere.radius / 9.81 * (2 * math.pi / period) ** 2
+    figure, axis = plt.subplots(figsize=(7, 4))
+    axis.plot(run.t, run.phi, lw=0.3, color="0.6", label=r"$\phi$")
+    axis.plot(run.t, run.phi_bar, "k", lw=1.5, label=r"$\bar\phi$")
+    axis.set_xlabel("$t$ (s)")
+    axis.set_ylabel(r"$\phi$ (rad)")
+    axis.set_title(f"null gait: T_env = {period:.1f} s -> theta_g = {theta_g:.3g} rad "
+                   f"(true {THETA_G:g}; the paper's (R/g)(2pi/T_env)^2 = {paper_estimate:.3g})", fontsize=9)
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    r.save(figure, "s5_tilt_from_envelope")
+    r.add("envelope period of the null gait", period, "s", "simulation", f"formula 2 pi sqrt(<I0>/tau_g) = "
+          f"{theory.envelope_period:.1f} s")
+    r.add("theta_g inferred from the envelope", theta_g, "rad", "simulation + formula", f"true {THETA_G:g}")
+
+
+def s6(r: Reproduction):
+    """Forward Euler's convergence with h (SI S6) against a converged RK4 reference."""
+    plt = _plt()
+    gait, environment = paper_gait(r.sphere.layout), r.environment()
+    t_end = 200.0
+    from scipy.interpolate import CubicHermiteSpline
+
+    reference = simulate(r.sphere, gait, environment, t_end, 0.002, "rk4")
+    exact = CubicHermiteSpline(reference.t, reference.phi, reference.phi_dot)  # converged, between samples too
+    steps = np.array([3.1e-4 * 2 ** k for k in range(5)])
+    errors = []
+    for h in steps:
+        run = simulate(r.sphere, gait, environment, t_end, h, "euler", output_dt=1.0)
+        reference_phi = exact(run.t)
+        errors.append(np.mean(np.abs(run.phi[1:] - reference_phi[1:])) / np.mean(np.abs(reference_phi[1:])))
+    errors = np.array(errors)
+    order = np.polyfit(np.log(steps), np.log(errors), 1)[0]
+    figure, axis = plt.subplots(figsize=(5.5, 4))
+    axis.loglog(steps, errors, "o-", label=f"forward Euler (order {order:.2f})")
+    axis.loglog(steps, errors[0] * steps / steps[0], "k--", lw=0.8, label="$O(h)$")
+    axis.set_xlabel("$h$ (s)")
+    axis.set_ylabel("mean relative error of $\\phi$")
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    r.save(figure, "s6_euler_convergence")
+    r.add("Euler mean relative error at h = 3.1e-4 s", errors[0], "", "simulation", "200 s; the paper reports 1.8 % "
+          "for its square gait at tau_C = 8.6e-3")
+    r.add("Euler convergence order", order, "", "simulation")
+
+
+def table(r: Reproduction):
+    """The theory's numbers (formula) next to the figures' simulation rows."""
+    theory = Theory(r.sphere, paper_gait(r.sphere.layout), r.environment(sharp=True))
+    smooth = Theory(r.sphere, paper_gait(r.sphere.layout), r.environment())
+    r.add("omega_g, phi_d = 90 deg", theory.omega_g, "rad/s", "formula", "-(1/T) int A.s_dot / I dt")
+    r.add("<I0>", theory.I0, "kg m^2", "formula")
+    r.add("|alpha_ddot| = tau_C0 (cutoff)", theory.alpha_ddot, "kg m^2/s^2", "formula", "2 m_h R^2 |theta_h_ddot|")
+    r.add("phi_ss at tau_C = 3.4e-3, paper's first-order formula", theory.phi_ss, "rad", "formula", "Eq. 4")
+    r.add("phi_ss at tau_C = 3.4e-3, averaged smoothed law", smooth.phi_ss_general, "rad", "averaged law")
+    r.add("L_ss = -<I0> omega_g", theory.L_ss, "kg m^2/s", "formula")
+    r.add("-phi_ss/L_ss at tau_C = 3.4e-3", theory.ratio, "rad s/(kg m^2)", "formula")
+    r.add("envelope period 2 pi sqrt(<I0>/tau_g)", theory.envelope_period, "s", "formula")
+
+
+FIGURES = {"fig1b": fig1b, "fig2c": fig2c, "fig3b": fig3b, "fig4a": fig4a, "fig4b": fig4b_5b_s7,
+           "fig5a": fig5a, "fig5b": fig4b_5b_s7, "s5": s5, "s6": s6, "s7": fig4b_5b_s7, "table": table}
+
+
+def reproduce(out="reproduction", only=None, progress=True) -> Reproduction:
+    """Make the figures named in ``only`` (default: all) and the summary table in ``out``."""
+    from tqdm import tqdm
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = list(FIGURES) if not only else list(only)
+    unknown = [name for name in names if name not in FIGURES]
+    if unknown:
+        raise ValueError(f"unknown figure {unknown[0]!r}: choose from {', '.join(FIGURES)}")
+    makers = list(dict.fromkeys(FIGURES[name] for name in names))  # fig4b, fig5b and s7 are one study
+    r = Reproduction(out)
+    for maker in tqdm(makers, desc="reproduce", unit="figure", disable=not progress):
+        maker(r)
+    _write_table(r)
+    return r
+
+
+def _write_table(r: Reproduction):
+    header = ("quantity", "value", "unit", "source", "note")
+    lines = ["# Theory against simulation (the paper's parameters; its data are not public)", "",
+             "| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    lines += [f"| {q} | {v:.6g} | {u} | {s} | {n} |" for q, v, u, s, n in r.rows]
+    write_atomic(r.out / "summary.md", "\n".join(lines) + "\n")
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows((q, repr(v), u, s, n) for q, v, u, s, n in r.rows)
+    write_atomic(r.out / "summary.csv", buffer.getvalue())
+    r.written += [r.out / "summary.md", r.out / "summary.csv"]
