@@ -251,10 +251,10 @@ def _initial_guess(numeric, problem, period, direction, sign_of_region, centre):
     layout = numeric.layout
     half = np.minimum(centre - layout.lower, layout.upper - centre)
     omega = 2 * math.pi / period
-    scale = min(0.8, problem.v_max / (omega * half.max()), problem.a_max / (omega ** 2 * half.max()))
+    turning = omega * problem.initial_turns
+    scale = min(0.8, problem.v_max / (turning * half.max()), problem.a_max / (turning ** 2 * half.max()))
     t = np.linspace(0, period, problem.intervals + 1)
     orientation = direction * sign_of_region  # +1: counter-clockwise in (s1, s2)
-    turning = omega * problem.initial_turns
     s = np.vstack([centre[0] + scale * half[0] * np.cos(turning * t),
                    centre[1] + orientation * scale * half[1] * np.sin(turning * t)])
     s_dot = np.vstack([-scale * half[0] * turning * np.sin(turning * t),
