@@ -479,6 +479,7 @@ def _plot_so3(run, path):
     import matplotlib.pyplot as plt
     import numpy as np
 
+    from .codegen import save_figure
     from .so3 import rotation_vector
 
     vectors = np.array([rotation_vector(R) for R in run.R])
@@ -489,11 +490,7 @@ def _plot_so3(run, path):
     axis.set_ylabel("log R(t) (rad)")
     axis.legend()
     figure.tight_layout()
-    path = Path(path)
-    temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    figure.savefig(temporary, dpi=120)
-    plt.close(figure)
-    temporary.replace(path)
+    save_figure(figure, path)
 
 
 def _finite_or_none(summary: dict) -> dict:

@@ -116,18 +116,35 @@ def latex_equations(model, derivation: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_atomic(path: Path, text: str):
-    """Write ``text`` to ``path`` so a reader never sees a half-written file."""
+def write_atomic(path: Path, content):
+    """Write ``content`` (str, or bytes) to ``path`` so a reader never sees a half-written file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
+        if isinstance(content, bytes):
+            with os.fdopen(handle, "wb") as stream:
+                stream.write(content)
+        else:
+            with os.fdopen(handle, "w", encoding="utf-8") as stream:
+                stream.write(content)
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
+
+
+def save_figure(figure, path, dpi: int = 120):
+    """Save a Matplotlib figure to ``path`` (its format from the suffix) atomically, and close it."""
+    import io
+
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format=path.suffix.lstrip(".") or "png", dpi=dpi)
+    plt.close(figure)
+    write_atomic(path, buffer.getvalue())
 
 
 # -- SymPy -> CasADi -------------------------------------------------------------------

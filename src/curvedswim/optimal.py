@@ -158,10 +158,10 @@ class OptimalGait:
                 "period": self.period, "stokes_bound": self.stokes_bound, "resimulated": self.resimulated,
                 "ipopt_status": self.ipopt_status, "iterations": self.iterations, "solve_s": self.solve_s,
                 "intervals": self.problem.intervals, "method": self.problem.method, "parts": self.parts,
-                "v_max": _finite_or_none(self.problem.v_max), "a_max": _finite_or_none(self.problem.a_max)}
+                "v_max": _none_if_infinite(self.problem.v_max), "a_max": _none_if_infinite(self.problem.a_max)}
 
 
-def _finite_or_none(value):
+def _none_if_infinite(value):
     return value if math.isfinite(value) else None
 
 
@@ -600,6 +600,8 @@ def plot_on_curvature_map(numeric, result: OptimalGait, path, compare=()):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .codegen import save_figure
+
     s1, s2, F = curvature_map(numeric, 300)
     figure, axis = plt.subplots(figsize=(6.5, 5.5))
     limit = float(np.max(np.abs(F))) or 1.0
@@ -625,11 +627,7 @@ def plot_on_curvature_map(numeric, result: OptimalGait, path, compare=()):
     axis.set_title(title, fontsize=10)
     axis.legend(loc="lower center", fontsize=7, framealpha=0.9)
     figure.tight_layout()
-    path = Path(path)
-    temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    figure.savefig(temporary, dpi=120)
-    plt.close(figure)
-    temporary.replace(path)
+    save_figure(figure, path)
 
 
 def _latex_name(name: str) -> str:

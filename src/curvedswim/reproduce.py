@@ -63,15 +63,15 @@ class Reproduction:
 
     def save(self, figure, name):
         """Write ``figure`` as NAME.png and NAME.pdf, atomically."""
-        import matplotlib.pyplot as plt
+        import io
 
-        for suffix in (".png", ".pdf"):
-            path = self.out / f"{name}{suffix}"
-            temporary = path.with_name(f".{path.stem}.tmp{suffix}")
-            figure.savefig(temporary, dpi=130)
-            temporary.replace(path)
+        for suffix in ("png", "pdf"):
+            path = self.out / f"{name}.{suffix}"
+            buffer = io.BytesIO()
+            figure.savefig(buffer, format=suffix, dpi=130)
+            write_atomic(path, buffer.getvalue())
             self.written.append(path)
-        plt.close(figure)
+        _plt().close(figure)
 
 
 def _plt():

@@ -19,7 +19,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .codegen import compiled_once, write_atomic
+from .codegen import compiled_once, save_figure, write_atomic
 from .environment import Environment
 from .numeric import NumericModel
 from .schemes import fixed_step
@@ -151,17 +151,11 @@ class Trajectory:
     def to_npz(self, path):
         """Write every array and the settings as NPZ, atomically."""
         import io
-        import os
-        import tempfile
 
         buffer = io.BytesIO()
         np.savez(buffer, **self.columns(), phi_integral=self.phi_integral, L_integral=self.L_integral,
                  settings=np.array(repr(self.settings)))
-        path = Path(path)
-        handle, temporary = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(buffer.getvalue())
-        os.replace(temporary, path)
+        write_atomic(Path(path), buffer.getvalue())
 
     def plot(self, path, phi_lines=(), L_lines=()):
         """phi, phi_bar and L against t, written atomically to ``path`` (PNG, PDF, ...).
@@ -192,11 +186,7 @@ class Trajectory:
         lower.set_xlabel("$t$ (s)")
         lower.legend(loc="best", fontsize=8)
         figure.tight_layout()
-        path = Path(path)
-        temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
-        figure.savefig(temporary, dpi=120)
-        plt.close(figure)
-        temporary.replace(path)
+        save_figure(figure, path)
 
 
 def _gait_terms(numeric: NumericModel, shape_path, parameters):

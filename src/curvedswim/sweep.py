@@ -25,7 +25,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .codegen import write_atomic
+from .codegen import save_figure, write_atomic
 from .scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
 from .simulate import fixed_step_integrator, steady_state
 
@@ -250,9 +250,5 @@ def plot_sweep(result: SweepResult, path, scenario: Scenario | None = None):
     if scenario is not None:
         upper.set_title(f"steady state after {scenario.t_end:g} s, {scenario.method} h = {scenario.dt:g} s", fontsize=10)
     figure.tight_layout()
-    path = Path(path)
-    temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    figure.savefig(temporary, dpi=120)
-    plt.close(figure)
-    temporary.replace(path)
+    save_figure(figure, path)
 
