@@ -214,3 +214,26 @@ def test_so3_layouts_derive_and_simulate(capsys):
     assert abs(paper["rotation_per_cycle"][0]) < 1e-10 and abs(paper["rotation_per_cycle"][1]) < 1e-10
     assert main(["simulate", "paper2022_free", "--method", "adaptive"]) == 2
     assert "Lie-group" in capsys.readouterr().err
+
+
+def test_identify_fits_a_recorded_run_and_names_bad_files(tmp_path, capsys):
+    from curvedswim import ShapeDynamics, load_layout
+    from curvedswim.environment import Environment, GravityWell, SmoothCoulomb
+    from curvedswim.gaits import paper_gait
+    from curvedswim.numeric import NumericModel
+    from curvedswim.simulate import simulate
+
+    numeric = NumericModel(ShapeDynamics(load_layout("paper2022")))
+    truth = Environment(SmoothCoulomb(2.5e-3, 0.01), GravityWell(2e-4, numeric.total_mass, numeric.radius))
+    run = simulate(numeric, paper_gait(numeric.layout), truth, 150.0, 0.01, "rk4", output_dt=0.05)
+    recording = tmp_path / "run.csv"
+    run.to_csv(recording)
+    assert main(["identify", "paper2022", "--fit", str(recording), "--json"]) == 0
+    fitted = json.loads(capsys.readouterr().out)
+    assert fitted["values"]["tau_c"] == pytest.approx(2.5e-3, rel=1e-3)
+    assert fitted["values"]["theta_g"] == pytest.approx(2e-4, rel=1e-3)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,theta_h,phi\n0,0,0\n")
+    assert main(["identify", "paper2022", "--fit", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "theta_v" in err and "Traceback" not in err

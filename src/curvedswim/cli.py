@@ -5,6 +5,7 @@
     curvedswim simulate LAYOUT [--t-end S] [gait and environment flags] [--json] [--csv F] [--plot F]
     curvedswim sweep LAYOUT --parameter NAME --values LIST [simulate's flags] [--out F] [--resume] [--plot F]
     curvedswim theory LAYOUT [simulate's flags] [--json]
+    curvedswim identify LAYOUT --decay CSV | --envelope CSV [--period T] | --fit CSV [--parameters LIST] [--json]
     curvedswim optimize LAYOUT --objective displacement|speed|plateau [--period T] [--v-max V] [--a-max A]
                         [--intervals N] [--json] [--plot F] [--save GAIT.csv]
 
@@ -113,6 +114,24 @@ def build_parser() -> argparse.ArgumentParser:
     optimize.add_argument("--save", type=Path, metavar="GAIT.csv", help="save the gait (for --gait file:GAIT.csv)")
     optimize.set_defaults(run=run_optimize)
 
+    identify = commands.add_parser(
+        "identify", help="fit friction and tilt to recorded trajectories",
+        description="From a recording (CSV with a header: t, phi, and the shape columns): --decay, the Coulomb "
+        "friction from a free decay with the shape held (SI S4); --envelope, theta_g from the envelope period of "
+        "a null-gait run (SI S5); --fit, a joint least-squares fit of tau_C and theta_g (and --parameters) over "
+        "the full model, with 95% intervals.")
+    identify.add_argument("layout", metavar="LAYOUT")
+    mode = identify.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--decay", type=Path, metavar="CSV", help="a free decay: t, theta_h, theta_v, phi")
+    mode.add_argument("--envelope", type=Path, metavar="CSV", help="a null-gait run: t, theta_h, theta_v, phi")
+    mode.add_argument("--fit", type=Path, metavar="CSV", help="any recorded run: t, theta_h, theta_v, phi")
+    identify.add_argument("--period", type=_finite_float, default=10.73, help="--envelope: the gait period, s")
+    identify.add_argument("--parameters", default="tau_c,theta_g,phi0",
+                          help="--fit: what to fit, from tau_c, theta_g, v_s, I_track, phi0, L0, phi_well")
+    identify.add_argument("--v-s", type=_finite_float, default=0.01, help="--fit: the smoothing speed, rad/s")
+    identify.add_argument("--json", action="store_true", help="print one JSON object")
+    identify.set_defaults(run=run_identify)
+
     theory = commands.add_parser(
         "theory", help="the averaged (rotating-wave) theory for a gait and environment",
         description="omega_g, <I0>, |alpha_ddot|, the plateau (the paper's formula and the averaged law "
@@ -220,11 +239,12 @@ def _bad_input_errors() -> tuple:
     from .gaits import GaitError
     from .simulate import SimulationError
     from .sweep import SweepError
+    from .identify import IdentificationError
     from .optimal import OptimizationError
     from .theory import TheoryError
 
     return (_BadInput, LayoutError, GaitError, EnvironmentError, SimulationError, SweepError, TheoryError,
-            OptimizationError)
+            OptimizationError, IdentificationError)
 
 
 # -- derive ---------------------------------------------------------------------
@@ -532,6 +552,51 @@ def run_theory(options) -> int:
     for assumption in theory.assumptions():
         print(f"  [{'holds' if assumption.holds else 'FAILS'}] {assumption.name}: {assumption.detail}")
     return 0
+
+
+def run_identify(options) -> int:
+    from . import identify
+    from .environment import Environment
+    from .gaits import horizontal_null_gait
+    from .numeric import NumericModel
+    from .symbolic import ShapeDynamics
+    from .theory import Theory
+
+    numeric = NumericModel(ShapeDynamics(load_layout(options.layout)))
+    if options.decay is not None:
+        result = identify.decay_from_recording(numeric, identify.read_recording(options.decay))
+    elif options.envelope is not None:
+        recording = identify.read_recording(options.envelope)
+        null = horizontal_null_gait(options.period, numeric.layout)
+        I0 = Theory(numeric, null, Environment()).I0
+        result = identify.tilt_from_envelope(recording.t, recording.phi, options.period, I0, numeric.total_mass,
+                                             numeric.radius)
+    else:
+        parameters = tuple(name.strip() for name in options.parameters.split(",") if name.strip())
+        result = identify.fit_trajectory(numeric, identify.read_recording(options.fit), fit=parameters,
+                                         v_s=options.v_s)
+    if options.json:
+        print(json.dumps(_json_ready(result.summary()), indent=2))
+    else:
+        print(result)
+    return 0
+
+
+def _json_ready(value):
+    """NaN and infinities as null, NumPy numbers and arrays as plain ones, for strict JSON."""
+    import numpy as np
+
+    if isinstance(value, dict):
+        return {key: _json_ready(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_json_ready(item) for item in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
 
 
 def run_optimize(options) -> int:
