@@ -297,32 +297,35 @@ def fig5a(r: Reproduction):
 
 
 def s5(r: Reproduction):
-    """theta_g inferred from the envelope period of a long null-gait run (SI S5)."""
+    """theta_g inferred from the envelope period of a long null-gait run (SI S5).
+
+    The friction is 3e-4, not the paper's 0.003: with the assumed gait (|alpha_ddot| =
+    5.9e-3) the averaged damping 4 tau_C / (T |alpha_ddot|) at 0.003 exceeds the well's
+    frequency, so the envelope would not oscillate at all (see the issue-4 note)."""
+    from .identify import tilt_from_envelope
+
     plt = _plt()
     gait = horizontal_null_gait(PERIOD, r.sphere.layout)
     environment = r.environment(3e-4)
     run = simulate(r.sphere, gait, environment, 1200.0, DT, "rk4", phi0=0.02)
     theory = Theory(r.sphere, gait, environment, samples=2048)
-    ready = np.isfinite(run.phi_bar)
-    t, envelope = run.t[ready], run.phi_bar[ready] - np.mean(run.phi_bar[ready])
-    crossings = t[:-1][np.sign(envelope[:-1]) != np.sign(envelope[1:])]
-    period = 2 * float(np.mean(np.diff(crossings))) if len(crossings) > 2 else math.nan
-    tau_g = theory.I0 * (2 * math.pi / period) ** 2
-    theta_g = math.asin(tau_g / (r.sphere.total_mass * 9.81 * r.sphere.radius))
-    paper_estimate = r.sphere.radius / 9.81 * (2 * math.pi / period) ** 2
+    fit = tilt_from_envelope(run.t, run.phi, PERIOD, theory.I0, r.sphere.total_mass, r.sphere.radius)
     figure, axis = plt.subplots(figsize=(7, 4))
     axis.plot(run.t, run.phi, lw=0.3, color="0.6", label=r"$\phi$")
     axis.plot(run.t, run.phi_bar, "k", lw=1.5, label=r"$\bar\phi$")
     axis.set_xlabel("$t$ (s)")
     axis.set_ylabel(r"$\phi$ (rad)")
-    axis.set_title(f"null gait: T_env = {period:.1f} s -> theta_g = {theta_g:.3g} rad "
-                   f"(true {THETA_G:g}; the paper's (R/g)(2pi/T_env)^2 = {paper_estimate:.3g})", fontsize=9)
+    axis.set_title(f"null gait: T_env = {fit.envelope_period:.1f} s -> theta_g = {fit.theta_g:.3g} rad "
+                   f"(true {THETA_G:g}; the paper's (R/g)(2pi/T_env)^2 = {fit.theta_g_paper:.3g})", fontsize=9)
     axis.legend(fontsize=8)
     figure.tight_layout()
     r.save(figure, "s5_tilt_from_envelope")
-    r.add("envelope period of the null gait", period, "s", "simulation", f"formula 2 pi sqrt(<I0>/tau_g) = "
+    r.add("envelope period of the null gait", fit.envelope_period, "s", "simulation", f"formula 2 pi sqrt(<I0>/tau_g) = "
           f"{theory.envelope_period:.1f} s")
-    r.add("theta_g inferred from the envelope", theta_g, "rad", "simulation + formula", f"true {THETA_G:g}")
+    r.add("theta_g inferred from the envelope", fit.theta_g, "rad", "simulation + fit", f"true {THETA_G:g}, "
+          f"95% [{fit.interval[0]:.6g}, {fit.interval[1]:.6g}]")
+    r.add("theta_g by the paper's (R/g)(2 pi/T_env)^2", fit.theta_g_paper, "rad", "simulation + formula",
+          "I0 = m_s R^2")
 
 
 def s6(r: Reproduction):
