@@ -237,3 +237,12 @@ def test_identify_fits_a_recorded_run_and_names_bad_files(tmp_path, capsys):
     assert main(["identify", "paper2022", "--fit", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "theta_v" in err and "Traceback" not in err
+
+
+def test_animate_writes_a_gif_and_refuses_other_formats(tmp_path, capsys):
+    out = tmp_path / "swim.gif"
+    assert main(["animate", "paper2022", "--out", str(out), "--cycles", "0.3", "--fps", "5"]) == 0
+    assert out.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    assert main(["animate", "paper2022", "--out", str(tmp_path / "swim.avi")]) == 2
+    err = capsys.readouterr().err
+    assert ".gif" in err and "Traceback" not in err

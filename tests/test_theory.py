@@ -195,3 +195,16 @@ def test_a_gait_with_six_zeros_of_alpha_dot(paper_numeric, well):
     assert theory.phi_ss == pytest.approx(steady.phi_ss, rel=0.02)
     assert theory.phi_ss_general == pytest.approx(steady.phi_ss, rel=0.02)
     assert theory.L_ss == pytest.approx(steady.L_ss, rel=0.02)
+
+
+def test_a_double_zero_of_alpha_dot_has_no_linear_law(paper_numeric, well):
+    # theta_h = 0.3 sin^3(w t) = 0.225 sin(w t) - 0.075 sin(3 w t): theta_h_dot = 0.9 w sin^2 cos has double
+    # zeros, where the averaged sgn is not linear in L; the paper's formula has no value there
+    gait = Fourier(paper_numeric.layout, PERIOD, {"theta_h": {"sin": [0.225, 0.0, -0.075]},
+                                                   "theta_v": {"mean": 0.35, "cos": [0.3]}})
+    theory = Theory(paper_numeric, gait, Environment(Coulomb(1e-3), well))
+    assert theory.alpha_ddot == 0.0 and math.isnan(theory.phi_ss)
+    assert math.isfinite(theory.phi_ss_general)
+    notes = {note.name: note for note in theory.assumptions()}
+    assert not notes["two alike simple zeros of alpha_dot"].holds
+    assert "not simple" in notes["two alike simple zeros of alpha_dot"].detail

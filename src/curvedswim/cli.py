@@ -5,6 +5,7 @@
     curvedswim simulate LAYOUT [--t-end S] [gait and environment flags] [--json] [--csv F] [--plot F]
     curvedswim sweep LAYOUT --parameter NAME --values LIST [simulate's flags] [--out F] [--resume] [--plot F]
     curvedswim theory LAYOUT [simulate's flags] [--json]
+    curvedswim animate LAYOUT [simulate's flags] --out swim.gif|mp4 [--compare-cylinder] [--cycles N]
     curvedswim identify LAYOUT --decay CSV | --envelope CSV [--period T] | --fit CSV [--parameters LIST] [--json]
     curvedswim optimize LAYOUT --objective displacement|speed|plateau [--period T] [--v-max V] [--a-max A]
                         [--intervals N] [--json] [--plot F] [--save GAIT.csv]
@@ -113,6 +114,19 @@ def build_parser() -> argparse.ArgumentParser:
     optimize.add_argument("--plot", type=Path, metavar="F", help="draw the optimum on the curvature map")
     optimize.add_argument("--save", type=Path, metavar="GAIT.csv", help="save the gait (for --gait file:GAIT.csv)")
     optimize.set_defaults(run=run_optimize)
+
+    animate = commands.add_parser(
+        "animate", help="a 3-D animation of the swimmer, with phi(t) and the shape loop",
+        description="Draw the surface, the tracks and the moving masses turned by the body's phi(t), with phi(t) "
+        "and the shape-space loop beside it. GIF (Pillow) or MP4 (only when ffmpeg is installed).")
+    animate.add_argument("layout", metavar="LAYOUT")
+    _add_scenario_flags(animate, method_default="rk4", dt_default=0.01)
+    animate.add_argument("--out", type=Path, default=Path("swim.gif"), metavar="F", help=".gif or .mp4")
+    animate.add_argument("--cycles", type=_finite_float, default=2.0, help="gait periods to show (default 2)")
+    animate.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
+    animate.add_argument("--compare-cylinder", action="store_true",
+                         help="the cylinder beside the layout, as in the paper's Fig. 2d")
+    animate.set_defaults(run=run_animate)
 
     identify = commands.add_parser(
         "identify", help="fit friction and tilt to recorded trajectories",
@@ -239,12 +253,13 @@ def _bad_input_errors() -> tuple:
     from .gaits import GaitError
     from .simulate import SimulationError
     from .sweep import SweepError
+    from .animate import AnimationError
     from .identify import IdentificationError
     from .optimal import OptimizationError
     from .theory import TheoryError
 
     return (_BadInput, LayoutError, GaitError, EnvironmentError, SimulationError, SweepError, TheoryError,
-            OptimizationError, IdentificationError)
+            OptimizationError, IdentificationError, AnimationError)
 
 
 # -- derive ---------------------------------------------------------------------
@@ -493,17 +508,13 @@ def _simulate_so3(options, scenario, layout, gait) -> int:
 
 
 def _plot_so3(run, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import numpy as np
 
-    from .codegen import save_figure
+    from .codegen import new_figure, save_figure
     from .so3 import rotation_vector
 
     vectors = np.array([rotation_vector(R) for R in run.R])
-    figure, axis = plt.subplots(figsize=(8, 4))
+    figure, axis = new_figure(figsize=(8, 4))
     for k, name in enumerate("xyz"):
         axis.plot(run.t, vectors[:, k], label=f"rotation vector, {name} (rad)")
     axis.set_xlabel("$t$ (s)")
@@ -551,6 +562,17 @@ def run_theory(options) -> int:
         print(f"  {key:16s} = {'n/a' if value is None else f'{value:.6g}':>12s} {unit:15s} {meaning}")
     for assumption in theory.assumptions():
         print(f"  [{'holds' if assumption.holds else 'FAILS'}] {assumption.name}: {assumption.detail}")
+    return 0
+
+
+def run_animate(options) -> int:
+    from .animate import animate_scenario
+    from .scenario import Scenario
+
+    path = animate_scenario(options.layout, Scenario.from_options(options), options.out, cycles=options.cycles,
+                            fps=options.fps, compare_cylinder=options.compare_cylinder,
+                            method=options.method, dt=options.dt)
+    print(path)
     return 0
 
 

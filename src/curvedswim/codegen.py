@@ -128,22 +128,31 @@ def write_atomic(path: Path, content):
         else:
             with os.fdopen(handle, "w", encoding="utf-8") as stream:
                 stream.write(content)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)  # as open() would make it; mkstemp's is 0600
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
 
 
-def save_figure(figure, path, dpi: int = 120):
-    """Save a Matplotlib figure to ``path`` (its format from the suffix) atomically, and close it."""
-    import io
+def new_figure(rows: int = 1, columns: int = 1, *, figsize=(7, 4.5), **subplots):
+    """(figure, axes): a Matplotlib Figure of its own, outside pyplot, so that drawing it
+    neither opens a window nor changes the backend of a notebook that calls us."""
+    from matplotlib.figure import Figure
 
-    import matplotlib.pyplot as plt
+    figure = Figure(figsize=figsize)
+    return figure, figure.subplots(rows, columns, **subplots)
+
+
+def save_figure(figure, path, dpi: int = 120):
+    """Save a Matplotlib figure to ``path`` (its format from the suffix) atomically."""
+    import io
 
     path = Path(path)
     buffer = io.BytesIO()
     figure.savefig(buffer, format=path.suffix.lstrip(".") or "png", dpi=dpi)
-    plt.close(figure)
     write_atomic(path, buffer.getvalue())
 
 

@@ -53,7 +53,7 @@ import casadi as ca
 import numpy as np
 
 __all__ = ["OBJECTIVES", "METHODS", "OptimalGait", "OptimizationError", "GaitProblem", "optimize",
-           "curvature_map", "stokes_bound"]
+           "curvature_map", "plot_on_curvature_map", "stokes_bound"]
 
 OBJECTIVES = ("displacement", "speed", "plateau", "dynamic", "reach")
 METHODS = ("shooting", "collocation")
@@ -595,15 +595,10 @@ def _resimulate(numeric, result: OptimalGait) -> dict:
 def plot_on_curvature_map(numeric, result: OptimalGait, path, compare=()):
     """The optimum's loop on the curvature (height function) map of the shape box, with the
     Stokes bound, next to other gaits ``compare`` = [(label, gait)], written atomically."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from .codegen import save_figure
+    from .codegen import new_figure, save_figure
 
     s1, s2, F = curvature_map(numeric, 300)
-    figure, axis = plt.subplots(figsize=(6.5, 5.5))
+    figure, axis = new_figure(figsize=(6.5, 5.5))
     limit = float(np.max(np.abs(F))) or 1.0
     mesh = axis.pcolormesh(s1, s2, F, cmap="RdBu_r", vmin=-limit, vmax=limit, shading="auto")
     figure.colorbar(mesh, ax=axis, label="curvature $F$ (rad per rad$^2$)")

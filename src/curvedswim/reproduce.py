@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .codegen import write_atomic
+from .codegen import new_figure, write_atomic
 from .environment import Coulomb, Environment, GravityWell, SmoothCoulomb
 from .gaits import Blend, Segment, Sequence, horizontal_null_gait, paper_gait
 from .layout import load_layout
@@ -71,16 +71,8 @@ class Reproduction:
             figure.savefig(buffer, format=suffix, dpi=130)
             write_atomic(path, buffer.getvalue())
             self.written.append(path)
-        _plt().close(figure)
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 # -- the figures -----------------------------------------------------------------------------------
@@ -88,10 +80,9 @@ def _plt():
 
 def fig1b(r: Reproduction):
     """phi(t) over one force-free cycle, coloured by stroke quarter, and the gait diagram."""
-    plt = _plt()
     gait = paper_gait(r.sphere.layout)
     run = simulate(r.sphere, gait, Environment(), PERIOD, PERIOD / 2000, "rk4", output_dt=PERIOD / 400)
-    figure, (upper, lower) = plt.subplots(2, 1, sharex=True, figsize=(6.5, 5.5))
+    figure, (upper, lower) = new_figure(2, 1, sharex=True, figsize=(6.5, 5.5))
     for quarter in range(4):
         inside = (run.t >= quarter * PERIOD / 4) & (run.t <= (quarter + 1) * PERIOD / 4)
         upper.plot(run.t[inside], run.phi[inside], lw=2.5, color=f"C{quarter}", label=f"stroke {quarter + 1}")
@@ -113,9 +104,8 @@ def fig2c(r: Reproduction):
     """The curvature (height function) map with the loops of several phi_d and their phases."""
     from .optimal import curvature_map
 
-    plt = _plt()
     s1, s2, F = curvature_map(r.sphere, 300)
-    figure, axis = plt.subplots(figsize=(6.2, 5.2))
+    figure, axis = new_figure(figsize=(6.2, 5.2))
     mesh = axis.pcolormesh(s1, s2, F, cmap="Reds", shading="auto")
     figure.colorbar(mesh, ax=axis, label=r"curvature $F$ (rad$^{-1}$)")
     t = np.linspace(0, PERIOD, 400)
@@ -136,7 +126,6 @@ def fig2c(r: Reproduction):
 def fig3b(r: Reproduction):
     """The initial velocity against phi_d: omega_g, the force-free first cycle, the first
     cycle after a null gait with friction and tilt, and the cylinder."""
-    plt = _plt()
     null = paper_gait(r.sphere.layout, phase_offset=0.0)
     environment = r.environment()
     rows = []
@@ -155,7 +144,7 @@ def fig3b(r: Reproduction):
                             output_dt=PERIOD).phi[-1] / PERIOD
         rows.append((degrees, omega_g, free, after_null, cylinder))
     degrees, omega_g, free, after_null, cylinder = map(np.array, zip(*rows))
-    figure, axis = plt.subplots(figsize=(6.5, 4.5))
+    figure, axis = new_figure(figsize=(6.5, 4.5))
     fine = np.linspace(-170, 170, 69)
     curve = [Theory(r.sphere, paper_gait(r.sphere.layout, phase_offset=math.radians(d)), Environment(),
                     samples=1024).omega_g for d in fine]
@@ -177,8 +166,7 @@ def fig3b(r: Reproduction):
 
 def fig4a(r: Reproduction):
     """phi(t) and phi_bar for several phi_d at tau_C = 3.4e-3, the cylinder as an inset."""
-    plt = _plt()
-    figure, axis = plt.subplots(figsize=(7, 4.5))
+    figure, axis = new_figure(figsize=(7, 4.5))
     environment = r.environment()
     for index, degrees in enumerate((30, 60, 90, 120)):
         gait = paper_gait(r.sphere.layout, phase_offset=math.radians(degrees))
@@ -220,12 +208,11 @@ def _tau_c_sweep(r: Reproduction, alpha_ddot):
 
 def fig4b_5b_s7(r: Reproduction):
     """phi_ss against tau_C (Fig. 4b), -phi_ss/L_ss (Fig. 5b) and L_ss (SI S7)."""
-    plt = _plt()
     theory = Theory(r.sphere, paper_gait(r.sphere.layout), r.environment(sharp=True), samples=2048)
     alpha_ddot = theory.alpha_ddot
     table = _tau_c_sweep(r, alpha_ddot)
     tau_c, phi_ss, L_ss, paper, general, _, L_theory, ratio_theory = table.T
-    figure, axis = plt.subplots(figsize=(6.5, 4.5))
+    figure, axis = new_figure(figsize=(6.5, 4.5))
     axis.plot(tau_c, -phi_ss, "ko-", label="simulation (sharp Coulomb, stick-slip located)")
     linear = tau_c <= alpha_ddot
     axis.plot(tau_c[linear], -paper[linear], "b--", label="first-order theory (paper Eq. 4)")
@@ -238,7 +225,7 @@ def fig4b_5b_s7(r: Reproduction):
     figure.tight_layout()
     r.save(figure, "fig4b_plateau_vs_friction")
 
-    figure, axis = plt.subplots(figsize=(6.5, 4.5))
+    figure, axis = new_figure(figsize=(6.5, 4.5))
     axis.plot(tau_c, -phi_ss / L_ss, "ko-", label="simulation")
     axis.plot(tau_c, ratio_theory, "b--", label=r"theory $4\tau_C/(T|\ddot\alpha|\tau_g)$")
     axis.set_xlabel(r"$\tau_C$ (kg m$^2$/s$^2$)")
@@ -248,7 +235,7 @@ def fig4b_5b_s7(r: Reproduction):
     figure.tight_layout()
     r.save(figure, "fig5b_ratio")
 
-    figure, axis = plt.subplots(figsize=(6.5, 4.5))
+    figure, axis = new_figure(figsize=(6.5, 4.5))
     axis.plot(tau_c, L_ss, "ko-", label="simulation")
     axis.plot(tau_c, L_theory, "b--", label=r"theory $L_{ss} = -\langle I^0\rangle\omega_g$")
     axis.set_xlabel(r"$\tau_C$ (kg m$^2$/s$^2$)")
@@ -266,11 +253,10 @@ def fig4b_5b_s7(r: Reproduction):
 
 def fig5a(r: Reproduction):
     """phi and L through null -> swim -> null at tau_C = 2.3e-3 and 8.9e-3."""
-    plt = _plt()
     null, swim = paper_gait(r.sphere.layout, phase_offset=0.0), paper_gait(r.sphere.layout)
     sequence = Sequence([Segment(null, cycles=5), Blend(PERIOD / 2), Segment(swim, cycles=70), Blend(PERIOD / 2),
                          Segment(null, cycles=40)])
-    figure, axes = plt.subplots(2, 2, sharex=True, figsize=(9, 5.5))
+    figure, axes = new_figure(2, 2, sharex=True, figsize=(9, 5.5))
     for column, tau_c in enumerate((2.3e-3, 8.9e-3)):
         run = simulate(r.sphere, sequence, r.environment(tau_c), sequence.period, DT, "rk4")
         swim_end = 5 * PERIOD + PERIOD / 2 + 70 * PERIOD
@@ -304,13 +290,12 @@ def s5(r: Reproduction):
     frequency, so the envelope would not oscillate at all (see the issue-4 note)."""
     from .identify import tilt_from_envelope
 
-    plt = _plt()
     gait = horizontal_null_gait(PERIOD, r.sphere.layout)
     environment = r.environment(3e-4)
     run = simulate(r.sphere, gait, environment, 1200.0, DT, "rk4", phi0=0.02)
     theory = Theory(r.sphere, gait, environment, samples=2048)
     fit = tilt_from_envelope(run.t, run.phi, PERIOD, theory.I0, r.sphere.total_mass, r.sphere.radius)
-    figure, axis = plt.subplots(figsize=(7, 4))
+    figure, axis = new_figure(figsize=(7, 4))
     axis.plot(run.t, run.phi, lw=0.3, color="0.6", label=r"$\phi$")
     axis.plot(run.t, run.phi_bar, "k", lw=1.5, label=r"$\bar\phi$")
     axis.set_xlabel("$t$ (s)")
@@ -330,7 +315,6 @@ def s5(r: Reproduction):
 
 def s6(r: Reproduction):
     """Forward Euler's convergence with h (SI S6) against a converged RK4 reference."""
-    plt = _plt()
     gait, environment = paper_gait(r.sphere.layout), r.environment()
     t_end = 200.0
     from scipy.interpolate import CubicHermiteSpline
@@ -345,7 +329,7 @@ def s6(r: Reproduction):
         errors.append(np.mean(np.abs(run.phi[1:] - reference_phi[1:])) / np.mean(np.abs(reference_phi[1:])))
     errors = np.array(errors)
     order = np.polyfit(np.log(steps), np.log(errors), 1)[0]
-    figure, axis = plt.subplots(figsize=(5.5, 4))
+    figure, axis = new_figure(figsize=(5.5, 4))
     axis.loglog(steps, errors, "o-", label=f"forward Euler (order {order:.2f})")
     axis.loglog(steps, errors[0] * steps / steps[0], "k--", lw=0.8, label="$O(h)$")
     axis.set_xlabel("$h$ (s)")

@@ -19,7 +19,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .codegen import compiled_once, save_figure, write_atomic
+from .codegen import compiled_once, new_figure, save_figure, write_atomic
 from .environment import Environment
 from .numeric import NumericModel
 from .schemes import fixed_step
@@ -163,12 +163,7 @@ class Trajectory:
         phi_lines, L_lines: extra curves to compare with, each (label, t, values) or
         (label, None, constant) for a horizontal line.
         """
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        figure, (upper, lower) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+        figure, (upper, lower) = new_figure(2, 1, sharex=True, figsize=(8, 6))
         upper.plot(self.t, self.phi, lw=0.6, color="0.6", label=r"$\phi$")
         upper.plot(self.t, self.phi_bar, lw=1.8, color="k", label=r"$\bar\phi$ (cycle average)")
         lower.plot(self.t, self.L, lw=0.6, color="tab:blue", label="$L$")

@@ -25,7 +25,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .codegen import save_figure, write_atomic
+from .codegen import new_figure, save_figure, write_atomic
 from .scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
 from .simulate import fixed_step_integrator, steady_state
 
@@ -225,13 +225,8 @@ def _progress_bar(total: int, parameter: str, enabled: bool):
 
 def plot_sweep(result: SweepResult, path, scenario: Scenario | None = None):
     """phi_ss and L_ss against the swept parameter, written atomically."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     values = result.column("value")
-    figure, (upper, lower) = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
+    figure, (upper, lower) = new_figure(2, 1, sharex=True, figsize=(7, 6))
     converged = np.array([row["steady_converged"] == "True" for row in result.rows])
     for axis, column, label in ((upper, "phi_ss", r"$\phi_{ss}$ (rad)"), (lower, "L_ss", r"$L_{ss}$ (kg m$^2$/s)")):
         data = result.column(column)

@@ -32,6 +32,7 @@ __all__ = ["Assumption", "Theory", "TheoryError", "AveragedTrajectory"]
 
 SAMPLES = 8192  # per period: the periodic trapezoid rule is spectrally accurate for smooth gaits
 LINEAR_REGIME = 0.05  # tau_C / |alpha_ddot| below which the paper's linearisation is expected to hold
+SIMPLE_ZERO = 1e-4  # a zero of alpha_dot with |alpha_ddot| below this fraction of the largest is not simple
 
 
 @lru_cache(maxsize=1)
@@ -154,7 +155,8 @@ class Theory:
         (the common value when the two zeros are alike)."""
         if not self.zeros:
             return math.inf
-        if any(rate == 0 for _, rate in self.zeros):
+        rates = [abs(rate) for _, rate in self.zeros]
+        if min(rates) <= SIMPLE_ZERO * max(rates):  # a double zero (or a wobble): no linear law
             return 0.0
         return 2.0 / sum(1.0 / abs(rate) for _, rate in self.zeros)
 
@@ -270,7 +272,7 @@ class Theory:
         """Which assumptions of the paper's first-order theory hold here."""
         notes = []
         if self.tau_c:
-            ratio = self.tau_c / self.alpha_ddot
+            ratio = self.tau_c / self.alpha_ddot if self.alpha_ddot > 0 else math.inf
             notes.append(Assumption(
                 "linear friction regime", ratio <= LINEAR_REGIME,
                 f"tau_C/|alpha_ddot| = {ratio:.3g}: " + ("inside" if ratio <= LINEAR_REGIME else "outside")
@@ -279,7 +281,7 @@ class Theory:
         count = len(self.zeros)
         rates = [abs(rate) for _, rate in self.zeros]
         alike = count == 2 and math.isclose(rates[0], rates[1], rel_tol=1e-6)
-        simple = bool(rates) and min(rates) > 1e-9 * max(rates)
+        simple = bool(rates) and min(rates) > SIMPLE_ZERO * max(rates)
         notes.append(Assumption("two alike simple zeros of alpha_dot", alike,
                                 f"{count} zeros per period with |alpha_ddot| = " + ", ".join(f"{r:.4g}" for r in rates)
                                 + ("" if alike else "; |alpha_ddot| here is 2 / sum 1/|alpha_ddot_i|, the value "
