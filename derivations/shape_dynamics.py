@@ -18,7 +18,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from curvedswim.codegen import latex_equations, python_module, write_atomic
+from curvedswim.codegen import latex_equations, python_module, stale_generated, write_generated
 from curvedswim.layout import load_layout, shipped_layouts
 from curvedswim.symbolic import ShapeDynamics
 
@@ -71,12 +71,7 @@ def derive(name_or_path) -> dict:
 
 def write(names, out=GENERATED) -> list:
     """Derive and write the files of each layout into ``out``; returns the paths."""
-    written = []
-    for name in names:
-        for file_name, text in derive(name).items():
-            write_atomic(Path(out) / file_name, text)
-            written.append(Path(out) / file_name)
-    return written
+    return write_generated(derive, names, out)
 
 
 def main(argv=None) -> int:
@@ -86,9 +81,7 @@ def main(argv=None) -> int:
     options = parser.parse_args(argv)
     names = options.layouts or [name for name in shipped_layouts() if load_layout(name).motion == "rotation_z"]
     if options.check:
-        stale = [file_name for name in names for file_name, text in derive(name).items()
-                 if not (GENERATED / file_name).is_file()
-                 or (GENERATED / file_name).read_text(encoding="utf-8") != text]
+        stale = stale_generated(derive, names, GENERATED)
         for file_name in stale:
             print(f"generated/{file_name} differs from a fresh derivation", file=sys.stderr)
         return 1 if stale else 0

@@ -137,6 +137,40 @@ def write_atomic(path: Path, content):
         raise
 
 
+def csv_lines(path, fail, comments: bool = False) -> list:
+    """[(line number, stripped cells)] of the non-blank lines of a CSV file; with ``comments``
+    lines starting with # are skipped too.  ``fail(problem)`` raises the caller's error."""
+    import csv
+
+    try:
+        with open(path, newline="", encoding="utf-8") as handle:
+            lines = list(enumerate(csv.reader(handle), start=1))
+    except FileNotFoundError:
+        fail("no such file")
+    except (OSError, UnicodeDecodeError, csv.Error) as problem:
+        fail(f"cannot be read as CSV ({problem})")
+    return [(number, [cell.strip() for cell in row]) for number, row in lines
+            if any(cell.strip() for cell in row) and not (comments and row[0].lstrip().startswith("#"))]
+
+
+def write_generated(derive, names, out) -> list:
+    """Write the files ``derive(name)`` gives (file name -> text) for each layout into
+    ``out``; returns the paths.  The derivation scripts' writer."""
+    written = []
+    for name in names:
+        for file_name, text in derive(name).items():
+            write_atomic(Path(out) / file_name, text)
+            written.append(Path(out) / file_name)
+    return written
+
+
+def stale_generated(derive, names, folder) -> list:
+    """The file names of ``derive(name)`` that are missing from ``folder`` or differ from it."""
+    folder = Path(folder)
+    return [file_name for name in names for file_name, text in derive(name).items()
+            if not (folder / file_name).is_file() or (folder / file_name).read_text(encoding="utf-8") != text]
+
+
 def new_figure(rows: int = 1, columns: int = 1, *, figsize=(7, 4.5), **subplots):
     """(figure, axes): a Matplotlib Figure of its own, outside pyplot, so that drawing it
     neither opens a window nor changes the backend of a notebook that calls us."""

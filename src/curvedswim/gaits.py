@@ -43,7 +43,6 @@ assumptions chosen so that |theta_h_ddot| = 0.12 rad/s^2 where theta_h_dot = 0
 from __future__ import annotations
 
 import abc
-import csv
 import difflib
 import math
 import numbers
@@ -56,6 +55,7 @@ import casadi
 import numpy as np
 from scipy.interpolate import CubicSpline, PPoly
 
+from .codegen import csv_lines
 from .layout import Layout, load_layout
 
 __all__ = [
@@ -778,15 +778,7 @@ class Sampled(Gait):
         def fail(problem):
             raise GaitError(f"{source}: {problem}")
 
-        try:
-            with open(path, newline="", encoding="utf-8") as handle:
-                lines = list(enumerate(csv.reader(handle), start=1))
-        except FileNotFoundError:
-            fail("no such file")
-        except (OSError, UnicodeDecodeError, csv.Error) as problem:
-            fail(f"cannot be read as CSV ({problem})")
-        lines = [(number, [cell.strip() for cell in row]) for number, row in lines
-                 if any(cell.strip() for cell in row)]
+        lines = csv_lines(path, fail)
         if not lines:
             fail("the file is empty; expected a header line such as 't,theta_h,theta_v' and one row per sample")
         header_line, header = lines[0]

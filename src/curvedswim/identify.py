@@ -28,7 +28,6 @@ one :class:`IdentificationError` naming the file, the line and the column.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +35,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .codegen import csv_lines
 from .environment import STANDARD_GRAVITY
 
 __all__ = [
@@ -154,15 +154,7 @@ def read_recording(path, required=("t", "theta_h", "theta_v", "phi"), minimum_ro
 
     if "t" not in required:
         required = ("t", *required)
-    try:
-        with open(path, newline="", encoding="utf-8") as handle:
-            lines = list(enumerate(csv.reader(handle), start=1))
-    except FileNotFoundError:
-        fail("no such file")
-    except (OSError, UnicodeDecodeError, csv.Error) as problem:
-        fail(f"cannot be read as CSV ({problem})")
-    lines = [(number, [cell.strip() for cell in row]) for number, row in lines
-             if any(cell.strip() for cell in row) and not row[0].lstrip().startswith("#")]
+    lines = csv_lines(path, fail, comments=True)
     if not lines:
         fail(f"the file is empty; expected a header line such as '{','.join(required)}' and one row per sample")
     header_line, header = lines[0]
