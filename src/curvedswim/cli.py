@@ -444,7 +444,7 @@ def run_simulate(options) -> int:
 
         theory = Theory(numeric, gait, environment)
         averaged = theory.averaged_trajectory(scenario.t_end, scenario.phi0, scenario.L0)
-        result["theory"] = _finite_or_none(theory.summary())
+        result["theory"] = _json_ready(theory.summary())
         result["theory"]["phi_bar_end_averaged_model"] = float(averaged.phi_bar[-1])
         phi_lines = [(r"averaged model $\bar\phi(t)$", averaged.t, averaged.phi_bar),
                      (r"paper's $\phi_{ss}$", None, theory.phi_ss), (r"general $\phi_{ss}$", None, theory.phi_ss_general)]
@@ -524,18 +524,6 @@ def _plot_so3(run, path):
     save_figure(figure, path)
 
 
-def _finite_or_none(summary: dict) -> dict:
-    """JSON has no NaN or infinity: null instead."""
-    def clean(value):
-        if isinstance(value, float) and not math.isfinite(value):
-            return None
-        if isinstance(value, list):
-            return [clean(item) for item in value]
-        return value
-
-    return {key: clean(value) for key, value in summary.items()}
-
-
 def run_theory(options) -> int:
     from .numeric import NumericModel
     from .scenario import Scenario
@@ -547,7 +535,7 @@ def run_theory(options) -> int:
     gait = scenario.build_gait(layout)
     numeric = NumericModel(ShapeDynamics(layout))
     theory = Theory(numeric, gait, scenario.build_environment(numeric))
-    summary = {"layout": layout.name, **_finite_or_none(theory.summary())}
+    summary = {"layout": layout.name, **_json_ready(theory.summary())}
     if options.json:
         print(json.dumps(summary, indent=2))
         return 0
@@ -652,7 +640,7 @@ def run_optimize(options) -> int:
         except ValueError:
             pass  # a layout the paper's gait does not fit
         plot_on_curvature_map(numeric, result, options.plot, compare)
-    summary = {"layout": layout.name, **_finite_or_none(result.summary())}
+    summary = {"layout": layout.name, **_json_ready(result.summary())}
     if options.json:
         print(json.dumps(summary, indent=2))
     else:
