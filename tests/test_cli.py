@@ -206,6 +206,11 @@ def test_so3_layouts_derive_and_simulate(capsys):
                  "--json"]) == 0
     free = json.loads(capsys.readouterr().out)
     x, y, z = free["rotation_per_cycle"]
+    # the default t_end (1000 s, not a whole number of periods) runs whole cycles and agrees
+    assert main(["simulate", "three_tracks_free", "--method", "rk4", "--dt", "0.05", "--json"]) == 0
+    long_run = json.loads(capsys.readouterr().out)
+    assert long_run["rotation_per_cycle"] == pytest.approx(free["rotation_per_cycle"], abs=1e-6)
+    assert any("whole cycles" in warning for warning in long_run["warnings"])
     assert math.hypot(x, y) > 0.5 * abs(z)  # turns about a tilted axis
     assert free["orthogonality_error"] < 1e-12
     assert main(["simulate", "paper2022_free", "--t-end", "21.46", "--method", "rk4", "--dt", "0.01",

@@ -67,10 +67,16 @@ def test_the_optimum_beats_the_paper_gait_under_its_own_limits(paper_numeric):
     assert np.abs(result.s_ddot).max() <= limits["a_max"] * (1 + 1e-7)
 
 
-def test_shooting_and_collocation_agree(paper_numeric):
-    shooting = optimize(paper_numeric, GaitProblem(**PAPER_MOTORS), resimulate=False)
-    collocation = optimize(paper_numeric, GaitProblem(method="collocation", **PAPER_MOTORS), resimulate=False)
-    assert collocation.value == pytest.approx(shooting.value, rel=1e-6)
+def test_shooting_and_collocation_agree(paper_numeric, bound):
+    # Measured: the discrete problem (N = 100) has two local optima 2.4e-5 of the value apart
+    # (0.0242386 and 0.0242380 rad), and either method lands on either, depending on its iterates
+    # and on the winding constraint; both transcriptions of the same path agree to that.
+    for winding in (True, False):
+        shooting = optimize(paper_numeric, GaitProblem(winding=winding, **PAPER_MOTORS), resimulate=False)
+        collocation = optimize(paper_numeric, GaitProblem(method="collocation", winding=winding, **PAPER_MOTORS),
+                               resimulate=False)
+        assert collocation.value == pytest.approx(shooting.value, rel=5e-5)
+        assert bound * 0.995 < collocation.value <= bound
 
 
 def test_speed_frees_the_period(paper_numeric):
@@ -154,3 +160,21 @@ def test_reach_gets_there_and_stops(paper_numeric, bound):
     assert result.resimulated["phi_end"] == pytest.approx(-0.05, rel=1e-6)
     # faster than repeating the best loop of the paper's period (at most one Stokes bound per 10.73 s)
     assert result.value < 0.05 / bound * PERIOD
+
+
+def test_few_intervals_cannot_whirl_past_the_bound(paper_numeric, bound):
+    # with 40 intervals and no motor limits the path between the nodes had curled round sub-regions
+    # (124 % of the bound) while the nodes alone turned once; the turning rate is now held at the Gauss points
+    result = optimize(paper_numeric, GaitProblem(intervals=40))
+    assert abs(result.displacement) <= bound * (1 + 1e-3)
+    assert abs(result.resimulated["displacement_per_cycle"]) <= bound * (1 + 1e-3)
+
+
+def test_layouts_optimize_cannot_take_are_refused():
+    for name, words in (("three_arms", "two shape variables"), ("cylinder2022", "zero curvature")):
+        numeric = NumericModel(ShapeDynamics(load_layout(name)))
+        with pytest.raises(OptimizationError, match=words):
+            optimize(numeric, GaitProblem(**PAPER_MOTORS))
+    with pytest.raises(OptimizationError, match="needs a gravity well"):
+        optimize(NumericModel(ShapeDynamics(load_layout("paper2022"))),
+                 GaitProblem(objective="plateau", theta_g=0.0, **PAPER_MOTORS))

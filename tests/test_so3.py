@@ -90,7 +90,8 @@ def test_so3_layouts_ship_and_load():
 
 @pytest.mark.parametrize("name", ["paper2022_free", "three_tracks_free"])
 def test_shape_dynamics_still_refuses_so3_layouts(name):
-    with pytest.raises(LayoutError, match="'so3' is not derived yet; ShapeDynamics models motion = \"rotation_z\""):
+    with pytest.raises(LayoutError, match="'so3': ShapeDynamics models motion = \"rotation_z\" only; "
+                                          "so3 layouts have SO3Dynamics"):
         ShapeDynamics(load_layout(name))
 
 
@@ -483,5 +484,15 @@ def test_bad_settings_are_refused(tracks):
     with pytest.raises(SimulationError, match="method must be one of"):
         simulate_so3(tracks, gait, 1.0, 0.1, method="rk45", compile=False)
     run = simulate_so3(tracks, gait, 0.5 * gait.period, 0.1, compile=False)
-    with pytest.raises(SimulationError, match="fewer than two whole periods"):
+    with pytest.raises(SimulationError, match="samples no whole cycle"):
         run.rotation_per_cycle
+
+
+def test_rotation_per_cycle_is_not_taken_across_a_gap_of_several_periods():
+    # 7.5 periods: the grid samples t = kT only at k = 0, 3, 6; those gaps are not cycles
+    model = SO3Model(SO3Dynamics(load_layout("three_tracks_free")))
+    gait = Sinusoid(model.layout, 10.73, [0.3, 0.3, 0.3], 0.0, [0.0, 2 * math.pi / 3, 4 * math.pi / 3])
+    uneven = simulate_so3(model, gait, 7.5 * gait.period, gait.period / 400)
+    assert len(uneven.cycle_indices) >= 2
+    with pytest.raises(SimulationError, match="samples no whole cycle"):
+        uneven.rotation_per_cycle

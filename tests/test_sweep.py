@@ -115,3 +115,10 @@ def test_value_lists_and_ranges():
     for text in ("", "a,b", "1:2", "log:0:1:3", "0:1:0"):
         with pytest.raises(SweepError):
             parse_values(text)
+
+
+def test_range_messages_are_specific():
+    with pytest.raises(SweepError, match="at least one value"):
+        parse_values("1e-3:2e-3:0")
+    with pytest.raises(SweepError, match="positive ends"):
+        parse_values("log:0:1:3")

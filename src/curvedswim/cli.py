@@ -481,7 +481,12 @@ def _simulate_so3(options, scenario, layout, gait) -> int:
     if options.compare_theory or options.npz or options.csv:
         raise _BadInput("--compare-theory, --csv and --npz are for rotation_z layouts")
     model = SO3Model(SO3Dynamics(layout))
-    run = simulate_so3(model, gait, scenario.t_end, scenario.dt, method=scenario.method)
+    # whole cycles, so that every t = kT is a sample and the rotation per cycle is measured on each
+    cycles = max(1, math.floor(scenario.t_end / gait.period + 1e-9))
+    warnings = ["a free swimmer: no friction or gravity (those flags are for rotation_z layouts)"]
+    if not math.isclose(cycles * gait.period, scenario.t_end, rel_tol=1e-9):
+        warnings.append(f"t_end {scenario.t_end:g} s is run as {cycles} whole cycles ({cycles * gait.period:g} s)")
+    run = simulate_so3(model, gait, cycles * gait.period, scenario.dt, method=scenario.method)
     per_cycle = run.rotation_per_cycle
     angle = float(np.linalg.norm(per_cycle))
     end = rotation_vector(run.R[-1])
@@ -492,8 +497,7 @@ def _simulate_so3(options, scenario, layout, gait) -> int:
         "method": run.method, "dt": run.dt, "period": gait.period,
         "rotation_per_cycle": per_cycle.tolist(), "rotation_angle_per_cycle": angle,
         "rotation_axis": (per_cycle / angle).tolist() if angle > 0 else None,
-        "rotation_end": end.tolist(), "orthogonality_error": run.orthogonality_error,
-        "warnings": ["a free swimmer: no friction or gravity (those flags are for rotation_z layouts)"],
+        "rotation_end": end.tolist(), "orthogonality_error": run.orthogonality_error, "warnings": warnings,
     }
     if options.plot is not None:
         _plot_so3(run, options.plot)
@@ -565,20 +569,20 @@ def run_animate(options) -> int:
 
 
 def run_identify(options) -> int:
+    import numpy as np
+
     from . import identify
-    from .environment import Environment
-    from .gaits import horizontal_null_gait
     from .numeric import NumericModel
     from .symbolic import ShapeDynamics
-    from .theory import Theory
 
     numeric = NumericModel(ShapeDynamics(load_layout(options.layout)))
     if options.decay is not None:
         result = identify.decay_from_recording(numeric, identify.read_recording(options.decay))
     elif options.envelope is not None:
         recording = identify.read_recording(options.envelope)
-        null = horizontal_null_gait(options.period, numeric.layout)
-        I0 = Theory(numeric, null, Environment()).I0
+        # <I0> of the recorded shape: 1 / the time average of 1/I(s(t))
+        inverse = 1.0 / np.asarray(numeric.inertia_zz(recording.shape(numeric.names))).ravel()
+        I0 = float((recording.t[-1] - recording.t[0]) / np.trapezoid(inverse, recording.t))
         result = identify.tilt_from_envelope(recording.t, recording.phi, options.period, I0, numeric.total_mass,
                                              numeric.radius)
     else:

@@ -223,6 +223,12 @@ def _check(problem: GaitProblem, layout):
     if free and not 0 < low <= problem.period <= high < math.inf:
         raise OptimizationError(f"a free period needs 0 < min <= period <= max < inf, not {low} <= "
                                 f"{problem.period} <= {high}")
+    if len(layout.shape) != 2:
+        raise OptimizationError(f"optimize works on two shape variables (the curvature map, the Stokes bound, the "
+                                f"winding), not {len(layout.shape)} ({', '.join(v.name for v in layout.shape)})")
+    if problem.objective == "plateau" and not problem.theta_g > 0:
+        raise OptimizationError(f"the plateau objective needs a gravity well: theta_g must be positive, not "
+                                f"{problem.theta_g}")
     if problem.direction not in (None, 1, -1):
         raise OptimizationError(f"direction must be +1, -1 or None, not {problem.direction!r}")
     # the largest circle the motors can trace in one period: radius r, w = 2 pi / T, r w <= v_max, r w^2 <= a_max
@@ -370,6 +376,9 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
     sign_of_region = 1
     if n == 2:
         positive, negative = stokes_bound(numeric)
+        if positive == 0 and negative == 0:
+            raise OptimizationError(f"{layout.name} has zero curvature everywhere in its box: no loop has a "
+                                    "geometric phase to optimise")
         sign_of_region = 1 if positive >= -negative else -1
     direction = problem.direction or (_paper_direction(numeric) if n == 2 else 1)
     if n == 2:
@@ -391,19 +400,21 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
     centre = _region_centre(numeric, sign_of_region) if n == 2 else (layout.lower + layout.upper) / 2
     s0, v0, orientation = _initial_guess(numeric, problem, problem.period, direction, sign_of_region, centre)
     if n == 2 and problem.winding:
-        # Seen from a fixed point c inside the wanted region, the loop turns the chosen way at every
-        # step (each step's angle in [0, pi]), keeps out of a small disc around c, and turns by at
-        # most 3 pi in all.  A closed loop turns by a whole number of turns, so any feasible loop
+        # Seen from a fixed point c inside the wanted region, the loop turns the chosen way all along,
+        # keeps out of a small disc around c, and turns by at most 3 pi in all.  A closed loop turns by a whole number of turns, so any feasible loop
         # turns exactly once: the optimiser cannot go round twice per period.  (An equality on the
         # total would have a zero gradient, being a topological invariant.)
+        # The turning rate about c, cross(s - c, s_dot) / |s - c|^2, is held >= 0 at the Gauss points
+        # and integrated by their quadrature, so a path that whirls between the nodes counts too.
         keep_out = (SMALLEST_LOOP * 10 * float(np.min(layout.upper - layout.lower))) ** 2
         turning = 0
-        for k in range(N):
-            a, b = S[:, k] - centre, S[:, k + 1] - centre
-            cross = orientation * (a[0] * b[1] - a[1] * b[0])
-            opti.subject_to(cross >= 0)
-            opti.subject_to(ca.sumsqr(a) >= keep_out)
-            turning += ca.atan2(cross, ca.dot(a, b))
+        for s_point, v_point, weight in points:
+            a = s_point - centre
+            distance = ca.sumsqr(a)
+            rate = orientation * (a[0] * v_point[1] - a[1] * v_point[0])
+            opti.subject_to(rate >= 0)
+            opti.subject_to(distance >= keep_out)
+            turning += weight * rate / distance
         opti.subject_to(turning <= 3 * math.pi)
     if problem.objective == "displacement":
         value = direction * displacement

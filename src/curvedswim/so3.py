@@ -407,11 +407,14 @@ class SO3Trajectory:
         return np.flatnonzero(np.abs(phase - np.round(phase)) < 1e-9 * np.maximum(1.0, phase))
 
     def _boundaries(self):
+        """R at the starts and ends of the cycles sampled at both ends (t = kT and (k + 1)T)."""
         indices = self.cycle_indices
-        if len(indices) < 2:
-            raise SimulationError("the run samples fewer than two whole periods t = k T: give t_end a whole "
+        cycle = np.round(self.t[indices] / self.period)
+        consecutive = np.flatnonzero(np.diff(cycle) == 1)  # not a gap of several periods between samples
+        if len(consecutive) == 0:
+            raise SimulationError("the run samples no whole cycle t = kT to (k + 1)T: give t_end a whole "
                                   "number of periods and an output_dt that divides the period (the default)")
-        return self.R[indices[:-1]], self.R[indices[1:]]
+        return self.R[indices[consecutive]], self.R[indices[consecutive + 1]]
 
     @property
     def cycle_rotations(self) -> np.ndarray:

@@ -73,6 +73,8 @@ def parse_values(text: str) -> list[float]:
                 values = np.linspace(start, stop, count)
         else:
             values = [float(part) for part in text.split(",") if part.strip()]
+    except SweepError:
+        raise
     except ValueError:
         raise SweepError(f"values must be 'a,b,c', 'start:stop:count' or 'log:start:stop:count', not {text!r}") from None
     values = [float(value) for value in values]

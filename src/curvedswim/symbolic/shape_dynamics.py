@@ -89,8 +89,8 @@ class ShapeDynamics:
 
     def __init__(self, layout: Layout, check=True):
         if layout.motion != "rotation_z":
-            raise layout.error("motion", f"'{layout.motion}' is not derived yet; ShapeDynamics models "
-                               "motion = \"rotation_z\"")
+            raise layout.error("motion", f"'{layout.motion}': ShapeDynamics models motion = \"rotation_z\" only; "
+                               "so3 layouts have SO3Dynamics (curvedswim derive and simulate handle them)")
         self.layout = layout
         self.shape = layout.shape_symbols
         self.parameters = dict(layout.values)
