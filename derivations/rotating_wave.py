@@ -18,7 +18,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from curvedswim.codegen import write_atomic
+from curvedswim.files import write_atomic
 from curvedswim.symbolic.rotating_wave import (
     LATEX_NAMES, RotatingWave, A, I0, I2, I_of, L, L_ddot, L_dot, L_of, T, alpha_ddot, alpha_of, eta, omega_g,
     phi_bar, phi_bar0, phi_bar_dot, phi_bar_of, t, tau_C, tau_g,

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import sympy as sp
 
-from curvedswim.codegen import latex_equations, python_module, stale_generated, write_generated
+from curvedswim.codegen import latex_equations, python_module
+from curvedswim.files import stale_generated, write_generated
 from curvedswim.layout import load_layout, shipped_layouts
 from curvedswim.symbolic import ShapeDynamics
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from curvedswim.codegen import stale_generated, write_generated
+from curvedswim.files import stale_generated, write_generated
 from curvedswim.layout import load_layout, shipped_layouts
 from curvedswim.symbolic import SO3Dynamics
 

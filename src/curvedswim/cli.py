@@ -514,7 +514,7 @@ def _simulate_so3(options, scenario, layout, gait) -> int:
 def _plot_so3(run, path):
     import numpy as np
 
-    from .codegen import new_figure, save_figure
+    from .files import new_figure, save_figure
     from .so3 import rotation_vector
 
     vectors = np.array([rotation_vector(R) for R in run.R])

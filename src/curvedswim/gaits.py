@@ -55,7 +55,7 @@ import casadi
 import numpy as np
 from scipy.interpolate import CubicSpline, PPoly
 
-from .codegen import csv_lines
+from .files import csv_lines
 from .layout import Layout, load_layout
 
 __all__ = [

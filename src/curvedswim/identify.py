@@ -35,7 +35,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .codegen import csv_lines
+from .files import csv_lines
 from .environment import STANDARD_GRAVITY
 
 __all__ = [

@@ -146,7 +146,7 @@ class OptimalGait:
 
     def to_csv(self, path):
         """t and the shape over one period, the format of ``--gait file:GAIT.csv``."""
-        from .codegen import write_atomic
+        from .files import write_atomic
 
         times, shape = self.samples()
         rows = [",".join(["t", *self.names])]
@@ -606,7 +606,7 @@ def _resimulate(numeric, result: OptimalGait) -> dict:
 def plot_on_curvature_map(numeric, result: OptimalGait, path, compare=()):
     """The optimum's loop on the curvature (height function) map of the shape box, with the
     Stokes bound, next to other gaits ``compare`` = [(label, gait)], written atomically."""
-    from .codegen import new_figure, save_figure
+    from .files import new_figure, save_figure
 
     s1, s2, F = curvature_map(numeric, 300)
     figure, axis = new_figure(figsize=(6.5, 5.5))

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .codegen import new_figure, write_atomic
+from .files import new_figure, write_atomic
 from .environment import Coulomb, Environment, GravityWell, SmoothCoulomb
 from .gaits import Blend, Segment, Sequence, horizontal_null_gait, paper_gait
 from .layout import load_layout

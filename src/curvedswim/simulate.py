@@ -19,7 +19,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .codegen import compiled_once, new_figure, save_figure, write_atomic
+from .codegen import compiled_once
+from .files import new_figure, save_figure, write_atomic
 from .environment import Environment
 from .numeric import NumericModel
 from .schemes import fixed_step

@@ -25,7 +25,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .codegen import new_figure, save_figure, write_atomic
+from .files import new_figure, save_figure, write_atomic
 from .scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
 from .simulate import fixed_step_integrator, steady_state
 
