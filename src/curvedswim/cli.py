@@ -443,7 +443,7 @@ def run_simulate(options) -> int:
         from .theory import Theory
 
         theory = Theory(numeric, gait, environment)
-        averaged = theory.averaged_trajectory(scenario.t_end, scenario.phi0, scenario.L0)
+        averaged = theory.averaged_trajectory(scenario.t_end, theory.averaged_start(scenario.phi0), scenario.L0)
         result["theory"] = _json_ready(theory.summary())
         result["theory"]["phi_bar_end_averaged_model"] = float(averaged.phi_bar[-1])
         phi_lines = [(r"averaged model $\bar\phi(t)$", averaged.t, averaged.phi_bar),

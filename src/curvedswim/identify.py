@@ -40,7 +40,7 @@ from .environment import STANDARD_GRAVITY
 
 __all__ = [
     "DecayBin", "DecayFit", "IdentificationError", "PARAMETERS", "Recording", "RecordingModel", "TiltFit",
-    "TrajectoryFit", "coulomb_from_decay", "cycle_average", "decay_from_recording", "fit_trajectory",
+    "TrajectoryFit", "coulomb_from_decay", "period_averages", "decay_from_recording", "fit_trajectory",
     "held_inertia", "read_recording", "smooth_derivatives", "tilt_from_envelope",
 ]
 
@@ -468,7 +468,7 @@ def decay_from_recording(numeric, recording, inertia: float | None = None, **opt
 # -- S5: tilt from the envelope of a null gait ---------------------------------------------
 
 
-def cycle_average(t, phi, period: float, spacing: float | None = None):
+def period_averages(t, phi, period: float, spacing: float | None = None):
     """(t_c, phi_bar): the average of phi over one gait period centred at the times t_c
     (s), every ``spacing`` s (default: the period, so the windows do not overlap) from
     t[0] + period / 2 to t[-1] - period / 2.  phi is interpolated by a cubic spline and
@@ -577,8 +577,8 @@ def tilt_from_envelope(t, phi, period: float, I0: float, total_mass: float, radi
                         ("gravity", gravity)):
         if not (math.isfinite(value) and value > 0):
             raise IdentificationError(f"{name} must be a positive number, not {value}")
-    centres, envelope = cycle_average(t, phi, period)
-    dense_t, dense = cycle_average(t, phi, period, spacing=period / 16)
+    centres, envelope = period_averages(t, phi, period)
+    dense_t, dense = period_averages(t, phi, period, spacing=period / 16)
     crossing_period = _crossing_period(dense_t, dense - dense.mean())
     if not math.isfinite(crossing_period) or np.sum(np.diff(np.sign(dense - dense.mean())) != 0) < 3:
         raise IdentificationError(

@@ -331,7 +331,7 @@ def _solve_reach(numeric, problem: GaitProblem) -> OptimalGait:
     opti = ca.Opti()
     T = opti.variable()
     S, V, U, points = _path(opti, problem, n, N, T / N, lower, upper)
-    displacement = sum(-ca.dot(numeric.connection(s), v) / numeric.inertia_zz(s) * w for s, v, w in points)
+    displacement = sum(-numeric.internal_momentum(s, v) / numeric.inertia_zz(s) * w for s, v, w in points)
     opti.subject_to(V[:, 0] == 0)
     opti.subject_to(V[:, N] == 0)
     # back to the starting shape: otherwise moving the masses across their tracks once would
@@ -396,7 +396,7 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
         opti.subject_to(opti.bounded(problem.period_bounds[0], T, problem.period_bounds[1]))
 
     # force-free displacement per cycle, int -A(s).s_dot / I(s) dt
-    displacement = sum(-ca.dot(numeric.connection(s), v) / numeric.inertia_zz(s) * w for s, v, w in points)
+    displacement = sum(-numeric.internal_momentum(s, v) / numeric.inertia_zz(s) * w for s, v, w in points)
     centre = _region_centre(numeric, sign_of_region) if n == 2 else (layout.lower + layout.upper) / 2
     s0, v0, orientation = _initial_guess(numeric, problem, problem.period, direction, sign_of_region, centre)
     if n == 2 and problem.winding:
@@ -500,7 +500,7 @@ def _dynamic_expressions(opti, numeric, problem, S, V, U, h, N, substeps=2):
                 tau = start + fraction * step  # time into the interval
                 s = S[:, k] + tau * V[:, k] + tau ** 2 / 2 * U[:, k]
                 s_dot = V[:, k] + tau * U[:, k]
-                phi_dot = (x[1] - ca.dot(numeric.connection(s), s_dot)) / numeric.inertia_zz(s)
+                phi_dot = numeric.phi_dot(s, s_dot, x[1])
                 return ca.vertcat(phi_dot, law.torque(phi_dot))
 
             state = fixed_step(rhs, state, step, "rk4")
@@ -559,7 +559,7 @@ def _plateau_expressions(opti, numeric, problem, points, T):
     from .environment import GravityWell, SmoothCoulomb
 
     inverse_inertia = sum(w / numeric.inertia_zz(s) for s, _, w in points) / T  # 1 / <I0>
-    omega_g = sum(-ca.dot(numeric.connection(s), v) / numeric.inertia_zz(s) * w for s, v, w in points) / T
+    omega_g = sum(-numeric.internal_momentum(s, v) / numeric.inertia_zz(s) * w for s, v, w in points) / T
     # L_ss as a variable of its own: written out, it would couple every point to every other
     # in the terms below and make the exact Hessian dense
     L_ss = opti.variable()
@@ -569,7 +569,7 @@ def _plateau_expressions(opti, numeric, problem, points, T):
     tau_g = GravityWell(problem.theta_g, numeric.total_mass, numeric.radius).tau_g
 
     def averaged(L):
-        return sum(law.torque((L - ca.dot(numeric.connection(s), v)) / numeric.inertia_zz(s)) * w
+        return sum(law.torque(numeric.phi_dot(s, v, L)) * w
                    for s, v, w in points) / T / tau_g
 
     return averaged(L_ss), averaged(0.0)

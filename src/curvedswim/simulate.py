@@ -222,6 +222,8 @@ def fixed_step_grid(t_end: float, dt: float) -> tuple[int, float]:
             raise SimulationError(f"{name} must be finite, not {value}")
         if value <= 0:
             raise SimulationError(f"{name} must be positive (s), not {value}")
+    if dt > t_end:
+        raise SimulationError(f"dt ({dt} s) is longer than the whole run t_end ({t_end} s)")
     steps = max(1, math.ceil(t_end / dt - 1e-9))
     return steps, t_end / steps
 
