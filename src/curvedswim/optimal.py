@@ -474,7 +474,7 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
     return result
 
 
-def _environment(numeric, problem):
+def _environment(problem):
     """The smoothed Coulomb law of the dynamic objective, as an Environment (no well)."""
     from .environment import Environment, SmoothCoulomb
 
@@ -486,7 +486,7 @@ def _dynamic_expressions(opti, numeric, problem, S, V, U, h, N, substeps=2):
     smoothed Coulomb law: RK4 on (phi, L) along each interval's exact quadratic path."""
     from .schemes import fixed_step
 
-    law = _environment(numeric, problem).friction
+    law = _environment(problem).friction
     L_nodes = opti.variable(1, N + 1)
     opti.subject_to(L_nodes[0, N] == L_nodes[0, 0])
     total = 0
@@ -516,7 +516,7 @@ def _periodic_momentum(numeric, problem, gait_result: OptimalGait) -> np.ndarray
     gait = gait_result.gait()
     cycles = 40
     N = gait_result.s_ddot.shape[1]
-    run = simulate(numeric, gait, _environment(numeric, problem), cycles * gait.period, gait.period / (4 * N),
+    run = simulate(numeric, gait, _environment(problem), cycles * gait.period, gait.period / (4 * N),
                    "rk4", output_dt=gait.period / N)
     return run.L[-(N + 1):]
 
@@ -589,7 +589,7 @@ def _resimulate(numeric, result: OptimalGait) -> dict:
                    "displacement_nlp": result.displacement}
     if result.problem.objective == "dynamic":
         cycles = 60
-        run = simulate(numeric, gait, _environment(numeric, result.problem), cycles * gait.period,
+        run = simulate(numeric, gait, _environment(result.problem), cycles * gait.period,
                        gait.period / 1000, "rk4", output_dt=gait.period)
         resimulated["friction_displacement_per_cycle"] = float(np.mean(np.diff(run.phi)[-10:]))
     if result.problem.objective == "plateau":
