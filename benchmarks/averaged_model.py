@@ -23,15 +23,14 @@ included) against the full model at RK4 h = 0.02 s and at the paper's Euler h = 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 from curvedswim import ShapeDynamics, load_layout
+from curvedswim.files import write_atomic
 from curvedswim.environment import Coulomb, Environment, GravityWell
 from curvedswim.gaits import paper_gait
 from curvedswim.numeric import NumericModel
@@ -141,10 +140,7 @@ def main(argv=None) -> int:
     text = markdown(results)
     print(text)
     if options.out:
-        handle, temporary = tempfile.mkstemp(dir=options.out.parent or ".", suffix=".tmp")
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-        os.replace(temporary, options.out)
+        write_atomic(options.out, text)
     if options.plot:
         plot(results, options.plot)
     return 0

@@ -40,7 +40,6 @@ import argparse
 import ctypes
 import json
 import math
-import os
 import shutil
 import subprocess
 import sys
@@ -851,38 +850,11 @@ def render_json(report: Report) -> str:
     return json.dumps({key: plain(value) for key, value in vars(report).items()}, indent=2) + "\n"
 
 
-def _temporary_beside(path: Path, suffix: str) -> tuple[int, str]:
-    """A temporary file in path's folder (so os.replace is atomic), with the permissions
-    a newly created file gets (mkstemp's are 0600)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=suffix)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(temporary, 0o666 & ~umask)
-    return handle, temporary
-
-
-def write_atomic(path: Path, text: str):
-    """Write text so a reader never sees half a file: a temporary file, then os.replace."""
-    path = Path(path)
-    handle, temporary = _temporary_beside(path, ".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-
-
 def plot_convergence(report: Report, path: Path):
     """Log-log error against h for Euler and RK4 at both final times, written atomically."""
-    import matplotlib
+    from curvedswim.files import new_figure, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    figure, axes = plt.subplots(figsize=(6.5, 4.5))
+    figure, axes = new_figure(figsize=(6.5, 4.5))
     for (label, entry), style in zip(report.convergence.items(), ("-", "--")):
         for method, color in (("euler", "tab:red"), ("rk4", "tab:blue")):
             points = entry[method]["points"]
@@ -895,17 +867,7 @@ def plot_convergence(report: Report, path: Path):
     axes.set_title("paper2022, smoothed Coulomb: global error of phi")
     axes.legend(fontsize=7, loc="best")
     figure.tight_layout()
-    path = Path(path)
-    handle, temporary = _temporary_beside(path, path.suffix or ".png")
-    os.close(handle)
-    try:
-        figure.savefig(temporary, dpi=130, format=(path.suffix[1:] or "png"))
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    finally:
-        plt.close(figure)
+    save_figure(figure, path, dpi=130)
 
 
 # -- command line ------------------------------------------------------------------------
@@ -931,6 +893,8 @@ def main(argv=None) -> int:
     report = Study(settings).run()
     markdown = render_markdown(report)
     if arguments.out:
+        from curvedswim.files import write_atomic
+
         write_atomic(arguments.out, render_json(report) if arguments.out.suffix.lower() == ".json" else markdown)
     if arguments.plot:
         plot_convergence(report, arguments.plot)

@@ -22,14 +22,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from curvedswim import ShapeDynamics, load_layout
+from curvedswim.files import write_atomic
 from curvedswim.environment import Coulomb, Environment, GravityWell
 from curvedswim.gaits import Blend, Segment, Sequence, paper_gait
 from curvedswim.numeric import NumericModel
@@ -123,10 +122,7 @@ def main(argv=None) -> int:
     text = markdown(rows)
     print(text)
     if options.out:
-        handle, temporary = tempfile.mkstemp(dir=options.out.parent or ".", suffix=".tmp")
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-        os.replace(temporary, options.out)
+        write_atomic(options.out, text)
     if options.plot:
         plot(rows, options.plot)
     return 0

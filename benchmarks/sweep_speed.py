@@ -16,13 +16,13 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 from curvedswim import ShapeDynamics, load_layout
+from curvedswim.files import write_atomic
 from curvedswim.numeric import NumericModel
 from curvedswim.scenario import Scenario
 from curvedswim.sweep import run_sweep
@@ -71,10 +71,7 @@ def main(argv=None) -> int:
     text = "\n".join(lines) + "\n"
     print(text)
     if options.out:
-        handle, temporary = tempfile.mkstemp(dir=options.out.parent or ".", suffix=".tmp")
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-        os.replace(temporary, options.out)
+        write_atomic(options.out, text)
     return 0
 
 
