@@ -319,7 +319,7 @@ def run_curvedswim(numeric, intervals, repeats, two_turn_start):
     and without the winding constraint."""
     import dataclasses
 
-    from curvedswim.optimal import GaitProblem, optimize
+    from curvedswim.optimal import GaitProblem, OptimizationError, optimize
 
     can_start_twice = "initial_turns" in {field.name for field in dataclasses.fields(GaitProblem)}
     jobs = [(N, method, 1, True) for N in intervals for method in METHODS]
@@ -336,7 +336,16 @@ def run_curvedswim(numeric, intervals, repeats, two_turn_start):
     for _ in range(repeats):  # interleaved, so a noisy moment hurts every job alike
         for job in jobs:
             start = time.perf_counter()
-            result = optimize(numeric, problem(*job), resimulate=False)
+            try:
+                result = optimize(numeric, problem(*job), resimulate=False)
+            except OptimizationError as failure:  # a row that says so, not a crashed benchmark
+                N, method, turns, winding = job
+                best.setdefault(job, {"tool": "curvedswim", "method": method, "N": N, "turns_start": turns,
+                                      "winding": winding, "displacement": math.nan, "value": math.nan,
+                                      "status": str(failure), "iterations": 0, "solve_s": math.nan,
+                                      "wall_s": time.perf_counter() - start, "setup_s": math.nan,
+                                      "margin": math.nan})
+                continue
             wall = time.perf_counter() - start
             if job not in best or result.solve_s < best[job]["solve_s"]:
                 N, method, turns, winding = job
@@ -358,6 +367,9 @@ def run_curvedswim(numeric, intervals, repeats, two_turn_start):
 
 
 def describe(row, centre, p):
+    if "s" not in row:  # a failed solve: nothing to measure
+        row.update(turns=math.nan, crossings=0, hermite=math.nan)
+        return row
     s = np.asarray(row["s"])[:, :-1]  # the last node repeats the first
     row["turns"] = winding_number(s, centre)
     row["crossings"] = self_crossings(s)
@@ -483,23 +495,6 @@ def conclusions(rows, bound) -> list[str]:
     return out
 
 
-def write_atomic(path: Path, text: str):
-    """Write text so a reader never sees half a file: a temporary file beside it, then os.replace."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(temporary, 0o666 & ~umask)
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-
-
 def parse_arguments(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -568,6 +563,8 @@ def main(argv=None) -> int:
     report = render(rows, bound, negative, notes, versions, spec, time.perf_counter() - started, options)
     print(report, end="")
     if options.out:
+        from curvedswim.files import write_atomic
+
         write_atomic(options.out, report)
     return 0
 
