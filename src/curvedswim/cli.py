@@ -90,7 +90,9 @@ def build_parser() -> argparse.ArgumentParser:
         "optimize", help="optimal periodic gaits (CasADi Opti + IPOPT)",
         description="Find the gait that maximises an objective under the layout's limits and the motor limits. "
         "displacement: force-free phi per cycle; speed: per second, with T free; plateau: the averaged theory's "
-        "plateau in the gravity well with smoothed Coulomb friction. Every optimum is re-simulated.")
+        "plateau in the gravity well with smoothed Coulomb friction; dynamic: a periodic orbit with friction "
+        "(geometric and friction-driven parts reported apart); reach: from rest to --target and back to rest in "
+        "the same shape, in minimum time. Every optimum is re-simulated.")
     optimize.add_argument("layout", metavar="LAYOUT")
     optimize.add_argument("--objective", choices=("displacement", "speed", "plateau", "dynamic", "reach"),
                           default="displacement")
