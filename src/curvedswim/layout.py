@@ -17,7 +17,9 @@ and what is wrong.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
+import hashlib
 import math
 import tomllib
 from dataclasses import dataclass
@@ -132,6 +134,7 @@ class Layout:
     bodies: tuple  # of RigidBody
     values: dict  # sp.Symbol -> float
     source: str
+    content_hash: str = ""  # SHA-256 of the file's text: results are keyed by it, never by the name
 
     @property
     def shape_symbols(self) -> tuple:
@@ -165,7 +168,8 @@ def load_layout(name_or_path: str | Path) -> Layout:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as problem:
         raise LayoutError(source, "", f"not a valid TOML file ({problem})") from None
-    return _Parser(table, source).layout()
+    layout = _Parser(table, source).layout()
+    return dataclasses.replace(layout, content_hash=hashlib.sha256(text.encode("utf-8")).hexdigest())
 
 
 def _read(name_or_path) -> tuple[str, str]:
