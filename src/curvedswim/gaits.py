@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import abc
 import difflib
+import hashlib
 import math
 import numbers
 import tomllib
@@ -82,6 +83,7 @@ PAPER_AMPLITUDE = 0.35  # rad
 LIMIT_TOLERANCE = 1e-9  # rad: how far s may pass a layout limit (rounding)
 CONTINUITY_TOLERANCE = 1e-9  # rad and rad/s: the jump a Sequence accepts at a switch
 MINIMUM_SAMPLES = 4  # of a Sampled gait (periodic cubic spline)
+MAXIMUM_HARMONICS = 1000  # of a Fourier gait: more is a mistake, and its expression would not compile
 
 # Stroke profiles f(u) for the fraction u in [0, 1] of a stroke: s = s0 + (s1 - s0) f(u).
 PROFILES = ("cycloidal", "cosine")
@@ -316,6 +318,27 @@ class Gait(abc.ABC):
     def _casadi(self, t) -> tuple:
         """(s, s_dot, s_ddot) as n x 1 CasADi columns for a CasADi scalar t."""
 
+    @property
+    def content_hash(self) -> str:
+        """SHA-256 (hex) of what the gait is: its kind, its shape variables and every number
+        that defines s(t).  The same gait built from a TOML file, a CSV or code has the same
+        hash, and changing any of its numbers changes it, so results can be keyed by it."""
+        digest = hashlib.sha256(type(self).__name__.encode())
+        digest.update(repr(self.names).encode())
+        for label, value in self._content():
+            digest.update(f"|{label}".encode())
+            if isinstance(value, str):
+                digest.update(f"={value}".encode())
+            else:
+                array = np.asarray(value, dtype="<f8") + 0.0  # + 0.0: -0.0 and 0.0 are the same number
+                digest.update(repr(array.shape).encode())
+                digest.update(array.tobytes())
+        return digest.hexdigest()
+
+    @abc.abstractmethod
+    def _content(self) -> list:
+        """[(label, numbers or a word)]: everything that defines s(t), for content_hash."""
+
     def _describe(self) -> str:
         return f"{type(self).__name__}(period={self.period:.6g} s)"
 
@@ -358,6 +381,10 @@ class Sinusoid(Gait):
     def _casadi(self, t):
         return sinusoid_casadi(t, self.period, casadi.DM(self.amplitude), casadi.DM(self.centre),
                                casadi.DM(self.phase))
+
+    def _content(self):
+        return [("period", self.period), ("amplitude", self.amplitude), ("centre", self.centre),
+                ("phase", self.phase)]
 
     def _critical_times(self):
         peaks = np.concatenate([(math.pi / 2 - self.phase), (3 * math.pi / 2 - self.phase)]) / self.angular_frequency
@@ -484,12 +511,23 @@ class Fourier(Gait):
     def _series(values, what) -> list:
         if isinstance(values, str) or not hasattr(values, "__len__"):
             raise GaitError(f"{what} must be a list of coefficients [k = 1, 2, ...], not {values!r}")
+        if len(values) > MAXIMUM_HARMONICS:
+            raise GaitError(f"{what} has {len(values)} harmonics; a Fourier gait takes at most "
+                            f"{MAXIMUM_HARMONICS}")
         return [_number(value, f"{what}[{index}] (harmonic {index + 1})") for index, value in enumerate(values)]
 
     @property
     def harmonics(self) -> int:
         """K, the highest harmonic."""
         return self.cosine.shape[1]
+
+    def _content(self):
+        """The coefficients without trailing harmonics that are zero for every variable
+        (they do not change s(t), so [0.1] and [0.1, 0.0] are the same gait)."""
+        nonzero = np.flatnonzero(np.any(self.cosine != 0, axis=0) | np.any(self.sine != 0, axis=0))
+        harmonics = int(nonzero[-1]) + 1 if nonzero.size else 0
+        return [("period", self.period), ("mean", self.mean), ("cos", self.cosine[:, :harmonics]),
+                ("sin", self.sine[:, :harmonics])]
 
     def _terms(self):
         """Per harmonic k: k w (rad/s), a_k, b_k, k w a_k, k w b_k, (k w)^2 a_k, (k w)^2 b_k,
@@ -619,6 +657,9 @@ class Strokes(Gait):
         u = (tau - start) / duration
         f, f1, f2 = _profile(self.profile, u, casadi)
         return corner + delta * f, delta * f1 / duration, delta * f2 / (duration * duration)
+
+    def _content(self):
+        return [("profile", self.profile), ("corners", self.corners), ("durations", self.durations)]
 
     def _critical_times(self):
         return self.starts  # the profiles are monotone: extremes sit at the corners
@@ -872,6 +913,9 @@ class Sampled(Gait):
         index = casadi.fmin(casadi.floor(number(tau)), pieces - 1)
         return table(index)
 
+    def _content(self):
+        return [("period", self.period), ("times", self.times), ("values", self.values)]
+
     def _critical_times(self):
         extremes = [self.times]
         for j in range(self.n):
@@ -1034,6 +1078,17 @@ class Sequence(Gait):
 
     def _describe(self):
         return f"Sequence({len(self.timeline)} pieces, {self.period:.6g} s)"
+
+    def _content(self):
+        """Each piece's place in time; for a gait, also its own content hash."""
+        content = []
+        for entry in self.timeline:
+            if entry[0] == "gait":
+                _, gait, start, end = entry
+                content += [("gait", gait.content_hash), ("from", [start, end])]
+            else:
+                content.append(("blend", [entry[1], entry[2]]))
+        return content
 
     @staticmethod
     def _blend(before, after, start, duration, t, ops):
