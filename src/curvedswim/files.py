@@ -2,36 +2,181 @@
 
 Every output of the package goes through :func:`write_atomic`, so a reader never
 sees a half-written file and an interrupted run leaves the previous file intact.
+An output path that cannot be written -- a folder, a device, a pipe, a full disk,
+an unwritable folder -- is an :class:`OutputError` naming the path and the problem;
+:func:`check_output` and :func:`distinct_outputs` find most of them before a long
+computation starts instead of after it.
 """
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
 
-__all__ = ["csv_lines", "new_figure", "save_figure", "stale_generated", "write_atomic", "write_generated"]
+__all__ = ["OutputError", "check_output", "csv_lines", "distinct_outputs", "figure_formats", "new_figure",
+           "save_figure", "stale_generated", "write_atomic", "write_generated"]
+
+
+class OutputError(ValueError):
+    """An output path that cannot be written; the message, one line, names the path (and the
+    command-line flag that gave it, when known) and the problem."""
+
+
+_FILE_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"),
+               (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a named pipe (FIFO)"),
+               (stat.S_ISSOCK, "a socket"))
+
+
+def _kind(mode: int) -> str:
+    """What a non-regular file is, in words, from its ``st_mode``."""
+    return next((kind for is_kind, kind in _FILE_KINDS if is_kind(mode)), "not a regular file")
+
+
+def _label(path, flag=None) -> str:
+    """How a message names an output: ``--csv out/x.csv`` or just ``out/x.csv``."""
+    return f"{flag} {path}" if flag else str(path)
+
+
+def _write_target(path: Path, label: str) -> tuple[Path, os.stat_result | None]:
+    """(the file a write to ``path`` replaces, its stat or None when absent).
+
+    A symbolic link is followed to its target, so that writing replaces the target and keeps
+    the link; the target must be a regular file or absent (in an existing folder).  Anything
+    else that exists -- folder, device, FIFO, socket -- is refused: replacing it by a regular
+    file would destroy it, and writing into it is not what an output file means.
+    """
+    through_link = path.is_symlink()
+    target = Path(os.path.realpath(path)) if through_link else path
+    if target.is_symlink():
+        raise OutputError(f"{label}: is a symbolic link that does not resolve (a loop)")
+    try:
+        status = target.stat()
+    except (FileNotFoundError, NotADirectoryError):
+        if through_link and not target.parent.is_dir():
+            raise OutputError(f"{label}: is a symbolic link to {target}, whose folder does not exist") from None
+        return target, None
+    except OSError as error:
+        raise OutputError(f"{label}: cannot be examined ({error.strerror})") from None
+    if not stat.S_ISREG(status.st_mode):
+        link = f" (through the symbolic link to {target})" if through_link else ""
+        raise OutputError(f"{label}: is {_kind(status.st_mode)}{link}, not a regular file; name a file to write")
+    return target, status
+
+
+def _existing_ancestor(folder: Path, label: str) -> Path:
+    """The nearest folder at or above ``folder`` that exists; something else there (a regular
+    file, say) is an OutputError since no folder can be made below it."""
+    while not os.path.lexists(folder):
+        folder = folder.parent
+    if not folder.is_dir():
+        raise OutputError(f"{label}: {folder} is not a folder, so nothing can be written below it")
+    return folder
 
 
 def write_atomic(path: Path, content):
-    """Write ``content`` (str, or bytes) to ``path`` so a reader never sees a half-written file."""
+    """Write ``content`` (str, or bytes) to ``path`` so a reader never sees a half-written file.
+
+    The content goes to a temporary file in the same folder, which then replaces ``path``
+    in one rename.  A symbolic link at ``path`` stays a link: its target is replaced.  An
+    existing file keeps its permission bits; a new one gets 0666 less the umask, as open()
+    would.  A missing parent folder is created.  Anything that is not a regular file at
+    ``path`` is refused, and every failure (a full disk, a read-only or unwritable folder, ...)
+    is an :class:`OutputError` naming ``path``, with the temporary file removed.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    target, existing = _write_target(path, str(path))
+    _existing_ancestor(target.parent, str(path))
     try:
-        if isinstance(content, bytes):
-            with os.fdopen(handle, "wb") as stream:
-                stream.write(content)
-        else:
-            with os.fdopen(handle, "w", encoding="utf-8") as stream:
-                stream.write(content)
+        target.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise OutputError(f"{path}: cannot create the folder {target.parent} ({error.strerror})") from None
+    if existing is not None:
+        mode = stat.S_IMODE(existing.st_mode)
+    else:
         umask = os.umask(0)
         os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)  # as open() would make it; mkstemp's is 0600
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
+        mode = 0o666 & ~umask
+    temporary = None
+    try:
+        handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+        stream = os.fdopen(handle, "wb") if isinstance(content, bytes) else os.fdopen(handle, "w", encoding="utf-8")
+        with stream:
+            stream.write(content)
+            stream.flush()
+            os.fsync(stream.fileno())  # a full disk shows here at the latest, before the old file is gone
+        os.chmod(temporary, mode)  # mkstemp makes 0600
+        os.replace(temporary, target)
+    except BaseException as error:
+        if temporary is not None:
+            Path(temporary).unlink(missing_ok=True)
+        if isinstance(error, OSError):
+            raise OutputError(f"{path}: cannot be written ({error.strerror or error})") from None
         raise
+
+
+def figure_formats() -> dict:
+    """The file formats Matplotlib can write, suffix (without the dot) -> description."""
+    from matplotlib.figure import Figure
+
+    return Figure().canvas.get_supported_filetypes()
+
+
+def _figure_format(path: Path, label: str) -> str:
+    """The Matplotlib format of a figure file from its suffix (no suffix: png)."""
+    suffix = path.suffix.lstrip(".").lower() or "png"
+    formats = figure_formats()
+    if suffix not in formats:
+        raise OutputError(f"{label}: Matplotlib cannot write .{suffix} figures; use one of the suffixes "
+                          + ", ".join(f".{name}" for name in sorted(formats)))
+    return suffix
+
+
+def check_output(path, flag: str | None = None, *, figure: bool = False) -> None:
+    """Raise :class:`OutputError` now if :func:`write_atomic` (or, with ``figure``,
+    :func:`save_figure`) would certainly fail on ``path`` later, so that a bad output path
+    stops a command before its computation rather than after it.
+
+    The path must be absent or a regular file (or a symbolic link to one), its nearest
+    existing ancestor a folder this process may write in, and a figure's suffix a format
+    Matplotlib writes.  ``flag`` (e.g. ``"--csv"``) is named in the message.
+
+    >>> check_output("results/run.csv", "--csv")
+    >>> check_output("run.xyz", "--plot", figure=True)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+      ...
+    curvedswim.files.OutputError: --plot run.xyz: Matplotlib cannot write .xyz figures; use one of the suffixes ...
+    """
+    path = Path(path)
+    label = _label(path, flag)
+    target, _ = _write_target(path, label)
+    folder = _existing_ancestor(target.parent, label)
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(f"{label}: the folder {folder} is not writable")
+    if figure:
+        _figure_format(path, label)
+
+
+def distinct_outputs(named_paths: dict) -> None:
+    """Raise :class:`OutputError` if two outputs, flag -> path (None: not asked for), name the
+    same file -- also through a symbolic link or as ``./x`` and ``x`` -- since the second
+    write would silently replace the first.
+
+    >>> distinct_outputs({"--csv": "x", "--npz": "./x", "--plot": None})
+    Traceback (most recent call last):
+      ...
+    curvedswim.files.OutputError: --csv and --npz both name x; give each output its own file
+    """
+    seen = {}
+    for flag, path in named_paths.items():
+        if path is None:
+            continue
+        resolved = os.path.realpath(path)
+        if resolved in seen:
+            first_flag, first_path = seen[resolved]
+            raise OutputError(f"{first_flag} and {flag} both name {first_path}; give each output its own file")
+        seen[resolved] = (flag, path)
 
 
 def csv_lines(path, fail, comments: bool = False) -> list:
@@ -78,10 +223,12 @@ def new_figure(rows: int = 1, columns: int = 1, *, figsize=(7, 4.5), **subplots)
 
 
 def save_figure(figure, path, dpi: int = 120):
-    """Save a Matplotlib figure to ``path`` (its format from the suffix) atomically."""
+    """Save a Matplotlib figure to ``path`` (its format from the suffix; none: png) atomically,
+    with :func:`write_atomic`'s checks; a suffix Matplotlib cannot write is an
+    :class:`OutputError` raised before the figure is drawn."""
     import io
 
     path = Path(path)
     buffer = io.BytesIO()
-    figure.savefig(buffer, format=path.suffix.lstrip(".") or "png", dpi=dpi)
+    figure.savefig(buffer, format=_figure_format(path, str(path)), dpi=dpi)
     write_atomic(path, buffer.getvalue())
