@@ -661,7 +661,7 @@ def run_optimize(options) -> int:
 def run_sweep(options) -> int:
     from .numeric import NumericModel
     from .scenario import Scenario
-    from .sweep import parse_values, plot_sweep, run_sweep as sweep
+    from .sweep import SweepInterrupted, parse_values, plot_sweep, run_sweep as sweep
     from .symbolic import ShapeDynamics
 
     if options.workers is not None and options.workers < 1:
@@ -672,9 +672,9 @@ def run_sweep(options) -> int:
     try:
         result = sweep(numeric, scenario, options.parameter, values, out=options.out, resume=options.resume,
                        workers=options.workers, progress=not options.no_progress)
-    except KeyboardInterrupt:
-        print(f"curvedswim: interrupted; the finished runs are in {options.out}; "
-              "run the same command with --resume to continue", file=sys.stderr)
+    except SweepInterrupted as interrupted:  # it says how many runs the table keeps, or that none finished
+        advice = "; run the same command with --resume to continue" if interrupted.path is not None else ""
+        print(f"curvedswim: {interrupted}{advice}", file=sys.stderr)
         return 130
     if options.plot is not None:
         plot_sweep(result, options.plot, scenario)

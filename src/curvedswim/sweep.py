@@ -4,41 +4,77 @@ The swept parameter is an input of one compiled integrator, so every value runs
 the same C code; batches of runs go through CasADi ``map`` over threads (all
 cores by default).  After each batch the results table is rewritten atomically,
 so a sweep stopped with Ctrl-C keeps the runs it finished, and ``resume=True``
-runs only the values the table lacks.
+runs only the values the table lacks.  The first batch is one run per thread,
+so the first rows land soon; later batches are sized to take about
+:data:`BATCH_SECONDS`.
 
 The table (CSV) has one row per value, with the columns of :data:`COLUMNS`,
-after a first comment line ``# curvedswim sweep {JSON}`` that holds the layout,
-the parameter and the fixed settings, so a resumed sweep can check that it
-continues the same study.
+after a first comment line ``# curvedswim sweep {JSON}`` that holds the layout
+(its name and ``layout_hash``, the SHA-256 of its file), ``gait_hash`` (the
+gait's content hash), the parameter, the fixed settings and the package
+``version``, so a resumed sweep can check that it continues the same study:
+the same model, not merely the same names.  While a sweep writes a table it
+holds an advisory lock on ``.NAME.lock`` beside it, so a second sweep of the
+same table is refused instead of overwriting the first one's rows.
 """
 
 from __future__ import annotations
 
 import csv
+import fcntl
 import io
 import json
 import math
 import os
+import re
+import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from . import __version__
 from .files import new_figure, save_figure, write_atomic
 from .scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
-from .simulate import fixed_step_integrator, steady_state
+from .simulate import fixed_step_grid, fixed_step_integrator, steady_state
 
-__all__ = ["COLUMNS", "SweepError", "SweepResult", "parse_values", "plot_sweep", "read_table", "run_sweep"]
+__all__ = ["COLUMNS", "SweepError", "SweepInterrupted", "SweepResult", "parse_values", "plot_sweep", "read_header",
+           "read_table", "run_sweep"]
 
 COLUMNS = ("value", "phi_end", "L_end", "phi_ss", "L_ss", "steady_converged", "t_end", "steps")
+FLOAT_COLUMNS = ("value", "phi_end", "L_end", "phi_ss", "L_ss", "t_end")
+FINITE_COLUMNS = ("value", "t_end")  # the others are nan (too short a run) or inf (a run that blew up) at worst
+# A float as repr writes it (and as other CSV writers do): no '1_0', no spaces, no 'Infinity'.
+FLOAT_CELL = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|nan|-?inf")
 HEADER_TAG = "# curvedswim sweep "
 SAMPLES_PER_PERIOD = 16  # enough for the cycle averages (Hermite error ~1e-6 of phi_ss), a quarter of simulate's
+MAXIMUM_VALUES = 100_000  # per sweep: a bigger one is a typing mistake (a 3e8-value range took 8.9 GB)
+BATCH_SECONDS = 5.0  # aim of one batch: what Ctrl-C may lose, and how often the table is rewritten
+MAXIMUM_BATCH = 1000  # runs: bounds the samples held in memory (~60 kB a run at t_end = 1000 s)
 
 
 class SweepError(ValueError):
     """A sweep that cannot run: a parameter that cannot be swept, bad values, a table
-    that belongs to another sweep."""
+    that belongs to another sweep or that another sweep is writing."""
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a sweep, saying what was kept.
+
+    path: the table holding the finished runs (None: no table was written);
+    kept: the rows in it; ran: how many of them this call finished, of ``todo``.
+    """
+
+    def __init__(self, path: Path | None, kept: int, ran: int, todo: int):
+        self.path, self.kept, self.ran, self.todo = path, kept, ran, todo
+        if path is None:
+            summary = "interrupted before any run finished; no table was written"
+        else:
+            summary = (f"interrupted; {path} keeps {kept} finished run(s), {ran} of them from this call "
+                       f"(of {todo} to do)")
+        super().__init__(summary)
 
 
 @dataclass
@@ -55,7 +91,10 @@ class SweepResult:
 
 
 def parse_values(text: str) -> list[float]:
-    """``"a,b,c"``, ``"start:stop:count"`` (evenly spaced) or ``"log:start:stop:count"``."""
+    """``"a,b,c"``, ``"start:stop:count"`` (evenly spaced) or ``"log:start:stop:count"``.
+
+    At most :data:`MAXIMUM_VALUES` values; the count is checked before anything is allocated.
+    """
     try:
         if text.count(":") >= 2:
             parts = text.split(":")
@@ -65,6 +104,7 @@ def parse_values(text: str) -> list[float]:
             start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
             if count < 1:
                 raise SweepError(f"a range needs at least one value, not {count} ({text!r})")
+            _check_count(count, text)
             if spacing == "log":
                 if start <= 0 or stop <= 0:
                     raise SweepError(f"a log range needs positive ends, not {text!r}")
@@ -72,7 +112,9 @@ def parse_values(text: str) -> list[float]:
             else:
                 values = np.linspace(start, stop, count)
         else:
-            values = [float(part) for part in text.split(",") if part.strip()]
+            parts = [part for part in text.split(",") if part.strip()]
+            _check_count(len(parts), text)
+            values = [float(part) for part in parts]
     except SweepError:
         raise
     except ValueError:
@@ -86,38 +128,143 @@ def parse_values(text: str) -> list[float]:
     return values
 
 
-def _header(layout_name: str, parameter: str, scenario: Scenario) -> dict:
+def _check_count(count: int, text: str):
+    if count > MAXIMUM_VALUES:
+        shown = text if len(text) <= 40 else text[:37] + "..."
+        raise SweepError(f"{count} values ({shown!r}); a sweep takes at most {MAXIMUM_VALUES}: "
+                         "split it into several tables")
+
+
+def _header(layout, parameter: str, scenario: Scenario) -> dict:
+    """What a table records of its sweep: the keys ``layout``, ``parameter`` and ``scenario``
+    (the settings but the swept one) that scripts read, and the contents that decide
+    whether a resumed sweep continues the same study: ``layout_hash``, ``gait_hash``
+    (None when the gait's own parameter is swept: then the gait is the sinusoid that
+    the settings and the layout define) and the package ``version``."""
     fixed = {key: value for key, value in scenario.as_dict().items() if key != parameter}
-    return {"layout": layout_name, "parameter": parameter, "scenario": fixed}
+    gait_hash = None if parameter in SWEEPABLE_GAIT else scenario.build_gait(layout).content_hash
+    return {"layout": layout.name, "layout_hash": layout.content_hash, "gait_hash": gait_hash,
+            "parameter": parameter, "scenario": fixed, "version": __version__}
 
 
-def read_table(path) -> tuple[dict, list]:
-    """(header, rows) of a sweep table; SweepError naming the line when it is not one."""
+def _header_differences(table: dict, now: dict) -> list[str]:
+    """What differs between a table's header and this sweep's, in words; [] when it is the same
+    study.  The gait's spec string (such as file:g.csv) is not compared when both record the
+    gait's content hash: the content decides."""
+    differences = []
+    for key, what in (("layout_hash", "layout"), ("gait_hash", "gait")):
+        if key not in table:
+            differences.append(f"the table records no {key} (it was written by an older curvedswim), so its "
+                               f"{what} cannot be checked")
+        elif table[key] != now[key]:
+            differences.append(f"the {what}'s content differs (the table was made from a {what} with hash "
+                               f"{_short_hash(table[key])}, this one is {_short_hash(now[key])})")
+    for key in ("layout", "parameter", "version"):
+        if table.get(key) != now[key]:
+            differences.append(f"{key}: {_shown(table.get(key))} in the table, {_shown(now[key])} now")
+    table_settings = table.get("scenario") if isinstance(table.get("scenario"), dict) else {}
+    content_decides = table.get("gait_hash") is not None and now["gait_hash"] is not None
+    for key in sorted(set(table_settings) | set(now["scenario"])):
+        if key == "gait" and content_decides:
+            continue
+        if table_settings.get(key) != now["scenario"].get(key):
+            differences.append(f"scenario.{key}: {_shown(table_settings.get(key))} in the table, "
+                               f"{_shown(now['scenario'].get(key))} now")
+    return differences
+
+
+def _short_hash(digest) -> str:
+    return "none" if digest is None else f"{digest[:12]}..."
+
+
+def _shown(value) -> str:
+    """A header value as a person writes it: 1500 for 1500.0, none for a missing one."""
+    if value is None:
+        return "none"
+    if isinstance(value, float) and value.is_integer():
+        return str(int(value))
+    return str(value)
+
+
+def read_table(path, *, steps: int | None = None, t_end: float | None = None) -> tuple[dict, list]:
+    """(header, rows) of a sweep table, every cell checked.
+
+    A cell that the writer cannot have written (a float column that is not a number,
+    steady_converged not True or False, steps not a whole number), a value given
+    twice, or, with ``steps`` and ``t_end``, a row run on another time grid is a
+    SweepError naming the file, the line and the column: a resumed sweep must not
+    carry on a row that a plot would trip over after the whole run.
+    """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as problem:
-        raise SweepError(f"cannot read the sweep table {path}: {problem.strerror}") from None
-    lines = text.splitlines()
-    if not lines or not lines[0].startswith(HEADER_TAG):
-        raise SweepError(f"{path}: line 1 is not a curvedswim sweep header ({HEADER_TAG.strip()} ...)")
-    try:
-        header = json.loads(lines[0][len(HEADER_TAG):])
-    except json.JSONDecodeError as problem:
-        raise SweepError(f"{path}: line 1: the sweep header is not valid JSON ({problem.msg})") from None
+    lines = _table_text(path).splitlines()
+    header = _parse_header(path, lines[0] if lines else "")
     reader = csv.DictReader(lines[1:])
     if reader.fieldnames is None or tuple(reader.fieldnames) != COLUMNS:
         raise SweepError(f"{path}: line 2: the columns must be {','.join(COLUMNS)}")
-    rows = []
-    for number, row in enumerate(reader, start=3):
-        try:
-            if None in row or any(value is None for value in row.values()):
-                raise ValueError
-            float(row["value"])
-        except ValueError:
-            raise SweepError(f"{path}: line {number} is not a complete row of {len(COLUMNS)} columns") from None
+    rows, lines_of_values = [], {}
+    for row in reader:
+        number = reader.line_num + 1  # the reader starts at line 2 (and skips blank lines)
+        if None in row or any(value is None for value in row.values()):
+            raise SweepError(f"{path}: line {number} is not a complete row of {len(COLUMNS)} columns")
+        _check_cells(f"{path}: line {number}", row, steps, t_end)
+        value = float(row["value"])
+        if value in lines_of_values:
+            raise SweepError(f"{path}: line {number}: the value {row['value']} is already on line "
+                             f"{lines_of_values[value]}")
+        lines_of_values[value] = number
         rows.append(row)
     return header, rows
+
+
+def read_header(path) -> dict:
+    """The header of a sweep table (its first line), without reading the rows."""
+    path = Path(path)
+    try:
+        with path.open(encoding="utf-8") as stream:
+            first_line = stream.readline().rstrip("\r\n")
+    except (OSError, UnicodeDecodeError) as problem:
+        raise SweepError(f"cannot read the sweep table {path}: {problem}") from None
+    return _parse_header(path, first_line)
+
+
+def _table_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as problem:
+        raise SweepError(f"cannot read the sweep table {path}: {problem}") from None
+
+
+def _parse_header(path: Path, line: str) -> dict:
+    if not line.startswith(HEADER_TAG):
+        raise SweepError(f"{path}: line 1 is not a curvedswim sweep header ({HEADER_TAG.strip()} ...)")
+    try:
+        header = json.loads(line[len(HEADER_TAG):])
+    except json.JSONDecodeError as problem:
+        raise SweepError(f"{path}: line 1: the sweep header is not valid JSON ({problem.msg})") from None
+    if not isinstance(header, dict):
+        raise SweepError(f"{path}: line 1: the sweep header must be a JSON object {{...}}")
+    return header
+
+
+def _check_cells(where: str, row: dict, steps: int | None, t_end: float | None):
+    """SweepError naming ``where`` and the column of the first cell of ``row`` that is wrong."""
+    def refuse(column, problem):
+        raise SweepError(f"{where}, column {column}: {row[column]!r} {problem}")
+
+    for column in FLOAT_COLUMNS:
+        if not FLOAT_CELL.fullmatch(row[column]):
+            refuse(column, "is not a number")
+    for column in FINITE_COLUMNS:
+        if not math.isfinite(float(row[column])):
+            refuse(column, "is not a finite number")
+    if row["steady_converged"] not in ("True", "False"):
+        refuse("steady_converged", "is not True or False")
+    if not re.fullmatch(r"[0-9]+", row["steps"]):
+        refuse("steps", "is not a whole number of steps")
+    if steps is not None and int(row["steps"]) != steps:
+        refuse("steps", f"steps, but this sweep takes {steps} (t_end / dt): the row was run on another grid")
+    if t_end is not None and float(row["t_end"]) != t_end:
+        refuse("t_end", f"s, but this sweep ends at t_end = {t_end!r} s")
 
 
 def _write_table(path: Path, header: dict, rows: list):
@@ -149,11 +296,13 @@ def run_sweep(numeric, scenario: Scenario, parameter: str, values, *, out=None, 
     """Run ``scenario`` for each value of ``parameter`` (one of SWEEPABLE) on the model
     ``numeric``, with its fixed-step method (euler or rk4).
 
-    out: the CSV table, rewritten atomically after each batch of ``batch`` runs
-    (default 8 per worker); resume: keep the rows the table already has and run
-    the other values.  workers: threads (default: all cores).  Returns the rows
-    of all values, in order.  KeyboardInterrupt leaves the finished batches in
-    ``out`` and propagates.
+    out: the CSV table, rewritten atomically after each batch and locked against a
+    second sweep while this one runs; resume: keep the rows the table already has
+    (SweepError naming what differs if it holds another study) and run the other
+    values.  workers: threads (default: all cores).  batch: runs per batch (default:
+    one per thread at first, then about BATCH_SECONDS of runs).  progress: a bar of
+    the runs done.  Returns the rows of all values, in order.  Ctrl-C raises
+    :class:`SweepInterrupted` (a KeyboardInterrupt) saying what ``out`` keeps.
     """
     if parameter not in SWEEPABLE:
         raise SweepError(f"cannot sweep {parameter!r}: the sweepable parameters are {', '.join(SWEEPABLE)}")
@@ -169,60 +318,142 @@ def run_sweep(numeric, scenario: Scenario, parameter: str, values, *, out=None, 
         raise SweepError("the sweep values repeat")
     layout = numeric.layout
     path = None if out is None else Path(out)
-    header = _header(layout.name, parameter, scenario)
-    done = {}
-    if resume and path is not None and path.exists():
-        old_header, rows = read_table(path)
-        if old_header != header:
-            raise SweepError(f"{path} holds another sweep (its header differs from this one's settings); "
-                             "choose another --out or drop --resume")
-        done = {float(row["value"]): row for row in rows}
-    elif path is not None and path.exists() and not resume:
-        raise SweepError(f"{path} exists: give --resume to continue it, or another --out")
-    todo = [value for value in values if value not in done]
-    gaits = dict(zip(todo, _checked_runs(scenario, parameter, todo, layout, numeric)))
+    header = _header(layout, parameter, scenario)
+    steps, _ = fixed_step_grid(scenario.t_end, scenario.dt)
+    with _table_lock(path):
+        kept, ran, todo = 0, 0, []
+        try:
+            rows = _rows_to_keep(path, header, resume, steps, scenario.t_end)
+            kept = len(rows)
+            todo = [value for value in values if value not in rows]
+            gaits = dict(zip(todo, _checked_runs(scenario, parameter, todo, layout, numeric)))
+            integrator = _sweep_integrator(numeric, scenario, parameter, gaits, compile)
+            workers = max(1, workers or os.cpu_count() or 1)
+            size = batch or workers
+            bar = _progress_bar(len(todo), parameter, progress)
+            try:
+                while ran < len(todo):
+                    chunk = todo[ran:ran + size]
+                    started = time.perf_counter()
+                    rows.update(_run_batch(integrator, scenario, parameter, chunk, gaits, workers))
+                    if path is not None:
+                        _write_table(path, header, list(rows.values()))
+                        kept = len(rows)
+                    ran += len(chunk)
+                    if bar:
+                        bar.update(len(chunk))
+                    if batch is None:
+                        size = _next_batch_size(workers, time.perf_counter() - started, len(chunk))
+            finally:
+                if bar:
+                    bar.close()
+        except KeyboardInterrupt:
+            table = path if path is not None and path.exists() else None
+            raise SweepInterrupted(table, kept if table else 0, ran, len(todo)) from None
+    return SweepResult(parameter, [rows[value] for value in values], len(todo), path)
 
+
+def _rows_to_keep(path: Path | None, header: dict, resume: bool, steps: int, t_end: float) -> dict:
+    """value -> row of the table being resumed ({} for a new one); SweepError if the table
+    exists without ``resume``, or holds another study, or has a row this sweep cannot keep."""
+    if path is None or not path.exists():
+        return {}
+    if not resume:
+        raise SweepError(f"{path} exists: give --resume to continue it, or another --out")
+    differences = _header_differences(read_header(path), header)
+    if differences:
+        raise SweepError(f"{path} holds another sweep: {'; '.join(differences)}; "
+                         "choose another --out or drop --resume")
+    _, rows = read_table(path, steps=steps, t_end=t_end)
+    return {float(row["value"]): row for row in rows}
+
+
+def _sweep_integrator(numeric, scenario: Scenario, parameter: str, gaits: dict, compile: bool):
+    """The one compiled integrator of the sweep, with ``parameter`` as its input."""
+    layout = numeric.layout
     symbol = ca.SX.sym(parameter)
     shape_path = lambda t: scenario.gait_casadi(layout, t, {parameter: symbol})  # noqa: E731
     environment = scenario.build_environment(numeric, {parameter: symbol})
     periods = [gait.period for gait in gaits.values()] or [scenario.period]
-    integrator = fixed_step_integrator(numeric, shape_path, environment, symbol, scenario.t_end, scenario.dt,
-                                       scenario.method, min(periods) / SAMPLES_PER_PERIOD, compile,
-                                       name=f"sweep_{parameter}")
-    workers = max(1, workers or os.cpu_count() or 1)
-    batch = max(1, batch or 8 * workers)
-    rows = dict(done)
-    bar = _progress_bar(len(todo) * integrator.steps, parameter, progress)
+    return fixed_step_integrator(numeric, shape_path, environment, symbol, scenario.t_end, scenario.dt,
+                                 scenario.method, min(periods) / SAMPLES_PER_PERIOD, compile,
+                                 name=f"sweep_{parameter}")
+
+
+def _run_batch(integrator, scenario: Scenario, parameter: str, chunk: list, gaits: dict, workers: int) -> dict:
+    """value -> table row of each value of ``chunk``, run side by side on ``workers`` threads."""
+    states = np.zeros((5, len(chunk)))
+    for name, row in {"phi0": 1, "L0": 2}.items():
+        states[row] = [value if parameter == name else getattr(scenario, name) for value in chunk]
+    samples = integrator.march(states, np.array([chunk]), workers)
+    t = samples[:, 0, 0] / integrator.steps * scenario.t_end  # the same grid for every run
+    rows = {}
+    for column, value in enumerate(chunk):
+        phi, L, phi_integral, L_integral = samples[:, 1:, column].T
+        steady = steady_state(t, phi, phi_integral, L, L_integral, gaits[value].period)
+        rows[value] = {"value": repr(value), "phi_end": repr(float(phi[-1])), "L_end": repr(float(L[-1])),
+                       "phi_ss": repr(steady.phi_ss), "L_ss": repr(steady.L_ss),
+                       "steady_converged": str(steady.converged), "t_end": repr(float(t[-1])),
+                       "steps": str(integrator.steps)}
+    return rows
+
+
+def _next_batch_size(workers: int, seconds: float, runs: int) -> int:
+    """Runs for the next batch: whole rounds of one run per thread, as many as fill about
+    BATCH_SECONDS at the pace of the last batch (``runs`` runs in ``seconds``), at least
+    one round and at most MAXIMUM_BATCH runs."""
+    seconds_per_round = seconds / math.ceil(runs / workers)
+    rounds = max(1, int(BATCH_SECONDS / max(seconds_per_round, 1e-6)))
+    return max(workers, min(rounds * workers, MAXIMUM_BATCH))
+
+
+@contextmanager
+def _table_lock(path: Path | None):
+    """Hold an exclusive advisory lock (flock) on ``.NAME.lock`` beside the table ``path``
+    while the block runs; SweepError naming the holder's pid if another sweep has it.
+
+    The table is replaced by rename at every write, so it cannot carry the lock
+    itself.  The lock file is removed on release, while still locked; a sweep that
+    locked a file just removed notices (its inode is no longer the path's) and
+    locks the new one, so two sweeps never both hold a lock.
+    """
+    if path is None:
+        yield
+        return
+    lock_path = path.parent / f".{path.name}.lock"
+    lock_path.parent.mkdir(parents=True, exist_ok=True)
+    while True:
+        descriptor = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(descriptor, 32).decode("ascii", "replace").strip() or "unknown"
+            os.close(descriptor)
+            raise SweepError(f"{path} is being written by another sweep (pid {holder}); wait for it or "
+                             "choose another --out") from None
+        try:
+            current = os.stat(lock_path).st_ino == os.fstat(descriptor).st_ino
+        except FileNotFoundError:
+            current = False
+        if current:
+            break
+        os.close(descriptor)
     try:
-        for first in range(0, len(todo), batch):
-            chunk = todo[first:first + batch]
-            states = np.zeros((5, len(chunk)))
-            initial = {"phi0": 1, "L0": 2}
-            for name, row in initial.items():
-                states[row] = [value if parameter == name else getattr(scenario, name) for value in chunk]
-            samples = integrator.march(states, np.array([chunk]), workers, bar.update if bar else None)
-            t = samples[:, 0, 0] / integrator.steps * scenario.t_end  # the same grid for every run
-            for column, value in enumerate(chunk):
-                phi, L, phi_integral, L_integral = samples[:, 1:, column].T
-                steady = steady_state(t, phi, phi_integral, L, L_integral, gaits[value].period)
-                rows[value] = {"value": repr(value), "phi_end": repr(float(phi[-1])), "L_end": repr(float(L[-1])),
-                               "phi_ss": repr(steady.phi_ss), "L_ss": repr(steady.L_ss),
-                               "steady_converged": str(steady.converged), "t_end": repr(float(t[-1])),
-                               "steps": str(integrator.steps)}
-            if path is not None:
-                _write_table(path, header, list(rows.values()))
+        os.ftruncate(descriptor, 0)
+        os.write(descriptor, f"{os.getpid()}\n".encode("ascii"))
+        yield
     finally:
-        if bar:
-            bar.close()
-    return SweepResult(parameter, [rows[value] for value in values], len(todo), path)
+        lock_path.unlink(missing_ok=True)
+        os.close(descriptor)
 
 
 def _progress_bar(total: int, parameter: str, enabled: bool):
+    """A bar of the runs done, with their rate and the time left; None when off or nothing to run."""
     if not enabled or total == 0:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=f"sweep {parameter}", unit="step", unit_scale=True, leave=False)
+    return tqdm(total=total, desc=f"sweep {parameter}", unit="run", leave=False)
 
 
 def plot_sweep(result: SweepResult, path, scenario: Scenario | None = None):
