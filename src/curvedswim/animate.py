@@ -37,6 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .limits import check_size
+
 __all__ = ["AnimationError", "FORMATS", "Swimmer", "animate", "animate_scenario", "build_animation",
            "check_output", "frame_times", "position_function", "prepare", "save_animation", "snapshot",
            "track_curves"]
@@ -534,6 +536,7 @@ def animate_scenario(layout_name, scenario=None, out="swim.gif", cycles: float =
     cycles = _positive(cycles, "cycles")
     if frames is not None:
         frames = _count(frames, "frames")
+        check_size("frames", frames, f"{frames} frames")
     scenario = Scenario() if scenario is None else scenario
     layouts = [load_layout(layout_name)]
     if compare_cylinder:
@@ -543,6 +546,7 @@ def animate_scenario(layout_name, scenario=None, out="swim.gif", cycles: float =
         layouts.append(load_layout(cylinder))
     gaits = [scenario.build_gait(layout) for layout in layouts]
     t_end = cycles * gaits[0].period
+    check_size("cycles", cycles, f"an animation of {cycles:g} cycles")
     if frames is None:
         frames = _default_frames(t_end, gaits[0].period, frames_per_cycle)
     swimmers = [prepare(layout, gait, scenario.build_environment, t_end, method=method, dt=dt,

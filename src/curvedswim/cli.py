@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import runpy
 import sys
 from pathlib import Path
@@ -29,6 +30,8 @@ import sympy as sp
 from .layout import LayoutError, load_layout, shipped_layouts
 
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  # as a shell reports SIGINT
+EXIT_BROKEN_PIPE = 141  # as a shell reports SIGPIPE
 CHECKOUT = Path(__file__).resolve().parents[2]  # the source tree, for an editable install
 
 
@@ -243,11 +246,35 @@ def _finite_float(text: str) -> float:
 def main(argv=None) -> int:
     parser = build_parser()
     try:
-        options = parser.parse_args(argv)
+        options = parser.parse_args(_negative_values(sys.argv[1:] if argv is None else list(argv)))
         return options.run(options)
     except _bad_input_errors() as problem:
-        print(f"curvedswim: error: {problem}", file=sys.stderr)
+        print(f"curvedswim: error: {_one_line(problem)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("curvedswim: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:  # the reader (| head) went away: nothing more to say, as SIGPIPE would
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit's flush
+        return EXIT_BROKEN_PIPE
+
+
+def _negative_values(argv: list) -> list:
+    """``--values -0.001,0.001`` as ``--values=-0.001,0.001``: argparse takes an argument that
+    starts with '-' and is not a plain negative number for a flag."""
+    joined = []
+    for argument in argv:
+        if joined and joined[-1] == "--values" and argument.startswith("-") and argument[1:2] in "0123456789.":
+            joined[-1] = f"--values={argument}"
+        else:
+            joined.append(argument)
+    return joined
+
+
+def _one_line(problem) -> str:
+    """The first line of an error, cut to a readable length (a message may quote an expression)."""
+    text = str(problem).strip().splitlines()[0] if str(problem).strip() else type(problem).__name__
+    return text if len(text) <= 600 else text[:597] + "..."
 
 
 def _bad_input_errors() -> tuple:
@@ -259,8 +286,9 @@ def _bad_input_errors() -> tuple:
     from .identify import IdentificationError
     from .optimal import OptimizationError
     from .theory import TheoryError
+    from .limits import LimitError
 
-    return (_BadInput, LayoutError, GaitError, EnvironmentError, SimulationError, SweepError, TheoryError,
+    return (_BadInput, LimitError, LayoutError, GaitError, EnvironmentError, SimulationError, SweepError, TheoryError,
             OptimizationError, IdentificationError, AnimationError)
 
 
@@ -329,7 +357,7 @@ def run_derive(options) -> int:
         return _derive_so3(options, layout)
     model = _model(options.layout)
     if options.json:
-        print(json.dumps(derive_summary(model), indent=2))
+        _print_json(derive_summary(model))
     elif options.latex:
         from .codegen import latex_equations
 
@@ -386,7 +414,7 @@ def _derive_so3(options, layout) -> int:
         return 0
     summary = so3_summary(layout)
     if options.json:
-        print(json.dumps(summary, indent=2))
+        _print_json(summary)
         return 0
     print(f"{layout.name}: free rotation in SO(3) on a {layout.surface.kind} of radius R = "
           f"{layout.surface.radius} m, shape ({', '.join(summary['shape'])})")
@@ -430,7 +458,9 @@ def run_simulate(options) -> int:
     run = simulate(numeric, gait, environment, scenario.t_end, scenario.dt, scenario.method,
                    phi0=scenario.phi0, L0=scenario.L0, rtol=scenario.rtol, atol=scenario.atol)
     steady = run.steady_state()
-    warnings = [] if steady.converged else [f"the steady state is not converged: {steady.how}"]
+    warnings = list(run.warnings)
+    if not steady.converged:
+        warnings.append(f"the steady state is not converged: {steady.how}")
     result = {
         "layout": layout.name, "t_end": float(run.t[-1]), "phi_end": float(run.phi[-1]),
         "L_end": float(run.L[-1]), "phi_ss": steady.phi_ss, "L_ss": steady.L_ss,
@@ -459,7 +489,7 @@ def run_simulate(options) -> int:
     if options.plot is not None:
         run.plot(options.plot, phi_lines, L_lines)
     if options.json:
-        print(json.dumps(result, indent=2))
+        _print_json(result)
     else:
         step = "adaptive steps" if run.method == "adaptive" else f"{run.method} steps of {run.dt:.4g} s"
         print(f"{layout.name}: {run.steps} {step} to t = {run.t[-1]:.6g} s")
@@ -504,7 +534,7 @@ def _simulate_so3(options, scenario, layout, gait) -> int:
     if options.plot is not None:
         _plot_so3(run, options.plot)
     if options.json:
-        print(json.dumps(result, indent=2))
+        _print_json(result)
     else:
         print(f"{layout.name}: {run.steps} {run.method} steps (Munthe-Kaas on SO(3)) to t = {run.t[-1]:.6g} s")
         print(f"  rotation per cycle (body frame) = ({', '.join(f'{v:.6g}' for v in per_cycle)}) rad, "
@@ -543,7 +573,7 @@ def run_theory(options) -> int:
     theory = Theory(numeric, gait, scenario.build_environment(numeric))
     summary = {"layout": layout.name, **_json_ready(theory.summary())}
     if options.json:
-        print(json.dumps(summary, indent=2))
+        _print_json(summary)
         return 0
     print(f"{layout.name}: averaged theory for the {scenario.gait} gait (T = {theory.period:g} s)")
     rows = [("omega_g", "rad/s", "geometric phase rate, -(1/T) int A.s_dot / I dt"),
@@ -583,7 +613,7 @@ def run_identify(options) -> int:
     elif options.envelope is not None:
         recording = identify.read_recording(options.envelope)
         # <I0> of the recorded shape: 1 / the time average of 1/I(s(t))
-        inverse = 1.0 / np.asarray(numeric.inertia_zz(recording.shape(numeric.names))).ravel()
+        inverse = 1.0 / np.asarray(numeric.inertia_zz(identify.recorded_shape(numeric, recording))).ravel()
         I0 = float((recording.t[-1] - recording.t[0]) / np.trapezoid(inverse, recording.t))
         result = identify.tilt_from_envelope(recording.t, recording.phi, options.period, I0, numeric.total_mass,
                                              numeric.radius)
@@ -592,10 +622,15 @@ def run_identify(options) -> int:
         result = identify.fit_trajectory(numeric, identify.read_recording(options.fit), fit=parameters,
                                          v_s=options.v_s)
     if options.json:
-        print(json.dumps(_json_ready(result.summary()), indent=2))
+        _print_json(result.summary())
     else:
         print(result)
     return 0
+
+
+def _print_json(value):
+    """Print ``value`` as strict JSON: NaN and infinities become null, never the invalid NaN."""
+    print(json.dumps(_json_ready(value), indent=2, allow_nan=False))
 
 
 def _json_ready(value):
@@ -648,7 +683,7 @@ def run_optimize(options) -> int:
         plot_on_curvature_map(numeric, result, options.plot, compare)
     summary = {"layout": layout.name, **_json_ready(result.summary())}
     if options.json:
-        print(json.dumps(summary, indent=2))
+        _print_json(summary)
     else:
         print(f"{layout.name}: {problem.objective} optimum {result.value:.6g} ({result.ipopt_status}, "
               f"{result.iterations} iterations, {result.solve_s:.2f} s)")

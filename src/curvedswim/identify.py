@@ -119,6 +119,26 @@ class Recording:
         return cls.from_arrays(run.t, run.phi, run.shape, run.names, source)
 
 
+SHAPE_MARGIN = 0.02  # of each variable's range: recorded angles may overshoot the limits by sensor noise
+
+
+def recorded_shape(numeric, recording: Recording) -> np.ndarray:
+    """The recording's shape columns in the model's order, shape (n, N), checked against the
+    layout's limits (with a margin of 2 % of each range for noise): a recording from another
+    robot, or in other units, is refused rather than fitted."""
+    shape = recording.shape(numeric.names)
+    for name, values, lower, upper in zip(numeric.names, shape, numeric.layout.lower, numeric.layout.upper):
+        margin = SHAPE_MARGIN * (upper - lower)
+        outside = (values < lower - margin) | (values > upper + margin)  # NaN is reported by the caller
+        if outside.any():
+            row = int(np.argmax(outside))
+            raise IdentificationError(
+                f"{recording.source}: {name} = {values[row]:.6g} rad at t = {recording.t[row]:.6g} s (row {row + 1} "
+                f"of the data) is outside the layout's range [{lower:.6g}, {upper:.6g}] rad of "
+                f"{numeric.layout.name}: a recording of another robot, or in other units?")
+    return shape
+
+
 def _check_times(t: np.ndarray, source: str, lines=None):
     """t must be (N,), finite and strictly increasing; ``lines`` are the file's line numbers."""
     if t.ndim != 1:
@@ -461,7 +481,7 @@ def decay_from_recording(numeric, recording, inertia: float | None = None, **opt
         required = ("t", "phi") if inertia is not None else ("t", *numeric.names, "phi")
         recording = read_recording(recording, required=required)
     if inertia is None:
-        inertia = held_inertia(numeric, recording.shape(numeric.names))
+        inertia = held_inertia(numeric, recorded_shape(numeric, recording))
     return coulomb_from_decay(recording.t, recording.phi, inertia, **options)
 
 
@@ -667,7 +687,7 @@ class RecordingModel:
         self.t = recording.t
         if self.t.size < 4:
             raise IdentificationError(f"{recording.source}: {self.t.size} samples; a fit needs at least 4")
-        shape = recording.shape(numeric.names)
+        shape = recorded_shape(numeric, recording)
         bad = np.argwhere(~np.isfinite(shape))
         if bad.size:
             raise IdentificationError(f"{recording.source}: {numeric.names[bad[0][0]]}[{bad[0][1]}] is not finite")

@@ -22,13 +22,19 @@ import numpy as np
 from .codegen import compiled_once
 from .files import new_figure, save_figure, write_atomic
 from .environment import Environment
+from .limits import check_size
 from .numeric import NumericModel
 from .schemes import fixed_step
 
 __all__ = ["FixedStepIntegrator", "METHODS", "SimulationError", "SteadyState", "Trajectory", "cycle_average",
-           "fixed_step_grid", "fixed_step_integrator", "simulate", "steady_state"]
+           "fastest_rate", "fixed_step_grid", "fixed_step_integrator", "simulate", "steady_state", "step_warnings"]
 
 METHODS = ("euler", "rk4", "adaptive")
+# |lambda h| at which the explicit schemes stop being stable for a decaying mode exp(-lambda t)
+STABILITY_LIMIT = {"euler": 2.0, "rk4": 2.785}
+STEPS_PER_PERIOD_MINIMUM = 8  # fewer cannot follow the gait at all
+STEPS_PER_PERIOD_ADVISED = 100
+PHI0_LIMIT = 1e6  # rad: beyond this a double resolves phi to worse than 1e-10 rad
 BLOCKS = (256, 16)  # outputs per call of the compiled blocks (bounded memory, few Python calls)
 
 
@@ -112,6 +118,7 @@ class Trajectory:
     settings: dict = field(default_factory=dict)
     events: list = field(default_factory=list)  # sharp Coulomb: (t, mode before, mode after); modes +1, -1, 0 = stick
     modes: np.ndarray | None = None  # sharp Coulomb: the mode at each sample
+    warnings: list = field(default_factory=list)  # about the settings (a coarse step), as sentences
 
     @property
     def phi_bar(self) -> np.ndarray:
@@ -224,6 +231,7 @@ def fixed_step_grid(t_end: float, dt: float) -> tuple[int, float]:
             raise SimulationError(f"{name} must be positive (s), not {value}")
     if dt > t_end:
         raise SimulationError(f"dt ({dt} s) is longer than the whole run t_end ({t_end} s)")
+    check_size("steps", t_end / dt, f"t_end / dt = {t_end:g} s / {dt:g} s = {t_end / dt:.3g} steps")
     steps = max(1, math.ceil(t_end / dt - 1e-9))
     return steps, t_end / steps
 
@@ -289,6 +297,59 @@ def fixed_step_integrator(numeric: NumericModel, shape_path, environment: Enviro
     return FixedStepIntegrator(functions, steps, dt, output_steps, parameters.numel())
 
 
+def fastest_rate(numeric: NumericModel, gait, environment: Environment) -> float:
+    """The body's fastest rate (1/s) in the smooth part of its environment: the larger of
+    c / I_min and sqrt(k / I_min), with c = max -d tau_friction / d phi_dot (the steepest slope
+    of the friction law, at phi_dot = 0 for the atan law), k = -d tau_potential / d phi at
+    phi = 0 and I_min the smallest I(s) along one period of the gait.  Sharp Coulomb parts
+    are left out: the event-aware schemes handle them exactly."""
+    _, smooth = environment.split()
+    phi, phi_dot = ca.MX.sym("phi"), ca.MX.sym("phi_dot")
+    torque = smooth.torque(phi, phi_dot)
+    if not isinstance(torque, ca.MX):
+        return 0.0  # no friction and no well
+    slopes = ca.Function("slopes", [phi, phi_dot], [-ca.jacobian(torque, phi_dot), -ca.jacobian(torque, phi)])
+    speeds = np.concatenate([[0.0], np.geomspace(1e-8, 1e3, 45), -np.geomspace(1e-8, 1e3, 45)])
+    friction_slope, well_stiffness = (np.asarray(value).ravel() for value in slopes(0.0, speeds[None, :]))
+    shape = np.atleast_2d(gait(np.linspace(0.0, gait.cycle_period, 257))[0])
+    inertia = float(np.min(np.asarray(numeric.inertia_zz(shape))))
+    return max(float(np.max(friction_slope)) / inertia, math.sqrt(max(float(well_stiffness[0]), 0.0) / inertia))
+
+
+def step_warnings(numeric: NumericModel, gait, environment: Environment, dt: float, method: str) -> list:
+    """Warnings (str) about a fixed step dt (s) that is coarse against the gait's period or the
+    body's fastest rate; SimulationError where the scheme cannot follow the run at all (fewer
+    than 8 steps per period, or a step beyond the explicit scheme's stability limit)."""
+    warnings = []
+    per_period = gait.cycle_period / dt
+    if per_period < STEPS_PER_PERIOD_MINIMUM:
+        raise SimulationError(f"dt = {dt:g} s does not resolve the gait's period {gait.cycle_period:g} s "
+                              f"({per_period:.3g} steps per period; at least {STEPS_PER_PERIOD_MINIMUM} are "
+                              f"needed and {STEPS_PER_PERIOD_ADVISED} advised)")
+    if per_period < STEPS_PER_PERIOD_ADVISED:
+        warnings.append(f"dt = {dt:g} s is coarse against the gait's period {gait.cycle_period:g} s "
+                        f"({per_period:.3g} steps per period; {STEPS_PER_PERIOD_ADVISED} or more advised)")
+    rate = fastest_rate(numeric, gait, environment)
+    limit = STABILITY_LIMIT[method]
+    if rate * dt > limit:
+        raise SimulationError(f"dt = {dt:g} s is beyond the stability limit of {method} for this body: its "
+                              f"fastest rate is {rate:.3g} 1/s (friction slope or well over the smallest I), "
+                              f"so rate x dt = {rate * dt:.3g} > {limit}; take dt < {limit / rate:.3g} s, "
+                              "or --method adaptive")
+    if rate * dt > 0.25 * limit:
+        warnings.append(f"dt = {dt:g} s is coarse against the body's fastest rate {rate:.3g} 1/s "
+                        f"(rate x dt = {rate * dt:.3g}; below {0.25 * limit:.3g} advised for {method})")
+    return warnings
+
+
+def _check_finite(t: np.ndarray, samples: np.ndarray, dt: float):
+    """SimulationError at the first sample that is not finite (samples (M, 4) at times t (M,))."""
+    bad = ~np.isfinite(samples).all(axis=1)
+    if bad.any():
+        raise SimulationError(f"the trajectory stopped being finite at t = {t[np.argmax(bad)]:.6g} s "
+                              f"(dt = {dt:g} s): the scheme diverged or a torque overflowed")
+
+
 def _adaptive_samples(numeric, shape_path, environment, t_end, output_dt, x0, rtol, atol):
     """CVODES (variable order BDF/Adams with error control) on the output grid.
     Returns (times, samples (M, 4), internal steps)."""
@@ -325,6 +386,9 @@ def simulate(numeric: NumericModel, gait, environment: Environment, t_end: float
     for name, value in (("phi0", phi0), ("L0", L0), ("rtol", rtol), ("atol", atol)):
         if not math.isfinite(value):
             raise SimulationError(f"{name} must be finite, not {value}")
+    if abs(phi0) > PHI0_LIMIT:
+        raise SimulationError(f"|phi0| = {abs(phi0):g} rad is beyond {PHI0_LIMIT:g} rad, where a double resolves "
+                              "phi to worse than 1e-10 rad (a cycle moves it by ~1e-3 rad)")
     output_dt = gait.cycle_period / 64 if output_dt is None else output_dt
     settings = {"t_end": t_end, "dt": dt, "method": method, "phi0": phi0, "L0": L0}
     if method == "adaptive":
@@ -337,17 +401,24 @@ def simulate(numeric: NumericModel, gait, environment: Environment, t_end: float
         t, samples, steps = _adaptive_samples(numeric, gait.casadi, environment, t_end, output_dt,
                                               [phi0, L0, 0.0, 0.0], rtol, atol)
         settings.update(rtol=rtol, atol=atol, dt=None)
+        _check_finite(t, samples, math.nan)
         return _trajectory(numeric, gait, t, samples, method, math.nan, steps, 1, settings)
+    fixed_step_grid(t_end, dt)  # the grid's own checks first
+    warnings = step_warnings(numeric, gait, environment, dt, method)
     if environment.friction is not None and environment.friction.sharp:
-        return _simulate_stick_slip(numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile,
-                                    settings)
-    integrator = fixed_step_integrator(numeric, gait.casadi, environment, ca.SX(0, 1), t_end, dt, method,
-                                       output_dt, compile)
-    data = integrator.march(np.array([[0.0, phi0, L0, 0.0, 0.0]]).T, np.zeros((0, 1)))[:, :, 0]
-    t = data[:, 0] / integrator.steps * t_end  # = k dt, and exactly t_end at the end
-    settings["dt"] = integrator.dt
-    return _trajectory(numeric, gait, t, data[:, 1:], method, integrator.dt, integrator.steps,
-                       integrator.output_steps, settings)
+        run = _simulate_stick_slip(numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile,
+                                   settings)
+    else:
+        integrator = fixed_step_integrator(numeric, gait.casadi, environment, ca.SX(0, 1), t_end, dt, method,
+                                           output_dt, compile)
+        data = integrator.march(np.array([[0.0, phi0, L0, 0.0, 0.0]]).T, np.zeros((0, 1)))[:, :, 0]
+        t = data[:, 0] / integrator.steps * t_end  # = k dt, and exactly t_end at the end
+        settings["dt"] = integrator.dt
+        _check_finite(t, data[:, 1:], integrator.dt)
+        run = _trajectory(numeric, gait, t, data[:, 1:], method, integrator.dt, integrator.steps,
+                          integrator.output_steps, settings)
+    run.warnings = warnings
+    return run
 
 
 def _simulate_stick_slip(numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile, settings):
@@ -360,6 +431,7 @@ def _simulate_stick_slip(numeric, gait, environment, t_end, dt, method, phi0, L0
         samples, ks, modes, events = integrator.march([phi0, L0, 0.0, 0.0])
     except StickSlipError as problem:
         raise SimulationError(str(problem)) from None
+    _check_finite(ks / steps * t_end, samples, dt)
     settings.update(dt=dt, events=len(events))
     run = _trajectory(numeric, gait, ks / steps * t_end, samples, method, dt, steps, output_steps, settings)
     run.phi_dot[modes == 0] = 0.0  # stuck: L = A . s_dot, up to the rounding of recomputing it

@@ -46,6 +46,7 @@ import casadi as ca
 import numpy as np
 
 from .codegen import compiled_once, to_casadi
+from .limits import check_size
 from .simulate import SimulationError
 from .symbolic.so3_dynamics import SO3Dynamics
 
@@ -310,6 +311,7 @@ def so3_grid(t_end: float, dt: float, period: float, output_dt: float | None) ->
         output_dt = period / OUTPUTS_PER_PERIOD
     if not math.isfinite(output_dt) or output_dt <= 0:
         raise SimulationError(f"output_dt must be a positive finite number (s), not {output_dt!r}")
+    check_size("steps", t_end / dt, f"t_end / dt = {t_end:g} s / {dt:g} s = {t_end / dt:.3g} steps")
     cycles, per_period = t_end / period, period / output_dt
     if (round(cycles) >= 1 and abs(cycles - round(cycles)) < 1e-9 * max(1.0, cycles)
             and round(per_period) >= 1 and abs(per_period - round(per_period)) < 1e-9 * max(1.0, per_period)):

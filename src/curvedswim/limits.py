@@ -1,0 +1,56 @@
+"""Limits on the size of a requested computation, checked before the work starts.
+
+A flag such as ``--dt 1e-12`` or ``--cycles 1000000`` asks for more than this
+machine can do in a sensible time; rather than run for hours or exhaust memory,
+the request is refused with the number asked for, the limit and how to lift it.
+Each limit can be raised for one run by an environment variable
+``CURVEDSWIM_MAX_<NAME>`` (e.g. ``CURVEDSWIM_MAX_STEPS=1e10``).
+
+>>> check_size("steps", 1000, "a run of 1000 steps")
+>>> limit("steps") >= 1e8
+True
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+__all__ = ["DEFAULT_LIMITS", "LimitError", "check_size", "limit"]
+
+DEFAULT_LIMITS = {
+    # fixed steps of one run: about 1.5e6 RK4 steps per second on one core, so ~10 min
+    "steps": 1e9,
+    # frames of an animation: each is a Matplotlib draw (~0.1 s)
+    "frames": 10_000,
+    # cycles of an animation: at most 400 frames are drawn by default, so more cycles than
+    # that show less than a frame each, after a long simulation
+    "cycles": 400,
+}
+
+
+class LimitError(ValueError):
+    """A request larger than a limit, with the number, the limit and how to lift it."""
+
+
+def limit(name: str) -> float:
+    """The limit ``name`` (a key of DEFAULT_LIMITS), or the number in CURVEDSWIM_MAX_<NAME>."""
+    variable = f"CURVEDSWIM_MAX_{name.upper()}"
+    text = os.environ.get(variable)
+    if text is None:
+        return DEFAULT_LIMITS[name]
+    try:
+        value = float(text)
+    except ValueError:
+        raise LimitError(f"{variable} must be a number, not {text!r}") from None
+    if not value > 0:
+        raise LimitError(f"{variable} must be positive, not {text!r}")
+    return value
+
+
+def check_size(name: str, requested: float, what: str):
+    """Raise LimitError when ``requested`` exceeds the limit ``name``; ``what`` says what was asked."""
+    allowed = limit(name)
+    if not math.isfinite(requested) or requested > allowed:
+        raise LimitError(f"{what} is above the limit of {allowed:.3g} {name}; set "
+                         f"CURVEDSWIM_MAX_{name.upper()} to allow more")
