@@ -184,3 +184,142 @@ def test_distinct_outputs_finds_one_file_under_two_names(tmp_path, monkeypatch):
     with pytest.raises(OutputError, match=f"^--csv and --plot both name {tmp_path / 'real'}; "):
         distinct_outputs({"--csv": tmp_path / "real", "--plot": "alias"})
     distinct_outputs({"--csv": "x", "--npz": "y", "--plot": None})
+
+
+# -- the compile cache ---------------------------------------------------------------------
+
+def _square_plus_one():
+    x = ca.SX.sym("x")
+    return ca.Function("f", [x], [x**2 + 1])
+
+
+def _sha256(path):
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _libraries(folder):
+    return sorted(path for path in folder.glob("*.so"))
+
+
+CHILD = textwrap.dedent("""
+    import json, warnings
+    import casadi as ca
+    from curvedswim.codegen import compile_functions
+    x = ca.SX.sym("x")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        functions = compile_functions("unit", [ca.Function("f", [x], [x**2 + 1])])
+    print(json.dumps({"value": float(functions["f"](3.0)),
+                      "warnings": [f"{w.category.__name__}: {w.message}" for w in caught]}))
+""")
+
+
+def _child(cache):
+    """Compile and evaluate in a process of its own, so that loading a damaged library
+    crashes the child (a failed test) rather than pytest."""
+    import json
+
+    result = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True, timeout=300,
+                            env={**os.environ, "CURVEDSWIM_CACHE": str(cache)})
+    assert result.returncode == 0, f"the child died ({result.returncode}): {result.stderr[-2000:]}"
+    return json.loads(result.stdout.splitlines()[-1])
+
+
+def test_a_library_is_stored_under_the_sha256_of_its_content(tmp_path, monkeypatch):
+    monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path))
+    functions = codegen.compile_functions("unit", [_square_plus_one()])
+    assert float(functions["f"](3.0)) == 10.0
+    [library] = _libraries(tmp_path)
+    assert library.name.endswith(f"_{_sha256(library)}.so")
+    assert [path.name for path in tmp_path.iterdir()] == [library.name]  # no build folder left
+
+
+@pytest.mark.parametrize("damage", ["truncate to half", "flip 8 bytes in the middle"])
+def test_a_damaged_library_is_never_loaded_but_rebuilt(tmp_path, damage):
+    first = _child(tmp_path)
+    assert first == {"value": 10.0, "warnings": []}
+    [library] = _libraries(tmp_path)
+    intact = library.read_bytes()
+    if damage == "truncate to half":
+        os.truncate(library, len(intact) // 2)
+    else:
+        middle = len(intact) // 2
+        library.write_bytes(intact[:middle] + bytes(b ^ 0xFF for b in intact[middle:middle + 8])
+                            + intact[middle + 8:])
+    second = _child(tmp_path)
+    assert second["value"] == 10.0
+    assert len(second["warnings"]) == 1 and second["warnings"][0].startswith("RuntimeWarning")
+    assert "does not match its SHA-256 checksum" in second["warnings"][0]
+    [rebuilt] = _libraries(tmp_path)
+    assert rebuilt.name.endswith(f"_{_sha256(rebuilt)}.so")
+    assert _child(tmp_path) == {"value": 10.0, "warnings": []}  # the rebuilt library is trusted
+
+
+def test_a_library_without_a_checksum_is_removed_and_rebuilt(tmp_path, monkeypatch):
+    """A library an earlier version cached as <name>_<hash>.so, with no checksum to verify."""
+    monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path))
+    codegen.compile_functions("unit", [_square_plus_one()])
+    [library] = _libraries(tmp_path)
+    unchecked = library.with_name(library.name.rsplit("_", 1)[0] + ".so")
+    library.rename(unchecked)
+    with pytest.warns(RuntimeWarning, match="does not match its SHA-256 checksum"):
+        functions = codegen.compile_functions("unit", [_square_plus_one()])
+    assert float(functions["f"](2.0)) == 5.0
+    assert _libraries(tmp_path) == [library]
+
+
+def test_abandoned_build_folders_are_removed(tmp_path, monkeypatch):
+    monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path))
+    finished = subprocess.Popen([sys.executable, "-c", "pass"])
+    finished.wait()
+    dead, old, live = (tmp_path / f".build-{finished.pid}-x", tmp_path / f".build-{os.getpid()}-old",
+                       tmp_path / f".build-{os.getpid()}-busy")
+    for folder in (dead, old, live):
+        folder.mkdir()
+        (folder / "unit.c").write_text("/* half a build */")
+    two_hours_ago = os.stat(old).st_mtime - 7200
+    os.utime(old, (two_hours_ago, two_hours_ago))
+    functions = codegen.compile_functions("unit", [_square_plus_one()])
+    assert float(functions["f"](3.0)) == 10.0
+    assert not dead.exists() and not old.exists() and live.exists()
+
+
+@pytest.mark.parametrize("unusable", ["below a regular file", "permission denied"])
+def test_an_unusable_cache_warns_once_and_still_compiles(tmp_path, monkeypatch, unusable):
+    monkeypatch.setattr(codegen, "_PRIVATE_FOLDERS", {})
+    if unusable == "below a regular file":
+        (tmp_path / "plain").write_text("")
+        cache = tmp_path / "plain" / "cache"
+    else:
+        cache = tmp_path / "cache"
+        real_mkdtemp = codegen.tempfile.mkdtemp
+
+        def refuse_the_cache(*arguments, dir=None, **keywords):
+            if dir is not None and os.path.realpath(dir).startswith(str(cache)):
+                raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(dir))
+            return real_mkdtemp(*arguments, dir=dir, **keywords)
+
+        monkeypatch.setattr(codegen.tempfile, "mkdtemp", refuse_the_cache)
+    monkeypatch.setenv("CURVEDSWIM_CACHE", str(cache))
+    with pytest.warns(RuntimeWarning, match=f"the compile cache {cache} cannot be used") as caught:
+        functions = codegen.compile_functions("unit", [_square_plus_one()])
+    assert len(caught) == 1
+    assert float(functions["f"](3.0)) == 10.0
+    private = codegen._PRIVATE_FOLDERS[cache]
+    assert [library.name for library in _libraries(private)][0].startswith("unit_")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        again = codegen.compile_functions("unit", [_square_plus_one()])  # from the private folder, no warning
+    assert float(again["f"](2.0)) == 5.0
+
+
+def test_a_free_text_name_compiles_and_loads(tmp_path, monkeypatch):
+    monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path))
+    functions = codegen.compile_functions("my-layout ünïcode", [_square_plus_one()])
+    assert float(functions["f"](3.0)) == 10.0
+    [library] = _libraries(tmp_path)
+    assert library.name.isascii() and library.name.startswith("my_layout_unicode_")
+    other = codegen.compile_functions("my layout unicode", [_square_plus_one()])
+    assert float(other["f"](2.0)) == 5.0 and len(_libraries(tmp_path)) == 2  # no collision
