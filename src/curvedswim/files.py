@@ -11,12 +11,13 @@ computation starts instead of after it.
 from __future__ import annotations
 
 import os
+import re
 import stat
 import tempfile
 from pathlib import Path
 
 __all__ = ["OutputError", "check_output", "csv_lines", "distinct_outputs", "figure_formats", "new_figure",
-           "save_figure", "stale_generated", "write_atomic", "write_generated"]
+           "safe_file_name", "save_figure", "stale_generated", "write_atomic", "write_generated"]
 
 
 class OutputError(ValueError):
@@ -93,7 +94,7 @@ def write_atomic(path: Path, content):
     except OSError as error:
         raise OutputError(f"{path}: cannot create the folder {target.parent} ({error.strerror})") from None
     if existing is not None:
-        mode = stat.S_IMODE(existing.st_mode)
+        mode = existing.st_mode & 0o777  # not set-user-id & co: the new file is ours, not its owner's
     else:
         umask = os.umask(0)
         os.umask(umask)
@@ -195,12 +196,26 @@ def csv_lines(path, fail, comments: bool = False) -> list:
             if any(cell.strip() for cell in row) and not (comments and row[0].lstrip().startswith("#"))]
 
 
+def safe_file_name(text: str) -> str:
+    """``text`` (a layout's free-text name) as a plain file name: letters, digits, ``_``, ``-``
+    and ``.`` only, never starting with a dot, so ``../../x`` cannot leave the output folder.
+
+    >>> safe_file_name("paper2022"), safe_file_name("../../x"), safe_file_name("my robot")
+    ('paper2022', '______x', 'my_robot')
+    """
+    cleaned = re.sub(r"[^A-Za-z0-9_.-]", "_", text)
+    return "_" + cleaned[1:] if cleaned.startswith(".") else cleaned or "_"
+
+
 def write_generated(derive, names, out) -> list:
     """Write the files ``derive(name)`` gives (file name -> text) for each layout into
-    ``out``; returns the paths.  The derivation scripts' writer."""
+    ``out``; returns the paths.  The derivation scripts' writer.  A file name that is not
+    a plain name inside ``out`` is refused (OutputError)."""
     written = []
     for name in names:
         for file_name, text in derive(name).items():
+            if file_name != safe_file_name(file_name):
+                raise OutputError(f"{out}: the generated file name {file_name!r} is not a plain file name")
             write_atomic(Path(out) / file_name, text)
             written.append(Path(out) / file_name)
     return written
