@@ -19,7 +19,7 @@ from pathlib import Path
 import sympy as sp
 
 from curvedswim.codegen import latex_equations, python_module
-from curvedswim.files import stale_generated, write_generated
+from curvedswim.files import safe_file_name, stale_generated, write_generated
 from curvedswim.layout import load_layout, shipped_layouts
 from curvedswim.symbolic import ShapeDynamics
 
@@ -65,8 +65,8 @@ def derive(name_or_path) -> dict:
         (sp.diff(alpha, s_j) - A_j) ** 2 for s_j, A_j in zip(model.shape, connection))) == 0
 
     return {
-        f"{layout.name}_model.py": python_module(model, DERIVATION),
-        f"{layout.name}.tex": latex_equations(model, DERIVATION),
+        f"{safe_file_name(layout.name)}_model.py": python_module(model, DERIVATION),
+        f"{safe_file_name(layout.name)}.tex": latex_equations(model, DERIVATION),
     }
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from curvedswim.files import stale_generated, write_generated
+from curvedswim.files import safe_file_name, stale_generated, write_generated
 from curvedswim.layout import load_layout, shipped_layouts
 from curvedswim.symbolic import SO3Dynamics
 
@@ -88,7 +88,7 @@ def derive(name_or_path) -> dict:
         header.append("The z axis does not decouple: A and F are long; evaluate them with curvedswim.so3.SO3Model.")
     lines = [f"% {line}" for line in header]
     lines += [r"\begin{align}", " \\\\\n".join(rows), r"\end{align}", f"% parameters (SI): {values}"]
-    return {f"{layout.name}_so3.tex": "\n".join(lines) + "\n"}
+    return {f"{safe_file_name(layout.name)}_so3.tex": "\n".join(lines) + "\n"}
 
 
 def write(names, out=GENERATED) -> list:

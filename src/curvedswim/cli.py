@@ -286,9 +286,10 @@ def _bad_input_errors() -> tuple:
     from .identify import IdentificationError
     from .optimal import OptimizationError
     from .theory import TheoryError
+    from .files import OutputError
     from .limits import LimitError
 
-    return (_BadInput, LimitError, LayoutError, GaitError, EnvironmentError, SimulationError, SweepError, TheoryError,
+    return (_BadInput, LimitError, OutputError, LayoutError, GaitError, EnvironmentError, SimulationError, SweepError, TheoryError,
             OptimizationError, IdentificationError, AnimationError)
 
 
@@ -448,6 +449,7 @@ def run_simulate(options) -> int:
     from .simulate import simulate
     from .symbolic import ShapeDynamics
 
+    _check_outputs(options, files=("csv", "npz"), figures=("plot",))
     scenario = Scenario.from_options(options)
     layout = load_layout(options.layout)
     gait = scenario.build_gait(layout)
@@ -628,6 +630,18 @@ def run_identify(options) -> int:
     return 0
 
 
+def _check_outputs(options, files=(), figures=()):
+    """Before any work: the output flags (attribute names of ``options``) name distinct paths
+    that can be written, and figures have a suffix Matplotlib writes (OutputError if not)."""
+    from .files import check_output, distinct_outputs
+
+    flags = {name: getattr(options, name) for name in (*files, *figures)}
+    distinct_outputs({f"--{name.replace('_', '-')}": path for name, path in flags.items()})
+    for name, path in flags.items():
+        if path is not None:
+            check_output(path, f"--{name.replace('_', '-')}", figure=name in figures)
+
+
 def _print_json(value):
     """Print ``value`` as strict JSON: NaN and infinities become null, never the invalid NaN."""
     print(json.dumps(_json_ready(value), indent=2, allow_nan=False))
@@ -660,6 +674,7 @@ def run_optimize(options) -> int:
         value = getattr(options, name)
         if math.isnan(value) or value <= 0:
             raise _BadInput(f"--{name.replace('_', '-')} must be positive, not {value}")
+    _check_outputs(options, files=("save",), figures=("plot",))
     layout = load_layout(options.layout)
     numeric = NumericModel(ShapeDynamics(layout))
     problem = GaitProblem(

@@ -201,7 +201,7 @@ def safe_file_name(text: str) -> str:
     and ``.`` only, never starting with a dot, so ``../../x`` cannot leave the output folder.
 
     >>> safe_file_name("paper2022"), safe_file_name("../../x"), safe_file_name("my robot")
-    ('paper2022', '______x', 'my_robot')
+    ('paper2022', '_._.._x', 'my_robot')
     """
     cleaned = re.sub(r"[^A-Za-z0-9_.-]", "_", text)
     return "_" + cleaned[1:] if cleaned.startswith(".") else cleaned or "_"
