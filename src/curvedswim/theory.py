@@ -32,7 +32,14 @@ __all__ = ["Assumption", "Theory", "TheoryError", "AveragedTrajectory"]
 
 SAMPLES = 8192  # per period: the periodic trapezoid rule is spectrally accurate for smooth gaits
 LINEAR_REGIME = 0.05  # tau_C / |alpha_ddot| below which the paper's linearisation is expected to hold
-SIMPLE_ZERO = 1e-4  # a zero of alpha_dot with |alpha_ddot| below this fraction of the largest is not simple
+# A zero of a = alpha_dot where |a_dot| is below SIMPLE_ZERO of the largest |a_dot| over the period is
+# not simple.  Near a zero a = r tau + a'' tau^2 / 2 with |a''| <~ max|a_dot| w (w = 2 pi / T), so the
+# crossing of a = L moves linearly with L only while |L| << r^2 / |a''| ~ (r / max|a_dot|)^2 max|a|:
+# at r = 1e-4 max|a_dot| that is 1e-8 of the gait's momentum, below any plateau worth a formula.
+SIMPLE_ZERO = 1e-4
+# omega_g is a mean of -a/I over the period; below ROUNDING of the mean of |a/I| it is rounding error
+# of the quadrature (~ 1e-16 sqrt(SAMPLES) relative) and is reported as 0: the gait has no geometric phase
+ROUNDING = 1e-12
 
 
 @lru_cache(maxsize=1)
@@ -98,8 +105,17 @@ class Theory:
 
     @cached_property
     def omega_g(self) -> float:
-        """-(1/T) int a / I dt: the geometric phase per unit time (rad/s)."""
-        return float(-np.mean(self.momentum / self.inertia))
+        """-(1/T) int a / I dt: the geometric phase per unit time (rad/s); exactly 0 when it is
+        within rounding of 0 (a null gait, whose loop encloses no area)."""
+        rate = -self.momentum / self.inertia
+        omega_g = float(np.mean(rate))
+        return 0.0 if abs(omega_g) <= ROUNDING * float(np.mean(np.abs(rate))) else omega_g
+
+    @property
+    def geometric(self) -> bool:
+        """Whether the gait has a geometric phase (omega_g != 0): without one L_ss = 0 and
+        phi_ss = 0, and -phi_ss / L_ss is 0 / 0."""
+        return self.omega_g != 0.0
 
     @cached_property
     def I0(self) -> float:
@@ -155,10 +171,41 @@ class Theory:
         (the common value when the two zeros are alike)."""
         if not self.zeros:
             return math.inf
-        rates = [abs(rate) for _, rate in self.zeros]
-        if min(rates) <= SIMPLE_ZERO * max(rates):  # a double zero (or a wobble): no linear law
+        if not self._simple_zeros:  # a double zero (or a wobble): no linear law
             return 0.0
         return 2.0 / sum(1.0 / abs(rate) for _, rate in self.zeros)
+
+    @cached_property
+    def _simple_zeros(self) -> bool:
+        """Whether every zero of a has |a_dot| above SIMPLE_ZERO of the largest |a_dot| over the
+        period (the gait's own scale, A w for a sinusoid a = A cos(w t))."""
+        return all(abs(rate) > SIMPLE_ZERO * np.abs(self.momentum_rate).max() for _, rate in self.zeros)
+
+    @cached_property
+    def _linear_to_plateau(self) -> tuple[bool, str]:
+        """(holds, why): whether the linearised law -4 tau_C L / (T |alpha_ddot|) can hold from
+        L = 0 to L_ss, as the paper's plateau needs.
+
+        For a sharp law F(L) = -tau_C (1/T) int sgn(L - a) dt; raising L shifts each crossing
+        of a = L by L / a_dot(t_i), which is what the linear law adds up.  That needs (i) the
+        same number of crossings at L_ss as at 0 (none born or lost in between: a gait whose a
+        wobbles about 0 with an amplitude below |L_ss| has many zeros and few crossings), and
+        (ii) a linearised mean sign (2/T) sum_i |L_ss| / |a_dot(t_i)| = 4 |L_ss| / (T |alpha_ddot|)
+        of at most 1: the mean of a sign cannot exceed 1, so |F| <= tau_C and |phi_ss| <= tau_C /
+        tau_g whatever the law; a formula beyond that bound is outside its validity.
+        """
+        if not 0 < self.alpha_ddot < math.inf:
+            return False, "no simple zeros of alpha_dot"
+        crossings = len(self._crossings(self.L_ss)) if self.geometric else len(self.zeros)
+        if crossings != len(self.zeros):
+            return False, (f"a = L_ss = {self.L_ss:.3g} kg m^2/s is crossed {crossings} times per period but a = 0 "
+                           f"{len(self.zeros)} times: the crossings do not move linearly with L up to L_ss")
+        mean_sign = 4 * abs(self.L_ss) / (self.period * self.alpha_ddot)
+        detail = (f"4 |L_ss| / (T |alpha_ddot|) = {mean_sign:.3g}, the linearised mean of sgn(L_ss - a)")
+        if mean_sign > 1:
+            return False, detail + (" exceeds 1: |alpha_ddot| is too small for the plateau's L_ss and the paper's "
+                                    "phi_ss would pass the bound tau_C / tau_g; use phi_ss_general")
+        return True, detail + " (<= 1)"
 
     # -- averaged friction ----------------------------------------------------------------
 
@@ -235,8 +282,9 @@ class Theory:
 
     @cached_property
     def phi_ss(self) -> float:
-        """The paper's plateau 4 tau_C <I^0> omega_g / (tau_g T |alpha_ddot|) (rad)."""
-        return self._formula("phi_ss")
+        """The paper's plateau 4 tau_C <I^0> omega_g / (tau_g T |alpha_ddot|) (rad); NaN where
+        its linearised law does not reach L_ss (see the assumption "linear law up to L_ss")."""
+        return self._formula("phi_ss") if self._linear_to_plateau[0] else math.nan
 
     @cached_property
     def phi_ss_general(self) -> float:
@@ -250,13 +298,16 @@ class Theory:
 
     @cached_property
     def ratio(self) -> float:
-        """-phi_ss / L_ss = 4 tau_C / (T |alpha_ddot| tau_g) (rad s / (kg m^2))."""
+        """-phi_ss / L_ss = 4 tau_C / (T |alpha_ddot| tau_g) (rad s / (kg m^2)); NaN where phi_ss is,
+        and for a gait without geometric phase (0 / 0)."""
+        if not (self.geometric and self._linear_to_plateau[0]):
+            return math.nan
         return -1.0 / self._formula("L_ss_over_phi_ss")
 
     @property
     def ratio_general(self) -> float:
-        """-phi_ss_general / L_ss (rad s / (kg m^2))."""
-        return -self.phi_ss_general / self.L_ss
+        """-phi_ss_general / L_ss (rad s / (kg m^2)); NaN without geometric phase (L_ss = 0)."""
+        return -self.phi_ss_general / self.L_ss if self.geometric else math.nan
 
     @cached_property
     def tau_c_cutoff(self) -> float:
@@ -281,7 +332,7 @@ class Theory:
         count = len(self.zeros)
         rates = [abs(rate) for _, rate in self.zeros]
         alike = count == 2 and math.isclose(rates[0], rates[1], rel_tol=1e-6)
-        simple = bool(rates) and min(rates) > SIMPLE_ZERO * max(rates)
+        simple = bool(rates) and self._simple_zeros
         notes.append(Assumption("two alike simple zeros of alpha_dot", alike,
                                 f"{count} zeros per period with |alpha_ddot| = " + ", ".join(f"{r:.4g}" for r in rates)
                                 + ("" if alike else "; |alpha_ddot| here is 2 / sum 1/|alpha_ddot_i|, the value "
@@ -294,6 +345,13 @@ class Theory:
             notes.append(Assumption("sharp Coulomb law", False,
                                     f"the law is {type(self.environment.friction).__name__}: the paper's formula "
                                     "assumes sgn; phi_ss_general averages this law itself"))
+        notes.append(Assumption("geometric phase", self.geometric,
+                                f"omega_g = {self.omega_g:.4g} rad/s" if self.geometric else
+                                "omega_g = 0 (a null gait: its loop encloses no area): L_ss = 0 and the paper's "
+                                "phi_ss = 0; the ratio -phi_ss / L_ss is 0 / 0, undefined (the linear law's slope "
+                                "is friction_slope); <I0> and the envelope period still hold"))
+        holds, detail = self._linear_to_plateau
+        notes.append(Assumption("linear law up to L_ss", holds, detail))
         return notes
 
     def summary(self) -> dict:
@@ -333,7 +391,9 @@ class Theory:
         """
         import casadi as ca
 
-        reach = 2 * max(abs(L0), abs(self.L_ss), 1e-3 * np.abs(self.momentum).max())
+        # the table spans L0, L_ss and the gait's momentum; for a gait that holds its shape (a = 0,
+        # L_ss = 0) started at rest, the momentum of turning at 1e-6 rad/s keeps its levels apart
+        reach = 2 * max(abs(L0), abs(self.L_ss), 1e-3 * np.abs(self.momentum).max(), 1e-6 * self.I0)
         levels = np.linspace(-reach, reach, table)
         values = self._tabulated_friction(levels)
         friction = ca.interpolant("averaged_friction", "bspline", [levels], values)
