@@ -79,10 +79,34 @@ class Scenario:
         """phi_d in rad (0 for the null gait)."""
         return 0.0 if self.gait == "null" else math.radians(self.phase_offset_deg)
 
+    def ignored_gait_fields(self, layout) -> list:
+        """The gait fields set away from their defaults that the gait on ``layout`` does not use:
+        a file gait uses none of them, the null gait no phase offset, the strokes no phase
+        offset, and the staggered sinusoid of a layout with other than two shape variables
+        uses amplitude_h for every variable and neither amplitude_v nor centre_v."""
+        if self.gait.startswith("file:"):
+            unused = SWEEPABLE_GAIT
+        elif self.gait in ("null", "strokes"):
+            unused = ("phase_offset_deg",)
+        elif len(layout.shape) != 2:
+            unused = ("amplitude_v", "centre_v")
+        else:
+            unused = ()
+        default = Scenario()
+        return [name for name in unused if getattr(self, name) != getattr(default, name)]
+
     def build_gait(self, layout):
-        """The gait on ``layout``, checked against its limits (GaitError if not)."""
+        """The gait on ``layout``, checked against its limits (GaitError if not, and where a
+        gait field is set that this gait does not use)."""
         from . import gaits
 
+        ignored = self.ignored_gait_fields(layout)
+        if ignored:
+            flags = ", ".join(f"--{name.replace('_', '-')}" for name in ignored)
+            kind = (f"the staggered sinusoid of {layout.name} ({len(layout.shape)} shape variables: "
+                    f"{', '.join(v.name for v in layout.shape)}; --amplitude-h sets every amplitude)"
+                    if self.gait == "sinusoid" else f"the {self.gait} gait")
+            raise gaits.GaitError(f"{flags} {'does' if len(ignored) == 1 else 'do'} not apply to {kind}")
         if self.gait.startswith("file:"):
             gait = gaits.load_gait(self.gait[len("file:"):], layout)
         elif self.is_sinusoid and len(layout.shape) != 2:
