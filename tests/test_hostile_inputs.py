@@ -208,3 +208,12 @@ def test_a_recording_outside_the_layout_is_not_fitted(tmp_path, capsys):
     path.write_text("\n".join(rows) + "\n")
     for mode in ("--decay", "--fit", "--envelope"):
         refused(capsys, ["identify", "paper2022", mode, str(path)], "theta_h = 5", "outside the layout's range")
+
+
+def test_a_sweep_refuses_an_unstable_value_and_a_bad_plot_before_running(tmp_path, capsys):
+    out = tmp_path / "sweep.csv"
+    refused(capsys, ["sweep", "paper2022", "--parameter", "tau_c", "--values", "0.001,1.0", "--t-end", "30",
+                     "--out", str(out)], "tau_c = 1", "stability limit")
+    refused(capsys, ["sweep", "paper2022", "--parameter", "tau_c", "--values", "0.001,0.002", "--t-end", "30",
+                     "--out", str(out), "--plot", str(tmp_path / "a.xyz")], "--plot", ".xyz", seconds=3)
+    assert not out.exists()

@@ -716,6 +716,7 @@ def run_sweep(options) -> int:
 
     if options.workers is not None and options.workers < 1:
         raise _BadInput(f"--workers must be at least 1, not {options.workers}")
+    _check_outputs(options, files=("out",), figures=("plot",))
     scenario = Scenario.from_options(options)
     values = parse_values(options.values)
     numeric = NumericModel(ShapeDynamics(load_layout(options.layout)))
@@ -729,8 +730,8 @@ def run_sweep(options) -> int:
     if options.plot is not None:
         plot_sweep(result, options.plot, scenario)
     if options.json:
-        print(json.dumps({"layout": numeric.layout.name, "parameter": result.parameter, "out": str(options.out),
-                          "ran": result.ran, "rows": result.rows}, indent=2))
+        _print_json({"layout": numeric.layout.name, "parameter": result.parameter, "out": str(options.out),
+                     "ran": result.ran, "rows": result.rows})
     else:
         print(f"{numeric.layout.name}: {len(result.rows)} values of {result.parameter} "
               f"({result.ran} run now) in {options.out}")

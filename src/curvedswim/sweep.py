@@ -38,7 +38,7 @@ import numpy as np
 from . import __version__
 from .files import new_figure, save_figure, write_atomic
 from .scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
-from .simulate import fixed_step_grid, fixed_step_integrator, steady_state
+from .simulate import fixed_step_grid, fixed_step_integrator, steady_state, step_warnings
 
 __all__ = ["COLUMNS", "SweepError", "SweepInterrupted", "SweepResult", "parse_values", "plot_sweep", "read_header",
            "read_table", "run_sweep"]
@@ -283,8 +283,9 @@ def _checked_runs(scenario: Scenario, parameter: str, values, layout, numeric) -
     for value in values:
         run = scenario.replace(**{parameter: value})
         try:
-            gaits.append(run.build_gait(layout))
-            run.build_environment(numeric)
+            gait = run.build_gait(layout)
+            step_warnings(numeric, gait, run.build_environment(numeric), run.dt, run.method)  # refuses an unstable step
+            gaits.append(gait)
         except ValueError as problem:
             raise type(problem)(f"{parameter} = {value:g}: {problem}") from None
     return gaits
