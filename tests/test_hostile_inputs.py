@@ -217,3 +217,20 @@ def test_a_sweep_refuses_an_unstable_value_and_a_bad_plot_before_running(tmp_pat
     refused(capsys, ["sweep", "paper2022", "--parameter", "tau_c", "--values", "0.001,0.002", "--t-end", "30",
                      "--out", str(out), "--plot", str(tmp_path / "a.xyz")], "--plot", ".xyz", seconds=3)
     assert not out.exists()
+
+
+def test_a_run_records_the_content_it_came_from(tmp_path, capsys):
+    """Item 2 for simulate: the JSON and the NPZ name the layout's and the gait's content, so a
+    copied layout file with one changed mass is told apart from the shipped one."""
+    text = resources.files("curvedswim").joinpath("layouts/paper2022.toml").read_text()
+    assert "m_h = 0.116" in text
+    copy = tmp_path / "paper2022.toml"
+    copy.write_text(text.replace("m_h = 0.116", "m_h = 0.117"))
+    shipped = simulate_json(capsys, *QUICK, "--npz", str(tmp_path / "run.npz"))
+    assert main(["simulate", str(copy), *QUICK, "--json"]) == 0
+    edited = json.loads(capsys.readouterr().out)
+    assert shipped["layout"] == edited["layout"] == "paper2022"
+    assert shipped["layout_hash"] == load_layout("paper2022").content_hash != edited["layout_hash"]
+    assert shipped["gait_hash"] == edited["gait_hash"]
+    settings = str(np.load(tmp_path / "run.npz")["settings"])
+    assert shipped["layout_hash"] in settings and shipped["gait_hash"] in settings

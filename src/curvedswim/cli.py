@@ -468,6 +468,7 @@ def run_simulate(options) -> int:
         "L_end": float(run.L[-1]), "phi_ss": steady.phi_ss, "L_ss": steady.L_ss,
         "steady_converged": steady.converged, "steady_how": steady.how, "steps": run.steps,
         "method": run.method, "dt": run.settings["dt"], "period": gait.period, "warnings": warnings,
+        "layout_hash": layout.content_hash, "gait_hash": gait.content_hash,
     }
     if run.modes is not None:  # sharp Coulomb: the located stick-slip events
         result["events"] = len(run.events)

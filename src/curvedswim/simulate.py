@@ -390,7 +390,9 @@ def simulate(numeric: NumericModel, gait, environment: Environment, t_end: float
         raise SimulationError(f"|phi0| = {abs(phi0):g} rad is beyond {PHI0_LIMIT:g} rad, where a double resolves "
                               "phi to worse than 1e-10 rad (a cycle moves it by ~1e-3 rad)")
     output_dt = gait.cycle_period / 64 if output_dt is None else output_dt
-    settings = {"t_end": t_end, "dt": dt, "method": method, "phi0": phi0, "L0": L0}
+    settings = {"t_end": t_end, "dt": dt, "method": method, "phi0": phi0, "L0": L0,
+                "environment": repr(environment),  # every law and number
+                "layout_hash": numeric.layout.content_hash, "gait_hash": gait.content_hash}
     if method == "adaptive":
         if environment.friction is not None and environment.friction.sharp:
             raise SimulationError("the adaptive integrator is for smooth friction laws; "
