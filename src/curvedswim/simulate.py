@@ -21,6 +21,7 @@ import numpy as np
 
 from .codegen import compiled_once
 from .files import new_figure, save_figure, write_atomic
+from .body import body_rates, gait_terms
 from .environment import Environment
 from .limits import check_size
 from .numeric import NumericModel
@@ -192,32 +193,12 @@ class Trajectory:
         save_figure(figure, path)
 
 
-def _gait_terms(numeric: NumericModel, shape_path, parameters):
-    """(I, a)(t, p) as one SX Function: I(s(t)) (kg m^2) and a = A(s(t)) . s_dot(t) (kg m^2/s),
-    the only way the gait enters the body's motion.  shape_path(t) gives (s, s_dot, s_ddot),
-    possibly depending on the swept parameters p."""
-    t = ca.SX.sym("t")
-    s, s_dot, _ = shape_path(t)
-    terms = ca.vertcat(numeric.inertia_zz(s), numeric.internal_momentum(s, s_dot))
-    return ca.Function("gait_terms", [t, parameters], [terms], ["t", "p"], ["terms"])
-
-
-def _dynamics(environment: Environment, parameters):
-    """x_dot = f(x, terms, p) for x = (phi, L, Phi, Lambda) and terms = (I, a): a CasADi SX
-    Function.  p, a column of SX symbols (possibly empty), holds what a sweep varies."""
-    x, terms = ca.SX.sym("x", 4), ca.SX.sym("terms", 2)
-    phi, L = x[0], x[1]
-    phi_dot = (L - terms[1]) / terms[0]
-    x_dot = ca.vertcat(phi_dot, environment.torque(phi, phi_dot), phi, L)
-    return ca.Function("dynamics", [x, terms, parameters], [x_dot], ["x", "terms", "p"], ["x_dot"])
-
-
-def _grid_step(dynamics, gait_terms, dt: float, method: str):
+def _grid_step(dynamics, terms, dt: float, method: str):
     """One step on X = (k, phi, L, Phi, Lambda), the gait evaluated at t = (k + fraction) dt."""
     X = ca.SX.sym("X", 5)
     p = ca.SX.sym("p", dynamics.size1_in(2))
     k, x = X[0], X[1:]
-    x_next = fixed_step(lambda state, fraction: dynamics(state, gait_terms((k + fraction) * dt, p), p), x, dt, method)
+    x_next = fixed_step(lambda state, fraction: dynamics(state, terms((k + fraction) * dt, p), p), x, dt, method)
     # cse: k2 and k3 share the gait terms at t + dt/2
     return ca.Function("step", [X, p], [ca.vertcat(k + 1, x_next)], {"cse": True})
 
@@ -283,7 +264,7 @@ def fixed_step_integrator(numeric: NumericModel, shape_path, environment: Enviro
     """Generate (and compile, by content hash) the fixed-step integrator of a scenario."""
     steps, dt = fixed_step_grid(t_end, dt)
     output_steps = max(1, min(steps, round(output_dt / dt)))
-    step = _grid_step(_dynamics(environment, parameters), _gait_terms(numeric, shape_path, parameters), dt, method)
+    step = _grid_step(body_rates(environment, parameters), gait_terms(numeric, shape_path, parameters), dt, method)
 
     def build():
         X, p = ca.MX.sym("X", 5), ca.MX.sym("p", parameters.numel())
@@ -354,12 +335,12 @@ def _adaptive_samples(numeric, shape_path, environment, t_end, output_dt, x0, rt
     """CVODES (variable order BDF/Adams with error control) on the output grid.
     Returns (times, samples (M, 4), internal steps)."""
     no_parameters = ca.SX(0, 1)
-    gait_terms = _gait_terms(numeric, shape_path, no_parameters)
-    dynamics = _dynamics(environment, no_parameters)
+    terms = gait_terms(numeric, shape_path, no_parameters)
+    dynamics = body_rates(environment, no_parameters)
     t, x = ca.SX.sym("t"), ca.SX.sym("x", 4)
     outputs = max(1, math.ceil(t_end / output_dt - 1e-9))
     times = np.linspace(0.0, t_end, outputs + 1)
-    integrator = ca.integrator("adaptive", "cvodes", {"t": t, "x": x, "ode": dynamics(x, gait_terms(t, []), [])},
+    integrator = ca.integrator("adaptive", "cvodes", {"t": t, "x": x, "ode": dynamics(x, terms(t, []), [])},
                                0.0, times[1:], {"reltol": rtol, "abstol": atol, "max_num_steps": 100000,
                                                 "linear_multistep_method": "adams"})
     try:
