@@ -1,0 +1,315 @@
+"""The joint fit: least squares of the full model to a recorded phi(t).
+
+:func:`fit_trajectory` fits smoothed Coulomb friction and the gravity well, optionally
+v_s, an extra track inertia, the well's equilibrium and the initial state
+(:data:`PARAMETERS`), with the recorded shape as the input.  :class:`RecordingModel`
+integrates the model by RK4 as one CasADi expression (``mapaccum`` over the
+recording's intervals), its exact Jacobian by CasADi's forward derivatives, minimised
+by a hand-written Levenberg-Marquardt (damped Gauss-Newton) iteration; intervals come
+from sigma^2 (J^T J)^-1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..environment import STANDARD_GRAVITY
+from .recording import IdentificationError, Recording, as_recording, recorded_shape
+
+__all__ = ["DEFAULTS", "PARAMETERS", "RecordingModel", "TYPICAL", "TrajectoryFit", "UNITS", "fit_trajectory"]
+
+PARAMETERS = ("tau_c", "theta_g", "v_s", "I_track", "phi0", "L0", "phi_well")
+UNITS = {"tau_c": "kg m^2/s^2", "theta_g": "rad", "v_s": "rad/s", "I_track": "kg m^2", "phi0": "rad",
+         "L0": "kg m^2/s", "phi_well": "rad"}
+DEFAULTS = {"tau_c": 3.4e-3, "theta_g": 1.2e-4, "v_s": 0.01, "I_track": 0.0, "L0": 0.0, "phi_well": 0.0}
+TYPICAL = {"tau_c": 1e-3, "theta_g": 1e-4, "v_s": 1e-2, "I_track": 1e-2, "phi0": 1e-2, "L0": 1e-3,
+           "phi_well": 1e-2}  # the scales of the parameters for the solver
+
+
+class RecordingModel:
+    """The body's motion along a recorded shape, as a CasADi function of the parameters.
+
+    The recorded shape s(t) (n, N) is interpolated by a not-a-knot cubic spline
+    over the recorded span only (no periodicity assumed; s_dot from the spline),
+    and I(s(t)), a(t) = A(s) . s_dot are evaluated at the RK4 stage times.  Each
+    recorded interval [t_i, t_i+1] takes ``substeps`` RK4 steps, the fewest with
+    h <= max_dt (s).  State (phi, L):
+
+        phi_dot = (L - a) / (I + I_track),
+        dL/dt = -tau_c (2/pi) atan(phi_dot / v_s) - m_s g R sin(theta_g) (phi - phi_well)
+
+    (``gravity_law`` "full": sin(phi - phi_well)), from phi(t_0) = phi0, L(t_0) = L0.
+    ``phi(values)`` gives phi at the recorded times (N,) for a dict of the
+    parameters (:data:`PARAMETERS`).
+    """
+
+    def __init__(self, numeric, recording: Recording, max_dt: float = 0.02, gravity_law: str = "small_angle",
+                 gravity: float = STANDARD_GRAVITY):
+        from scipy.interpolate import CubicSpline
+
+        if gravity_law not in ("small_angle", "full"):
+            raise IdentificationError(f"gravity_law must be small_angle or full, not {gravity_law!r}")
+        if not (math.isfinite(max_dt) and max_dt > 0):
+            raise IdentificationError(f"max_dt must be a positive number (s), not {max_dt}")
+        self.numeric, self.recording = numeric, recording
+        self.t = recording.t
+        if self.t.size < 4:
+            raise IdentificationError(f"{recording.source}: {self.t.size} samples; a fit needs at least 4")
+        shape = recorded_shape(numeric, recording)
+        bad = np.argwhere(~np.isfinite(shape))
+        if bad.size:
+            raise IdentificationError(f"{recording.source}: {numeric.names[bad[0][0]]}[{bad[0][1]}] is not finite")
+        steps = np.diff(self.t)
+        self.substeps = max(1, math.ceil(steps.max() / max_dt - 1e-9))
+        m = self.substeps
+        fractions = np.arange(2 * m + 1) / (2 * m)  # stage times within an interval
+        stage_times = (self.t[:-1, None] + steps[:, None] * fractions[None, :]).ravel()
+        spline = CubicSpline(self.t, shape, axis=1)
+        s, s_dot = spline(stage_times), spline(stage_times, 1)
+        inertia = np.asarray(numeric.inertia_zz(s)).reshape(-1, 2 * m + 1)
+        momentum = np.asarray(numeric.internal_momentum(s, s_dot)).reshape(-1, 2 * m + 1)
+        self.inputs = ca.DM(np.column_stack([steps, inertia, momentum]).T)  # (1 + 2 (2m + 1), N - 1)
+        self.scale_mass_radius = numeric.total_mass * gravity * numeric.radius  # tau_g / sin(theta_g)
+        self.minimum_inertia = float(inertia.min())
+        self.gravity_law = gravity_law
+        self._trajectory = self._build()
+
+    def _build(self) -> ca.Function:
+        """p (7) -> phi at t_1 .. t_{N-1} (1 x N-1): RK4 over each interval, mapaccum over them."""
+        m = self.substeps
+        x = ca.SX.sym("x", 2)
+        row = ca.SX.sym("row", 1 + 2 * (2 * m + 1))
+        p = ca.SX.sym("p", len(PARAMETERS))
+        tau_c, theta_g, v_s, I_track, _, _, phi_well = (p[k] for k in range(len(PARAMETERS)))
+        h = row[0] / m
+        inertia, momentum = row[1:2 * m + 2], row[2 * m + 2:]
+        tau_g = self.scale_mass_radius * ca.sin(theta_g)
+
+        def rhs(state, j):
+            phi_dot = (state[1] - momentum[j]) / (inertia[j] + I_track)
+            offset = state[0] - phi_well
+            well = offset if self.gravity_law == "small_angle" else ca.sin(offset)
+            return ca.vertcat(phi_dot, -tau_c * (2 / math.pi) * ca.atan(phi_dot / v_s) - tau_g * well)
+
+        state = x
+        for k in range(m):
+            k1 = rhs(state, 2 * k)
+            k2 = rhs(state + h / 2 * k1, 2 * k + 1)
+            k3 = rhs(state + h / 2 * k2, 2 * k + 1)
+            k4 = rhs(state + h * k3, 2 * k + 2)
+            state = state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        interval = ca.Function("interval", [x, row, p], [state], {"cse": True})
+        intervals = self.t.size - 1
+        march = interval.mapaccum("record", intervals)
+        P = ca.MX.sym("p", len(PARAMETERS))
+        X = march(ca.vertcat(P[4], P[5]), self.inputs, ca.repmat(P, 1, intervals))
+        return ca.Function("trajectory", [P], [ca.horzcat(P[4], X[0, :]).T])
+
+    def vector(self, values: dict) -> np.ndarray:
+        """The full parameter vector (len(PARAMETERS),) from a dict (defaults filled in)."""
+        known = {**DEFAULTS, "phi0": float(self.recording.phi[0]), **values}
+        unknown = sorted(set(values) - set(PARAMETERS))
+        if unknown:
+            raise IdentificationError(f"unknown parameter(s) {', '.join(unknown)}; the model's are "
+                                      f"{', '.join(PARAMETERS)}")
+        return np.array([float(known[name]) for name in PARAMETERS])
+
+    def phi(self, values: dict | None = None) -> np.ndarray:
+        """phi (rad) at the recorded times, shape (N,), for the parameters ``values``."""
+        return np.asarray(self._trajectory(self.vector(values or {}))).ravel()
+
+    def residual_functions(self, fitted: tuple, fixed: dict):
+        """CasADi functions z -> r and z -> (r, J) of the scaled fitted parameters z
+        (p_j = z_j scale_j), r = phi_model - phi_data (N,)."""
+        scales = np.array([self._scale(name, fixed) for name in fitted])
+        z = ca.MX.sym("z", len(fitted))
+        base = self.vector(fixed)
+        entries = [z[fitted.index(name)] * scales[fitted.index(name)] if name in fitted else base[k]
+                   for k, name in enumerate(PARAMETERS)]
+        residual = self._trajectory(ca.vertcat(*entries)) - ca.DM(self.recording.phi)
+        return (ca.Function("residual", [z], [residual]),
+                ca.Function("residual_jacobian", [z], [residual, ca.jacobian(residual, z)]), scales)
+
+    def _scale(self, name, values) -> float:
+        value = abs(float(values.get(name, 0.0)))
+        return value if value > 0 else TYPICAL[name]
+
+    def feasible(self, values: dict) -> str:
+        """'' if the parameters make sense, else why not."""
+        if values.get("v_s", 1.0) <= 0:
+            return "v_s must be positive"
+        if values.get("tau_c", 0.0) < 0:
+            return "tau_c must not be negative"
+        if self.minimum_inertia + values.get("I_track", 0.0) <= 0:
+            return "I + I_track must stay positive"
+        return ""
+
+
+@dataclass
+class TrajectoryFit:
+    """Least-squares estimates of the model's parameters from one recording.
+
+    values: every parameter of the model (dict name -> value, fitted or held);
+    fitted: the names fitted; stderr and interval (``confidence``, Student t with
+    N - k degrees of freedom): dicts over the fitted names; covariance and
+    correlation: (k, k) in the order of ``fitted``; residual_rms (rad): sigma of the
+    residuals, used in sigma^2 (J^T J)^-1.  The intervals assume independent
+    residuals (white measurement noise on phi); correlated model error makes them
+    too narrow.  t, phi_data, phi_model: (N,).
+    """
+
+    values: dict
+    fitted: tuple
+    stderr: dict
+    interval: dict
+    covariance: np.ndarray
+    correlation: np.ndarray
+    residual_rms: float
+    degrees_of_freedom: int
+    iterations: int
+    converged: bool
+    message: str
+    initial: dict
+    substeps: int
+    confidence: float
+    t: np.ndarray = field(repr=False)
+    phi_data: np.ndarray = field(repr=False)
+    phi_model: np.ndarray = field(repr=False)
+
+    def summary(self) -> dict:
+        keys = ("values", "fitted", "stderr", "interval", "residual_rms", "degrees_of_freedom", "iterations",
+                "converged", "message", "initial", "substeps", "confidence")
+        result = {key: getattr(self, key) for key in keys}
+        result["correlation"] = self.correlation.tolist()
+        return result
+
+    def __str__(self) -> str:
+        lines = [f"Least-squares fit of the model ({len(self.t)} samples, {self.iterations} iterations, "
+                 + ("converged" if self.converged else "NOT converged") + f": {self.message}; "
+                 f"residual rms {self.residual_rms:.3g} rad):"]
+        for name in PARAMETERS:
+            value = self.values[name]
+            if name in self.fitted:
+                low, high = self.interval[name]
+                lines.append(f"  {name:9s} = {value:.6g} +- {self.stderr[name]:.2g} {UNITS[name]}   "
+                             f"{self.confidence:.0%} [{low:.6g}, {high:.6g}]")
+            else:
+                lines.append(f"  {name:9s} = {value:.6g} {UNITS[name]} (held)")
+        return "\n".join(lines)
+
+
+def _levenberg_marquardt(evaluate, residual, z, infeasible, max_iterations: int, tolerance: float):
+    """Minimise |r(z)|^2 / 2 from z: the step solves (J^T J + lambda diag(J^T J)) dz = -J^T r;
+    a step that raises the cost or makes ``infeasible(z)`` non-empty is refused and lambda
+    grows tenfold, an accepted one shrinks it tenfold.  Stops when a step moves every z_j by
+    at most ``tolerance`` of its standard error, when the cost falls by at most ``tolerance``
+    of itself, or when no step lowers it.  evaluate(z) -> (r, J); residual(z) -> r.
+    Returns (z, r, J, iterations, converged, message)."""
+    r, J = evaluate(z)
+    cost = 0.5 * float(r @ r)
+    if not math.isfinite(cost):
+        raise IdentificationError("the model does not give a finite phi at the initial values")
+    damping, iterations = 1e-3, 0
+    while iterations < max_iterations:
+        iterations += 1
+        normal, gradient = J.T @ J, J.T @ r
+        diagonal = np.maximum(np.diag(normal), 1e-30)
+        step = np.linalg.solve(normal + damping * np.diag(diagonal), -gradient)
+        trial = z + step
+        r_trial = residual(trial)
+        cost_trial = 0.5 * float(r_trial @ r_trial)
+        if infeasible(trial) or not (math.isfinite(cost_trial) and cost_trial < cost):
+            damping *= 10
+            if damping > 1e12:  # not even a tiny gradient step lowers the cost: a minimum, to rounding
+                return z, r, J, iterations, True, "no step lowers the cost"
+            continue
+        decrease = (cost - cost_trial) / cost
+        z, cost = trial, cost_trial
+        r, J = evaluate(z)
+        damping = max(damping / 10, 1e-12)
+        sigma2 = 2 * cost / max(1, r.size - z.size)
+        try:
+            stderr = np.sqrt(np.maximum(np.diag(np.linalg.inv(J.T @ J)) * sigma2, 0.0))
+        except np.linalg.LinAlgError:
+            stderr = np.abs(z)
+        if np.all(np.abs(step) <= tolerance * np.maximum(stderr, 1e-12)):
+            return z, r, J, iterations, True, "step below tolerance"
+        if decrease <= tolerance:
+            return z, r, J, iterations, True, "cost stopped falling"
+    return z, r, J, iterations, False, "maximum number of iterations reached"
+
+
+def fit_trajectory(numeric, data, fit=("tau_c", "theta_g", "phi0"), initial: dict | None = None, v_s: float = 0.01, *,
+                   max_dt: float = 0.02, gravity_law: str = "small_angle", gravity: float = STANDARD_GRAVITY,
+                   confidence: float = 0.95, max_iterations: int = 50, tolerance: float = 1e-8) -> TrajectoryFit:
+    """Fit ``fit`` (names from :data:`PARAMETERS`) to a recorded phi(t) by least squares.
+
+    numeric: the NumericModel of the robot; data: a :class:`Recording` (columns t,
+    phi and the model's shape variables), a CSV path, a Trajectory or a dict of
+    columns.  initial: starting values (dict; defaults DEFAULTS, phi0 = the first
+    recorded phi) for the fitted parameters and the values of the held ones; v_s:
+    the smoothing speed (rad/s), held unless fitted.  See :class:`RecordingModel`
+    for the model and max_dt, gravity_law.  phi0 is fitted by default: held at the
+    first recorded sample, that sample's noise shifts the whole trajectory and
+    biases theta_g by more than its interval (seen at 1 mrad noise over 250 s).
+    L0 is held at 0 (a start from rest) unless fitted.
+
+    Levenberg-Marquardt on the residuals r = phi_model(t_i) - phi_i with CasADi's
+    exact Jacobian J (single shooting over the whole recording): the step solves
+    (J^T J + lambda diag(J^T J)) dz = -J^T r, accepted when the cost falls; it stops
+    when a step changes no parameter by more than ``tolerance`` of its standard
+    error, or the cost by less than ``tolerance`` of itself.  Single shooting
+    through an oscillating well needs a start whose envelope period is within some
+    tens of percent: use :func:`tilt_from_envelope` and :func:`coulomb_from_decay`.
+    """
+    from scipy.stats import t as student
+
+    recording = as_recording(numeric, data)
+    fit = tuple(fit)
+    unknown = [name for name in fit if name not in PARAMETERS]
+    if unknown or not fit or len(set(fit)) != len(fit):
+        raise IdentificationError(f"fit must name distinct parameters from {', '.join(PARAMETERS)}, not {fit}")
+    model = RecordingModel(numeric, recording, max_dt, gravity_law, gravity)
+    start = {"v_s": v_s, **(initial or {})}
+    values = dict(zip(PARAMETERS, model.vector(start)))
+    problem = model.feasible(values)
+    if problem:
+        raise IdentificationError(f"the initial values are not usable: {problem}")
+    if recording.t.size <= len(fit):
+        raise IdentificationError(f"{recording.t.size} samples cannot fit {len(fit)} parameters")
+    residual, jacobian, scales = model.residual_functions(fit, values)
+    z = np.array([values[name] for name in fit]) / scales
+
+    def evaluate(z_):
+        r_, J_ = jacobian(z_)
+        return np.asarray(r_).ravel(), np.asarray(J_)
+
+    def unscaled(z_):
+        return {**values, **dict(zip(fit, z_ * scales))}
+
+    z, r, J, iterations, converged, message = _levenberg_marquardt(
+        evaluate, lambda z_: np.asarray(residual(z_)).ravel(), z, lambda z_: model.feasible(unscaled(z_)),
+        max_iterations, tolerance)
+    dof = r.size - len(fit)
+    sigma2 = float(r @ r) / max(dof, 1)
+    normal = J.T @ J  # in the scaled parameters z, where its columns are of similar size
+    if np.linalg.cond(normal) > 1e14:
+        raise IdentificationError(f"the parameters {', '.join(fit)} cannot all be identified from this recording "
+                                  "(J^T J is singular); fit fewer of them")
+    covariance = sigma2 * np.linalg.inv(normal) * np.outer(scales, scales)  # in the parameters' own units
+    stderr = np.sqrt(np.diag(covariance))
+    correlation = covariance / np.outer(stderr, stderr)
+    quantile = float(student.ppf(0.5 + confidence / 2, max(dof, 1)))
+    final = unscaled(z)
+    return TrajectoryFit(
+        values=final, fitted=fit, stderr=dict(zip(fit, stderr.tolist())),
+        interval={name: (final[name] - quantile * error, final[name] + quantile * error)
+                  for name, error in zip(fit, stderr)},
+        covariance=covariance, correlation=correlation, residual_rms=math.sqrt(float(r @ r) / r.size),
+        degrees_of_freedom=int(dof), iterations=iterations, converged=converged, message=message,
+        initial={name: float(values[name]) for name in fit}, substeps=model.substeps, confidence=confidence,
+        t=recording.t, phi_data=recording.phi, phi_model=model.phi(final))
