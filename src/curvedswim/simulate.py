@@ -19,11 +19,10 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .codegen import compiled_once
 from .files import new_figure, save_figure, write_atomic
 from .body import body_rates, gait_terms
 from .environment import Environment
-from .limits import check_size
+from .march import March, compiled_march, uniform_grid
 from .numeric import NumericModel
 from .schemes import fixed_step
 
@@ -36,7 +35,6 @@ STABILITY_LIMIT = {"euler": 2.0, "rk4": 2.785}
 STEPS_PER_PERIOD_MINIMUM = 8  # fewer cannot follow the gait at all
 STEPS_PER_PERIOD_ADVISED = 100
 PHI0_LIMIT = 1e6  # rad: beyond this a double resolves phi to worse than 1e-10 rad
-BLOCKS = (256, 16)  # outputs per call of the compiled blocks (bounded memory, few Python calls)
 
 
 class SimulationError(ValueError):
@@ -205,77 +203,22 @@ def _grid_step(dynamics, terms, dt: float, method: str):
 
 def fixed_step_grid(t_end: float, dt: float) -> tuple[int, float]:
     """(steps, dt): dt shortened to t_end / ceil(t_end / dt) so the run ends at t_end."""
-    for name, value in (("t_end", t_end), ("dt", dt)):
-        if not math.isfinite(value):
-            raise SimulationError(f"{name} must be finite, not {value}")
-        if value <= 0:
-            raise SimulationError(f"{name} must be positive (s), not {value}")
-    if dt > t_end:
-        raise SimulationError(f"dt ({dt} s) is longer than the whole run t_end ({t_end} s)")
-    check_size("steps", t_end / dt, f"t_end / dt = {t_end:g} s / {dt:g} s = {t_end / dt:.3g} steps")
-    steps = max(1, math.ceil(t_end / dt - 1e-9))
-    return steps, t_end / steps
+    grid = uniform_grid(t_end, dt, error=SimulationError)
+    return grid.steps, grid.dt
 
 
-@dataclass
-class FixedStepIntegrator:
-    """Compiled fixed-step functions of X = (k, phi, L, Phi, Lambda) and the parameters p:
-    ``step`` (one step), ``chunk`` (output_steps steps), ``block256`` and ``block16``
-    (that many chunks, returning every chunk's end state)."""
-
-    functions: dict
-    steps: int
-    dt: float
-    output_steps: int
-    parameters: int  # the length of p
-
-    def march(self, states: np.ndarray, parameters: np.ndarray, workers: int = 1, progress=None) -> np.ndarray:
-        """Integrate N runs from t = 0 to t_end.  states (5, N), parameters (len p, N).
-
-        Returns the samples, shape (outputs + 1, 5, N): every ``output_steps``
-        steps and the final state.  Runs are spread over ``workers`` threads.
-        ``progress(n)`` is called with the number of steps done since the last call.
-        """
-        runs = states.shape[1]
-        functions = self.functions if runs == 1 else {
-            name: function.map(runs, "thread", max(1, min(workers, runs))) for name, function in self.functions.items()}
-        parameters = ca.DM(parameters)
-        samples = [states]
-        outputs = self.steps // self.output_steps
-        for name, size in [*((f"block{size}", size) for size in BLOCKS), ("chunk", 1)]:
-            while outputs - (len(samples) - 1) >= size:
-                block = np.asarray(functions[name](samples[-1], parameters)).reshape(5, runs, size)
-                samples.extend(block.transpose(2, 0, 1))
-                if progress:
-                    progress(size * self.output_steps)
-        state = samples[-1]
-        for _ in range(self.steps - outputs * self.output_steps):  # the last steps after the last sample
-            state = np.asarray(functions["step"](state, parameters)).reshape(5, runs)
-        if self.steps % self.output_steps:
-            samples.append(state)
-            if progress:
-                progress(self.steps % self.output_steps)
-        return np.array(samples)
+FixedStepIntegrator = March  # the march of X = (k, phi, L, Phi, Lambda) and the parameters p
 
 
 def fixed_step_integrator(numeric: NumericModel, shape_path, environment: Environment, parameters,
                           t_end: float, dt: float, method: str, output_dt: float, compile: bool = True,
-                          name: str = "simulate") -> FixedStepIntegrator:
-    """Generate (and compile, by content hash) the fixed-step integrator of a scenario."""
-    steps, dt = fixed_step_grid(t_end, dt)
-    output_steps = max(1, min(steps, round(output_dt / dt)))
-    step = _grid_step(body_rates(environment, parameters), gait_terms(numeric, shape_path, parameters), dt, method)
-
-    def build():
-        X, p = ca.MX.sym("X", 5), ca.MX.sym("p", parameters.numel())
-        chunk = ca.Function("chunk", [X, p], [step.fold(output_steps)(X, p)])
-        blocks = [ca.Function(f"block{size}", [X, p], [chunk.mapaccum(size)(X, ca.repmat(p, 1, size))])
-                  for size in BLOCKS]
-        return [step, chunk, *blocks]
-
-    functions = compiled_once(f"{name}_{numeric.layout.name}_{method}", f"{step.serialize()}|{output_steps}",
-                              build, compile)
-    return FixedStepIntegrator(functions, steps, dt, output_steps, parameters.numel())
+                          name: str = "simulate") -> March:
+    """Generate (and compile, by content hash) the fixed-step integrator of a scenario:
+    states X = (k, phi, L, Phi, Lambda), parameters p (the column of SX symbols ``parameters``)."""
+    grid = uniform_grid(t_end, dt, output_dt, error=SimulationError)
+    step = _grid_step(body_rates(environment, parameters), gait_terms(numeric, shape_path, parameters), grid.dt,
+                      method)
+    return compiled_march(f"{name}_{numeric.layout.name}_{method}", step, grid, compile)
 
 
 def fastest_rate(numeric: NumericModel, gait, environment: Environment) -> float:

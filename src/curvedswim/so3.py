@@ -45,8 +45,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .codegen import compiled_once, to_casadi
-from .limits import check_size
+from .codegen import to_casadi
+from .march import Grid, March, compiled_march, cycle_grid
 from .simulate import SimulationError
 from .symbolic.so3_dynamics import SO3Dynamics
 
@@ -54,7 +54,6 @@ __all__ = ["SO3Integrator", "SO3METHODS", "SO3Model", "SO3Trajectory", "matrix_t
            "quaternion_to_matrix", "rotation_matrix", "rotation_vector", "simulate_so3", "so3_grid"]
 
 SO3METHODS = ("euler", "rk4")
-BLOCKS = (256, 16)  # outputs per call of the compiled blocks
 STATE = 8  # (k, q_w, q_x, q_y, q_z, L_x, L_y, L_z)
 OUTPUTS_PER_PERIOD = 64
 
@@ -265,7 +264,8 @@ def _dexpinv(u, omega):
 
 
 def _step(rates, dt: float, method: str, normalize: bool):
-    X = ca.SX.sym("X", STATE)
+    """One Lie-group step (X, p) -> X_next of X = (k, q, L_s); p is empty (the march's form)."""
+    X, p = ca.SX.sym("X", STATE), ca.SX.sym("p", 0)
     k, q, L = X[0], X[1:5], X[5:8]
 
     def stage(fraction, u, L_stage):
@@ -291,82 +291,34 @@ def _step(rates, dt: float, method: str, normalize: bool):
     q_next = _quaternion_product(q, _quaternion_exp(theta))
     if normalize:
         q_next = q_next / ca.norm_2(q_next)
-    return ca.Function("step", [X], [ca.vertcat(k + 1, q_next, L_next)], {"cse": True})
+    return ca.Function("step", [X, p], [ca.vertcat(k + 1, q_next, L_next)], {"cse": True})
 
 
 def so3_grid(t_end: float, dt: float, period: float, output_dt: float | None) -> tuple[int, float, int]:
     """(steps, h, output_steps) of a run from 0 to t_end with steps of at most dt.
 
     When t_end is a whole number K of periods and the output spacing divides the
-    period (the default, period / 64), a period is made a whole number m of
-    steps and of outputs: h = T / m with m the smallest multiple of the outputs
-    per period with T / m <= dt, so every cycle boundary t = k T is a sample.
-    Otherwise h = t_end / ceil(t_end / dt) and outputs come every
-    round(output_dt / h) steps.
+    period (the default, period / 64), every cycle boundary t = k T is a sample
+    (see :func:`curvedswim.march.cycle_grid`); otherwise h = t_end / ceil(t_end / dt)
+    and outputs come every round(output_dt / h) steps.
     """
-    for name, value in (("t_end", t_end), ("dt", dt), ("period", period)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value)) or value <= 0:
-            raise SimulationError(f"{name} must be a positive finite number (s), not {value!r}")
-    if output_dt is None:
-        output_dt = period / OUTPUTS_PER_PERIOD
-    if not math.isfinite(output_dt) or output_dt <= 0:
-        raise SimulationError(f"output_dt must be a positive finite number (s), not {output_dt!r}")
-    check_size("steps", t_end / dt, f"t_end / dt = {t_end:g} s / {dt:g} s = {t_end / dt:.3g} steps")
-    cycles, per_period = t_end / period, period / output_dt
-    if (round(cycles) >= 1 and abs(cycles - round(cycles)) < 1e-9 * max(1.0, cycles)
-            and round(per_period) >= 1 and abs(per_period - round(per_period)) < 1e-9 * max(1.0, per_period)):
-        outputs = int(round(per_period))
-        m = outputs * max(1, math.ceil(period / (outputs * dt) - 1e-9))
-        return int(round(cycles)) * m, period / m, m // outputs
-    steps = max(1, math.ceil(t_end / dt - 1e-9))
-    h = t_end / steps
-    return steps, h, max(1, min(steps, round(output_dt / h)))
+    grid = cycle_grid(t_end, dt, period, period / OUTPUTS_PER_PERIOD if output_dt is None else output_dt,
+                      error=SimulationError)
+    return grid.steps, grid.dt, grid.output_steps
 
 
-@dataclass
-class SO3Integrator:
-    """Compiled functions of the state X = (k, q, L_s) (8,): ``step``, ``chunk``
-    (output_steps steps) and ``block256``/``block16`` (that many chunks, every end state)."""
-
-    functions: dict
-    steps: int
-    dt: float
-    output_steps: int
-
-    def march(self, state) -> np.ndarray:
-        """Samples (outputs + 1, 8) from X(0) = state: every output_steps steps and the end."""
-        samples = [np.asarray(state, dtype=float).reshape(STATE)]
-        outputs = self.steps // self.output_steps
-        for name, size in [*((f"block{size}", size) for size in BLOCKS), ("chunk", 1)]:
-            while outputs - (len(samples) - 1) >= size:
-                block = np.asarray(self.functions[name](samples[-1])).reshape(STATE, size)
-                samples.extend(block.T)
-        current = samples[-1]
-        for _ in range(self.steps - outputs * self.output_steps):
-            current = np.asarray(self.functions["step"](current)).reshape(STATE)
-        if self.steps % self.output_steps:
-            samples.append(current)
-        return np.array(samples)
+SO3Integrator = March  # the march of X = (k, q_w, q_x, q_y, q_z, L_x, L_y, L_z), no parameters
 
 
 def so3_integrator(model: SO3Model, shape_path, t_end: float, dt: float, period: float,
                    output_dt: float | None = None, method: str = "rk4", torque=None, compile: bool = True,
-                   normalize: bool = True) -> SO3Integrator:
+                   normalize: bool = True) -> March:
     """Generate (and compile, cached by content) the fixed-step SO(3) integrator of a run."""
     if method not in SO3METHODS:
         raise SimulationError(f"method must be one of {', '.join(SO3METHODS)}, not {method!r}")
     steps, h, output_steps = so3_grid(t_end, dt, period, output_dt)
     step = _step(_rates(model, shape_path, _torque_function(torque)), h, method, normalize)
-
-    def build():
-        X = ca.MX.sym("X", STATE)
-        chunk = ca.Function("chunk", [X], [step.fold(output_steps)(X)])
-        blocks = [ca.Function(f"block{size}", [X], [chunk.mapaccum(size)(X)]) for size in BLOCKS]
-        return [step, chunk, *blocks]
-
-    functions = compiled_once(f"so3_{model.layout.name}_{method}", f"{step.serialize()}|{output_steps}",
-                              build, compile)
-    return SO3Integrator(functions, steps, h, output_steps)
+    return compiled_march(f"so3_{model.layout.name}_{method}", step, Grid(steps, h, output_steps), compile)
 
 
 # -- trajectories ----------------------------------------------------------------------------------
@@ -468,7 +420,7 @@ def simulate_so3(model, gait, t_end: float, dt: float, L_s=(0.0, 0.0, 0.0), R0=N
     integrator = so3_integrator(model, gait.casadi, t_end, dt, gait.period, output_dt, method, torque, compile,
                                 normalize)
     q0 = matrix_to_quaternion(R0)
-    data = integrator.march(np.concatenate([[0.0], q0, L_s]))
+    data = integrator.march(np.concatenate([[0.0], q0, L_s])[:, None])[:, :, 0]
     t = data[:, 0] * integrator.dt  # = k h
     quaternion = data[:, 1:5]
     R = quaternion_to_matrix(quaternion)  # as integrated: not normalised here
