@@ -21,7 +21,7 @@ __all__ = [
     "Tabulated", "Viscous", "STANDARD_GRAVITY",
 ]
 
-STANDARD_GRAVITY = 9.81  # m/s^2, as in DESIGN.md
+STANDARD_GRAVITY = 9.81  # m/s^2, g to three figures
 
 
 class EnvironmentError(ValueError):
@@ -160,16 +160,24 @@ class FrictionSum(FrictionLaw):
 @dataclass(frozen=True)
 class GravityWell:
     """The residual gravity of a tilt theta_g (rad): tau_g = m_s g R sin(theta_g) and
-    a torque -tau_g phi (``small_angle``, the paper's) or -tau_g sin(phi) (``full``)."""
+    a torque -tau_g (phi - phi_well) (``small_angle``, the paper's) or
+    -tau_g sin(phi - phi_well) (``full``), phi_well (rad) the well's equilibrium.
+
+    >>> well = GravityWell(1e-4, total_mass=1.0, radius=1.0, gravity=10.0, phi_well=0.5)
+    >>> round(well.torque(0.7) / well.tau_g, 12)
+    -0.2
+    """
 
     theta_g: float
     total_mass: float  # kg, m_s
     radius: float  # m
     law: str = "small_angle"
     gravity: float = STANDARD_GRAVITY
+    phi_well: float = 0.0  # rad, the equilibrium
 
     def __post_init__(self):
         _finite(self.theta_g, "theta_g")
+        _finite(self.phi_well, "phi_well")
         if self.law not in ("small_angle", "full"):
             raise EnvironmentError(f"the gravity law must be small_angle or full, not {self.law!r}")
 
@@ -180,7 +188,9 @@ class GravityWell:
         return self.total_mass * self.gravity * self.radius * (ca.sin if symbolic else math.sin)(self.theta_g)
 
     def torque(self, phi):
-        return -self.tau_g * (phi if self.law == "small_angle" else ca.sin(phi))
+        centred = isinstance(self.phi_well, (int, float)) and self.phi_well == 0  # the default: phi as it is
+        offset = phi if centred else phi - self.phi_well
+        return -self.tau_g * (offset if self.law == "small_angle" else ca.sin(offset))
 
 
 @dataclass(frozen=True)

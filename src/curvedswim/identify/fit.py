@@ -17,7 +17,9 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..environment import STANDARD_GRAVITY
+from ..body import body_rates
+from ..environment import STANDARD_GRAVITY, Environment, GravityWell, SmoothCoulomb
+from ..schemes import fixed_step
 from .recording import IdentificationError, Recording, as_recording, recorded_shape
 
 __all__ = ["DEFAULTS", "PARAMETERS", "RecordingModel", "TYPICAL", "TrajectoryFit", "UNITS", "fit_trajectory"]
@@ -37,7 +39,10 @@ class RecordingModel:
     over the recorded span only (no periodicity assumed; s_dot from the spline),
     and I(s(t)), a(t) = A(s) . s_dot are evaluated at the RK4 stage times.  Each
     recorded interval [t_i, t_i+1] takes ``substeps`` RK4 steps, the fewest with
-    h <= max_dt (s).  State (phi, L):
+    h <= max_dt (s).  State (phi, L), the body's right-hand side
+    (:func:`curvedswim.body.body_rates`) in the environment
+    ``Environment(SmoothCoulomb(tau_c, v_s), GravityWell(theta_g, m_s, R, gravity_law,
+    phi_well=phi_well))`` with the parameters as CasADi symbols:
 
         phi_dot = (L - a) / (I + I_track),
         dL/dt = -tau_c (2/pi) atan(phi_dot / v_s) - m_s g R sin(theta_g) (phi - phi_well)
@@ -73,9 +78,8 @@ class RecordingModel:
         inertia = np.asarray(numeric.inertia_zz(s)).reshape(-1, 2 * m + 1)
         momentum = np.asarray(numeric.internal_momentum(s, s_dot)).reshape(-1, 2 * m + 1)
         self.inputs = ca.DM(np.column_stack([steps, inertia, momentum]).T)  # (1 + 2 (2m + 1), N - 1)
-        self.scale_mass_radius = numeric.total_mass * gravity * numeric.radius  # tau_g / sin(theta_g)
         self.minimum_inertia = float(inertia.min())
-        self.gravity_law = gravity_law
+        self.gravity_law, self.gravity = gravity_law, gravity
         self._trajectory = self._build()
 
     def _build(self) -> ca.Function:
@@ -85,23 +89,24 @@ class RecordingModel:
         row = ca.SX.sym("row", 1 + 2 * (2 * m + 1))
         p = ca.SX.sym("p", len(PARAMETERS))
         tau_c, theta_g, v_s, I_track, _, _, phi_well = (p[k] for k in range(len(PARAMETERS)))
+        well = GravityWell(theta_g, self.numeric.total_mass, self.numeric.radius, self.gravity_law, self.gravity,
+                           phi_well=phi_well)
+        rates = body_rates(Environment(SmoothCoulomb(tau_c, v_s), well), p)
         h = row[0] / m
         inertia, momentum = row[1:2 * m + 2], row[2 * m + 2:]
-        tau_g = self.scale_mass_radius * ca.sin(theta_g)
 
-        def rhs(state, j):
-            phi_dot = (state[1] - momentum[j]) / (inertia[j] + I_track)
-            offset = state[0] - phi_well
-            well = offset if self.gravity_law == "small_angle" else ca.sin(offset)
-            return ca.vertcat(phi_dot, -tau_c * (2 / math.pi) * ca.atan(phi_dot / v_s) - tau_g * well)
+        def substep(first):
+            """The rhs of substep k, whose stages at fractions 0, 1/2, 1 are the recorded stages
+            first, first + 1, first + 2; (phi, L) only, the quadratures Phi, Lambda left out."""
+            def rhs(state, fraction):
+                stage = first + round(2 * fraction)
+                terms = ca.vertcat(inertia[stage] + I_track, momentum[stage])
+                return rates(ca.vertcat(state, 0, 0), terms, p)[:2]
+            return rhs
 
         state = x
         for k in range(m):
-            k1 = rhs(state, 2 * k)
-            k2 = rhs(state + h / 2 * k1, 2 * k + 1)
-            k3 = rhs(state + h / 2 * k2, 2 * k + 1)
-            k4 = rhs(state + h * k3, 2 * k + 2)
-            state = state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            state = fixed_step(substep(2 * k), state, h, "rk4")
         interval = ca.Function("interval", [x, row, p], [state], {"cse": True})
         intervals = self.t.size - 1
         march = interval.mapaccum("record", intervals)
