@@ -77,7 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
     simulate = commands.add_parser(
         "simulate", help="integrate the body's motion for a gait",
         description="Integrate phi_dot = (L - A.s_dot)/I, dL/dt = tau_friction + tau_gravity. Defaults are "
-        "the paper's (DESIGN.md): the sinusoidal gait with phi_d = 90 deg and T = 10.73 s, smoothed Coulomb "
+        "the paper's (the period and amplitudes of its gait are assumptions; see docs/conventions.md and "
+        "docs/gaits.md): the sinusoidal gait with phi_d = 90 deg and T = 10.73 s, smoothed Coulomb "
         "tau_C = 3.4e-3 with v_s = 0.01, theta_g = 1.2e-4, forward Euler with h = 3.1e-4 s.")
     simulate.add_argument("layout", metavar="LAYOUT")
     _add_scenario_flags(simulate)

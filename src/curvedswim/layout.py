@@ -1,4 +1,4 @@
-"""Reading and validating layout files (the TOML schema of DESIGN.md).
+"""Reading and validating layout files (the TOML schema of docs/layouts.md).
 
 A layout says where the point masses sit on the surface as SymPy expressions
 in the shape variables, which rigid parts move with the body, and the numbers

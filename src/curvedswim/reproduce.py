@@ -1,10 +1,10 @@
 """Reproduce the paper's simulations and analyses: figures and a table of theory against simulation.
 
 The paper's experimental data are not public: every figure here is made from
-this package's simulations and theory, with the paper's parameters (DESIGN.md;
-its gait period and amplitudes are assumptions).  Each figure is written as PNG
-and PDF; the summary table as Markdown and CSV, each number with its source
-("formula", "simulation", "averaged law").
+this package's simulations and theory, with the paper's parameters (see
+docs/conventions.md; its gait period and amplitudes are assumptions).  Each
+figure is written as PNG and PDF; the summary table as Markdown and CSV, each
+number with its source ("formula", "simulation", "averaged law").
 
     curvedswim reproduce [--out DIR] [--only NAME ...]
 
@@ -36,7 +36,7 @@ __all__ = ["FIGURES", "Reproduction", "reproduce"]
 
 TAU_C = 3.4e-3  # kg m^2/s^2, Fig. 4a
 THETA_G = 1.2e-4  # rad
-PERIOD = 10.73  # s (an assumption, DESIGN.md)
+PERIOD = 10.73  # s (an assumption: the paper does not publish its gait's period)
 DT = 0.01  # s, RK4
 PHASES_DEG = (-150, -120, -90, -60, -30, 30, 60, 90, 120, 150)
 

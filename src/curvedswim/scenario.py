@@ -1,4 +1,4 @@
-"""The settings of one run, with the paper's defaults (DESIGN.md), and the gait and
+"""The settings of one run, with the paper's defaults (docs/conventions.md), and the gait and
 environment they describe.
 
 ``curvedswim simulate`` and ``curvedswim sweep`` read their flags into a
@@ -35,7 +35,8 @@ class Scenario:
 
     Units: degrees for phase_offset_deg, rad for amplitudes and angles, s for
     times, kg m^2/s^2 for tau_c, rad/s for v_s, kg m^2/s for eta and L0.
-    The period and amplitudes of the paper's gait are assumptions (DESIGN.md).
+    The period and amplitudes of the paper's gait are assumptions (docs/conventions.md,
+    "The paper's parameters and the defaults"); the gaits and their flags are in docs/gaits.md.
     """
 
     gait: str = "sinusoid"  # sinusoid | null | strokes | file:PATH
