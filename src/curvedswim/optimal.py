@@ -37,8 +37,12 @@ Objectives (:data:`OBJECTIVES`):
   the loop optimum played as many times as the target needs).
 
 Every result is re-simulated by the simulation engine (``simulate``) and both
-displacements are reported; an IPOPT failure raises :class:`OptimizationError`
-with its status and is never returned as a result.
+numbers are reported with their relative gap; an optimum whose re-simulation
+disagrees with the optimiser's number by more than :data:`AGREEMENT` is refused
+(the plateau objective excepted: its averaged-theory proxy is known to be off
+by tens of percent from the simulation, so its gap is only reported).  An IPOPT
+failure raises :class:`OptimizationError` with its status and is never
+returned as a result.
 """
 
 from __future__ import annotations
@@ -61,6 +65,9 @@ GAUSS_POINTS = (0.5 - math.sqrt(15) / 10, 0.5, 0.5 + math.sqrt(15) / 10)  # on [
 GAUSS_WEIGHTS = (5 / 18, 8 / 18, 5 / 18)
 SMALLEST_LOOP = 1e-3  # of the shape box: a loop that the motor limits keep smaller is refused
 SAMPLES_PER_INTERVAL = 4  # of the saved gait: a spline through these stays on the optimum's path
+MAX_INTERVALS = 2000  # ~12 000 variables and ~1 min of IPOPT (0.5 s at N = 100, roughly linear in N)
+AGREEMENT = 0.02  # relative gap between the optimiser's number and its re-simulation above which it is refused
+DYNAMIC_SUBSTEPS = 2  # RK4 steps per interval of the dynamic objective's periodic orbit of L
 
 
 class OptimizationError(ValueError):
@@ -212,17 +219,39 @@ def _check(problem: GaitProblem, layout):
         raise OptimizationError(f"the method must be one of {', '.join(METHODS)}, not {problem.method!r}")
     if isinstance(problem.intervals, bool) or not isinstance(problem.intervals, int) or problem.intervals < 8:
         raise OptimizationError(f"intervals must be an integer of at least 8, not {problem.intervals!r}")
+    if problem.intervals > MAX_INTERVALS:
+        variables = 3 * len(layout.shape) * problem.intervals  # s, s_dot at the nodes and s_ddot per interval
+        raise OptimizationError(
+            f"intervals = {problem.intervals} is above the limit of {MAX_INTERVALS}: the NLP would have about "
+            f"{variables} variables and take about {problem.intervals / 100 * 0.5:.0f} s per IPOPT solve at best "
+            f"(0.5 s at 100 intervals); {MAX_INTERVALS} already resolves the loop far beyond the spline of the "
+            "saved gait")
+    if isinstance(problem.max_iterations, bool) or not isinstance(problem.max_iterations, int) \
+            or problem.max_iterations < 1:
+        raise OptimizationError(f"max_iterations must be a positive integer, not {problem.max_iterations!r}")
     for name in ("period", "v_max", "a_max"):
         value = getattr(problem, name)
         if not (value > 0) or math.isnan(value):
             raise OptimizationError(f"{name} must be positive, not {value}")
     if not math.isfinite(problem.period):
         raise OptimizationError(f"period must be finite, not {problem.period}")
-    low, high = problem.period_bounds
-    free = problem.free_period or problem.objective == "speed"
+    try:
+        low, high = (float(bound) for bound in problem.period_bounds)
+    except (TypeError, ValueError):
+        raise OptimizationError(f"period_bounds must be two numbers (min, max) in s, not "
+                                f"{problem.period_bounds!r}") from None
+    free = problem.free_period or problem.objective in ("speed", "reach")
     if free and not 0 < low <= problem.period <= high < math.inf:
         raise OptimizationError(f"a free period needs 0 < min <= period <= max < inf, not {low} <= "
                                 f"{problem.period} <= {high}")
+    if problem.objective in ("plateau", "dynamic"):
+        for name in ("tau_c", "v_s"):
+            value = getattr(problem, name)
+            if not 0 < value < math.inf:
+                raise OptimizationError(f"the {problem.objective} objective needs a positive, finite {name}, "
+                                        f"not {value}")
+    if problem.objective == "reach" and not (math.isfinite(problem.target) and problem.target != 0):
+        raise OptimizationError(f"the reach objective needs a finite, non-zero target, not {problem.target}")
     if len(layout.shape) != 2:
         raise OptimizationError(f"optimize works on two shape variables (the curvature map, the Stokes bound, the "
                                 f"winding), not {len(layout.shape)} ({', '.join(v.name for v in layout.shape)})")
@@ -298,6 +327,7 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
     warm = None
     if problem.objective == "dynamic":
         warm = _solve(numeric, dataclasses.replace(problem, objective="displacement"))
+        _check_smoothing(numeric, problem, warm)
     layout = numeric.layout
     for _ in range(4):
         result = _solve(numeric, problem, warm)
@@ -315,7 +345,71 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
                                 f"{problem.margin:g} of the box: use more intervals or a lower a_max")
     if resimulate:
         result.resimulated = _resimulate(numeric, result)
+        _check_agreement(result)
     return result
+
+
+def _check_smoothing(numeric, problem: GaitProblem, warm: OptimalGait):
+    """Refuse a smoothing speed v_s that the dynamic objective's RK4 steps cannot resolve.
+
+    The law -tau_C (2/pi) atan(phi_dot / v_s) turns over within |phi_dot| ~ v_s, and phi_dot =
+    (L - a) / I passes 0 at a rate ~ |a_dot| / I.  One RK4 step of h / DYNAMIC_SUBSTEPS moves
+    phi_dot by |a_dot| / I times that step; if v_s is smaller, the law is a step inside one RK4
+    step: the NLP's friction impulse is then a property of the grid, not of the law, and its
+    derivative in L (~ tau_C / (v_s I)) is huge at one step and zero at the next, which IPOPT
+    cannot follow.  The rate is the kinematic optimum's (the warm start), the loop the
+    dynamic optimum starts from.
+    """
+    t, _ = warm.samples()
+    s, s_dot, s_ddot = warm.gait()(t)
+    rate = np.asarray(numeric.internal_momentum_rate(s, s_dot, s_ddot)).ravel()
+    inertia = np.asarray(numeric.inertia_zz(s)).ravel()
+    step = warm.period / (problem.intervals * DYNAMIC_SUBSTEPS)
+    floor = float(np.max(np.abs(rate) / inertia)) * step
+    if problem.v_s < floor:
+        raise OptimizationError(
+            f"v_s = {problem.v_s:g} rad/s is below {floor:.3g} rad/s, the change of phi_dot over one RK4 step "
+            f"({step:.3g} s at {problem.intervals} intervals) of the dynamic objective: the smoothed law is a step "
+            "the NLP cannot resolve; raise v_s or the intervals (the floor falls as 1 / intervals), or simulate "
+            "the sharp law (--friction coulomb) with the gait")
+
+
+def _relative_gap(claimed: float, simulated: float) -> float:
+    """|claimed - simulated| / max(|claimed|, |simulated|): 0 when they agree, 1 or more when one is
+    negligible against the other or their signs differ (0 for two zeros)."""
+    scale = max(abs(claimed), abs(simulated))
+    return abs(claimed - simulated) / scale if scale > 0 else 0.0
+
+
+def _check_agreement(result: OptimalGait):
+    """Add the optimiser's number, the re-simulation's and their relative gap to
+    ``result.resimulated`` (keys claimed, simulated, relative_gap), and refuse the optimum
+    (OptimizationError) when the gap exceeds AGREEMENT.
+
+    Compared: displacement and speed, the force-free phi per cycle of the NLP's quadrature
+    with that of the simulated spline; dynamic, phi per cycle on the NLP's periodic orbit of L
+    with the last cycles of a simulation from rest; reach, phi at the end (the target) with the
+    simulated phi there.  Plateau: the averaged theory's F(L_ss) / tau_g with the simulated
+    plateau, reported only (the proxy is known to be off by tens of percent).
+    """
+    problem, simulated_numbers = result.problem, result.resimulated
+    if problem.objective == "reach":
+        claimed, simulated, what = result.displacement, simulated_numbers["phi_end"], "phi at the end"
+    elif problem.objective == "dynamic":
+        claimed, simulated = result.parts["displacement_per_cycle"], simulated_numbers["friction_displacement_per_cycle"]
+        what = "phi per cycle with friction"
+    elif problem.objective == "plateau":
+        claimed, simulated, what = result.parts["plateau"], simulated_numbers["phi_ss"], "the plateau"
+    else:
+        claimed, simulated = result.displacement, simulated_numbers["displacement_per_cycle"]
+        what = "force-free phi per cycle"
+    gap = _relative_gap(claimed, simulated) if math.isfinite(simulated) else math.nan
+    simulated_numbers.update(claimed=claimed, simulated=simulated, relative_gap=gap)
+    if problem.objective != "plateau" and not gap <= AGREEMENT:
+        raise OptimizationError(
+            f"the {problem.objective} optimum is refused: the optimiser gives {what} = {claimed:.6g} rad but its "
+            f"re-simulation {simulated:.6g} rad, a relative gap of {gap:.3g} (above {AGREEMENT:g}); IPOPT said "
+            f"{result.ipopt_status}")
 
 
 def _solve_reach(numeric, problem: GaitProblem) -> OptimalGait:
@@ -481,7 +575,7 @@ def _environment(problem):
     return Environment(SmoothCoulomb(problem.tau_c, problem.v_s))
 
 
-def _dynamic_expressions(opti, numeric, problem, S, V, U, h, N, substeps=2):
+def _dynamic_expressions(opti, numeric, problem, S, V, U, h, N, substeps=DYNAMIC_SUBSTEPS):
     """(phi's advance per cycle, the L node variables) on a periodic orbit of L with the
     smoothed Coulomb law: RK4 on (phi, L) along each interval's exact quadratic path."""
     from .schemes import fixed_step
