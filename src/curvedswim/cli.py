@@ -605,8 +605,6 @@ def run_animate(options) -> int:
 
 
 def run_identify(options) -> int:
-    import numpy as np
-
     from . import identify
     from .numeric import NumericModel
     from .symbolic import ShapeDynamics
@@ -615,12 +613,7 @@ def run_identify(options) -> int:
     if options.decay is not None:
         result = identify.decay_from_recording(numeric, identify.read_recording(options.decay))
     elif options.envelope is not None:
-        recording = identify.read_recording(options.envelope)
-        # <I0> of the recorded shape: 1 / the time average of 1/I(s(t))
-        inverse = 1.0 / np.asarray(numeric.inertia_zz(identify.recorded_shape(numeric, recording))).ravel()
-        I0 = float((recording.t[-1] - recording.t[0]) / np.trapezoid(inverse, recording.t))
-        result = identify.tilt_from_envelope(recording.t, recording.phi, options.period, I0, numeric.total_mass,
-                                             numeric.radius)
+        result = identify.envelope_from_recording(numeric, identify.read_recording(options.envelope), options.period)
     else:
         parameters = tuple(name.strip() for name in options.parameters.split(",") if name.strip())
         result = identify.fit_trajectory(numeric, identify.read_recording(options.fit), fit=parameters,

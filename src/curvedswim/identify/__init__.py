@@ -13,7 +13,8 @@ intervals (SI units: s, rad, kg m^2, kg m^2/s^2), one module each:
   :func:`smooth_derivatives`; binned decelerations; a block-bootstrap interval),
   :func:`decay_from_recording` and :func:`held_inertia`.
 * :mod:`.envelope` (SI S5): :func:`tilt_from_envelope`, theta_g from the damped
-  oscillation of the cycle average (:func:`period_averages`) of a long null-gait run.
+  oscillation of the cycle average (:func:`period_averages`) of a long null-gait run,
+  and :func:`envelope_from_recording` (with <I^0> of the recording, :func:`mean_inertia`).
 * :mod:`.fit`: :func:`fit_trajectory`, least squares of the full model
   (:class:`RecordingModel`, :data:`PARAMETERS`) to a recorded phi(t), with the
   recorded shape as the input, by Levenberg-Marquardt on CasADi's exact Jacobian.
@@ -21,13 +22,14 @@ intervals (SI units: s, rad, kg m^2, kg m^2/s^2), one module each:
 
 from .decay import (PAPER_SPEED_RANGE, PAPER_SYMMETRY_TOLERANCE, DecayBin, DecayFit, coulomb_from_decay,
                     decay_from_recording, held_inertia, smooth_derivatives)
-from .envelope import TiltFit, period_averages, tilt_from_envelope
+from .envelope import TiltFit, envelope_from_recording, mean_inertia, period_averages, tilt_from_envelope
 from .fit import DEFAULTS, PARAMETERS, TYPICAL, UNITS, RecordingModel, TrajectoryFit, fit_trajectory
 from .recording import MINIMUM_ROWS, SHAPE_MARGIN, IdentificationError, Recording, read_recording, recorded_shape
 
 __all__ = [
     "DEFAULTS", "DecayBin", "DecayFit", "IdentificationError", "MINIMUM_ROWS", "PAPER_SPEED_RANGE",
     "PAPER_SYMMETRY_TOLERANCE", "PARAMETERS", "Recording", "RecordingModel", "SHAPE_MARGIN", "TYPICAL", "TiltFit",
-    "TrajectoryFit", "UNITS", "coulomb_from_decay", "decay_from_recording", "fit_trajectory", "held_inertia",
-    "period_averages", "read_recording", "recorded_shape", "smooth_derivatives", "tilt_from_envelope",
+    "TrajectoryFit", "UNITS", "coulomb_from_decay", "decay_from_recording", "envelope_from_recording",
+    "fit_trajectory", "held_inertia", "mean_inertia", "period_averages", "read_recording", "recorded_shape",
+    "smooth_derivatives", "tilt_from_envelope",
 ]

@@ -4,7 +4,9 @@
 (:func:`period_averages`, a moving average over one gait period) oscillates in the
 tilt's well; a damped sinusoid fitted to it gives T_env and the decay rate, then
 tau_g = <I^0> omega_0^2 and sin theta_g = tau_g / (m_s g R).  The paper's approximation
-theta_g = (R / g) (2 pi / T_env)^2 is reported too.
+theta_g = (R / g) (2 pi / T_env)^2 is reported too.  :func:`envelope_from_recording`
+does it for a :class:`~curvedswim.identify.recording.Recording`, with <I^0> from the
+recorded shape (:func:`mean_inertia`) and m_s, R from the model.
 """
 
 from __future__ import annotations
@@ -15,9 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..environment import STANDARD_GRAVITY
-from .recording import IdentificationError, as_runs
+from .recording import IdentificationError, Recording, as_runs, read_recording, recorded_shape
 
-__all__ = ["TiltFit", "period_averages", "tilt_from_envelope"]
+__all__ = ["TiltFit", "envelope_from_recording", "mean_inertia", "period_averages", "tilt_from_envelope"]
 
 
 def period_averages(t, phi, period: float, spacing: float | None = None):
@@ -25,7 +27,13 @@ def period_averages(t, phi, period: float, spacing: float | None = None):
     (s), every ``spacing`` s (default: the period, so the windows do not overlap) from
     t[0] + period / 2 to t[-1] - period / 2.  phi is interpolated by a cubic spline and
     integrated exactly, so any sampling works; over exactly one period the gait's
-    harmonics cancel.  Shapes (M,)."""
+    harmonics cancel.  Shapes (M,).
+
+    >>> t = np.linspace(0.0, 4.0, 401)
+    >>> centres, means = period_averages(t, 0.3 + np.sin(2 * np.pi * t), 1.0)
+    >>> centres.tolist(), np.round(means, 6).tolist()
+    ([0.5, 1.5, 2.5, 3.5], [0.3, 0.3, 0.3, 0.3])
+    """
     from scipy.interpolate import CubicSpline
 
     t, phi = np.asarray(t, dtype=float), np.asarray(phi, dtype=float)
@@ -178,3 +186,23 @@ def tilt_from_envelope(t, phi, period: float, I0: float, total_mass: float, radi
         decay_rate=gamma, decay_rate_stderr=sigma_gamma, omega0=math.sqrt(omega0_squared), tau_g=tau_g,
         I0=float(I0), total_mass=float(total_mass), radius=float(radius), gravity=float(gravity),
         confidence=confidence, residual_rms=residual_rms, t=centres, phi_bar=envelope, phi_bar_fit=fitted)
+
+
+def mean_inertia(numeric, recording: Recording) -> float:
+    """<I^0> (kg m^2) of a recording: 1 / the time average of 1 / I(s(t)) over its span, I from
+    the model at the recorded shape (checked against the layout by :func:`recorded_shape`),
+    the average by the trapezoidal rule over the samples."""
+    inverse = 1.0 / np.asarray(numeric.inertia_zz(recorded_shape(numeric, recording))).ravel()
+    return float((recording.t[-1] - recording.t[0]) / np.trapezoid(inverse, recording.t))
+
+
+def envelope_from_recording(numeric, recording, period: float, I0: float | None = None, **options) -> TiltFit:
+    """:func:`tilt_from_envelope` on a :class:`Recording` (or a CSV path with columns t, the
+    model's shape variables and phi) of a null gait of ``period`` (s): <I^0> from
+    :func:`mean_inertia` unless given, m_s and R from the model; ``options`` go to
+    :func:`tilt_from_envelope` (gravity, confidence)."""
+    if not isinstance(recording, Recording):
+        recording = read_recording(recording, required=("t", *numeric.names, "phi"))
+    if I0 is None:
+        I0 = mean_inertia(numeric, recording)
+    return tilt_from_envelope(recording.t, recording.phi, period, I0, numeric.total_mass, numeric.radius, **options)
