@@ -28,7 +28,14 @@ from pathlib import Path
 
 import numpy as np
 import sympy as sp
-from sympy.parsing.sympy_parser import parse_expr, standard_transformations
+
+from .expressions import (
+    CONSTANTS,
+    ExpressionError,
+    UnknownNameError,
+    parse_expression,
+    shorten,
+)
 
 __all__ = [
     "Layout",
@@ -53,7 +60,8 @@ SHAPE_KEYS = ("min", "max")
 MASS_KEYS = ("name", "mass", "longitude", "latitude", "angle", "height", "position")
 BODY_KEYS = ("name", "mass", "inertia_zz", "inertia")
 
-# The functions an expression may call: the elementary ones a track shape needs.
+# The functions an expression may call: the elementary ones a track shape needs;
+# with the constants pi and E, the names a layout may not take for its own.
 FUNCTIONS = {
     name: getattr(sp, name)
     for name in (
@@ -61,7 +69,12 @@ FUNCTIONS = {
         "exp", "log", "sqrt", "Abs", "sign", "Min", "Max", "pi", "E",
     )
 }
+_CALLABLE = {name: function for name, function in FUNCTIONS.items() if name not in CONSTANTS}
 RADIUS_NAME = "R"
+# Beyond these the derivation takes minutes (200 masses: 73 s) or the check of the
+# shape box exhausts memory (20 shape variables: 26 GiB), with no feedback.
+MAX_POINT_MASSES = 64
+MAX_SHAPE_VARIABLES = 8
 
 
 class LayoutError(ValueError):
@@ -240,18 +253,13 @@ class _Parser:
         if not isinstance(value, str):
             self.number(value, key)
             return sp.Float(value) if isinstance(value, float) else sp.Integer(value)
-        names = {symbol.name: symbol for symbol in allowed}
         try:
-            expr = parse_expr(value, local_dict=dict(names), global_dict=_parse_globals(),
-                              transformations=standard_transformations)
-        except Exception as problem:  # SymPy's parser raises many kinds
-            self.fail(key, f"expression {value!r} does not parse ({type(problem).__name__}: {problem})")
-        if not isinstance(expr, sp.Expr):
-            self.fail(key, f"expression {value!r} is not a number-valued expression")
-        unknown = sorted(symbol.name for symbol in expr.free_symbols if symbol not in allowed)
-        if unknown:
-            self.fail(key, f"expression {value!r} uses undeclared symbol(s) {', '.join(unknown)}; {what}")
-        return expr
+            return parse_expression(value, {symbol.name: symbol for symbol in allowed}, _CALLABLE)
+        except UnknownNameError as problem:
+            self.fail(key, f"expression {shorten(value)!r} uses undeclared symbol(s) {', '.join(problem.names)}; "
+                      f"{what}")
+        except ExpressionError as problem:
+            self.fail(key, f"expression {shorten(value)!r} {problem.verdict} ({problem.problem})")
 
     # -- the sections ----------------------------------------------------------
 
@@ -282,6 +290,9 @@ class _Parser:
         masses = self.items(table["mass"], "mass")
         if not masses:
             self.fail("mass", "at least one [[mass]] is required")
+        if len(masses) > MAX_POINT_MASSES:
+            self.fail("mass", f"{len(masses)} point masses; at most {MAX_POINT_MASSES} are supported. Masses that "
+                      "do not move with the shape can be lumped into one [[body]] with their inertia and mass")
         point_masses = []
         for index, entry in enumerate(masses):
             point_masses.append(self.point_mass(entry, index, surface, parameter_symbols, all_symbols, values))
@@ -324,6 +335,8 @@ class _Parser:
     def shape(self, table, parameter_symbols) -> list[ShapeVariable]:
         if not isinstance(table, dict) or not table:
             self.fail("shape", "must hold one table per shape variable, written [shape.NAME]")
+        if len(table) > MAX_SHAPE_VARIABLES:
+            self.fail("shape", f"{len(table)} shape variables; at most {MAX_SHAPE_VARIABLES} are supported")
         taken = {symbol.name for symbol in parameter_symbols}
         variables = []
         for key, limits in table.items():
@@ -440,13 +453,6 @@ class _Parser:
 
 def _kind_of(coordinate: str) -> str:
     return next(kind for kind, pair in SURFACE_COORDINATES.items() if coordinate in pair)
-
-
-def _parse_globals() -> dict:
-    names = {}
-    exec("from sympy import Integer, Float, Rational, Symbol", names)  # what parse_expr's output calls
-    names.update(FUNCTIONS)
-    return names
 
 
 def shape_samples(layout: Layout, points_per_variable: int | None = None) -> np.ndarray:
