@@ -20,19 +20,16 @@ import argparse
 import json
 import math
 import os
-import runpy
 import sys
 from pathlib import Path
 
 import numpy as np
-import sympy as sp
 
 from .layout import LayoutError, load_layout, shipped_layouts
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130  # as a shell reports SIGINT
 EXIT_BROKEN_PIPE = 141  # as a shell reports SIGPIPE
-CHECKOUT = Path(__file__).resolve().parents[2]  # the source tree, for an editable install
 
 
 class _Parser(argparse.ArgumentParser):
@@ -69,7 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
     output.add_argument("--latex", action="store_true", help="print the equations in LaTeX")
     output.add_argument("--json", action="store_true", help="print one JSON object")
     derive.add_argument("--write", action="store_true",
-                        help="regenerate the layout's files in generated/ (runs derivations/shape_dynamics.py)")
+                        help="write the layout's generated files (a NumPy module and LaTeX) into --out DIR, or for a shipped layout in a source checkout into its generated/")
     derive.add_argument("--out", metavar="DIR", type=Path,
                         help="with --write: the folder to write into (default: the checkout's generated/)")
     derive.set_defaults(run=run_derive)
@@ -297,147 +294,38 @@ def _bad_input_errors() -> tuple:
 # -- derive ---------------------------------------------------------------------
 
 
-def _model(layout_argument):
-    from .symbolic import ShapeDynamics  # SymPy work only for the commands that need it
-
-    return ShapeDynamics(load_layout(layout_argument))
-
-
-def derive_summary(model) -> dict:
-    """What ``derive --json`` prints: symbolic results as SymPy-parsable strings."""
-    shape = [symbol.name for symbol in model.shape]
-    n = len(shape)
-    evaluate = model.evaluate
-    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
-
-    def strings(substitute):
-        text = (lambda expr: str(evaluate(expr))) if substitute else (lambda expr: str(expr))
-        return {
-            "inertia": text(model.inertia_zz),
-            "connection": {name: text(A_j) for name, A_j in zip(shape, model.connection)},
-            "local_connection": {name: text(w_j) for name, w_j in zip(shape, model.local_connection)},
-            "alpha": None if model.alpha is None else text(model.alpha),
-            "curvature": text(model.curvature[0, 1]) if n == 2 else None,
-            "curvature_form": {f"{shape[i]},{shape[j]}": text(model.curvature[i, j]) for i, j in pairs},
-            "total_mass": text(model.total_mass),
-        }
-
-    layout = model.layout
-    summary = {"layout": layout.name, "source": layout.source, "motion": layout.motion,
-               "surface": {"kind": layout.surface.kind, "radius": layout.surface.radius},
-               "shape": shape,
-               "limits": {v.name: [v.min, v.max] for v in layout.shape}}
-    summary.update(strings(substitute=True))
-    summary["parameters"] = {symbol.name: value for symbol, value in model.parameters.items()}
-    summary["symbolic"] = strings(substitute=False)
-    return summary
-
-
-def _plain(model) -> str:
-    layout = model.layout
-    shape = ", ".join(symbol.name for symbol in model.shape)
-    lines = [f"{layout.name}: {layout.surface.kind} of radius R = {layout.surface.radius} m, shape ({shape})",
-             f"  I({shape}) = {sp.sstr(model.inertia_zz)}"]
-    lines += [f"  A_{s_j} = {A_j}" for s_j, A_j in zip(model.shape, model.connection)]
-    lines.append(f"  alpha = {model.alpha}" if model.alpha is not None else "  alpha: none (A is not exact)")
-    n = len(model.shape)
-    if n == 2:
-        lines.append(f"  F = {model.height_function}")
-    else:
-        lines += [f"  F_{model.shape[i]},{model.shape[j]} = {model.curvature[i, j]}"
-                  for i in range(n) for j in range(i + 1, n)]
-    values = ", ".join(f"{symbol} = {value:g}" for symbol, value in model.parameters.items())
-    lines.append(f"  parameters (SI): {values}")
-    return "\n".join(lines)
-
-
 def run_derive(options) -> int:
+    from .swimmer import Swimmer
+
     if options.out is not None and not options.write:
         raise _BadInput("--out is used with --write")
-    layout = load_layout(options.layout)
-    if layout.motion == "so3":
-        return _derive_so3(options, layout)
-    model = _model(options.layout)
+    swimmer = Swimmer.from_layout(options.layout)
     if options.json:
-        _print_json(derive_summary(model))
+        _print_json(swimmer.summary())
     elif options.latex:
-        from .codegen import latex_equations
-
-        print(latex_equations(model, "curvedswim derive --latex"), end="")
+        print(swimmer.latex(), end="")
     else:
-        print(_plain(model))
+        print(swimmer.describe())
     if options.write:
-        _write_generated(options)
+        _write_generated(options, swimmer)
     return 0
 
 
-def so3_summary(layout) -> dict:
-    """What ``derive --json`` prints for a free (so3) layout: the locked inertia tensor, the
-    momentum map and, where the z axis decouples, the local connection about z; the full
-    curvature (with its bracket term) as numbers at the centre of the shape box."""
-    import numpy as np
+def _write_generated(options, swimmer):
+    """The layout's generated files into --out, or for a shipped layout in a source checkout
+    into its generated/ folder."""
+    from .derivations import checkout_generated, shape_dynamics, so3_dynamics
+    from .files import write_generated
 
-    from .so3 import SO3Model
-    from .symbolic import SO3Dynamics
-
-    model = SO3Dynamics(layout)
-    numeric = SO3Model(model)
-    evaluate = model.evaluate
-    shape = [symbol.name for symbol in model.shape]
-    centre = (layout.lower + layout.upper) / 2
-    curvature = np.asarray(numeric.numbers("curvature", centre))  # (3, pairs)
-    summary = {
-        "layout": layout.name, "source": layout.source, "motion": layout.motion,
-        "surface": {"kind": layout.surface.kind, "radius": layout.surface.radius}, "shape": shape,
-        "limits": {v.name: [v.min, v.max] for v in layout.shape},
-        "inertia": [[str(evaluate(model.locked_inertia[a, b])) for b in range(3)] for a in range(3)],
-        "momentum_map": {name: [str(evaluate(model.momentum_map[a, j])) for a in range(3)]
-                         for j, name in enumerate(shape)},
-        "connection": ({name: str(evaluate(model.local_connection[2, j])) for j, name in enumerate(shape)}
-                       if model.decoupled_z else None),
-        "curvature": None,
-        "curvature_at_centre": {"s": centre.tolist(), "pairs": {
-            f"{shape[i]},{shape[j]}": curvature[:, k].tolist() for k, (i, j) in enumerate(numeric.pairs)}},
-        "decoupled_z": bool(model.decoupled_z),
-        "parameters": {symbol.name: value for symbol, value in model.parameters.items()},
-    }
-    return summary
-
-
-def _derive_so3(options, layout) -> int:
-    if options.write:
-        raise _BadInput(f"{layout.name} is an so3 layout: its files are written by derivations/so3_dynamics.py")
-    if options.latex:
-        script = CHECKOUT / "derivations" / "so3_dynamics.py"
-        if not script.is_file():
-            raise _BadInput(f"--latex for so3 layouts runs {script}, which this installation does not have")
-        derivation = runpy.run_path(str(script), run_name="curvedswim_derivation")
-        print("".join(derivation["derive"](options.layout).values()), end="")
-        return 0
-    summary = so3_summary(layout)
-    if options.json:
-        _print_json(summary)
-        return 0
-    print(f"{layout.name}: free rotation in SO(3) on a {layout.surface.kind} of radius R = "
-          f"{layout.surface.radius} m, shape ({', '.join(summary['shape'])})")
-    for a, row in zip("xyz", summary["inertia"]):
-        print(f"  I_{a}* = [{', '.join(row)}]")
-    for pair, vector in summary["curvature_at_centre"]["pairs"].items():
-        print(f"  F_{pair} at the box centre = ({', '.join(f'{v:.6g}' for v in vector)}) rad per unit area")
-    return 0
-
-
-def _write_generated(options):
-    script = CHECKOUT / "derivations" / "shape_dynamics.py"
-    if not script.is_file():
-        raise _BadInput(f"--write runs {script}, which this installation does not have; "
-                        "install from a source checkout (pip install -e .)")
-    is_shipped = options.layout in shipped_layouts()
-    if options.out is None and not is_shipped:
-        raise _BadInput(f"{options.layout} is not a shipped layout: give --out DIR to choose where its files go")
-    out = options.out if options.out is not None else CHECKOUT / "generated"
-    derivation = runpy.run_path(str(script), run_name="curvedswim_derivation")
-    for path in derivation["write"]([options.layout], out):
+    out = options.out
+    if out is None and options.layout in shipped_layouts():
+        out = checkout_generated()
+    if out is None:
+        raise _BadInput(f"give --out DIR to choose where the files of {options.layout} go"
+                        + ("" if options.layout not in shipped_layouts() else
+                           " (this installation has no source checkout with a generated/ folder)"))
+    derivation = so3_dynamics if swimmer.motion == "so3" else shape_dynamics
+    for path in write_generated(derivation.derive, [swimmer.layout], out):
         print(f"wrote {path}", file=sys.stderr)
 
 

@@ -1,0 +1,278 @@
+"""One object per robot: its layout, symbolic model, numeric model and how it moves.
+
+``Swimmer.from_layout(name | path | Layout)`` gives the swimmer of a layout.  Its
+``motion`` decides which of two implementations of one protocol it is:
+
+* :class:`PlanarSwimmer` (``motion = "rotation_z"``): the body turns by phi about the
+  surface's symmetry axis; :class:`~curvedswim.symbolic.ShapeDynamics` and
+  :class:`~curvedswim.numeric.NumericModel`; friction and a gravity well act on it.
+* :class:`FreeSwimmer` (``motion = "so3"``): a free body turning in SO(3) with no
+  external torque; :class:`~curvedswim.symbolic.SO3Dynamics` and
+  :class:`~curvedswim.so3.SO3Model`.
+
+Both answer ``symbolic``, ``numeric``, ``summary()`` (what ``derive --json`` prints),
+``describe()`` (its plain text), ``latex()`` and ``simulate(gait, scenario)``, so
+nothing outside a swimmer asks which motion it has.  The models are built when first
+asked for (SymPy work only for what needs it), and a swimmer is kept per layout
+content, so building the same layout twice derives it once.
+
+>>> swimmer = Swimmer.from_layout("paper2022")
+>>> swimmer.motion, swimmer.names
+('rotation_z', ('theta_h', 'theta_v'))
+>>> swimmer.symbolic.alpha
+2*R**2*m_h*theta_h
+>>> Swimmer.from_layout("paper2022") is swimmer
+True
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from functools import cached_property
+from pathlib import Path
+
+from .layout import Layout, load_layout
+
+__all__ = ["FreeSwimmer", "PlanarSwimmer", "Swimmer", "SwimmerError"]
+
+_SWIMMERS: dict = {}  # (class, layout content hash, source) -> Swimmer: one derivation per layout
+
+
+class SwimmerError(ValueError):
+    """A request a swimmer of this kind cannot carry out (e.g. friction on a free swimmer)."""
+
+
+class Swimmer:
+    """A robot built from a layout; see the module docstring for the protocol.
+
+    Parameters
+    ----------
+    layout : Layout
+        The validated layout (``load_layout``).
+
+    Use :meth:`from_layout`, which picks the implementation for the layout's motion.
+    """
+
+    motion = ""
+    symbolic_model = ("", "")  # (module, class) of the SymPy model, imported when first needed
+    numeric_model = ("", "")  # (module, class) of the CasADi model built from it
+
+    def __init__(self, layout: Layout):
+        self.layout = layout
+
+    @cached_property
+    def symbolic(self):
+        """The SymPy model of the layout (derived on first use)."""
+        module, name = self.symbolic_model
+        return getattr(importlib.import_module(module), name)(self.layout)
+
+    @cached_property
+    def numeric(self):
+        """The CasADi functions of the symbolic model, parameters substituted."""
+        module, name = self.numeric_model
+        return getattr(importlib.import_module(module), name)(self.symbolic)
+
+    @classmethod
+    def from_layout(cls, source: str | Path | Layout) -> "Swimmer":
+        """The swimmer of a shipped layout name, a layout file path or a Layout.
+
+        Parameters
+        ----------
+        source : str, Path or Layout
+            A shipped name (``"paper2022"``), a path to a ``.toml`` layout file, or a Layout.
+
+        Returns
+        -------
+        Swimmer
+            A :class:`PlanarSwimmer` or a :class:`FreeSwimmer`, shared by every call for
+            the same layout content.
+        """
+        if isinstance(source, Swimmer):
+            return source
+        layout = source if isinstance(source, Layout) else load_layout(source)
+        kind = {"rotation_z": PlanarSwimmer, "so3": FreeSwimmer}[layout.motion]
+        key = (kind, layout.content_hash or id(layout), layout.source)
+        if key not in _SWIMMERS:
+            _SWIMMERS[key] = kind(layout)
+        return _SWIMMERS[key]
+
+    @property
+    def name(self) -> str:
+        return self.layout.name
+
+    @property
+    def names(self) -> tuple:
+        """The shape variables' names, in the layout's order."""
+        return tuple(variable.name for variable in self.layout.shape)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.layout.name!r}, source={self.layout.source!r})"
+
+    def _header(self) -> dict:
+        """The keys every ``derive --json`` summary starts with."""
+        layout = self.layout
+        return {"layout": layout.name, "source": layout.source, "motion": layout.motion,
+                "surface": {"kind": layout.surface.kind, "radius": layout.surface.radius},
+                "shape": list(self.names), "limits": {v.name: [v.min, v.max] for v in layout.shape}}
+
+
+class PlanarSwimmer(Swimmer):
+    """A body turning by phi about +z (``motion = "rotation_z"``)."""
+
+    motion = "rotation_z"
+    symbolic_model = ("curvedswim.symbolic", "ShapeDynamics")
+    numeric_model = ("curvedswim.numeric", "NumericModel")
+
+    def summary(self) -> dict:
+        """What ``derive --json`` prints: symbolic results as SymPy-parsable strings, with the
+        parameters substituted at the top level and kept under ``symbolic``."""
+        model = self.symbolic
+        shape = list(self.names)
+        n = len(shape)
+        pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+
+        def strings(text):
+            return {
+                "inertia": text(model.inertia_zz),
+                "connection": {name: text(A_j) for name, A_j in zip(shape, model.connection)},
+                "local_connection": {name: text(w_j) for name, w_j in zip(shape, model.local_connection)},
+                "alpha": None if model.alpha is None else text(model.alpha),
+                "curvature": text(model.curvature[0, 1]) if n == 2 else None,
+                "curvature_form": {f"{shape[i]},{shape[j]}": text(model.curvature[i, j]) for i, j in pairs},
+                "total_mass": text(model.total_mass),
+            }
+
+        summary = self._header()
+        summary.update(strings(lambda expr: str(model.evaluate(expr))))
+        summary["parameters"] = {symbol.name: value for symbol, value in model.parameters.items()}
+        summary["symbolic"] = strings(str)
+        return summary
+
+    def describe(self) -> str:
+        """The derived model as plain text: I, A, alpha, the curvature and the parameters."""
+        import sympy as sp
+
+        model, layout = self.symbolic, self.layout
+        shape = ", ".join(self.names)
+        lines = [f"{layout.name}: {layout.surface.kind} of radius R = {layout.surface.radius} m, shape ({shape})",
+                 f"  I({shape}) = {sp.sstr(model.inertia_zz)}"]
+        lines += [f"  A_{s_j} = {A_j}" for s_j, A_j in zip(model.shape, model.connection)]
+        lines.append(f"  alpha = {model.alpha}" if model.alpha is not None else "  alpha: none (A is not exact)")
+        n = len(model.shape)
+        if n == 2:
+            lines.append(f"  F = {model.height_function}")
+        else:
+            lines += [f"  F_{model.shape[i]},{model.shape[j]} = {model.curvature[i, j]}"
+                      for i in range(n) for j in range(i + 1, n)]
+        values = ", ".join(f"{symbol} = {value:g}" for symbol, value in model.parameters.items())
+        lines.append(f"  parameters (SI): {values}")
+        return "\n".join(lines)
+
+    def latex(self) -> str:
+        """The equations as a LaTeX align fragment."""
+        from .codegen import latex_equations
+
+        return latex_equations(self.symbolic, "curvedswim derive --latex")
+
+    def environment(self, scenario):
+        """The scenario's friction and gravity well on this body."""
+        return scenario.build_environment(self.numeric)
+
+    def simulate(self, gait, scenario):
+        """Integrate phi and L for ``gait`` under the scenario's environment and integrator.
+
+        Parameters
+        ----------
+        gait : Gait
+            A gait of this layout's shape variables.
+        scenario : Scenario
+            The environment, the integrator (method, dt, rtol, atol), t_end and (phi0, L0).
+
+        Returns
+        -------
+        Trajectory
+            The samples; ``steady_state()`` gives phi_ss and L_ss.
+        """
+        from .simulate import simulate
+
+        return simulate(self.numeric, gait, self.environment(scenario), scenario.t_end, scenario.dt,
+                        scenario.method, phi0=scenario.phi0, L0=scenario.L0, rtol=scenario.rtol,
+                        atol=scenario.atol)
+
+
+class FreeSwimmer(Swimmer):
+    """A free body turning in SO(3) with no external torque (``motion = "so3"``)."""
+
+    motion = "so3"
+    symbolic_model = ("curvedswim.symbolic", "SO3Dynamics")
+    numeric_model = ("curvedswim.so3", "SO3Model")
+
+    def summary(self) -> dict:
+        """What ``derive --json`` prints for a free layout: the locked inertia tensor, the
+        momentum map and, where the z axis decouples, the local connection about z; the full
+        curvature (with its bracket term) as numbers at the centre of the shape box."""
+        import numpy as np
+
+        model, numeric, layout = self.symbolic, self.numeric, self.layout
+        evaluate, shape = model.evaluate, list(self.names)
+        centre = (layout.lower + layout.upper) / 2
+        curvature = np.asarray(numeric.numbers("curvature", centre))  # (3, pairs)
+        summary = self._header()
+        summary.update({
+            "inertia": [[str(evaluate(model.locked_inertia[a, b])) for b in range(3)] for a in range(3)],
+            "momentum_map": {name: [str(evaluate(model.momentum_map[a, j])) for a in range(3)]
+                             for j, name in enumerate(shape)},
+            "connection": ({name: str(evaluate(model.local_connection[2, j])) for j, name in enumerate(shape)}
+                           if model.decoupled_z else None),
+            "curvature": None,
+            "curvature_at_centre": {"s": centre.tolist(), "pairs": {
+                f"{shape[i]},{shape[j]}": curvature[:, k].tolist() for k, (i, j) in enumerate(numeric.pairs)}},
+            "decoupled_z": bool(model.decoupled_z),
+            "parameters": {symbol.name: value for symbol, value in model.parameters.items()},
+        })
+        return summary
+
+    def describe(self) -> str:
+        """The locked inertia tensor and the curvature at the box centre, as plain text."""
+        summary, layout = self.summary(), self.layout
+        lines = [f"{layout.name}: free rotation in SO(3) on a {layout.surface.kind} of radius R = "
+                 f"{layout.surface.radius} m, shape ({', '.join(summary['shape'])})"]
+        lines += [f"  I_{axis}* = [{', '.join(row)}]" for axis, row in zip("xyz", summary["inertia"])]
+        lines += [f"  F_{pair} at the box centre = ({', '.join(f'{v:.6g}' for v in vector)}) rad per unit area"
+                  for pair, vector in summary["curvature_at_centre"]["pairs"].items()]
+        return "\n".join(lines)
+
+    def latex(self) -> str:
+        """The SO(3) model's LaTeX fragment (the locked inertia, the momentum map, the connection)."""
+        from .derivations.so3_dynamics import derive
+
+        return "".join(derive(self.layout).values())
+
+    def simulate(self, gait, scenario):
+        """Integrate R(t) on SO(3) from rest (L_s = 0) for whole cycles of ``gait``.
+
+        Parameters
+        ----------
+        gait : Gait
+            A gait of this layout's shape variables.
+        scenario : Scenario
+            t_end (run as the whole cycles it holds, at least one), the method (euler or
+            rk4: Lie-group schemes) and dt.  A free swimmer feels no friction or gravity.
+
+        Returns
+        -------
+        SO3Trajectory
+            With ``warnings``: what of the scenario was not used or was rounded.
+        """
+        from .so3 import simulate_so3
+
+        if scenario.method == "adaptive":
+            raise SwimmerError("so3 layouts are integrated with euler or rk4 (Lie-group schemes), not adaptive")
+        cycles = max(1, math.floor(scenario.t_end / gait.period + 1e-9))  # every t = kT a sample
+        warnings = ["a free swimmer: no friction or gravity (those flags are for rotation_z layouts)"]
+        if not math.isclose(cycles * gait.period, scenario.t_end, rel_tol=1e-9):
+            warnings.append(f"t_end {scenario.t_end:g} s is run as {cycles} whole cycles ({cycles * gait.period:g} s)")
+        run = simulate_so3(self.numeric, gait, cycles * gait.period, scenario.dt, method=scenario.method)
+        run.warnings = warnings
+        return run
