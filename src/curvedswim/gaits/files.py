@@ -1,0 +1,225 @@
+"""Gait files: :func:`load_gait` (TOML, or a CSV of samples), the keys of the TOML schema,
+and the reader of the CSV of sampled commands."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from ..files import csv_lines
+from ..layout import Layout, load_layout
+from .base import Gait, GaitError, _resolve_names, _suggest
+from .periodic import FOURIER_KEYS, Fourier, Sinusoid
+from .sampled import MINIMUM_SAMPLES, Sampled
+from .strokes import Strokes
+
+TOP_KEYS = {
+    "sinusoid": ("kind", "description", "period"),
+    "fourier": ("kind", "description", "period"),
+    "strokes": ("kind", "description", "durations", "profile"),
+    "sampled": ("kind", "description", "csv", "period"),
+}
+VARIABLE_KEYS = {
+    "sinusoid": ("amplitude", "centre", "phase"),
+    "fourier": FOURIER_KEYS,
+    "strokes": ("corners",),
+    "sampled": (),
+}
+
+
+def load_gait(spec, layout, *, check: bool = True) -> Gait:
+    """Read a gait for ``layout`` (a Layout, or a name or path for load_layout).
+
+    spec: a path (str or Path, optionally written ``file:PATH``) to a TOML gait
+    file (DESIGN.md "Gait file") or to a CSV of sampled commands (columns t
+    and one per shape variable, one period); an already parsed TOML table
+    (dict; a csv path in it is relative to the working directory); or a Gait.
+    The TOML file has ``kind`` = "sinusoid" | "fourier" | "strokes" | "sampled"
+    and one table per shape variable of the layout:
+
+    * sinusoid: ``period``; per variable ``amplitude``, ``centre`` (0), ``phase`` (0);
+    * fourier: ``period``; per variable ``mean``, ``cos = [...]``, ``sin = [...]``;
+    * strokes: ``durations = [...]`` (or one number), ``profile`` ("cycloidal");
+      per variable ``corners = [...]``;
+    * sampled: ``csv = "PATH"`` (relative to the TOML file), ``period`` (optional);
+      no variable tables.
+
+    With ``check`` (default) the gait is checked against the layout's limits.
+    Unknown keys or variables raise GaitError naming the file and the key.
+    """
+    if not isinstance(layout, Layout):
+        layout = load_layout(layout)
+    names = tuple(variable.name for variable in layout.shape)
+    if isinstance(spec, Gait):
+        gait = spec
+        source = repr(spec)
+    elif isinstance(spec, Mapping):
+        source = "gait table"
+        gait = _gait_from_table(spec, names, source, Path.cwd())
+    elif isinstance(spec, (str, Path)):
+        text = str(spec)
+        if text.startswith("file:"):
+            text = text[len("file:"):]
+        path = Path(text)
+        source = str(path)
+        if path.suffix.lower() == ".csv":
+            gait = Sampled.from_csv(path, names=names)
+        else:
+            try:
+                content = path.read_text(encoding="utf-8")
+            except FileNotFoundError:
+                raise GaitError(f"{source}: no such file") from None
+            except (OSError, UnicodeDecodeError) as problem:
+                raise GaitError(f"{source}: cannot be read ({problem})") from None
+            try:
+                table = tomllib.loads(content)
+            except tomllib.TOMLDecodeError as problem:
+                raise GaitError(f"{source}: not a valid TOML file ({problem}); a gait file is TOML "
+                                "(or a .csv of sampled commands)") from None
+            gait = _gait_from_table(table, names, source, path.parent)
+    else:
+        raise GaitError(f"a gait spec must be a path to a .toml or .csv file, a table or a Gait, not {spec!r}")
+    if check:
+        try:
+            gait.check_limits(layout)
+        except GaitError as problem:
+            raise GaitError(f"{source}: {problem}") from None
+    return gait
+
+
+def _gait_from_table(table: Mapping, names: tuple, source: str, folder: Path) -> Gait:
+    def fail(key, problem):
+        raise GaitError(f"{source}: {key}: {problem}" if key else f"{source}: {problem}")
+
+    def require(key, hint, in_each_variable=False):
+        """Fail unless ``key`` is in the table (or in every shape variable's table)."""
+        for container, label in ([(table[name], f"{name}.{key}") for name in names] if in_each_variable
+                                 else [(table, key)]):
+            if key not in container:
+                fail(label, f"missing ({hint})")
+
+    kind = table.get("kind")
+    if kind is None:
+        fail("kind", f"missing; one of {', '.join(TOP_KEYS)}")
+    if kind not in TOP_KEYS:
+        fail("kind", f"must be one of {', '.join(TOP_KEYS)}, not {kind!r}")
+    top, per_variable = TOP_KEYS[kind], VARIABLE_KEYS[kind]
+    for key, value in table.items():
+        if key in top:
+            continue
+        if key in names:
+            if not per_variable:
+                fail(key, f"a {kind} gait takes no shape variable tables (its commands are in the csv)")
+            if not isinstance(value, Mapping):
+                fail(key, f"must be a table, written [{key}]")
+            for inner in value:
+                if inner not in per_variable:
+                    fail(f"{key}.{inner}", f"unknown key{_suggest(inner, per_variable)}; a {kind} gait takes "
+                         f"{', '.join(per_variable)}")
+        elif isinstance(value, Mapping):
+            fail(key, f"unknown shape variable{_suggest(key, names)}; the layout has {', '.join(names)}")
+        else:
+            other = sorted({k for keys in TOP_KEYS.values() for k in keys} - set(top))
+            hint = " (it belongs to another kind of gait)" if key in other else _suggest(key, top)
+            fail(key, f"unknown key{hint}; a {kind} gait takes {', '.join(top)} and a table per shape variable")
+    if per_variable:
+        missing = [name for name in names if name not in table]
+        if missing:
+            fail(missing[0], f"missing: a {kind} gait needs a table [{missing[0]}] for every shape variable "
+                 f"of the layout ({', '.join(names)})")
+    try:
+        if kind == "sinusoid":
+            require("period", "s")
+            require("amplitude", "rad; 0 holds the variable at its centre", in_each_variable=True)
+            return Sinusoid(names, table["period"], {name: table[name]["amplitude"] for name in names},
+                            {name: table[name].get("centre", 0.0) for name in names},
+                            {name: table[name].get("phase", 0.0) for name in names})
+        if kind == "fourier":
+            require("period", "s")
+            return Fourier(names, table["period"], {name: dict(table[name]) for name in names})
+        if kind == "strokes":
+            require("durations", "s, one per stroke, or one number for all")
+            require("corners", "rad, one value per corner", in_each_variable=True)
+            return Strokes(names, {name: table[name]["corners"] for name in names}, table["durations"],
+                           profile=table.get("profile", "cycloidal"))
+        # sampled
+        if "csv" not in table:
+            fail("csv", "missing: the path of the CSV of commands (relative to this file)")
+        if not isinstance(table["csv"], str):
+            fail("csv", f"must be a path in quotes, not {table['csv']!r}")
+        return Sampled.from_csv(folder / table["csv"], names=names, period=table.get("period"))
+    except GaitError as problem:
+        if str(problem).startswith(source):
+            raise
+        raise GaitError(f"{source}: {problem}") from None
+
+
+def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
+    """The columns, times (N,) and values (n, N) of one period of commands in the CSV file
+    ``path`` (the format of :meth:`Sampled.from_csv`, which reads it so).
+
+    names: a Layout or the expected variable names (then the columns must be exactly t and
+    these); None takes every column but t, in file order.  Every problem raises GaitError
+    naming the file and the line or column.
+    """
+    source = str(path)
+    expected = None if names is None else _resolve_names(names)
+
+    def fail(problem):
+        raise GaitError(f"{source}: {problem}")
+
+    lines = csv_lines(path, fail)
+    if not lines:
+        fail("the file is empty; expected a header line such as 't,theta_h,theta_v' and one row per sample")
+    header_line, header = lines[0]
+    for position, column in enumerate(header):
+        if not column:
+            fail(f"line {header_line}: column {position + 1} of the header has no name")
+        if header.count(column) > 1:
+            fail(f"line {header_line}: column '{column}' appears more than once in the header")
+    if "t" not in header:
+        fail(f"line {header_line}: no column 't' (time, s) in the header; the columns are {', '.join(header)}")
+    shape_columns = [column for column in header if column != "t"]
+    if expected is not None:
+        for column in shape_columns:
+            if column not in expected:
+                fail(f"line {header_line}: column '{column}' is not a shape variable of the gait"
+                     f"{_suggest(column, expected)}; expected t and {', '.join(expected)}")
+        for name in expected:
+            if name not in shape_columns:
+                fail(f"line {header_line}: no column '{name}' (a shape variable of the gait); "
+                     f"expected t and {', '.join(expected)}")
+        shape_columns = list(expected)
+    if not shape_columns:
+        fail(f"line {header_line}: no shape variable columns besides 't'")
+    rows = lines[1:]
+    if len(rows) < MINIMUM_SAMPLES:
+        fail(f"{len(rows)} data row(s); a periodic cubic spline needs at least {MINIMUM_SAMPLES}")
+    table = np.empty((len(rows), len(header)))
+    for row_index, (number, cells) in enumerate(rows):
+        if len(cells) != len(header):
+            fail(f"line {number}: {len(cells)} cells, but the header has {len(header)} columns")
+        for column_index, cell in enumerate(cells):
+            column = header[column_index]
+            try:
+                value = float(cell)
+            except ValueError:
+                fail(f"line {number}, column '{column}': {cell!r} is not a number")
+            if not math.isfinite(value):
+                fail(f"line {number}, column '{column}': {cell!r} is not a finite number")
+            table[row_index, column_index] = value
+    times = table[:, header.index("t")]
+    if times[0] != 0.0:
+        fail(f"line {rows[0][0]}, column 't': the first time must be 0 (one period of commands from t = 0), "
+             f"not {times[0]:g}")
+    for row_index in range(1, len(rows)):
+        if times[row_index] <= times[row_index - 1]:
+            fail(f"line {rows[row_index][0]}, column 't': time {times[row_index]:g} s is not after the "
+                 f"previous time {times[row_index - 1]:g} s (line {rows[row_index - 1][0]}); times must be "
+                 "strictly increasing")
+    values = np.array([table[:, header.index(name)] for name in shape_columns])
+    return shape_columns, times, values

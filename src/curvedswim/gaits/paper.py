@@ -1,0 +1,142 @@
+"""The paper's gaits: the sinusoidal gait, the null gait of SI S5, the square strokes of
+SI S2, and the period and amplitude they default to.
+
+The paper does not publish its gait's period or amplitudes; the defaults here
+(T = 10.73 s, amplitudes 0.35 rad, see DESIGN.md "Paper defaults") are
+assumptions chosen so that |theta_h_ddot| = 0.12 rad/s^2 where theta_h_dot = 0
+(the paper's value, SI S7).
+
+>>> gait = paper_gait()
+>>> s, s_dot, s_ddot = gait(0.0)
+>>> gait.names, [round(float(x), 12) for x in s]
+(('theta_h', 'theta_v'), [0.0, 0.7])
+>>> round(float(-gait(gait.period / 4)[2][0]), 4)
+0.12
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import casadi
+import numpy as np
+
+from .base import GaitError, _number, _per_name, _resolve_names
+from .periodic import Sinusoid, sinusoid_casadi
+from .strokes import Strokes
+
+PAPER_PERIOD = 10.73  # s, an assumption (DESIGN.md "Paper defaults")
+PAPER_AMPLITUDE = 0.35  # rad
+
+
+def paper_gait_casadi(t, layout_or_names=("theta_h", "theta_v"), phase_offset=math.pi / 2,
+                      period=PAPER_PERIOD, horizontal_amplitude=PAPER_AMPLITUDE,
+                      vertical_amplitude=PAPER_AMPLITUDE, vertical_centre=PAPER_AMPLITUDE) -> tuple:
+    """``paper_gait(...).casadi(t)`` with symbols allowed for every parameter.
+
+    Nothing is checked here: build the numeric gait with :func:`paper_gait` for
+    each value to check its parameters and limits.
+    """
+    _, horizontal, vertical = _paper_roles(layout_or_names)
+    amplitude, centre, phase = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
+    amplitude[horizontal], amplitude[vertical] = horizontal_amplitude, vertical_amplitude
+    centre[vertical], phase[vertical] = vertical_centre, phase_offset
+    return sinusoid_casadi(t, period, casadi.vertcat(*amplitude), casadi.vertcat(*centre), casadi.vertcat(*phase))
+
+
+def _paper_roles(layout_or_names) -> tuple[tuple, int, int]:
+    """Names and the indices of the horizontal and vertical variables: by name
+    theta_h and theta_v if both are there, otherwise the first and the second."""
+    names = _resolve_names(layout_or_names)
+    if len(names) != 2:
+        raise GaitError(f"the paper's gaits need exactly two shape variables (horizontal, vertical), "
+                        f"not {len(names)} ({', '.join(names)})")
+    if set(names) == {"theta_h", "theta_v"}:
+        return names, names.index("theta_h"), names.index("theta_v")
+    return names, 0, 1
+
+
+def paper_gait(layout_or_names=("theta_h", "theta_v"), phase_offset: float = math.pi / 2,
+               period: float = PAPER_PERIOD, *, horizontal_amplitude: float = PAPER_AMPLITUDE,
+               vertical_amplitude: float = PAPER_AMPLITUDE, vertical_centre: float = PAPER_AMPLITUDE) -> Sinusoid:
+    """The paper's sinusoidal gait (DESIGN.md default; T and amplitudes are assumptions):
+
+    theta_h = 0.35 sin(w t), theta_v = 0.35 + 0.35 sin(w t + phase_offset), w = 2 pi / period,
+
+    so at t = 0, theta_h = 0 and (phase_offset = pi/2) theta_v = 0.7 rad.
+    phase_offset (rad) = pi/2 swims, 0 is the null gait, -pi/2 swims backwards.
+    layout_or_names: a two-variable Layout or names; theta_h/theta_v are found by
+    name, otherwise the first variable is the horizontal one.
+    """
+    names, horizontal, vertical = _paper_roles(layout_or_names)
+    phase_offset = _number(phase_offset, "phase_offset (rad)")
+    amplitude, centre, phase = np.zeros(2), np.zeros(2), np.zeros(2)
+    amplitude[horizontal] = _number(horizontal_amplitude, "horizontal_amplitude (rad)")
+    amplitude[vertical] = _number(vertical_amplitude, "vertical_amplitude (rad)")
+    centre[vertical] = _number(vertical_centre, "vertical_centre (rad)")
+    phase[vertical] = phase_offset
+    return Sinusoid(names, period, amplitude, centre, phase)
+
+
+def horizontal_null_gait(period: float = PAPER_PERIOD, layout_or_names=("theta_h", "theta_v"), *,
+                         amplitude: float = PAPER_AMPLITUDE) -> Sinusoid:
+    """The null gait of SI S5: theta_h = 0.35 sin(2 pi t / period), theta_v held at 0.
+
+    It encloses no area in shape space (no geometric phase) and keeps the
+    horizontal masses moving, so static friction never holds the robot.
+    """
+    names, horizontal, _ = _paper_roles(layout_or_names)
+    amplitudes = np.zeros(2)
+    amplitudes[horizontal] = _number(amplitude, "amplitude (rad)")
+    return Sinusoid(names, period, amplitudes, 0.0, 0.0)
+
+
+
+def square_strokes(centre=(0.0, PAPER_AMPLITUDE), half_width=(PAPER_AMPLITUDE, PAPER_AMPLITUDE),
+                   durations=PAPER_PERIOD / 4, names=("theta_h", "theta_v"), *, hold: float = 0.0,
+                   direction: str = "clockwise", profile: str = "cycloidal") -> Strokes:
+    """The paper's square gait (SI S2) as four smoothed strokes, with optional holds.
+
+    In the plane of the two variables (the first one horizontal, the second
+    vertical), with centre (c_1, c_2) and half widths (a_1, a_2) in rad, each a
+    pair or a dict by name:
+
+    * direction = "clockwise" (default): start at (c_1 - a_1, c_2 + a_2); the
+      first variable moves -a -> +a, then the second one down, the first back,
+      the second up.  This goes round the same way as
+      ``paper_gait(phase_offset=+pi/2)``.
+    * direction = "counterclockwise": start at (c_1 - a_1, c_2 - a_2); the first
+      variable moves -a -> +a, then the second one up, and so on (swims the
+      other way).
+
+    durations: the time (s) of each of the four moving strokes (one number or
+    four); hold: seconds of rest at each corner after arriving (0: none).  The
+    defaults give the paper robot's square, theta_h in [-0.35, 0.35] and
+    theta_v in [0, 0.7], with period 10.73 s.
+    """
+    names = _resolve_names(names)
+    if len(names) != 2:
+        raise GaitError(f"square_strokes needs two shape variables, not {len(names)} ({', '.join(names)})")
+    (c1, c2), (a1, a2) = _per_name(centre, names, "centre (rad)"), _per_name(half_width, names, "half_width (rad)")
+    if a1 <= 0 or a2 <= 0:
+        raise GaitError(f"half_width must be positive, not ({a1}, {a2})")
+    if direction == "clockwise":
+        points = [(c1 - a1, c2 + a2), (c1 + a1, c2 + a2), (c1 + a1, c2 - a2), (c1 - a1, c2 - a2)]
+    elif direction == "counterclockwise":
+        points = [(c1 - a1, c2 - a2), (c1 + a1, c2 - a2), (c1 + a1, c2 + a2), (c1 - a1, c2 + a2)]
+    else:
+        raise GaitError(f"direction must be 'clockwise' or 'counterclockwise', not {direction!r}")
+    if isinstance(durations, numbers.Real) and not isinstance(durations, bool):
+        durations = [durations] * 4
+    if isinstance(durations, str) or not hasattr(durations, "__len__") or len(durations) != 4:
+        raise GaitError(f"durations must be one number or four (s), one per moving stroke, not {durations!r}")
+    hold = _number(hold, "hold (s)", nonnegative=True)
+    corners, times = [], []
+    for index, point in enumerate(points):
+        corners.append(point)
+        times.append(durations[index])
+        if hold > 0:  # rest at the corner this stroke arrives at
+            corners.append(points[(index + 1) % 4])
+            times.append(hold)
+    return Strokes(names, np.array(corners).T, times, profile=profile)
