@@ -139,6 +139,36 @@ def test_null_gait_and_horizontal_null_gait():
         each.check_limits(load_layout("cylinder2022"))
 
 
+SYMBOLIC_VALUES = {"phase_offset": 0.83, "period": 9.1, "horizontal_amplitude": 0.21,
+                   "vertical_amplitude": 0.27, "vertical_centre": 0.33}
+
+
+@pytest.mark.parametrize("parameter", list(SYMBOLIC_VALUES))
+def test_paper_gait_with_a_symbol_is_the_numeric_gait_of_each_value(parameter):
+    symbol, t = casadi.SX.sym(parameter), casadi.SX.sym("t")
+    gait = paper_gait(PAPER, **{parameter: symbol})
+    assert isinstance(gait, Sinusoid) and gait.symbolic
+    function = casadi.Function("g", [t, symbol], list(gait.casadi(t)))
+    for value in (SYMBOLIC_VALUES[parameter], 1.1 * SYMBOLIC_VALUES[parameter]):
+        numeric = paper_gait(PAPER, **{parameter: value})
+        assert not numeric.symbolic
+        for time in (0.0, 1.234, 17.9, -3.3):
+            for from_symbol, expected in zip(function(time, value), numeric(time)):
+                np.testing.assert_array_equal(np.array(from_symbol).ravel(), expected)
+
+
+def test_a_symbolic_gait_is_used_only_through_casadi():
+    gait = Sinusoid(NAMES, casadi.SX.sym("T"), {"theta_h": 0.3, "theta_v": casadi.SX.sym("a")})
+    for use in (lambda: gait(0.0), lambda: gait.check_limits(PAPER), lambda: gait.content_hash):
+        with pytest.raises(GaitError, match="CasADi symbols among its parameters"):
+            use()
+    assert "T" in repr(gait)
+    with pytest.raises(GaitError, match="phase_offset \\(rad\\) must be a number or a scalar CasADi symbol"):
+        paper_gait(PAPER, phase_offset=casadi.SX.sym("p", 2))
+    with pytest.raises(GaitError, match="period \\(s\\) must be positive"):  # numbers are still checked
+        paper_gait(PAPER, phase_offset=casadi.SX.sym("p"), period=-1.0)
+
+
 def test_paper_gait_finds_roles_by_name():
     swapped = paper_gait(("theta_v", "theta_h"))
     s = swapped(0.0)[0]

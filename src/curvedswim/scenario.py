@@ -137,7 +137,7 @@ class Scenario:
     def gait_casadi(self, layout, t, symbols: dict):
         """(s, s_dot, s_ddot) at CasADi time t with some fields replaced by CasADi symbols
         (a sweep).  Only the sinusoid's fields can be symbols."""
-        from .gaits import GaitError, paper_gait_casadi
+        from .gaits import GaitError, paper_gait
 
         gait_symbols = set(symbols) & set(SWEEPABLE_GAIT)
         if not gait_symbols:
@@ -147,8 +147,9 @@ class Scenario:
                             f"of the gait {self.gait!r} cannot")
         value = {name: symbols.get(name, getattr(self, name)) for name in SWEEPABLE_GAIT}
         phase_offset = 0.0 if self.gait == "null" else value["phase_offset_deg"] * (math.pi / 180)
-        return paper_gait_casadi(t, layout, phase_offset, value["period"], value["amplitude_h"],
-                                 value["amplitude_v"], value["centre_v"])
+        gait = paper_gait(layout, phase_offset, value["period"], horizontal_amplitude=value["amplitude_h"],
+                          vertical_amplitude=value["amplitude_v"], vertical_centre=value["centre_v"])
+        return gait.casadi(t)  # in the swept symbol; build_gait checks each value's numeric gait
 
     def build_environment(self, numeric, symbols: dict | None = None) -> Environment:
         """Friction and the gravity well for the model ``numeric`` (its mass and radius);

@@ -36,9 +36,8 @@ All kinds but :class:`Sequence` are periodic with period ``T`` (s).
 
 from .base import LIMIT_TOLERANCE, Gait, GaitError
 from .files import load_gait
-from .paper import (PAPER_AMPLITUDE, PAPER_PERIOD, horizontal_null_gait, paper_gait, paper_gait_casadi,
-                    square_strokes)
-from .periodic import MAXIMUM_HARMONICS, Fourier, Sinusoid, sinusoid_casadi
+from .paper import PAPER_AMPLITUDE, PAPER_PERIOD, horizontal_null_gait, paper_gait, square_strokes
+from .periodic import MAXIMUM_HARMONICS, Fourier, Sinusoid
 from .sampled import MINIMUM_SAMPLES, Sampled
 from .sequence import CONTINUITY_TOLERANCE, Blend, Segment, Sequence
 from .strokes import PROFILES, Strokes
@@ -57,8 +56,6 @@ __all__ = [
     "horizontal_null_gait",
     "load_gait",
     "paper_gait",
-    "paper_gait_casadi",
-    "sinusoid_casadi",
     "square_strokes",
     # the constants other modules read
     "CONTINUITY_TOLERANCE",

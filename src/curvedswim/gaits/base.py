@@ -26,8 +26,19 @@ class GaitError(ValueError):
 # -- small helpers ---------------------------------------------------------------
 
 
-def _number(value, what: str, *, positive: bool = False, nonnegative: bool = False) -> float:
-    """A finite real number (not a bool), optionally positive or non-negative."""
+def _is_symbolic(value) -> bool:
+    """Whether ``value`` is a CasADi symbol or expression (SX or MX) rather than a number."""
+    return isinstance(value, (casadi.SX, casadi.MX))
+
+
+def _number(value, what: str, *, positive: bool = False, nonnegative: bool = False, symbolic: bool = False):
+    """A finite real number (not a bool), optionally positive or non-negative.  With
+    ``symbolic``, a CasADi scalar (SX or MX) passes unchecked: whoever gives it values
+    checks them (a sweep builds the numeric gait of every value it runs)."""
+    if symbolic and _is_symbolic(value):
+        if value.shape != (1, 1):
+            raise GaitError(f"{what} must be a number or a scalar CasADi symbol, not shape {value.shape}")
+        return value
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise GaitError(f"{what} must be a real number, not {value!r}")
     value = float(value)
@@ -64,9 +75,14 @@ def _resolve_names(names) -> tuple[str, ...]:
     return names
 
 
-def _per_name(value, names: tuple, what: str, default: float | None = None) -> np.ndarray:
+def _per_name(value, names: tuple, what: str, default: float | None = None, *, symbolic: bool = False):
     """One finite number per name, shape (n,), from a dict name -> number, a
-    sequence in the order of ``names``, or a single number for all of them."""
+    sequence in the order of ``names``, or a single number for all of them.  With
+    ``symbolic`` any of them may be a CasADi scalar (see :func:`_number`); then the
+    result is an n x 1 CasADi column of the numbers and symbols."""
+    def number(entry, label):
+        return _number(entry, label, symbolic=symbolic)
+
     if value is None:
         if default is None:
             raise GaitError(f"{what} is missing")
@@ -79,21 +95,27 @@ def _per_name(value, names: tuple, what: str, default: float | None = None) -> n
         result = []
         for name in names:
             if name in value:
-                result.append(_number(value[name], f"{what} of {name}"))
+                result.append(number(value[name], f"{what} of {name}"))
             elif default is None:
                 raise GaitError(f"{what} has no value for {name}")
             else:
                 result.append(float(default))
-        return np.array(result)
-    if isinstance(value, (numbers.Real, np.ndarray)) and np.ndim(value) == 0:
-        return np.full(len(names), _number(value, what))
+        return _column(result)
+    if isinstance(value, (numbers.Real, np.ndarray)) and np.ndim(value) == 0 or symbolic and _is_symbolic(value):
+        return _column([number(value, what)] * len(names))
     if isinstance(value, str) or not hasattr(value, "__len__"):
         raise GaitError(f"{what} must be a number, a sequence of {len(names)} numbers or a dict "
                         f"name -> number, not {value!r}")
     if len(value) != len(names):
         raise GaitError(f"{what} has {len(value)} values but the gait has {len(names)} shape variables "
                         f"({', '.join(names)})")
-    return np.array([_number(entry, f"{what} of {name}") for entry, name in zip(value, names)])
+    return _column([number(entry, f"{what} of {name}") for entry, name in zip(value, names)])
+
+
+def _column(entries: list):
+    """The numbers as an array of shape (n,), or, where one is a CasADi symbol, all as an
+    n x 1 CasADi column."""
+    return casadi.vertcat(*entries) if any(map(_is_symbolic, entries)) else np.array(entries)
 
 
 def _times(t) -> tuple[np.ndarray, bool]:
@@ -150,6 +172,7 @@ class Gait(abc.ABC):
 
     names: tuple[str, ...]
     period: float
+    symbolic = False  # True where some parameter is a CasADi symbol: then only .casadi(t) works
 
     def __call__(self, t):
         """s(t), ds/dt, d2s/dt2 for t in s (a number or an array of shape (N,)).
@@ -157,6 +180,7 @@ class Gait(abc.ABC):
         Returns three arrays in rad, rad/s, rad/s^2, each of shape (n,) for a
         scalar t or (n, N) for an array.
         """
+        self._needs_numbers("evaluating it in NumPy")
         times, scalar = _times(t)
         s, s_dot, s_ddot = self._evaluate(times)
         if scalar:
@@ -191,6 +215,7 @@ class Gait(abc.ABC):
         extremes each kind knows (sinusoid peaks, stroke corners, spline extremes).
         The message names the variable, the time and the value.
         """
+        self._needs_numbers("check_limits")
         if not isinstance(layout, Layout):
             raise GaitError(f"check_limits needs a Layout (from load_layout), not {layout!r}")
         expected = tuple(variable.name for variable in layout.shape)
@@ -235,6 +260,7 @@ class Gait(abc.ABC):
         """SHA-256 (hex) of what the gait is: its kind, its shape variables and every number
         that defines s(t).  The same gait built from a TOML file, a CSV or code has the same
         hash, and changing any of its numbers changes it, so results can be keyed by it."""
+        self._needs_numbers("content_hash")
         digest = hashlib.sha256(type(self).__name__.encode())
         digest.update(repr(self.names).encode())
         for label, value in self._content():
@@ -251,13 +277,20 @@ class Gait(abc.ABC):
     def _content(self) -> list:
         """[(label, numbers or a word)]: everything that defines s(t), for content_hash."""
 
+    def _needs_numbers(self, what: str) -> None:
+        """GaitError if the gait has CasADi symbols among its parameters."""
+        if self.symbolic:
+            raise GaitError(f"{what} needs a gait of numbers, but this one has CasADi symbols among its "
+                            "parameters (only gait.casadi(t) takes them); build the gait of each value")
+
     def _describe(self) -> str:
-        return f"{type(self).__name__}(period={self.period:.6g} s)"
+        period = self.period if _is_symbolic(self.period) else f"{self.period:.6g}"
+        return f"{type(self).__name__}(period={period} s)"
 
     def __repr__(self) -> str:
         return f"<{self._describe()} of {', '.join(self.names)}>"
 
 
-def _check_period(period) -> float:
-    return _number(period, "period (s)", positive=True)
+def _check_period(period, *, symbolic: bool = False):
+    return _number(period, "period (s)", positive=True, symbolic=symbolic)
 

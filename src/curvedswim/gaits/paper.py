@@ -19,30 +19,14 @@ from __future__ import annotations
 import math
 import numbers
 
-import casadi
 import numpy as np
 
 from .base import GaitError, _number, _per_name, _resolve_names
-from .periodic import Sinusoid, sinusoid_casadi
+from .periodic import Sinusoid
 from .strokes import Strokes
 
 PAPER_PERIOD = 10.73  # s, an assumption (DESIGN.md "Paper defaults")
 PAPER_AMPLITUDE = 0.35  # rad
-
-
-def paper_gait_casadi(t, layout_or_names=("theta_h", "theta_v"), phase_offset=math.pi / 2,
-                      period=PAPER_PERIOD, horizontal_amplitude=PAPER_AMPLITUDE,
-                      vertical_amplitude=PAPER_AMPLITUDE, vertical_centre=PAPER_AMPLITUDE) -> tuple:
-    """``paper_gait(...).casadi(t)`` with symbols allowed for every parameter.
-
-    Nothing is checked here: build the numeric gait with :func:`paper_gait` for
-    each value to check its parameters and limits.
-    """
-    _, horizontal, vertical = _paper_roles(layout_or_names)
-    amplitude, centre, phase = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
-    amplitude[horizontal], amplitude[vertical] = horizontal_amplitude, vertical_amplitude
-    centre[vertical], phase[vertical] = vertical_centre, phase_offset
-    return sinusoid_casadi(t, period, casadi.vertcat(*amplitude), casadi.vertcat(*centre), casadi.vertcat(*phase))
 
 
 def _paper_roles(layout_or_names) -> tuple[tuple, int, int]:
@@ -67,14 +51,16 @@ def paper_gait(layout_or_names=("theta_h", "theta_v"), phase_offset: float = mat
     so at t = 0, theta_h = 0 and (phase_offset = pi/2) theta_v = 0.7 rad.
     phase_offset (rad) = pi/2 swims, 0 is the null gait, -pi/2 swims backwards.
     layout_or_names: a two-variable Layout or names; theta_h/theta_v are found by
-    name, otherwise the first variable is the horizontal one.
+    name, otherwise the first variable is the horizontal one.  Any of the numbers
+    may be a CasADi scalar symbol (see :class:`Sinusoid`): a sweep builds its gait
+    so, and the numeric gait of each value to check it.
     """
     names, horizontal, vertical = _paper_roles(layout_or_names)
-    phase_offset = _number(phase_offset, "phase_offset (rad)")
-    amplitude, centre, phase = np.zeros(2), np.zeros(2), np.zeros(2)
-    amplitude[horizontal] = _number(horizontal_amplitude, "horizontal_amplitude (rad)")
-    amplitude[vertical] = _number(vertical_amplitude, "vertical_amplitude (rad)")
-    centre[vertical] = _number(vertical_centre, "vertical_centre (rad)")
+    phase_offset = _number(phase_offset, "phase_offset (rad)", symbolic=True)
+    amplitude, centre, phase = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
+    amplitude[horizontal] = _number(horizontal_amplitude, "horizontal_amplitude (rad)", symbolic=True)
+    amplitude[vertical] = _number(vertical_amplitude, "vertical_amplitude (rad)", symbolic=True)
+    centre[vertical] = _number(vertical_centre, "vertical_centre (rad)", symbolic=True)
     phase[vertical] = phase_offset
     return Sinusoid(names, period, amplitude, centre, phase)
 
@@ -87,8 +73,8 @@ def horizontal_null_gait(period: float = PAPER_PERIOD, layout_or_names=("theta_h
     horizontal masses moving, so static friction never holds the robot.
     """
     names, horizontal, _ = _paper_roles(layout_or_names)
-    amplitudes = np.zeros(2)
-    amplitudes[horizontal] = _number(amplitude, "amplitude (rad)")
+    amplitudes = [0.0, 0.0]
+    amplitudes[horizontal] = _number(amplitude, "amplitude (rad)", symbolic=True)
     return Sinusoid(names, period, amplitudes, 0.0, 0.0)
 
 

@@ -8,7 +8,8 @@ from collections.abc import Mapping
 import casadi
 import numpy as np
 
-from .base import TWO_PI, Gait, GaitError, _check_period, _like, _number, _per_name, _resolve_names, _suggest
+from .base import (TWO_PI, Gait, GaitError, _check_period, _is_symbolic, _like, _number, _per_name,
+                   _resolve_names, _suggest)
 
 MAXIMUM_HARMONICS = 1000  # of a Fourier gait: more is a mistake, and its expression would not compile
 FOURIER_KEYS = ("mean", "cos", "sin")
@@ -23,17 +24,27 @@ class Sinusoid(Gait):
     names: a Layout or a sequence of n shape variable names; period: T in s;
     amplitude, centre (rad) and phase (rad): each a dict name -> number, a
     sequence of n numbers, or one number for all (centre and phase default to 0).
+
+    Any of these numbers may be a CasADi scalar symbol (SX or MX): then
+    ``casadi(t)`` gives s, s_dot and s_ddot in those symbols (a sweep over the
+    period, an amplitude or a phase compiles one function for all its values),
+    the symbols are not checked, and ``symbolic`` is True: evaluating the gait in
+    NumPy, ``check_limits`` and ``content_hash`` need the gait of each value.
     """
 
     def __init__(self, names, period, amplitude, centre=0.0, phase=0.0):
         self.names = _resolve_names(names)
-        self.period = _check_period(period)
-        self.amplitude = _per_name(amplitude, self.names, "amplitude (rad)")
-        self.centre = _per_name(centre, self.names, "centre (rad)", default=0.0)
-        self.phase = _per_name(phase, self.names, "phase (rad)", default=0.0)
+        self.period = _check_period(period, symbolic=True)
+        self.amplitude = _per_name(amplitude, self.names, "amplitude (rad)", symbolic=True)
+        self.centre = _per_name(centre, self.names, "centre (rad)", default=0.0, symbolic=True)
+        self.phase = _per_name(phase, self.names, "phase (rad)", default=0.0, symbolic=True)
         self.angular_frequency = TWO_PI / self.period  # rad/s
-        self._velocity_amplitude = self.amplitude * self.angular_frequency
-        self._acceleration_amplitude = -self.amplitude * self.angular_frequency ** 2
+        parameters = (self.amplitude, self.centre, self.phase)
+        self.symbolic = any(map(_is_symbolic, (self.period,) + parameters))
+        self._columns = tuple(value if _is_symbolic(value) else casadi.DM(value) for value in parameters)
+        if not self.symbolic:
+            self._velocity_amplitude = self.amplitude * self.angular_frequency
+            self._acceleration_amplitude = -self.amplitude * self.angular_frequency ** 2
 
     def _evaluate(self, t):
         angle = self.angular_frequency * t[None, :] + self.phase[:, None]
@@ -43,8 +54,12 @@ class Sinusoid(Gait):
                 self._acceleration_amplitude[:, None] * sine)
 
     def _casadi(self, t):
-        return sinusoid_casadi(t, self.period, casadi.DM(self.amplitude), casadi.DM(self.centre),
-                               casadi.DM(self.phase))
+        amplitude, centre, phase = self._columns
+        angle = self.angular_frequency * t + phase
+        sine, cosine = casadi.sin(angle), casadi.cos(angle)
+        return (centre + amplitude * sine,
+                amplitude * self.angular_frequency * cosine,
+                -amplitude * self.angular_frequency ** 2 * sine)
 
     def _content(self):
         return [("period", self.period), ("amplitude", self.amplitude), ("centre", self.centre),
@@ -53,18 +68,6 @@ class Sinusoid(Gait):
     def _critical_times(self):
         peaks = np.concatenate([(math.pi / 2 - self.phase), (3 * math.pi / 2 - self.phase)]) / self.angular_frequency
         return np.mod(peaks, self.period)
-
-
-def sinusoid_casadi(t, period, amplitude, centre, phase) -> tuple:
-    """(s, s_dot, s_ddot) of s_j = centre_j + amplitude_j sin(2 pi t / period + phase_j) as
-    CasADi columns, where any argument may be a CasADi symbol (a sweep over the period,
-    the amplitudes or the phases compiles one function for all its values)."""
-    angular_frequency = TWO_PI / period
-    angle = angular_frequency * t + phase
-    sine, cosine = casadi.sin(angle), casadi.cos(angle)
-    return (centre + amplitude * sine,
-            amplitude * angular_frequency * cosine,
-            -amplitude * angular_frequency ** 2 * sine)
 
 
 # -- Fourier ------------------------------------------------------------------------
