@@ -400,6 +400,19 @@ def test_good_csv(tmp_path):
     assert Sampled.from_csv(path).names == ("theta_v", "theta_h")  # without names: file order
 
 
+def test_csv_comment_lines_are_skipped(tmp_path):
+    path = tmp_path / "commented.csv"
+    path.write_text("# written by curvedswim optimize\n" + GOOD_CSV.replace("\n2,", "\n  # a note\n2,"))
+    plain = tmp_path / "plain.csv"
+    plain.write_text(GOOD_CSV)
+    gait = Sampled.from_csv(path, names=PAPER)
+    assert gait.content_hash == Sampled.from_csv(plain, names=PAPER).content_hash
+    assert load_gait(f"file:{path}", PAPER).content_hash == gait.content_hash
+    path.write_text(GOOD_CSV.replace("\n3,", "\n#3,"))  # a commented-out row is not read
+    with pytest.raises(GaitError, match="3 data row"):
+        Sampled.from_csv(path, names=PAPER)
+
+
 CSV_CASES = [
     # (what, file text or None for no file, names given, words in the message)
     ("missing file", None, NAMES, "no such file"),

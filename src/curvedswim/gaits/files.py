@@ -172,7 +172,7 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
     def fail(problem):
         raise GaitError(f"{source}: {problem}")
 
-    lines = csv_lines(path, fail)
+    lines = csv_lines(path, fail, comments=True)  # a provenance line such as '# written by ...' above the header
     if not lines:
         fail("the file is empty; expected a header line such as 't,theta_h,theta_v' and one row per sample")
     header_line, header = lines[0]

@@ -106,7 +106,8 @@ class Sampled(Gait):
         Columns: ``t`` (s, from 0, strictly increasing) and one per shape
         variable (rad), in any order.  names: a Layout or the expected variable
         names (then the columns must be exactly t and these); None takes every
-        column but t, in file order.  Blank lines are skipped.  Every problem
+        column but t, in file order.  Blank lines and lines starting with # (such as
+        a provenance line above the header) are skipped.  Every problem
         raises GaitError naming the file and the line or column.
         """
         from .files import read_samples_csv  # files.py imports this module
