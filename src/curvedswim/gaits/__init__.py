@@ -28,8 +28,8 @@ Every problem is raised as one :class:`GaitError` saying what is wrong.  The mod
   do not meet.
 * ``paper``: the paper's gaits, :func:`paper_gait`, :func:`horizontal_null_gait`
   and :func:`square_strokes`, and ``PAPER_PERIOD``, ``PAPER_AMPLITUDE``.
-* ``files``: :func:`load_gait`, which reads the gait file of DESIGN.md (TOML, or a
-  CSV of samples), the keys of its TOML schema, and the reader of the CSV.
+* ``files``: :func:`load_gait`, which reads the gait files of docs/gaits.md (TOML,
+  or a CSV of samples), the keys of its TOML schema, and the reader of the CSV.
 
 All kinds but :class:`Sequence` are periodic with period ``T`` (s).
 """

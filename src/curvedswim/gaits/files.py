@@ -35,7 +35,7 @@ def load_gait(spec, layout, *, check: bool = True) -> Gait:
     """Read a gait for ``layout`` (a Layout, or a name or path for load_layout).
 
     spec: a path (str or Path, optionally written ``file:PATH``) to a TOML gait
-    file (DESIGN.md "Gait file") or to a CSV of sampled commands (columns t
+    file (docs/gaits.md, "Gait files (TOML)") or to a CSV of sampled commands (columns t
     and one per shape variable, one period); an already parsed TOML table
     (dict; a csv path in it is relative to the working directory); or a Gait.
     The TOML file has ``kind`` = "sinusoid" | "fourier" | "strokes" | "sampled"

@@ -2,7 +2,7 @@
 SI S2, and the period and amplitude they default to.
 
 The paper does not publish its gait's period or amplitudes; the defaults here
-(T = 10.73 s, amplitudes 0.35 rad, see DESIGN.md "Paper defaults") are
+(T = 10.73 s, amplitudes 0.35 rad; docs/gaits.md, "The built-in gaits and their flags") are
 assumptions chosen so that |theta_h_ddot| = 0.12 rad/s^2 where theta_h_dot = 0
 (the paper's value, SI S7).
 
@@ -25,7 +25,7 @@ from .base import GaitError, _number, _per_name, _resolve_names
 from .periodic import Sinusoid
 from .strokes import Strokes
 
-PAPER_PERIOD = 10.73  # s, an assumption (DESIGN.md "Paper defaults")
+PAPER_PERIOD = 10.73  # s, an assumption (docs/gaits.md, "The built-in gaits and their flags")
 PAPER_AMPLITUDE = 0.35  # rad
 
 
@@ -44,7 +44,7 @@ def _paper_roles(layout_or_names) -> tuple[tuple, int, int]:
 def paper_gait(layout_or_names=("theta_h", "theta_v"), phase_offset: float = math.pi / 2,
                period: float = PAPER_PERIOD, *, horizontal_amplitude: float = PAPER_AMPLITUDE,
                vertical_amplitude: float = PAPER_AMPLITUDE, vertical_centre: float = PAPER_AMPLITUDE) -> Sinusoid:
-    """The paper's sinusoidal gait (DESIGN.md default; T and amplitudes are assumptions):
+    """The paper's sinusoidal gait (the default of docs/gaits.md; T and amplitudes are assumptions):
 
     theta_h = 0.35 sin(w t), theta_v = 0.35 + 0.35 sin(w t + phase_offset), w = 2 pi / period,
 
