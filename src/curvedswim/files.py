@@ -17,7 +17,8 @@ import tempfile
 from pathlib import Path
 
 __all__ = ["OutputError", "check_output", "csv_lines", "distinct_outputs", "figure_formats", "new_figure",
-           "safe_file_name", "save_figure", "stale_generated", "write_atomic", "write_generated"]
+           "safe_file_name", "save_figure", "stale_generated", "write_atomic", "write_columns_csv",
+           "write_generated", "write_npz"]
 
 
 class OutputError(ValueError):
@@ -178,6 +179,27 @@ def distinct_outputs(named_paths: dict) -> None:
             first_flag, first_path = seen[resolved]
             raise OutputError(f"{first_flag} and {flag} both name {first_path}; give each output its own file")
         seen[resolved] = (flag, path)
+
+
+def write_columns_csv(path, columns: dict):
+    """Write named columns (name -> array (N,)) as a CSV with a header line, every number
+    to full precision (17 significant digits), atomically."""
+    import numpy as np
+
+    rows = np.column_stack([np.asarray(values, dtype=float) for values in columns.values()])
+    lines = [",".join(columns)] + [",".join(f"{value:.17g}" for value in row) for row in rows]
+    write_atomic(path, "\n".join(lines) + "\n")
+
+
+def write_npz(path, arrays: dict, settings: dict):
+    """Write arrays (name -> array) and the settings (a dict, stored as its repr) as NPZ, atomically."""
+    import io
+
+    import numpy as np
+
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays, settings=np.array(repr(settings)))
+    write_atomic(path, buffer.getvalue())
 
 
 def csv_lines(path, fail, comments: bool = False) -> list:

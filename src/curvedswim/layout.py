@@ -36,6 +36,7 @@ from .expressions import (
     parse_expression,
     shorten,
 )
+from .shipped import shipped_layouts
 
 __all__ = [
     "Layout",
@@ -166,12 +167,6 @@ class Layout:
     def error(self, key: str, problem: str) -> LayoutError:
         """A LayoutError about this layout's file."""
         return LayoutError(self.source, key, problem)
-
-
-def shipped_layouts() -> list[str]:
-    """Names of the layouts that ship inside the package."""
-    folder = resources.files("curvedswim") / "layouts"
-    return sorted(entry.name[: -len(".toml")] for entry in folder.iterdir() if entry.name.endswith(".toml"))
 
 
 def load_layout(name_or_path: str | Path) -> Layout:

@@ -1,13 +1,18 @@
-"""The settings of one run, with the paper's defaults (docs/conventions.md), and the gait and
-environment they describe.
+"""The settings of one run, the one home of the defaults, and the gait and environment they
+describe.
 
-``curvedswim simulate`` and ``curvedswim sweep`` read their flags into a
-:class:`Scenario`; a sweep varies one of its numbers.  The field names are the
-flags' (``--tau-c`` is ``tau_c``).
+The paper's parameters are written here once (PAPER_*); every verb of the command line
+reads its flags into a :class:`Scenario`, whose fields the flags are made from
+(``--tau-c`` is ``tau_c``; each field's metadata holds its help, its unit and the group
+of flags it belongs to), and a sweep varies one of its numbers.  Every verb integrates
+with RK4 and dt = 0.01 s by default; ``--method euler`` without ``--dt`` is the paper's
+forward Euler with h = 3.1e-4 s.
 
 >>> scenario = Scenario()
->>> scenario.tau_c, scenario.phase_offset_deg, scenario.method
-(0.0034, 90.0, 'euler')
+>>> scenario.tau_c, scenario.phase_offset_deg, scenario.method, scenario.dt
+(0.0034, 90.0, 'rk4', 0.01)
+>>> Scenario(method="euler").dt
+0.00031
 >>> scenario.replace(tau_c=0.01).tau_c
 0.01
 """
@@ -16,17 +21,35 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-from .environment import Coulomb, Environment, EnvironmentError, GravityWell, SmoothCoulomb, Viscous
-from .gaits import PAPER_AMPLITUDE, PAPER_PERIOD
+__all__ = ["FLAG_GROUPS", "FRICTIONS", "GAITS", "PAPER_AMPLITUDE", "PAPER_EULER_STEP", "PAPER_PERIOD",
+           "PAPER_TAU_C", "PAPER_THETA_G", "PAPER_V_S", "Scenario", "SWEEPABLE", "SWEEPABLE_GAIT"]
 
-__all__ = ["GAITS", "FRICTIONS", "Scenario", "SWEEPABLE", "SWEEPABLE_GAIT"]
+# The paper's parameters (SI units).  The gait's period and amplitudes are assumptions: the
+# paper does not state them (docs/conventions.md, "The paper's parameters and the defaults").
+PAPER_PERIOD = 10.73  # s, T of the sinusoidal gait
+PAPER_AMPLITUDE = 0.35  # rad, amplitudes of theta_h and theta_v and the centre of theta_v
+PAPER_TAU_C = 3.4e-3  # kg m^2/s^2, the Coulomb torque of Fig. 4a
+PAPER_V_S = 0.01  # rad/s, the smoothing speed of the atan law
+PAPER_THETA_G = 1.2e-4  # rad, the tilt of the equator
+PAPER_EULER_STEP = 3.1e-4  # s, the paper's forward-Euler step
+DEFAULT_STEP = {"rk4": 0.01, "euler": PAPER_EULER_STEP, "adaptive": 0.01}  # s; adaptive: the output grid
 
 GAITS = ("sinusoid", "null", "strokes")  # and file:PATH
 FRICTIONS = ("smooth", "coulomb", "viscous", "none")
+METHODS = ("euler", "rk4", "adaptive")
 SWEEPABLE_GAIT = ("phase_offset_deg", "period", "amplitude_h", "amplitude_v", "centre_v")
 SWEEPABLE = ("tau_c", "v_s", "eta", "theta_g", "phi0", "L0") + SWEEPABLE_GAIT
+# The groups of flags a verb can take: a verb takes only the groups it uses.
+FLAG_GROUPS = ("gait", "environment", "integrator", "tolerances", "duration", "start")
+
+
+def _setting(default, group: str, help: str, **flag):
+    """A Scenario field: its default, the group of flags it belongs to and its flag's help
+    (``{default}`` in the help is replaced by the default); ``flag`` adds argparse keywords
+    such as choices."""
+    return field(default=default, metadata={"group": group, "help": help, **flag})
 
 
 @dataclass(frozen=True)
@@ -35,35 +58,71 @@ class Scenario:
 
     Units: degrees for phase_offset_deg, rad for amplitudes and angles, s for
     times, kg m^2/s^2 for tau_c, rad/s for v_s, kg m^2/s for eta and L0.
-    The period and amplitudes of the paper's gait are assumptions (docs/conventions.md,
-    "The paper's parameters and the defaults"); the gaits and their flags are in docs/gaits.md.
+    The gaits and their flags are described in docs/gaits.md.
+
+    Parameters
+    ----------
+    gait : str
+        ``sinusoid``, ``null``, ``strokes`` or ``file:PATH`` (a gait TOML or a CSV of commands).
+    dt : float or None
+        The fixed step (s); None takes the method's default (RK4 0.01 s, Euler 3.1e-4 s).
+    (the other fields: see their flags' help, ``curvedswim simulate --help``)
     """
 
-    gait: str = "sinusoid"  # sinusoid | null | strokes | file:PATH
-    phase_offset_deg: float = 90.0  # phi_d of the sinusoid; 0 is the null gait
-    period: float = PAPER_PERIOD
-    amplitude_h: float = PAPER_AMPLITUDE
-    amplitude_v: float = PAPER_AMPLITUDE
-    centre_v: float = PAPER_AMPLITUDE
-    friction: str = "smooth"  # smooth | coulomb | viscous | none
-    tau_c: float = 3.4e-3
-    v_s: float = 0.01
-    eta: float = 0.0  # added to the Coulomb laws when positive
-    theta_g: float = 1.2e-4
-    gravity_law: str = "small_angle"  # small_angle | full
-    method: str = "euler"
-    dt: float = 3.1e-4
-    t_end: float = 1000.0
-    rtol: float = 1e-10  # of the adaptive method
-    atol: float = 1e-13
-    phi0: float = 0.0
-    L0: float = 0.0
+    gait: str = _setting("sinusoid", "gait", "sinusoid | null | strokes | file:PATH (a gait TOML or a CSV "
+                         "of commands; docs/gaits.md)")
+    phase_offset_deg: float = _setting(90.0, "gait", "phase offset phi_d of the sinusoidal gait, degrees "
+                                       "(default {default}; 0 is the null gait)")
+    period: float = _setting(PAPER_PERIOD, "gait", "gait period T, s (default {default})")
+    amplitude_h: float = _setting(PAPER_AMPLITUDE, "gait", "amplitude of theta_h, rad (default {default}); "
+                                  "with other than two shape variables, of every variable")
+    amplitude_v: float = _setting(PAPER_AMPLITUDE, "gait", "amplitude of theta_v, rad (default {default})")
+    centre_v: float = _setting(PAPER_AMPLITUDE, "gait", "centre of theta_v, rad (default {default})")
+    friction: str = _setting("smooth", "environment", "smooth: -tau_C (2/pi) atan(phi_dot/v_s); coulomb: "
+                             "sharp, with stick-slip events (default {default})", choices=FRICTIONS)
+    tau_c: float = _setting(PAPER_TAU_C, "environment", "Coulomb torque, kg m^2/s^2 (default {default})")
+    v_s: float = _setting(PAPER_V_S, "environment", "smoothing speed of the atan law, rad/s (default {default})")
+    eta: float = _setting(0.0, "environment", "viscous coefficient, kg m^2/s (added to Coulomb laws)")
+    theta_g: float = _setting(PAPER_THETA_G, "environment", "tilt of the equator, rad (default {default})")
+    gravity_law: str = _setting("small_angle", "environment", "the well's torque: -tau_g phi (small_angle) or "
+                                "-tau_g sin(phi) (full) (default {default})", choices=("small_angle", "full"))
+    method: str = _setting("rk4", "integrator", "integrator (default {default}); euler without --dt is the "
+                           "paper's h = 3.1e-4 s; adaptive is CVODES with --rtol/--atol", choices=METHODS)
+    dt: float | None = _setting(None, "integrator", "fixed step, s (default 0.01 for rk4, 3.1e-4 for euler)")
+    t_end: float = _setting(1000.0, "duration", "s (default {default})")
+    rtol: float = _setting(1e-10, "tolerances", "relative tolerance of adaptive (default {default})")
+    atol: float = _setting(1e-13, "tolerances", "absolute tolerance of adaptive (default {default})")
+    phi0: float = _setting(0.0, "start", "phi(0), rad")
+    L0: float = _setting(0.0, "start", "L(0), kg m^2/s")
+
+    def __post_init__(self):
+        if self.dt is None:  # the method's own default step
+            object.__setattr__(self, "dt", DEFAULT_STEP.get(self.method, DEFAULT_STEP["rk4"]))
 
     @classmethod
     def from_options(cls, options) -> "Scenario":
         """The fields found on an argparse namespace (flags of the same names)."""
         return cls(**{field.name: getattr(options, field.name) for field in dataclasses.fields(cls)
                       if hasattr(options, field.name)})
+
+    def run(self, swimmer):
+        """Simulate this scenario on ``swimmer`` (a Swimmer, or a layout name, path or Layout).
+
+        Parameters
+        ----------
+        swimmer : Swimmer, str, Path or Layout
+            The robot; a name, path or Layout is made a Swimmer with ``Swimmer.from_layout``.
+
+        Returns
+        -------
+        Trajectory or SO3Trajectory
+            The run from t = 0 to t_end with this scenario's gait, environment and integrator;
+            ``steady_state()`` gives phi_ss and L_ss of a body turning about z.
+        """
+        from .swimmer import Swimmer
+
+        swimmer = Swimmer.from_layout(swimmer)
+        return swimmer.simulate(self.build_gait(swimmer.layout), self)
 
     def replace(self, **changes) -> "Scenario":
         return dataclasses.replace(self, **changes)
@@ -151,9 +210,11 @@ class Scenario:
                           vertical_amplitude=value["amplitude_v"], vertical_centre=value["centre_v"])
         return gait.casadi(t)  # in the swept symbol; build_gait checks each value's numeric gait
 
-    def build_environment(self, numeric, symbols: dict | None = None) -> Environment:
-        """Friction and the gravity well for the model ``numeric`` (its mass and radius);
-        ``symbols`` replaces fields by CasADi symbols (a sweep)."""
+    def build_environment(self, numeric, symbols: dict | None = None):
+        """The Environment (friction and the gravity well) for the model ``numeric`` (its mass
+        and radius); ``symbols`` replaces fields by CasADi symbols (a sweep)."""
+        from .environment import Coulomb, Environment, EnvironmentError, GravityWell, SmoothCoulomb, Viscous
+
         value = {name: (symbols or {}).get(name, getattr(self, name)) for name in ("tau_c", "v_s", "eta", "theta_g")}
         if self.friction not in FRICTIONS:
             raise EnvironmentError(f"the friction must be one of {', '.join(FRICTIONS)}, not {self.friction!r}")

@@ -14,12 +14,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from .files import new_figure, save_figure, write_atomic
+from .files import new_figure, save_figure, write_columns_csv, write_npz
 from .body import body_rates, gait_terms
 from .environment import Environment
 from .march import March, compiled_march, uniform_grid
@@ -150,19 +149,38 @@ class Trajectory:
 
     def to_csv(self, path):
         """Write t, phi, phi_bar, L, phi_dot and the shape, atomically."""
-        table = self.columns()
-        rows = np.column_stack(list(table.values()))
-        lines = [",".join(table)] + [",".join(f"{value:.17g}" for value in row) for row in rows]
-        write_atomic(Path(path), "\n".join(lines) + "\n")
+        write_columns_csv(path, self.columns())
 
     def to_npz(self, path):
         """Write every array and the settings as NPZ, atomically."""
-        import io
+        write_npz(path, {**self.columns(), "phi_integral": self.phi_integral, "L_integral": self.L_integral},
+                  self.settings)
 
-        buffer = io.BytesIO()
-        np.savez(buffer, **self.columns(), phi_integral=self.phi_integral, L_integral=self.L_integral,
-                 settings=np.array(repr(self.settings)))
-        write_atomic(Path(path), buffer.getvalue())
+    def summary(self) -> dict:
+        """What ``simulate --json`` reports of the run (with the steady state of its last fifth)."""
+        steady = self.steady_state()
+        warnings = list(self.warnings)
+        if not steady.converged:
+            warnings.append(f"the steady state is not converged: {steady.how}")
+        result = {
+            "t_end": float(self.t[-1]), "phi_end": float(self.phi[-1]), "L_end": float(self.L[-1]),
+            "phi_ss": steady.phi_ss, "L_ss": steady.L_ss, "steady_converged": steady.converged,
+            "steady_how": steady.how, "steps": self.steps, "method": self.method, "dt": self.settings["dt"],
+            "period": self.period, "warnings": warnings,
+        }
+        if self.modes is not None:  # sharp Coulomb: the located stick-slip events
+            result.update(events=len(self.events), stick_time=self.stick_time)
+        return result
+
+    def describe(self, name: str) -> str:
+        """The run in a few lines of text, for the layout called ``name``."""
+        summary = self.summary()
+        step = "adaptive steps" if self.method == "adaptive" else f"{self.method} steps of {self.dt:.4g} s"
+        lines = [f"{name}: {self.steps} {step} to t = {self.t[-1]:.6g} s",
+                 f"  phi_end = {self.phi[-1]:.6g} rad, L_end = {self.L[-1]:.6g} kg m^2/s",
+                 f"  phi_ss = {summary['phi_ss']:.6g} rad, L_ss = {summary['L_ss']:.6g} kg m^2/s "
+                 f"({'converged' if summary['steady_converged'] else 'NOT converged'}: {summary['steady_how']})"]
+        return "\n".join(lines + [f"  warning: {warning}" for warning in summary["warnings"]])
 
     def plot(self, path, phi_lines=(), L_lines=()):
         """phi, phi_bar and L against t, written atomically to ``path`` (PNG, PDF, ...).

@@ -347,6 +347,7 @@ class SO3Trajectory:
     steps: int
     output_steps: int
     settings: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)  # about the settings, as sentences
 
     @property
     def orthogonality_error(self) -> float:
@@ -389,6 +390,67 @@ class SO3Trajectory:
         cycles, shape (3,), rad (= R(kT) times the body-frame one)."""
         start, end = self._boundaries()
         return rotation_vector(np.einsum("nij,nkj->nik", end, start)).mean(axis=0)
+
+    def summary(self) -> dict:
+        """What ``simulate --json`` reports of an SO(3) run (the keys of a rotation_z run where they
+        mean the same: phi_end is the turn about the lab z axis, L_end its z momentum)."""
+        per_cycle = self.rotation_per_cycle
+        angle = float(np.linalg.norm(per_cycle))
+        return {
+            "motion": "so3", "t_end": float(self.t[-1]),
+            "phi_end": float(np.arctan2(self.R[-1][1, 0], self.R[-1][0, 0])),
+            "L_end": float(self.L_spatial[-1][2]), "phi_ss": None, "L_ss": None, "steps": self.steps,
+            "method": self.method, "dt": self.dt, "period": self.period,
+            "rotation_per_cycle": per_cycle.tolist(), "rotation_angle_per_cycle": angle,
+            "rotation_axis": (per_cycle / angle).tolist() if angle > 0 else None,
+            "rotation_end": rotation_vector(self.R[-1]).tolist(), "orthogonality_error": self.orthogonality_error,
+            "warnings": list(self.warnings),
+        }
+
+    def describe(self, name: str) -> str:
+        """The run in a few lines of text, for the layout called ``name``."""
+        summary = self.summary()
+        axis = summary["rotation_axis"] or [0.0, 0.0, 0.0]
+        return "\n".join([
+            f"{name}: {self.steps} {self.method} steps (Munthe-Kaas on SO(3)) to t = {self.t[-1]:.6g} s",
+            f"  rotation per cycle (body frame) = ({', '.join(f'{v:.6g}' for v in summary['rotation_per_cycle'])}) "
+            f"rad, {summary['rotation_angle_per_cycle']:.6g} rad about ({', '.join(f'{v:.4f}' for v in axis)})",
+            f"  orthogonality error {self.orthogonality_error:.2g}"])
+
+    def columns(self) -> dict:
+        """t, the rotation vector log R (rad), the spatial momentum L_s (kg m^2/s) and the shape."""
+        vectors = rotation_vector(self.R)
+        table = {"t": self.t, **{f"rotation_{a}": vectors[:, k] for k, a in enumerate("xyz")},
+                 **{f"L_{a}": self.L_spatial[:, k] for k, a in enumerate("xyz")}}
+        table.update({name: self.shape[j] for j, name in enumerate(self.names)})
+        return table
+
+    def plot(self, path):
+        """The rotation vector log R(t) against t, written atomically."""
+        from .files import new_figure, save_figure
+
+        vectors = rotation_vector(self.R)
+        figure, axis = new_figure(figsize=(8, 4))
+        for k, name in enumerate("xyz"):
+            axis.plot(self.t, vectors[:, k], label=f"rotation vector, {name} (rad)")
+        axis.set_xlabel("$t$ (s)")
+        axis.set_ylabel("log R(t) (rad)")
+        axis.legend()
+        figure.tight_layout()
+        save_figure(figure, path)
+
+    def to_csv(self, path):
+        """Write t, the rotation vector, L_s and the shape as CSV, atomically."""
+        from .files import write_columns_csv
+
+        write_columns_csv(path, self.columns())
+
+    def to_npz(self, path):
+        """Write every array and the settings as NPZ, atomically."""
+        from .files import write_npz
+
+        write_npz(path, {**self.columns(), "R": self.R, "quaternion": self.quaternion, "Omega": self.Omega,
+                         "L_body": self.L_body}, self.settings)
 
 
 def simulate_so3(model, gait, t_end: float, dt: float, L_s=(0.0, 0.0, 0.0), R0=None, torque=None,

@@ -57,6 +57,7 @@ class Swimmer:
     motion = ""
     symbolic_model = ("", "")  # (module, class) of the SymPy model, imported when first needed
     numeric_model = ("", "")  # (module, class) of the CasADi model built from it
+    derivation = ""  # the module of curvedswim.derivations that writes its generated files
 
     def __init__(self, layout: Layout):
         self.layout = layout
@@ -109,6 +110,41 @@ class Swimmer:
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.layout.name!r}, source={self.layout.source!r})"
 
+    def write_generated(self, out=None) -> list:
+        """Write the layout's generated files (see :mod:`curvedswim.derivations`) into ``out``, or
+        for a shipped layout in a source checkout into its generated/ folder; returns the paths.
+
+        Parameters
+        ----------
+        out : str or Path, optional
+            The folder to write into (made if missing).
+
+        Returns
+        -------
+        list of Path
+        """
+        from .derivations import checkout_generated
+        from .files import write_generated
+        from .shipped import shipped_layouts
+
+        shipped = self.layout.source.endswith("(shipped layout)") and self.name in shipped_layouts()
+        out = out if out is not None else checkout_generated() if shipped else None
+        if out is None:
+            raise SwimmerError(f"give --out DIR to choose where the files of {self.name} go"
+                               + (" (this installation has no source checkout with a generated/ folder)"
+                                  if shipped else ""))
+        module = importlib.import_module(f"curvedswim.derivations.{self.derivation}")
+        return write_generated(module.derive, [self.layout], out)
+
+    def turning_model(self, what: str):
+        """The numeric model of a body turning about z, for ``what`` (e.g. "optimize"), which
+        only such a body has; SwimmerError for a free swimmer."""
+        raise SwimmerError(f"{what} works on rotation_z layouts; {self.name} is a free (so3) layout")
+
+    def theory(self, gait, scenario):
+        """The averaged theory of ``gait`` in the scenario's environment (rotation_z layouts)."""
+        raise SwimmerError(f"the averaged theory is for rotation_z layouts; {self.name} is a free (so3) layout")
+
     def _header(self) -> dict:
         """The keys every ``derive --json`` summary starts with."""
         layout = self.layout
@@ -123,6 +159,7 @@ class PlanarSwimmer(Swimmer):
     motion = "rotation_z"
     symbolic_model = ("curvedswim.symbolic", "ShapeDynamics")
     numeric_model = ("curvedswim.numeric", "NumericModel")
+    derivation = "shape_dynamics"
 
     def summary(self) -> dict:
         """What ``derive --json`` prints: symbolic results as SymPy-parsable strings, with the
@@ -179,6 +216,16 @@ class PlanarSwimmer(Swimmer):
         """The scenario's friction and gravity well on this body."""
         return scenario.build_environment(self.numeric)
 
+    def turning_model(self, what: str):
+        return self.numeric
+
+    def theory(self, gait, scenario):
+        """The averaged (rotating-wave) :class:`~curvedswim.theory.Theory` of ``gait`` in the
+        scenario's environment."""
+        from .theory import Theory
+
+        return Theory(self.numeric, gait, self.environment(scenario))
+
     def simulate(self, gait, scenario):
         """Integrate phi and L for ``gait`` under the scenario's environment and integrator.
 
@@ -207,6 +254,7 @@ class FreeSwimmer(Swimmer):
     motion = "so3"
     symbolic_model = ("curvedswim.symbolic", "SO3Dynamics")
     numeric_model = ("curvedswim.so3", "SO3Model")
+    derivation = "so3_dynamics"
 
     def summary(self) -> dict:
         """What ``derive --json`` prints for a free layout: the locked inertia tensor, the

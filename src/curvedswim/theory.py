@@ -367,6 +367,16 @@ class Theory:
             "assumptions": [{"name": a.name, "holds": a.holds, "detail": a.detail} for a in self.assumptions()],
         }
 
+    def comparison_lines(self, averaged) -> dict:
+        """The theory's curves to draw beside a simulation (``Trajectory.plot``'s phi_lines and
+        L_lines): the averaged model's phi_bar(t) and L(t), and the predicted plateaus and L_ss
+        where they are numbers.  ``averaged``: an :meth:`averaged_trajectory`."""
+        phi_lines = [(r"averaged model $\bar\phi(t)$", averaged.t, averaged.phi_bar),
+                     (r"paper's $\phi_{ss}$", None, self.phi_ss), (r"general $\phi_{ss}$", None, self.phi_ss_general)]
+        L_lines = [("averaged model $L(t)$", averaged.t, averaged.L),
+                   (r"$L_{ss} = -\langle I^0\rangle\omega_g$", None, self.L_ss)]
+        return {"phi_lines": [line for line in phi_lines if np.all(np.isfinite(line[2]))], "L_lines": L_lines}
+
     # -- the averaged model as an ODE ---------------------------------------------------------
 
     def averaged_start(self, phi0: float = 0.0) -> float:

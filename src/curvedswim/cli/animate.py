@@ -1,0 +1,33 @@
+"""``curvedswim animate``: a 3-D animation of the swimmer, with phi(t) and the shape loop."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .common import add_scenario_flags, finite_float, layout_argument, scenario_from
+
+HELP = "a 3-D animation of the swimmer, with phi(t) and the shape loop"
+DESCRIPTION = ("Draw the surface, the tracks and the moving masses turned by the body's phi(t), with phi(t) and the "
+               "shape-space loop beside it. GIF (Pillow) or MP4 (only when ffmpeg is installed).")
+
+
+def add_parser(commands):
+    parser = commands.add_parser("animate", help=HELP, description=DESCRIPTION)
+    layout_argument(parser)
+    add_scenario_flags(parser, ("gait", "environment", "integrator", "start"))
+    parser.add_argument("--out", type=Path, default=Path("swim.gif"), metavar="F", help=".gif or .mp4")
+    parser.add_argument("--cycles", type=finite_float, default=2.0, help="gait periods to show (default 2)")
+    parser.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
+    parser.add_argument("--compare-cylinder", action="store_true",
+                        help="the cylinder beside the layout, as in the paper's Fig. 2d")
+    parser.set_defaults(run=run)
+
+
+def run(options) -> int:
+    from ..animate import animate_scenario
+
+    scenario = scenario_from(options)
+    path = animate_scenario(options.layout, scenario, options.out, cycles=options.cycles, fps=options.fps,
+                            compare_cylinder=options.compare_cylinder, method=scenario.method, dt=scenario.dt)
+    print(path)
+    return 0

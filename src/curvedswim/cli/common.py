@@ -1,0 +1,102 @@
+"""What every verb of the command line shares: the parser class, bad input, the Scenario's
+flags (made from its fields), the output checks and strict JSON.
+
+Nothing here imports SymPy, CasADi or NumPy at import time: ``curvedswim --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+
+__all__ = ["BadInput", "Parser", "add_scenario_flags", "check_outputs", "finite_float", "json_ready",
+           "layout_argument", "print_json", "scenario_from"]
+
+
+class BadInput(Exception):
+    """A flag or an argument that cannot be used; main prints it as one line and exits 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are BadInput (one line, exit 2) rather than SystemExit."""
+
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        raise BadInput(message)
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite number."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, not {text!r}")
+    return value
+
+
+def layout_argument(parser):
+    """The LAYOUT positional argument: a shipped name or a path to a layout file."""
+    from ..shipped import shipped_layouts
+
+    parser.add_argument("layout", metavar="LAYOUT", help=f"a shipped layout ({', '.join(shipped_layouts())}) "
+                        "or a path to a layout .toml file (docs/layouts.md)")
+
+
+def add_scenario_flags(parser, groups):
+    """The flags of the Scenario fields in ``groups`` (of scenario.FLAG_GROUPS), one per field:
+    ``--tau-c`` for ``tau_c``, with the field's default, help and choices."""
+    from ..scenario import FLAG_GROUPS, Scenario
+
+    unknown = set(groups) - set(FLAG_GROUPS)
+    assert not unknown, unknown
+    for setting in dataclasses.fields(Scenario):
+        metadata = dict(setting.metadata)
+        if metadata.pop("group") not in groups:
+            continue
+        help_text = metadata.pop("help").format(default=setting.default)
+        kind = {} if "choices" in metadata or setting.name == "gait" else {"type": finite_float}
+        parser.add_argument(f"--{setting.name.replace('_', '-')}", default=setting.default, help=help_text,
+                            **kind, **metadata)
+
+
+def scenario_from(options):
+    """The Scenario of the flags on ``options`` (fields it has no flag for keep their defaults)."""
+    from ..scenario import Scenario
+
+    return Scenario(**{setting.name: getattr(options, setting.name) for setting in dataclasses.fields(Scenario)
+                       if hasattr(options, setting.name)})
+
+
+def check_outputs(options, files=(), figures=()):
+    """Before any work: the output flags (attribute names of ``options``) name distinct paths
+    that can be written, and figures have a suffix Matplotlib writes (OutputError if not)."""
+    from ..files import check_output, distinct_outputs
+
+    flags = {name: getattr(options, name) for name in (*files, *figures)}
+    distinct_outputs({f"--{name.replace('_', '-')}": path for name, path in flags.items()})
+    for name, path in flags.items():
+        if path is not None:
+            check_output(path, f"--{name.replace('_', '-')}", figure=name in figures)
+
+
+def json_ready(value):
+    """NaN and infinities as null, NumPy numbers and arrays as plain ones, for strict JSON."""
+    if isinstance(value, dict):
+        return {key: json_ready(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)) or type(value).__name__ == "ndarray":
+        return [json_ready(item) for item in value]
+    if hasattr(value, "dtype") and hasattr(value, "item"):  # a NumPy scalar
+        value = value.item()
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    return value
+
+
+def print_json(value):
+    """Print ``value`` as strict JSON: NaN and infinities become null, never the invalid NaN."""
+    print(json.dumps(json_ready(value), indent=2, allow_nan=False))

@@ -1,0 +1,54 @@
+"""``curvedswim simulate``: integrate the body's motion for a gait."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .common import add_scenario_flags, check_outputs, layout_argument, print_json, scenario_from
+
+HELP = "integrate the body's motion for a gait"
+DESCRIPTION = ("Integrate phi_dot = (L - A.s_dot)/I, dL/dt = tau_friction + tau_gravity (for a free layout, R(t) "
+               "in SO(3)). Defaults are the paper's (docs/conventions.md): the sinusoidal gait with phi_d = 90 deg "
+               "and T = 10.73 s, smoothed Coulomb tau_C = 3.4e-3 with v_s = 0.01, theta_g = 1.2e-4; RK4 with "
+               "dt = 0.01 s (--method euler alone is the paper's forward Euler, h = 3.1e-4 s).")
+
+
+def add_parser(commands):
+    parser = commands.add_parser("simulate", help=HELP, description=DESCRIPTION)
+    layout_argument(parser)
+    add_scenario_flags(parser, ("gait", "environment", "integrator", "tolerances", "duration", "start"))
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--csv", type=Path, metavar="F", help="write the trajectory as CSV")
+    parser.add_argument("--npz", type=Path, metavar="F", help="write the trajectory as NPZ")
+    parser.add_argument("--plot", type=Path, metavar="F", help="plot phi, phi_bar and L against t")
+    parser.add_argument("--compare-theory", action="store_true",
+                        help="add the averaged theory's predictions to the JSON and the plot (rotation_z layouts)")
+    parser.set_defaults(run=run)
+
+
+def run(options) -> int:
+    from ..swimmer import Swimmer
+
+    check_outputs(options, files=("csv", "npz"), figures=("plot",))
+    scenario = scenario_from(options)
+    swimmer = Swimmer.from_layout(options.layout)
+    gait = scenario.build_gait(swimmer.layout)
+    theory = swimmer.theory(gait, scenario) if options.compare_theory else None  # refused before the run
+    trajectory = swimmer.simulate(gait, scenario)
+    result = {"layout": swimmer.name, **trajectory.summary(), "layout_hash": swimmer.layout.content_hash,
+              "gait_hash": gait.content_hash}
+    plot_lines = {}
+    if theory is not None:
+        averaged = theory.averaged_trajectory(scenario.t_end, theory.averaged_start(scenario.phi0), scenario.L0)
+        result["theory"] = {**theory.summary(), "phi_bar_end_averaged_model": float(averaged.phi_bar[-1])}
+        plot_lines = theory.comparison_lines(averaged)
+    for path, write in ((options.csv, trajectory.to_csv), (options.npz, trajectory.to_npz)):
+        if path is not None:
+            write(path)
+    if options.plot is not None:
+        trajectory.plot(options.plot, **plot_lines)
+    if options.json:
+        print_json(result)
+    else:
+        print(trajectory.describe(swimmer.name))
+    return 0
