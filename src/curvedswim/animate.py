@@ -348,7 +348,7 @@ class _Scene:
 
     @staticmethod
     def _curvature(axis, numeric):
-        from .optimal import curvature_map
+        from .geometry import curvature_map
 
         try:
             s1, s2, F = curvature_map(numeric, 60)

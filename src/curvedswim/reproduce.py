@@ -102,7 +102,7 @@ def fig1b(r: Reproduction):
 
 def fig2c(r: Reproduction):
     """The curvature (height function) map with the loops of several phi_d and their phases."""
-    from .optimal import curvature_map
+    from .geometry import curvature_map
 
     s1, s2, F = curvature_map(r.sphere, 300)
     figure, axis = new_figure(figsize=(6.2, 5.2))

@@ -1,0 +1,42 @@
+"""Optimal gaits: periodic shape trajectories found by CasADi Opti and IPOPT.
+
+A gait is discretised on N intervals of one period T, with s and s_dot at the nodes
+and s_ddot constant on each interval; an objective is maximised under the layout's
+box, the motor limits and (for two shape variables) a winding constraint that keeps
+the loop to one turn per period.  Every optimum is re-simulated by the simulation
+engine and refused if the two disagree.
+
+The modules, one concern each:
+
+``problem``
+    :class:`GaitProblem` (what to optimise, under which limits) and its validation,
+    :class:`OptimalGait` (the result: the path, the value, IPOPT's report, the saved
+    gait) and :class:`OptimizationError`.
+``transcriptions``
+    The path as NLP variables: the :class:`~.transcriptions.Transcription` base (Gauss
+    quadrature, Bernstein box constraints, motor limits) and its strategies
+    :class:`~.transcriptions.Shooting` and :class:`~.transcriptions.HermiteSimpson`,
+    chosen by ``GaitProblem.method``; the winding constraint.
+``objectives``
+    One class per objective (:data:`OBJECTIVES`: displacement, speed, plateau,
+    dynamic, reach), each adding its terms to the Opti problem.
+``solve``
+    :func:`optimize`: the Opti problem from a problem, a transcription and an
+    objective; IPOPT; the re-simulation and the agreement check.
+``plot``
+    :func:`plot_on_curvature_map`.
+
+The geometry of the shape space (the curvature map, the Stokes bound) lives in
+:mod:`curvedswim.geometry` and is re-exported here.
+"""
+
+from ..geometry import curvature_map, stokes_bound
+from .objectives import DYNAMIC_SUBSTEPS
+from .plot import plot_on_curvature_map
+from .problem import (MAX_INTERVALS, OBJECTIVES, SAMPLES_PER_INTERVAL, SMALLEST_LOOP, GaitProblem, OptimalGait,
+                      OptimizationError)
+from .solve import AGREEMENT, _check_agreement, optimize
+from .transcriptions import GAUSS_POINTS, GAUSS_WEIGHTS, METHODS
+
+__all__ = ["OBJECTIVES", "METHODS", "OptimalGait", "OptimizationError", "GaitProblem", "optimize",
+           "curvature_map", "plot_on_curvature_map", "stokes_bound"]

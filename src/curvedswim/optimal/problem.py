@@ -1,0 +1,241 @@
+"""What to optimise (:class:`GaitProblem`, checked before any work), what comes back
+(:class:`OptimalGait`) and the error either raises (:class:`OptimizationError`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .transcriptions import METHODS, quadratic
+
+__all__ = ["GaitProblem", "MAX_INTERVALS", "OBJECTIVES", "OptimalGait", "OptimizationError", "SMALLEST_LOOP"]
+
+OBJECTIVES = ("displacement", "speed", "plateau", "dynamic", "reach")
+SMALLEST_LOOP = 1e-3  # of the shape box: a loop that the motor limits keep smaller is refused
+SAMPLES_PER_INTERVAL = 4  # of the saved gait: a spline through these stays on the optimum's path
+MAX_INTERVALS = 2000  # ~12 000 variables and ~1 min of IPOPT (0.5 s at N = 100, roughly linear in N)
+
+
+class OptimizationError(ValueError):
+    """A request that cannot be solved, or a solve that failed (with IPOPT's status)."""
+
+
+@dataclass(frozen=True)
+class GaitProblem:
+    """What to optimise and under which limits.
+
+    Parameters
+    ----------
+    objective : str
+        One of :data:`OBJECTIVES`: ``displacement``, ``speed``, ``plateau``, ``dynamic``
+        or ``reach`` (see :mod:`curvedswim.optimal.objectives`).
+    period : float
+        The period T (s): fixed, or the initial guess when the period is free.
+    free_period : bool
+        Let T vary within ``period_bounds`` (always so for ``speed`` and ``reach``).
+    period_bounds : tuple of float
+        (min, max) of a free period (s); ``reach`` may take several times max.
+    v_max, a_max : float
+        Motor limits |s_dot| <= v_max (rad/s) and |s_ddot| <= a_max (rad/s^2); inf: none.
+    intervals : int
+        N, the intervals of the period (8 to :data:`MAX_INTERVALS`).
+    method : str
+        The transcription, one of :data:`METHODS`: ``shooting`` (the exact flow of the
+        double integrator) or ``collocation`` (Hermite-Simpson).
+    direction : int or None
+        +1 or -1, the sign of phi's displacement wanted; None: the sign of the paper's
+        default gait on this layout.
+    winding : bool
+        Hold the loop to a single turn about the centre of the wanted curvature.
+    tau_c, v_s, theta_g : float
+        The environment of the ``dynamic`` and ``plateau`` objectives: smoothed Coulomb
+        friction tau_c (kg m^2/s^2) with smoothing speed v_s (rad/s), and (``plateau``)
+        the gravity well's tilt theta_g (rad).
+    max_iterations : int
+        IPOPT's iteration limit.
+    regularization : float
+        Weight of int |s_ddot|^2 dt (rad^2/s^3) added to the cost.
+    margin : float
+        Fraction of the box kept clear at each wall (for the spline of the saved gait).
+    allow_ratchet : bool
+        ``plateau``, ``dynamic``: may friction-driven propulsion help?
+    target : float
+        ``reach``: the phi to reach (rad).
+    initial_turns : int
+        Turns of the initial guess about its centre (a study of the winding constraint).
+
+    Examples
+    --------
+    >>> GaitProblem(v_max=0.3, a_max=0.3).period_is_free
+    False
+    >>> GaitProblem(objective="speed").period_is_free
+    True
+    """
+
+    objective: str = "displacement"
+    period: float = 10.73
+    free_period: bool = False
+    period_bounds: tuple = (1.0, 60.0)
+    v_max: float = math.inf
+    a_max: float = math.inf
+    intervals: int = 100
+    method: str = "shooting"
+    direction: int | None = None
+    winding: bool = True
+    tau_c: float = 3.4e-3
+    v_s: float = 0.01
+    theta_g: float = 1.2e-4
+    max_iterations: int = 3000
+    regularization: float = 1e-8
+    margin: float = 1e-4
+    allow_ratchet: bool = True
+    target: float = 0.05
+    initial_turns: int = 1
+
+    @property
+    def period_is_free(self) -> bool:
+        """Is T a variable of the NLP?"""
+        return self.free_period or self.objective in ("speed", "reach")
+
+    def validate(self, layout):
+        """Refuse (:class:`OptimizationError`) what cannot be solved on ``layout``, before any work."""
+        self._validate_sizes(layout)
+        self._validate_environment()
+        if len(layout.shape) != 2:
+            raise OptimizationError(f"optimize works on two shape variables (the curvature map, the Stokes bound, "
+                                    f"the winding), not {len(layout.shape)} "
+                                    f"({', '.join(v.name for v in layout.shape)})")
+        if self.objective == "plateau" and not self.theta_g > 0:
+            raise OptimizationError(f"the plateau objective needs a gravity well: theta_g must be positive, not "
+                                    f"{self.theta_g}")
+        if self.direction not in (None, 1, -1):
+            raise OptimizationError(f"direction must be +1, -1 or None, not {self.direction!r}")
+        self._validate_motors(layout)
+
+    def _validate_sizes(self, layout):
+        if self.objective not in OBJECTIVES:
+            raise OptimizationError(f"the objective must be one of {', '.join(OBJECTIVES)}, not {self.objective!r}")
+        if self.method not in METHODS:
+            raise OptimizationError(f"the method must be one of {', '.join(METHODS)}, not {self.method!r}")
+        if isinstance(self.intervals, bool) or not isinstance(self.intervals, int) or self.intervals < 8:
+            raise OptimizationError(f"intervals must be an integer of at least 8, not {self.intervals!r}")
+        if self.intervals > MAX_INTERVALS:
+            variables = 3 * len(layout.shape) * self.intervals  # s, s_dot at the nodes and s_ddot per interval
+            raise OptimizationError(
+                f"intervals = {self.intervals} is above the limit of {MAX_INTERVALS}: the NLP would have about "
+                f"{variables} variables and take about {self.intervals / 100 * 0.5:.0f} s per IPOPT solve at best "
+                f"(0.5 s at 100 intervals); {MAX_INTERVALS} already resolves the loop far beyond the spline of the "
+                "saved gait")
+        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) \
+                or self.max_iterations < 1:
+            raise OptimizationError(f"max_iterations must be a positive integer, not {self.max_iterations!r}")
+        for name in ("period", "v_max", "a_max"):
+            value = getattr(self, name)
+            if not (value > 0) or math.isnan(value):
+                raise OptimizationError(f"{name} must be positive, not {value}")
+        if not math.isfinite(self.period):
+            raise OptimizationError(f"period must be finite, not {self.period}")
+        low, high = self._period_range()
+        if self.period_is_free and not 0 < low <= self.period <= high < math.inf:
+            raise OptimizationError(f"a free period needs 0 < min <= period <= max < inf, not {low} <= "
+                                    f"{self.period} <= {high}")
+
+    def _period_range(self) -> tuple[float, float]:
+        try:
+            low, high = (float(bound) for bound in self.period_bounds)
+        except (TypeError, ValueError):
+            raise OptimizationError(f"period_bounds must be two numbers (min, max) in s, not "
+                                    f"{self.period_bounds!r}") from None
+        return low, high
+
+    def _validate_environment(self):
+        if self.objective in ("plateau", "dynamic"):
+            for name in ("tau_c", "v_s"):
+                value = getattr(self, name)
+                if not 0 < value < math.inf:
+                    raise OptimizationError(f"the {self.objective} objective needs a positive, finite {name}, "
+                                            f"not {value}")
+        if self.objective == "reach" and not (math.isfinite(self.target) and self.target != 0):
+            raise OptimizationError(f"the reach objective needs a finite, non-zero target, not {self.target}")
+
+    def _validate_motors(self, layout):
+        # the largest circle the motors can trace in one period: radius r, w = 2 pi / T, r w <= v_max, r w^2 <= a_max
+        period = self._period_range()[1] if self.period_is_free else self.period
+        omega = 2 * math.pi / period
+        radius = min(self.v_max / omega, self.a_max / omega ** 2)
+        box = float(np.min(layout.upper - layout.lower)) / 2
+        if radius < SMALLEST_LOOP * box:
+            raise OptimizationError(
+                f"the motor limits (v_max = {self.v_max:g} rad/s, a_max = {self.a_max:g} rad/s^2) allow only "
+                f"loops of radius {radius:.3g} rad in T = {period:g} s, below {SMALLEST_LOOP:g} of the shape box "
+                f"({box:.3g} rad): nothing to optimise; raise the limits or the period")
+
+
+@dataclass
+class OptimalGait:
+    """A solved gait: node values over one period, the objective and how it was found.
+
+    s, s_dot: (n, N + 1) at t_k = k T / N (the last equals the first, but for ``reach``);
+    s_ddot: (n, N), constant on each interval.
+    """
+
+    problem: GaitProblem
+    names: tuple
+    period: float
+    s: np.ndarray
+    s_dot: np.ndarray
+    s_ddot: np.ndarray
+    value: float
+    displacement: float  # force-free phi per cycle of the discretised path (rad)
+    ipopt_status: str
+    iterations: int
+    solve_s: float
+    stokes_bound: float | None = None
+    resimulated: dict = field(default_factory=dict)
+    parts: dict = field(default_factory=dict)  # the objective's parts (plateau: ratchet and geometric, ...)
+
+    @property
+    def times(self) -> np.ndarray:
+        return np.linspace(0.0, self.period, self.s.shape[1])
+
+    def samples(self, per_interval: int = SAMPLES_PER_INTERVAL) -> tuple[np.ndarray, np.ndarray]:
+        """(t (M,), s (n, M)): the exact piecewise-quadratic path at ``per_interval`` points per
+        interval over one period (t = period not repeated)."""
+        N = self.s_ddot.shape[1]
+        h = self.period / N
+        fraction = np.arange(per_interval) / per_interval
+        s, _ = quadratic(self.s[:, :N, None], self.s_dot[:, :N, None], self.s_ddot[:, :, None],
+                         (fraction * h)[None, None, :])
+        t = (np.arange(N)[:, None] + fraction[None, :]) * h
+        return t.ravel(), s.reshape(len(self.names), -1)
+
+    def gait(self):
+        """The path as a Sampled gait (a periodic C2 spline through dense samples), which is
+        what simulate reads back from the CSV."""
+        from ..gaits import Sampled
+
+        t, s = self.samples()
+        return Sampled(self.names, t, s, period=self.period)
+
+    def to_csv(self, path):
+        """t and the shape over one period, the format of ``--gait file:GAIT.csv``."""
+        from ..files import write_atomic
+
+        times, shape = self.samples()
+        rows = [",".join(["t", *self.names])]
+        rows += [",".join(f"{value:.17g}" for value in (t, *shape[:, k])) for k, t in enumerate(times)]
+        write_atomic(Path(path), "\n".join(rows) + "\n")
+
+    def summary(self) -> dict:
+        return {"objective": self.problem.objective, "value": self.value, "displacement": self.displacement,
+                "period": self.period, "stokes_bound": self.stokes_bound, "resimulated": self.resimulated,
+                "ipopt_status": self.ipopt_status, "iterations": self.iterations, "solve_s": self.solve_s,
+                "intervals": self.problem.intervals, "method": self.problem.method, "parts": self.parts,
+                "v_max": _none_if_infinite(self.problem.v_max), "a_max": _none_if_infinite(self.problem.a_max)}
+
+
+def _none_if_infinite(value):
+    return value if math.isfinite(value) else None
