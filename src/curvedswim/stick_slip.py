@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .body import body_rates
 from .codegen import compiled_once
 from .schemes import fixed_step
 
@@ -159,10 +160,11 @@ def stick_slip_integrator(numeric, shape_path, environment, steps: int, dt: floa
         return (numeric.inertia_zz(s), numeric.internal_momentum(s, s_dot),
                 numeric.internal_momentum_rate(s, s_dot, s_ddot))
 
-    def slip_rhs(time, state):
+    smooth_rates = body_rates(smooth, ca.SX(0, 1))
+
+    def slip_rhs(time, state):  # the smooth laws and the well, plus the Coulomb torque in direction m
         inertia, momentum, _ = gait_terms(time)
-        phi_dot = (state[1] - momentum) / inertia
-        return ca.vertcat(phi_dot, -tau_c * mode + smooth.torque(state[0], phi_dot), state[0], state[1])
+        return smooth_rates(state, ca.vertcat(inertia, momentum), []) + ca.vertcat(0, -tau_c * mode, 0, 0)
 
     def stick_rhs(time, state):
         return ca.vertcat(0, gait_terms(time)[2], state[0], state[1])
