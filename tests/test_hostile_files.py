@@ -13,7 +13,7 @@ import warnings
 import casadi as ca
 import pytest
 
-from curvedswim import codegen
+from curvedswim import compile_cache
 from curvedswim.files import OutputError, check_output, distinct_outputs, new_figure, save_figure, write_atomic
 
 
@@ -206,7 +206,7 @@ def _libraries(folder):
 CHILD = textwrap.dedent("""
     import json, warnings
     import casadi as ca
-    from curvedswim.codegen import compile_functions
+    from curvedswim.compile_cache import compile_functions
     x = ca.SX.sym("x")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -229,7 +229,7 @@ def _child(cache):
 
 def test_a_library_is_stored_under_the_sha256_of_its_content(tmp_path, monkeypatch):
     monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path))
-    functions = codegen.compile_functions("unit", [_square_plus_one()])
+    functions = compile_cache.compile_functions("unit", [_square_plus_one()])
     assert float(functions["f"](3.0)) == 10.0
     [library] = _libraries(tmp_path)
     assert library.name.endswith(f"_{_sha256(library)}.so")
@@ -260,12 +260,12 @@ def test_a_damaged_library_is_never_loaded_but_rebuilt(tmp_path, damage):
 def test_a_library_without_a_checksum_is_removed_and_rebuilt(tmp_path, monkeypatch):
     """A library an earlier version cached as <name>_<hash>.so, with no checksum to verify."""
     monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path))
-    codegen.compile_functions("unit", [_square_plus_one()])
+    compile_cache.compile_functions("unit", [_square_plus_one()])
     [library] = _libraries(tmp_path)
     unchecked = library.with_name(library.name.rsplit("_", 1)[0] + ".so")
     library.rename(unchecked)
     with pytest.warns(RuntimeWarning, match="does not match its SHA-256 checksum"):
-        functions = codegen.compile_functions("unit", [_square_plus_one()])
+        functions = compile_cache.compile_functions("unit", [_square_plus_one()])
     assert float(functions["f"](2.0)) == 5.0
     assert _libraries(tmp_path) == [library]
 
@@ -281,45 +281,45 @@ def test_abandoned_build_folders_are_removed(tmp_path, monkeypatch):
         (folder / "unit.c").write_text("/* half a build */")
     two_hours_ago = os.stat(old).st_mtime - 7200
     os.utime(old, (two_hours_ago, two_hours_ago))
-    functions = codegen.compile_functions("unit", [_square_plus_one()])
+    functions = compile_cache.compile_functions("unit", [_square_plus_one()])
     assert float(functions["f"](3.0)) == 10.0
     assert not dead.exists() and not old.exists() and live.exists()
 
 
 @pytest.mark.parametrize("unusable", ["below a regular file", "permission denied"])
 def test_an_unusable_cache_warns_once_and_still_compiles(tmp_path, monkeypatch, unusable):
-    monkeypatch.setattr(codegen, "_PRIVATE_FOLDERS", {})
+    monkeypatch.setattr(compile_cache, "_PRIVATE_FOLDERS", {})
     if unusable == "below a regular file":
         (tmp_path / "plain").write_text("")
         cache = tmp_path / "plain" / "cache"
     else:
         cache = tmp_path / "cache"
-        real_mkdtemp = codegen.tempfile.mkdtemp
+        real_mkdtemp = compile_cache.tempfile.mkdtemp
 
         def refuse_the_cache(*arguments, dir=None, **keywords):
             if dir is not None and os.path.realpath(dir).startswith(str(cache)):
                 raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(dir))
             return real_mkdtemp(*arguments, dir=dir, **keywords)
 
-        monkeypatch.setattr(codegen.tempfile, "mkdtemp", refuse_the_cache)
+        monkeypatch.setattr(compile_cache.tempfile, "mkdtemp", refuse_the_cache)
     monkeypatch.setenv("CURVEDSWIM_CACHE", str(cache))
     with pytest.warns(RuntimeWarning, match=f"the compile cache {cache} cannot be used") as caught:
-        functions = codegen.compile_functions("unit", [_square_plus_one()])
+        functions = compile_cache.compile_functions("unit", [_square_plus_one()])
     assert len(caught) == 1
     assert float(functions["f"](3.0)) == 10.0
-    private = codegen._PRIVATE_FOLDERS[cache]
+    private = compile_cache._PRIVATE_FOLDERS[cache]
     assert [library.name for library in _libraries(private)][0].startswith("unit_")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        again = codegen.compile_functions("unit", [_square_plus_one()])  # from the private folder, no warning
+        again = compile_cache.compile_functions("unit", [_square_plus_one()])  # from the private folder, no warning
     assert float(again["f"](2.0)) == 5.0
 
 
 def test_a_free_text_name_compiles_and_loads(tmp_path, monkeypatch):
     monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path))
-    functions = codegen.compile_functions("my-layout ünïcode", [_square_plus_one()])
+    functions = compile_cache.compile_functions("my-layout ünïcode", [_square_plus_one()])
     assert float(functions["f"](3.0)) == 10.0
     [library] = _libraries(tmp_path)
     assert library.name.isascii() and library.name.startswith("my_layout_unicode_")
-    other = codegen.compile_functions("my layout unicode", [_square_plus_one()])
+    other = compile_cache.compile_functions("my layout unicode", [_square_plus_one()])
     assert float(other["f"](2.0)) == 5.0 and len(_libraries(tmp_path)) == 2  # no collision

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .codegen import compiled_once
+from .compile_cache import compiled_once
 from .limits import check_size
 
 __all__ = ["BLOCKS", "Grid", "March", "compiled_march", "cycle_grid", "uniform_grid"]

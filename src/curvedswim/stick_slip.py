@@ -35,7 +35,7 @@ import casadi as ca
 import numpy as np
 
 from .body import body_rates
-from .codegen import compiled_once
+from .compile_cache import compiled_once
 from .schemes import fixed_step
 
 __all__ = ["STICK", "StickSlipError", "StickSlipIntegrator", "stick_slip_integrator"]

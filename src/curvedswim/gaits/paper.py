@@ -21,12 +21,10 @@ import numbers
 
 import numpy as np
 
+from ..scenario import PAPER_AMPLITUDE, PAPER_PERIOD  # the defaults' one home (both are assumptions)
 from .base import GaitError, _number, _per_name, _resolve_names
 from .periodic import Sinusoid
 from .strokes import Strokes
-
-PAPER_PERIOD = 10.73  # s, an assumption (docs/gaits.md, "The built-in gaits and their flags")
-PAPER_AMPLITUDE = 0.35  # rad
 
 
 def _paper_roles(layout_or_names) -> tuple[tuple, int, int]:
