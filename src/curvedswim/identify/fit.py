@@ -19,6 +19,7 @@ import numpy as np
 
 from ..body import body_rates
 from ..environment import STANDARD_GRAVITY, Environment, GravityWell, SmoothCoulomb
+from ..scenario import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 from ..schemes import fixed_step
 from .recording import IdentificationError, Recording, as_recording, recorded_shape
 
@@ -27,7 +28,8 @@ __all__ = ["DEFAULTS", "PARAMETERS", "RecordingModel", "TYPICAL", "TrajectoryFit
 PARAMETERS = ("tau_c", "theta_g", "v_s", "I_track", "phi0", "L0", "phi_well")
 UNITS = {"tau_c": "kg m^2/s^2", "theta_g": "rad", "v_s": "rad/s", "I_track": "kg m^2", "phi0": "rad",
          "L0": "kg m^2/s", "phi_well": "rad"}
-DEFAULTS = {"tau_c": 3.4e-3, "theta_g": 1.2e-4, "v_s": 0.01, "I_track": 0.0, "L0": 0.0, "phi_well": 0.0}
+DEFAULTS = {"tau_c": PAPER_TAU_C, "theta_g": PAPER_THETA_G, "v_s": PAPER_V_S, "I_track": 0.0, "L0": 0.0,
+            "phi_well": 0.0}
 TYPICAL = {"tau_c": 1e-3, "theta_g": 1e-4, "v_s": 1e-2, "I_track": 1e-2, "phi0": 1e-2, "L0": 1e-3,
            "phi_well": 1e-2}  # the scales of the parameters for the solver
 
