@@ -33,13 +33,23 @@ def height_function(numeric):
 
 
 def curvature_map(numeric, resolution: int = 400) -> tuple:
-    """(s1 (R,), s2 (R,), F (R, R)) on cell centres of the layout's box; F[j, i] at (s1_i, s2_j)."""
+    """(s1 (R,), s2 (R,), F (R, R)) on cell centres of the layout's box; F[j, i] at (s1_i, s2_j).
+
+    >>> from curvedswim import ShapeDynamics, load_layout
+    >>> from curvedswim.numeric import NumericModel
+    >>> try:
+    ...     curvature_map(NumericModel(ShapeDynamics(load_layout("three_arms"))))
+    ... except GeometryError as error:
+    ...     print(error)
+    the curvature map and the Stokes bound need two shape variables, not 4 (theta_h, theta_1, theta_2, theta_3)
+    """
+    function = height_function(numeric)  # first: it refuses a layout without two shape variables
     layout = numeric.layout
     (low1, low2), (high1, high2) = layout.lower, layout.upper
     s1 = low1 + (np.arange(resolution) + 0.5) * (high1 - low1) / resolution
     s2 = low2 + (np.arange(resolution) + 0.5) * (high2 - low2) / resolution
     grid1, grid2 = np.meshgrid(s1, s2)
-    F = np.broadcast_to(height_function(numeric)(grid1, grid2), grid1.shape).astype(float)
+    F = np.broadcast_to(function(grid1, grid2), grid1.shape).astype(float)
     return s1, s2, F
 
 
