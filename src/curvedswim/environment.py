@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .checks import real_number
+
 __all__ = [
     "Coulomb", "Environment", "EnvironmentError", "FrictionSum", "GravityWell", "SmoothCoulomb",
     "Tabulated", "Viscous", "STANDARD_GRAVITY",
@@ -29,8 +31,8 @@ class EnvironmentError(ValueError):
 
 
 def _finite(value, name, positive=False, non_negative=False) -> float:
-    if isinstance(value, (ca.SX, ca.MX)):  # a sweep's symbol: each of its values is checked on its own
-        return value
+    """A finite number, or a sweep's CasADi symbol (each of its values is checked on its own)."""
+    return real_number(value, name, EnvironmentError, positive=positive, non_negative=non_negative, symbolic=True)
     try:
         value = float(value)
     except (TypeError, ValueError):

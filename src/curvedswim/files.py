@@ -16,7 +16,7 @@ import stat
 import tempfile
 from pathlib import Path
 
-__all__ = ["OutputError", "check_output", "csv_lines", "distinct_outputs", "figure_formats", "new_figure",
+__all__ = ["OutputError", "check_output", "csv_lines", "csv_table", "distinct_outputs", "figure_formats", "new_figure",
            "safe_file_name", "save_figure", "stale_generated", "write_atomic", "write_columns_csv",
            "write_generated", "write_npz"]
 
@@ -248,6 +248,22 @@ def stale_generated(derive, names, folder) -> list:
     folder = Path(folder)
     return [file_name for name in names for file_name, text in derive(name).items()
             if not (folder / file_name).is_file() or (folder / file_name).read_text(encoding="utf-8") != text]
+
+
+def csv_table(path, fail, example_header: str) -> tuple:
+    """(header line number, header cells, [(line number, cells)] of the rows) of a CSV file with
+    a header line, # comments allowed: the header must name every column once.  ``fail(problem)``
+    raises the caller's error; ``example_header`` shows what an empty file should have held."""
+    lines = csv_lines(path, fail, comments=True)
+    if not lines:
+        fail(f"the file is empty; expected a header line such as '{example_header}' and one row per sample")
+    header_line, header = lines[0]
+    for position, column in enumerate(header):
+        if not column:
+            fail(f"line {header_line}: column {position + 1} of the header has no name")
+        if header.count(column) > 1:
+            fail(f"line {header_line}: column '{column}' appears more than once in the header")
+    return header_line, header, lines[1:]
 
 
 def new_figure(rows: int = 1, columns: int = 1, *, figsize=(7, 4.5), **subplots):

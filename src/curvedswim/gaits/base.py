@@ -13,6 +13,8 @@ from collections.abc import Mapping
 import casadi
 import numpy as np
 
+from ..checks import is_symbolic, real_number
+
 from ..layout import Layout
 
 LIMIT_TOLERANCE = 1e-9  # rad: how far s may pass a layout limit (rounding)
@@ -28,17 +30,14 @@ class GaitError(ValueError):
 
 def _is_symbolic(value) -> bool:
     """Whether ``value`` is a CasADi symbol or expression (SX or MX) rather than a number."""
-    return isinstance(value, (casadi.SX, casadi.MX))
+    return is_symbolic(value)
 
 
 def _number(value, what: str, *, positive: bool = False, nonnegative: bool = False, symbolic: bool = False):
     """A finite real number (not a bool), optionally positive or non-negative.  With
     ``symbolic``, a CasADi scalar (SX or MX) passes unchecked: whoever gives it values
     checks them (a sweep builds the numeric gait of every value it runs)."""
-    if symbolic and _is_symbolic(value):
-        if value.shape != (1, 1):
-            raise GaitError(f"{what} must be a number or a scalar CasADi symbol, not shape {value.shape}")
-        return value
+    return real_number(value, what, GaitError, positive=positive, non_negative=nonnegative, symbolic=symbolic)
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise GaitError(f"{what} must be a real number, not {value!r}")
     value = float(value)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..files import csv_lines
+from ..files import csv_table
 from ..layout import Layout, load_layout
 from .base import Gait, GaitError, _resolve_names, _suggest
 from .periodic import FOURIER_KEYS, Fourier, Sinusoid
@@ -172,15 +172,8 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
     def fail(problem):
         raise GaitError(f"{source}: {problem}")
 
-    lines = csv_lines(path, fail, comments=True)  # a provenance line such as '# written by ...' above the header
-    if not lines:
-        fail("the file is empty; expected a header line such as 't,theta_h,theta_v' and one row per sample")
-    header_line, header = lines[0]
-    for position, column in enumerate(header):
-        if not column:
-            fail(f"line {header_line}: column {position + 1} of the header has no name")
-        if header.count(column) > 1:
-            fail(f"line {header_line}: column '{column}' appears more than once in the header")
+    # a provenance line such as '# written by ...' may stand above the header
+    header_line, header, rows = csv_table(path, fail, "t,theta_h,theta_v")
     if "t" not in header:
         fail(f"line {header_line}: no column 't' (time, s) in the header; the columns are {', '.join(header)}")
     shape_columns = [column for column in header if column != "t"]
@@ -196,7 +189,6 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
         shape_columns = list(expected)
     if not shape_columns:
         fail(f"line {header_line}: no shape variable columns besides 't'")
-    rows = lines[1:]
     if len(rows) < MINIMUM_SAMPLES:
         fail(f"{len(rows)} data row(s); a periodic cubic spline needs at least {MINIMUM_SAMPLES}")
     table = np.empty((len(rows), len(header)))

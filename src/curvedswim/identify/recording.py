@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..files import csv_lines
+from ..files import csv_table
 
 __all__ = ["IdentificationError", "MINIMUM_ROWS", "Recording", "SHAPE_MARGIN", "as_recording", "as_runs",
            "check_times", "read_recording", "recorded_shape"]
@@ -145,20 +145,11 @@ def read_recording(path, required=("t", "theta_h", "theta_v", "phi"), minimum_ro
 
     if "t" not in required:
         required = ("t", *required)
-    lines = csv_lines(path, fail, comments=True)
-    if not lines:
-        fail(f"the file is empty; expected a header line such as '{','.join(required)}' and one row per sample")
-    header_line, header = lines[0]
-    for position, column in enumerate(header):
-        if not column:
-            fail(f"line {header_line}: column {position + 1} of the header has no name")
-        if header.count(column) > 1:
-            fail(f"line {header_line}: column '{column}' appears more than once in the header")
+    header_line, header, rows = csv_table(path, fail, ",".join(required))
     missing = [name for name in required if name not in header]
     if missing:
         fail(f"line {header_line}: missing column(s) {', '.join(repr(name) for name in missing)}; the header has "
              f"{', '.join(header)} (required: {', '.join(required)})")
-    rows = lines[1:]
     if len(rows) < minimum_rows:
         fail(f"{len(rows)} data row(s); identification needs at least {minimum_rows}")
     table = np.full((len(rows), len(header)), np.nan)
