@@ -17,46 +17,53 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .environment import Environment
 from .files import new_figure, write_atomic
-from .environment import Coulomb, Environment, GravityWell, SmoothCoulomb
-from .gaits import Blend, Segment, Sequence, horizontal_null_gait, paper_gait
-from .layout import load_layout
-from .numeric import NumericModel
+from .gaits import Blend, Segment, Sequence, horizontal_null_gait
+from .scenario import PAPER_EULER_STEP, PAPER_TAU_C, Scenario
 from .simulate import simulate
-from .symbolic import ShapeDynamics
+from .swimmer import Swimmer
 from .theory import Theory
 
 __all__ = ["FIGURES", "Reproduction", "reproduce"]
 
-TAU_C = 3.4e-3  # kg m^2/s^2, Fig. 4a
-THETA_G = 1.2e-4  # rad
-PERIOD = 10.73  # s (an assumption: the paper does not publish its gait's period)
 DT = 0.01  # s, RK4
 PHASES_DEG = (-150, -120, -90, -60, -30, 30, 60, 90, 120, 150)
 
 
 @dataclass
 class Reproduction:
-    """Shared models and the rows of the summary table as figures add them."""
+    """The two robots, the paper's scenario and the rows of the summary table as figures add them.
+
+    ``swimmers`` holds the sphere (paper2022) and the cylinder (cylinder2022); ``sphere`` and
+    ``cylinder`` are their numeric models.  ``scenario`` is the paper's (:class:`Scenario`'s
+    defaults): its sinusoid of period PAPER_PERIOD (an assumption: the paper does not publish
+    it), smoothed Coulomb friction of PAPER_TAU_C and the gravity well of PAPER_THETA_G.
+    """
 
     out: Path
     rows: list = field(default_factory=list)  # (quantity, value, unit, source, note)
     written: list = field(default_factory=list)
+    scenario: Scenario = field(default_factory=Scenario)
 
     def __post_init__(self):
-        self.sphere = NumericModel(ShapeDynamics(load_layout("paper2022")))
-        self.cylinder = NumericModel(ShapeDynamics(load_layout("cylinder2022")))
-        self.well = GravityWell(THETA_G, self.sphere.total_mass, self.sphere.radius)
+        self.swimmers = {"sphere": Swimmer.from_layout("paper2022"), "cylinder": Swimmer.from_layout("cylinder2022")}
+        self.sphere = self.swimmers["sphere"].numeric
+        self.cylinder = self.swimmers["cylinder"].numeric
 
-    def environment(self, tau_c=TAU_C, sharp=False, well=True):
-        friction = Coulomb(tau_c) if sharp else SmoothCoulomb(tau_c, 0.01)
-        return Environment(friction, self.well if well else None)
+    def gait(self, degrees: float = 90.0, robot: str = "sphere"):
+        """The scenario's sinusoid with phase offset phi_d = ``degrees`` on the sphere or the cylinder."""
+        return self.scenario.replace(phase_offset_deg=degrees).build_gait(self.swimmers[robot].layout)
+
+    def environment(self, tau_c=PAPER_TAU_C, sharp=False):
+        """The sphere's gravity well with the smoothed (or, ``sharp``, the sharp) Coulomb law of tau_c."""
+        friction = "coulomb" if sharp else "smooth"
+        return self.scenario.replace(friction=friction, tau_c=tau_c).build_environment(self.sphere)
 
     def add(self, quantity, value, unit, source, note=""):
         self.rows.append((quantity, float(value), unit, source, note))
@@ -80,11 +87,12 @@ class Reproduction:
 
 def fig1b(r: Reproduction):
     """phi(t) over one force-free cycle, coloured by stroke quarter, and the gait diagram."""
-    gait = paper_gait(r.sphere.layout)
-    run = simulate(r.sphere, gait, Environment(), PERIOD, PERIOD / 2000, "rk4", output_dt=PERIOD / 400)
+    T = r.scenario.period  # s, the gait's period
+    gait = r.gait()
+    run = simulate(r.sphere, gait, Environment(), T, T / 2000, "rk4", output_dt=T / 400)
     figure, (upper, lower) = new_figure(2, 1, sharex=True, figsize=(6.5, 5.5))
     for quarter in range(4):
-        inside = (run.t >= quarter * PERIOD / 4) & (run.t <= (quarter + 1) * PERIOD / 4)
+        inside = (run.t >= quarter * T / 4) & (run.t <= (quarter + 1) * T / 4)
         upper.plot(run.t[inside], run.phi[inside], lw=2.5, color=f"C{quarter}", label=f"stroke {quarter + 1}")
     upper.set_ylabel(r"$\phi$ (rad)")
     upper.set_title(r"one force-free cycle, $\varphi_d = 90^\circ$: net $\Delta\phi = $" + f"{run.phi[-1]:.4f} rad",
@@ -104,15 +112,17 @@ def fig2c(r: Reproduction):
     """The curvature (height function) map with the loops of several phi_d and their phases."""
     from .geometry import curvature_map
 
+    T = r.scenario.period  # s, the gait's period
+
     s1, s2, F = curvature_map(r.sphere, 300)
     figure, axis = new_figure(figsize=(6.2, 5.2))
     mesh = axis.pcolormesh(s1, s2, F, cmap="Reds", shading="auto")
     figure.colorbar(mesh, ax=axis, label=r"curvature $F$ (rad$^{-1}$)")
-    t = np.linspace(0, PERIOD, 400)
+    t = np.linspace(0, T, 400)
     for index, degrees in enumerate((30, 60, 90, 120, 150)):
-        gait = paper_gait(r.sphere.layout, phase_offset=math.radians(degrees))
+        gait = r.gait(degrees)
         shape = gait(t)[0]
-        phase = Theory(r.sphere, gait, Environment(), samples=2048).omega_g * PERIOD
+        phase = Theory(r.sphere, gait, Environment(), samples=2048).omega_g * T
         axis.plot(shape[0], shape[1], color=f"C{index}", lw=1.6,
                   label=rf"$\varphi_d$ = {degrees}$^\circ$: $\omega_g T$ = {phase:.4f} rad")
     axis.set_xlabel(r"$\theta_h$ (rad)")
@@ -126,28 +136,26 @@ def fig2c(r: Reproduction):
 def fig3b(r: Reproduction):
     """The initial velocity against phi_d: omega_g, the force-free first cycle, the first
     cycle after a null gait with friction and tilt, and the cylinder."""
-    null = paper_gait(r.sphere.layout, phase_offset=0.0)
+    T = r.scenario.period  # s, the gait's period
+    null = r.gait(0.0)
     environment = r.environment()
     rows = []
     for degrees in PHASES_DEG:
-        swim = paper_gait(r.sphere.layout, phase_offset=math.radians(degrees))
+        swim = r.gait(degrees)
         omega_g = Theory(r.sphere, swim, Environment(), samples=2048).omega_g
-        free = simulate(r.sphere, swim, Environment(), PERIOD, PERIOD / 500, "rk4", output_dt=PERIOD).phi[-1] / PERIOD
-        switched = Sequence([Segment(null, cycles=10), Blend(PERIOD / 2), Segment(swim, cycles=4)])
-        start = 10 * PERIOD + PERIOD / 2
-        run = simulate(r.sphere, switched, environment, start + 3 * PERIOD, PERIOD / 500, "rk4",
-                       output_dt=PERIOD / 500)
-        marks = [int(np.argmin(np.abs(run.t - (start + k * PERIOD)))) for k in (0, 3)]
-        after_null = (run.phi[marks[1]] - run.phi[marks[0]]) / (3 * PERIOD)
-        cylinder_gait = paper_gait(r.cylinder.layout, phase_offset=math.radians(degrees))
-        cylinder = simulate(r.cylinder, cylinder_gait, Environment(), PERIOD, PERIOD / 500, "rk4",
-                            output_dt=PERIOD).phi[-1] / PERIOD
+        free = simulate(r.sphere, swim, Environment(), T, T / 500, "rk4", output_dt=T).phi[-1] / T
+        switched = Sequence([Segment(null, cycles=10), Blend(T / 2), Segment(swim, cycles=4)])
+        start = 10 * T + T / 2
+        run = simulate(r.sphere, switched, environment, start + 3 * T, T / 500, "rk4", output_dt=T / 500)
+        marks = [int(np.argmin(np.abs(run.t - (start + k * T)))) for k in (0, 3)]
+        after_null = (run.phi[marks[1]] - run.phi[marks[0]]) / (3 * T)
+        cylinder_gait = r.gait(degrees, "cylinder")
+        cylinder = simulate(r.cylinder, cylinder_gait, Environment(), T, T / 500, "rk4", output_dt=T).phi[-1] / T
         rows.append((degrees, omega_g, free, after_null, cylinder))
     degrees, omega_g, free, after_null, cylinder = map(np.array, zip(*rows))
     figure, axis = new_figure(figsize=(6.5, 4.5))
     fine = np.linspace(-170, 170, 69)
-    curve = [Theory(r.sphere, paper_gait(r.sphere.layout, phase_offset=math.radians(d)), Environment(),
-                    samples=1024).omega_g for d in fine]
+    curve = [Theory(r.sphere, r.gait(d), Environment(), samples=1024).omega_g for d in fine]
     axis.plot(fine, curve, "k--", label=r"$\omega_g$ (geometric phase)")
     axis.plot(degrees, free, "o", label="simulation, force-free, first cycle")
     axis.plot(degrees, after_null, "s", label=r"simulation, after a null gait, $\tau_C$ = 3.4e-3, first 3 cycles")
@@ -169,7 +177,7 @@ def fig4a(r: Reproduction):
     figure, axis = new_figure(figsize=(7, 4.5))
     environment = r.environment()
     for index, degrees in enumerate((30, 60, 90, 120)):
-        gait = paper_gait(r.sphere.layout, phase_offset=math.radians(degrees))
+        gait = r.gait(degrees)
         run = simulate(r.sphere, gait, environment, 1000.0, DT, "rk4")
         axis.plot(run.t, run.phi, color=f"C{index}", lw=0.3, alpha=0.5)
         axis.plot(run.t, run.phi_bar, color=f"C{index}", lw=2, label=rf"$\varphi_d$ = {degrees}$^\circ$")
@@ -180,7 +188,7 @@ def fig4a(r: Reproduction):
     axis.set_ylabel(r"$\phi$, $\bar\phi$ (rad)")
     axis.legend(fontsize=8, loc="lower left")
     inset = axis.inset_axes([0.62, 0.55, 0.35, 0.38])
-    run = simulate(r.cylinder, paper_gait(r.cylinder.layout), environment, 1000.0, DT, "rk4")
+    run = simulate(r.cylinder, r.gait(robot="cylinder"), environment, 1000.0, DT, "rk4")
     inset.plot(run.t, run.phi, lw=0.3, color="0.5")
     inset.plot(run.t, run.phi_bar, lw=1.5, color="k")
     inset.set_title("cylinder", fontsize=8)
@@ -192,12 +200,13 @@ def fig4a(r: Reproduction):
 
 def _tau_c_sweep(r: Reproduction, alpha_ddot):
     """phi_ss and L_ss from simulations over tau_C (sharp Coulomb with events, RK4), and the theories."""
-    gait = paper_gait(r.sphere.layout)
+    T = r.scenario.period  # s, the gait's period
+    gait = r.gait()
     ratios = np.array([0.02, 0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7])
     results = []
     for ratio in ratios:
         environment = r.environment(ratio * alpha_ddot, sharp=True)
-        t_end = min(6000.0, max(1500.0, 30 * PERIOD / (4 * ratio)))
+        t_end = min(6000.0, max(1500.0, 30 * T / (4 * ratio)))
         steady = simulate(r.sphere, gait, environment, t_end, 0.02, "rk4").steady_state()
         theory = Theory(r.sphere, gait, environment, samples=2048)
         smooth_theory = Theory(r.sphere, gait, r.environment(ratio * alpha_ddot), samples=2048)
@@ -208,7 +217,7 @@ def _tau_c_sweep(r: Reproduction, alpha_ddot):
 
 def fig4b_5b_s7(r: Reproduction):
     """phi_ss against tau_C (Fig. 4b), -phi_ss/L_ss (Fig. 5b) and L_ss (SI S7)."""
-    theory = Theory(r.sphere, paper_gait(r.sphere.layout), r.environment(sharp=True), samples=2048)
+    theory = Theory(r.sphere, r.gait(), r.environment(sharp=True), samples=2048)
     alpha_ddot = theory.alpha_ddot
     table = _tau_c_sweep(r, alpha_ddot)
     tau_c, phi_ss, L_ss, paper, general, _, L_theory, ratio_theory = table.T
@@ -253,14 +262,15 @@ def fig4b_5b_s7(r: Reproduction):
 
 def fig5a(r: Reproduction):
     """phi and L through null -> swim -> null at tau_C = 2.3e-3 and 8.9e-3."""
-    null, swim = paper_gait(r.sphere.layout, phase_offset=0.0), paper_gait(r.sphere.layout)
-    sequence = Sequence([Segment(null, cycles=5), Blend(PERIOD / 2), Segment(swim, cycles=70), Blend(PERIOD / 2),
+    T = r.scenario.period  # s, the gait's period
+    null, swim = r.gait(0.0), r.gait()
+    sequence = Sequence([Segment(null, cycles=5), Blend(T / 2), Segment(swim, cycles=70), Blend(T / 2),
                          Segment(null, cycles=40)])
     figure, axes = new_figure(2, 2, sharex=True, figsize=(9, 5.5))
     for column, tau_c in enumerate((2.3e-3, 8.9e-3)):
         run = simulate(r.sphere, sequence, r.environment(tau_c), sequence.period, DT, "rk4")
-        swim_end = 5 * PERIOD + PERIOD / 2 + 70 * PERIOD
-        window = (run.t > swim_end - 20 * PERIOD) & (run.t < swim_end) & np.isfinite(run.phi_bar)
+        swim_end = 5 * T + T / 2 + 70 * T
+        window = (run.t > swim_end - 20 * T) & (run.t < swim_end) & np.isfinite(run.phi_bar)
         phi_ss, L_ss = np.mean(run.phi_bar[window]), np.mean(run.L_bar[window])
         axes[0, column].plot(run.t, run.phi, lw=0.3, color="0.6")
         axes[0, column].plot(run.t, run.phi_bar, "k", lw=1.5)
@@ -269,11 +279,11 @@ def fig5a(r: Reproduction):
         axes[1, column].plot(run.t, run.L, lw=0.3, color="tab:blue")
         axes[1, column].plot(run.t, run.L_bar, "navy", lw=1.5)
         for axis in axes[:, column]:
-            axis.axvspan(5 * PERIOD, swim_end, color="0.93")
+            axis.axvspan(5 * T, swim_end, color="0.93")
         axes[1, column].set_xlabel("$t$ (s)")
         r.add(f"phi_ss x L_ss < 0 at tau_C = {tau_c:g} (opposite signs)", phi_ss * L_ss, "rad kg m^2/s", "simulation",
               "null -> swim -> null")
-        after = run.t > swim_end + 10 * PERIOD
+        after = run.t > swim_end + 10 * T
         r.add(f"swing back after the swim, tau_C = {tau_c:g}: max |phi_bar| then / |phi_ss|",
               np.nanmax(np.abs(run.phi_bar[after] - phi_ss)) / abs(phi_ss), "", "simulation")
     axes[0, 0].set_ylabel(r"$\phi$ (rad)")
@@ -290,24 +300,27 @@ def s5(r: Reproduction):
     frequency, so the envelope would not oscillate at all (see the issue-4 note)."""
     from .identify import tilt_from_envelope
 
-    gait = horizontal_null_gait(PERIOD, r.sphere.layout)
+    T = r.scenario.period  # s, the gait's period
+
+    gait = horizontal_null_gait(T, r.sphere.layout)
     environment = r.environment(3e-4)
     run = simulate(r.sphere, gait, environment, 1200.0, DT, "rk4", phi0=0.02)
     theory = Theory(r.sphere, gait, environment, samples=2048)
-    fit = tilt_from_envelope(run.t, run.phi, PERIOD, theory.I0, r.sphere.total_mass, r.sphere.radius)
+    fit = tilt_from_envelope(run.t, run.phi, T, theory.I0, r.sphere.total_mass, r.sphere.radius)
     figure, axis = new_figure(figsize=(7, 4))
     axis.plot(run.t, run.phi, lw=0.3, color="0.6", label=r"$\phi$")
     axis.plot(run.t, run.phi_bar, "k", lw=1.5, label=r"$\bar\phi$")
     axis.set_xlabel("$t$ (s)")
     axis.set_ylabel(r"$\phi$ (rad)")
     axis.set_title(f"null gait: T_env = {fit.envelope_period:.1f} s -> theta_g = {fit.theta_g:.3g} rad "
-                   f"(true {THETA_G:g}; the paper's (R/g)(2pi/T_env)^2 = {fit.theta_g_paper:.3g})", fontsize=9)
+                   f"(true {r.scenario.theta_g:g}; the paper's (R/g)(2pi/T_env)^2 = {fit.theta_g_paper:.3g})",
+                   fontsize=9)
     axis.legend(fontsize=8)
     figure.tight_layout()
     r.save(figure, "s5_tilt_from_envelope")
     r.add("envelope period of the null gait", fit.envelope_period, "s", "simulation", f"formula 2 pi sqrt(<I0>/tau_g) = "
           f"{theory.envelope_period:.1f} s")
-    r.add("theta_g inferred from the envelope", fit.theta_g, "rad", "simulation + fit", f"true {THETA_G:g}, "
+    r.add("theta_g inferred from the envelope", fit.theta_g, "rad", "simulation + fit", f"true {r.scenario.theta_g:g}, "
           f"95% [{fit.interval[0]:.6g}, {fit.interval[1]:.6g}]")
     r.add("theta_g by the paper's (R/g)(2 pi/T_env)^2", fit.theta_g_paper, "rad", "simulation + formula",
           "I0 = m_s R^2")
@@ -315,13 +328,13 @@ def s5(r: Reproduction):
 
 def s6(r: Reproduction):
     """Forward Euler's convergence with h (SI S6) against a converged RK4 reference."""
-    gait, environment = paper_gait(r.sphere.layout), r.environment()
+    gait, environment = r.gait(), r.environment()
     t_end = 200.0
     from scipy.interpolate import CubicHermiteSpline
 
     reference = simulate(r.sphere, gait, environment, t_end, 0.002, "rk4")
     exact = CubicHermiteSpline(reference.t, reference.phi, reference.phi_dot)  # converged, between samples too
-    steps = np.array([3.1e-4 * 2 ** k for k in range(5)])
+    steps = np.array([PAPER_EULER_STEP * 2 ** k for k in range(5)])
     errors = []
     for h in steps:
         run = simulate(r.sphere, gait, environment, t_end, h, "euler", output_dt=1.0)
@@ -344,8 +357,8 @@ def s6(r: Reproduction):
 
 def table(r: Reproduction):
     """The theory's numbers (formula) next to the figures' simulation rows."""
-    theory = Theory(r.sphere, paper_gait(r.sphere.layout), r.environment(sharp=True))
-    smooth = Theory(r.sphere, paper_gait(r.sphere.layout), r.environment())
+    theory = Theory(r.sphere, r.gait(), r.environment(sharp=True))
+    smooth = Theory(r.sphere, r.gait(), r.environment())
     r.add("omega_g, phi_d = 90 deg", theory.omega_g, "rad/s", "formula", "-(1/T) int A.s_dot / I dt")
     r.add("<I0>", theory.I0, "kg m^2", "formula")
     r.add("|alpha_ddot| = tau_C0 (cutoff)", theory.alpha_ddot, "kg m^2/s^2", "formula", "2 m_h R^2 |theta_h_ddot|")
