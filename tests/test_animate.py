@@ -10,9 +10,10 @@ import pytest
 from PIL import Image
 
 from conftest import RandomLayout
-from curvedswim import ShapeDynamics, load_layout
+from curvedswim import ShapeDynamics, Swimmer, load_layout
 from curvedswim import animate as animation_module
-from curvedswim.animate import (AnimationError, animate, animate_scenario, prepare, snapshot, track_curves)
+from curvedswim.animate import (AnimatedRun, AnimationError, animate, animate_scenario, prepare, snapshot,
+                                track_curves)
 from curvedswim.gaits import GaitError, paper_gait
 from curvedswim.scenario import Scenario
 
@@ -142,10 +143,10 @@ def test_a_mass_on_two_variables_gets_the_edges_of_its_box(tmp_path):
 def test_masses_are_drawn_where_the_run_puts_them():
     layout = load_layout("paper2022")
     gait = paper_gait(layout)
-    swimmer = prepare(layout, gait, None, gait.period)
-    figure = snapshot(swimmer, 0.3 * gait.period)
+    animated = prepare(layout, gait, None, gait.period)
+    figure = snapshot(animated, 0.3 * gait.period)
     body = figure.axes[0]
-    phi = float(swimmer.phi_at(0.3 * gait.period))
+    phi = float(animated.phi_at(0.3 * gait.period))
     s = gait(0.3 * gait.period)[0]
     theta_h, theta_v = s
     expected_east = R * np.array([math.cos(theta_h + 0.35 + phi), math.sin(theta_h + 0.35 + phi), 0.0])
@@ -155,3 +156,20 @@ def test_masses_are_drawn_where_the_run_puts_them():
     assert any(np.allclose(point, expected_east) for point in drawn)
     assert any(np.allclose(point, expected_north) for point in drawn)
     assert abs(phi) > 1e-3  # the body has turned, so the check sees the rotation
+
+
+def test_prepare_takes_a_swimmer_and_gives_an_animated_run():
+    swimmer = Swimmer.from_layout("paper2022")
+    gait = Scenario().build_gait(swimmer.layout)
+    animated = prepare(swimmer, gait, None, gait.period / 4)
+    assert isinstance(animated, AnimatedRun) and animated.numeric is swimmer.numeric
+    assert prepare("paper2022", gait, None, gait.period / 4).numeric is swimmer.numeric  # one model per layout
+    assert animation_module.Swimmer is AnimatedRun  # the deprecated name still imports
+
+
+def test_a_free_layout_is_refused_in_plain_words():
+    gait = paper_gait(load_layout("paper2022"))
+    with pytest.raises(AnimationError, match=r"rotation_z.*so3"):
+        prepare("paper2022_free", gait, None, 1.0)
+    with pytest.raises(AnimationError, match="expected a Swimmer"):
+        prepare(42, gait, None, 1.0)

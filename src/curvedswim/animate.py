@@ -39,7 +39,7 @@ import numpy as np
 
 from .limits import check_size
 
-__all__ = ["AnimationError", "FORMATS", "Swimmer", "animate", "animate_scenario", "build_animation",
+__all__ = ["AnimatedRun", "AnimationError", "FORMATS", "Swimmer", "animate", "animate_scenario", "build_animation",
            "check_output", "frame_times", "position_function", "prepare", "save_animation", "snapshot",
            "track_curves"]
 
@@ -121,8 +121,9 @@ def _turn(phi: float, points: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class Swimmer:
-    """What an animation needs of one robot: its models, gait, run and geometry."""
+class AnimatedRun:
+    """What an animation needs of one robot: its models, gait, run and geometry
+    (:func:`prepare` makes it; the robot itself is a :class:`curvedswim.Swimmer`)."""
 
     label: str
     numeric: object  # NumericModel
@@ -140,29 +141,39 @@ class Swimmer:
         return np.interp(t, self.run.t, self.run.phi)
 
 
+Swimmer = AnimatedRun
+"""Deprecated: the old name of :class:`AnimatedRun`, kept so that old imports work; it is not
+:class:`curvedswim.Swimmer` (the robot), whose name it shares."""
+
+
 def _numeric(model):
-    """A NumericModel from a NumericModel, a ShapeDynamics, a Layout, or a layout name or path."""
-    from .layout import Layout, load_layout
+    """The NumericModel of a Swimmer (its ``numeric``), a NumericModel (itself), a ShapeDynamics
+    (the model of that object), or a Layout, a layout name or path (``Swimmer.from_layout``)."""
+    from .layout import Layout
     from .numeric import NumericModel
+    from .swimmer import Swimmer as Robot
+    from .swimmer import SwimmerError
     from .symbolic import ShapeDynamics
 
     if isinstance(model, NumericModel):
         return model
     if isinstance(model, ShapeDynamics):
         return NumericModel(model)
-    if isinstance(model, (str, os.PathLike)):
-        model = load_layout(model)
-    if isinstance(model, Layout):
-        return NumericModel(ShapeDynamics(model))
-    raise AnimationError(f"expected a NumericModel, a ShapeDynamics, a Layout or a layout name or path, "
-                         f"not {model!r}")
+    if not isinstance(model, (Robot, Layout, str, os.PathLike)):
+        raise AnimationError(f"expected a Swimmer, a NumericModel, a ShapeDynamics, a Layout or a layout name "
+                             f"or path, not {model!r}")
+    try:
+        return Robot.from_layout(model).turning_model("animate")
+    except SwimmerError as error:  # a free (so3) layout: no body turning about z to draw
+        raise AnimationError(str(error)) from error
 
 
 def prepare(model, gait, environment=None, t_end: float | None = None, *, method: str = "rk4", dt: float = 0.01,
-            phi0: float = 0.0, L0: float = 0.0, label: str | None = None, output_dt: float | None = None) -> Swimmer:
+            phi0: float = 0.0, L0: float = 0.0, label: str | None = None,
+            output_dt: float | None = None) -> AnimatedRun:
     """Simulate one swimmer for an animation.
 
-    model: a NumericModel, ShapeDynamics, Layout or layout name/path.  gait: a Gait of
+    model: a Swimmer, NumericModel, ShapeDynamics, Layout or layout name/path.  gait: a Gait of
     its shape variables.  environment: an Environment, a function numeric ->
     Environment (so one recipe fits models of different mass), or None (force-free).
     t_end (s): default two periods of the gait (a Sequence: all of it).  The run keeps samples every
@@ -181,8 +192,8 @@ def prepare(model, gait, environment=None, t_end: float | None = None, *, method
     t_end = _default_end(gait) if t_end is None else _positive(t_end, "t_end (s)")
     output_dt = min(_cycle(gait) / 64, t_end / 32) if output_dt is None else output_dt
     run = simulate(numeric, gait, environment, t_end, dt, method=method, phi0=phi0, L0=L0, output_dt=output_dt)
-    return Swimmer(label or numeric.layout.name, numeric, gait, run, position_function(numeric.model),
-                   track_curves(numeric.model))
+    return AnimatedRun(label or numeric.layout.name, numeric, gait, run, position_function(numeric.model),
+                       track_curves(numeric.model))
 
 
 def _cycle(gait) -> float:
@@ -388,7 +399,7 @@ class _Scene:
 
 
 def _scene(swimmers, times, fps, dpi, curvature, elevation=22.0, azimuth=-35.0) -> _Scene:
-    if isinstance(swimmers, Swimmer):
+    if isinstance(swimmers, AnimatedRun):
         swimmers = [swimmers]
     swimmers = list(swimmers)
     if not swimmers:
@@ -490,8 +501,8 @@ def _write(what, out, fps, dpi) -> Path:
 def animate(model, gait, environment, t_end: float | None, out, fps: int = 10, frames: int | None = None, *,
             compare=None, frames_per_cycle: int = FRAMES_PER_CYCLE, method: str = "rk4", dt: float = 0.01,
             phi0: float = 0.0, L0: float = 0.0, dpi: int = DPI, curvature: bool = True) -> Path:
-    """Simulate and animate ``model`` (a NumericModel, ShapeDynamics, Layout or layout
-    name/path) driven by ``gait`` in ``environment`` (an Environment, a function
+    """Simulate and animate ``model`` (a Swimmer, NumericModel, ShapeDynamics, Layout or
+    layout name/path) driven by ``gait`` in ``environment`` (an Environment, a function
     numeric -> Environment, or None for force-free) from t = 0 to t_end (s; default two
     periods, or all of a Sequence), and write ``out`` (.gif or .mp4).
 
@@ -516,9 +527,9 @@ def animate_scenario(layout_name, scenario=None, out="swim.gif", cycles: float =
                      method: str = "rk4", dt: float = 0.01, dpi: int = DPI, curvature: bool = True) -> Path:
     """Animate the run a :class:`~curvedswim.scenario.Scenario` describes on a layout.
 
-    layout_name: a shipped layout name or a path to a layout .toml.  scenario: the gait
-    (``Scenario.build_gait``), the environment (``Scenario.build_environment``) and
-    phi0, L0; default ``Scenario()`` (the paper's gait, smoothed Coulomb friction and
+    layout_name: a shipped layout name, a path to a layout .toml, a Layout or a Swimmer.
+    scenario: the gait (``Scenario.build_gait``), the environment
+    (``Scenario.build_environment``) and phi0, L0; default ``Scenario()`` (the paper's gait, smoothed Coulomb friction and
     gravity well).  The scenario's ``method``, ``dt`` and ``t_end`` are not used: the
     run is ``cycles`` periods of the gait, integrated by ``method`` (RK4) with step dt (s).
     out: the file to write, .gif (Pillow) or .mp4 (needs ffmpeg on PATH).  fps: frames
@@ -529,8 +540,8 @@ def animate_scenario(layout_name, scenario=None, out="swim.gif", cycles: float =
     Fig. 2d.  Returns the path written.  Raises AnimationError (bad settings, no
     ffmpeg), LayoutError or GaitError (a gait outside a layout's limits).
     """
-    from .layout import load_layout
     from .scenario import Scenario
+    from .swimmer import Swimmer as Robot
 
     check_output(out, fps)  # fail before simulating
     cycles = _positive(cycles, "cycles")
@@ -538,17 +549,17 @@ def animate_scenario(layout_name, scenario=None, out="swim.gif", cycles: float =
         frames = _count(frames, "frames")
         check_size("frames", frames, f"{frames} frames")
     scenario = Scenario() if scenario is None else scenario
-    layouts = [load_layout(layout_name)]
+    robots = [Robot.from_layout(layout_name)]
     if compare_cylinder:
-        if layouts[0].surface.kind == "cylinder":
+        if robots[0].layout.surface.kind == "cylinder":
             raise AnimationError(f"compare_cylinder puts {cylinder} beside a sphere layout, but "
-                                 f"{layouts[0].name} is already on a cylinder")
-        layouts.append(load_layout(cylinder))
-    gaits = [scenario.build_gait(layout) for layout in layouts]
+                                 f"{robots[0].name} is already on a cylinder")
+        robots.append(Robot.from_layout(cylinder))
+    gaits = [scenario.build_gait(robot.layout) for robot in robots]
     t_end = cycles * gaits[0].period
     check_size("cycles", cycles, f"an animation of {cycles:g} cycles")
     if frames is None:
         frames = _default_frames(t_end, gaits[0].period, frames_per_cycle)
-    swimmers = [prepare(layout, gait, scenario.build_environment, t_end, method=method, dt=dt,
-                        phi0=scenario.phi0, L0=scenario.L0) for layout, gait in zip(layouts, gaits)]
-    return _write(_scene(swimmers, frame_times(t_end, frames), fps, dpi, curvature), out, fps, dpi)
+    runs = [prepare(robot, gait, scenario.build_environment, t_end, method=method, dt=dt, phi0=scenario.phi0,
+                    L0=scenario.L0) for robot, gait in zip(robots, gaits)]
+    return _write(_scene(runs, frame_times(t_end, frames), fps, dpi, curvature), out, fps, dpi)
