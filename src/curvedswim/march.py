@@ -14,7 +14,7 @@ scheme takes the same grid, with event-guarded steps of its own.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -22,7 +22,7 @@ import numpy as np
 from .compile_cache import compiled_once
 from .limits import check_size
 
-__all__ = ["BLOCKS", "Grid", "March", "compiled_march", "cycle_grid", "uniform_grid"]
+__all__ = ["BLOCKS", "Grid", "March", "Samples", "compiled_march", "cycle_grid", "uniform_grid"]
 
 BLOCKS = (256, 16)  # samples per call of the compiled blocks (bounded memory, few Python calls)
 
@@ -84,6 +84,24 @@ def cycle_grid(t_end: float, dt: float, period: float, output_dt: float, error=G
     steps = max(1, math.ceil(t_end / dt - 1e-9))
     h = t_end / steps
     return Grid(steps, h, max(1, min(steps, round(output_dt / h))))
+
+
+@dataclass(kw_only=True)
+class Samples:
+    """What every run's samples record besides its state: t (N,) s, the shape (n, N) in the
+    layout's order and its variables' names, the gait's period (s), the method, the step dt
+    (s), the steps taken and the steps between samples, the settings and the warnings."""
+
+    t: np.ndarray
+    shape: np.ndarray
+    names: tuple
+    period: float
+    method: str
+    dt: float
+    steps: int
+    output_steps: int
+    settings: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)  # about the settings (a coarse step), as sentences
 
 
 @dataclass

@@ -21,7 +21,7 @@ import numpy as np
 from .files import new_figure, save_figure, write_columns_csv, write_npz
 from .body import body_rates, gait_terms
 from .environment import Environment
-from .march import March, compiled_march, uniform_grid
+from .march import March, Samples, compiled_march, uniform_grid
 from .numeric import NumericModel
 from .schemes import fixed_step
 
@@ -92,31 +92,21 @@ def steady_state(t, phi, phi_integral, L, L_integral, period, window_fraction=0.
     return SteadyState(phi_ss, L_ss, converged, how)
 
 
-@dataclass
-class Trajectory:
+@dataclass(kw_only=True)
+class Trajectory(Samples):
     """Samples of a run, every ``output_steps`` steps.  Arrays of shape (N,) unless noted.
 
     t (s), phi (rad), L (kg m^2/s), phi_dot (rad/s), shape (n, N) in the layout's
     order, and the running integrals phi_integral (rad s) and L_integral (kg m^2).
     """
 
-    t: np.ndarray
     phi: np.ndarray
     L: np.ndarray
     phi_dot: np.ndarray
-    shape: np.ndarray
     phi_integral: np.ndarray
     L_integral: np.ndarray
-    names: tuple
-    period: float
-    method: str
-    dt: float
-    steps: int
-    output_steps: int
-    settings: dict = field(default_factory=dict)
     events: list = field(default_factory=list)  # sharp Coulomb: (t, mode before, mode after); modes +1, -1, 0 = stick
     modes: np.ndarray | None = None  # sharp Coulomb: the mode at each sample
-    warnings: list = field(default_factory=list)  # about the settings (a coarse step), as sentences
 
     @property
     def phi_bar(self) -> np.ndarray:

@@ -40,13 +40,13 @@ from __future__ import annotations
 
 import inspect
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from .codegen import to_casadi
-from .march import Grid, March, compiled_march, cycle_grid
+from .march import Grid, March, Samples, compiled_march, cycle_grid
 from .simulate import SimulationError
 from .symbolic.so3_dynamics import SO3Dynamics
 
@@ -323,8 +323,8 @@ def so3_integrator(model: SO3Model, shape_path, t_end: float, dt: float, period:
 
 # -- trajectories ----------------------------------------------------------------------------------
 
-@dataclass
-class SO3Trajectory:
+@dataclass(kw_only=True)
+class SO3Trajectory(Samples):
     """Samples of an SO(3) run.  N samples; n shape variables.
 
     t (N,) s; R (N, 3, 3) body -> lab; quaternion (N, 4) (w, x, y, z) of R;
@@ -332,22 +332,12 @@ class SO3Trajectory:
     R^T L_spatial, kg m^2/s; shape and shape_rate (n, N).
     """
 
-    t: np.ndarray
     R: np.ndarray
     quaternion: np.ndarray
     Omega: np.ndarray
     L_spatial: np.ndarray
     L_body: np.ndarray
-    shape: np.ndarray
     shape_rate: np.ndarray
-    names: tuple
-    period: float
-    method: str
-    dt: float
-    steps: int
-    output_steps: int
-    settings: dict = field(default_factory=dict)
-    warnings: list = field(default_factory=list)  # about the settings, as sentences
 
     @property
     def orthogonality_error(self) -> float:
