@@ -1,19 +1,18 @@
-"""``curvedswim animate``: a 3-D animation of the swimmer, with phi(t) and the shape loop."""
+"""A 3-D animation of the swimmer, with phi(t) and the shape loop (``curvedswim animate``).
+
+Draw the surface, the tracks and the moving masses turned by the body's phi(t), with phi(t) and the
+shape-space loop beside it. GIF (Pillow) or MP4 (only when ffmpeg is installed).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from .common import add_scenario_flags, finite_float, layout_argument, scenario_from
-
-HELP = "a 3-D animation of the swimmer, with phi(t) and the shape loop"
-DESCRIPTION = ("Draw the surface, the tracks and the moving masses turned by the body's phi(t), with phi(t) and the "
-               "shape-space loop beside it. GIF (Pillow) or MP4 (only when ffmpeg is installed).")
+from .common import add_scenario_flags, finite_float, scenario_from, verb_parser
 
 
 def add_parser(commands):
-    parser = commands.add_parser("animate", help=HELP, description=DESCRIPTION)
-    layout_argument(parser)
+    parser = verb_parser(commands, __name__, __doc__)
     add_scenario_flags(parser, ("gait", "environment", "integrator", "start"))
     parser.add_argument("--out", type=Path, default=Path("swim.gif"), metavar="F", help=".gif or .mp4")
     parser.add_argument("--cycles", type=finite_float, default=2.0, help="gait periods to show (default 2)")

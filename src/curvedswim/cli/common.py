@@ -13,7 +13,8 @@ import math
 import sys
 
 __all__ = ["BadInput", "Parser", "add_scenario_flags", "check_outputs", "finite_float", "json_ready",
-           "layout_argument", "print_json", "scenario_from"]
+           "layout_argument", "print_json", "scenario_from",
+           "verb_parser"]
 
 
 class BadInput(Exception):
@@ -37,6 +38,20 @@ def finite_float(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be finite, not {text!r}")
     return value
+
+
+def verb_parser(commands, module: str, doc: str, layout: bool = True):
+    """The sub-parser of the verb whose module is ``module`` (its last name is the verb), with
+    the module docstring's first line as the help and the rest as the description, and a
+    LAYOUT argument unless ``layout`` is False."""
+    summary, _, rest = doc.strip().partition("\n")
+    verb = module.rsplit(".", 1)[-1]
+    help_text = summary.replace(f" (``curvedswim {verb}``)", "").rstrip(".")
+    parser = commands.add_parser(verb, help=help_text[0].lower() + help_text[1:],
+                                 description=" ".join(rest.split()))
+    if layout:
+        layout_argument(parser)
+    return parser
 
 
 def layout_argument(parser):

@@ -1,20 +1,19 @@
-"""``curvedswim derive``: the shape dynamics of a layout, as text, JSON or LaTeX, and its generated files."""
+"""Derive the shape dynamics of a layout (``curvedswim derive``).
+
+Derive I(s), the momentum coupling A(s), alpha(s) and the curvature of a layout (for a free layout,
+the locked inertia tensor and the momentum map).
+"""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
-from .common import BadInput, layout_argument, print_json
-
-HELP = "derive the shape dynamics of a layout"
-DESCRIPTION = ("Derive I(s), the momentum coupling A(s), alpha(s) and the curvature of a layout (for a free "
-               "layout, the locked inertia tensor and the momentum map).")
+from .common import BadInput, print_json, verb_parser
 
 
 def add_parser(commands):
-    parser = commands.add_parser("derive", help=HELP, description=DESCRIPTION)
-    layout_argument(parser)
+    parser = verb_parser(commands, __name__, __doc__)
     output = parser.add_mutually_exclusive_group()
     output.add_argument("--latex", action="store_true", help="print the equations in LaTeX")
     output.add_argument("--json", action="store_true", help="print one JSON object")

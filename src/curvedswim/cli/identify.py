@@ -1,23 +1,22 @@
-"""``curvedswim identify``: friction and tilt fitted to recorded trajectories."""
+"""Fit friction and tilt to recorded trajectories (``curvedswim identify``).
+
+From a recording (CSV with a header: t, phi, and the shape columns): --decay, the Coulomb friction
+from a free decay with the shape held (SI S4); --envelope, theta_g from the envelope period of a
+null-gait run (SI S5); --fit, a joint least-squares fit of tau_C and theta_g (and --parameters) over
+the full model, with 95% intervals.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from .common import finite_float, layout_argument, print_json
-
-HELP = "fit friction and tilt to recorded trajectories"
-DESCRIPTION = ("From a recording (CSV with a header: t, phi, and the shape columns): --decay, the Coulomb friction "
-               "from a free decay with the shape held (SI S4); --envelope, theta_g from the envelope period of a "
-               "null-gait run (SI S5); --fit, a joint least-squares fit of tau_C and theta_g (and --parameters) "
-               "over the full model, with 95% intervals.")
+from .common import finite_float, print_json, verb_parser
 
 
 def add_parser(commands):
     from ..scenario import PAPER_PERIOD, PAPER_V_S
 
-    parser = commands.add_parser("identify", help=HELP, description=DESCRIPTION)
-    layout_argument(parser)
+    parser = verb_parser(commands, __name__, __doc__)
     mode = parser.add_mutually_exclusive_group(required=True)
     mode.add_argument("--decay", type=Path, metavar="CSV", help="a free decay: t, theta_h, theta_v, phi")
     mode.add_argument("--envelope", type=Path, metavar="CSV", help="a null-gait run: t, theta_h, theta_v, phi")

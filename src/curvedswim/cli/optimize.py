@@ -1,25 +1,24 @@
-"""``curvedswim optimize``: optimal periodic gaits (CasADi Opti + IPOPT)."""
+"""Optimal periodic gaits (CasADi Opti + IPOPT) (``curvedswim optimize``).
+
+Find the gait that maximises an objective under the layout's limits and the motor limits.
+displacement: force-free phi per cycle; speed: per second, with T free; plateau: the averaged
+theory's plateau in the gravity well with smoothed Coulomb friction; dynamic: a periodic orbit with
+friction (geometric and friction-driven parts reported apart); reach: from rest to --target and back
+to rest in the same shape, in minimum time. Every optimum is re-simulated.
+"""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
-from .common import BadInput, check_outputs, finite_float, layout_argument, print_json
-
-HELP = "optimal periodic gaits (CasADi Opti + IPOPT)"
-DESCRIPTION = ("Find the gait that maximises an objective under the layout's limits and the motor limits. "
-               "displacement: force-free phi per cycle; speed: per second, with T free; plateau: the averaged "
-               "theory's plateau in the gravity well with smoothed Coulomb friction; dynamic: a periodic orbit with "
-               "friction (geometric and friction-driven parts reported apart); reach: from rest to --target and "
-               "back to rest in the same shape, in minimum time. Every optimum is re-simulated.")
+from .common import BadInput, check_outputs, finite_float, print_json, verb_parser
 
 
 def add_parser(commands):
     from ..scenario import PAPER_PERIOD, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 
-    parser = commands.add_parser("optimize", help=HELP, description=DESCRIPTION)
-    layout_argument(parser)
+    parser = verb_parser(commands, __name__, __doc__)
     add = parser.add_argument
     add("--objective", choices=("displacement", "speed", "plateau", "dynamic", "reach"), default="displacement")
     add("--target", type=finite_float, default=0.05, help="reach: the phi to reach, rad")

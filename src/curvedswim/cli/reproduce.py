@@ -1,20 +1,21 @@
-"""``curvedswim reproduce``: the paper's figures and a table of theory against simulation."""
+"""The paper's figures and a table of theory against simulation (``curvedswim reproduce``).
+
+Write the paper's simulation figures (Fig. 1b, 2c, 3b, 4a, 4b, 5a, 5b, SI S5, S6, S7) as PNG and PDF
+and a summary table (Markdown and CSV) of theory against simulation. The paper's experimental data
+are not public: these are its simulations and analyses, with its parameters.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from .common import BadInput
+from .common import BadInput, verb_parser
 
-HELP = "the paper's figures and a table of theory against simulation"
-DESCRIPTION = ("Write the paper's simulation figures (Fig. 1b, 2c, 3b, 4a, 4b, 5a, 5b, SI S5, S6, S7) as PNG and "
-               "PDF and a summary table (Markdown and CSV) of theory against simulation. The paper's experimental "
-               "data are not public: these are its simulations and analyses, with its parameters.")
 FIGURE_NAMES = ("fig1b", "fig2c", "fig3b", "fig4a", "fig4b", "fig5a", "fig5b", "s5", "s6", "s7", "table")
 
 
 def add_parser(commands):
-    parser = commands.add_parser("reproduce", help=HELP, description=DESCRIPTION)
+    parser = verb_parser(commands, __name__, __doc__, layout=False)
     parser.add_argument("--out", type=Path, default=Path("reproduction"), metavar="DIR",
                         help="the folder to write into (default ./reproduction)")
     parser.add_argument("--only", nargs="+", metavar="NAME", help="some of: " + ", ".join(FIGURE_NAMES))

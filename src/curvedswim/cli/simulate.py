@@ -1,21 +1,19 @@
-"""``curvedswim simulate``: integrate the body's motion for a gait."""
+"""Integrate the body's motion for a gait (``curvedswim simulate``).
+
+Integrate phi_dot = (L - A.s_dot)/I, dL/dt = tau_friction + tau_gravity (for a free layout, R(t) in
+SO(3)). The defaults below are the paper's (docs/conventions.md): its sinusoidal gait, smoothed
+Coulomb friction and tilt; RK4 with dt = 0.01 s (--method euler alone is the paper's forward Euler).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from .common import add_scenario_flags, check_outputs, layout_argument, print_json, scenario_from
-
-HELP = "integrate the body's motion for a gait"
-DESCRIPTION = ("Integrate phi_dot = (L - A.s_dot)/I, dL/dt = tau_friction + tau_gravity (for a free layout, R(t) "
-               "in SO(3)). Defaults are the paper's (docs/conventions.md): the sinusoidal gait with phi_d = 90 deg "
-               "and T = 10.73 s, smoothed Coulomb tau_C = 3.4e-3 with v_s = 0.01, theta_g = 1.2e-4; RK4 with "
-               "dt = 0.01 s (--method euler alone is the paper's forward Euler, h = 3.1e-4 s).")
+from .common import add_scenario_flags, check_outputs, print_json, scenario_from, verb_parser
 
 
 def add_parser(commands):
-    parser = commands.add_parser("simulate", help=HELP, description=DESCRIPTION)
-    layout_argument(parser)
+    parser = verb_parser(commands, __name__, __doc__)
     add_scenario_flags(parser, ("gait", "environment", "integrator", "tolerances", "duration", "start"))
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--csv", type=Path, metavar="F", help="write the trajectory as CSV")

@@ -1,23 +1,22 @@
-"""``curvedswim sweep``: the simulate scenario for many values of one parameter."""
+"""Simulate for many values of one parameter (``curvedswim sweep``).
+
+Run the simulate scenario for each value of one parameter, all values through one compiled
+integrator, batched over threads. The table (CSV) is rewritten after every batch, so an interrupted
+sweep keeps its finished runs; --resume runs only the missing values.
+"""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
-from .common import BadInput, add_scenario_flags, check_outputs, layout_argument, print_json, scenario_from
-
-HELP = "simulate for many values of one parameter"
-DESCRIPTION = ("Run the simulate scenario for each value of one parameter, all values through one compiled "
-               "integrator, batched over threads. The table (CSV) is rewritten after every batch, so an "
-               "interrupted sweep keeps its finished runs; --resume runs only the missing values.")
+from .common import BadInput, add_scenario_flags, check_outputs, print_json, scenario_from, verb_parser
 
 
 def add_parser(commands):
     from ..scenario import SWEEPABLE
 
-    parser = commands.add_parser("sweep", help=HELP, description=DESCRIPTION)
-    layout_argument(parser)
+    parser = verb_parser(commands, __name__, __doc__)
     parser.add_argument("--parameter", required=True, metavar="NAME", help="one of: " + ", ".join(SWEEPABLE))
     parser.add_argument("--values", required=True, metavar="LIST",
                         help="a,b,c or start:stop:count or log:start:stop:count")

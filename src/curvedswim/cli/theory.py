@@ -1,12 +1,13 @@
-"""``curvedswim theory``: the averaged (rotating-wave) theory for a gait and environment."""
+"""The averaged (rotating-wave) theory for a gait and environment (``curvedswim theory``).
+
+omega_g, <I0>, |alpha_ddot|, the plateau (the paper's formula and the averaged law itself), L_ss,
+the ratio, the cutoff and the envelope period, with the assumptions that hold.
+"""
 
 from __future__ import annotations
 
-from .common import add_scenario_flags, layout_argument, print_json, scenario_from
+from .common import add_scenario_flags, print_json, scenario_from, verb_parser
 
-HELP = "the averaged (rotating-wave) theory for a gait and environment"
-DESCRIPTION = ("omega_g, <I0>, |alpha_ddot|, the plateau (the paper's formula and the averaged law itself), L_ss, "
-               "the ratio, the cutoff and the envelope period, with the assumptions that hold.")
 ROWS = [("omega_g", "rad/s", "geometric phase rate, -(1/T) int A.s_dot / I dt"),
         ("I0", "kg m^2", "<I^0> = 1 / mean(1/I)"), ("alpha_ddot", "kg m^2/s^2", "|alpha_ddot| at the zeros"),
         ("phi_ss", "rad", "plateau, the paper's formula"), ("phi_ss_general", "rad", "plateau of the averaged law"),
@@ -15,8 +16,7 @@ ROWS = [("omega_g", "rad/s", "geometric phase rate, -(1/T) int A.s_dot / I dt"),
 
 
 def add_parser(commands):
-    parser = commands.add_parser("theory", help=HELP, description=DESCRIPTION)
-    layout_argument(parser)
+    parser = verb_parser(commands, __name__, __doc__)
     add_scenario_flags(parser, ("gait", "environment"))
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(run=run)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..scenario import PAPER_PERIOD, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 from .transcriptions import METHODS, quadratic
 
 __all__ = ["GaitProblem", "MAX_INTERVALS", "OBJECTIVES", "OptimalGait", "OptimizationError", "SMALLEST_LOOP"]
@@ -76,7 +77,7 @@ class GaitProblem:
     """
 
     objective: str = "displacement"
-    period: float = 10.73
+    period: float = PAPER_PERIOD
     free_period: bool = False
     period_bounds: tuple = (1.0, 60.0)
     v_max: float = math.inf
@@ -85,9 +86,9 @@ class GaitProblem:
     method: str = "shooting"
     direction: int | None = None
     winding: bool = True
-    tau_c: float = 3.4e-3
-    v_s: float = 0.01
-    theta_g: float = 1.2e-4
+    tau_c: float = PAPER_TAU_C
+    v_s: float = PAPER_V_S
+    theta_g: float = PAPER_THETA_G
     max_iterations: int = 3000
     regularization: float = 1e-8
     margin: float = 1e-4
