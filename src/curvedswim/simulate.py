@@ -305,13 +305,39 @@ def _adaptive_samples(numeric, shape_path, environment, t_end, output_dt, x0, rt
 def simulate(numeric: NumericModel, gait, environment: Environment, t_end: float, dt: float,
              method: str = "rk4", phi0: float = 0.0, L0: float = 0.0, output_dt: float | None = None,
              compile: bool = True, rtol: float = 1e-10, atol: float = 1e-13) -> Trajectory:
-    """Integrate from t = 0 to t_end (s).
+    """Integrate phi and L from t = 0 to t_end (s) for a gait in an environment.
 
-    ``euler`` and ``rk4`` take fixed steps of at most dt (s), shortened to
-    t_end / ceil(t_end / dt) so the run ends at t_end exactly.  ``adaptive``
-    is CVODES with relative and absolute tolerances rtol and atol (dt unused).
-    Samples are kept every ``output_dt`` (default: period / 64), so memory
-    does not grow with the number of steps.
+    ``euler`` and ``rk4`` take fixed steps of at most dt, shortened to
+    t_end / ceil(t_end / dt) so the run ends at t_end exactly; a step that cannot follow
+    the gait (fewer than 8 per period) or is beyond the scheme's stability limit for the
+    body's fastest rate is refused, and a coarse one is warned about.  With sharp Coulomb
+    friction every stick-slip event is located.  ``adaptive`` is CVODES (dt unused).
+
+    Parameters
+    ----------
+    numeric : NumericModel
+        The body (``Swimmer.numeric`` of a rotation_z layout).
+    gait : Gait
+        s(t) of the layout's shape variables.
+    environment : Environment
+        Friction and the gravity well (``Scenario.build_environment``).
+    t_end, dt : float
+        The run's length and the fixed step, s.
+    method : {"rk4", "euler", "adaptive"}
+    phi0, L0 : float
+        The initial phi (rad, |phi0| <= 1e6) and L (kg m^2/s).
+    output_dt : float, optional
+        The spacing of the samples kept, s (default: period / 64), so memory does not grow
+        with the number of steps.
+    compile : bool
+        Compile the integrator to C (cached by content); False runs CasADi's virtual machine.
+    rtol, atol : float
+        The adaptive method's tolerances.
+
+    Returns
+    -------
+    Trajectory
+        The samples, with ``warnings`` about the settings and ``steady_state()``.
     """
     if method not in METHODS:
         raise SimulationError(f"method must be one of {', '.join(METHODS)}, not {method!r}")

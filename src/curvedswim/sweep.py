@@ -294,16 +294,39 @@ def _checked_runs(scenario: Scenario, parameter: str, values, layout, numeric) -
 def run_sweep(numeric, scenario: Scenario, parameter: str, values, *, out=None, resume: bool = False,
               workers: int | None = None, batch: int | None = None, progress: bool = True,
               compile: bool = True) -> SweepResult:
-    """Run ``scenario`` for each value of ``parameter`` (one of SWEEPABLE) on the model
-    ``numeric``, with its fixed-step method (euler or rk4).
+    """Run ``scenario`` for each value of ``parameter`` on the model ``numeric``, with its
+    fixed-step method (euler or rk4), every value through one compiled integrator.
 
-    out: the CSV table, rewritten atomically after each batch and locked against a
-    second sweep while this one runs; resume: keep the rows the table already has
-    (SweepError naming what differs if it holds another study) and run the other
-    values.  workers: threads (default: all cores).  batch: runs per batch (default:
-    one per thread at first, then about BATCH_SECONDS of runs).  progress: a bar of
-    the runs done.  Returns the rows of all values, in order.  Ctrl-C raises
-    :class:`SweepInterrupted` (a KeyboardInterrupt) saying what ``out`` keeps.
+    Parameters
+    ----------
+    numeric : NumericModel
+        The body (``Swimmer.numeric`` of a rotation_z layout).
+    scenario : Scenario
+        The fixed settings; ``parameter`` takes each of ``values`` in turn.
+    parameter : str
+        One of SWEEPABLE (an environment number, phi0, L0 or a sinusoid's number).
+    values : sequence of float
+        Distinct values (``parse_values`` reads the CLI's forms).
+    out : str or Path, optional
+        The CSV table, rewritten atomically after each batch and locked against a second
+        sweep while this one runs.
+    resume : bool
+        Keep the rows the table already has (SweepError naming what differs if it holds
+        another study, by content) and run the other values.
+    workers : int, optional
+        Threads (default: all cores).
+    batch : int, optional
+        Runs per batch (default: one per thread at first, then about BATCH_SECONDS of runs).
+    progress : bool
+        A bar of the runs done.
+    compile : bool
+        Compile the integrator to C.
+
+    Returns
+    -------
+    SweepResult
+        The rows of all values, in order; Ctrl-C raises :class:`SweepInterrupted` (a
+        KeyboardInterrupt) saying what ``out`` keeps.
     """
     if parameter not in SWEEPABLE:
         raise SweepError(f"cannot sweep {parameter!r}: the sweepable parameters are {', '.join(SWEEPABLE)}")

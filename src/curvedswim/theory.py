@@ -83,7 +83,27 @@ class Theory:
     """Averaged theory for one periodic gait and environment on a numeric model.
 
     Results are cached properties in SI units; ``summary()`` gives them as a dict
-    (the keys of ``curvedswim theory --json``).
+    (the keys of ``curvedswim theory --json``) and ``assumptions()`` says which of the
+    theory's assumptions hold; a number the theory cannot give is NaN (null in JSON).
+
+    Parameters
+    ----------
+    numeric : NumericModel
+        The body (``Swimmer.numeric`` of a rotation_z layout).
+    gait : Gait
+        A periodic gait (not a Sequence) of the layout's shape variables.
+    environment : Environment
+        Friction and the gravity well.
+    samples : int
+        Points per period of the quadratures.
+
+    Examples
+    --------
+    >>> from curvedswim import Scenario, Swimmer
+    >>> swimmer, scenario = Swimmer.from_layout("paper2022"), Scenario()
+    >>> theory = swimmer.theory(scenario.build_gait(swimmer.layout), scenario)
+    >>> round(theory.L_ss / (-theory.I0 * theory.omega_g), 12)
+    1.0
     """
 
     def __init__(self, numeric, gait, environment: Environment, samples: int = SAMPLES):

@@ -259,9 +259,26 @@ def held_inertia(numeric, shape, tolerance: float = 1e-3) -> float:
 
 
 def decay_from_recording(numeric, recording, inertia: float | None = None, **options) -> DecayFit:
-    """:func:`coulomb_from_decay` on a :class:`Recording` (or a CSV path with columns t and
-    phi, and the model's shape columns unless ``inertia`` is given): I from the model at
-    the recorded held shape unless given."""
+    """The Coulomb torque of a recorded free decay (SI S4): :func:`coulomb_from_decay` with I
+    from the model at the recorded held shape unless given.
+
+    Parameters
+    ----------
+    numeric : NumericModel
+        The body (``Swimmer.numeric`` of a rotation_z layout).
+    recording : Recording or str or Path
+        The run, or a CSV path with columns t and phi, and the model's shape columns unless
+        ``inertia`` is given (shape values outside the layout's limits are refused).
+    inertia : float, optional
+        I of the body at the held shape, kg m^2.
+    **options
+        Passed to :func:`coulomb_from_decay` (window, polyorder, speed_range, bins, ...).
+
+    Returns
+    -------
+    DecayFit
+        tau_C (kg m^2/s^2) with its interval, each direction's, and the table by speed.
+    """
     if not isinstance(recording, Recording):
         required = ("t", "phi") if inertia is not None else ("t", *numeric.names, "phi")
         recording = read_recording(recording, required=required)

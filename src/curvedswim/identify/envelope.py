@@ -197,10 +197,27 @@ def mean_inertia(numeric, recording: Recording) -> float:
 
 
 def envelope_from_recording(numeric, recording, period: float, I0: float | None = None, **options) -> TiltFit:
-    """:func:`tilt_from_envelope` on a :class:`Recording` (or a CSV path with columns t, the
-    model's shape variables and phi) of a null gait of ``period`` (s): <I^0> from
-    :func:`mean_inertia` unless given, m_s and R from the model; ``options`` go to
-    :func:`tilt_from_envelope` (gravity, confidence)."""
+    """theta_g from the envelope of a recorded null-gait run (SI S5): :func:`tilt_from_envelope`
+    with <I^0> from :func:`mean_inertia` unless given, and m_s and R from the model.
+
+    Parameters
+    ----------
+    numeric : NumericModel
+        The body (``Swimmer.numeric`` of a rotation_z layout).
+    recording : Recording or str or Path
+        The run, or a CSV path with columns t, the model's shape variables and phi.
+    period : float
+        The null gait's period T, s.
+    I0 : float, optional
+        <I^0> of the gait, kg m^2.
+    **options
+        Passed to :func:`tilt_from_envelope` (gravity, confidence).
+
+    Returns
+    -------
+    TiltFit
+        theta_g (rad) with its interval, the envelope period and the fit's details.
+    """
     if not isinstance(recording, Recording):
         recording = read_recording(recording, required=("t", *numeric.names, "phi"))
     if I0 is None:

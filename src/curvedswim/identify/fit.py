@@ -272,6 +272,25 @@ def fit_trajectory(numeric, data, fit=("tau_c", "theta_g", "phi0"), initial: dic
     error, or the cost by less than ``tolerance`` of itself.  Single shooting
     through an oscillating well needs a start whose envelope period is within some
     tens of percent: use :func:`tilt_from_envelope` and :func:`coulomb_from_decay`.
+
+    Parameters
+    ----------
+    numeric : NumericModel
+        The body (``Swimmer.numeric`` of a rotation_z layout).
+    data : Recording, str, Path, Trajectory or dict
+        The recorded run (t, phi and the shape columns).
+    fit : tuple of str
+        The parameters to fit, from PARAMETERS.
+    initial : dict, optional
+        Starting values of the fitted parameters and values of the held ones.
+    v_s : float
+        The smoothing speed, rad/s, held unless fitted.
+
+    Returns
+    -------
+    TrajectoryFit
+        The estimates with standard errors and ``confidence`` intervals, the residuals and
+        the iterations.
     """
     from scipy.stats import t as student
 
