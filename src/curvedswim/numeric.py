@@ -12,6 +12,8 @@ substituted:
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import casadi as ca
 
 from .codegen import to_casadi
@@ -19,9 +21,16 @@ from .symbolic import ShapeDynamics
 
 __all__ = ["NumericModel"]
 
+FUNCTIONS = ("inertia_zz", "connection", "internal_momentum", "phi_dot", "internal_momentum_rate")
+
 
 class NumericModel:
-    """CasADi functions of a :class:`ShapeDynamics` model (parameters substituted)."""
+    """CasADi functions of a :class:`ShapeDynamics` model (parameters substituted).
+
+    ``NumericModel(model)`` builds them from the SymPy model; :meth:`from_functions` takes
+    functions built before (e.g. read back from :mod:`curvedswim.model_cache`), and then
+    ``model`` is derived only when first asked for.
+    """
 
     def __init__(self, model: ShapeDynamics):
         self.model = model
@@ -47,3 +56,45 @@ class NumericModel:
             "internal_momentum_rate", [s, s_dot, s_ddot], [internal_rate], ["s", "s_dot", "s_ddot"], ["alpha_ddot"])
         self.total_mass = float(model.evaluate(model.total_mass))  # kg
         self.radius = self.layout.surface.radius  # m
+
+    @cached_property
+    def model(self) -> ShapeDynamics:
+        """The SymPy model (set by the constructor; derived on first use after from_functions)."""
+        return self._derive()
+
+    @classmethod
+    def from_functions(cls, layout, functions: dict, names, total_mass: float, radius: float,
+                       derive=None) -> "NumericModel":
+        """A NumericModel of ``layout`` from its CasADi functions, without SymPy.
+
+        Parameters
+        ----------
+        layout : Layout
+            The layout the functions were built from.
+        functions : dict
+            name -> casadi.Function, one for each name in ``FUNCTIONS``.
+        names : sequence of str
+            The shape variables' names, in the layout's order.
+        total_mass, radius : float
+            kg and m, as the constructor computes them.
+        derive : callable, optional
+            Returns the ShapeDynamics when ``model`` is first used (default: derive it).
+
+        >>> from curvedswim.layout import load_layout
+        >>> built = NumericModel(ShapeDynamics(load_layout("paper2022")))
+        >>> again = NumericModel.from_functions(built.layout, {n: getattr(built, n) for n in FUNCTIONS},
+        ...                                     built.names, built.total_mass, built.radius)
+        >>> float(again.inertia_zz([0.1, 0.2])) == float(built.inertia_zz([0.1, 0.2]))
+        True
+        """
+        missing = [name for name in FUNCTIONS if name not in functions]
+        if missing:
+            raise ValueError(f"from_functions needs the functions {', '.join(missing)}")
+        numeric = cls.__new__(cls)
+        numeric.layout = layout
+        numeric.names = tuple(names)
+        for name in FUNCTIONS:
+            setattr(numeric, name, functions[name])
+        numeric.total_mass, numeric.radius = total_mass, radius
+        numeric._derive = derive if derive is not None else (lambda: ShapeDynamics(layout))
+        return numeric

@@ -14,7 +14,10 @@ Both answer ``symbolic``, ``numeric``, ``summary()`` (what ``derive --json`` pri
 ``describe()`` (its plain text), ``latex()`` and ``simulate(gait, scenario)``, so
 nothing outside a swimmer asks which motion it has.  The models are built when first
 asked for (SymPy work only for what needs it), and a swimmer is kept per layout
-content, so building the same layout twice derives it once.
+content, so building the same layout twice derives it once.  Across processes,
+:mod:`curvedswim.model_cache` keeps what ``summary()``, ``describe()`` and ``latex()`` return
+and the CasADi functions of a rotation_z layout's numeric model, keyed by the layout's
+content: a second command on the same layout does not derive it with SymPy.
 
 >>> swimmer = Swimmer.from_layout("paper2022")
 >>> swimmer.motion, swimmer.names
@@ -27,7 +30,9 @@ True
 
 from __future__ import annotations
 
+import copy
 import importlib
+import json
 import math
 from functools import cached_property
 from pathlib import Path
@@ -70,9 +75,61 @@ class Swimmer:
 
     @cached_property
     def numeric(self):
-        """The CasADi functions of the symbolic model, parameters substituted."""
+        """The CasADi functions of the symbolic model, parameters substituted (from the model
+        cache where it holds them)."""
+        stored = self._stored_numeric()
+        if stored is not None:
+            try:
+                return self._numeric_from(stored)
+            except (ValueError, TypeError, RuntimeError) as problem:  # RuntimeError: CasADi refused the stream
+                import warnings
+
+                warnings.warn(f"the cached numeric model of {self.name} cannot be read ({problem}): derived again",
+                              RuntimeWarning, stacklevel=2)
+        return self._derive_numeric()
+
+    def _derive_numeric(self):
         module, name = self.numeric_model
         return getattr(importlib.import_module(module), name)(self.symbolic)
+
+    def _stored_numeric(self):
+        """The model cache's ``numeric`` (see _numeric_entry), or None: derive it."""
+        return None
+
+    def _numeric_entry(self):
+        """What the model cache keeps of the numeric model (JSON-able), or None: not kept."""
+        return None
+
+    @cached_property
+    def _cached(self):
+        """The model cache's entry of this layout (curvedswim.model_cache), filled here when
+        missing; None when the cache is off."""
+        from . import model_cache
+
+        if not model_cache.enabled() or not self.layout.content_hash:
+            return None
+        entry = model_cache.load(self.layout, self.motion)
+        if entry is None:
+            entry = {"summary": self._derive_summary(), "describe": self._derive_describe(),
+                     "latex": self._derive_latex(), "numeric": self._numeric_entry()}
+            entry = json.loads(json.dumps(entry))  # what a later process reads back, to the letter
+            model_cache.store(self.layout, self.motion, entry)
+        return entry
+
+    def summary(self) -> dict:
+        """What ``derive --json`` prints (see the subclass's ``_derive_summary``)."""
+        entry = self._cached
+        return copy.deepcopy(entry["summary"]) if entry is not None else self._derive_summary()
+
+    def describe(self) -> str:
+        """The derived model as plain text (see the subclass's ``_derive_describe``)."""
+        entry = self._cached
+        return entry["describe"] if entry is not None else self._derive_describe()
+
+    def latex(self) -> str:
+        """The equations as a LaTeX fragment (see the subclass's ``_derive_latex``)."""
+        entry = self._cached
+        return entry["latex"] if entry is not None else self._derive_latex()
 
     @classmethod
     def from_layout(cls, source: str | Path | Layout) -> "Swimmer":
@@ -161,7 +218,7 @@ class PlanarSwimmer(Swimmer):
     numeric_model = ("curvedswim.numeric", "NumericModel")
     derivation = "shape_dynamics"
 
-    def summary(self) -> dict:
+    def _derive_summary(self) -> dict:
         """What ``derive --json`` prints: symbolic results as SymPy-parsable strings, with the
         parameters substituted at the top level and kept under ``symbolic``."""
         model = self.symbolic
@@ -186,7 +243,7 @@ class PlanarSwimmer(Swimmer):
         summary["symbolic"] = strings(str)
         return summary
 
-    def describe(self) -> str:
+    def _derive_describe(self) -> str:
         """The derived model as plain text: I, A, alpha, the curvature and the parameters."""
         import sympy as sp
 
@@ -206,11 +263,30 @@ class PlanarSwimmer(Swimmer):
         lines.append(f"  parameters (SI): {values}")
         return "\n".join(lines)
 
-    def latex(self) -> str:
+    def _derive_latex(self) -> str:
         """The equations as a LaTeX align fragment."""
         from .codegen import latex_equations
 
         return latex_equations(self.symbolic, "curvedswim derive --latex")
+
+    def _numeric_entry(self) -> dict:
+        from .model_cache import serialized
+        from .numeric import FUNCTIONS
+
+        numeric = self._derive_numeric()  # not self.numeric, which reads the entry being made
+        return {"functions": serialized(getattr(numeric, name) for name in FUNCTIONS),
+                "names": list(numeric.names), "total_mass": numeric.total_mass, "radius": numeric.radius}
+
+    def _stored_numeric(self):
+        entry = self._cached
+        return None if entry is None else entry["numeric"]
+
+    def _numeric_from(self, stored: dict):
+        from .model_cache import functions
+        from .numeric import NumericModel
+
+        return NumericModel.from_functions(self.layout, functions(stored["functions"]), stored["names"],
+                                           stored["total_mass"], stored["radius"], derive=lambda: self.symbolic)
 
     def environment(self, scenario):
         """The scenario's friction and gravity well on this body."""
@@ -256,7 +332,7 @@ class FreeSwimmer(Swimmer):
     numeric_model = ("curvedswim.so3", "SO3Model")
     derivation = "so3_dynamics"
 
-    def summary(self) -> dict:
+    def _derive_summary(self) -> dict:
         """What ``derive --json`` prints for a free layout: the locked inertia tensor, the
         momentum map and, where the z axis decouples, the local connection about z; the full
         curvature (with its bracket term) as numbers at the centre of the shape box."""
@@ -281,9 +357,9 @@ class FreeSwimmer(Swimmer):
         })
         return summary
 
-    def describe(self) -> str:
+    def _derive_describe(self) -> str:
         """The locked inertia tensor and the curvature at the box centre, as plain text."""
-        summary, layout = self.summary(), self.layout
+        summary, layout = self._derive_summary(), self.layout
         lines = [f"{layout.name}: free rotation in SO(3) on a {layout.surface.kind} of radius R = "
                  f"{layout.surface.radius} m, shape ({', '.join(summary['shape'])})"]
         lines += [f"  I_{axis}* = [{', '.join(row)}]" for axis, row in zip("xyz", summary["inertia"])]
@@ -291,7 +367,7 @@ class FreeSwimmer(Swimmer):
                   for pair, vector in summary["curvature_at_centre"]["pairs"].items()]
         return "\n".join(lines)
 
-    def latex(self) -> str:
+    def _derive_latex(self) -> str:
         """The SO(3) model's LaTeX fragment (the locked inertia, the momentum map, the connection)."""
         from .derivations.so3_dynamics import derive
 
