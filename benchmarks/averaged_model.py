@@ -29,11 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from curvedswim import ShapeDynamics, load_layout
+from curvedswim import Scenario, Swimmer
+from curvedswim.environment import Environment
 from curvedswim.files import write_atomic
-from curvedswim.environment import Coulomb, Environment, GravityWell
-from curvedswim.gaits import paper_gait
-from curvedswim.numeric import NumericModel
+from curvedswim.scenario import PAPER_EULER_STEP
 from curvedswim.simulate import simulate
 from curvedswim.theory import Theory
 
@@ -65,8 +64,8 @@ def variants(theory, t_end, run):
     }
 
 
-def compare(numeric, gait, ratio, alpha_ddot, well):
-    environment = Environment(Coulomb(ratio * alpha_ddot), well)
+def compare(numeric, gait, ratio, alpha_ddot, scenario):
+    environment = scenario.replace(tau_c=ratio * alpha_ddot).build_environment(numeric)
     theory = Theory(numeric, gait, environment)
     run = simulate(numeric, gait, environment, T_END, gait.period / 1000, "rk4")
     steady = run.steady_state()
@@ -80,7 +79,7 @@ def compare(numeric, gait, ratio, alpha_ddot, well):
     seconds = {
         "averaged": best_time(lambda: Theory(numeric, gait, environment).averaged_trajectory(T_END)),
         "rk4": best_time(lambda: simulate(numeric, gait, environment, T_END, 0.02, "rk4")),
-        "euler": best_time(lambda: simulate(numeric, gait, environment, T_END, 3.1e-4, "euler"), repeats=1),
+        "euler": best_time(lambda: simulate(numeric, gait, environment, T_END, PAPER_EULER_STEP, "euler"), repeats=1),
     }
     return {"ratio": ratio, "phi_ss": steady.phi_ss, "theory": theory, "deviations": deviations,
             "seconds": seconds, "run": run, "curves": curves}
@@ -132,11 +131,11 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, help="also write the table (Markdown)")
     parser.add_argument("--plot", type=Path, help="draw the envelopes")
     options = parser.parse_args(argv)
-    numeric = NumericModel(ShapeDynamics(load_layout("paper2022")))
-    gait = paper_gait(numeric.layout)
-    well = GravityWell(1.2e-4, numeric.total_mass, numeric.radius)
+    swimmer = Swimmer.from_layout("paper2022")
+    scenario = Scenario(friction="coulomb")  # the paper's gait and gravity well, sharp Coulomb friction
+    numeric, gait = swimmer.numeric, scenario.build_gait(swimmer.layout)
     alpha_ddot = Theory(numeric, gait, Environment()).alpha_ddot
-    results = [compare(numeric, gait, ratio, alpha_ddot, well) for ratio in RATIOS]
+    results = [compare(numeric, gait, ratio, alpha_ddot, scenario) for ratio in RATIOS]
     text = markdown(results)
     print(text)
     if options.out:

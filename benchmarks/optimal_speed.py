@@ -524,12 +524,11 @@ def main(argv=None) -> int:
     import casadi
 
     import curvedswim
-    from curvedswim import ShapeDynamics, load_layout
-    from curvedswim.numeric import NumericModel
+    from curvedswim import Swimmer
     from curvedswim.optimal import GaitProblem, stokes_bound
 
     started = time.perf_counter()
-    numeric = NumericModel(ShapeDynamics(load_layout("paper2022")))
+    numeric = Swimmer.from_layout("paper2022").numeric
     p = layout_parameters(numeric.layout)
     check_model(numeric, p)
     bound, negative = stokes_bound(numeric)

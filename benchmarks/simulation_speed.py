@@ -51,14 +51,12 @@ from typing import Callable
 
 import numpy as np
 
+from curvedswim.scenario import PAPER_EULER_STEP, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
+
 # -- the scenario ------------------------------------------------------------------------
 
-T_END = 1000.0  # s
-FRICTION_TAU_C = 3.4e-3  # kg m^2/s^2
-FRICTION_V_S = 0.01  # rad/s
-TILT_THETA_G = 1.2e-4  # rad
+T_END = 1000.0  # s; the friction, tilt and Euler step are the paper's (curvedswim.scenario.PAPER_*)
 STANDARD_GRAVITY = 9.81  # m/s^2
-PAPER_EULER_STEP = 3.1e-4  # s, the paper's forward Euler step
 
 SHORT_T_END = 100.0  # s, the shorter run that the marginal cost per step is measured against
 
@@ -151,7 +149,7 @@ class HandModel:
 
 
 @dataclass
-class Scenario:
+class Setup:
     """curvedswim's objects for the paper's scenario and the same model by hand."""
 
     numeric: object
@@ -161,17 +159,15 @@ class Scenario:
     default_output_dt: float  # s, simulate's default sampling (period / 64)
 
 
-def build_scenario() -> Scenario:
-    """The paper's scenario in curvedswim, and its hand-written twin (checked)."""
-    from curvedswim import ShapeDynamics, load_layout
-    from curvedswim.environment import Environment, GravityWell, SmoothCoulomb
-    from curvedswim.gaits import paper_gait
-    from curvedswim.numeric import NumericModel
+def build_setup() -> Setup:
+    """The paper's scenario in curvedswim (its Scenario on the Swimmer of paper2022), and its
+    hand-written twin (checked)."""
+    from curvedswim import Scenario, Swimmer
 
-    numeric = NumericModel(ShapeDynamics(load_layout("paper2022")))
-    gait = paper_gait(numeric.layout)
-    environment = Environment(SmoothCoulomb(FRICTION_TAU_C, v_s=FRICTION_V_S),
-                              GravityWell(TILT_THETA_G, numeric.total_mass, numeric.radius))
+    swimmer, paper = Swimmer.from_layout("paper2022"), Scenario()
+    numeric = swimmer.numeric
+    gait = paper.build_gait(swimmer.layout)
+    environment = paper.build_environment(numeric)  # smoothed Coulomb and the gravity well
     parameters = {str(symbol): float(value) for symbol, value in numeric.model.parameters.items()}
     h, v = numeric.names.index("theta_h"), numeric.names.index("theta_v")
     hand = HandModel(
@@ -179,11 +175,11 @@ def build_scenario() -> Scenario:
         total_mass=float(numeric.total_mass), angular_frequency=2 * math.pi / gait.period, period=gait.period,
         amp_h=float(gait.amplitude[h]), centre_h=float(gait.centre[h]), phase_h=float(gait.phase[h]),
         amp_v=float(gait.amplitude[v]), centre_v=float(gait.centre[v]), phase_v=float(gait.phase[v]),
-        tau_c=FRICTION_TAU_C, v_s=FRICTION_V_S,
-        tau_g=float(numeric.total_mass) * STANDARD_GRAVITY * float(numeric.radius) * math.sin(TILT_THETA_G))
-    scenario = Scenario(numeric, gait, environment, hand, gait.period / 64)
-    check_hand_model(scenario)
-    return scenario
+        tau_c=paper.tau_c, v_s=paper.v_s,
+        tau_g=float(numeric.total_mass) * STANDARD_GRAVITY * float(numeric.radius) * math.sin(paper.theta_g))
+    setup = Setup(numeric, gait, environment, hand, gait.period / 64)
+    check_hand_model(setup)
+    return setup
 
 
 def _close(what: str, ours: float, theirs: float, rtol: float = 1e-13, atol: float = 1e-15):
@@ -192,9 +188,9 @@ def _close(what: str, ours: float, theirs: float, rtol: float = 1e-13, atol: flo
                              f"{ours!r} (by hand) != {theirs!r} (curvedswim)")
 
 
-def check_hand_model(scenario: Scenario):
+def check_hand_model(setup: Setup):
     """Fail loudly unless the hand formulas match curvedswim's I(s), A(s), gait and torques."""
-    hand, numeric, gait, environment = scenario.hand, scenario.numeric, scenario.gait, scenario.environment
+    hand, numeric, gait, environment = setup.hand, setup.numeric, setup.gait, setup.environment
     h, v = numeric.names.index("theta_h"), numeric.names.index("theta_v")
     _close("the total mass", 2 * hand.m_v + 2 * hand.m_h + hand.m_track, hand.total_mass)
     rng = np.random.default_rng(2022)
@@ -236,11 +232,11 @@ def fixed_grid(t_end: float, dt: float) -> tuple[int, float]:
     return steps, t_end / steps
 
 
-def curvedswim_run(scenario: Scenario, dt: float, method: str = "rk4", t_end: float = T_END) -> Run:
+def curvedswim_run(setup: Setup, dt: float, method: str = "rk4", t_end: float = T_END) -> Run:
     """curvedswim.simulate as a user calls it (default output sampling)."""
     from curvedswim.simulate import simulate
 
-    run = simulate(scenario.numeric, scenario.gait, scenario.environment, t_end=t_end, dt=dt, method=method)
+    run = simulate(setup.numeric, setup.gait, setup.environment, t_end=t_end, dt=dt, method=method)
     if not math.isclose(float(run.t[-1]), t_end, rel_tol=1e-14):
         raise BenchmarkError(f"simulate ended at t = {run.t[-1]!r}, not {t_end}")
     return Run(float(run.phi[-1]), int(run.steps), (4 if method == "rk4" else 1) * int(run.steps), t_end)
@@ -483,7 +479,7 @@ class Study:
     def __init__(self, settings: Settings, log=None):
         self.settings = settings
         self.log = log or (lambda line: print(line, file=sys.stderr, flush=True))
-        self.scenario: Scenario | None = None  # set by run()
+        self.setup: Setup | None = None  # set by run()
         self.c_integrator: CIntegrator | None = None  # None without a C compiler
         self.rows: list[Row] = []
         self.notes: list[str] = []
@@ -494,7 +490,7 @@ class Study:
     def reference(self, t_end: float) -> float:
         """phi(t_end) from curvedswim RK4 at dt = REFERENCE_DT (cached per t_end)."""
         if t_end not in self._references:
-            self._references[t_end] = curvedswim_run(self.scenario, REFERENCE_DT, "rk4", t_end).phi_end
+            self._references[t_end] = curvedswim_run(self.setup, REFERENCE_DT, "rk4", t_end).phi_end
         return self._references[t_end]
 
     def error(self, run: Run) -> float:
@@ -504,14 +500,14 @@ class Study:
         """How far the reference is from RK4 at half its step, the C RK4 and a tight DOP853."""
         phi_ref = self.reference(T_END)
         checks = {"phi_ref": phi_ref, "method": f"curvedswim rk4, dt = {REFERENCE_DT:g} s"}
-        half_step = curvedswim_run(self.scenario, REFERENCE_CHECK_DT).phi_end
+        half_step = curvedswim_run(self.setup, REFERENCE_CHECK_DT).phi_end
         checks[f"curvedswim rk4 dt = {REFERENCE_CHECK_DT:g} s"] = abs(half_step - phi_ref)
         if self.c_integrator:
-            c_run = self.c_integrator.run(REFERENCE_DT, self.scenario.default_output_dt)
+            c_run = self.c_integrator.run(REFERENCE_DT, self.setup.default_output_dt)
             checks[f"C rk4 dt = {REFERENCE_DT:g} s"] = abs(c_run.phi_end - phi_ref)
         if self.settings.check_with_dop853:
             self.log(f"checking the reference against DOP853 at rtol {REFERENCE_DOP853_RTOL:g}")
-            dop853 = solve_ivp_run(self.scenario.hand, "DOP853", REFERENCE_DOP853_RTOL, atol=1e-16)
+            dop853 = solve_ivp_run(self.setup.hand, "DOP853", REFERENCE_DOP853_RTOL, atol=1e-16)
             checks[f"solve_ivp DOP853 rtol = {REFERENCE_DOP853_RTOL:g}, atol = 1e-16"] = abs(dop853.phi_end - phi_ref)
         worst = max(value for key, value in checks.items() if key not in ("phi_ref", "method"))
         if worst > 1e-10:
@@ -529,8 +525,8 @@ class Study:
         hashing the C source, loading the cached library, assembling the Trajectory; both
         runs use the same compiled library, as dt is the same).
         """
-        output_dt = self.scenario.default_output_dt
-        competitors = {"curvedswim": lambda dt, t_end: curvedswim_run(self.scenario, dt, "rk4", t_end)}
+        output_dt = self.setup.default_output_dt
+        competitors = {"curvedswim": lambda dt, t_end: curvedswim_run(self.setup, dt, "rk4", t_end)}
         if self.c_integrator:
             competitors["C"] = lambda dt, t_end: self.c_integrator.run(dt, output_dt, t_end)
             competitors["C shared"] = lambda dt, t_end: self.c_integrator.run(dt, output_dt, t_end, share_midpoint=True)
@@ -568,12 +564,12 @@ class Study:
 
     def other_competitors(self):
         """solve_ivp at rtol 1e-8, pure-Python RK4 and the paper's Euler, interleaved."""
-        hand, settings = self.scenario.hand, self.settings
+        hand, settings = self.setup.hand, self.settings
         jobs = {f"solve_ivp {method}": (lambda method=method: solve_ivp_run(hand, method, SOLVE_IVP_RTOLS[0]))
                 for method in SOLVE_IVP_METHODS}
         jobs["pure-Python RK4"] = lambda: python_rk4_run(hand, 0.01, T_END)
-        jobs["curvedswim simulate euler"] = lambda: curvedswim_run(self.scenario, PAPER_EULER_STEP, "euler")
-        jobs["curvedswim simulate adaptive"] = lambda: curvedswim_run(self.scenario, 0.01, "adaptive")
+        jobs["curvedswim simulate euler"] = lambda: curvedswim_run(self.setup, PAPER_EULER_STEP, "euler")
+        jobs["curvedswim simulate adaptive"] = lambda: curvedswim_run(self.setup, 0.01, "adaptive")
         self.log(f"solve_ivp, pure-Python RK4 and Euler: best of {settings.slow_repeats}")
         timings = time_interleaved(jobs, settings.slow_repeats, warm_up=["curvedswim simulate euler", "curvedswim simulate adaptive"], log=self.log)
         for method in SOLVE_IVP_METHODS:
@@ -598,7 +594,7 @@ class Study:
                           f"to {agreement:.2g} rad (same scheme, same grid).")
 
     def python_rk4_agreement(self, python_run: Run) -> float:
-        ours = curvedswim_run(self.scenario, 0.01, "rk4", python_run.t_end).phi_end
+        ours = curvedswim_run(self.setup, 0.01, "rk4", python_run.t_end).phi_end
         agreement = abs(ours - python_run.phi_end)
         if agreement > 1e-10:
             raise BenchmarkError(f"pure-Python and curvedswim RK4 disagree on phi(1000 s) by {agreement:.3g}")
@@ -610,7 +606,7 @@ class Study:
         self.log(f"equal accuracy: scanning curvedswim rk4 dt and solve_ivp rtol for error <= {EQUAL_ACCURACY:g}")
         scan = []
         for dt in sorted(RK4_SCAN_DTS):  # smallest first: the chosen dt must have every smaller dt passing too
-            error = self.error(curvedswim_run(self.scenario, dt))
+            error = self.error(curvedswim_run(self.setup, dt))
             scan.append({"dt": dt, "error": error})
         chosen_dt = None
         for entry in scan:
@@ -622,19 +618,19 @@ class Study:
         needed = {}
         for method in SOLVE_IVP_METHODS:
             for rtol in SOLVE_IVP_RTOLS:
-                error = self.error(solve_ivp_run(self.scenario.hand, method, rtol))
+                error = self.error(solve_ivp_run(self.setup.hand, method, rtol))
                 if error <= EQUAL_ACCURACY:
                     needed[method] = {"rtol": rtol, "error": error}
                     break
             else:
                 needed[method] = None
-        jobs = {"curvedswim": lambda: curvedswim_run(self.scenario, chosen_dt)}
+        jobs = {"curvedswim": lambda: curvedswim_run(self.setup, chosen_dt)}
         if self.c_integrator:  # for scale: the same steps without simulate's fixed costs
-            jobs["C"] = lambda: self.c_integrator.run(chosen_dt, self.scenario.default_output_dt)
-        jobs["pure-Python RK4"] = lambda: python_rk4_run(self.scenario.hand, chosen_dt, T_END)  # for scale
+            jobs["C"] = lambda: self.c_integrator.run(chosen_dt, self.setup.default_output_dt)
+        jobs["pure-Python RK4"] = lambda: python_rk4_run(self.setup.hand, chosen_dt, T_END)  # for scale
         for method, found in needed.items():
             if found:
-                jobs[method] = lambda method=method, rtol=found["rtol"]: solve_ivp_run(self.scenario.hand, method, rtol)
+                jobs[method] = lambda method=method, rtol=found["rtol"]: solve_ivp_run(self.setup.hand, method, rtol)
         timings = time_interleaved(jobs, self.settings.repeats, warm_up=["curvedswim"], log=self.log)
         ours = timings["curvedswim"]
         _, dt = fixed_grid(T_END, chosen_dt)
@@ -667,7 +663,7 @@ class Study:
     def convergence_study(self) -> dict:
         """Global error of phi at 3 periods and at 1000 s for Euler and RK4; fitted orders."""
         self.log("convergence study (SI S6)")
-        period = self.scenario.hand.period
+        period = self.setup.hand.period
         study = {}
         for label, t_end in (("3 periods", 3 * period), ("1000 s", T_END)):
             by_method = {}
@@ -675,7 +671,7 @@ class Study:
                                 ("rk4", list(self.settings.rk4_convergence_dts))):
                 points = []
                 for dt in dts:
-                    run = curvedswim_run(self.scenario, dt, method, t_end)
+                    run = curvedswim_run(self.setup, dt, method, t_end)
                     points.append({"h": fixed_grid(t_end, dt)[1], "error": self.error(run)})
                 by_method[method] = {"points": points, "order": fitted_order(points)}
             study[label] = {"t_end": t_end, **by_method}
@@ -686,11 +682,11 @@ class Study:
     def run(self) -> Report:
         start = time.perf_counter()
         self.log("building the scenario and checking the hand-written model against curvedswim")
-        self.scenario = build_scenario()
+        self.setup = build_setup()
         compiler = find_c_compiler()
         with tempfile.TemporaryDirectory(prefix="curvedswim_bench_") as folder:
             if compiler:
-                self.c_integrator = CIntegrator(self.scenario.hand, Path(folder), compiler)
+                self.c_integrator = CIntegrator(self.setup.hand, Path(folder), compiler)
             else:
                 self.notes.append("no C compiler (cc or gcc) on PATH: the C RK4 competitor was skipped.")
             self.log("reference phi(1000 s)")
@@ -699,10 +695,10 @@ class Study:
             self.other_competitors()
             equal_accuracy = self.equal_accuracy_comparison()
             convergence = self.convergence_study()
-        hand = self.scenario.hand
+        hand = self.setup.hand
         report = Report(
             scenario={"layout": "paper2022", "gait": "paper_gait (default)", "period_s": hand.period,
-                      "tau_C": FRICTION_TAU_C, "v_s": FRICTION_V_S, "theta_g": TILT_THETA_G, "tau_g": hand.tau_g,
+                      "tau_C": PAPER_TAU_C, "v_s": PAPER_V_S, "theta_g": PAPER_THETA_G, "tau_g": hand.tau_g,
                       "t_end_s": T_END, "R": hand.radius, "m_v": hand.m_v, "m_h": hand.m_h, "m_track": hand.m_track,
                       "total_mass": hand.total_mass, "quick": self.settings.quick},
             reference=reference, rows=self.rows, per_step=per_step, equal_accuracy=equal_accuracy,

@@ -21,32 +21,30 @@ of the first cycle against phi_d next to the omega_g curve.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from curvedswim import ShapeDynamics, load_layout
+from curvedswim import Scenario, Swimmer
+from curvedswim.environment import Coulomb, Environment
 from curvedswim.files import write_atomic
-from curvedswim.environment import Coulomb, Environment, GravityWell
-from curvedswim.gaits import Blend, Segment, Sequence, paper_gait
-from curvedswim.numeric import NumericModel
+from curvedswim.gaits import Blend, Segment, Sequence
 from curvedswim.simulate import simulate
 from curvedswim.theory import Theory
 
-PERIOD = 10.73
-TAU_C = 3.4e-3
-THETA_G = 1.2e-4
+SCENARIO = Scenario(friction="coulomb")  # the paper's gait, tau_C and theta_g; sharp Coulomb
+PERIOD = SCENARIO.period  # s
 NULL_CYCLES = 20
 CYCLES = 3
 PHASES_DEG = (-150, -120, -90, -60, -30, 30, 60, 90, 120, 150)
 
 
 def environments(numeric):
-    well = GravityWell(THETA_G, numeric.total_mass, numeric.radius)
-    return {"none": Environment(), "friction": Environment(Coulomb(TAU_C)), "tilt": Environment(None, well),
-            "friction + tilt": Environment(Coulomb(TAU_C), well)}
+    """None, the friction alone, the gravity well alone and both (the scenario's)."""
+    return {"none": Environment(), "friction": Environment(Coulomb(SCENARIO.tau_c)),
+            "tilt": SCENARIO.replace(friction="none").build_environment(numeric),
+            "friction + tilt": SCENARIO.build_environment(numeric)}
 
 
 def cycle_velocities(numeric, gait, environment, start: float) -> np.ndarray:
@@ -60,10 +58,10 @@ def cycle_velocities(numeric, gait, environment, start: float) -> np.ndarray:
 
 def study(numeric):
     layout = numeric.layout
-    null = paper_gait(layout, phase_offset=0.0)
+    null = SCENARIO.replace(gait="null").build_gait(layout)
     rows = []
     for degrees in PHASES_DEG:
-        swim = paper_gait(layout, phase_offset=math.radians(degrees))
+        swim = SCENARIO.replace(phase_offset_deg=degrees).build_gait(layout)
         omega_g = Theory(numeric, swim, Environment()).omega_g
         switched = Sequence([Segment(null, cycles=NULL_CYCLES), Blend(PERIOD / 2), Segment(swim, cycles=CYCLES + 1)])
         switch_end = NULL_CYCLES * PERIOD + PERIOD / 2
@@ -77,7 +75,7 @@ def study(numeric):
 
 def markdown(rows) -> str:
     lines = [f"First-cycle velocities (phi(t + T) - phi(t)) / T as multiples of omega_g; sharp Coulomb tau_C = "
-             f"{TAU_C:g}, theta_g = {THETA_G:g} rad, T = {PERIOD:g} s", "",
+             f"{SCENARIO.tau_c:g}, theta_g = {SCENARIO.theta_g:g} rad, T = {PERIOD:g} s", "",
              "| phi_d (deg) | omega_g (rad/s) | environment | start | cycle 1 | cycle 2 | cycle 3 |",
              "|---|---|---|---|---|---|---|"]
     for row in rows:
@@ -117,8 +115,7 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, help="also write the table (Markdown)")
     parser.add_argument("--plot", type=Path, help="draw the first-cycle velocity against phi_d")
     options = parser.parse_args(argv)
-    numeric = NumericModel(ShapeDynamics(load_layout("paper2022")))
-    rows = study(numeric)
+    rows = study(Swimmer.from_layout("paper2022").numeric)
     text = markdown(rows)
     print(text)
     if options.out:

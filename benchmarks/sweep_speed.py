@@ -21,10 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from curvedswim import ShapeDynamics, load_layout
+from curvedswim import Scenario, Swimmer
 from curvedswim.files import write_atomic
-from curvedswim.numeric import NumericModel
-from curvedswim.scenario import Scenario
 from curvedswim.sweep import run_sweep
 
 RUNS = 64
@@ -48,7 +46,7 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3, help="best of N (default 3)")
     parser.add_argument("--out", type=Path, help="also write the table (Markdown)")
     options = parser.parse_args(argv)
-    numeric = NumericModel(ShapeDynamics(load_layout("paper2022")))
+    numeric = Swimmer.from_layout("paper2022").numeric
     base = Scenario(method="rk4", t_end=T_END)
     reference = run_sweep(numeric, base.replace(dt=0.005), "tau_c", TAU_C, progress=False)
     lines = [f"Sweep of {RUNS} tau_C values, {T_END:g} s each, RK4 (machine: {os.cpu_count()} cores)", "",
