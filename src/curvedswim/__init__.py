@@ -15,9 +15,14 @@ import importlib
 __version__ = "0.1.0"
 
 _HOMES = {  # name -> the module that defines it
-    "Layout": "layout", "LayoutError": "layout", "load_layout": "layout", "shipped_layouts": "layout",
-    "ShapeDynamics": "symbolic", "SO3Dynamics": "symbolic",
-    "Swimmer": "swimmer", "Scenario": "scenario",
+    "Layout": "layout",
+    "LayoutError": "layout",
+    "load_layout": "layout",
+    "shipped_layouts": "layout",
+    "ShapeDynamics": "symbolic",
+    "SO3Dynamics": "symbolic",
+    "Swimmer": "swimmer",
+    "Scenario": "scenario",
 }
 __all__ = sorted(_HOMES)
 

@@ -34,4 +34,6 @@ def body_rates(environment, parameters) -> ca.Function:
     phi, L = x[0], x[1]
     phi_dot = (L - terms[1]) / terms[0]
     x_dot = ca.vertcat(phi_dot, environment.torque(phi, phi_dot), phi, L)
-    return ca.Function("body_rates", [x, terms, parameters], [x_dot], ["x", "terms", "p"], ["x_dot"])
+    return ca.Function(
+        "body_rates", [x, terms, parameters], [x_dot], ["x", "terms", "p"], ["x_dot"]
+    )

@@ -21,16 +21,29 @@ def is_symbolic(value) -> bool:
     return type(value).__name__ in ("SX", "MX") and type(value).__module__.startswith("casadi")
 
 
-def real_number(value, what: str, error, *, positive: bool = False, non_negative: bool = False,
-                symbolic: bool = False):
+def real_number(
+    value,
+    what: str,
+    error,
+    *,
+    positive: bool = False,
+    non_negative: bool = False,
+    symbolic: bool = False,
+):
     """``value`` as a finite float (not a bool), optionally positive or non-negative, else
     ``error(message)`` naming ``what``.  With ``symbolic``, a scalar CasADi symbol passes
     unchecked: whoever gives it values checks each (a sweep checks every value it runs)."""
     if symbolic and is_symbolic(value):
         if value.shape != (1, 1):
-            raise error(f"{what} must be a number or a scalar CasADi symbol, not shape {value.shape}")
+            raise error(
+                f"{what} must be a number or a scalar CasADi symbol, not shape {value.shape}"
+            )
         return value
-    if isinstance(value, bool) or type(value).__name__ == "bool_" or not isinstance(value, numbers.Real):
+    if (
+        isinstance(value, bool)
+        or type(value).__name__ == "bool_"
+        or not isinstance(value, numbers.Real)
+    ):
         raise error(f"{what} must be a real number, not {value!r}")
     value = float(value)
     if not math.isfinite(value):

@@ -12,7 +12,14 @@ from sympy.printing.numpy import NumPyPrinter
 
 from .compile_cache import cache_folder, compile_functions, compiled_once  # noqa: F401 (their old home)
 
-__all__ = ["cache_folder", "compile_functions", "compiled_once", "latex_equations", "python_module", "to_casadi"]
+__all__ = [
+    "cache_folder",
+    "compile_functions",
+    "compiled_once",
+    "latex_equations",
+    "python_module",
+    "to_casadi",
+]
 
 _UNITS = {"R": "m"}
 
@@ -21,7 +28,9 @@ def _parameter_unit(model, symbol) -> str:
     if symbol.name in _UNITS:
         return _UNITS[symbol.name]
     layout = model.layout
-    if any(mass.mass == symbol for mass in layout.masses) or any(body.mass == symbol for body in layout.bodies):
+    if any(mass.mass == symbol for mass in layout.masses) or any(
+        body.mass == symbol for body in layout.bodies
+    ):
         return "kg"
     if any(body.inertia_zz == symbol for body in layout.bodies):
         return "kg m^2"
@@ -38,7 +47,7 @@ def _header_lines(model, derivation: str) -> list[str]:
     layout = model.layout
     shipped = " (shipped layout)"  # how load_layout names the source of a shipped layout
     if layout.source.endswith(shipped):
-        regenerate = f"`curvedswim derive {shlex.quote(layout.source[:-len(shipped)])} --write`"
+        regenerate = f"`curvedswim derive {shlex.quote(layout.source[: -len(shipped)])} --write`"
     else:
         regenerate = f"`curvedswim derive {shlex.quote(layout.source)} --write --out DIR` (DIR: this file's folder)"
     return [
@@ -67,39 +76,78 @@ def python_module(model, derivation: str) -> str:
     def scalar(expr) -> str:
         return f"_stack([{code(expr)}], {arguments})[0]"
 
-    lines = ['"""' + "\n".join(_header_lines(model, derivation)) + '\n"""', "",
-             "import numpy", "", "# Parameters (SI units)"]
+    lines = [
+        '"""' + "\n".join(_header_lines(model, derivation)) + '\n"""',
+        "",
+        "import numpy",
+        "",
+        "# Parameters (SI units)",
+    ]
     for symbol in sorted(model.parameters, key=lambda s: s.name):
-        lines.append(f"{symbol.name} = {model.parameters[symbol]!r}  # {_parameter_unit(model, symbol)}")
-    lines += ["", f"SHAPE = {tuple(names)!r}", f"LOWER = {tuple(model.layout.lower.tolist())!r}",
-              f"UPPER = {tuple(model.layout.upper.tolist())!r}", f"MASSES = {tuple(model.positions)!r}", "",
-              "", "def _stack(components, *shape):",
-              '    """Components broadcast to the shape of the inputs, stacked: float array (k, ...)."""',
-              "    return numpy.stack(numpy.broadcast_arrays(*components, *shape)[:len(components)]).astype(float)",
-              ""]
+        lines.append(
+            f"{symbol.name} = {model.parameters[symbol]!r}  # {_parameter_unit(model, symbol)}"
+        )
+    lines += [
+        "",
+        f"SHAPE = {tuple(names)!r}",
+        f"LOWER = {tuple(model.layout.lower.tolist())!r}",
+        f"UPPER = {tuple(model.layout.upper.tolist())!r}",
+        f"MASSES = {tuple(model.positions)!r}",
+        "",
+        "",
+        "def _stack(components, *shape):",
+        '    """Components broadcast to the shape of the inputs, stacked: float array (k, ...)."""',
+        "    return numpy.stack(numpy.broadcast_arrays(*components, *shape)[:len(components)]).astype(float)",
+        "",
+    ]
 
     def function(name, doc, body):
-        lines.extend(["", f"def {name}({arguments}):", f'    """{doc}"""', f"    return {body}", ""])
+        lines.extend(
+            ["", f"def {name}({arguments}):", f'    """{doc}"""', f"    return {body}", ""]
+        )
 
-    function("inertia_zz", "I(s), kg m^2: moment of inertia about +z with the shape locked.",
-             scalar(model.inertia_zz))
-    function("connection", "A(s), shape (n, ...): momentum coupling, L = I phi_dot + A . s_dot (kg m^2 per unit s_j).",
-             vector(model.connection))
-    function("local_connection", "-A(s)/I(s), shape (n, ...): phi_dot per unit s_dot_j when L = 0.",
-             vector(model.local_connection))
+    function(
+        "inertia_zz",
+        "I(s), kg m^2: moment of inertia about +z with the shape locked.",
+        scalar(model.inertia_zz),
+    )
+    function(
+        "connection",
+        "A(s), shape (n, ...): momentum coupling, L = I phi_dot + A . s_dot (kg m^2 per unit s_j).",
+        vector(model.connection),
+    )
+    function(
+        "local_connection",
+        "-A(s)/I(s), shape (n, ...): phi_dot per unit s_dot_j when L = 0.",
+        vector(model.local_connection),
+    )
     if model.alpha is not None:
         function("alpha", "alpha(s), kg m^2: A . s_dot = d alpha / dt.", scalar(model.alpha))
     n = len(model.shape)
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
-    function("curvature", "F_ij(s) for i < j in the order " + ", ".join(f"({names[i]}, {names[j]})" for i, j in pairs)
-             + ", shape (n(n-1)/2, ...): curvature 2-form of -A/I.",
-             vector([model.curvature[i, j] for i, j in pairs]))
+    function(
+        "curvature",
+        "F_ij(s) for i < j in the order "
+        + ", ".join(f"({names[i]}, {names[j]})" for i, j in pairs)
+        + ", shape (n(n-1)/2, ...): curvature 2-form of -A/I.",
+        vector([model.curvature[i, j] for i, j in pairs]),
+    )
     if n == 2:
-        function("height_function", f"F(s) = d(-A_2/I)/d{names[0]} - d(-A_1/I)/d{names[1]}, rad per unit area: "
-                 "Delta phi = iint F ds1 ds2 for a counter-clockwise loop.", scalar(model.height_function))
-    positions = "".join(f"\n        {name!r}: {vector(list(position))}," for name, position in model.positions.items())
-    function("positions", "Body-frame position of each point mass, name -> array of shape (3, ...), m.",
-             "{" + positions + "\n    }")
+        function(
+            "height_function",
+            f"F(s) = d(-A_2/I)/d{names[0]} - d(-A_1/I)/d{names[1]}, rad per unit area: "
+            "Delta phi = iint F ds1 ds2 for a counter-clockwise loop.",
+            scalar(model.height_function),
+        )
+    positions = "".join(
+        f"\n        {name!r}: {vector(list(position))},"
+        for name, position in model.positions.items()
+    )
+    function(
+        "positions",
+        "Body-frame position of each point mass, name -> array of shape (3, ...), m.",
+        "{" + positions + "\n    }",
+    )
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -117,25 +165,47 @@ def latex_equations(model, derivation: str) -> str:
     else:
         for i in range(n):
             for j in range(i + 1, n):
-                rows.append(rf"F_{{{sp.latex(model.shape[i])} {sp.latex(model.shape[j])}}} &= "
-                            f"{sp.latex(model.curvature[i, j])}")
-    values = ", ".join(f"{sp.latex(symbol)} = {model.parameters[symbol]:g}"
-                       for symbol in sorted(model.parameters, key=lambda s: s.name))
+                rows.append(
+                    rf"F_{{{sp.latex(model.shape[i])} {sp.latex(model.shape[j])}}} &= "
+                    f"{sp.latex(model.curvature[i, j])}"
+                )
+    values = ", ".join(
+        f"{sp.latex(symbol)} = {model.parameters[symbol]:g}"
+        for symbol in sorted(model.parameters, key=lambda s: s.name)
+    )
     lines = [f"% {line}" for line in _header_lines(model, derivation)]
-    lines += [r"\begin{align}", " \\\\\n".join(rows), r"\end{align}", f"% parameters (SI): {values}"]
+    lines += [
+        r"\begin{align}",
+        " \\\\\n".join(rows),
+        r"\end{align}",
+        f"% parameters (SI): {values}",
+    ]
     return "\n".join(lines) + "\n"
 
 
 # -- SymPy -> CasADi -------------------------------------------------------------------
 
+
 def _casadi_functions():
     import casadi as ca
 
     return {
-        sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.asin: ca.asin, sp.acos: ca.acos,
-        sp.atan: ca.atan, sp.sinh: ca.sinh, sp.cosh: ca.cosh, sp.tanh: ca.tanh, sp.exp: ca.exp,
-        sp.log: ca.log, sp.Abs: ca.fabs, sp.sign: ca.sign, sp.atan2: ca.atan2,
-        sp.Min: lambda *a: _fold(ca.fmin, a), sp.Max: lambda *a: _fold(ca.fmax, a),
+        sp.sin: ca.sin,
+        sp.cos: ca.cos,
+        sp.tan: ca.tan,
+        sp.asin: ca.asin,
+        sp.acos: ca.acos,
+        sp.atan: ca.atan,
+        sp.sinh: ca.sinh,
+        sp.cosh: ca.cosh,
+        sp.tanh: ca.tanh,
+        sp.exp: ca.exp,
+        sp.log: ca.log,
+        sp.Abs: ca.fabs,
+        sp.sign: ca.sign,
+        sp.atan2: ca.atan2,
+        sp.Min: lambda *a: _fold(ca.fmin, a),
+        sp.Max: lambda *a: _fold(ca.fmax, a),
     }
 
 
@@ -173,15 +243,25 @@ def to_casadi(expr, symbols: dict):
             if exponent == sp.Rational(1, 2):
                 return ca.sqrt(walk(base))
             if exponent.is_Integer:
-                return ca.constpow(walk(base), int(exponent)) if exponent > 0 else 1 / ca.constpow(
-                    walk(base), int(-exponent))
+                return (
+                    ca.constpow(walk(base), int(exponent))
+                    if exponent > 0
+                    else 1 / ca.constpow(walk(base), int(-exponent))
+                )
             return walk(base) ** walk(exponent)
         if isinstance(node, sp.Piecewise):
             result = None
             for value, condition in reversed(node.args):
                 branch = walk(value)
-                result = branch if condition == sp.true and result is None else ca.if_else(
-                    walk_condition(condition), branch, result if result is not None else float("nan"))
+                result = (
+                    branch
+                    if condition == sp.true and result is None
+                    else ca.if_else(
+                        walk_condition(condition),
+                        branch,
+                        result if result is not None else float("nan"),
+                    )
+                )
             return result
         head = type(node)
         if head in functions:
@@ -191,8 +271,12 @@ def to_casadi(expr, symbols: dict):
     def walk_condition(condition):
         if condition == sp.true:
             return 1.0
-        relations = {sp.StrictLessThan: lambda a, b: a < b, sp.LessThan: lambda a, b: a <= b,
-                     sp.StrictGreaterThan: lambda a, b: a > b, sp.GreaterThan: lambda a, b: a >= b}
+        relations = {
+            sp.StrictLessThan: lambda a, b: a < b,
+            sp.LessThan: lambda a, b: a <= b,
+            sp.StrictGreaterThan: lambda a, b: a > b,
+            sp.GreaterThan: lambda a, b: a >= b,
+        }
         if type(condition) in relations:
             return relations[type(condition)](walk(condition.args[0]), walk(condition.args[1]))
         if isinstance(condition, sp.And):

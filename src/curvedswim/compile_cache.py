@@ -17,7 +17,9 @@ __all__ = ["cache_folder", "compile_functions", "compiled_once"]
 
 COMPILE_FLAGS = ("-O3", "-fPIC", "-shared")
 BUILD_PREFIX = ".build-"  # + pid + "-" + random: a build folder whose process is gone is abandoned
-ABANDONED_AFTER = 3600.0  # s: a build folder this old is abandoned even if its pid is alive (reused)
+ABANDONED_AFTER = (
+    3600.0  # s: a build folder this old is abandoned even if its pid is alive (reused)
+)
 _RESERVED_NAMES = ("null", "jac", "hess")  # names CasADi refuses for a function or generated file
 _PRIVATE_FOLDERS: dict = {}  # unusable cache folder -> the temporary folder this process compiles into
 
@@ -79,15 +81,19 @@ def _verified_library(folder: Path, stem: str) -> Path | None:
     for candidate in [folder / f"{stem}.so", *sorted(folder.glob(f"{stem}_*.so"))]:
         if not candidate.is_file():
             continue
-        expected = candidate.name[len(stem) + 1:-len(".so")]
+        expected = candidate.name[len(stem) + 1 : -len(".so")]
         try:
             intact = _sha256(candidate) == expected
         except OSError:
             intact = False
         if intact:
             return candidate
-        warnings.warn(f"the cached library {candidate} does not match its SHA-256 checksum (truncated, "
-                      "changed or written without one): removed and rebuilt", RuntimeWarning, stacklevel=3)
+        warnings.warn(
+            f"the cached library {candidate} does not match its SHA-256 checksum (truncated, "
+            "changed or written without one): removed and rebuilt",
+            RuntimeWarning,
+            stacklevel=3,
+        )
         with contextlib.suppress(OSError):
             candidate.unlink()
     return None
@@ -142,8 +148,12 @@ def _build_library(folder: Path, stem: str, identifier: str, source: str, compil
     try:
         (work / f"{identifier}.c").write_text(source)
         # relative names, so the build folder's random name does not end up in the library
-        result = subprocess.run([compiler, *COMPILE_FLAGS, f"{identifier}.c", "-o", "built.so", "-lm"],
-                                cwd=work, capture_output=True, text=True)
+        result = subprocess.run(
+            [compiler, *COMPILE_FLAGS, f"{identifier}.c", "-o", "built.so", "-lm"],
+            cwd=work,
+            capture_output=True,
+            text=True,
+        )
         if result.returncode != 0:
             raise _CompilerFailed(result.stderr.strip()[:500])
         library = folder / f"{stem}_{_sha256(work / 'built.so')}.so"
@@ -164,8 +174,12 @@ def _private_folder(cache: Path, problem: OSError) -> Path:
         private = Path(tempfile.mkdtemp(prefix="curvedswim-cache-"))
         atexit.register(shutil.rmtree, private, ignore_errors=True)
         _PRIVATE_FOLDERS[cache] = private
-        warnings.warn(f"the compile cache {cache} cannot be used ({problem.strerror or problem}): compiling "
-                      f"into {private} for this process instead", RuntimeWarning, stacklevel=3)
+        warnings.warn(
+            f"the compile cache {cache} cannot be used ({problem.strerror or problem}): compiling "
+            f"into {private} for this process instead",
+            RuntimeWarning,
+            stacklevel=3,
+        )
     return _PRIVATE_FOLDERS[cache]
 
 
@@ -195,8 +209,11 @@ def compile_functions(name: str, functions: list):
     requested = os.environ.get("CC")
     compiler = shutil.which(requested) if requested else (shutil.which("cc") or shutil.which("gcc"))
     if compiler is None:
-        warnings.warn("no C compiler found (set CC): running CasADi's virtual machine, which is slower",
-                      RuntimeWarning, stacklevel=2)
+        warnings.warn(
+            "no C compiler found (set CC): running CasADi's virtual machine, which is slower",
+            RuntimeWarning,
+            stacklevel=2,
+        )
         return interpreted()
     identifier = _c_identifier(name)
     generator = ca.CodeGenerator(f"{identifier}.c", {"with_header": False})
@@ -218,8 +235,11 @@ def compile_functions(name: str, functions: list):
                 folder = _private_folder(cache, problem)
                 library = _build_library(folder, stem, identifier, source, compiler)
     except (OSError, _CompilerFailed) as problem:
-        warnings.warn(f"compiling {name} failed ({getattr(problem, 'strerror', None) or problem}): running CasADi's virtual machine",
-                      RuntimeWarning, stacklevel=2)
+        warnings.warn(
+            f"compiling {name} failed ({getattr(problem, 'strerror', None) or problem}): running CasADi's virtual machine",
+            RuntimeWarning,
+            stacklevel=2,
+        )
         return interpreted()
     return {function.name(): ca.external(function.name(), str(library)) for function in functions}
 
@@ -236,6 +256,9 @@ def compiled_once(name: str, key: str, build, compile: bool = True) -> dict:
     digest = hashlib.sha256(f"{name}|{key}|{compile}".encode()).hexdigest()
     if digest not in _LOADED:
         functions = build()
-        _LOADED[digest] = (compile_functions(name, functions) if compile
-                           else {function.name(): function for function in functions})
+        _LOADED[digest] = (
+            compile_functions(name, functions)
+            if compile
+            else {function.name(): function for function in functions}
+        )
     return _LOADED[digest]

@@ -19,8 +19,15 @@ import numpy as np
 from .checks import real_number
 
 __all__ = [
-    "Coulomb", "Environment", "EnvironmentError", "FrictionSum", "GravityWell", "SmoothCoulomb",
-    "Tabulated", "Viscous", "STANDARD_GRAVITY",
+    "Coulomb",
+    "Environment",
+    "EnvironmentError",
+    "FrictionSum",
+    "GravityWell",
+    "SmoothCoulomb",
+    "Tabulated",
+    "Viscous",
+    "STANDARD_GRAVITY",
 ]
 
 STANDARD_GRAVITY = 9.81  # m/s^2, g to three figures
@@ -32,7 +39,9 @@ class EnvironmentError(ValueError):
 
 def _finite(value, name, positive=False, non_negative=False) -> float:
     """A finite number, or a sweep's CasADi symbol (each of its values is checked on its own)."""
-    return real_number(value, name, EnvironmentError, positive=positive, non_negative=non_negative, symbolic=True)
+    return real_number(
+        value, name, EnvironmentError, positive=positive, non_negative=non_negative, symbolic=True
+    )
     try:
         value = float(value)
     except (TypeError, ValueError):
@@ -124,7 +133,9 @@ class Tabulated(FrictionLaw):
         velocities = np.asarray(self.velocities, dtype=float)
         torques = np.asarray(self.torques, dtype=float)
         if velocities.ndim != 1 or velocities.shape != torques.shape or len(velocities) < 2:
-            raise EnvironmentError("a friction table needs two equal-length columns of at least 2 rows")
+            raise EnvironmentError(
+                "a friction table needs two equal-length columns of at least 2 rows"
+            )
         if not (np.all(np.isfinite(velocities)) and np.all(np.isfinite(torques))):
             raise EnvironmentError("a friction table must hold finite numbers")
         if np.any(np.diff(velocities) <= 0):
@@ -134,7 +145,9 @@ class Tabulated(FrictionLaw):
         object.__setattr__(self, "torques", tuple(torques))
 
     def torque(self, phi_dot):
-        table = ca.interpolant("friction_table", "linear", [list(self.velocities)], list(self.torques))
+        table = ca.interpolant(
+            "friction_table", "linear", [list(self.velocities)], list(self.torques)
+        )
         clamped = ca.fmin(ca.fmax(phi_dot, self.velocities[0]), self.velocities[-1])
         return table(clamped)
 
@@ -187,10 +200,17 @@ class GravityWell:
     def tau_g(self) -> float:
         """m_s g R sin(theta_g), kg m^2/s^2."""
         symbolic = isinstance(self.theta_g, (ca.SX, ca.MX))  # a sweep's symbol
-        return self.total_mass * self.gravity * self.radius * (ca.sin if symbolic else math.sin)(self.theta_g)
+        return (
+            self.total_mass
+            * self.gravity
+            * self.radius
+            * (ca.sin if symbolic else math.sin)(self.theta_g)
+        )
 
     def torque(self, phi):
-        centred = isinstance(self.phi_well, (int, float)) and self.phi_well == 0  # the default: phi as it is
+        centred = (
+            isinstance(self.phi_well, (int, float)) and self.phi_well == 0
+        )  # the default: phi as it is
         offset = phi if centred else phi - self.phi_well
         return -self.tau_g * (offset if self.law == "small_angle" else ca.sin(offset))
 

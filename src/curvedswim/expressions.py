@@ -74,7 +74,9 @@ MAX_NODES = 5_000  # terms: numbers, names, operations and calls
 MAX_DEPTH = 60  # levels of nesting; a chain a + b - c + ... (or a * b / c ...) is one level
 MAX_LITERAL_DIGITS = 30  # of an integer or a float literal (1e30 has 31 written out)
 MAX_EXPONENT = 1_000  # |exponent| of a power whose exponent is a number
-MAX_NUMBER_DIGITS = 300  # numbers (numerators, denominators) up to 10**300, a power's result included
+MAX_NUMBER_DIGITS = (
+    300  # numbers (numerators, denominators) up to 10**300, a power's result included
+)
 MAX_MIN_MAX_ARGUMENTS = 16  # in all calls of a function taking any number of arguments (Min, Max)
 
 SHORT_TEXT = 80  # characters of the expression quoted in a message
@@ -83,18 +85,36 @@ SHORT_TEXT = 80  # characters of the expression quoted in a message
 _ADDITIVE = {ast.Add: operator.add, ast.Sub: operator.sub}
 _MULTIPLICATIVE = {ast.Mult: operator.mul, ast.Div: operator.truediv}
 _REFUSED_OPERATORS = {
-    ast.FloorDiv: "'//' (floor division)", ast.Mod: "'%' (remainder)", ast.MatMult: "'@'",
-    ast.LShift: "'<<'", ast.RShift: "'>>'", ast.BitOr: "'|'", ast.BitAnd: "'&'",
-    ast.Invert: "'~'", ast.Not: "'not'",
+    ast.FloorDiv: "'//' (floor division)",
+    ast.Mod: "'%' (remainder)",
+    ast.MatMult: "'@'",
+    ast.LShift: "'<<'",
+    ast.RShift: "'>>'",
+    ast.BitOr: "'|'",
+    ast.BitAnd: "'&'",
+    ast.Invert: "'~'",
+    ast.Not: "'not'",
 }
 _REFUSED_CONSTRUCTS = {
-    ast.Subscript: "indexing with [...]", ast.Lambda: "lambda", ast.IfExp: "an if-else expression",
-    ast.ListComp: "a list comprehension", ast.SetComp: "a set comprehension",
-    ast.DictComp: "a dict comprehension", ast.GeneratorExp: "a generator expression",
-    ast.BoolOp: "'and' / 'or'", ast.Compare: "a comparison", ast.NamedExpr: "assignment with :=",
-    ast.JoinedStr: "an f-string", ast.Starred: "unpacking with *", ast.List: "a list [...]",
-    ast.Tuple: "a tuple (...)", ast.Set: "a set {...}", ast.Dict: "a dict {...}",
-    ast.Await: "await", ast.Yield: "yield", ast.YieldFrom: "yield from",
+    ast.Subscript: "indexing with [...]",
+    ast.Lambda: "lambda",
+    ast.IfExp: "an if-else expression",
+    ast.ListComp: "a list comprehension",
+    ast.SetComp: "a set comprehension",
+    ast.DictComp: "a dict comprehension",
+    ast.GeneratorExp: "a generator expression",
+    ast.BoolOp: "'and' / 'or'",
+    ast.Compare: "a comparison",
+    ast.NamedExpr: "assignment with :=",
+    ast.JoinedStr: "an f-string",
+    ast.Starred: "unpacking with *",
+    ast.List: "a list [...]",
+    ast.Tuple: "a tuple (...)",
+    ast.Set: "a set {...}",
+    ast.Dict: "a dict {...}",
+    ast.Await: "await",
+    ast.Yield: "yield",
+    ast.YieldFrom: "yield from",
 }
 
 
@@ -165,29 +185,44 @@ def parse_expression(
     docstring.
     """
     if len(text) > max_length:
-        raise ExpressionTooLarge(text, f"the text is {len(text)} characters long; at most {max_length} are allowed")
-    text = text.strip()  # a formula in a file may be padded; Python's parser would call that an indent
+        raise ExpressionTooLarge(
+            text, f"the text is {len(text)} characters long; at most {max_length} are allowed"
+        )
+    text = (
+        text.strip()
+    )  # a formula in a file may be padded; Python's parser would call that an indent
     try:
         tree = ast.parse(text, mode="eval").body
     except SyntaxError as problem:  # the message only: its .text would repeat the whole expression
         where = f" at character {problem.offset}" if problem.offset else ""
         raise ExpressionSyntaxError(text, f"{problem.msg}{where}") from None
     except (RecursionError, MemoryError):
-        raise ExpressionTooLarge(text, f"nested too deeply for Python's parser; at most {max_depth} levels "
-                                 "are allowed") from None
+        raise ExpressionTooLarge(
+            text, f"nested too deeply for Python's parser; at most {max_depth} levels are allowed"
+        ) from None
     nodes, depth, names = _measure(tree)
     if nodes > max_nodes:
         raise ExpressionTooLarge(text, f"it has {nodes} terms; at most {max_nodes} are allowed")
     if depth > max_depth:
-        raise ExpressionTooLarge(text, f"it is nested {depth} levels deep; at most {max_depth} are allowed")
+        raise ExpressionTooLarge(
+            text, f"it is nested {depth} levels deep; at most {max_depth} are allowed"
+        )
     known = symbols.keys() | CONSTANTS.keys() | functions.keys()
     builder = _Builder(
-        text, symbols, functions, unknown_names=sorted(names - known), max_literal_digits=max_literal_digits,
-        max_exponent=max_exponent, max_number_digits=max_number_digits,
-        max_min_max_arguments=max_min_max_arguments)
+        text,
+        symbols,
+        functions,
+        unknown_names=sorted(names - known),
+        max_literal_digits=max_literal_digits,
+        max_exponent=max_exponent,
+        max_number_digits=max_number_digits,
+        max_min_max_arguments=max_min_max_arguments,
+    )
     expr = builder.build(tree)
     if not isinstance(expr, sp.Expr):
-        raise ExpressionError(text, f"its value {shorten(str(expr))} is not a number-valued expression")
+        raise ExpressionError(
+            text, f"its value {shorten(str(expr))} is not a number-valued expression"
+        )
     return expr
 
 
@@ -229,7 +264,9 @@ def _first_written(node: ast.AST) -> ast.AST:
             inner = node.func
         else:
             return node
-        if isinstance(inner, (ast.Constant, ast.Name, ast.BinOp, ast.UnaryOp)) or _is_call_by_name(inner):
+        if isinstance(inner, (ast.Constant, ast.Name, ast.BinOp, ast.UnaryOp)) or _is_call_by_name(
+            inner
+        ):
             return node
         node = inner
 
@@ -252,14 +289,18 @@ def _decimal_digits(number: int) -> int:
 
 def _accepted_argument_counts(function) -> sp.Set | set | None:
     """The numbers of positional arguments FUNCTION takes, or None if that cannot be told."""
-    if hasattr(function, "nargs"):  # a SymPy Function class: {1}, {1, 2}, or Naturals0 for Min and Max
+    if hasattr(
+        function, "nargs"
+    ):  # a SymPy Function class: {1}, {1, 2}, or Naturals0 for Min and Max
         return function.nargs
     try:
         parameters = inspect.signature(function).parameters.values()
     except (TypeError, ValueError):
         return None
     positional = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
-    return {sum(1 for p in parameters if p.kind in positional and p.default is inspect.Parameter.empty)}
+    return {
+        sum(1 for p in parameters if p.kind in positional and p.default is inspect.Parameter.empty)
+    }
 
 
 def _describe_counts(counts) -> str:
@@ -274,10 +315,22 @@ class _Builder:
     names the first offending construct as one reads it.
     """
 
-    def __init__(self, text, symbols, functions, *, unknown_names, max_literal_digits, max_exponent,
-                 max_number_digits, max_min_max_arguments):
+    def __init__(
+        self,
+        text,
+        symbols,
+        functions,
+        *,
+        unknown_names,
+        max_literal_digits,
+        max_exponent,
+        max_number_digits,
+        max_min_max_arguments,
+    ):
         self.text, self.symbols, self.functions = text, symbols, functions
-        self.encoded_lines = text.encode("utf-8").splitlines(keepends=True)  # split as Python's parser does
+        self.encoded_lines = text.encode("utf-8").splitlines(
+            keepends=True
+        )  # split as Python's parser does
         self.unknown_names = unknown_names
         self.max_literal_digits, self.max_exponent = max_literal_digits, max_exponent
         self.max_number_digits = max_number_digits
@@ -293,10 +346,12 @@ class _Builder:
     def written(self, node: ast.AST) -> str:
         """NODE's text as written: ast.get_source_segment, without splitting the
         whole text again for every node (its offsets count UTF-8 bytes)."""
-        lines = self.encoded_lines[node.lineno - 1: node.end_lineno]
+        lines = self.encoded_lines[node.lineno - 1 : node.end_lineno]
         if len(lines) == 1:
-            return lines[0][node.col_offset: node.end_col_offset].decode("utf-8")
-        return b"".join([lines[0][node.col_offset:], *lines[1:-1], lines[-1][: node.end_col_offset]]).decode("utf-8")
+            return lines[0][node.col_offset : node.end_col_offset].decode("utf-8")
+        return b"".join(
+            [lines[0][node.col_offset :], *lines[1:-1], lines[-1][: node.end_col_offset]]
+        ).decode("utf-8")
 
     def source(self, node: ast.AST) -> str:
         """NODE's text, shortened for a message."""
@@ -332,17 +387,23 @@ class _Builder:
         if isinstance(value, int):
             digits = _decimal_digits(value)
             if digits > self.max_literal_digits:
-                raise self.too_large(f"the integer literal {self.source(node)} has {digits} digits; at most "
-                                     f"{self.max_literal_digits} are allowed")
+                raise self.too_large(
+                    f"the integer literal {self.source(node)} has {digits} digits; at most "
+                    f"{self.max_literal_digits} are allowed"
+                )
             return sp.Integer(value)
         if isinstance(value, float):
             written = self.written(node).replace("_", "")
             # SymPy gives a float literal the precision of its digits written out: 1e308 would carry 309
             digits = max(len(Decimal(written).as_tuple().digits), Decimal(written).adjusted() + 1)
             if digits > self.max_literal_digits:
-                raise self.too_large(f"the float literal {self.source(node)} has {digits} digits written out; "
-                                     f"at most {self.max_literal_digits} are allowed")
-            return sp.Float(written)  # from the text, as parse_expr did: '0.1' keeps its decimal precision
+                raise self.too_large(
+                    f"the float literal {self.source(node)} has {digits} digits written out; "
+                    f"at most {self.max_literal_digits} are allowed"
+                )
+            return sp.Float(
+                written
+            )  # from the text, as parse_expr did: '0.1' keeps its decimal precision
         if isinstance(value, complex):
             raise self.refuse(f"the complex number {self.source(node)} is not allowed")
         if isinstance(value, (str, bytes)):
@@ -396,7 +457,9 @@ class _Builder:
         if node.keywords:
             keyword = node.keywords[0]
             written = f"{keyword.arg}=..." if keyword.arg else "**..."
-            raise self.refuse(f"a keyword argument ({written}) is not allowed; give {name}'s arguments in order")
+            raise self.refuse(
+                f"a keyword argument ({written}) is not allowed; give {name}'s arguments in order"
+            )
         arguments = [self.build(argument) for argument in node.args]  # refuses *unpacking, too
         function = self.functions[name]
         counts = _accepted_argument_counts(function)
@@ -407,10 +470,15 @@ class _Builder:
             if self.min_max_arguments > self.max_min_max_arguments:
                 raise self.too_large(
                     f"{self.min_max_arguments} arguments in all to {name} and other functions that take any "
-                    f"number of them; at most {self.max_min_max_arguments} are allowed (SymPy compares every pair)")
+                    f"number of them; at most {self.max_min_max_arguments} are allowed (SymPy compares every pair)"
+                )
         try:
             result = function(*arguments)
-        except (TypeError, ValueError, ArithmeticError) as problem:  # e.g. Min(1, sqrt(-1)): not comparable
+        except (
+            TypeError,
+            ValueError,
+            ArithmeticError,
+        ) as problem:  # e.g. Min(1, sqrt(-1)): not comparable
             raise self.refuse(f"{name} cannot take these arguments ({problem})") from None
         return self.checked_size(result, node)
 
@@ -422,23 +490,32 @@ class _Builder:
         if not (exponent.is_Number and exponent.is_finite):
             return  # a symbolic exponent stays symbolic: nothing is computed
         if abs(exponent) > self.max_exponent:
-            raise self.too_large(f"the exponent {shorten(str(exponent), 40)} is beyond the limit of "
-                                 f"{self.max_exponent}")
+            raise self.too_large(
+                f"the exponent {shorten(str(exponent), 40)} is beyond the limit of "
+                f"{self.max_exponent}"
+            )
         if base.is_number:
             magnitude = sp.Abs(base).evalf(15)
             if magnitude.is_Float and magnitude != 0:
                 power_of_ten = float(exponent) * float(mpmath.log10(mpmath.mpf(magnitude)))
                 if abs(power_of_ten) > self.max_number_digits:
-                    raise self.too_large(f"the power would be about 10**{power_of_ten:.0f}; numbers beyond "
-                                         f"10**{self.max_number_digits} are not allowed")
+                    raise self.too_large(
+                        f"the power would be about 10**{power_of_ten:.0f}; numbers beyond "
+                        f"10**{self.max_number_digits} are not allowed"
+                    )
 
     def checked_size(self, result: sp.Basic, node: ast.AST) -> sp.Basic:
         """RESULT, unless the rational number in it (itself, or the leading
         coefficient of a sum or product) has a numerator or denominator beyond
         the limit: products of numbers grow too."""
         number = result.args[0] if isinstance(result, (sp.Add, sp.Mul)) else result
-        if isinstance(number, sp.Rational) and max(abs(number.p), number.q) > 10**self.max_number_digits:
+        if (
+            isinstance(number, sp.Rational)
+            and max(abs(number.p), number.q) > 10**self.max_number_digits
+        ):
             digits = _decimal_digits(max(abs(number.p), number.q))
-            raise self.too_large(f"{self.source(node)} makes a number of {digits} digits; numbers beyond "
-                                 f"10**{self.max_number_digits} are not allowed")
+            raise self.too_large(
+                f"{self.source(node)} makes a number of {digits} digits; numbers beyond "
+                f"10**{self.max_number_digits} are not allowed"
+            )
         return result

@@ -16,9 +16,22 @@ import stat
 import tempfile
 from pathlib import Path
 
-__all__ = ["OutputError", "check_output", "csv_lines", "csv_table", "distinct_outputs", "figure_formats", "new_figure",
-           "safe_file_name", "save_figure", "stale_generated", "write_atomic", "write_columns_csv",
-           "write_generated", "write_npz"]
+__all__ = [
+    "OutputError",
+    "check_output",
+    "csv_lines",
+    "csv_table",
+    "distinct_outputs",
+    "figure_formats",
+    "new_figure",
+    "safe_file_name",
+    "save_figure",
+    "stale_generated",
+    "write_atomic",
+    "write_columns_csv",
+    "write_generated",
+    "write_npz",
+]
 
 
 class OutputError(ValueError):
@@ -26,9 +39,13 @@ class OutputError(ValueError):
     command-line flag that gave it, when known) and the problem."""
 
 
-_FILE_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"),
-               (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a named pipe (FIFO)"),
-               (stat.S_ISSOCK, "a socket"))
+_FILE_KINDS = (
+    (stat.S_ISDIR, "a folder"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a named pipe (FIFO)"),
+    (stat.S_ISSOCK, "a socket"),
+)
 
 
 def _kind(mode: int) -> str:
@@ -57,13 +74,17 @@ def _write_target(path: Path, label: str) -> tuple[Path, os.stat_result | None]:
         status = target.stat()
     except (FileNotFoundError, NotADirectoryError):
         if through_link and not target.parent.is_dir():
-            raise OutputError(f"{label}: is a symbolic link to {target}, whose folder does not exist") from None
+            raise OutputError(
+                f"{label}: is a symbolic link to {target}, whose folder does not exist"
+            ) from None
         return target, None
     except OSError as error:
         raise OutputError(f"{label}: cannot be examined ({error.strerror})") from None
     if not stat.S_ISREG(status.st_mode):
         link = f" (through the symbolic link to {target})" if through_link else ""
-        raise OutputError(f"{label}: is {_kind(status.st_mode)}{link}, not a regular file; name a file to write")
+        raise OutputError(
+            f"{label}: is {_kind(status.st_mode)}{link}, not a regular file; name a file to write"
+        )
     return target, status
 
 
@@ -93,21 +114,33 @@ def write_atomic(path: Path, content):
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
     except OSError as error:
-        raise OutputError(f"{path}: cannot create the folder {target.parent} ({error.strerror})") from None
+        raise OutputError(
+            f"{path}: cannot create the folder {target.parent} ({error.strerror})"
+        ) from None
     if existing is not None:
-        mode = existing.st_mode & 0o777  # not set-user-id & co: the new file is ours, not its owner's
+        mode = (
+            existing.st_mode & 0o777
+        )  # not set-user-id & co: the new file is ours, not its owner's
     else:
         umask = os.umask(0)
         os.umask(umask)
         mode = 0o666 & ~umask
     temporary = None
     try:
-        handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-        stream = os.fdopen(handle, "wb") if isinstance(content, bytes) else os.fdopen(handle, "w", encoding="utf-8")
+        handle, temporary = tempfile.mkstemp(
+            dir=target.parent, prefix=f".{target.name}.", suffix=".tmp"
+        )
+        stream = (
+            os.fdopen(handle, "wb")
+            if isinstance(content, bytes)
+            else os.fdopen(handle, "w", encoding="utf-8")
+        )
         with stream:
             stream.write(content)
             stream.flush()
-            os.fsync(stream.fileno())  # a full disk shows here at the latest, before the old file is gone
+            os.fsync(
+                stream.fileno()
+            )  # a full disk shows here at the latest, before the old file is gone
         os.chmod(temporary, mode)  # mkstemp makes 0600
         os.replace(temporary, target)
     except BaseException as error:
@@ -130,8 +163,10 @@ def _figure_format(path: Path, label: str) -> str:
     suffix = path.suffix.lstrip(".").lower() or "png"
     formats = figure_formats()
     if suffix not in formats:
-        raise OutputError(f"{label}: Matplotlib cannot write .{suffix} figures; use one of the suffixes "
-                          + ", ".join(f".{name}" for name in sorted(formats)))
+        raise OutputError(
+            f"{label}: Matplotlib cannot write .{suffix} figures; use one of the suffixes "
+            + ", ".join(f".{name}" for name in sorted(formats))
+        )
     return suffix
 
 
@@ -177,7 +212,9 @@ def distinct_outputs(named_paths: dict) -> None:
         resolved = os.path.realpath(path)
         if resolved in seen:
             first_flag, first_path = seen[resolved]
-            raise OutputError(f"{first_flag} and {flag} both name {first_path}; give each output its own file")
+            raise OutputError(
+                f"{first_flag} and {flag} both name {first_path}; give each output its own file"
+            )
         seen[resolved] = (flag, path)
 
 
@@ -214,8 +251,11 @@ def csv_lines(path, fail, comments: bool = False) -> list:
         fail("no such file")
     except (OSError, UnicodeDecodeError, csv.Error) as problem:
         fail(f"cannot be read as CSV ({problem})")
-    return [(number, [cell.strip() for cell in row]) for number, row in lines
-            if any(cell.strip() for cell in row) and not (comments and row[0].lstrip().startswith("#"))]
+    return [
+        (number, [cell.strip() for cell in row])
+        for number, row in lines
+        if any(cell.strip() for cell in row) and not (comments and row[0].lstrip().startswith("#"))
+    ]
 
 
 def safe_file_name(text: str) -> str:
@@ -237,7 +277,9 @@ def write_generated(derive, names, out) -> list:
     for name in names:
         for file_name, text in derive(name).items():
             if file_name != safe_file_name(file_name):
-                raise OutputError(f"{out}: the generated file name {file_name!r} is not a plain file name")
+                raise OutputError(
+                    f"{out}: the generated file name {file_name!r} is not a plain file name"
+                )
             write_atomic(Path(out) / file_name, text)
             written.append(Path(out) / file_name)
     return written
@@ -246,8 +288,13 @@ def write_generated(derive, names, out) -> list:
 def stale_generated(derive, names, folder) -> list:
     """The file names of ``derive(name)`` that are missing from ``folder`` or differ from it."""
     folder = Path(folder)
-    return [file_name for name in names for file_name, text in derive(name).items()
-            if not (folder / file_name).is_file() or (folder / file_name).read_text(encoding="utf-8") != text]
+    return [
+        file_name
+        for name in names
+        for file_name, text in derive(name).items()
+        if not (folder / file_name).is_file()
+        or (folder / file_name).read_text(encoding="utf-8") != text
+    ]
 
 
 def csv_table(path, fail, example_header: str) -> tuple:
@@ -256,7 +303,9 @@ def csv_table(path, fail, example_header: str) -> tuple:
     raises the caller's error; ``example_header`` shows what an empty file should have held."""
     lines = csv_lines(path, fail, comments=True)
     if not lines:
-        fail(f"the file is empty; expected a header line such as '{example_header}' and one row per sample")
+        fail(
+            f"the file is empty; expected a header line such as '{example_header}' and one row per sample"
+        )
     header_line, header = lines[0]
     for position, column in enumerate(header):
         if not column:

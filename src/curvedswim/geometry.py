@@ -27,8 +27,10 @@ def height_function(numeric):
 
     model = numeric.model
     if len(model.shape) != 2:
-        raise GeometryError(f"the curvature map and the Stokes bound need two shape variables, not "
-                            f"{len(model.shape)} ({', '.join(numeric.names)})")
+        raise GeometryError(
+            f"the curvature map and the Stokes bound need two shape variables, not "
+            f"{len(model.shape)} ({', '.join(numeric.names)})"
+        )
     return sp.lambdify(model.shape, model.evaluate(model.height_function), "numpy")
 
 

@@ -66,8 +66,25 @@ BODY_KEYS = ("name", "mass", "inertia_zz", "inertia")
 FUNCTIONS = {
     name: getattr(sp, name)
     for name in (
-        "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh",
-        "exp", "log", "sqrt", "Abs", "sign", "Min", "Max", "pi", "E",
+        "sin",
+        "cos",
+        "tan",
+        "asin",
+        "acos",
+        "atan",
+        "atan2",
+        "sinh",
+        "cosh",
+        "tanh",
+        "exp",
+        "log",
+        "sqrt",
+        "Abs",
+        "sign",
+        "Min",
+        "Max",
+        "pi",
+        "E",
     )
 }
 _CALLABLE = {name: function for name, function in FUNCTIONS.items() if name not in CONSTANTS}
@@ -177,7 +194,9 @@ def load_layout(name_or_path: str | Path) -> Layout:
     except tomllib.TOMLDecodeError as problem:
         raise LayoutError(source, "", f"not a valid TOML file ({problem})") from None
     layout = _Parser(table, source).layout()
-    return dataclasses.replace(layout, content_hash=hashlib.sha256(text.encode("utf-8")).hexdigest())
+    return dataclasses.replace(
+        layout, content_hash=hashlib.sha256(text.encode("utf-8")).hexdigest()
+    )
 
 
 def _read(name_or_path) -> tuple[str, str]:
@@ -189,8 +208,11 @@ def _read(name_or_path) -> tuple[str, str]:
             return shipped.read_text(encoding="utf-8"), f"{name_or_path} (shipped layout)"
         if not path.exists():
             raise LayoutError(
-                str(name_or_path), "", f"no such layout; shipped layouts are {', '.join(shipped_layouts())}, "
-                "or give a path to a .toml file")
+                str(name_or_path),
+                "",
+                f"no such layout; shipped layouts are {', '.join(shipped_layouts())}, "
+                "or give a path to a .toml file",
+            )
     try:
         return path.read_text(encoding="utf-8"), str(path)
     except FileNotFoundError:
@@ -251,8 +273,11 @@ class _Parser:
         try:
             return parse_expression(value, {symbol.name: symbol for symbol in allowed}, _CALLABLE)
         except UnknownNameError as problem:
-            self.fail(key, f"expression {shorten(value)!r} uses undeclared symbol(s) {', '.join(problem.names)}; "
-                      f"{what}")
+            self.fail(
+                key,
+                f"expression {shorten(value)!r} uses undeclared symbol(s) {', '.join(problem.names)}; "
+                f"{what}",
+            )
         except ExpressionError as problem:
             self.fail(key, f"expression {shorten(value)!r} {problem.verdict} ({problem.problem})")
 
@@ -286,19 +311,32 @@ class _Parser:
         if not masses:
             self.fail("mass", "at least one [[mass]] is required")
         if len(masses) > MAX_POINT_MASSES:
-            self.fail("mass", f"{len(masses)} point masses; at most {MAX_POINT_MASSES} are supported. Masses that "
-                      "do not move with the shape can be lumped into one [[body]] with their inertia and mass")
+            self.fail(
+                "mass",
+                f"{len(masses)} point masses; at most {MAX_POINT_MASSES} are supported. Masses that "
+                "do not move with the shape can be lumped into one [[body]] with their inertia and mass",
+            )
         point_masses = []
         for index, entry in enumerate(masses):
-            point_masses.append(self.point_mass(entry, index, surface, parameter_symbols, all_symbols, values))
+            point_masses.append(
+                self.point_mass(entry, index, surface, parameter_symbols, all_symbols, values)
+            )
         bodies = []
         for index, entry in enumerate(self.items(table.get("body", []), "body")):
             bodies.append(self.rigid_body(entry, index, motion, parameter_symbols, values))
 
         layout = Layout(
-            name=name, description=description, motion=motion, surface=surface, radius=radius,
-            shape=tuple(shape), masses=tuple(point_masses), bodies=tuple(bodies), values=values,
-            source=self.source)
+            name=name,
+            description=description,
+            motion=motion,
+            surface=surface,
+            radius=radius,
+            shape=tuple(shape),
+            masses=tuple(point_masses),
+            bodies=tuple(bodies),
+            values=values,
+            source=self.source,
+        )
         _check_on_surface(layout)
         return layout
 
@@ -316,7 +354,9 @@ class _Parser:
             self.fail("surface.kind", f"must be one of {', '.join(SURFACES)}, not {kind!r}")
         if "radius" not in table:
             self.fail("surface.radius", "missing (required, in m)")
-        return Surface(kind=kind, radius=self.number(table["radius"], "surface.radius", positive=True))
+        return Surface(
+            kind=kind, radius=self.number(table["radius"], "surface.radius", positive=True)
+        )
 
     def parameters(self, table) -> dict:
         if not isinstance(table, dict):
@@ -331,7 +371,10 @@ class _Parser:
         if not isinstance(table, dict) or not table:
             self.fail("shape", "must hold one table per shape variable, written [shape.NAME]")
         if len(table) > MAX_SHAPE_VARIABLES:
-            self.fail("shape", f"{len(table)} shape variables; at most {MAX_SHAPE_VARIABLES} are supported")
+            self.fail(
+                "shape",
+                f"{len(table)} shape variables; at most {MAX_SHAPE_VARIABLES} are supported",
+            )
         taken = {symbol.name for symbol in parameter_symbols}
         variables = []
         for key, limits in table.items():
@@ -352,38 +395,58 @@ class _Parser:
             variables.append(ShapeVariable(name, sp.Symbol(name), lower, upper))
         return variables
 
-    def point_mass(self, entry, index, surface, parameter_symbols, all_symbols, values) -> PointMass:
+    def point_mass(
+        self, entry, index, surface, parameter_symbols, all_symbols, values
+    ) -> PointMass:
         label = entry.get("name", f"#{index + 1}")
         where = f"mass[{index}] ({label})" if "name" in entry else f"mass[{index}]"
         self.check_keys(entry, MASS_KEYS, where + ".")
         name = self.item_name(entry.get("name", f"mass_{index + 1}"), f"{where}.name")
-        mass = self.constant(entry, "mass", where, f"m_{name}", parameter_symbols, values, required=True)
+        mass = self.constant(
+            entry, "mass", where, f"m_{name}", parameter_symbols, values, required=True
+        )
         own = SURFACE_COORDINATES[surface.kind]
         other = [key for pair in SURFACE_COORDINATES.values() if pair != own for key in pair]
         for key in other:
             if key in entry:
-                self.fail(f"{where}.{key}", f"is a {_kind_of(key)} coordinate; on a {surface.kind} use "
-                          f"{' and '.join(own)} (or position)")
+                self.fail(
+                    f"{where}.{key}",
+                    f"is a {_kind_of(key)} coordinate; on a {surface.kind} use "
+                    f"{' and '.join(own)} (or position)",
+                )
         hint = "a coordinate may use the shape variables, the parameters and R"
         if "position" in entry:
             for key in own:
                 if key in entry:
-                    self.fail(f"{where}.{key}", "give either position or the surface coordinates, not both")
+                    self.fail(
+                        f"{where}.{key}",
+                        "give either position or the surface coordinates, not both",
+                    )
             position = entry["position"]
             if not isinstance(position, list) or len(position) != 3:
                 self.fail(f"{where}.position", "must be a list of three expressions [x, y, z] (m)")
-            coordinates = {"position": sp.Matrix([
-                self.expression(component, f"{where}.position[{axis}]", all_symbols, hint)
-                for axis, component in enumerate(position)])}
+            coordinates = {
+                "position": sp.Matrix(
+                    [
+                        self.expression(component, f"{where}.position[{axis}]", all_symbols, hint)
+                        for axis, component in enumerate(position)
+                    ]
+                )
+            }
         else:
             coordinates = {}
             for key in own:
                 if key not in entry:
-                    self.fail(f"{where}.{key}", f"missing (a mass on a {surface.kind} needs {' and '.join(own)})")
+                    self.fail(
+                        f"{where}.{key}",
+                        f"missing (a mass on a {surface.kind} needs {' and '.join(own)})",
+                    )
                 coordinates[key] = self.expression(entry[key], f"{where}.{key}", all_symbols, hint)
         return PointMass(name=name, mass=mass, coordinates=coordinates)
 
-    def constant(self, entry, key, where, default_name, parameter_symbols, values, required, positive=True):
+    def constant(
+        self, entry, key, where, default_name, parameter_symbols, values, required, positive=True
+    ):
         """A mass or an inertia: a number (becomes parameter ``default_name``) or an
         expression in the parameters; must be positive (or non-negative)."""
         full_key = f"{where}.{key}"
@@ -395,16 +458,25 @@ class _Parser:
         if isinstance(raw, (int, float)) and not isinstance(raw, bool):
             symbol = sp.Symbol(default_name)
             if symbol in values:
-                self.fail(full_key, f"the parameter name {default_name} it would get is taken; "
-                          "give the value in [parameters] and refer to it by name")
+                self.fail(
+                    full_key,
+                    f"the parameter name {default_name} it would get is taken; "
+                    "give the value in [parameters] and refer to it by name",
+                )
             values[symbol] = self.number(raw, full_key)
             expr = symbol
         else:
-            expr = self.expression(raw, full_key, parameter_symbols,
-                                   "a mass or inertia may use only the parameters and R")
+            expr = self.expression(
+                raw,
+                full_key,
+                parameter_symbols,
+                "a mass or inertia may use only the parameters and R",
+            )
         value = float(expr.subs(values)) if expr.free_symbols <= set(values) else math.nan
         if not math.isfinite(value) or (value <= 0 if positive else value < 0):
-            self.fail(full_key, f"must be {'positive' if positive else 'non-negative'}, but it is {value}")
+            self.fail(
+                full_key, f"must be {'positive' if positive else 'non-negative'}, but it is {value}"
+            )
         return expr
 
     def rigid_body(self, entry, index, motion, parameter_symbols, values) -> RigidBody:
@@ -412,34 +484,70 @@ class _Parser:
         where = f"body[{index}] ({label})" if label else f"body[{index}]"
         self.check_keys(entry, BODY_KEYS, where + ".")
         name = self.item_name(entry.get("name", f"body_{index + 1}"), f"{where}.name")
-        mass = self.constant(entry, "mass", where, f"m_{name}", parameter_symbols, values, required=False)
+        mass = self.constant(
+            entry, "mass", where, f"m_{name}", parameter_symbols, values, required=False
+        )
         inertia = None
         if "inertia" in entry:
-            inertia = self.inertia_matrix(entry["inertia"], f"{where}.inertia", parameter_symbols, values)
+            inertia = self.inertia_matrix(
+                entry["inertia"], f"{where}.inertia", parameter_symbols, values
+            )
         elif motion == "so3":
-            self.fail(f"{where}.inertia", "missing: with motion = \"so3\" a body needs its full 3x3 inertia")
+            self.fail(
+                f"{where}.inertia", 'missing: with motion = "so3" a body needs its full 3x3 inertia'
+            )
         if "inertia_zz" in entry:
-            inertia_zz = self.constant(entry, "inertia_zz", where, f"I_{name}", parameter_symbols, values,
-                                       required=True, positive=False)
+            inertia_zz = self.constant(
+                entry,
+                "inertia_zz",
+                where,
+                f"I_{name}",
+                parameter_symbols,
+                values,
+                required=True,
+                positive=False,
+            )
             if inertia is not None:  # the rotation_z and the SO(3) models must see one body
                 given, full = float(inertia_zz.subs(values)), float(inertia[2, 2].subs(values))
                 if abs(given - full) > 1e-12 * max(1.0, abs(full)):
-                    self.fail(f"{where}.inertia_zz", f"is {given:.6g} kg m^2 but inertia[2][2] is {full:.6g}; "
-                              "give one of them, or make them agree")
+                    self.fail(
+                        f"{where}.inertia_zz",
+                        f"is {given:.6g} kg m^2 but inertia[2][2] is {full:.6g}; "
+                        "give one of them, or make them agree",
+                    )
         elif inertia is not None:
             inertia_zz = inertia[2, 2]
         else:
-            self.fail(f"{where}.inertia_zz", "missing: a body needs inertia_zz (kg m^2) or a 3x3 inertia")
+            self.fail(
+                f"{where}.inertia_zz", "missing: a body needs inertia_zz (kg m^2) or a 3x3 inertia"
+            )
         return RigidBody(name=name, inertia_zz=inertia_zz, inertia=inertia, mass=mass)
 
     def inertia_matrix(self, rows, key, parameter_symbols, values) -> sp.Matrix:
-        if not (isinstance(rows, list) and len(rows) == 3 and all(isinstance(r, list) and len(r) == 3 for r in rows)):
+        if not (
+            isinstance(rows, list)
+            and len(rows) == 3
+            and all(isinstance(r, list) and len(r) == 3 for r in rows)
+        ):
             self.fail(key, "must be a 3x3 array of numbers or expressions (kg m^2)")
-        matrix = sp.Matrix([[self.expression(rows[i][j], f"{key}[{i}][{j}]", parameter_symbols,
-                                             "an inertia may use only the parameters and R")
-                             for j in range(3)] for i in range(3)])
+        matrix = sp.Matrix(
+            [
+                [
+                    self.expression(
+                        rows[i][j],
+                        f"{key}[{i}][{j}]",
+                        parameter_symbols,
+                        "an inertia may use only the parameters and R",
+                    )
+                    for j in range(3)
+                ]
+                for i in range(3)
+            ]
+        )
         numbers = np.array(matrix.subs(values).evalf(), dtype=float)
-        if not np.allclose(numbers, numbers.T, rtol=0, atol=1e-12 * max(1.0, np.abs(numbers).max())):
+        if not np.allclose(
+            numbers, numbers.T, rtol=0, atol=1e-12 * max(1.0, np.abs(numbers).max())
+        ):
             self.fail(key, "must be symmetric")
         if np.linalg.eigvalsh(numbers).min() < -1e-12 * max(1.0, np.abs(numbers).max()):
             self.fail(key, "must be positive semi-definite")
@@ -487,20 +595,34 @@ def _check_on_surface(layout: Layout):
                 bad = ~np.isfinite(value) | (np.abs(value.imag) > 1e-12)
                 if bad.any():
                     point = samples[:, np.argmax(bad)]
-                    raise layout.error(label, f"is not a finite real number at {describe_point(layout, point)}")
+                    raise layout.error(
+                        label, f"is not a finite real number at {describe_point(layout, point)}"
+                    )
                 values.append(value.real)
             if key == "latitude":
                 worst = np.argmax(np.abs(values[0]))
                 if abs(values[0][worst]) > math.pi / 2 + 1e-12:
                     raise layout.error(
-                        f"{where}.latitude", f"off the surface: latitude {values[0][worst]:.4g} rad is beyond "
-                        f"+-pi/2 at {describe_point(layout, samples[:, worst])}")
+                        f"{where}.latitude",
+                        f"off the surface: latitude {values[0][worst]:.4g} rad is beyond "
+                        f"+-pi/2 at {describe_point(layout, samples[:, worst])}",
+                    )
             if key == "position":
                 x, y, z = values
-                distance = np.hypot(x, y) if layout.surface.kind == "cylinder" else np.sqrt(x * x + y * y + z * z)
+                distance = (
+                    np.hypot(x, y)
+                    if layout.surface.kind == "cylinder"
+                    else np.sqrt(x * x + y * y + z * z)
+                )
                 worst = np.argmax(np.abs(distance - radius))
                 if abs(distance[worst] - radius) > 1e-9 * radius:
-                    measured = "distance from the axis" if layout.surface.kind == "cylinder" else "distance from the centre"
+                    measured = (
+                        "distance from the axis"
+                        if layout.surface.kind == "cylinder"
+                        else "distance from the centre"
+                    )
                     raise layout.error(
-                        f"{where}.position", f"off the surface: {measured} is {distance[worst]:.6g} m, not the "
-                        f"radius {radius} m, at {describe_point(layout, samples[:, worst])}")
+                        f"{where}.position",
+                        f"off the surface: {measured} is {distance[worst]:.6g} m, not the "
+                        f"radius {radius} m, at {describe_point(layout, samples[:, worst])}",
+                    )

@@ -52,5 +52,7 @@ def check_size(name: str, requested: float, what: str):
     """Raise LimitError when ``requested`` exceeds the limit ``name``; ``what`` says what was asked."""
     allowed = limit(name)
     if not math.isfinite(requested) or requested > allowed:
-        raise LimitError(f"{what} is above the limit of {allowed:.3g} {name}; set "
-                         f"CURVEDSWIM_MAX_{name.upper()} to allow more")
+        raise LimitError(
+            f"{what} is above the limit of {allowed:.3g} {name}; set "
+            f"CURVEDSWIM_MAX_{name.upper()} to allow more"
+        )

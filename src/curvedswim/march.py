@@ -76,8 +76,12 @@ def cycle_grid(t_end: float, dt: float, period: float, output_dt: float, error=G
     _positive_times(error, t_end=t_end, dt=dt, period=period, output_dt=output_dt)
     check_size("steps", t_end / dt, f"t_end / dt = {t_end:g} s / {dt:g} s = {t_end / dt:.3g} steps")
     cycles, per_period = t_end / period, period / output_dt
-    if (round(cycles) >= 1 and abs(cycles - round(cycles)) < 1e-9 * max(1.0, cycles)
-            and round(per_period) >= 1 and abs(per_period - round(per_period)) < 1e-9 * max(1.0, per_period)):
+    if (
+        round(cycles) >= 1
+        and abs(cycles - round(cycles)) < 1e-9 * max(1.0, cycles)
+        and round(per_period) >= 1
+        and abs(per_period - round(per_period)) < 1e-9 * max(1.0, per_period)
+    ):
         outputs = int(round(per_period))
         m = outputs * max(1, math.ceil(period / (outputs * dt) - 1e-9))
         return Grid(int(round(cycles)) * m, period / m, m // outputs)
@@ -128,8 +132,13 @@ class March:
         """The length of p."""
         return self.functions["step"].size1_in(1)
 
-    def march(self, states: np.ndarray, parameters: np.ndarray | None = None, workers: int = 1,
-            progress=None) -> np.ndarray:
+    def march(
+        self,
+        states: np.ndarray,
+        parameters: np.ndarray | None = None,
+        workers: int = 1,
+        progress=None,
+    ) -> np.ndarray:
         """Integrate N runs from t = 0 to the grid's end.
 
         Parameters
@@ -151,13 +160,21 @@ class March:
         states = np.asarray(states, dtype=float)
         size, runs = states.shape
         parameters = ca.DM(np.zeros((0, runs)) if parameters is None else parameters)
-        functions = self.functions if runs == 1 else {
-            name: function.map(runs, "thread", max(1, min(workers, runs))) for name, function in self.functions.items()}
+        functions = (
+            self.functions
+            if runs == 1
+            else {
+                name: function.map(runs, "thread", max(1, min(workers, runs)))
+                for name, function in self.functions.items()
+            }
+        )
         samples = [states]
         outputs = self.grid.outputs
         for name, block in [*((f"block{block}", block) for block in BLOCKS), ("chunk", 1)]:
             while outputs - (len(samples) - 1) >= block:
-                ends = np.asarray(functions[name](samples[-1], parameters)).reshape(size, runs, block)
+                ends = np.asarray(functions[name](samples[-1], parameters)).reshape(
+                    size, runs, block
+                )
                 samples.extend(ends.transpose(2, 0, 1))
                 if progress:
                     progress(block * self.output_steps)
@@ -180,8 +197,10 @@ def compiled_march(name: str, step: ca.Function, grid: Grid, compile: bool = Tru
     def build():
         X, p = ca.MX.sym("X", step.size1_in(0)), ca.MX.sym("p", step.size1_in(1))
         chunk = ca.Function("chunk", [X, p], [step.fold(output_steps)(X, p)])
-        blocks = [ca.Function(f"block{size}", [X, p], [chunk.mapaccum(size)(X, ca.repmat(p, 1, size))])
-                  for size in BLOCKS]
+        blocks = [
+            ca.Function(f"block{size}", [X, p], [chunk.mapaccum(size)(X, ca.repmat(p, 1, size))])
+            for size in BLOCKS
+        ]
         return [step, chunk, *blocks]
 
     return March(compiled_once(name, f"{step.serialize()}|{output_steps}", build, compile), grid)

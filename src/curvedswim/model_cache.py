@@ -73,13 +73,24 @@ def key(layout, kind: str) -> str:
 
     from . import __version__
 
-    parts = [f"format {FORMAT}", layout.content_hash, layout.source, kind,
-             __version__, sympy.__version__, casadi.__version__]
+    parts = [
+        f"format {FORMAT}",
+        layout.content_hash,
+        layout.source,
+        kind,
+        __version__,
+        sympy.__version__,
+        casadi.__version__,
+    ]
     return hashlib.sha256("\n".join(parts).encode("utf-8")).hexdigest()
 
 
 def _refuse(path: Path, problem: str) -> None:
-    warnings.warn(f"the cached model {path} {problem}: ignored and derived again", RuntimeWarning, stacklevel=3)
+    warnings.warn(
+        f"the cached model {path} {problem}: ignored and derived again",
+        RuntimeWarning,
+        stacklevel=3,
+    )
     with contextlib.suppress(OSError):
         path.unlink()
 
@@ -88,9 +99,15 @@ def _valid(entry, name: str) -> bool:
     if not isinstance(entry, dict) or any(k not in entry for k in ENTRY_KEYS):
         return False
     numeric, texts = entry["numeric"], (entry["describe"], entry["latex"])
-    return (entry["format"] == FORMAT and entry["key"] == name and isinstance(entry["summary"], dict)
-            and all(isinstance(text, str) for text in texts)
-            and (numeric is None or isinstance(numeric, dict) and all(k in numeric for k in NUMERIC_KEYS)))
+    return (
+        entry["format"] == FORMAT
+        and entry["key"] == name
+        and isinstance(entry["summary"], dict)
+        and all(isinstance(text, str) for text in texts)
+        and (
+            numeric is None or isinstance(numeric, dict) and all(k in numeric for k in NUMERIC_KEYS)
+        )
+    )
 
 
 def load(layout, kind: str) -> dict | None:
@@ -108,7 +125,7 @@ def load(layout, kind: str) -> dict | None:
             data = path.read_bytes()
         except OSError:
             continue
-        if hashlib.sha256(data).hexdigest() != path.stem[len(name) + 1:]:
+        if hashlib.sha256(data).hexdigest() != path.stem[len(name) + 1 :]:
             _refuse(path, "does not match its SHA-256 checksum (truncated or changed)")
             continue
         try:
@@ -117,7 +134,9 @@ def load(layout, kind: str) -> dict | None:
             _refuse(path, "is not valid JSON")
             continue
         if not _valid(entry, name):
-            _refuse(path, f"lacks one of the keys {', '.join(ENTRY_KEYS)} (or is of another format)")
+            _refuse(
+                path, f"lacks one of the keys {', '.join(ENTRY_KEYS)} (or is of another format)"
+            )
             continue
         return entry
     return None
@@ -131,7 +150,9 @@ def store(layout, kind: str, entry: dict) -> Path | None:
     if not layout.content_hash or not enabled():
         return None
     name = key(layout, kind)
-    text = json.dumps({"format": FORMAT, "key": name, **entry}, allow_nan=True)  # order kept: printed as it is
+    text = json.dumps(
+        {"format": FORMAT, "key": name, **entry}, allow_nan=True
+    )  # order kept: printed as it is
     path = folder() / f"{name}_{hashlib.sha256(text.encode('utf-8')).hexdigest()}.json"
     try:
         write_atomic(path, text)
@@ -145,7 +166,9 @@ def serialized(functions) -> dict:
     texts = {}
     for function in functions:
         if function.class_name() != _CLASS.decode():
-            raise TypeError(f"only SXFunctions are cached, not {function.class_name()} {function.name()}")
+            raise TypeError(
+                f"only SXFunctions are cached, not {function.class_name()} {function.name()}"
+            )
         texts[function.name()] = function.serialize()
     return texts
 
@@ -157,7 +180,9 @@ def _plain_sx(text: str) -> bool:
     if not isinstance(text, str) or len(text) % 2 or any(c < "a" or c > "p" for c in set(text)):
         return False
     data = bytes((ord(text[i]) - 97) | (ord(text[i + 1]) - 97) << 4 for i in range(0, len(text), 2))
-    named = data[18:22] == len(_CLASS).to_bytes(4, "little") and data[22:22 + len(_CLASS)] == _CLASS
+    named = (
+        data[18:22] == len(_CLASS).to_bytes(4, "little") and data[22 : 22 + len(_CLASS)] == _CLASS
+    )
     return named and b"External" not in data and b"Importer" not in data
 
 
@@ -172,5 +197,7 @@ def functions(texts: dict) -> dict:
             raise ValueError(f"the cached function {name} is not a plain SXFunction")
         loaded[name] = ca.Function.deserialize(text)
         if loaded[name].class_name() != _CLASS.decode() or loaded[name].name() != name:
-            raise ValueError(f"the cached function {name} did not read back as the SXFunction {name}")
+            raise ValueError(
+                f"the cached function {name} did not read back as the SXFunction {name}"
+            )
     return loaded

@@ -42,18 +42,35 @@ class NumericModel:
         L = ca.SX.sym("L")
         symbols = dict(zip(model.shape, [s[j] for j in range(n)]))
         inertia = to_casadi(model.evaluate(model.inertia_zz), symbols)
-        coupling = ca.vertcat(*[to_casadi(model.evaluate(A_j), symbols) for A_j in model.connection])
+        coupling = ca.vertcat(
+            *[to_casadi(model.evaluate(A_j), symbols) for A_j in model.connection]
+        )
         self.inertia_zz = ca.Function("inertia_zz", [s], [inertia], ["s"], ["I"])
         self.connection = ca.Function("connection", [s], [coupling], ["s"], ["A"])
-        self.internal_momentum = ca.Function("internal_momentum", [s, s_dot], [ca.dot(coupling, s_dot)],
-                                             ["s", "s_dot"], ["alpha_dot"])
-        self.phi_dot = ca.Function("phi_dot", [s, s_dot, L], [(L - ca.dot(coupling, s_dot)) / inertia],
-                                   ["s", "s_dot", "L"], ["phi_dot"])
+        self.internal_momentum = ca.Function(
+            "internal_momentum",
+            [s, s_dot],
+            [ca.dot(coupling, s_dot)],
+            ["s", "s_dot"],
+            ["alpha_dot"],
+        )
+        self.phi_dot = ca.Function(
+            "phi_dot",
+            [s, s_dot, L],
+            [(L - ca.dot(coupling, s_dot)) / inertia],
+            ["s", "s_dot", "L"],
+            ["phi_dot"],
+        )
         # d(A . s_dot)/dt = (dA/ds s_dot) . s_dot + A . s_ddot: the torque that holds phi_dot = 0
         s_ddot = ca.SX.sym("s_ddot", n)
         internal_rate = ca.dot(ca.jtimes(coupling, s, s_dot), s_dot) + ca.dot(coupling, s_ddot)
         self.internal_momentum_rate = ca.Function(
-            "internal_momentum_rate", [s, s_dot, s_ddot], [internal_rate], ["s", "s_dot", "s_ddot"], ["alpha_ddot"])
+            "internal_momentum_rate",
+            [s, s_dot, s_ddot],
+            [internal_rate],
+            ["s", "s_dot", "s_ddot"],
+            ["alpha_ddot"],
+        )
         self.total_mass = float(model.evaluate(model.total_mass))  # kg
         self.radius = self.layout.surface.radius  # m
 
@@ -63,8 +80,9 @@ class NumericModel:
         return self._derive()
 
     @classmethod
-    def from_functions(cls, layout, functions: dict, names, total_mass: float, radius: float,
-                       derive=None) -> "NumericModel":
+    def from_functions(
+        cls, layout, functions: dict, names, total_mass: float, radius: float, derive=None
+    ) -> "NumericModel":
         """A NumericModel of ``layout`` from its CasADi functions, without SymPy.
 
         Parameters

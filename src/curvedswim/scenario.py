@@ -23,8 +23,20 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["FLAG_GROUPS", "FRICTIONS", "GAITS", "PAPER_AMPLITUDE", "PAPER_EULER_STEP", "PAPER_PERIOD",
-           "PAPER_TAU_C", "PAPER_THETA_G", "PAPER_V_S", "Scenario", "SWEEPABLE", "SWEEPABLE_GAIT"]
+__all__ = [
+    "FLAG_GROUPS",
+    "FRICTIONS",
+    "GAITS",
+    "PAPER_AMPLITUDE",
+    "PAPER_EULER_STEP",
+    "PAPER_PERIOD",
+    "PAPER_TAU_C",
+    "PAPER_THETA_G",
+    "PAPER_V_S",
+    "Scenario",
+    "SWEEPABLE",
+    "SWEEPABLE_GAIT",
+]
 
 # The paper's parameters (SI units).  The gait's period and amplitudes are assumptions: the
 # paper does not state them (docs/conventions.md, "The paper's parameters and the defaults").
@@ -34,7 +46,11 @@ PAPER_TAU_C = 3.4e-3  # kg m^2/s^2, the Coulomb torque of Fig. 4a
 PAPER_V_S = 0.01  # rad/s, the smoothing speed of the atan law
 PAPER_THETA_G = 1.2e-4  # rad, the tilt of the equator
 PAPER_EULER_STEP = 3.1e-4  # s, the paper's forward-Euler step
-DEFAULT_STEP = {"rk4": 0.01, "euler": PAPER_EULER_STEP, "adaptive": 0.01}  # s; adaptive: the output grid
+DEFAULT_STEP = {
+    "rk4": 0.01,
+    "euler": PAPER_EULER_STEP,
+    "adaptive": 0.01,
+}  # s; adaptive: the output grid
 
 GAITS = ("sinusoid", "null", "strokes")  # and file:PATH
 FRICTIONS = ("smooth", "coulomb", "viscous", "none")
@@ -69,29 +85,72 @@ class Scenario:
     (the other fields: see their flags' help, ``curvedswim simulate --help``)
     """
 
-    gait: str = _setting("sinusoid", "gait", "sinusoid | null | strokes | file:PATH (a gait TOML or a CSV "
-                         "of commands; docs/gaits.md)")
-    phase_offset_deg: float = _setting(90.0, "gait", "phase offset phi_d of the sinusoidal gait, degrees "
-                                       "(default {default}; 0 is the null gait)")
+    gait: str = _setting(
+        "sinusoid",
+        "gait",
+        "sinusoid | null | strokes | file:PATH (a gait TOML or a CSV of commands; docs/gaits.md)",
+    )
+    phase_offset_deg: float = _setting(
+        90.0,
+        "gait",
+        "phase offset phi_d of the sinusoidal gait, degrees "
+        "(default {default}; 0 is the null gait)",
+    )
     period: float = _setting(PAPER_PERIOD, "gait", "gait period T, s (default {default})")
-    amplitude_h: float = _setting(PAPER_AMPLITUDE, "gait", "amplitude of theta_h, rad (default {default}); "
-                                  "with other than two shape variables, of every variable")
-    amplitude_v: float = _setting(PAPER_AMPLITUDE, "gait", "amplitude of theta_v, rad (default {default})")
-    centre_v: float = _setting(PAPER_AMPLITUDE, "gait", "centre of theta_v, rad (default {default})")
-    friction: str = _setting("smooth", "environment", "smooth: -tau_C (2/pi) atan(phi_dot/v_s); coulomb: "
-                             "sharp, with stick-slip events (default {default})", choices=FRICTIONS)
-    tau_c: float = _setting(PAPER_TAU_C, "environment", "Coulomb torque, kg m^2/s^2 (default {default})")
-    v_s: float = _setting(PAPER_V_S, "environment", "smoothing speed of the atan law, rad/s (default {default})")
-    eta: float = _setting(0.0, "environment", "viscous coefficient, kg m^2/s (added to Coulomb laws)")
-    theta_g: float = _setting(PAPER_THETA_G, "environment", "tilt of the equator, rad (default {default})")
-    gravity_law: str = _setting("small_angle", "environment", "the well's torque: -tau_g phi (small_angle) or "
-                                "-tau_g sin(phi) (full) (default {default})", choices=("small_angle", "full"))
-    method: str = _setting("rk4", "integrator", "integrator (default {default}); euler without --dt is the "
-                           "paper's h = 3.1e-4 s; adaptive is CVODES with --rtol/--atol", choices=METHODS)
-    dt: float | None = _setting(None, "integrator", "fixed step, s (default 0.01 for rk4, 3.1e-4 for euler)")
+    amplitude_h: float = _setting(
+        PAPER_AMPLITUDE,
+        "gait",
+        "amplitude of theta_h, rad (default {default}); "
+        "with other than two shape variables, of every variable",
+    )
+    amplitude_v: float = _setting(
+        PAPER_AMPLITUDE, "gait", "amplitude of theta_v, rad (default {default})"
+    )
+    centre_v: float = _setting(
+        PAPER_AMPLITUDE, "gait", "centre of theta_v, rad (default {default})"
+    )
+    friction: str = _setting(
+        "smooth",
+        "environment",
+        "smooth: -tau_C (2/pi) atan(phi_dot/v_s); coulomb: "
+        "sharp, with stick-slip events (default {default})",
+        choices=FRICTIONS,
+    )
+    tau_c: float = _setting(
+        PAPER_TAU_C, "environment", "Coulomb torque, kg m^2/s^2 (default {default})"
+    )
+    v_s: float = _setting(
+        PAPER_V_S, "environment", "smoothing speed of the atan law, rad/s (default {default})"
+    )
+    eta: float = _setting(
+        0.0, "environment", "viscous coefficient, kg m^2/s (added to Coulomb laws)"
+    )
+    theta_g: float = _setting(
+        PAPER_THETA_G, "environment", "tilt of the equator, rad (default {default})"
+    )
+    gravity_law: str = _setting(
+        "small_angle",
+        "environment",
+        "the well's torque: -tau_g phi (small_angle) or -tau_g sin(phi) (full) (default {default})",
+        choices=("small_angle", "full"),
+    )
+    method: str = _setting(
+        "rk4",
+        "integrator",
+        "integrator (default {default}); euler without --dt is the "
+        "paper's h = 3.1e-4 s; adaptive is CVODES with --rtol/--atol",
+        choices=METHODS,
+    )
+    dt: float | None = _setting(
+        None, "integrator", "fixed step, s (default 0.01 for rk4, 3.1e-4 for euler)"
+    )
     t_end: float = _setting(1000.0, "duration", "s (default {default})")
-    rtol: float = _setting(1e-10, "tolerances", "relative tolerance of adaptive (default {default})")
-    atol: float = _setting(1e-13, "tolerances", "absolute tolerance of adaptive (default {default})")
+    rtol: float = _setting(
+        1e-10, "tolerances", "relative tolerance of adaptive (default {default})"
+    )
+    atol: float = _setting(
+        1e-13, "tolerances", "absolute tolerance of adaptive (default {default})"
+    )
     phi0: float = _setting(0.0, "start", "phi(0), rad")
     L0: float = _setting(0.0, "start", "L(0), kg m^2/s")
 
@@ -102,8 +161,13 @@ class Scenario:
     @classmethod
     def from_options(cls, options) -> "Scenario":
         """The fields found on an argparse namespace (flags of the same names)."""
-        return cls(**{field.name: getattr(options, field.name) for field in dataclasses.fields(cls)
-                      if hasattr(options, field.name)})
+        return cls(
+            **{
+                field.name: getattr(options, field.name)
+                for field in dataclasses.fields(cls)
+                if hasattr(options, field.name)
+            }
+        )
 
     def run(self, swimmer):
         """Simulate this scenario on ``swimmer`` (a Swimmer, or a layout name, path or Layout).
@@ -163,23 +227,39 @@ class Scenario:
         ignored = self.ignored_gait_fields(layout)
         if ignored:
             flags = ", ".join(f"--{name.replace('_', '-')}" for name in ignored)
-            kind = (f"the staggered sinusoid of {layout.name} ({len(layout.shape)} shape variables: "
-                    f"{', '.join(v.name for v in layout.shape)}; --amplitude-h sets every amplitude)"
-                    if self.gait == "sinusoid" else f"the {self.gait} gait")
-            raise gaits.GaitError(f"{flags} {'does' if len(ignored) == 1 else 'do'} not apply to {kind}")
+            kind = (
+                f"the staggered sinusoid of {layout.name} ({len(layout.shape)} shape variables: "
+                f"{', '.join(v.name for v in layout.shape)}; --amplitude-h sets every amplitude)"
+                if self.gait == "sinusoid"
+                else f"the {self.gait} gait"
+            )
+            raise gaits.GaitError(
+                f"{flags} {'does' if len(ignored) == 1 else 'do'} not apply to {kind}"
+            )
         if self.gait.startswith("file:"):
-            gait = gaits.load_gait(self.gait[len("file:"):], layout)
+            gait = gaits.load_gait(self.gait[len("file:") :], layout)
         elif self.is_sinusoid and len(layout.shape) != 2:
             gait = self._staggered_sinusoid(layout)
         elif self.is_sinusoid:
-            gait = gaits.paper_gait(layout, phase_offset=self.phase_offset, period=self.period,
-                                    horizontal_amplitude=self.amplitude_h, vertical_amplitude=self.amplitude_v,
-                                    vertical_centre=self.centre_v)
+            gait = gaits.paper_gait(
+                layout,
+                phase_offset=self.phase_offset,
+                period=self.period,
+                horizontal_amplitude=self.amplitude_h,
+                vertical_amplitude=self.amplitude_v,
+                vertical_centre=self.centre_v,
+            )
         elif self.gait == "strokes":
-            gait = gaits.square_strokes(names=tuple(v.name for v in layout.shape), durations=self.period / 4,
-                                        centre=(0.0, self.centre_v), half_width=(self.amplitude_h, self.amplitude_v))
+            gait = gaits.square_strokes(
+                names=tuple(v.name for v in layout.shape),
+                durations=self.period / 4,
+                centre=(0.0, self.centre_v),
+                half_width=(self.amplitude_h, self.amplitude_v),
+            )
         else:
-            raise gaits.GaitError(f"the gait must be sinusoid, null, strokes or file:PATH, not {self.gait!r}")
+            raise gaits.GaitError(
+                f"the gait must be sinusoid, null, strokes or file:PATH, not {self.gait!r}"
+            )
         gait.check_limits(layout)
         return gait
 
@@ -202,22 +282,42 @@ class Scenario:
         if not gait_symbols:
             return self.build_gait(layout).casadi(t)
         if not self.is_sinusoid:
-            raise GaitError(f"only the sinusoid's parameters can be swept; {', '.join(sorted(gait_symbols))} "
-                            f"of the gait {self.gait!r} cannot")
+            raise GaitError(
+                f"only the sinusoid's parameters can be swept; {', '.join(sorted(gait_symbols))} "
+                f"of the gait {self.gait!r} cannot"
+            )
         value = {name: symbols.get(name, getattr(self, name)) for name in SWEEPABLE_GAIT}
         phase_offset = 0.0 if self.gait == "null" else value["phase_offset_deg"] * (math.pi / 180)
-        gait = paper_gait(layout, phase_offset, value["period"], horizontal_amplitude=value["amplitude_h"],
-                          vertical_amplitude=value["amplitude_v"], vertical_centre=value["centre_v"])
+        gait = paper_gait(
+            layout,
+            phase_offset,
+            value["period"],
+            horizontal_amplitude=value["amplitude_h"],
+            vertical_amplitude=value["amplitude_v"],
+            vertical_centre=value["centre_v"],
+        )
         return gait.casadi(t)  # in the swept symbol; build_gait checks each value's numeric gait
 
     def build_environment(self, numeric, symbols: dict | None = None):
         """The Environment (friction and the gravity well) for the model ``numeric`` (its mass
         and radius); ``symbols`` replaces fields by CasADi symbols (a sweep)."""
-        from .environment import Coulomb, Environment, EnvironmentError, GravityWell, SmoothCoulomb, Viscous
+        from .environment import (
+            Coulomb,
+            Environment,
+            EnvironmentError,
+            GravityWell,
+            SmoothCoulomb,
+            Viscous,
+        )
 
-        value = {name: (symbols or {}).get(name, getattr(self, name)) for name in ("tau_c", "v_s", "eta", "theta_g")}
+        value = {
+            name: (symbols or {}).get(name, getattr(self, name))
+            for name in ("tau_c", "v_s", "eta", "theta_g")
+        }
         if self.friction not in FRICTIONS:
-            raise EnvironmentError(f"the friction must be one of {', '.join(FRICTIONS)}, not {self.friction!r}")
+            raise EnvironmentError(
+                f"the friction must be one of {', '.join(FRICTIONS)}, not {self.friction!r}"
+            )
         friction = {
             "smooth": lambda: SmoothCoulomb(value["tau_c"], value["v_s"]),
             "coulomb": lambda: Coulomb(value["tau_c"]),
@@ -226,5 +326,7 @@ class Scenario:
         }[self.friction]()
         if self.friction in ("smooth", "coulomb") and (symbols and "eta" in symbols or self.eta):
             friction = friction + Viscous(value["eta"])
-        potential = GravityWell(value["theta_g"], numeric.total_mass, numeric.radius, law=self.gravity_law)
+        potential = GravityWell(
+            value["theta_g"], numeric.total_mass, numeric.radius, law=self.gravity_law
+        )
         return Environment(friction, potential)

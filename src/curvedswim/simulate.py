@@ -25,8 +25,20 @@ from .march import March, Samples, compiled_march, uniform_grid
 from .numeric import NumericModel
 from .schemes import fixed_step
 
-__all__ = ["FixedStepIntegrator", "METHODS", "SimulationError", "SteadyState", "Trajectory", "cycle_average",
-           "fastest_rate", "fixed_step_grid", "fixed_step_integrator", "simulate", "steady_state", "step_warnings"]
+__all__ = [
+    "FixedStepIntegrator",
+    "METHODS",
+    "SimulationError",
+    "SteadyState",
+    "Trajectory",
+    "cycle_average",
+    "fastest_rate",
+    "fixed_step_grid",
+    "fixed_step_integrator",
+    "simulate",
+    "steady_state",
+    "step_warnings",
+]
 
 METHODS = ("euler", "rk4", "adaptive")
 # |lambda h| at which the explicit schemes stop being stable for a decaying mode exp(-lambda t)
@@ -60,14 +72,17 @@ def cycle_average(t, values, integral, period, since=-math.inf) -> np.ndarray:
     ready = (t >= t[0] + period) & (t >= since)
     if not ready.any():
         return average
-    used = slice(max(0, int(np.searchsorted(t, t[ready][0] - period)) - 1), None)  # only what is needed
+    used = slice(
+        max(0, int(np.searchsorted(t, t[ready][0] - period)) - 1), None
+    )  # only what is needed
     spline = CubicHermiteSpline(t[used], integral[used], values[used])
     average[ready] = (integral[ready] - spline(t[ready] - period)) / period
     return average
 
 
-def steady_state(t, phi, phi_integral, L, L_integral, period, window_fraction=0.2,
-                 tolerance=0.01) -> SteadyState:
+def steady_state(
+    t, phi, phi_integral, L, L_integral, period, window_fraction=0.2, tolerance=0.01
+) -> SteadyState:
     """Mean of the cycle averages phi_bar and L_bar over the last ``window_fraction`` of the run.
 
     Converged when phi_bar moved by less than ``tolerance`` of |phi_ss| (or of
@@ -82,13 +97,15 @@ def steady_state(t, phi, phi_integral, L, L_integral, period, window_fraction=0.
         return SteadyState(math.nan, math.nan, False, "run shorter than one period past the window")
     phi_ss, L_ss = float(np.mean(phi_bar[window])), float(np.mean(L_bar[window]))
     half = np.flatnonzero(window)
-    first, second = half[: len(half) // 2], half[len(half) // 2:]
+    first, second = half[: len(half) // 2], half[len(half) // 2 :]
     drift = abs(np.mean(phi_bar[second]) - np.mean(phi_bar[first]))
     scale = max(abs(phi_ss), np.max(np.abs(phi)) * 1e-3, 1e-15)
     converged = bool(drift <= tolerance * scale)
-    how = (f"mean of the cycle averages over the last {window_fraction:.0%} of the run "
-           f"(t >= {t[half[0]]:.4g} s); drift between its halves {drift:.3g} rad "
-           f"{'<=' if converged else '>'} {tolerance:g} x {scale:.3g} rad")
+    how = (
+        f"mean of the cycle averages over the last {window_fraction:.0%} of the run "
+        f"(t >= {t[half[0]]:.4g} s); drift between its halves {drift:.3g} rad "
+        f"{'<=' if converged else '>'} {tolerance:g} x {scale:.3g} rad"
+    )
     return SteadyState(phi_ss, L_ss, converged, how)
 
 
@@ -105,7 +122,9 @@ class Trajectory(Samples):
     phi_dot: np.ndarray
     phi_integral: np.ndarray
     L_integral: np.ndarray
-    events: list = field(default_factory=list)  # sharp Coulomb: (t, mode before, mode after); modes +1, -1, 0 = stick
+    events: list = field(
+        default_factory=list
+    )  # sharp Coulomb: (t, mode before, mode after); modes +1, -1, 0 = stick
     modes: np.ndarray | None = None  # sharp Coulomb: the mode at each sample
 
     @property
@@ -120,8 +139,16 @@ class Trajectory(Samples):
 
     def steady_state(self, window_fraction=0.2, tolerance=0.01) -> SteadyState:
         """See :func:`steady_state`."""
-        return steady_state(self.t, self.phi, self.phi_integral, self.L, self.L_integral, self.period,
-                            window_fraction, tolerance)
+        return steady_state(
+            self.t,
+            self.phi,
+            self.phi_integral,
+            self.L,
+            self.L_integral,
+            self.period,
+            window_fraction,
+            tolerance,
+        )
 
     @property
     def stick_time(self) -> float | None:
@@ -130,10 +157,18 @@ class Trajectory(Samples):
             return None
         times = [self.t[0], *(event[0] for event in self.events), self.t[-1]]
         modes = [self.modes[0], *(event[2] for event in self.events)]
-        return float(sum(end - start for start, end, mode in zip(times, times[1:], modes) if mode == 0))
+        return float(
+            sum(end - start for start, end, mode in zip(times, times[1:], modes) if mode == 0)
+        )
 
     def columns(self) -> dict:
-        table = {"t": self.t, "phi": self.phi, "phi_bar": self.phi_bar, "L": self.L, "phi_dot": self.phi_dot}
+        table = {
+            "t": self.t,
+            "phi": self.phi,
+            "phi_bar": self.phi_bar,
+            "L": self.L,
+            "phi_dot": self.phi_dot,
+        }
         table.update({name: self.shape[j] for j, name in enumerate(self.names)})
         return table
 
@@ -143,8 +178,11 @@ class Trajectory(Samples):
 
     def to_npz(self, path):
         """Write every array and the settings as NPZ, atomically."""
-        write_npz(path, {**self.columns(), "phi_integral": self.phi_integral, "L_integral": self.L_integral},
-                  self.settings)
+        write_npz(
+            path,
+            {**self.columns(), "phi_integral": self.phi_integral, "L_integral": self.L_integral},
+            self.settings,
+        )
 
     def summary(self) -> dict:
         """What ``simulate --json`` reports of the run (with the steady state of its last fifth)."""
@@ -153,10 +191,18 @@ class Trajectory(Samples):
         if not steady.converged:
             warnings.append(f"the steady state is not converged: {steady.how}")
         result = {
-            "t_end": float(self.t[-1]), "phi_end": float(self.phi[-1]), "L_end": float(self.L[-1]),
-            "phi_ss": steady.phi_ss, "L_ss": steady.L_ss, "steady_converged": steady.converged,
-            "steady_how": steady.how, "steps": self.steps, "method": self.method, "dt": self.settings["dt"],
-            "period": self.period, "warnings": warnings,
+            "t_end": float(self.t[-1]),
+            "phi_end": float(self.phi[-1]),
+            "L_end": float(self.L[-1]),
+            "phi_ss": steady.phi_ss,
+            "L_ss": steady.L_ss,
+            "steady_converged": steady.converged,
+            "steady_how": steady.how,
+            "steps": self.steps,
+            "method": self.method,
+            "dt": self.settings["dt"],
+            "period": self.period,
+            "warnings": warnings,
         }
         if self.modes is not None:  # sharp Coulomb: the located stick-slip events
             result.update(events=len(self.events), stick_time=self.stick_time)
@@ -165,11 +211,17 @@ class Trajectory(Samples):
     def describe(self, name: str) -> str:
         """The run in a few lines of text, for the layout called ``name``."""
         summary = self.summary()
-        step = "adaptive steps" if self.method == "adaptive" else f"{self.method} steps of {self.dt:.4g} s"
-        lines = [f"{name}: {self.steps} {step} to t = {self.t[-1]:.6g} s",
-                 f"  phi_end = {self.phi[-1]:.6g} rad, L_end = {self.L[-1]:.6g} kg m^2/s",
-                 f"  phi_ss = {summary['phi_ss']:.6g} rad, L_ss = {summary['L_ss']:.6g} kg m^2/s "
-                 f"({'converged' if summary['steady_converged'] else 'NOT converged'}: {summary['steady_how']})"]
+        step = (
+            "adaptive steps"
+            if self.method == "adaptive"
+            else f"{self.method} steps of {self.dt:.4g} s"
+        )
+        lines = [
+            f"{name}: {self.steps} {step} to t = {self.t[-1]:.6g} s",
+            f"  phi_end = {self.phi[-1]:.6g} rad, L_end = {self.L[-1]:.6g} kg m^2/s",
+            f"  phi_ss = {summary['phi_ss']:.6g} rad, L_ss = {summary['L_ss']:.6g} kg m^2/s "
+            f"({'converged' if summary['steady_converged'] else 'NOT converged'}: {summary['steady_how']})",
+        ]
         return "\n".join(lines + [f"  warning: {warning}" for warning in summary["warnings"]])
 
     def plot(self, path, phi_lines=(), L_lines=()):
@@ -185,7 +237,12 @@ class Trajectory(Samples):
         lower.plot(self.t, self.L_bar, lw=1.8, color="navy", label=r"$\bar L$")
         for axis, lines in ((upper, phi_lines), (lower, L_lines)):
             for index, (label, times, values) in enumerate(lines):
-                style = {"lw": 1.4, "ls": ("--", ":", "-.")[index % 3], "color": f"C{index + 1}", "label": label}
+                style = {
+                    "lw": 1.4,
+                    "ls": ("--", ":", "-.")[index % 3],
+                    "color": f"C{index + 1}",
+                    "label": label,
+                }
                 if times is None:
                     axis.axhline(values, **style)
                 else:
@@ -204,7 +261,9 @@ def _grid_step(dynamics, terms, dt: float, method: str):
     X = ca.SX.sym("X", 5)
     p = ca.SX.sym("p", dynamics.size1_in(2))
     k, x = X[0], X[1:]
-    x_next = fixed_step(lambda state, fraction: dynamics(state, terms((k + fraction) * dt, p), p), x, dt, method)
+    x_next = fixed_step(
+        lambda state, fraction: dynamics(state, terms((k + fraction) * dt, p), p), x, dt, method
+    )
     # cse: k2 and k3 share the gait terms at t + dt/2
     return ca.Function("step", [X, p], [ca.vertcat(k + 1, x_next)], {"cse": True})
 
@@ -218,14 +277,27 @@ def fixed_step_grid(t_end: float, dt: float) -> tuple[int, float]:
 FixedStepIntegrator = March  # the march of X = (k, phi, L, Phi, Lambda) and the parameters p
 
 
-def fixed_step_integrator(numeric: NumericModel, shape_path, environment: Environment, parameters,
-                          t_end: float, dt: float, method: str, output_dt: float, compile: bool = True,
-                          name: str = "simulate") -> March:
+def fixed_step_integrator(
+    numeric: NumericModel,
+    shape_path,
+    environment: Environment,
+    parameters,
+    t_end: float,
+    dt: float,
+    method: str,
+    output_dt: float,
+    compile: bool = True,
+    name: str = "simulate",
+) -> March:
     """Generate (and compile, by content hash) the fixed-step integrator of a scenario:
     states X = (k, phi, L, Phi, Lambda), parameters p (the column of SX symbols ``parameters``)."""
     grid = uniform_grid(t_end, dt, output_dt, error=SimulationError)
-    step = _grid_step(body_rates(environment, parameters), gait_terms(numeric, shape_path, parameters), grid.dt,
-                      method)
+    step = _grid_step(
+        body_rates(environment, parameters),
+        gait_terms(numeric, shape_path, parameters),
+        grid.dt,
+        method,
+    )
     return compiled_march(f"{name}_{numeric.layout.name}_{method}", step, grid, compile)
 
 
@@ -240,37 +312,54 @@ def fastest_rate(numeric: NumericModel, gait, environment: Environment) -> float
     torque = smooth.torque(phi, phi_dot)
     if not isinstance(torque, ca.MX):
         return 0.0  # no friction and no well
-    slopes = ca.Function("slopes", [phi, phi_dot], [-ca.jacobian(torque, phi_dot), -ca.jacobian(torque, phi)])
+    slopes = ca.Function(
+        "slopes", [phi, phi_dot], [-ca.jacobian(torque, phi_dot), -ca.jacobian(torque, phi)]
+    )
     speeds = np.concatenate([[0.0], np.geomspace(1e-8, 1e3, 45), -np.geomspace(1e-8, 1e3, 45)])
-    friction_slope, well_stiffness = (np.asarray(value).ravel() for value in slopes(0.0, speeds[None, :]))
+    friction_slope, well_stiffness = (
+        np.asarray(value).ravel() for value in slopes(0.0, speeds[None, :])
+    )
     shape = np.atleast_2d(gait(np.linspace(0.0, gait.cycle_period, 257))[0])
     inertia = float(np.min(np.asarray(numeric.inertia_zz(shape))))
-    return max(float(np.max(friction_slope)) / inertia, math.sqrt(max(float(well_stiffness[0]), 0.0) / inertia))
+    return max(
+        float(np.max(friction_slope)) / inertia,
+        math.sqrt(max(float(well_stiffness[0]), 0.0) / inertia),
+    )
 
 
-def step_warnings(numeric: NumericModel, gait, environment: Environment, dt: float, method: str) -> list:
+def step_warnings(
+    numeric: NumericModel, gait, environment: Environment, dt: float, method: str
+) -> list:
     """Warnings (str) about a fixed step dt (s) that is coarse against the gait's period or the
     body's fastest rate; SimulationError where the scheme cannot follow the run at all (fewer
     than 8 steps per period, or a step beyond the explicit scheme's stability limit)."""
     warnings = []
     per_period = gait.cycle_period / dt
     if per_period < STEPS_PER_PERIOD_MINIMUM:
-        raise SimulationError(f"dt = {dt:g} s does not resolve the gait's period {gait.cycle_period:g} s "
-                              f"({per_period:.3g} steps per period; at least {STEPS_PER_PERIOD_MINIMUM} are "
-                              f"needed and {STEPS_PER_PERIOD_ADVISED} advised)")
+        raise SimulationError(
+            f"dt = {dt:g} s does not resolve the gait's period {gait.cycle_period:g} s "
+            f"({per_period:.3g} steps per period; at least {STEPS_PER_PERIOD_MINIMUM} are "
+            f"needed and {STEPS_PER_PERIOD_ADVISED} advised)"
+        )
     if per_period < STEPS_PER_PERIOD_ADVISED:
-        warnings.append(f"dt = {dt:g} s is coarse against the gait's period {gait.cycle_period:g} s "
-                        f"({per_period:.3g} steps per period; {STEPS_PER_PERIOD_ADVISED} or more advised)")
+        warnings.append(
+            f"dt = {dt:g} s is coarse against the gait's period {gait.cycle_period:g} s "
+            f"({per_period:.3g} steps per period; {STEPS_PER_PERIOD_ADVISED} or more advised)"
+        )
     rate = fastest_rate(numeric, gait, environment)
     limit = STABILITY_LIMIT[method]
     if rate * dt > limit:
-        raise SimulationError(f"dt = {dt:g} s is beyond the stability limit of {method} for this body: its "
-                              f"fastest rate is {rate:.3g} 1/s (friction slope or well over the smallest I), "
-                              f"so rate x dt = {rate * dt:.3g} > {limit}; take dt < {limit / rate:.3g} s, "
-                              "or --method adaptive")
+        raise SimulationError(
+            f"dt = {dt:g} s is beyond the stability limit of {method} for this body: its "
+            f"fastest rate is {rate:.3g} 1/s (friction slope or well over the smallest I), "
+            f"so rate x dt = {rate * dt:.3g} > {limit}; take dt < {limit / rate:.3g} s, "
+            "or --method adaptive"
+        )
     if rate * dt > 0.25 * limit:
-        warnings.append(f"dt = {dt:g} s is coarse against the body's fastest rate {rate:.3g} 1/s "
-                        f"(rate x dt = {rate * dt:.3g}; below {0.25 * limit:.3g} advised for {method})")
+        warnings.append(
+            f"dt = {dt:g} s is coarse against the body's fastest rate {rate:.3g} 1/s "
+            f"(rate x dt = {rate * dt:.3g}; below {0.25 * limit:.3g} advised for {method})"
+        )
     return warnings
 
 
@@ -278,8 +367,10 @@ def _check_finite(t: np.ndarray, samples: np.ndarray, dt: float):
     """SimulationError at the first sample that is not finite (samples (M, 4) at times t (M,))."""
     bad = ~np.isfinite(samples).all(axis=1)
     if bad.any():
-        raise SimulationError(f"the trajectory stopped being finite at t = {t[np.argmax(bad)]:.6g} s "
-                              f"(dt = {dt:g} s): the scheme diverged or a torque overflowed")
+        raise SimulationError(
+            f"the trajectory stopped being finite at t = {t[np.argmax(bad)]:.6g} s "
+            f"(dt = {dt:g} s): the scheme diverged or a torque overflowed"
+        )
 
 
 def _adaptive_samples(numeric, shape_path, environment, t_end, output_dt, x0, rtol, atol):
@@ -291,9 +382,19 @@ def _adaptive_samples(numeric, shape_path, environment, t_end, output_dt, x0, rt
     t, x = ca.SX.sym("t"), ca.SX.sym("x", 4)
     outputs = max(1, math.ceil(t_end / output_dt - 1e-9))
     times = np.linspace(0.0, t_end, outputs + 1)
-    integrator = ca.integrator("adaptive", "cvodes", {"t": t, "x": x, "ode": dynamics(x, terms(t, []), [])},
-                               0.0, times[1:], {"reltol": rtol, "abstol": atol, "max_num_steps": 100000,
-                                                "linear_multistep_method": "adams"})
+    integrator = ca.integrator(
+        "adaptive",
+        "cvodes",
+        {"t": t, "x": x, "ode": dynamics(x, terms(t, []), [])},
+        0.0,
+        times[1:],
+        {
+            "reltol": rtol,
+            "abstol": atol,
+            "max_num_steps": 100000,
+            "linear_multistep_method": "adams",
+        },
+    )
     try:
         result = integrator(x0=x0)
     except RuntimeError as failure:
@@ -302,9 +403,20 @@ def _adaptive_samples(numeric, shape_path, environment, t_end, output_dt, x0, rt
     return times, samples, int(integrator.stats().get("nsteps", 0) or 0)
 
 
-def simulate(numeric: NumericModel, gait, environment: Environment, t_end: float, dt: float,
-             method: str = "rk4", phi0: float = 0.0, L0: float = 0.0, output_dt: float | None = None,
-             compile: bool = True, rtol: float = 1e-10, atol: float = 1e-13) -> Trajectory:
+def simulate(
+    numeric: NumericModel,
+    gait,
+    environment: Environment,
+    t_end: float,
+    dt: float,
+    method: str = "rk4",
+    phi0: float = 0.0,
+    L0: float = 0.0,
+    output_dt: float | None = None,
+    compile: bool = True,
+    rtol: float = 1e-10,
+    atol: float = 1e-13,
+) -> Trajectory:
     """Integrate phi and L from t = 0 to t_end (s) for a gait in an environment.
 
     ``euler`` and ``rk4`` take fixed steps of at most dt, shortened to
@@ -345,55 +457,86 @@ def simulate(numeric: NumericModel, gait, environment: Environment, t_end: float
         if not math.isfinite(value):
             raise SimulationError(f"{name} must be finite, not {value}")
     if abs(phi0) > PHI0_LIMIT:
-        raise SimulationError(f"|phi0| = {abs(phi0):g} rad is beyond {PHI0_LIMIT:g} rad, where a double resolves "
-                              "phi to worse than 1e-10 rad (a cycle moves it by ~1e-3 rad)")
+        raise SimulationError(
+            f"|phi0| = {abs(phi0):g} rad is beyond {PHI0_LIMIT:g} rad, where a double resolves "
+            "phi to worse than 1e-10 rad (a cycle moves it by ~1e-3 rad)"
+        )
     output_dt = gait.cycle_period / 64 if output_dt is None else output_dt
-    settings = {"t_end": t_end, "dt": dt, "method": method, "phi0": phi0, "L0": L0,
-                "environment": repr(environment),  # every law and number
-                "layout_hash": numeric.layout.content_hash, "gait_hash": gait.content_hash}
+    settings = {
+        "t_end": t_end,
+        "dt": dt,
+        "method": method,
+        "phi0": phi0,
+        "L0": L0,
+        "environment": repr(environment),  # every law and number
+        "layout_hash": numeric.layout.content_hash,
+        "gait_hash": gait.content_hash,
+    }
     if method == "adaptive":
         if environment.friction is not None and environment.friction.sharp:
-            raise SimulationError("the adaptive integrator is for smooth friction laws; "
-                                  "use rk4 for sharp Coulomb friction")
+            raise SimulationError(
+                "the adaptive integrator is for smooth friction laws; "
+                "use rk4 for sharp Coulomb friction"
+            )
         if not (0 < rtol < 1 and atol > 0):
-            raise SimulationError(f"tolerances must satisfy 0 < rtol < 1 and atol > 0 (rtol = {rtol}, atol = {atol})")
+            raise SimulationError(
+                f"tolerances must satisfy 0 < rtol < 1 and atol > 0 (rtol = {rtol}, atol = {atol})"
+            )
         fixed_step_grid(t_end, output_dt)
-        t, samples, steps = _adaptive_samples(numeric, gait.casadi, environment, t_end, output_dt,
-                                              [phi0, L0, 0.0, 0.0], rtol, atol)
+        t, samples, steps = _adaptive_samples(
+            numeric, gait.casadi, environment, t_end, output_dt, [phi0, L0, 0.0, 0.0], rtol, atol
+        )
         settings.update(rtol=rtol, atol=atol, dt=None)
         _check_finite(t, samples, math.nan)
         return _trajectory(numeric, gait, t, samples, method, math.nan, steps, 1, settings)
     fixed_step_grid(t_end, dt)  # the grid's own checks first
     warnings = step_warnings(numeric, gait, environment, dt, method)
     if environment.friction is not None and environment.friction.sharp:
-        run = _simulate_stick_slip(numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile,
-                                   settings)
+        run = _simulate_stick_slip(
+            numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile, settings
+        )
     else:
-        integrator = fixed_step_integrator(numeric, gait.casadi, environment, ca.SX(0, 1), t_end, dt, method,
-                                           output_dt, compile)
+        integrator = fixed_step_integrator(
+            numeric, gait.casadi, environment, ca.SX(0, 1), t_end, dt, method, output_dt, compile
+        )
         data = integrator.march(np.array([[0.0, phi0, L0, 0.0, 0.0]]).T, np.zeros((0, 1)))[:, :, 0]
         t = data[:, 0] / integrator.steps * t_end  # = k dt, and exactly t_end at the end
         settings["dt"] = integrator.dt
         _check_finite(t, data[:, 1:], integrator.dt)
-        run = _trajectory(numeric, gait, t, data[:, 1:], method, integrator.dt, integrator.steps,
-                          integrator.output_steps, settings)
+        run = _trajectory(
+            numeric,
+            gait,
+            t,
+            data[:, 1:],
+            method,
+            integrator.dt,
+            integrator.steps,
+            integrator.output_steps,
+            settings,
+        )
     run.warnings = warnings
     return run
 
 
-def _simulate_stick_slip(numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile, settings):
+def _simulate_stick_slip(
+    numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile, settings
+):
     from .stick_slip import StickSlipError, stick_slip_integrator
 
     steps, dt = fixed_step_grid(t_end, dt)
     output_steps = max(1, min(steps, round(output_dt / dt)))
-    integrator = stick_slip_integrator(numeric, gait.casadi, environment, steps, dt, method, output_steps, compile)
+    integrator = stick_slip_integrator(
+        numeric, gait.casadi, environment, steps, dt, method, output_steps, compile
+    )
     try:
         samples, ks, modes, events = integrator.march([phi0, L0, 0.0, 0.0])
     except StickSlipError as problem:
         raise SimulationError(str(problem)) from None
     _check_finite(ks / steps * t_end, samples, dt)
     settings.update(dt=dt, events=len(events))
-    run = _trajectory(numeric, gait, ks / steps * t_end, samples, method, dt, steps, output_steps, settings)
+    run = _trajectory(
+        numeric, gait, ks / steps * t_end, samples, method, dt, steps, output_steps, settings
+    )
     run.phi_dot[modes == 0] = 0.0  # stuck: L = A . s_dot, up to the rounding of recomputing it
     run.events, run.modes = events, modes
     return run
@@ -403,8 +546,22 @@ def _trajectory(numeric, gait, t, samples, method, dt, steps, output_steps, sett
     """A Trajectory from samples (M, 4) of (phi, L, Phi, Lambda) at times t (M,)."""
     shape, shape_rate, _ = gait(t)
     shape, shape_rate = np.atleast_2d(shape), np.atleast_2d(shape_rate)
-    phi_dot = np.asarray(numeric.phi_dot(shape, shape_rate, samples[:, 1][None, :])).ravel()  # maps over columns
+    phi_dot = np.asarray(
+        numeric.phi_dot(shape, shape_rate, samples[:, 1][None, :])
+    ).ravel()  # maps over columns
     return Trajectory(
-        t=t, phi=samples[:, 0], L=samples[:, 1], phi_dot=phi_dot, shape=shape, phi_integral=samples[:, 2],
-        L_integral=samples[:, 3], names=numeric.names, period=gait.cycle_period, method=method, dt=dt,
-        steps=steps, output_steps=output_steps, settings=settings)
+        t=t,
+        phi=samples[:, 0],
+        L=samples[:, 1],
+        phi_dot=phi_dot,
+        shape=shape,
+        phi_integral=samples[:, 2],
+        L_integral=samples[:, 3],
+        names=numeric.names,
+        period=gait.cycle_period,
+        method=method,
+        dt=dt,
+        steps=steps,
+        output_steps=output_steps,
+        settings=settings,
+    )

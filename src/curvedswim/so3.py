@@ -50,8 +50,18 @@ from .march import Grid, March, Samples, compiled_march, cycle_grid
 from .simulate import SimulationError
 from .symbolic.so3_dynamics import SO3Dynamics
 
-__all__ = ["SO3Integrator", "SO3METHODS", "SO3Model", "SO3Trajectory", "matrix_to_quaternion",
-           "quaternion_to_matrix", "rotation_matrix", "rotation_vector", "simulate_so3", "so3_grid"]
+__all__ = [
+    "SO3Integrator",
+    "SO3METHODS",
+    "SO3Model",
+    "SO3Trajectory",
+    "matrix_to_quaternion",
+    "quaternion_to_matrix",
+    "rotation_matrix",
+    "rotation_vector",
+    "simulate_so3",
+    "so3_grid",
+]
 
 SO3METHODS = ("euler", "rk4")
 STATE = 8  # (k, q_w, q_x, q_y, q_z, L_x, L_y, L_z)
@@ -59,6 +69,7 @@ OUTPUTS_PER_PERIOD = 64
 
 
 # -- rotations in NumPy -------------------------------------------------------------------
+
 
 def rotation_matrix(vector) -> np.ndarray:
     """exp(hat(v)): the rotation by |v| rad about v (Rodrigues).  v: (3,) or (N, 3);
@@ -68,7 +79,9 @@ def rotation_matrix(vector) -> np.ndarray:
     angle = np.linalg.norm(flat, axis=1)
     half = angle / 2
     with np.errstate(invalid="ignore", divide="ignore"):
-        sinc = np.where(half < 1e-4, 1 - half**2 / 6 + half**4 / 120, np.sin(half) / np.where(half > 0, half, 1))
+        sinc = np.where(
+            half < 1e-4, 1 - half**2 / 6 + half**4 / 120, np.sin(half) / np.where(half > 0, half, 1)
+        )
     q = np.column_stack([np.cos(half), 0.5 * sinc[:, None] * flat])
     matrices = quaternion_to_matrix(q)
     return matrices[0] if v.ndim == 1 else matrices
@@ -103,8 +116,14 @@ def matrix_to_quaternion(R) -> np.ndarray:
     rows = choice == 0
     if rows.any():  # w largest
         M, w = m[rows], 0.5 * np.sqrt(np.maximum(0.0, 1 + trace[rows]))
-        q[rows] = np.column_stack([w, (M[:, 2, 1] - M[:, 1, 2]) / (4 * w), (M[:, 0, 2] - M[:, 2, 0]) / (4 * w),
-                                   (M[:, 1, 0] - M[:, 0, 1]) / (4 * w)])
+        q[rows] = np.column_stack(
+            [
+                w,
+                (M[:, 2, 1] - M[:, 1, 2]) / (4 * w),
+                (M[:, 0, 2] - M[:, 2, 0]) / (4 * w),
+                (M[:, 1, 0] - M[:, 0, 1]) / (4 * w),
+            ]
+        )
     for i in range(3):  # component i of the vector part largest
         rows = choice == i + 1
         if not rows.any():
@@ -130,15 +149,20 @@ def rotation_vector(R) -> np.ndarray:
     w, v = q[:, 0], q[:, 1:]
     norm = np.linalg.norm(v, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        factor = np.where(norm > 1e-300, 2 * np.arctan2(norm, w) / np.where(norm > 0, norm, 1), 2 / w)
+        factor = np.where(
+            norm > 1e-300, 2 * np.arctan2(norm, w) / np.where(norm > 0, norm, 1), 2 / w
+        )
     result = factor[:, None] * v
     return result[0] if R.ndim == 2 else result
 
 
 # -- rotations in CasADi --------------------------------------------------------------------
 
+
 def _cross(u, v):
-    return ca.vertcat(u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+    return ca.vertcat(
+        u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]
+    )
 
 
 def _quaternion_product(p, q):
@@ -161,20 +185,28 @@ def _quaternion_matrix(q):
     return ca.vertcat(
         ca.horzcat(1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
         ca.horzcat(2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
-        ca.horzcat(2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)))
+        ca.horzcat(2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
+    )
 
 
 def _inverse3(M):
     """The inverse of a 3x3 CasADi matrix by its adjugate (explicit, no pivoting: I(s) is
     symmetric positive definite)."""
-    cofactor = [[M[(i + 1) % 3, (j + 1) % 3] * M[(i + 2) % 3, (j + 2) % 3]
-                 - M[(i + 1) % 3, (j + 2) % 3] * M[(i + 2) % 3, (j + 1) % 3] for j in range(3)] for i in range(3)]
+    cofactor = [
+        [
+            M[(i + 1) % 3, (j + 1) % 3] * M[(i + 2) % 3, (j + 2) % 3]
+            - M[(i + 1) % 3, (j + 2) % 3] * M[(i + 2) % 3, (j + 1) % 3]
+            for j in range(3)
+        ]
+        for i in range(3)
+    ]
     determinant = M[0, 0] * cofactor[0][0] + M[0, 1] * cofactor[0][1] + M[0, 2] * cofactor[0][2]
     adjugate = ca.vertcat(*[ca.horzcat(*[cofactor[j][i] for j in range(3)]) for i in range(3)])
     return adjugate / determinant
 
 
 # -- the numeric model -------------------------------------------------------------------------
+
 
 class SO3Model:
     """CasADi SX functions of an :class:`SO3Dynamics` model, parameters substituted.
@@ -198,8 +230,12 @@ class SO3Model:
         s, s_dot, L_body = ca.SX.sym("s", n), ca.SX.sym("s_dot", n), ca.SX.sym("L_body", 3)
         symbols = dict(zip(model.shape, [s[j] for j in range(n)]))
         I_sym, J_sym = model.evaluate(model.locked_inertia), model.evaluate(model.momentum_map)
-        I = ca.vertcat(*[ca.horzcat(*[to_casadi(I_sym[a, b], symbols) for b in range(3)]) for a in range(3)])
-        J = ca.vertcat(*[ca.horzcat(*[to_casadi(J_sym[a, j], symbols) for j in range(n)]) for a in range(3)])
+        I = ca.vertcat(
+            *[ca.horzcat(*[to_casadi(I_sym[a, b], symbols) for b in range(3)]) for a in range(3)]
+        )
+        J = ca.vertcat(
+            *[ca.horzcat(*[to_casadi(J_sym[a, j], symbols) for j in range(n)]) for a in range(3)]
+        )
         I = ca.SX(I)
         J = ca.SX(J) if n else ca.SX(3, 0)
         inverse = _inverse3(I)
@@ -207,18 +243,33 @@ class SO3Model:
         self.inertia = ca.Function("inertia", [s], [I], ["s"], ["I"])
         self.momentum_map = ca.Function("momentum_map", [s], [J], ["s"], ["J"])
         self.connection = ca.Function("connection", [s], [A], ["s"], ["A"])
-        self.body_velocity = ca.Function("body_velocity", [s, s_dot, L_body],
-                                         [ca.mtimes(inverse, L_body - ca.mtimes(J, s_dot))],
-                                         ["s", "s_dot", "L_body"], ["Omega"])
+        self.body_velocity = ca.Function(
+            "body_velocity",
+            [s, s_dot, L_body],
+            [ca.mtimes(inverse, L_body - ca.mtimes(J, s_dot))],
+            ["s", "s_dot", "L_body"],
+            ["Omega"],
+        )
         self.pairs = tuple((i, j) for i in range(n) for j in range(i + 1, n))
-        derivative = [ca.reshape(ca.jacobian(ca.vec(A), s[k]), 3, n) for k in range(n)]  # d A / d s_k, 3 x n
+        derivative = [
+            ca.reshape(ca.jacobian(ca.vec(A), s[k]), 3, n) for k in range(n)
+        ]  # d A / d s_k, 3 x n
         abelian = [derivative[i][:, j] - derivative[j][:, i] for i, j in self.pairs]
         bracket = [_cross(A[:, i], A[:, j]) for i, j in self.pairs]
         self.abelian_curvature = ca.Function(
-            "abelian_curvature", [s], [ca.horzcat(*abelian) if abelian else ca.SX(3, 0)], ["s"], ["F"])
+            "abelian_curvature",
+            [s],
+            [ca.horzcat(*abelian) if abelian else ca.SX(3, 0)],
+            ["s"],
+            ["F"],
+        )
         self.curvature = ca.Function(
-            "curvature", [s], [ca.horzcat(*[a + b for a, b in zip(abelian, bracket)]) if abelian else ca.SX(3, 0)],
-            ["s"], ["F"])
+            "curvature",
+            [s],
+            [ca.horzcat(*[a + b for a, b in zip(abelian, bracket)]) if abelian else ca.SX(3, 0)],
+            ["s"],
+            ["F"],
+        )
         self.total_mass = float(model.evaluate(model.total_mass))  # kg
         self.radius = self.layout.surface.radius  # m
 
@@ -229,13 +280,19 @@ class SO3Model:
 
 # -- the integrator -------------------------------------------------------------------------------
 
+
 def _torque_function(torque):
     """torque(t, R, Omega) or torque(t, R) -> 3-vector, as a callable of three arguments."""
     if torque is None:
         return None
     try:
-        count = len([p for p in inspect.signature(torque).parameters.values()
-                     if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) and p.default is p.empty])
+        count = len(
+            [
+                p
+                for p in inspect.signature(torque).parameters.values()
+                if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) and p.default is p.empty
+            ]
+        )
     except (TypeError, ValueError):
         count = 3
     if count == 2:
@@ -252,7 +309,9 @@ def _rates(model: SO3Model, shape_path, torque):
     omega = model.body_velocity(s, s_dot, ca.mtimes(R.T, L))
     tau = ca.SX.zeros(3) if torque is None else ca.vec(ca.SX(torque(t, R, omega)))
     if tau.shape != (3, 1):
-        raise SimulationError(f"the torque must be a 3-vector (lab frame, kg m^2/s^2), not shape {tau.shape}")
+        raise SimulationError(
+            f"the torque must be a 3-vector (lab frame, kg m^2/s^2), not shape {tau.shape}"
+        )
     return ca.Function("rates", [t, q, L], [omega, tau], ["t", "q", "L"], ["Omega", "tau"])
 
 
@@ -294,7 +353,9 @@ def _step(rates, dt: float, method: str, normalize: bool):
     return ca.Function("step", [X, p], [ca.vertcat(k + 1, q_next, L_next)], {"cse": True})
 
 
-def so3_grid(t_end: float, dt: float, period: float, output_dt: float | None) -> tuple[int, float, int]:
+def so3_grid(
+    t_end: float, dt: float, period: float, output_dt: float | None
+) -> tuple[int, float, int]:
     """(steps, h, output_steps) of a run from 0 to t_end with steps of at most dt.
 
     When t_end is a whole number K of periods and the output spacing divides the
@@ -302,26 +363,43 @@ def so3_grid(t_end: float, dt: float, period: float, output_dt: float | None) ->
     (see :func:`curvedswim.march.cycle_grid`); otherwise h = t_end / ceil(t_end / dt)
     and outputs come every round(output_dt / h) steps.
     """
-    grid = cycle_grid(t_end, dt, period, period / OUTPUTS_PER_PERIOD if output_dt is None else output_dt,
-                      error=SimulationError)
+    grid = cycle_grid(
+        t_end,
+        dt,
+        period,
+        period / OUTPUTS_PER_PERIOD if output_dt is None else output_dt,
+        error=SimulationError,
+    )
     return grid.steps, grid.dt, grid.output_steps
 
 
 SO3Integrator = March  # the march of X = (k, q_w, q_x, q_y, q_z, L_x, L_y, L_z), no parameters
 
 
-def so3_integrator(model: SO3Model, shape_path, t_end: float, dt: float, period: float,
-                   output_dt: float | None = None, method: str = "rk4", torque=None, compile: bool = True,
-                   normalize: bool = True) -> March:
+def so3_integrator(
+    model: SO3Model,
+    shape_path,
+    t_end: float,
+    dt: float,
+    period: float,
+    output_dt: float | None = None,
+    method: str = "rk4",
+    torque=None,
+    compile: bool = True,
+    normalize: bool = True,
+) -> March:
     """Generate (and compile, cached by content) the fixed-step SO(3) integrator of a run."""
     if method not in SO3METHODS:
         raise SimulationError(f"method must be one of {', '.join(SO3METHODS)}, not {method!r}")
     steps, h, output_steps = so3_grid(t_end, dt, period, output_dt)
     step = _step(_rates(model, shape_path, _torque_function(torque)), h, method, normalize)
-    return compiled_march(f"so3_{model.layout.name}_{method}", step, Grid(steps, h, output_steps), compile)
+    return compiled_march(
+        f"so3_{model.layout.name}_{method}", step, Grid(steps, h, output_steps), compile
+    )
 
 
 # -- trajectories ----------------------------------------------------------------------------------
+
 
 @dataclass(kw_only=True)
 class SO3Trajectory(Samples):
@@ -355,10 +433,14 @@ class SO3Trajectory(Samples):
         """R at the starts and ends of the cycles sampled at both ends (t = kT and (k + 1)T)."""
         indices = self.cycle_indices
         cycle = np.round(self.t[indices] / self.period)
-        consecutive = np.flatnonzero(np.diff(cycle) == 1)  # not a gap of several periods between samples
+        consecutive = np.flatnonzero(
+            np.diff(cycle) == 1
+        )  # not a gap of several periods between samples
         if len(consecutive) == 0:
-            raise SimulationError("the run samples no whole cycle t = kT to (k + 1)T: give t_end a whole "
-                                  "number of periods and an output_dt that divides the period (the default)")
+            raise SimulationError(
+                "the run samples no whole cycle t = kT to (k + 1)T: give t_end a whole "
+                "number of periods and an output_dt that divides the period (the default)"
+            )
         return self.R[indices[consecutive]], self.R[indices[consecutive + 1]]
 
     @property
@@ -387,13 +469,21 @@ class SO3Trajectory(Samples):
         per_cycle = self.rotation_per_cycle
         angle = float(np.linalg.norm(per_cycle))
         return {
-            "motion": "so3", "t_end": float(self.t[-1]),
+            "motion": "so3",
+            "t_end": float(self.t[-1]),
             "phi_end": float(np.arctan2(self.R[-1][1, 0], self.R[-1][0, 0])),
-            "L_end": float(self.L_spatial[-1][2]), "phi_ss": None, "L_ss": None, "steps": self.steps,
-            "method": self.method, "dt": self.dt, "period": self.period,
-            "rotation_per_cycle": per_cycle.tolist(), "rotation_angle_per_cycle": angle,
+            "L_end": float(self.L_spatial[-1][2]),
+            "phi_ss": None,
+            "L_ss": None,
+            "steps": self.steps,
+            "method": self.method,
+            "dt": self.dt,
+            "period": self.period,
+            "rotation_per_cycle": per_cycle.tolist(),
+            "rotation_angle_per_cycle": angle,
             "rotation_axis": (per_cycle / angle).tolist() if angle > 0 else None,
-            "rotation_end": rotation_vector(self.R[-1]).tolist(), "orthogonality_error": self.orthogonality_error,
+            "rotation_end": rotation_vector(self.R[-1]).tolist(),
+            "orthogonality_error": self.orthogonality_error,
             "warnings": list(self.warnings),
         }
 
@@ -401,17 +491,23 @@ class SO3Trajectory(Samples):
         """The run in a few lines of text, for the layout called ``name``."""
         summary = self.summary()
         axis = summary["rotation_axis"] or [0.0, 0.0, 0.0]
-        return "\n".join([
-            f"{name}: {self.steps} {self.method} steps (Munthe-Kaas on SO(3)) to t = {self.t[-1]:.6g} s",
-            f"  rotation per cycle (body frame) = ({', '.join(f'{v:.6g}' for v in summary['rotation_per_cycle'])}) "
-            f"rad, {summary['rotation_angle_per_cycle']:.6g} rad about ({', '.join(f'{v:.4f}' for v in axis)})",
-            f"  orthogonality error {self.orthogonality_error:.2g}"])
+        return "\n".join(
+            [
+                f"{name}: {self.steps} {self.method} steps (Munthe-Kaas on SO(3)) to t = {self.t[-1]:.6g} s",
+                f"  rotation per cycle (body frame) = ({', '.join(f'{v:.6g}' for v in summary['rotation_per_cycle'])}) "
+                f"rad, {summary['rotation_angle_per_cycle']:.6g} rad about ({', '.join(f'{v:.4f}' for v in axis)})",
+                f"  orthogonality error {self.orthogonality_error:.2g}",
+            ]
+        )
 
     def columns(self) -> dict:
         """t, the rotation vector log R (rad), the spatial momentum L_s (kg m^2/s) and the shape."""
         vectors = rotation_vector(self.R)
-        table = {"t": self.t, **{f"rotation_{a}": vectors[:, k] for k, a in enumerate("xyz")},
-                 **{f"L_{a}": self.L_spatial[:, k] for k, a in enumerate("xyz")}}
+        table = {
+            "t": self.t,
+            **{f"rotation_{a}": vectors[:, k] for k, a in enumerate("xyz")},
+            **{f"L_{a}": self.L_spatial[:, k] for k, a in enumerate("xyz")},
+        }
         table.update({name: self.shape[j] for j, name in enumerate(self.names)})
         return table
 
@@ -439,13 +535,32 @@ class SO3Trajectory(Samples):
         """Write every array and the settings as NPZ, atomically."""
         from .files import write_npz
 
-        write_npz(path, {**self.columns(), "R": self.R, "quaternion": self.quaternion, "Omega": self.Omega,
-                         "L_body": self.L_body}, self.settings)
+        write_npz(
+            path,
+            {
+                **self.columns(),
+                "R": self.R,
+                "quaternion": self.quaternion,
+                "Omega": self.Omega,
+                "L_body": self.L_body,
+            },
+            self.settings,
+        )
 
 
-def simulate_so3(model, gait, t_end: float, dt: float, L_s=(0.0, 0.0, 0.0), R0=None, torque=None,
-                 output_dt: float | None = None, method: str = "rk4", compile: bool = True,
-                 normalize: bool = True) -> SO3Trajectory:
+def simulate_so3(
+    model,
+    gait,
+    t_end: float,
+    dt: float,
+    L_s=(0.0, 0.0, 0.0),
+    R0=None,
+    torque=None,
+    output_dt: float | None = None,
+    method: str = "rk4",
+    compile: bool = True,
+    normalize: bool = True,
+) -> SO3Trajectory:
     """Integrate R(t) in SO(3) from t = 0 to t_end (s) for a gait, with fixed steps of at most dt.
 
     model: an :class:`SO3Model` (or an :class:`SO3Dynamics`, wrapped); gait: a Gait of the
@@ -460,17 +575,24 @@ def simulate_so3(model, gait, t_end: float, dt: float, L_s=(0.0, 0.0, 0.0), R0=N
     if isinstance(model, SO3Dynamics):
         model = SO3Model(model)
     if tuple(gait.names) != model.names:
-        raise SimulationError(f"the gait's shape variables ({', '.join(gait.names)}) are not the layout "
-                              f"{model.layout.name}'s ({', '.join(model.names)}, in this order)")
+        raise SimulationError(
+            f"the gait's shape variables ({', '.join(gait.names)}) are not the layout "
+            f"{model.layout.name}'s ({', '.join(model.names)}, in this order)"
+        )
     L_s = np.asarray(L_s, dtype=float).reshape(-1)
     if L_s.shape != (3,) or not np.all(np.isfinite(L_s)):
         raise SimulationError(f"L_s must be three finite numbers (kg m^2/s), not {L_s!r}")
     R0 = np.eye(3) if R0 is None else np.asarray(R0, dtype=float)
-    if R0.shape != (3, 3) or not np.all(np.isfinite(R0)) or np.max(np.abs(R0.T @ R0 - np.eye(3))) > 1e-10 \
-            or np.linalg.det(R0) < 0:
+    if (
+        R0.shape != (3, 3)
+        or not np.all(np.isfinite(R0))
+        or np.max(np.abs(R0.T @ R0 - np.eye(3))) > 1e-10
+        or np.linalg.det(R0) < 0
+    ):
         raise SimulationError("R0 must be a 3x3 rotation matrix (R0^T R0 = 1 to 1e-10, det = +1)")
-    integrator = so3_integrator(model, gait.casadi, t_end, dt, gait.period, output_dt, method, torque, compile,
-                                normalize)
+    integrator = so3_integrator(
+        model, gait.casadi, t_end, dt, gait.period, output_dt, method, torque, compile, normalize
+    )
     q0 = matrix_to_quaternion(R0)
     data = integrator.march(np.concatenate([[0.0], q0, L_s])[:, None])[:, :, 0]
     t = data[:, 0] * integrator.dt  # = k h
@@ -481,9 +603,29 @@ def simulate_so3(model, gait, t_end: float, dt: float, L_s=(0.0, 0.0, 0.0), R0=N
     shape, shape_rate, _ = gait(t)
     shape, shape_rate = np.atleast_2d(shape), np.atleast_2d(shape_rate)
     Omega = np.asarray(model.body_velocity(shape, shape_rate, L_body.T)).T
-    settings = {"t_end": t_end, "dt": integrator.dt, "method": method, "L_s": L_s.tolist(),
-                "R0": R0.tolist(), "torque": torque is not None, "normalize": normalize}
-    return SO3Trajectory(t=t, R=R, quaternion=quaternion, Omega=Omega, L_spatial=L_spatial, L_body=L_body,
-                         shape=shape, shape_rate=shape_rate, names=model.names, period=gait.period, method=method,
-                         dt=integrator.dt, steps=integrator.steps, output_steps=integrator.output_steps,
-                         settings=settings)
+    settings = {
+        "t_end": t_end,
+        "dt": integrator.dt,
+        "method": method,
+        "L_s": L_s.tolist(),
+        "R0": R0.tolist(),
+        "torque": torque is not None,
+        "normalize": normalize,
+    }
+    return SO3Trajectory(
+        t=t,
+        R=R,
+        quaternion=quaternion,
+        Omega=Omega,
+        L_spatial=L_spatial,
+        L_body=L_body,
+        shape=shape,
+        shape_rate=shape_rate,
+        names=model.names,
+        period=gait.period,
+        method=method,
+        dt=integrator.dt,
+        steps=integrator.steps,
+        output_steps=integrator.output_steps,
+        settings=settings,
+    )

@@ -88,11 +88,17 @@ class StickSlipIntegrator:
             end, switching = self._try(mode, t, x, length)
             if switching >= 0:
                 return end, mode
-            start = 0.0  # rounding right after an event can leave the switching function just below 0
+            start = (
+                0.0  # rounding right after an event can leave the switching function just below 0
+            )
             while self._try(mode, t, x, start * length)[1] < 0 and start < 1:
                 start = max(2 * start, TIME_RESOLUTION)
             # the first fraction of the step past the event, to the last bit (compiled bisection)
-            fraction = float(self.functions["locate"](t, x, length, mode, min(start, 1.0))) if start < 1 else 0.0
+            fraction = (
+                float(self.functions["locate"](t, x, length, mode, min(start, 1.0)))
+                if start < 1
+                else 0.0
+            )
             x = self._try(mode, t, x, fraction * length)[0]
             t = t + fraction * length
             new_mode = self._next_mode(t, x, mode)
@@ -100,8 +106,10 @@ class StickSlipIntegrator:
                 x[1] = float(self.functions["internal_momentum"](t))  # L = a: phi_dot = 0 exactly
             events.append((t, mode, new_mode))
             mode = new_mode
-        raise StickSlipError(f"stick-slip events pile up at t = {t:.9g} s (more than {MAX_EVENTS_PER_STEP} "
-                             "in one step): the modes chatter; use a smoothed law or a shorter step")
+        raise StickSlipError(
+            f"stick-slip events pile up at t = {t:.9g} s (more than {MAX_EVENTS_PER_STEP} "
+            "in one step): the modes chatter; use a smoothed law or a shorter step"
+        )
 
     def march(self, x0, progress=None):
         """Integrate from t = 0; x0 = (phi, L, 0, 0).  Returns (samples (M, 4) at the grid
@@ -119,10 +127,12 @@ class StickSlipIntegrator:
             # as many output intervals as are left, up to EVENT_BLOCK, in one call; the fold
             # stops at the step whose end leaves the mode, and so do all intervals after it
             count = EVENT_BLOCK if len(boundaries) - next_boundary >= EVENT_BLOCK else 1
-            limits = np.array([boundaries[next_boundary:next_boundary + count]], dtype=float)
+            limits = np.array([boundaries[next_boundary : next_boundary + count]], dtype=float)
             block = self.functions[f"{'stick' if mode == STICK else 'slip'}{count}"]
             X = np.concatenate([[k], x, [0.0]])
-            ends = np.asarray(block(X, limits) if mode == STICK else block(X, limits, mode)).reshape(6, count)
+            ends = np.asarray(
+                block(X, limits) if mode == STICK else block(X, limits, mode)
+            ).reshape(6, count)
             for column in range(count):
                 k, x = int(round(ends[0, column])), ends[1:5, column]
                 if k == limits[0, column]:  # reached its sample
@@ -148,23 +158,43 @@ class StickSlipError(RuntimeError):
     """Events that cannot be resolved (chattering between modes)."""
 
 
-def stick_slip_integrator(numeric, shape_path, environment, steps: int, dt: float, method: str,
-                          output_steps: int, compile: bool = True) -> StickSlipIntegrator:
+def stick_slip_integrator(
+    numeric,
+    shape_path,
+    environment,
+    steps: int,
+    dt: float,
+    method: str,
+    output_steps: int,
+    compile: bool = True,
+) -> StickSlipIntegrator:
     """Build (and compile) the stick-slip functions on the grid t = k dt, k <= steps."""
     tau_c, smooth = environment.split()
-    t, length, mode, limit = ca.SX.sym("t"), ca.SX.sym("length"), ca.SX.sym("mode"), ca.SX.sym("k_limit")
+    t, length, mode, limit = (
+        ca.SX.sym("t"),
+        ca.SX.sym("length"),
+        ca.SX.sym("mode"),
+        ca.SX.sym("k_limit"),
+    )
     x = ca.SX.sym("x", 4)
 
     def gait_terms(time):
         s, s_dot, s_ddot = shape_path(time)
-        return (numeric.inertia_zz(s), numeric.internal_momentum(s, s_dot),
-                numeric.internal_momentum_rate(s, s_dot, s_ddot))
+        return (
+            numeric.inertia_zz(s),
+            numeric.internal_momentum(s, s_dot),
+            numeric.internal_momentum_rate(s, s_dot, s_ddot),
+        )
 
     smooth_rates = body_rates(smooth, ca.SX(0, 1))
 
-    def slip_rhs(time, state):  # the smooth laws and the well, plus the Coulomb torque in direction m
+    def slip_rhs(
+        time, state
+    ):  # the smooth laws and the well, plus the Coulomb torque in direction m
         inertia, momentum, _ = gait_terms(time)
-        return smooth_rates(state, ca.vertcat(inertia, momentum), []) + ca.vertcat(0, -tau_c * mode, 0, 0)
+        return smooth_rates(state, ca.vertcat(inertia, momentum), []) + ca.vertcat(
+            0, -tau_c * mode, 0, 0
+        )
 
     def stick_rhs(time, state):
         return ca.vertcat(0, gait_terms(time)[2], state[0], state[1])
@@ -183,9 +213,14 @@ def stick_slip_integrator(numeric, shape_path, environment, steps: int, dt: floa
         return tau_c - ca.fabs(holding(time, state))
 
     def either(time, state, step):  # (end, switching at the end) in the mode of the input
-        slip_end, stick_end_state = _scheme(slip_rhs, time, state, step, method), stick_end(time, state, step)
+        slip_end, stick_end_state = (
+            _scheme(slip_rhs, time, state, step, method),
+            stick_end(time, state, step),
+        )
         end = ca.if_else(mode == STICK, stick_end_state, slip_end)
-        switching = ca.if_else(mode == STICK, stick_switching(time + step, end), slip_switching(time + step, end))
+        switching = ca.if_else(
+            mode == STICK, stick_switching(time + step, end), slip_switching(time + step, end)
+        )
         return end, switching
 
     try_end, try_switching = either(t, x, length)
@@ -196,14 +231,23 @@ def stick_slip_integrator(numeric, shape_path, environment, steps: int, dt: floa
         bracket = ca.SX.sym("bracket", 2)
         middle = (bracket[0] + bracket[1]) / 2
         below = either(t, x, middle * length)[1] < 0
-        halve = ca.Function("halve", [bracket, t, x, length, mode],
-                            [ca.vertcat(ca.if_else(below, bracket[0], middle),
-                                        ca.if_else(below, middle, bracket[1]))])
+        halve = ca.Function(
+            "halve",
+            [bracket, t, x, length, mode],
+            [
+                ca.vertcat(
+                    ca.if_else(below, bracket[0], middle), ca.if_else(below, middle, bracket[1])
+                )
+            ],
+        )
         symbols = [ca.MX.sym("t"), ca.MX.sym("x", 4), ca.MX.sym("length"), ca.MX.sym("mode")]
         lo = ca.MX.sym("lo")
-        locate = ca.Function("locate", [*symbols, lo], [halve.fold(BISECTIONS)(ca.vertcat(lo, 1.0), *symbols)[1]])
+        locate = ca.Function(
+            "locate", [*symbols, lo], [halve.fold(BISECTIONS)(ca.vertcat(lo, 1.0), *symbols)[1]]
+        )
         functions = [
-            try_step, locate,
+            try_step,
+            locate,
             ca.Function("holding", [t, x], [holding(t, x)]),
             ca.Function("internal_momentum", [t], [gait_terms(t)[1]]),
             ca.Function("phi_dot", [t, x], [(x[1] - gait_terms(t)[1]) / gait_terms(t)[0]]),
@@ -214,20 +258,36 @@ def stick_slip_integrator(numeric, shape_path, environment, steps: int, dt: floa
         k, state, stopped = X[0], X[1:5], X[5]
         active = ca.logic_and(stopped == 0, k < limit)
         for name, end, switching, inputs in (
-                ("slip", _scheme(slip_rhs, k * dt, state, dt, method), slip_switching, [limit, mode]),
-                ("stick", stick_end(k * dt, state, dt), stick_switching, [limit])):
+            ("slip", _scheme(slip_rhs, k * dt, state, dt, method), slip_switching, [limit, mode]),
+            ("stick", stick_end(k * dt, state, dt), stick_switching, [limit]),
+        ):
             leaves = switching((k + 1) * dt, end) < 0
             take = ca.logic_and(active, ca.logic_not(leaves))
             stop = ca.logic_or(stopped, ca.logic_and(active, leaves))
-            step = ca.Function(f"step_{name}", [X, *inputs],
-                               [ca.vertcat(ca.if_else(take, k + 1, k), ca.if_else(take, end, state), stop)])
-            X_block, one_limit, limits = ca.MX.sym("X", 6), ca.MX.sym("limit"), ca.MX.sym("limits", 1, EVENT_BLOCK)
+            step = ca.Function(
+                f"step_{name}",
+                [X, *inputs],
+                [ca.vertcat(ca.if_else(take, k + 1, k), ca.if_else(take, end, state), stop)],
+            )
+            X_block, one_limit, limits = (
+                ca.MX.sym("X", 6),
+                ca.MX.sym("limit"),
+                ca.MX.sym("limits", 1, EVENT_BLOCK),
+            )
             rest = [ca.MX.sym("mode")] if name == "slip" else []
-            chunk = ca.Function(f"{name}1", [X_block, one_limit, *rest],
-                                [step.fold(output_steps)(X_block, one_limit, *rest)])
+            chunk = ca.Function(
+                f"{name}1",
+                [X_block, one_limit, *rest],
+                [step.fold(output_steps)(X_block, one_limit, *rest)],
+            )
             functions.append(chunk)
-            functions.append(ca.Function(f"{name}{EVENT_BLOCK}", [X_block, limits, *rest],
-                                         [chunk.mapaccum(EVENT_BLOCK)(X_block, limits, *rest)]))
+            functions.append(
+                ca.Function(
+                    f"{name}{EVENT_BLOCK}",
+                    [X_block, limits, *rest],
+                    [chunk.mapaccum(EVENT_BLOCK)(X_block, limits, *rest)],
+                )
+            )
         return functions
 
     key = f"{try_step.serialize()}|{dt!r}|{output_steps}"

@@ -40,17 +40,33 @@ from .files import new_figure, save_figure, write_atomic
 from .scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
 from .simulate import fixed_step_grid, fixed_step_integrator, steady_state, step_warnings
 
-__all__ = ["COLUMNS", "SweepError", "SweepInterrupted", "SweepResult", "parse_values", "plot_sweep", "read_header",
-           "read_table", "run_sweep"]
+__all__ = [
+    "COLUMNS",
+    "SweepError",
+    "SweepInterrupted",
+    "SweepResult",
+    "parse_values",
+    "plot_sweep",
+    "read_header",
+    "read_table",
+    "run_sweep",
+]
 
 COLUMNS = ("value", "phi_end", "L_end", "phi_ss", "L_ss", "steady_converged", "t_end", "steps")
 FLOAT_COLUMNS = ("value", "phi_end", "L_end", "phi_ss", "L_ss", "t_end")
-FINITE_COLUMNS = ("value", "t_end")  # the others are nan (too short a run) or inf (a run that blew up) at worst
+FINITE_COLUMNS = (
+    "value",
+    "t_end",
+)  # the others are nan (too short a run) or inf (a run that blew up) at worst
 # A float as repr writes it (and as other CSV writers do): no '1_0', no spaces, no 'Infinity'.
 FLOAT_CELL = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|nan|-?inf")
 HEADER_TAG = "# curvedswim sweep "
-SAMPLES_PER_PERIOD = 16  # enough for the cycle averages (Hermite error ~1e-6 of phi_ss), a quarter of simulate's
-MAXIMUM_VALUES = 100_000  # per sweep: a bigger one is a typing mistake (a 3e8-value range took 8.9 GB)
+SAMPLES_PER_PERIOD = (
+    16  # enough for the cycle averages (Hermite error ~1e-6 of phi_ss), a quarter of simulate's
+)
+MAXIMUM_VALUES = (
+    100_000  # per sweep: a bigger one is a typing mistake (a 3e8-value range took 8.9 GB)
+)
 BATCH_SECONDS = 5.0  # aim of one batch: what Ctrl-C may lose, and how often the table is rewritten
 MAXIMUM_BATCH = 1000  # runs: bounds the samples held in memory (~60 kB a run at t_end = 1000 s)
 
@@ -72,8 +88,10 @@ class SweepInterrupted(KeyboardInterrupt):
         if path is None:
             summary = "interrupted before any run finished; no table was written"
         else:
-            summary = (f"interrupted; {path} keeps {kept} finished run(s), {ran} of them from this call "
-                       f"(of {todo} to do)")
+            summary = (
+                f"interrupted; {path} keeps {kept} finished run(s), {ran} of them from this call "
+                f"(of {todo} to do)"
+            )
         super().__init__(summary)
 
 
@@ -118,7 +136,9 @@ def parse_values(text: str) -> list[float]:
     except SweepError:
         raise
     except ValueError:
-        raise SweepError(f"values must be 'a,b,c', 'start:stop:count' or 'log:start:stop:count', not {text!r}") from None
+        raise SweepError(
+            f"values must be 'a,b,c', 'start:stop:count' or 'log:start:stop:count', not {text!r}"
+        ) from None
     values = [float(value) for value in values]
     if not values:
         raise SweepError("no values to sweep")
@@ -131,8 +151,10 @@ def parse_values(text: str) -> list[float]:
 def _check_count(count: int, text: str):
     if count > MAXIMUM_VALUES:
         shown = text if len(text) <= 40 else text[:37] + "..."
-        raise SweepError(f"{count} values ({shown!r}); a sweep takes at most {MAXIMUM_VALUES}: "
-                         "split it into several tables")
+        raise SweepError(
+            f"{count} values ({shown!r}); a sweep takes at most {MAXIMUM_VALUES}: "
+            "split it into several tables"
+        )
 
 
 def _header(layout, parameter: str, scenario: Scenario) -> dict:
@@ -143,8 +165,14 @@ def _header(layout, parameter: str, scenario: Scenario) -> dict:
     the settings and the layout define) and the package ``version``."""
     fixed = {key: value for key, value in scenario.as_dict().items() if key != parameter}
     gait_hash = None if parameter in SWEEPABLE_GAIT else scenario.build_gait(layout).content_hash
-    return {"layout": layout.name, "layout_hash": layout.content_hash, "gait_hash": gait_hash,
-            "parameter": parameter, "scenario": fixed, "version": __version__}
+    return {
+        "layout": layout.name,
+        "layout_hash": layout.content_hash,
+        "gait_hash": gait_hash,
+        "parameter": parameter,
+        "scenario": fixed,
+        "version": __version__,
+    }
 
 
 def _header_differences(table: dict, now: dict) -> list[str]:
@@ -154,22 +182,30 @@ def _header_differences(table: dict, now: dict) -> list[str]:
     differences = []
     for key, what in (("layout_hash", "layout"), ("gait_hash", "gait")):
         if key not in table:
-            differences.append(f"the table records no {key} (it was written by an older curvedswim), so its "
-                               f"{what} cannot be checked")
+            differences.append(
+                f"the table records no {key} (it was written by an older curvedswim), so its "
+                f"{what} cannot be checked"
+            )
         elif table[key] != now[key]:
-            differences.append(f"the {what}'s content differs (the table was made from a {what} with hash "
-                               f"{_short_hash(table[key])}, this one is {_short_hash(now[key])})")
+            differences.append(
+                f"the {what}'s content differs (the table was made from a {what} with hash "
+                f"{_short_hash(table[key])}, this one is {_short_hash(now[key])})"
+            )
     for key in ("layout", "parameter", "version"):
         if table.get(key) != now[key]:
-            differences.append(f"{key}: {_shown(table.get(key))} in the table, {_shown(now[key])} now")
+            differences.append(
+                f"{key}: {_shown(table.get(key))} in the table, {_shown(now[key])} now"
+            )
     table_settings = table.get("scenario") if isinstance(table.get("scenario"), dict) else {}
     content_decides = table.get("gait_hash") is not None and now["gait_hash"] is not None
     for key in sorted(set(table_settings) | set(now["scenario"])):
         if key == "gait" and content_decides:
             continue
         if table_settings.get(key) != now["scenario"].get(key):
-            differences.append(f"scenario.{key}: {_shown(table_settings.get(key))} in the table, "
-                               f"{_shown(now['scenario'].get(key))} now")
+            differences.append(
+                f"scenario.{key}: {_shown(table_settings.get(key))} in the table, "
+                f"{_shown(now['scenario'].get(key))} now"
+            )
     return differences
 
 
@@ -205,12 +241,16 @@ def read_table(path, *, steps: int | None = None, t_end: float | None = None) ->
     for row in reader:
         number = reader.line_num + 1  # the reader starts at line 2 (and skips blank lines)
         if None in row or any(value is None for value in row.values()):
-            raise SweepError(f"{path}: line {number} is not a complete row of {len(COLUMNS)} columns")
+            raise SweepError(
+                f"{path}: line {number} is not a complete row of {len(COLUMNS)} columns"
+            )
         _check_cells(f"{path}: line {number}", row, steps, t_end)
         value = float(row["value"])
         if value in lines_of_values:
-            raise SweepError(f"{path}: line {number}: the value {row['value']} is already on line "
-                             f"{lines_of_values[value]}")
+            raise SweepError(
+                f"{path}: line {number}: the value {row['value']} is already on line "
+                f"{lines_of_values[value]}"
+            )
         lines_of_values[value] = number
         rows.append(row)
     return header, rows
@@ -236,11 +276,15 @@ def _table_text(path: Path) -> str:
 
 def _parse_header(path: Path, line: str) -> dict:
     if not line.startswith(HEADER_TAG):
-        raise SweepError(f"{path}: line 1 is not a curvedswim sweep header ({HEADER_TAG.strip()} ...)")
+        raise SweepError(
+            f"{path}: line 1 is not a curvedswim sweep header ({HEADER_TAG.strip()} ...)"
+        )
     try:
-        header = json.loads(line[len(HEADER_TAG):])
+        header = json.loads(line[len(HEADER_TAG) :])
     except json.JSONDecodeError as problem:
-        raise SweepError(f"{path}: line 1: the sweep header is not valid JSON ({problem.msg})") from None
+        raise SweepError(
+            f"{path}: line 1: the sweep header is not valid JSON ({problem.msg})"
+        ) from None
     if not isinstance(header, dict):
         raise SweepError(f"{path}: line 1: the sweep header must be a JSON object {{...}}")
     return header
@@ -248,6 +292,7 @@ def _parse_header(path: Path, line: str) -> dict:
 
 def _check_cells(where: str, row: dict, steps: int | None, t_end: float | None):
     """SweepError naming ``where`` and the column of the first cell of ``row`` that is wrong."""
+
     def refuse(column, problem):
         raise SweepError(f"{where}, column {column}: {row[column]!r} {problem}")
 
@@ -262,7 +307,10 @@ def _check_cells(where: str, row: dict, steps: int | None, t_end: float | None):
     if not re.fullmatch(r"[0-9]+", row["steps"]):
         refuse("steps", "is not a whole number of steps")
     if steps is not None and int(row["steps"]) != steps:
-        refuse("steps", f"steps, but this sweep takes {steps} (t_end / dt): the row was run on another grid")
+        refuse(
+            "steps",
+            f"steps, but this sweep takes {steps} (t_end / dt): the row was run on another grid",
+        )
     if t_end is not None and float(row["t_end"]) != t_end:
         refuse("t_end", f"s, but this sweep ends at t_end = {t_end!r} s")
 
@@ -284,16 +332,28 @@ def _checked_runs(scenario: Scenario, parameter: str, values, layout, numeric) -
         run = scenario.replace(**{parameter: value})
         try:
             gait = run.build_gait(layout)
-            step_warnings(numeric, gait, run.build_environment(numeric), run.dt, run.method)  # refuses an unstable step
+            step_warnings(
+                numeric, gait, run.build_environment(numeric), run.dt, run.method
+            )  # refuses an unstable step
             gaits.append(gait)
         except ValueError as problem:
             raise type(problem)(f"{parameter} = {value:g}: {problem}") from None
     return gaits
 
 
-def run_sweep(numeric, scenario: Scenario, parameter: str, values, *, out=None, resume: bool = False,
-              workers: int | None = None, batch: int | None = None, progress: bool = True,
-              compile: bool = True) -> SweepResult:
+def run_sweep(
+    numeric,
+    scenario: Scenario,
+    parameter: str,
+    values,
+    *,
+    out=None,
+    resume: bool = False,
+    workers: int | None = None,
+    batch: int | None = None,
+    progress: bool = True,
+    compile: bool = True,
+) -> SweepResult:
     """Run ``scenario`` for each value of ``parameter`` on the model ``numeric``, with its
     fixed-step method (euler or rk4), every value through one compiled integrator.
 
@@ -329,12 +389,18 @@ def run_sweep(numeric, scenario: Scenario, parameter: str, values, *, out=None, 
         KeyboardInterrupt) saying what ``out`` keeps.
     """
     if parameter not in SWEEPABLE:
-        raise SweepError(f"cannot sweep {parameter!r}: the sweepable parameters are {', '.join(SWEEPABLE)}")
+        raise SweepError(
+            f"cannot sweep {parameter!r}: the sweepable parameters are {', '.join(SWEEPABLE)}"
+        )
     if parameter in SWEEPABLE_GAIT and not scenario.is_sinusoid:
-        raise SweepError(f"only the sinusoid's parameters can be swept; {parameter} of the gait "
-                         f"{scenario.gait!r} cannot")
+        raise SweepError(
+            f"only the sinusoid's parameters can be swept; {parameter} of the gait "
+            f"{scenario.gait!r} cannot"
+        )
     if scenario.method not in ("euler", "rk4"):
-        raise SweepError(f"a sweep runs a fixed-step method (euler or rk4), not {scenario.method!r}")
+        raise SweepError(
+            f"a sweep runs a fixed-step method (euler or rk4), not {scenario.method!r}"
+        )
     if scenario.friction == "coulomb":
         raise SweepError("a sweep runs smooth laws; sharp Coulomb needs the event-aware simulate")
     values = [float(value) for value in values]
@@ -357,7 +423,7 @@ def run_sweep(numeric, scenario: Scenario, parameter: str, values, *, out=None, 
             bar = _progress_bar(len(todo), parameter, progress)
             try:
                 while ran < len(todo):
-                    chunk = todo[ran:ran + size]
+                    chunk = todo[ran : ran + size]
                     started = time.perf_counter()
                     rows.update(_run_batch(integrator, scenario, parameter, chunk, gaits, workers))
                     if path is not None:
@@ -386,8 +452,10 @@ def _rows_to_keep(path: Path | None, header: dict, resume: bool, steps: int, t_e
         raise SweepError(f"{path} exists: give --resume to continue it, or another --out")
     differences = _header_differences(read_header(path), header)
     if differences:
-        raise SweepError(f"{path} holds another sweep: {'; '.join(differences)}; "
-                         "choose another --out or drop --resume")
+        raise SweepError(
+            f"{path} holds another sweep: {'; '.join(differences)}; "
+            "choose another --out or drop --resume"
+        )
     _, rows = read_table(path, steps=steps, t_end=t_end)
     return {float(row["value"]): row for row in rows}
 
@@ -399,12 +467,23 @@ def _sweep_integrator(numeric, scenario: Scenario, parameter: str, gaits: dict, 
     shape_path = lambda t: scenario.gait_casadi(layout, t, {parameter: symbol})  # noqa: E731
     environment = scenario.build_environment(numeric, {parameter: symbol})
     periods = [gait.period for gait in gaits.values()] or [scenario.period]
-    return fixed_step_integrator(numeric, shape_path, environment, symbol, scenario.t_end, scenario.dt,
-                                 scenario.method, min(periods) / SAMPLES_PER_PERIOD, compile,
-                                 name=f"sweep_{parameter}")
+    return fixed_step_integrator(
+        numeric,
+        shape_path,
+        environment,
+        symbol,
+        scenario.t_end,
+        scenario.dt,
+        scenario.method,
+        min(periods) / SAMPLES_PER_PERIOD,
+        compile,
+        name=f"sweep_{parameter}",
+    )
 
 
-def _run_batch(integrator, scenario: Scenario, parameter: str, chunk: list, gaits: dict, workers: int) -> dict:
+def _run_batch(
+    integrator, scenario: Scenario, parameter: str, chunk: list, gaits: dict, workers: int
+) -> dict:
     """value -> table row of each value of ``chunk``, run side by side on ``workers`` threads."""
     states = np.zeros((5, len(chunk)))
     for name, row in {"phi0": 1, "L0": 2}.items():
@@ -415,10 +494,16 @@ def _run_batch(integrator, scenario: Scenario, parameter: str, chunk: list, gait
     for column, value in enumerate(chunk):
         phi, L, phi_integral, L_integral = samples[:, 1:, column].T
         steady = steady_state(t, phi, phi_integral, L, L_integral, gaits[value].period)
-        rows[value] = {"value": repr(value), "phi_end": repr(float(phi[-1])), "L_end": repr(float(L[-1])),
-                       "phi_ss": repr(steady.phi_ss), "L_ss": repr(steady.L_ss),
-                       "steady_converged": str(steady.converged), "t_end": repr(float(t[-1])),
-                       "steps": str(integrator.steps)}
+        rows[value] = {
+            "value": repr(value),
+            "phi_end": repr(float(phi[-1])),
+            "L_end": repr(float(L[-1])),
+            "phi_ss": repr(steady.phi_ss),
+            "L_ss": repr(steady.L_ss),
+            "steady_converged": str(steady.converged),
+            "t_end": repr(float(t[-1])),
+            "steps": str(integrator.steps),
+        }
     return rows
 
 
@@ -453,8 +538,10 @@ def _table_lock(path: Path | None):
         except BlockingIOError:
             holder = os.read(descriptor, 32).decode("ascii", "replace").strip() or "unknown"
             os.close(descriptor)
-            raise SweepError(f"{path} is being written by another sweep (pid {holder}); wait for it or "
-                             "choose another --out") from None
+            raise SweepError(
+                f"{path} is being written by another sweep (pid {holder}); wait for it or "
+                "choose another --out"
+            ) from None
         try:
             current = os.stat(lock_path).st_ino == os.fstat(descriptor).st_ino
         except FileNotFoundError:
@@ -485,22 +572,37 @@ def plot_sweep(result: SweepResult, path, scenario: Scenario | None = None):
     values = result.column("value")
     figure, (upper, lower) = new_figure(2, 1, sharex=True, figsize=(7, 6))
     converged = np.array([row["steady_converged"] == "True" for row in result.rows])
-    for axis, column, label in ((upper, "phi_ss", r"$\phi_{ss}$ (rad)"), (lower, "L_ss", r"$L_{ss}$ (kg m$^2$/s)")):
+    for axis, column, label in (
+        (upper, "phi_ss", r"$\phi_{ss}$ (rad)"),
+        (lower, "L_ss", r"$L_{ss}$ (kg m$^2$/s)"),
+    ):
         data = result.column(column)
         axis.plot(values, data, "-", color="0.7", lw=1)
         axis.plot(values[converged], data[converged], "o", color="k", ms=4, label="converged")
         if (~converged).any():
-            axis.plot(values[~converged], data[~converged], "x", color="tab:red", label="not converged")
+            axis.plot(
+                values[~converged], data[~converged], "x", color="tab:red", label="not converged"
+            )
         axis.set_ylabel(label)
         axis.axhline(0, color="0.85", lw=0.8)
         axis.legend(loc="best")
-    unit = {"tau_c": "kg m$^2$/s$^2$", "v_s": "rad/s", "eta": "kg m$^2$/s", "theta_g": "rad",
-            "phase_offset_deg": "deg", "period": "s", "phi0": "rad", "L0": "kg m$^2$/s"}.get(result.parameter, "rad")
+    unit = {
+        "tau_c": "kg m$^2$/s$^2$",
+        "v_s": "rad/s",
+        "eta": "kg m$^2$/s",
+        "theta_g": "rad",
+        "phase_offset_deg": "deg",
+        "period": "s",
+        "phi0": "rad",
+        "L0": "kg m$^2$/s",
+    }.get(result.parameter, "rad")
     lower.set_xlabel(f"{result.parameter} ({unit})")
     if len(values) > 2 and values.min() > 0 and values.max() / values.min() > 50:
         lower.set_xscale("log")
     if scenario is not None:
-        upper.set_title(f"steady state after {scenario.t_end:g} s, {scenario.method} h = {scenario.dt:g} s", fontsize=10)
+        upper.set_title(
+            f"steady state after {scenario.t_end:g} s, {scenario.method} h = {scenario.dt:g} s",
+            fontsize=10,
+        )
     figure.tight_layout()
     save_figure(figure, path)
-

@@ -81,11 +81,18 @@ class Swimmer:
         if stored is not None:
             try:
                 return self._numeric_from(stored)
-            except (ValueError, TypeError, RuntimeError) as problem:  # RuntimeError: CasADi refused the stream
+            except (
+                ValueError,
+                TypeError,
+                RuntimeError,
+            ) as problem:  # RuntimeError: CasADi refused the stream
                 import warnings
 
-                warnings.warn(f"the cached numeric model of {self.name} cannot be read ({problem}): derived again",
-                              RuntimeWarning, stacklevel=2)
+                warnings.warn(
+                    f"the cached numeric model of {self.name} cannot be read ({problem}): derived again",
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
         return self._derive_numeric()
 
     def _derive_numeric(self):
@@ -110,8 +117,12 @@ class Swimmer:
             return None
         entry = model_cache.load(self.layout, self.motion)
         if entry is None:
-            entry = {"summary": self._derive_summary(), "describe": self._derive_describe(),
-                     "latex": self._derive_latex(), "numeric": self._numeric_entry()}
+            entry = {
+                "summary": self._derive_summary(),
+                "describe": self._derive_describe(),
+                "latex": self._derive_latex(),
+                "numeric": self._numeric_entry(),
+            }
             entry = json.loads(json.dumps(entry))  # what a later process reads back, to the letter
             model_cache.store(self.layout, self.motion, entry)
         return entry
@@ -187,27 +198,41 @@ class Swimmer:
         shipped = self.layout.source.endswith("(shipped layout)") and self.name in shipped_layouts()
         out = out if out is not None else checkout_generated() if shipped else None
         if out is None:
-            raise SwimmerError(f"give --out DIR to choose where the files of {self.name} go"
-                               + (" (this installation has no source checkout with a generated/ folder)"
-                                  if shipped else ""))
+            raise SwimmerError(
+                f"give --out DIR to choose where the files of {self.name} go"
+                + (
+                    " (this installation has no source checkout with a generated/ folder)"
+                    if shipped
+                    else ""
+                )
+            )
         module = importlib.import_module(f"curvedswim.derivations.{self.derivation}")
         return write_generated(module.derive, [self.layout], out)
 
     def turning_model(self, what: str):
         """The numeric model of a body turning about z, for ``what`` (e.g. "optimize"), which
         only such a body has; SwimmerError for a free swimmer."""
-        raise SwimmerError(f"{what} works on rotation_z layouts; {self.name} is a free (so3) layout")
+        raise SwimmerError(
+            f"{what} works on rotation_z layouts; {self.name} is a free (so3) layout"
+        )
 
     def theory(self, gait, scenario):
         """The averaged theory of ``gait`` in the scenario's environment (rotation_z layouts)."""
-        raise SwimmerError(f"the averaged theory is for rotation_z layouts; {self.name} is a free (so3) layout")
+        raise SwimmerError(
+            f"the averaged theory is for rotation_z layouts; {self.name} is a free (so3) layout"
+        )
 
     def _header(self) -> dict:
         """The keys every ``derive --json`` summary starts with."""
         layout = self.layout
-        return {"layout": layout.name, "source": layout.source, "motion": layout.motion,
-                "surface": {"kind": layout.surface.kind, "radius": layout.surface.radius},
-                "shape": list(self.names), "limits": {v.name: [v.min, v.max] for v in layout.shape}}
+        return {
+            "layout": layout.name,
+            "source": layout.source,
+            "motion": layout.motion,
+            "surface": {"kind": layout.surface.kind, "radius": layout.surface.radius},
+            "shape": list(self.names),
+            "limits": {v.name: [v.min, v.max] for v in layout.shape},
+        }
 
 
 class PlanarSwimmer(Swimmer):
@@ -230,10 +255,14 @@ class PlanarSwimmer(Swimmer):
             return {
                 "inertia": text(model.inertia_zz),
                 "connection": {name: text(A_j) for name, A_j in zip(shape, model.connection)},
-                "local_connection": {name: text(w_j) for name, w_j in zip(shape, model.local_connection)},
+                "local_connection": {
+                    name: text(w_j) for name, w_j in zip(shape, model.local_connection)
+                },
                 "alpha": None if model.alpha is None else text(model.alpha),
                 "curvature": text(model.curvature[0, 1]) if n == 2 else None,
-                "curvature_form": {f"{shape[i]},{shape[j]}": text(model.curvature[i, j]) for i, j in pairs},
+                "curvature_form": {
+                    f"{shape[i]},{shape[j]}": text(model.curvature[i, j]) for i, j in pairs
+                },
                 "total_mass": text(model.total_mass),
             }
 
@@ -249,16 +278,25 @@ class PlanarSwimmer(Swimmer):
 
         model, layout = self.symbolic, self.layout
         shape = ", ".join(self.names)
-        lines = [f"{layout.name}: {layout.surface.kind} of radius R = {layout.surface.radius} m, shape ({shape})",
-                 f"  I({shape}) = {sp.sstr(model.inertia_zz)}"]
+        lines = [
+            f"{layout.name}: {layout.surface.kind} of radius R = {layout.surface.radius} m, shape ({shape})",
+            f"  I({shape}) = {sp.sstr(model.inertia_zz)}",
+        ]
         lines += [f"  A_{s_j} = {A_j}" for s_j, A_j in zip(model.shape, model.connection)]
-        lines.append(f"  alpha = {model.alpha}" if model.alpha is not None else "  alpha: none (A is not exact)")
+        lines.append(
+            f"  alpha = {model.alpha}"
+            if model.alpha is not None
+            else "  alpha: none (A is not exact)"
+        )
         n = len(model.shape)
         if n == 2:
             lines.append(f"  F = {model.height_function}")
         else:
-            lines += [f"  F_{model.shape[i]},{model.shape[j]} = {model.curvature[i, j]}"
-                      for i in range(n) for j in range(i + 1, n)]
+            lines += [
+                f"  F_{model.shape[i]},{model.shape[j]} = {model.curvature[i, j]}"
+                for i in range(n)
+                for j in range(i + 1, n)
+            ]
         values = ", ".join(f"{symbol} = {value:g}" for symbol, value in model.parameters.items())
         lines.append(f"  parameters (SI): {values}")
         return "\n".join(lines)
@@ -274,8 +312,12 @@ class PlanarSwimmer(Swimmer):
         from .numeric import FUNCTIONS
 
         numeric = self._derive_numeric()  # not self.numeric, which reads the entry being made
-        return {"functions": serialized(getattr(numeric, name) for name in FUNCTIONS),
-                "names": list(numeric.names), "total_mass": numeric.total_mass, "radius": numeric.radius}
+        return {
+            "functions": serialized(getattr(numeric, name) for name in FUNCTIONS),
+            "names": list(numeric.names),
+            "total_mass": numeric.total_mass,
+            "radius": numeric.radius,
+        }
 
     def _stored_numeric(self):
         entry = self._cached
@@ -285,8 +327,14 @@ class PlanarSwimmer(Swimmer):
         from .model_cache import functions
         from .numeric import NumericModel
 
-        return NumericModel.from_functions(self.layout, functions(stored["functions"]), stored["names"],
-                                           stored["total_mass"], stored["radius"], derive=lambda: self.symbolic)
+        return NumericModel.from_functions(
+            self.layout,
+            functions(stored["functions"]),
+            stored["names"],
+            stored["total_mass"],
+            stored["radius"],
+            derive=lambda: self.symbolic,
+        )
 
     def environment(self, scenario):
         """The scenario's friction and gravity well on this body."""
@@ -319,9 +367,18 @@ class PlanarSwimmer(Swimmer):
         """
         from .simulate import simulate
 
-        return simulate(self.numeric, gait, self.environment(scenario), scenario.t_end, scenario.dt,
-                        scenario.method, phi0=scenario.phi0, L0=scenario.L0, rtol=scenario.rtol,
-                        atol=scenario.atol)
+        return simulate(
+            self.numeric,
+            gait,
+            self.environment(scenario),
+            scenario.t_end,
+            scenario.dt,
+            scenario.method,
+            phi0=scenario.phi0,
+            L0=scenario.L0,
+            rtol=scenario.rtol,
+            atol=scenario.atol,
+        )
 
 
 class FreeSwimmer(Swimmer):
@@ -343,28 +400,51 @@ class FreeSwimmer(Swimmer):
         centre = (layout.lower + layout.upper) / 2
         curvature = np.asarray(numeric.numbers("curvature", centre))  # (3, pairs)
         summary = self._header()
-        summary.update({
-            "inertia": [[str(evaluate(model.locked_inertia[a, b])) for b in range(3)] for a in range(3)],
-            "momentum_map": {name: [str(evaluate(model.momentum_map[a, j])) for a in range(3)]
-                             for j, name in enumerate(shape)},
-            "connection": ({name: str(evaluate(model.local_connection[2, j])) for j, name in enumerate(shape)}
-                           if model.decoupled_z else None),
-            "curvature": None,
-            "curvature_at_centre": {"s": centre.tolist(), "pairs": {
-                f"{shape[i]},{shape[j]}": curvature[:, k].tolist() for k, (i, j) in enumerate(numeric.pairs)}},
-            "decoupled_z": bool(model.decoupled_z),
-            "parameters": {symbol.name: value for symbol, value in model.parameters.items()},
-        })
+        summary.update(
+            {
+                "inertia": [
+                    [str(evaluate(model.locked_inertia[a, b])) for b in range(3)] for a in range(3)
+                ],
+                "momentum_map": {
+                    name: [str(evaluate(model.momentum_map[a, j])) for a in range(3)]
+                    for j, name in enumerate(shape)
+                },
+                "connection": (
+                    {
+                        name: str(evaluate(model.local_connection[2, j]))
+                        for j, name in enumerate(shape)
+                    }
+                    if model.decoupled_z
+                    else None
+                ),
+                "curvature": None,
+                "curvature_at_centre": {
+                    "s": centre.tolist(),
+                    "pairs": {
+                        f"{shape[i]},{shape[j]}": curvature[:, k].tolist()
+                        for k, (i, j) in enumerate(numeric.pairs)
+                    },
+                },
+                "decoupled_z": bool(model.decoupled_z),
+                "parameters": {symbol.name: value for symbol, value in model.parameters.items()},
+            }
+        )
         return summary
 
     def _derive_describe(self) -> str:
         """The locked inertia tensor and the curvature at the box centre, as plain text."""
         summary, layout = self._derive_summary(), self.layout
-        lines = [f"{layout.name}: free rotation in SO(3) on a {layout.surface.kind} of radius R = "
-                 f"{layout.surface.radius} m, shape ({', '.join(summary['shape'])})"]
-        lines += [f"  I_{axis}* = [{', '.join(row)}]" for axis, row in zip("xyz", summary["inertia"])]
-        lines += [f"  F_{pair} at the box centre = ({', '.join(f'{v:.6g}' for v in vector)}) rad per unit area"
-                  for pair, vector in summary["curvature_at_centre"]["pairs"].items()]
+        lines = [
+            f"{layout.name}: free rotation in SO(3) on a {layout.surface.kind} of radius R = "
+            f"{layout.surface.radius} m, shape ({', '.join(summary['shape'])})"
+        ]
+        lines += [
+            f"  I_{axis}* = [{', '.join(row)}]" for axis, row in zip("xyz", summary["inertia"])
+        ]
+        lines += [
+            f"  F_{pair} at the box centre = ({', '.join(f'{v:.6g}' for v in vector)}) rad per unit area"
+            for pair, vector in summary["curvature_at_centre"]["pairs"].items()
+        ]
         return "\n".join(lines)
 
     def _derive_latex(self) -> str:
@@ -392,11 +472,19 @@ class FreeSwimmer(Swimmer):
         from .so3 import simulate_so3
 
         if scenario.method == "adaptive":
-            raise SwimmerError("so3 layouts are integrated with euler or rk4 (Lie-group schemes), not adaptive")
+            raise SwimmerError(
+                "so3 layouts are integrated with euler or rk4 (Lie-group schemes), not adaptive"
+            )
         cycles = max(1, math.floor(scenario.t_end / gait.period + 1e-9))  # every t = kT a sample
-        warnings = ["a free swimmer: no friction or gravity (those flags are for rotation_z layouts)"]
+        warnings = [
+            "a free swimmer: no friction or gravity (those flags are for rotation_z layouts)"
+        ]
         if not math.isclose(cycles * gait.period, scenario.t_end, rel_tol=1e-9):
-            warnings.append(f"t_end {scenario.t_end:g} s is run as {cycles} whole cycles ({cycles * gait.period:g} s)")
-        run = simulate_so3(self.numeric, gait, cycles * gait.period, scenario.dt, method=scenario.method)
+            warnings.append(
+                f"t_end {scenario.t_end:g} s is run as {cycles} whole cycles ({cycles * gait.period:g} s)"
+            )
+        run = simulate_so3(
+            self.numeric, gait, cycles * gait.period, scenario.dt, method=scenario.method
+        )
         run.warnings = warnings
         return run

@@ -31,7 +31,9 @@ from .gaits import Sequence
 __all__ = ["Assumption", "Theory", "TheoryError", "AveragedTrajectory"]
 
 SAMPLES = 8192  # per period: the periodic trapezoid rule is spectrally accurate for smooth gaits
-LINEAR_REGIME = 0.05  # tau_C / |alpha_ddot| below which the paper's linearisation is expected to hold
+LINEAR_REGIME = (
+    0.05  # tau_C / |alpha_ddot| below which the paper's linearisation is expected to hold
+)
 # A zero of a = alpha_dot where |a_dot| is below SIMPLE_ZERO of the largest |a_dot| over the period is
 # not simple.  Near a zero a = r tau + a'' tau^2 / 2 with |a''| <~ max|a_dot| w (w = 2 pi / T), so the
 # crossing of a = L moves linearly with L only while |L| << r^2 / |a''| ~ (r / max|a_dot|)^2 max|a|:
@@ -116,8 +118,12 @@ class Theory:
         s, s_dot, s_ddot = gait(self.t)
         self.inertia = np.asarray(numeric.inertia_zz(s)).ravel()  # I(t), kg m^2
         self.momentum = np.asarray(numeric.internal_momentum(s, s_dot)).ravel()  # a(t), kg m^2/s
-        self.momentum_rate = np.asarray(numeric.internal_momentum_rate(s, s_dot, s_ddot)).ravel()  # a_dot
-        self.sharp_tau_c, self.smooth = environment.split()  # the part with stick-slip, and the rest
+        self.momentum_rate = np.asarray(
+            numeric.internal_momentum_rate(s, s_dot, s_ddot)
+        ).ravel()  # a_dot
+        self.sharp_tau_c, self.smooth = (
+            environment.split()
+        )  # the part with stick-slip, and the rest
         self.tau_c = _coulomb_torque(environment.friction)  # sharp or smoothed: the paper's tau_C
         self.potential = environment.potential
 
@@ -152,7 +158,9 @@ class Theory:
             return time * time / float(self.numeric.inertia_zz(self.gait(time)[0]))
 
         half = self.period / 2
-        return float(self.period ** 3 / quad(weighted, -half, half, limit=200, epsabs=0, epsrel=1e-13)[0])
+        return float(
+            self.period**3 / quad(weighted, -half, half, limit=200, epsabs=0, epsrel=1e-13)[0]
+        )
 
     @cached_property
     def zeros(self) -> list[tuple[float, float]]:
@@ -172,7 +180,9 @@ class Theory:
                 continue
             start = self.t[j]
             end = start + self.period / self.samples
-            found.append(brentq(lambda time: self._momentum_at(time) - level, start, end, xtol=1e-14))
+            found.append(
+                brentq(lambda time: self._momentum_at(time) - level, start, end, xtol=1e-14)
+            )
         rates = [float(self._momentum_rate_at(time)) for time in found]
         return [(float(time) % self.period, rate) for time, rate in zip(found, rates)]
 
@@ -199,7 +209,9 @@ class Theory:
     def _simple_zeros(self) -> bool:
         """Whether every zero of a has |a_dot| above SIMPLE_ZERO of the largest |a_dot| over the
         period (the gait's own scale, A w for a sinusoid a = A cos(w t))."""
-        return all(abs(rate) > SIMPLE_ZERO * np.abs(self.momentum_rate).max() for _, rate in self.zeros)
+        return all(
+            abs(rate) > SIMPLE_ZERO * np.abs(self.momentum_rate).max() for _, rate in self.zeros
+        )
 
     @cached_property
     def _linear_to_plateau(self) -> tuple[bool, str]:
@@ -218,13 +230,19 @@ class Theory:
             return False, "no simple zeros of alpha_dot"
         crossings = len(self._crossings(self.L_ss)) if self.geometric else len(self.zeros)
         if crossings != len(self.zeros):
-            return False, (f"a = L_ss = {self.L_ss:.3g} kg m^2/s is crossed {crossings} times per period but a = 0 "
-                           f"{len(self.zeros)} times: the crossings do not move linearly with L up to L_ss")
+            return False, (
+                f"a = L_ss = {self.L_ss:.3g} kg m^2/s is crossed {crossings} times per period but a = 0 "
+                f"{len(self.zeros)} times: the crossings do not move linearly with L up to L_ss"
+            )
         mean_sign = 4 * abs(self.L_ss) / (self.period * self.alpha_ddot)
-        detail = (f"4 |L_ss| / (T |alpha_ddot|) = {mean_sign:.3g}, the linearised mean of sgn(L_ss - a)")
+        detail = (
+            f"4 |L_ss| / (T |alpha_ddot|) = {mean_sign:.3g}, the linearised mean of sgn(L_ss - a)"
+        )
         if mean_sign > 1:
-            return False, detail + (" exceeds 1: |alpha_ddot| is too small for the plateau's L_ss and the paper's "
-                                    "phi_ss would pass the bound tau_C / tau_g; use phi_ss_general")
+            return False, detail + (
+                " exceeds 1: |alpha_ddot| is too small for the plateau's L_ss and the paper's "
+                "phi_ss would pass the bound tau_C / tau_g; use phi_ss_general"
+            )
         return True, detail + " (<= 1)"
 
     # -- averaged friction ----------------------------------------------------------------
@@ -233,7 +251,11 @@ class Theory:
         """F(L) = (1/T) int f((L - a(t)) / I(t)) dt for the environment's friction (kg m^2/s^2);
         L a number or an array (kg m^2/s)."""
         L = np.atleast_1d(np.asarray(L, dtype=float))
-        sharp = np.array([-self.sharp_tau_c * self._mean_sign(level) for level in L]) if self.sharp_tau_c else 0.0
+        sharp = (
+            np.array([-self.sharp_tau_c * self._mean_sign(level) for level in L])
+            if self.sharp_tau_c
+            else 0.0
+        )
         return sharp + self._smooth_friction(L)
 
     def _smooth_friction(self, L: np.ndarray) -> np.ndarray:
@@ -253,7 +275,9 @@ class Theory:
         if self.sharp_tau_c:
             for chunk in np.array_split(np.arange(len(levels)), max(1, len(levels) // 64)):
                 below = np.clip((levels[chunk, None] - low[None, :]) / span[None, :], 0.0, 1.0)
-                below = np.where(high > low, below, (levels[chunk, None] > low[None, :]).astype(float))
+                below = np.where(
+                    high > low, below, (levels[chunk, None] > low[None, :]).astype(float)
+                )
                 sharp[chunk] = -self.sharp_tau_c * (2 * below.mean(axis=1) - 1)
         return sharp + self._smooth_friction(levels)
 
@@ -271,7 +295,9 @@ class Theory:
     def friction_slope(self) -> float:
         """dF/dL at L = 0 (1/s): for a sharp law the exact linearisation
         -(2 tau_C / T) sum_i 1/|a_dot(t_i)|, plus the smooth laws' slope by quadrature."""
-        sharp = -2.0 * self.sharp_tau_c / self.period * sum(1.0 / abs(rate) for _, rate in self.zeros)
+        sharp = (
+            -2.0 * self.sharp_tau_c / self.period * sum(1.0 / abs(rate) for _, rate in self.zeros)
+        )
         step = 1e-7 * max(np.abs(self.momentum).max(), 1e-12)
         smooth = self._smooth_friction(np.array([-step, step]))
         return float(sharp + (smooth[1] - smooth[0]) / (2 * step))
@@ -287,9 +313,18 @@ class Theory:
         from .symbolic import rotating_wave as symbols
 
         expression = getattr(_rotating_wave(), name)
-        values = {symbols.T: self.period, symbols.tau_C: self.tau_c, symbols.tau_g: self.tau_g,
-                  symbols.I0: self.I0, symbols.omega_g: self.omega_g, symbols.alpha_ddot: self.alpha_ddot}
-        if any(values[symbol] == 0 for symbol in expression.free_symbols & {symbols.tau_g, symbols.tau_C}):
+        values = {
+            symbols.T: self.period,
+            symbols.tau_C: self.tau_c,
+            symbols.tau_g: self.tau_g,
+            symbols.I0: self.I0,
+            symbols.omega_g: self.omega_g,
+            symbols.alpha_ddot: self.alpha_ddot,
+        }
+        if any(
+            values[symbol] == 0
+            for symbol in expression.free_symbols & {symbols.tau_g, symbols.tau_C}
+        ):
             return math.nan  # no well, or no Coulomb friction: the formula does not apply
         if symbols.alpha_ddot in expression.free_symbols and not 0 < self.alpha_ddot < math.inf:
             return math.nan  # a_dot vanishes at a zero of a (not simple), or a has no zeros
@@ -344,32 +379,70 @@ class Theory:
         notes = []
         if self.tau_c:
             ratio = self.tau_c / self.alpha_ddot if self.alpha_ddot > 0 else math.inf
-            notes.append(Assumption(
-                "linear friction regime", ratio <= LINEAR_REGIME,
-                f"tau_C/|alpha_ddot| = {ratio:.3g}: " + ("inside" if ratio <= LINEAR_REGIME else "outside")
-                + f" the linear regime (<= {LINEAR_REGIME:g}); " + ("the body can stick (>= 1)" if ratio >= 1 else
-                                                                   "it never sticks at a zero of a (< 1)")))
+            notes.append(
+                Assumption(
+                    "linear friction regime",
+                    ratio <= LINEAR_REGIME,
+                    f"tau_C/|alpha_ddot| = {ratio:.3g}: "
+                    + ("inside" if ratio <= LINEAR_REGIME else "outside")
+                    + f" the linear regime (<= {LINEAR_REGIME:g}); "
+                    + (
+                        "the body can stick (>= 1)"
+                        if ratio >= 1
+                        else "it never sticks at a zero of a (< 1)"
+                    ),
+                )
+            )
         count = len(self.zeros)
         rates = [abs(rate) for _, rate in self.zeros]
         alike = count == 2 and math.isclose(rates[0], rates[1], rel_tol=1e-6)
         simple = bool(rates) and self._simple_zeros
-        notes.append(Assumption("two alike simple zeros of alpha_dot", alike,
-                                f"{count} zeros per period with |alpha_ddot| = " + ", ".join(f"{r:.4g}" for r in rates)
-                                + ("" if alike else "; |alpha_ddot| here is 2 / sum 1/|alpha_ddot_i|, the value "
-                                   "that keeps the linearised law exact" if simple else
-                                   "; a zero is not simple: the law is not linear in L, use phi_ss_general")))
+        notes.append(
+            Assumption(
+                "two alike simple zeros of alpha_dot",
+                alike,
+                f"{count} zeros per period with |alpha_ddot| = "
+                + ", ".join(f"{r:.4g}" for r in rates)
+                + (
+                    ""
+                    if alike
+                    else "; |alpha_ddot| here is 2 / sum 1/|alpha_ddot_i|, the value "
+                    "that keeps the linearised law exact"
+                    if simple
+                    else "; a zero is not simple: the law is not linear in L, use phi_ss_general"
+                ),
+            )
+        )
         mirrored = np.allclose(self.inertia, np.roll(self.inertia[::-1], 1), rtol=1e-9, atol=0)
-        notes.append(Assumption("I(t) symmetric about t = 0", mirrored,
-                                "odd moments vanish" if mirrored else "odd moments do not vanish: <I^2> is approximate"))
+        notes.append(
+            Assumption(
+                "I(t) symmetric about t = 0",
+                mirrored,
+                "odd moments vanish"
+                if mirrored
+                else "odd moments do not vanish: <I^2> is approximate",
+            )
+        )
         if self.smooth.friction is not None:
-            notes.append(Assumption("sharp Coulomb law", False,
-                                    f"the law is {type(self.environment.friction).__name__}: the paper's formula "
-                                    "assumes sgn; phi_ss_general averages this law itself"))
-        notes.append(Assumption("geometric phase", self.geometric,
-                                f"omega_g = {self.omega_g:.4g} rad/s" if self.geometric else
-                                "omega_g = 0 (a null gait: its loop encloses no area): L_ss = 0 and the paper's "
-                                "phi_ss = 0; the ratio -phi_ss / L_ss is 0 / 0, undefined (the linear law's slope "
-                                "is friction_slope); <I0> and the envelope period still hold"))
+            notes.append(
+                Assumption(
+                    "sharp Coulomb law",
+                    False,
+                    f"the law is {type(self.environment.friction).__name__}: the paper's formula "
+                    "assumes sgn; phi_ss_general averages this law itself",
+                )
+            )
+        notes.append(
+            Assumption(
+                "geometric phase",
+                self.geometric,
+                f"omega_g = {self.omega_g:.4g} rad/s"
+                if self.geometric
+                else "omega_g = 0 (a null gait: its loop encloses no area): L_ss = 0 and the paper's "
+                "phi_ss = 0; the ratio -phi_ss / L_ss is 0 / 0, undefined (the linear law's slope "
+                "is friction_slope); <I0> and the envelope period still hold",
+            )
+        )
         holds, detail = self._linear_to_plateau
         notes.append(Assumption("linear law up to L_ss", holds, detail))
         return notes
@@ -378,24 +451,46 @@ class Theory:
         """The results as a dict of floats (SI), with the assumptions as sentences."""
         zero_rates = [abs(rate) for _, rate in self.zeros]
         return {
-            "omega_g": self.omega_g, "phase_per_cycle": self.omega_g * self.period, "period": self.period,
-            "I0": self.I0, "I2": self.I2, "alpha_ddot": self.alpha_ddot, "alpha_ddot_at_zeros": zero_rates,
-            "tau_c": self.tau_c, "tau_g": self.tau_g, "initial_velocity": self.omega_g,
-            "phi_ss": self.phi_ss, "phi_ss_general": self.phi_ss_general, "L_ss": self.L_ss,
-            "ratio": self.ratio, "ratio_general": self.ratio_general, "tau_c_cutoff": self.tau_c_cutoff, "envelope_period": self.envelope_period,
+            "omega_g": self.omega_g,
+            "phase_per_cycle": self.omega_g * self.period,
+            "period": self.period,
+            "I0": self.I0,
+            "I2": self.I2,
+            "alpha_ddot": self.alpha_ddot,
+            "alpha_ddot_at_zeros": zero_rates,
+            "tau_c": self.tau_c,
+            "tau_g": self.tau_g,
+            "initial_velocity": self.omega_g,
+            "phi_ss": self.phi_ss,
+            "phi_ss_general": self.phi_ss_general,
+            "L_ss": self.L_ss,
+            "ratio": self.ratio,
+            "ratio_general": self.ratio_general,
+            "tau_c_cutoff": self.tau_c_cutoff,
+            "envelope_period": self.envelope_period,
             "friction_slope": self.friction_slope,
-            "assumptions": [{"name": a.name, "holds": a.holds, "detail": a.detail} for a in self.assumptions()],
+            "assumptions": [
+                {"name": a.name, "holds": a.holds, "detail": a.detail} for a in self.assumptions()
+            ],
         }
 
     def comparison_lines(self, averaged) -> dict:
         """The theory's curves to draw beside a simulation (``Trajectory.plot``'s phi_lines and
         L_lines): the averaged model's phi_bar(t) and L(t), and the predicted plateaus and L_ss
         where they are numbers.  ``averaged``: an :meth:`averaged_trajectory`."""
-        phi_lines = [(r"averaged model $\bar\phi(t)$", averaged.t, averaged.phi_bar),
-                     (r"paper's $\phi_{ss}$", None, self.phi_ss), (r"general $\phi_{ss}$", None, self.phi_ss_general)]
-        L_lines = [("averaged model $L(t)$", averaged.t, averaged.L),
-                   (r"$L_{ss} = -\langle I^0\rangle\omega_g$", None, self.L_ss)]
-        return {"phi_lines": [line for line in phi_lines if np.all(np.isfinite(line[2]))], "L_lines": L_lines}
+        phi_lines = [
+            (r"averaged model $\bar\phi(t)$", averaged.t, averaged.phi_bar),
+            (r"paper's $\phi_{ss}$", None, self.phi_ss),
+            (r"general $\phi_{ss}$", None, self.phi_ss_general),
+        ]
+        L_lines = [
+            ("averaged model $L(t)$", averaged.t, averaged.L),
+            (r"$L_{ss} = -\langle I^0\rangle\omega_g$", None, self.L_ss),
+        ]
+        return {
+            "phi_lines": [line for line in phi_lines if np.all(np.isfinite(line[2]))],
+            "L_lines": L_lines,
+        }
 
     # -- the averaged model as an ODE ---------------------------------------------------------
 
@@ -403,12 +498,21 @@ class Theory:
         """phi_bar(0) for a run that starts at phi(0) = phi0 at the gait's t = 0: phi0 minus
         the zero-mean periodic part of the force-free motion at t = 0 (the initial-phase
         transform; rad)."""
-        wobble = np.cumsum(-self.momentum / self.inertia - self.omega_g) * (self.period / self.samples)
+        wobble = np.cumsum(-self.momentum / self.inertia - self.omega_g) * (
+            self.period / self.samples
+        )
         wobble = np.concatenate([[0.0], wobble[:-1]])  # int_0^t (-a/I - omega_g), on the grid
         return float(phi0 + np.mean(wobble))
 
-    def averaged_trajectory(self, t_end: float, phi_bar0: float = 0.0, L0: float = 0.0, points: int = 400,
-                            table: int = 41, second_order: bool = False) -> AveragedTrajectory:
+    def averaged_trajectory(
+        self,
+        t_end: float,
+        phi_bar0: float = 0.0,
+        L0: float = 0.0,
+        points: int = 400,
+        table: int = 41,
+        second_order: bool = False,
+    ) -> AveragedTrajectory:
         """Integrate phi_bar_dot = omega_g + L / <I^0>, dL/dt = F(L) + tau_potential(phi_bar)
         from t = 0 to t_end (s) with CVODES (Adams, rtol 1e-9), whose steps span many periods.
 
@@ -431,23 +535,36 @@ class Theory:
         phi_bar, L = ca.MX.sym("phi_bar"), ca.MX.sym("L")
         state = ca.vertcat(phi_bar, L)
         inside = ca.fmin(ca.fmax(L, -reach), reach)
-        torque = friction(inside) + ca.if_else(L > reach, slopes[1] * (L - reach), 0) \
+        torque = (
+            friction(inside)
+            + ca.if_else(L > reach, slopes[1] * (L - reach), 0)
             + ca.if_else(L < -reach, slopes[0] * (L + reach), 0)
+        )
         friction_torque = torque
         if self.potential is not None:
             torque = torque + self.potential.torque(phi_bar)
         phi_bar_dot = self.omega_g + L / self.I0
-        if second_order:  # phi_bar_dot = w + L/I0 + c L_ddot, L_ddot = F'(L) L_dot + d(tau_pot)/dphi phi_bar_dot
-            c = self.period ** 2 / (2 * self.I2)
+        if (
+            second_order
+        ):  # phi_bar_dot = w + L/I0 + c L_ddot, L_ddot = F'(L) L_dot + d(tau_pot)/dphi phi_bar_dot
+            c = self.period**2 / (2 * self.I2)
             L_dot_slope = ca.jacobian(friction_torque, L) * torque
             well = ca.jacobian(torque - friction_torque, phi_bar)
             phi_bar_dot = (phi_bar_dot + c * L_dot_slope) / (1 - c * well)
         times = np.linspace(0.0, t_end, points)
-        integrator = ca.integrator("averaged", "cvodes", {"x": state, "ode": ca.vertcat(phi_bar_dot, torque)},
-                                   0.0, times[1:], {"reltol": 1e-9, "abstol": 1e-13, "linear_multistep_method": "adams"})
+        integrator = ca.integrator(
+            "averaged",
+            "cvodes",
+            {"x": state, "ode": ca.vertcat(phi_bar_dot, torque)},
+            0.0,
+            times[1:],
+            {"reltol": 1e-9, "abstol": 1e-13, "linear_multistep_method": "adams"},
+        )
         try:
             result = np.asarray(integrator(x0=[phi_bar0, L0])["xf"])
         except RuntimeError as failure:
             raise TheoryError(f"the averaged ODE failed: {failure}") from None
         samples = np.column_stack([[phi_bar0, L0], result])
-        return AveragedTrajectory(times, samples[0], samples[1], int(integrator.stats().get("nsteps", 0) or 0))
+        return AveragedTrajectory(
+            times, samples[0], samples[1], int(integrator.stats().get("nsteps", 0) or 0)
+        )

@@ -35,7 +35,9 @@ VERBS = (reproduce, derive, simulate, optimize, animate, identify, theory, sweep
 
 def build_parser() -> Parser:
     """The command's parser: a sub-command per verb module."""
-    parser = Parser(prog="curvedswim", description="Robots that swim on curved surfaces by changing shape.")
+    parser = Parser(
+        prog="curvedswim", description="Robots that swim on curved surfaces by changing shape."
+    )
     commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for verb in VERBS:
         verb.add_parser(commands)
@@ -45,13 +47,17 @@ def build_parser() -> Parser:
 def main(argv=None) -> int:
     """Run the command line ``argv`` (default: the process's); returns the exit status."""
     try:
-        options = build_parser().parse_args(_negative_values(sys.argv[1:] if argv is None else list(argv)))
+        options = build_parser().parse_args(
+            _negative_values(sys.argv[1:] if argv is None else list(argv))
+        )
         return options.run(options)
     except KeyboardInterrupt:
         print("curvedswim: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:  # the reader (| head) went away: nothing more to say, as SIGPIPE would
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit's flush
+        os.dup2(
+            os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno()
+        )  # no second error at exit's flush
         return EXIT_BROKEN_PIPE
     except Exception as problem:  # noqa: BLE001 - bad input is told apart below, anything else re-raised
         if not isinstance(problem, _bad_input_errors()):
@@ -65,7 +71,12 @@ def _negative_values(argv: list) -> list:
     starts with '-' and is not a plain negative number for a flag."""
     joined = []
     for argument in argv:
-        if joined and joined[-1] == "--values" and argument.startswith("-") and argument[1:2] in "0123456789.":
+        if (
+            joined
+            and joined[-1] == "--values"
+            and argument.startswith("-")
+            and argument[1:2] in "0123456789."
+        ):
             joined[-1] = f"--values={argument}"
         else:
             joined.append(argument)
@@ -94,6 +105,19 @@ def _bad_input_errors() -> tuple:
     from ..swimmer import SwimmerError
     from ..theory import TheoryError
 
-    return (BadInput, LimitError, OutputError, LayoutError, GaitError, EnvironmentError, SimulationError,
-            SweepError, TheoryError, OptimizationError, GeometryError, IdentificationError, AnimationError,
-            SwimmerError)
+    return (
+        BadInput,
+        LimitError,
+        OutputError,
+        LayoutError,
+        GaitError,
+        EnvironmentError,
+        SimulationError,
+        SweepError,
+        TheoryError,
+        OptimizationError,
+        GeometryError,
+        IdentificationError,
+        AnimationError,
+        SwimmerError,
+    )

@@ -14,11 +14,18 @@ from .common import add_scenario_flags, finite_float, scenario_from, verb_parser
 def add_parser(commands):
     parser = verb_parser(commands, __name__, __doc__)
     add_scenario_flags(parser, ("gait", "environment", "integrator", "start"))
-    parser.add_argument("--out", type=Path, default=Path("swim.gif"), metavar="F", help=".gif or .mp4")
-    parser.add_argument("--cycles", type=finite_float, default=2.0, help="gait periods to show (default 2)")
+    parser.add_argument(
+        "--out", type=Path, default=Path("swim.gif"), metavar="F", help=".gif or .mp4"
+    )
+    parser.add_argument(
+        "--cycles", type=finite_float, default=2.0, help="gait periods to show (default 2)"
+    )
     parser.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
-    parser.add_argument("--compare-cylinder", action="store_true",
-                        help="the cylinder beside the layout, as in the paper's Fig. 2d")
+    parser.add_argument(
+        "--compare-cylinder",
+        action="store_true",
+        help="the cylinder beside the layout, as in the paper's Fig. 2d",
+    )
     parser.set_defaults(run=run)
 
 
@@ -26,7 +33,15 @@ def run(options) -> int:
     from ..animate import animate_scenario
 
     scenario = scenario_from(options)
-    path = animate_scenario(options.layout, scenario, options.out, cycles=options.cycles, fps=options.fps,
-                            compare_cylinder=options.compare_cylinder, method=scenario.method, dt=scenario.dt)
+    path = animate_scenario(
+        options.layout,
+        scenario,
+        options.out,
+        cycles=options.cycles,
+        fps=options.fps,
+        compare_cylinder=options.compare_cylinder,
+        method=scenario.method,
+        dt=scenario.dt,
+    )
     print(path)
     return 0

@@ -12,9 +12,18 @@ import json
 import math
 import sys
 
-__all__ = ["BadInput", "Parser", "add_scenario_flags", "check_outputs", "finite_float", "json_ready",
-           "layout_argument", "print_json", "scenario_from",
-           "verb_parser"]
+__all__ = [
+    "BadInput",
+    "Parser",
+    "add_scenario_flags",
+    "check_outputs",
+    "finite_float",
+    "json_ready",
+    "layout_argument",
+    "print_json",
+    "scenario_from",
+    "verb_parser",
+]
 
 
 class BadInput(Exception):
@@ -47,8 +56,9 @@ def verb_parser(commands, module: str, doc: str, layout: bool = True):
     summary, _, rest = doc.strip().partition("\n")
     verb = module.rsplit(".", 1)[-1]
     help_text = summary.replace(f" (``curvedswim {verb}``)", "").rstrip(".")
-    parser = commands.add_parser(verb, help=help_text[0].lower() + help_text[1:],
-                                 description=" ".join(rest.split()))
+    parser = commands.add_parser(
+        verb, help=help_text[0].lower() + help_text[1:], description=" ".join(rest.split())
+    )
     if layout:
         layout_argument(parser)
     return parser
@@ -58,8 +68,12 @@ def layout_argument(parser):
     """The LAYOUT positional argument: a shipped name or a path to a layout file."""
     from ..shipped import shipped_layouts
 
-    parser.add_argument("layout", metavar="LAYOUT", help=f"a shipped layout ({', '.join(shipped_layouts())}) "
-                        "or a path to a layout .toml file (docs/layouts.md)")
+    parser.add_argument(
+        "layout",
+        metavar="LAYOUT",
+        help=f"a shipped layout ({', '.join(shipped_layouts())}) "
+        "or a path to a layout .toml file (docs/layouts.md)",
+    )
 
 
 def add_scenario_flags(parser, groups):
@@ -75,16 +89,26 @@ def add_scenario_flags(parser, groups):
             continue
         help_text = metadata.pop("help").format(default=setting.default)
         kind = {} if "choices" in metadata or setting.name == "gait" else {"type": finite_float}
-        parser.add_argument(f"--{setting.name.replace('_', '-')}", default=setting.default, help=help_text,
-                            **kind, **metadata)
+        parser.add_argument(
+            f"--{setting.name.replace('_', '-')}",
+            default=setting.default,
+            help=help_text,
+            **kind,
+            **metadata,
+        )
 
 
 def scenario_from(options):
     """The Scenario of the flags on ``options`` (fields it has no flag for keep their defaults)."""
     from ..scenario import Scenario
 
-    return Scenario(**{setting.name: getattr(options, setting.name) for setting in dataclasses.fields(Scenario)
-                       if hasattr(options, setting.name)})
+    return Scenario(
+        **{
+            setting.name: getattr(options, setting.name)
+            for setting in dataclasses.fields(Scenario)
+            if hasattr(options, setting.name)
+        }
+    )
 
 
 def check_outputs(options, files=(), figures=()):

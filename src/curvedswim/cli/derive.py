@@ -17,11 +17,18 @@ def add_parser(commands):
     output = parser.add_mutually_exclusive_group()
     output.add_argument("--latex", action="store_true", help="print the equations in LaTeX")
     output.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--write", action="store_true",
-                        help="write the layout's generated files (a NumPy module and LaTeX) into --out DIR, or for "
-                        "a shipped layout in a source checkout into its generated/")
-    parser.add_argument("--out", metavar="DIR", type=Path,
-                        help="with --write: the folder to write into (default: the checkout's generated/)")
+    parser.add_argument(
+        "--write",
+        action="store_true",
+        help="write the layout's generated files (a NumPy module and LaTeX) into --out DIR, or for "
+        "a shipped layout in a source checkout into its generated/",
+    )
+    parser.add_argument(
+        "--out",
+        metavar="DIR",
+        type=Path,
+        help="with --write: the folder to write into (default: the checkout's generated/)",
+    )
     parser.set_defaults(run=run)
 
 

@@ -18,15 +18,32 @@ def add_parser(commands):
 
     parser = verb_parser(commands, __name__, __doc__)
     mode = parser.add_mutually_exclusive_group(required=True)
-    mode.add_argument("--decay", type=Path, metavar="CSV", help="a free decay: t, theta_h, theta_v, phi")
-    mode.add_argument("--envelope", type=Path, metavar="CSV", help="a null-gait run: t, theta_h, theta_v, phi")
-    mode.add_argument("--fit", type=Path, metavar="CSV", help="any recorded run: t, theta_h, theta_v, phi")
-    parser.add_argument("--period", type=finite_float, default=PAPER_PERIOD,
-                        help=f"--envelope: the gait period, s (default {PAPER_PERIOD})")
-    parser.add_argument("--parameters", default="tau_c,theta_g,phi0",
-                        help="--fit: what to fit, from tau_c, theta_g, v_s, I_track, phi0, L0, phi_well")
-    parser.add_argument("--v-s", type=finite_float, default=PAPER_V_S,
-                        help=f"--fit: the smoothing speed, rad/s (default {PAPER_V_S})")
+    mode.add_argument(
+        "--decay", type=Path, metavar="CSV", help="a free decay: t, theta_h, theta_v, phi"
+    )
+    mode.add_argument(
+        "--envelope", type=Path, metavar="CSV", help="a null-gait run: t, theta_h, theta_v, phi"
+    )
+    mode.add_argument(
+        "--fit", type=Path, metavar="CSV", help="any recorded run: t, theta_h, theta_v, phi"
+    )
+    parser.add_argument(
+        "--period",
+        type=finite_float,
+        default=PAPER_PERIOD,
+        help=f"--envelope: the gait period, s (default {PAPER_PERIOD})",
+    )
+    parser.add_argument(
+        "--parameters",
+        default="tau_c,theta_g,phi0",
+        help="--fit: what to fit, from tau_c, theta_g, v_s, I_track, phi0, L0, phi_well",
+    )
+    parser.add_argument(
+        "--v-s",
+        type=finite_float,
+        default=PAPER_V_S,
+        help=f"--fit: the smoothing speed, rad/s (default {PAPER_V_S})",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(run=run)
 
@@ -39,11 +56,14 @@ def run(options) -> int:
     if options.decay is not None:
         result = identify.decay_from_recording(numeric, identify.read_recording(options.decay))
     elif options.envelope is not None:
-        result = identify.envelope_from_recording(numeric, identify.read_recording(options.envelope), options.period)
+        result = identify.envelope_from_recording(
+            numeric, identify.read_recording(options.envelope), options.period
+        )
     else:
         parameters = tuple(name.strip() for name in options.parameters.split(",") if name.strip())
-        result = identify.fit_trajectory(numeric, identify.read_recording(options.fit), fit=parameters,
-                                         v_s=options.v_s)
+        result = identify.fit_trajectory(
+            numeric, identify.read_recording(options.fit), fit=parameters, v_s=options.v_s
+        )
     if options.json:
         print_json(result.summary())
     else:

@@ -20,19 +20,36 @@ def add_parser(commands):
 
     parser = verb_parser(commands, __name__, __doc__)
     add = parser.add_argument
-    add("--objective", choices=("displacement", "speed", "plateau", "dynamic", "reach"), default="displacement")
+    add(
+        "--objective",
+        choices=("displacement", "speed", "plateau", "dynamic", "reach"),
+        default="displacement",
+    )
     add("--target", type=finite_float, default=0.05, help="reach: the phi to reach, rad")
-    add("--period", type=finite_float, default=PAPER_PERIOD, help="T, s (the initial guess for speed)")
+    add(
+        "--period",
+        type=finite_float,
+        default=PAPER_PERIOD,
+        help="T, s (the initial guess for speed)",
+    )
     add("--period-min", type=finite_float, default=1.0, help="s, for speed (default 1)")
     add("--period-max", type=finite_float, default=60.0, help="s, for speed (default 60)")
     add("--v-max", type=float, default=math.inf, help="|s_dot| limit, rad/s (default none)")
     add("--a-max", type=float, default=math.inf, help="|s_ddot| limit, rad/s^2 (default none)")
     add("--intervals", type=int, default=100, help="N (default 100)")
     add("--method", choices=("shooting", "collocation"), default="shooting")
-    add("--direction", choices=("positive", "negative"), default=None,
-        help="the sign of the displacement (default: that of the paper's gait)")
+    add(
+        "--direction",
+        choices=("positive", "negative"),
+        default=None,
+        help="the sign of the displacement (default: that of the paper's gait)",
+    )
     add("--no-winding", action="store_true", help="drop the one-turn-per-period constraint")
-    add("--no-ratchet", action="store_true", help="plateau, dynamic: forbid friction-driven propulsion")
+    add(
+        "--no-ratchet",
+        action="store_true",
+        help="plateau, dynamic: forbid friction-driven propulsion",
+    )
     add("--tau-c", type=finite_float, default=PAPER_TAU_C, help="plateau, dynamic: kg m^2/s^2")
     add("--v-s", type=finite_float, default=PAPER_V_S, help="plateau, dynamic: rad/s")
     add("--theta-g", type=finite_float, default=PAPER_THETA_G, help="for plateau, rad")
@@ -54,25 +71,43 @@ def run(options) -> int:
     swimmer = Swimmer.from_layout(options.layout)
     numeric = swimmer.turning_model("optimize")
     problem = GaitProblem(
-        objective=options.objective, period=options.period, free_period=options.objective == "speed",
-        period_bounds=(options.period_min, options.period_max), v_max=options.v_max, a_max=options.a_max,
-        intervals=options.intervals, method=options.method,
-        direction=None if options.direction is None else (1 if options.direction == "positive" else -1),
-        winding=not options.no_winding, allow_ratchet=not options.no_ratchet, target=options.target,
-        tau_c=options.tau_c, v_s=options.v_s, theta_g=options.theta_g)
+        objective=options.objective,
+        period=options.period,
+        free_period=options.objective == "speed",
+        period_bounds=(options.period_min, options.period_max),
+        v_max=options.v_max,
+        a_max=options.a_max,
+        intervals=options.intervals,
+        method=options.method,
+        direction=None
+        if options.direction is None
+        else (1 if options.direction == "positive" else -1),
+        winding=not options.no_winding,
+        allow_ratchet=not options.no_ratchet,
+        target=options.target,
+        tau_c=options.tau_c,
+        v_s=options.v_s,
+        theta_g=options.theta_g,
+    )
     result = optimize(numeric, problem)
     if options.save is not None:
         result.to_csv(options.save)
     if options.plot is not None:
-        plot_on_curvature_map(numeric, result, options.plot, _paper_gait_beside(swimmer.layout, result.period))
+        plot_on_curvature_map(
+            numeric, result, options.plot, _paper_gait_beside(swimmer.layout, result.period)
+        )
     summary = {"layout": swimmer.name, **result.summary()}
     if options.json:
         print_json(summary)
     else:
-        print(f"{swimmer.name}: {problem.objective} optimum {result.value:.6g} ({result.ipopt_status}, "
-              f"{result.iterations} iterations, {result.solve_s:.2f} s)")
-        print(f"  T = {result.period:.6g} s, displacement per cycle {result.displacement:.6g} rad"
-              + (f", Stokes bound {result.stokes_bound:.6g} rad" if result.stokes_bound else ""))
+        print(
+            f"{swimmer.name}: {problem.objective} optimum {result.value:.6g} ({result.ipopt_status}, "
+            f"{result.iterations} iterations, {result.solve_s:.2f} s)"
+        )
+        print(
+            f"  T = {result.period:.6g} s, displacement per cycle {result.displacement:.6g} rad"
+            + (f", Stokes bound {result.stokes_bound:.6g} rad" if result.stokes_bound else "")
+        )
         print(f"  re-simulated: {result.resimulated}")
     return 0
 

@@ -11,14 +11,33 @@ from pathlib import Path
 
 from .common import BadInput, verb_parser
 
-FIGURE_NAMES = ("fig1b", "fig2c", "fig3b", "fig4a", "fig4b", "fig5a", "fig5b", "s5", "s6", "s7", "table")
+FIGURE_NAMES = (
+    "fig1b",
+    "fig2c",
+    "fig3b",
+    "fig4a",
+    "fig4b",
+    "fig5a",
+    "fig5b",
+    "s5",
+    "s6",
+    "s7",
+    "table",
+)
 
 
 def add_parser(commands):
     parser = verb_parser(commands, __name__, __doc__, layout=False)
-    parser.add_argument("--out", type=Path, default=Path("reproduction"), metavar="DIR",
-                        help="the folder to write into (default ./reproduction)")
-    parser.add_argument("--only", nargs="+", metavar="NAME", help="some of: " + ", ".join(FIGURE_NAMES))
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("reproduction"),
+        metavar="DIR",
+        help="the folder to write into (default ./reproduction)",
+    )
+    parser.add_argument(
+        "--only", nargs="+", metavar="NAME", help="some of: " + ", ".join(FIGURE_NAMES)
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)
 

@@ -14,13 +14,18 @@ from .common import add_scenario_flags, check_outputs, print_json, scenario_from
 
 def add_parser(commands):
     parser = verb_parser(commands, __name__, __doc__)
-    add_scenario_flags(parser, ("gait", "environment", "integrator", "tolerances", "duration", "start"))
+    add_scenario_flags(
+        parser, ("gait", "environment", "integrator", "tolerances", "duration", "start")
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--csv", type=Path, metavar="F", help="write the trajectory as CSV")
     parser.add_argument("--npz", type=Path, metavar="F", help="write the trajectory as NPZ")
     parser.add_argument("--plot", type=Path, metavar="F", help="plot phi, phi_bar and L against t")
-    parser.add_argument("--compare-theory", action="store_true",
-                        help="add the averaged theory's predictions to the JSON and the plot (rotation_z layouts)")
+    parser.add_argument(
+        "--compare-theory",
+        action="store_true",
+        help="add the averaged theory's predictions to the JSON and the plot (rotation_z layouts)",
+    )
     parser.set_defaults(run=run)
 
 
@@ -31,14 +36,25 @@ def run(options) -> int:
     scenario = scenario_from(options)
     swimmer = Swimmer.from_layout(options.layout)
     gait = scenario.build_gait(swimmer.layout)
-    theory = swimmer.theory(gait, scenario) if options.compare_theory else None  # refused before the run
+    theory = (
+        swimmer.theory(gait, scenario) if options.compare_theory else None
+    )  # refused before the run
     trajectory = swimmer.simulate(gait, scenario)
-    result = {"layout": swimmer.name, **trajectory.summary(), "layout_hash": swimmer.layout.content_hash,
-              "gait_hash": gait.content_hash}
+    result = {
+        "layout": swimmer.name,
+        **trajectory.summary(),
+        "layout_hash": swimmer.layout.content_hash,
+        "gait_hash": gait.content_hash,
+    }
     plot_lines = {}
     if theory is not None:
-        averaged = theory.averaged_trajectory(scenario.t_end, theory.averaged_start(scenario.phi0), scenario.L0)
-        result["theory"] = {**theory.summary(), "phi_bar_end_averaged_model": float(averaged.phi_bar[-1])}
+        averaged = theory.averaged_trajectory(
+            scenario.t_end, theory.averaged_start(scenario.phi0), scenario.L0
+        )
+        result["theory"] = {
+            **theory.summary(),
+            "phi_bar_end_averaged_model": float(averaged.phi_bar[-1]),
+        }
         plot_lines = theory.comparison_lines(averaged)
     for path, write in ((options.csv, trajectory.to_csv), (options.npz, trajectory.to_npz)):
         if path is not None:

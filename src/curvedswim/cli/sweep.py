@@ -10,22 +10,42 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .common import BadInput, add_scenario_flags, check_outputs, print_json, scenario_from, verb_parser
+from .common import (
+    BadInput,
+    add_scenario_flags,
+    check_outputs,
+    print_json,
+    scenario_from,
+    verb_parser,
+)
 
 
 def add_parser(commands):
     from ..scenario import SWEEPABLE
 
     parser = verb_parser(commands, __name__, __doc__)
-    parser.add_argument("--parameter", required=True, metavar="NAME", help="one of: " + ", ".join(SWEEPABLE))
-    parser.add_argument("--values", required=True, metavar="LIST",
-                        help="a,b,c or start:stop:count or log:start:stop:count")
+    parser.add_argument(
+        "--parameter", required=True, metavar="NAME", help="one of: " + ", ".join(SWEEPABLE)
+    )
+    parser.add_argument(
+        "--values",
+        required=True,
+        metavar="LIST",
+        help="a,b,c or start:stop:count or log:start:stop:count",
+    )
     add_scenario_flags(parser, ("gait", "environment", "integrator", "duration", "start"))
-    parser.add_argument("--out", type=Path, metavar="F", default=Path("sweep.csv"),
-                        help="the results table (default sweep.csv)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        metavar="F",
+        default=Path("sweep.csv"),
+        help="the results table (default sweep.csv)",
+    )
     parser.add_argument("--resume", action="store_true", help="continue the table in --out")
     parser.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
-    parser.add_argument("--plot", type=Path, metavar="F", help="plot phi_ss and L_ss against the parameter")
+    parser.add_argument(
+        "--plot", type=Path, metavar="F", help="plot phi_ss and L_ss against the parameter"
+    )
     parser.add_argument("--json", action="store_true", help="print the rows as one JSON object")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)
@@ -42,21 +62,46 @@ def run(options) -> int:
     values = parse_values(options.values)
     swimmer = Swimmer.from_layout(options.layout)
     try:
-        result = run_sweep(swimmer.turning_model("sweep"), scenario, options.parameter, values, out=options.out,
-                           resume=options.resume, workers=options.workers, progress=not options.no_progress)
-    except SweepInterrupted as interrupted:  # it says how many runs the table keeps, or that none finished
-        advice = "; run the same command with --resume to continue" if interrupted.path is not None else ""
+        result = run_sweep(
+            swimmer.turning_model("sweep"),
+            scenario,
+            options.parameter,
+            values,
+            out=options.out,
+            resume=options.resume,
+            workers=options.workers,
+            progress=not options.no_progress,
+        )
+    except (
+        SweepInterrupted
+    ) as interrupted:  # it says how many runs the table keeps, or that none finished
+        advice = (
+            "; run the same command with --resume to continue"
+            if interrupted.path is not None
+            else ""
+        )
         print(f"curvedswim: {interrupted}{advice}", file=sys.stderr)
         return 130
     if options.plot is not None:
         plot_sweep(result, options.plot, scenario)
     if options.json:
-        print_json({"layout": swimmer.name, "parameter": result.parameter, "out": str(options.out),
-                    "ran": result.ran, "rows": result.rows})
+        print_json(
+            {
+                "layout": swimmer.name,
+                "parameter": result.parameter,
+                "out": str(options.out),
+                "ran": result.ran,
+                "rows": result.rows,
+            }
+        )
     else:
-        print(f"{swimmer.name}: {len(result.rows)} values of {result.parameter} "
-              f"({result.ran} run now) in {options.out}")
+        print(
+            f"{swimmer.name}: {len(result.rows)} values of {result.parameter} "
+            f"({result.ran} run now) in {options.out}"
+        )
         for row in result.rows:
-            print(f"  {result.parameter} = {float(row['value']):.6g}: phi_ss = {float(row['phi_ss']):.6g} rad, "
-                  f"L_ss = {float(row['L_ss']):.6g} kg m^2/s")
+            print(
+                f"  {result.parameter} = {float(row['value']):.6g}: phi_ss = {float(row['phi_ss']):.6g} rad, "
+                f"L_ss = {float(row['L_ss']):.6g} kg m^2/s"
+            )
     return 0

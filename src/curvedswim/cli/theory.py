@@ -8,11 +8,17 @@ from __future__ import annotations
 
 from .common import add_scenario_flags, print_json, scenario_from, verb_parser
 
-ROWS = [("omega_g", "rad/s", "geometric phase rate, -(1/T) int A.s_dot / I dt"),
-        ("I0", "kg m^2", "<I^0> = 1 / mean(1/I)"), ("alpha_ddot", "kg m^2/s^2", "|alpha_ddot| at the zeros"),
-        ("phi_ss", "rad", "plateau, the paper's formula"), ("phi_ss_general", "rad", "plateau of the averaged law"),
-        ("L_ss", "kg m^2/s", "-<I^0> omega_g"), ("ratio", "rad s/(kg m^2)", "-phi_ss / L_ss"),
-        ("tau_c_cutoff", "kg m^2/s^2", "tau_C0 = |alpha_ddot|"), ("envelope_period", "s", "2 pi sqrt(<I0>/tau_g)")]
+ROWS = [
+    ("omega_g", "rad/s", "geometric phase rate, -(1/T) int A.s_dot / I dt"),
+    ("I0", "kg m^2", "<I^0> = 1 / mean(1/I)"),
+    ("alpha_ddot", "kg m^2/s^2", "|alpha_ddot| at the zeros"),
+    ("phi_ss", "rad", "plateau, the paper's formula"),
+    ("phi_ss_general", "rad", "plateau of the averaged law"),
+    ("L_ss", "kg m^2/s", "-<I^0> omega_g"),
+    ("ratio", "rad s/(kg m^2)", "-phi_ss / L_ss"),
+    ("tau_c_cutoff", "kg m^2/s^2", "tau_C0 = |alpha_ddot|"),
+    ("envelope_period", "s", "2 pi sqrt(<I0>/tau_g)"),
+]
 
 
 def add_parser(commands):
@@ -40,5 +46,7 @@ def run(options) -> int:
         shown = "n/a" if value is None or not math.isfinite(value) else f"{value:.6g}"
         print(f"  {key:16s} = {shown:>12s} {unit:15s} {meaning}")
     for assumption in theory.assumptions():
-        print(f"  [{'holds' if assumption.holds else 'FAILS'}] {assumption.name}: {assumption.detail}")
+        print(
+            f"  [{'holds' if assumption.holds else 'FAILS'}] {assumption.name}: {assumption.detail}"
+        )
     return 0

@@ -34,11 +34,17 @@ def script(module, description: str, argv=None, generated: Path | None = None) -
     """The command line of a derivation script: write the files of the named layouts (default:
     ``module.default_names()``) into ``generated``, or with --check compare and write nothing
     (status 1 when a file differs)."""
-    parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=description, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     layouts = module.default_names() != [None]
     if layouts:
-        parser.add_argument("layouts", nargs="*", help="layout names or paths (default: the shipped ones)")
-    parser.add_argument("--check", action="store_true", help="compare with generated/ and write nothing")
+        parser.add_argument(
+            "layouts", nargs="*", help="layout names or paths (default: the shipped ones)"
+        )
+    parser.add_argument(
+        "--check", action="store_true", help="compare with generated/ and write nothing"
+    )
     options = parser.parse_args(argv)
     names = (options.layouts if layouts else None) or module.default_names()
     generated = generated or checkout_generated()

@@ -13,8 +13,28 @@ each against what it should be, and gives the results in LaTeX, rotating_wave.te
 import sympy as sp
 
 from ..symbolic.rotating_wave import (
-    LATEX_NAMES, RotatingWave, A, I0, I2, I_of, L, L_ddot, L_dot, L_of, T, alpha_ddot, alpha_of, eta, omega_g,
-    phi_bar, phi_bar0, phi_bar_dot, phi_bar_of, t, tau_C, tau_g,
+    LATEX_NAMES,
+    RotatingWave,
+    A,
+    I0,
+    I2,
+    I_of,
+    L,
+    L_ddot,
+    L_dot,
+    L_of,
+    T,
+    alpha_ddot,
+    alpha_of,
+    eta,
+    omega_g,
+    phi_bar,
+    phi_bar0,
+    phi_bar_dot,
+    phi_bar_of,
+    t,
+    tau_C,
+    tau_g,
 )
 
 DERIVATION = "derivations/rotating_wave.py"
@@ -60,8 +80,13 @@ def derive(name=None) -> dict:
     phi_bar_dot_series = rw.phi_bar_dot_series
     assert sp.expand(phi_bar_dot_series - (omega_g + L / I0 + T**2 * L_ddot / (2 * I2))) == 0
     assert not rw.phi_bar_dot_expansion.has(L_dot)
-    rows.append((r"\dot{\bar{\phi}}", phi_bar_dot_series,
-                 r"+ O(T^4), \quad \omega_g = -\frac{1}{T}\oint \frac{d\alpha}{I}"))
+    rows.append(
+        (
+            r"\dot{\bar{\phi}}",
+            phi_bar_dot_series,
+            r"+ O(T^4), \quad \omega_g = -\frac{1}{T}\oint \frac{d\alpha}{I}",
+        )
+    )
 
     # -- 2. Averaged friction ------------------------------------------------------------------------
 
@@ -74,8 +99,13 @@ def derive(name=None) -> dict:
     #     t_2 = T/2 - t_1; sgn is -1 between them, so (1/T) int sgn(L - alpha_dot) dt = (2/pi) asin(L/A).
     sign_average = rw.sinusoid_sign_average
     assert sign_average == 2 * sp.asin(L / A) / sp.pi
-    rows.append((r"\frac{1}{T}\int_0^T \operatorname{sgn}\left(L - A\sin\frac{2\pi t}{T}\right) dt",
-                 sign_average, r"\quad |L| < A"))
+    rows.append(
+        (
+            r"\frac{1}{T}\int_0^T \operatorname{sgn}\left(L - A\sin\frac{2\pi t}{T}\right) dt",
+            sign_average,
+            r"\quad |L| < A",
+        )
+    )
 
     # 2c. Its series in L has no L^2 term (asin is odd):  2 L/(pi A) + L^3/(3 pi A^3) + O(L^5).
     sign_series = rw.sinusoid_sign_series
@@ -87,7 +117,9 @@ def derive(name=None) -> dict:
     rows.append((r"A", rw.sinusoid_amplitude, ""))
     coulomb_friction = rw.coulomb_friction_average
     assert sp.simplify(coulomb_friction + 4 * tau_C * L / (T * alpha_ddot)) == 0
-    rows.append((r"\overline{-\tau_\mathrm{C} \operatorname{sgn}\dot{\phi}}", coulomb_friction, r"+ O(L^3)"))
+    rows.append(
+        (r"\overline{-\tau_\mathrm{C} \operatorname{sgn}\dot{\phi}}", coulomb_friction, r"+ O(L^3)")
+    )
 
     # 2e. Any alpha_dot with two simple zeros t_1 (rising), t_2 (falling): from the crossing times
     #     t_i(L), alpha_dot(t_i(L)) = L, implicit differentiation gives the slope at L = 0,
@@ -96,13 +128,26 @@ def derive(name=None) -> dict:
     #     alpha_dot is odd about its zeros (alpha_dddot(t_i) = 0 there).
     (rate_1, rate_2), (jerk_1, jerk_2) = rw.zero_symbols(2)
     slope, curvature = rw.sign_average_derivatives(2)
-    assert sp.simplify(slope.subs({rate_1: alpha_ddot, rate_2: alpha_ddot}) - rw.coulomb_coefficient / tau_C) == 0
+    assert (
+        sp.simplify(
+            slope.subs({rate_1: alpha_ddot, rate_2: alpha_ddot}) - rw.coulomb_coefficient / tau_C
+        )
+        == 0
+    )
     assert rw.odd_alpha_dot_third_derivative == 0
     assert curvature.subs({jerk_1: 0, jerk_2: 0}) == 0
-    zero_names = {rate_1: r"|\ddot{\alpha}(t_1)|", rate_2: r"|\ddot{\alpha}(t_2)|",
-                  jerk_1: r"\dddot{\alpha}(t_1)", jerk_2: r"\dddot{\alpha}(t_2)"}
-    rows.append((r"\partial_L \overline{\operatorname{sgn}(L - \dot{\alpha})}\big|_{L=0}", slope, ""))
-    rows.append((r"\partial_L^2 \overline{\operatorname{sgn}(L - \dot{\alpha})}\big|_{L=0}", curvature, ""))
+    zero_names = {
+        rate_1: r"|\ddot{\alpha}(t_1)|",
+        rate_2: r"|\ddot{\alpha}(t_2)|",
+        jerk_1: r"\dddot{\alpha}(t_1)",
+        jerk_2: r"\dddot{\alpha}(t_2)",
+    }
+    rows.append(
+        (r"\partial_L \overline{\operatorname{sgn}(L - \dot{\alpha})}\big|_{L=0}", slope, "")
+    )
+    rows.append(
+        (r"\partial_L^2 \overline{\operatorname{sgn}(L - \dot{\alpha})}\big|_{L=0}", curvature, "")
+    )
 
     # -- 3. The averaged equations in (phi_bar, L) ------------------------------------------------------
 
@@ -118,10 +163,21 @@ def derive(name=None) -> dict:
     coulomb = rw.coulomb_equations
     second_order = as_symbols(rw.coulomb_second_order)
     coefficient = 4 * tau_C * I0 / (T * alpha_ddot)
-    assert sp.expand(second_order.rhs - (-coefficient * (phi_bar_dot - omega_g) - tau_g * phi_bar)) == 0
+    assert (
+        sp.expand(second_order.rhs - (-coefficient * (phi_bar_dot - omega_g) - tau_g * phi_bar))
+        == 0
+    )
     rows.append((r"\dot{L}\ \text{(Coulomb)}", coulomb[1], ""))
-    rows.append((r"\langle I^{(0)} \rangle \ddot{\bar{\phi}}\ \text{(viscous)}", viscous_second_order.rhs, ""))
-    rows.append((r"\langle I^{(0)} \rangle \ddot{\bar{\phi}}\ \text{(Coulomb)}", second_order.rhs, ""))
+    rows.append(
+        (
+            r"\langle I^{(0)} \rangle \ddot{\bar{\phi}}\ \text{(viscous)}",
+            viscous_second_order.rhs,
+            "",
+        )
+    )
+    rows.append(
+        (r"\langle I^{(0)} \rangle \ddot{\bar{\phi}}\ \text{(Coulomb)}", second_order.rhs, "")
+    )
 
     # -- 4. Steady states, trajectories, cutoff and envelope ----------------------------------------------
 
@@ -134,13 +190,20 @@ def derive(name=None) -> dict:
     rows.append((r"L_{ss} / \bar{\phi}_{ss}", rw.L_ss_over_phi_ss, ""))
     # 4b. The well's torque there, tau(phi_ss) = -tau_g phi_ss (the sign of the Methods; the main
     #     text prints it with the opposite sign).
-    rows.append((r"\tau(\bar{\phi}_{ss}) = -\tau_g \bar{\phi}_{ss}", rw.gravity_torque_at_plateau, ""))
+    rows.append(
+        (r"\tau(\bar{\phi}_{ss}) = -\tau_g \bar{\phi}_{ss}", rw.gravity_torque_at_plateau, "")
+    )
 
     # 4c. Coulomb without the well: L -> 0 while phi_bar keeps the geometric rate omega_g.
     assert rw.coulomb_free_steady_state == {L: 0, phi_bar_dot: omega_g}
-    rows.append((r"\tau_g = 0:\ L_{ss}", rw.coulomb_free_steady_state[L],
-                 r"\quad \dot{\bar{\phi}}_{ss} = " + sp.latex(rw.coulomb_free_steady_state[phi_bar_dot],
-                                                               symbol_names=LATEX_NAMES)))
+    rows.append(
+        (
+            r"\tau_g = 0:\ L_{ss}",
+            rw.coulomb_free_steady_state[L],
+            r"\quad \dot{\bar{\phi}}_{ss} = "
+            + sp.latex(rw.coulomb_free_steady_state[phi_bar_dot], symbol_names=LATEX_NAMES),
+        )
+    )
 
     # 4d. Viscous without the well, from rest (dsolve): the swimmer stops after <I^0> omega_g / eta,
     #     with the momentum -<I^0> omega_g.
@@ -148,13 +211,23 @@ def derive(name=None) -> dict:
     assert trajectory_phi.subs(t, 0) == phi_bar0 and trajectory_L.subs(t, 0) == 0
     rows.append((r"\bar{\phi}(t)\ \text{(viscous, } \tau_g = 0)", trajectory_phi, ""))
     rows.append((r"L(t)\ \text{(viscous, } \tau_g = 0)", trajectory_L, ""))
-    rows.append((r"\bar{\phi}(\infty) - \bar{\phi}_0", rw.viscous_displacement, r"\quad L(\infty) = "
-                 + sp.latex(rw.viscous_L_ss, symbol_names=LATEX_NAMES)))
+    rows.append(
+        (
+            r"\bar{\phi}(\infty) - \bar{\phi}_0",
+            rw.viscous_displacement,
+            r"\quad L(\infty) = " + sp.latex(rw.viscous_L_ss, symbol_names=LATEX_NAMES),
+        )
+    )
 
     # 4e. Viscous in the well: back to the bottom, phi_bar -> 0, still with L -> -<I^0> omega_g.
     assert rw.viscous_steady_state == {phi_bar: 0, L: -I0 * omega_g}
-    rows.append((r"\bar{\phi}_{ss}\ \text{(viscous)}", rw.viscous_steady_state[phi_bar],
-                 r"\quad L_{ss} = " + sp.latex(rw.viscous_steady_state[L], symbol_names=LATEX_NAMES)))
+    rows.append(
+        (
+            r"\bar{\phi}_{ss}\ \text{(viscous)}",
+            rw.viscous_steady_state[phi_bar],
+            r"\quad L_{ss} = " + sp.latex(rw.viscous_steady_state[L], symbol_names=LATEX_NAMES),
+        )
+    )
 
     # 4f. Stick cutoff (SI S7): where L = alpha_dot, holding phi_dot = 0 needs dL/dt = alpha_ddot;
     #     static friction supplies it when |alpha_ddot| <= tau_C, so tau_C0 = |alpha_ddot|.
@@ -168,9 +241,16 @@ def derive(name=None) -> dict:
     roots = rw.characteristic_roots
     rows.append((r"r_\pm", roots[1], r"\ (\pm)"))
     rows.append((r"T_\mathrm{env}\ (\tau_\mathrm{C} \to 0)", rw.envelope_period, ""))
-    rows.append((r"\theta_g", rw.theta_g_from_envelope, r"\quad (\langle I^{(0)} \rangle = m_s R^2)"))
-    rows.append((r"\frac{4 \tau_\mathrm{C} \langle I^{(0)} \rangle}{T |\ddot{\alpha}|}\ \text{(paper robot)}",
-                 rw.null_gait_damping, r"\quad (|\ddot{\alpha}| = 2 m_h R^2 |\ddot{\theta}_h|)"))
+    rows.append(
+        (r"\theta_g", rw.theta_g_from_envelope, r"\quad (\langle I^{(0)} \rangle = m_s R^2)")
+    )
+    rows.append(
+        (
+            r"\frac{4 \tau_\mathrm{C} \langle I^{(0)} \rangle}{T |\ddot{\alpha}|}\ \text{(paper robot)}",
+            rw.null_gait_damping,
+            r"\quad (|\ddot{\alpha}| = 2 m_h R^2 |\ddot{\theta}_h|)",
+        )
+    )
 
     return {FILE_NAME: latex_document(rows, {**LATEX_NAMES, **zero_names})}
 
@@ -182,11 +262,14 @@ def as_symbols(expr):
 
 def latex_document(rows, names) -> str:
     """The results as one align environment, with the header of the generated files."""
+
     def render(value):
         return value if isinstance(value, str) else sp.latex(value, symbol_names=names)
 
-    body = " \\\\\n".join(f"{left} &= {render(value)}" + (f" {comment}" if comment else "")
-                            for left, value, comment in rows)
+    body = " \\\\\n".join(
+        f"{left} &= {render(value)}" + (f" {comment}" if comment else "")
+        for left, value, comment in rows
+    )
     header = [
         "% rotating_wave: the averaged (rotating-wave) theory of the curved-space swimmer.",
         f"% Generated by {DERIVATION}.",

@@ -22,7 +22,7 @@ DERIVATION = "derivations/shape_dynamics.py"
 def derive(name_or_path) -> dict:
     """The generated files of one layout: file name -> text."""
     layout = name_or_path if isinstance(name_or_path, Layout) else load_layout(name_or_path)
-    model = ShapeDynamics(layout)   # refuses a layout whose I(s) can vanish inside its limits
+    model = ShapeDynamics(layout)  # refuses a layout whose I(s) can vanish inside its limits
 
     # 1. Each point mass m_i sits at r_i(s) in the body frame; the body turns by
     #    phi about +z, so in the lab it is at R_z(phi) r_i(s).
@@ -53,8 +53,13 @@ def derive(name_or_path) -> dict:
 
     for result in (inertia_zz, *connection, *positions.values(), curvature):
         assert isinstance(result, (sp.Expr, sp.MatrixBase))
-    assert alpha is None or sp.simplify(sum(
-        (sp.diff(alpha, s_j) - A_j) ** 2 for s_j, A_j in zip(model.shape, connection))) == 0
+    assert (
+        alpha is None
+        or sp.simplify(
+            sum((sp.diff(alpha, s_j) - A_j) ** 2 for s_j, A_j in zip(model.shape, connection))
+        )
+        == 0
+    )
 
     return {
         f"{safe_file_name(layout.name)}_model.py": python_module(model, DERIVATION),

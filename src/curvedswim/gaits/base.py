@@ -33,11 +33,15 @@ def _is_symbolic(value) -> bool:
     return is_symbolic(value)
 
 
-def _number(value, what: str, *, positive: bool = False, nonnegative: bool = False, symbolic: bool = False):
+def _number(
+    value, what: str, *, positive: bool = False, nonnegative: bool = False, symbolic: bool = False
+):
     """A finite real number (not a bool), optionally positive or non-negative.  With
     ``symbolic``, a CasADi scalar (SX or MX) passes unchecked: whoever gives it values
     checks them (a sweep builds the numeric gait of every value it runs)."""
-    return real_number(value, what, GaitError, positive=positive, non_negative=nonnegative, symbolic=symbolic)
+    return real_number(
+        value, what, GaitError, positive=positive, non_negative=nonnegative, symbolic=symbolic
+    )
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise GaitError(f"{what} must be a real number, not {value!r}")
     value = float(value)
@@ -60,8 +64,10 @@ def _resolve_names(names) -> tuple[str, ...]:
     if isinstance(names, Layout):
         return tuple(variable.name for variable in names.shape)
     if isinstance(names, str) or not hasattr(names, "__iter__"):
-        raise GaitError(f"names must be a layout or a sequence of shape variable names such as "
-                        f"('theta_h', 'theta_v'), not {names!r}")
+        raise GaitError(
+            f"names must be a layout or a sequence of shape variable names such as "
+            f"('theta_h', 'theta_v'), not {names!r}"
+        )
     names = tuple(names)
     if not names:
         raise GaitError("names is empty; a gait needs at least one shape variable")
@@ -74,11 +80,14 @@ def _resolve_names(names) -> tuple[str, ...]:
     return names
 
 
-def _per_name(value, names: tuple, what: str, default: float | None = None, *, symbolic: bool = False):
+def _per_name(
+    value, names: tuple, what: str, default: float | None = None, *, symbolic: bool = False
+):
     """One finite number per name, shape (n,), from a dict name -> number, a
     sequence in the order of ``names``, or a single number for all of them.  With
     ``symbolic`` any of them may be a CasADi scalar (see :func:`_number`); then the
     result is an n x 1 CasADi column of the numbers and symbols."""
+
     def number(entry, label):
         return _number(entry, label, symbolic=symbolic)
 
@@ -89,8 +98,10 @@ def _per_name(value, names: tuple, what: str, default: float | None = None, *, s
     if isinstance(value, Mapping):
         for key in value:
             if key not in names:
-                raise GaitError(f"{what}: unknown shape variable {key!r}{_suggest(str(key), names)}; "
-                                f"the gait's variables are {', '.join(names)}")
+                raise GaitError(
+                    f"{what}: unknown shape variable {key!r}{_suggest(str(key), names)}; "
+                    f"the gait's variables are {', '.join(names)}"
+                )
         result = []
         for name in names:
             if name in value:
@@ -100,14 +111,23 @@ def _per_name(value, names: tuple, what: str, default: float | None = None, *, s
             else:
                 result.append(float(default))
         return _column(result)
-    if isinstance(value, (numbers.Real, np.ndarray)) and np.ndim(value) == 0 or symbolic and _is_symbolic(value):
+    if (
+        isinstance(value, (numbers.Real, np.ndarray))
+        and np.ndim(value) == 0
+        or symbolic
+        and _is_symbolic(value)
+    ):
         return _column([number(value, what)] * len(names))
     if isinstance(value, str) or not hasattr(value, "__len__"):
-        raise GaitError(f"{what} must be a number, a sequence of {len(names)} numbers or a dict "
-                        f"name -> number, not {value!r}")
+        raise GaitError(
+            f"{what} must be a number, a sequence of {len(names)} numbers or a dict "
+            f"name -> number, not {value!r}"
+        )
     if len(value) != len(names):
-        raise GaitError(f"{what} has {len(value)} values but the gait has {len(names)} shape variables "
-                        f"({', '.join(names)})")
+        raise GaitError(
+            f"{what} has {len(value)} values but the gait has {len(names)} shape variables "
+            f"({', '.join(names)})"
+        )
     return _column([number(entry, f"{what} of {name}") for entry, name in zip(value, names)])
 
 
@@ -206,7 +226,9 @@ class Gait(abc.ABC):
         """The period of one stroke cycle (s): what cycle averages average over."""
         return self.period
 
-    def check_limits(self, layout: Layout, samples: int = 2001, tolerance: float = LIMIT_TOLERANCE) -> None:
+    def check_limits(
+        self, layout: Layout, samples: int = 2001, tolerance: float = LIMIT_TOLERANCE
+    ) -> None:
         """Raise GaitError if s(t) leaves a layout limit [min, max] (by more than
         ``tolerance``, rad) over one period (a Sequence: over its whole duration).
 
@@ -219,8 +241,10 @@ class Gait(abc.ABC):
             raise GaitError(f"check_limits needs a Layout (from load_layout), not {layout!r}")
         expected = tuple(variable.name for variable in layout.shape)
         if self.names != expected:
-            raise GaitError(f"the gait's shape variables ({', '.join(self.names)}) are not the layout "
-                            f"{layout.name}'s ({', '.join(expected)}, in this order)")
+            raise GaitError(
+                f"the gait's shape variables ({', '.join(self.names)}) are not the layout "
+                f"{layout.name}'s ({', '.join(expected)}, in this order)"
+            )
         if isinstance(samples, bool) or not isinstance(samples, numbers.Integral) or samples < 2:
             raise GaitError(f"samples must be an integer of at least 2, not {samples!r}")
         times = np.unique(self._check_times(int(samples)))
@@ -232,15 +256,25 @@ class Gait(abc.ABC):
             index = int(np.argmax(excess[j]))
             if excess[j, index] > tolerance:
                 value = s[j, index]
-                side = f"below its minimum {variable.min}" if value < variable.min else f"above its maximum {variable.max}"
-                problems.append(f"{variable.name} = {value:.6g} rad at t = {times[index]:.6g} s is {side}")
+                side = (
+                    f"below its minimum {variable.min}"
+                    if value < variable.min
+                    else f"above its maximum {variable.max}"
+                )
+                problems.append(
+                    f"{variable.name} = {value:.6g} rad at t = {times[index]:.6g} s is {side}"
+                )
         if problems:
-            raise GaitError(f"the gait leaves the limits of layout {layout.name}: " + "; ".join(problems))
+            raise GaitError(
+                f"the gait leaves the limits of layout {layout.name}: " + "; ".join(problems)
+            )
 
     def _check_times(self, samples: int) -> np.ndarray:
         """Times (s) at which check_limits looks: one period and the known extremes."""
         extra = np.asarray(self._critical_times(), dtype=float)
-        return np.concatenate([np.linspace(0.0, self.period, samples), extra[(extra >= 0) & (extra <= self.period)]])
+        return np.concatenate(
+            [np.linspace(0.0, self.period, samples), extra[(extra >= 0) & (extra <= self.period)]]
+        )
 
     def _critical_times(self) -> np.ndarray:
         """Times in one period where some s_j may reach an extreme (beyond sampling)."""
@@ -267,7 +301,9 @@ class Gait(abc.ABC):
             if isinstance(value, str):
                 digest.update(f"={value}".encode())
             else:
-                array = np.asarray(value, dtype="<f8") + 0.0  # + 0.0: -0.0 and 0.0 are the same number
+                array = (
+                    np.asarray(value, dtype="<f8") + 0.0
+                )  # + 0.0: -0.0 and 0.0 are the same number
                 digest.update(repr(array.shape).encode())
                 digest.update(array.tobytes())
         return digest.hexdigest()
@@ -279,8 +315,10 @@ class Gait(abc.ABC):
     def _needs_numbers(self, what: str) -> None:
         """GaitError if the gait has CasADi symbols among its parameters."""
         if self.symbolic:
-            raise GaitError(f"{what} needs a gait of numbers, but this one has CasADi symbols among its "
-                            "parameters (only gait.casadi(t) takes them); build the gait of each value")
+            raise GaitError(
+                f"{what} needs a gait of numbers, but this one has CasADi symbols among its "
+                "parameters (only gait.casadi(t) takes them); build the gait of each value"
+            )
 
     def _describe(self) -> str:
         period = self.period if _is_symbolic(self.period) else f"{self.period:.6g}"
@@ -292,4 +330,3 @@ class Gait(abc.ABC):
 
 def _check_period(period, *, symbolic: bool = False):
     return _number(period, "period (s)", positive=True, symbolic=symbolic)
-

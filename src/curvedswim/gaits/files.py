@@ -63,7 +63,7 @@ def load_gait(spec, layout, *, check: bool = True) -> Gait:
     elif isinstance(spec, (str, Path)):
         text = str(spec)
         if text.startswith("file:"):
-            text = text[len("file:"):]
+            text = text[len("file:") :]
         path = Path(text)
         source = str(path)
         if path.suffix.lower() == ".csv":
@@ -78,11 +78,15 @@ def load_gait(spec, layout, *, check: bool = True) -> Gait:
             try:
                 table = tomllib.loads(content)
             except tomllib.TOMLDecodeError as problem:
-                raise GaitError(f"{source}: not a valid TOML file ({problem}); a gait file is TOML "
-                                "(or a .csv of sampled commands)") from None
+                raise GaitError(
+                    f"{source}: not a valid TOML file ({problem}); a gait file is TOML "
+                    "(or a .csv of sampled commands)"
+                ) from None
             gait = _gait_from_table(table, names, source, path.parent)
     else:
-        raise GaitError(f"a gait spec must be a path to a .toml or .csv file, a table or a Gait, not {spec!r}")
+        raise GaitError(
+            f"a gait spec must be a path to a .toml or .csv file, a table or a Gait, not {spec!r}"
+        )
     if check:
         try:
             gait.check_limits(layout)
@@ -97,8 +101,11 @@ def _gait_from_table(table: Mapping, names: tuple, source: str, folder: Path) ->
 
     def require(key, hint, in_each_variable=False):
         """Fail unless ``key`` is in the table (or in every shape variable's table)."""
-        for container, label in ([(table[name], f"{name}.{key}") for name in names] if in_each_variable
-                                 else [(table, key)]):
+        for container, label in (
+            [(table[name], f"{name}.{key}") for name in names]
+            if in_each_variable
+            else [(table, key)]
+        ):
             if key not in container:
                 fail(label, f"missing ({hint})")
 
@@ -113,39 +120,62 @@ def _gait_from_table(table: Mapping, names: tuple, source: str, folder: Path) ->
             continue
         if key in names:
             if not per_variable:
-                fail(key, f"a {kind} gait takes no shape variable tables (its commands are in the csv)")
+                fail(
+                    key,
+                    f"a {kind} gait takes no shape variable tables (its commands are in the csv)",
+                )
             if not isinstance(value, Mapping):
                 fail(key, f"must be a table, written [{key}]")
             for inner in value:
                 if inner not in per_variable:
-                    fail(f"{key}.{inner}", f"unknown key{_suggest(inner, per_variable)}; a {kind} gait takes "
-                         f"{', '.join(per_variable)}")
+                    fail(
+                        f"{key}.{inner}",
+                        f"unknown key{_suggest(inner, per_variable)}; a {kind} gait takes "
+                        f"{', '.join(per_variable)}",
+                    )
         elif isinstance(value, Mapping):
-            fail(key, f"unknown shape variable{_suggest(key, names)}; the layout has {', '.join(names)}")
+            fail(
+                key,
+                f"unknown shape variable{_suggest(key, names)}; the layout has {', '.join(names)}",
+            )
         else:
             other = sorted({k for keys in TOP_KEYS.values() for k in keys} - set(top))
             hint = " (it belongs to another kind of gait)" if key in other else _suggest(key, top)
-            fail(key, f"unknown key{hint}; a {kind} gait takes {', '.join(top)} and a table per shape variable")
+            fail(
+                key,
+                f"unknown key{hint}; a {kind} gait takes {', '.join(top)} and a table per shape variable",
+            )
     if per_variable:
         missing = [name for name in names if name not in table]
         if missing:
-            fail(missing[0], f"missing: a {kind} gait needs a table [{missing[0]}] for every shape variable "
-                 f"of the layout ({', '.join(names)})")
+            fail(
+                missing[0],
+                f"missing: a {kind} gait needs a table [{missing[0]}] for every shape variable "
+                f"of the layout ({', '.join(names)})",
+            )
     try:
         if kind == "sinusoid":
             require("period", "s")
             require("amplitude", "rad; 0 holds the variable at its centre", in_each_variable=True)
-            return Sinusoid(names, table["period"], {name: table[name]["amplitude"] for name in names},
-                            {name: table[name].get("centre", 0.0) for name in names},
-                            {name: table[name].get("phase", 0.0) for name in names})
+            return Sinusoid(
+                names,
+                table["period"],
+                {name: table[name]["amplitude"] for name in names},
+                {name: table[name].get("centre", 0.0) for name in names},
+                {name: table[name].get("phase", 0.0) for name in names},
+            )
         if kind == "fourier":
             require("period", "s")
             return Fourier(names, table["period"], {name: dict(table[name]) for name in names})
         if kind == "strokes":
             require("durations", "s, one per stroke, or one number for all")
             require("corners", "rad, one value per corner", in_each_variable=True)
-            return Strokes(names, {name: table[name]["corners"] for name in names}, table["durations"],
-                           profile=table.get("profile", "cycloidal"))
+            return Strokes(
+                names,
+                {name: table[name]["corners"] for name in names},
+                table["durations"],
+                profile=table.get("profile", "cycloidal"),
+            )
         # sampled
         if "csv" not in table:
             fail("csv", "missing: the path of the CSV of commands (relative to this file)")
@@ -175,17 +205,23 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
     # a provenance line such as '# written by ...' may stand above the header
     header_line, header, rows = csv_table(path, fail, "t,theta_h,theta_v")
     if "t" not in header:
-        fail(f"line {header_line}: no column 't' (time, s) in the header; the columns are {', '.join(header)}")
+        fail(
+            f"line {header_line}: no column 't' (time, s) in the header; the columns are {', '.join(header)}"
+        )
     shape_columns = [column for column in header if column != "t"]
     if expected is not None:
         for column in shape_columns:
             if column not in expected:
-                fail(f"line {header_line}: column '{column}' is not a shape variable of the gait"
-                     f"{_suggest(column, expected)}; expected t and {', '.join(expected)}")
+                fail(
+                    f"line {header_line}: column '{column}' is not a shape variable of the gait"
+                    f"{_suggest(column, expected)}; expected t and {', '.join(expected)}"
+                )
         for name in expected:
             if name not in shape_columns:
-                fail(f"line {header_line}: no column '{name}' (a shape variable of the gait); "
-                     f"expected t and {', '.join(expected)}")
+                fail(
+                    f"line {header_line}: no column '{name}' (a shape variable of the gait); "
+                    f"expected t and {', '.join(expected)}"
+                )
         shape_columns = list(expected)
     if not shape_columns:
         fail(f"line {header_line}: no shape variable columns besides 't'")
@@ -206,12 +242,16 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
             table[row_index, column_index] = value
     times = table[:, header.index("t")]
     if times[0] != 0.0:
-        fail(f"line {rows[0][0]}, column 't': the first time must be 0 (one period of commands from t = 0), "
-             f"not {times[0]:g}")
+        fail(
+            f"line {rows[0][0]}, column 't': the first time must be 0 (one period of commands from t = 0), "
+            f"not {times[0]:g}"
+        )
     for row_index in range(1, len(rows)):
         if times[row_index] <= times[row_index - 1]:
-            fail(f"line {rows[row_index][0]}, column 't': time {times[row_index]:g} s is not after the "
-                 f"previous time {times[row_index - 1]:g} s (line {rows[row_index - 1][0]}); times must be "
-                 "strictly increasing")
+            fail(
+                f"line {rows[row_index][0]}, column 't': time {times[row_index]:g} s is not after the "
+                f"previous time {times[row_index - 1]:g} s (line {rows[row_index - 1][0]}); times must be "
+                "strictly increasing"
+            )
     values = np.array([table[:, header.index(name)] for name in shape_columns])
     return shape_columns, times, values

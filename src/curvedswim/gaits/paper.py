@@ -21,7 +21,10 @@ import numbers
 
 import numpy as np
 
-from ..scenario import PAPER_AMPLITUDE, PAPER_PERIOD  # the defaults' one home (both are assumptions)
+from ..scenario import (
+    PAPER_AMPLITUDE,
+    PAPER_PERIOD,
+)  # the defaults' one home (both are assumptions)
 from .base import GaitError, _number, _per_name, _resolve_names
 from .periodic import Sinusoid
 from .strokes import Strokes
@@ -32,16 +35,24 @@ def _paper_roles(layout_or_names) -> tuple[tuple, int, int]:
     theta_h and theta_v if both are there, otherwise the first and the second."""
     names = _resolve_names(layout_or_names)
     if len(names) != 2:
-        raise GaitError(f"the paper's gaits need exactly two shape variables (horizontal, vertical), "
-                        f"not {len(names)} ({', '.join(names)})")
+        raise GaitError(
+            f"the paper's gaits need exactly two shape variables (horizontal, vertical), "
+            f"not {len(names)} ({', '.join(names)})"
+        )
     if set(names) == {"theta_h", "theta_v"}:
         return names, names.index("theta_h"), names.index("theta_v")
     return names, 0, 1
 
 
-def paper_gait(layout_or_names=("theta_h", "theta_v"), phase_offset: float = math.pi / 2,
-               period: float = PAPER_PERIOD, *, horizontal_amplitude: float = PAPER_AMPLITUDE,
-               vertical_amplitude: float = PAPER_AMPLITUDE, vertical_centre: float = PAPER_AMPLITUDE) -> Sinusoid:
+def paper_gait(
+    layout_or_names=("theta_h", "theta_v"),
+    phase_offset: float = math.pi / 2,
+    period: float = PAPER_PERIOD,
+    *,
+    horizontal_amplitude: float = PAPER_AMPLITUDE,
+    vertical_amplitude: float = PAPER_AMPLITUDE,
+    vertical_centre: float = PAPER_AMPLITUDE,
+) -> Sinusoid:
     """The paper's sinusoidal gait (the default of docs/gaits.md; T and amplitudes are assumptions):
 
     theta_h = 0.35 sin(w t), theta_v = 0.35 + 0.35 sin(w t + phase_offset), w = 2 pi / period,
@@ -56,15 +67,21 @@ def paper_gait(layout_or_names=("theta_h", "theta_v"), phase_offset: float = mat
     names, horizontal, vertical = _paper_roles(layout_or_names)
     phase_offset = _number(phase_offset, "phase_offset (rad)", symbolic=True)
     amplitude, centre, phase = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
-    amplitude[horizontal] = _number(horizontal_amplitude, "horizontal_amplitude (rad)", symbolic=True)
+    amplitude[horizontal] = _number(
+        horizontal_amplitude, "horizontal_amplitude (rad)", symbolic=True
+    )
     amplitude[vertical] = _number(vertical_amplitude, "vertical_amplitude (rad)", symbolic=True)
     centre[vertical] = _number(vertical_centre, "vertical_centre (rad)", symbolic=True)
     phase[vertical] = phase_offset
     return Sinusoid(names, period, amplitude, centre, phase)
 
 
-def horizontal_null_gait(period: float = PAPER_PERIOD, layout_or_names=("theta_h", "theta_v"), *,
-                         amplitude: float = PAPER_AMPLITUDE) -> Sinusoid:
+def horizontal_null_gait(
+    period: float = PAPER_PERIOD,
+    layout_or_names=("theta_h", "theta_v"),
+    *,
+    amplitude: float = PAPER_AMPLITUDE,
+) -> Sinusoid:
     """The null gait of SI S5: theta_h = 0.35 sin(2 pi t / period), theta_v held at 0.
 
     It encloses no area in shape space (no geometric phase) and keeps the
@@ -76,10 +93,16 @@ def horizontal_null_gait(period: float = PAPER_PERIOD, layout_or_names=("theta_h
     return Sinusoid(names, period, amplitudes, 0.0, 0.0)
 
 
-
-def square_strokes(centre=(0.0, PAPER_AMPLITUDE), half_width=(PAPER_AMPLITUDE, PAPER_AMPLITUDE),
-                   durations=PAPER_PERIOD / 4, names=("theta_h", "theta_v"), *, hold: float = 0.0,
-                   direction: str = "clockwise", profile: str = "cycloidal") -> Strokes:
+def square_strokes(
+    centre=(0.0, PAPER_AMPLITUDE),
+    half_width=(PAPER_AMPLITUDE, PAPER_AMPLITUDE),
+    durations=PAPER_PERIOD / 4,
+    names=("theta_h", "theta_v"),
+    *,
+    hold: float = 0.0,
+    direction: str = "clockwise",
+    profile: str = "cycloidal",
+) -> Strokes:
     """The paper's square gait (SI S2) as four smoothed strokes, with optional holds.
 
     In the plane of the two variables (the first one horizontal, the second
@@ -101,8 +124,13 @@ def square_strokes(centre=(0.0, PAPER_AMPLITUDE), half_width=(PAPER_AMPLITUDE, P
     """
     names = _resolve_names(names)
     if len(names) != 2:
-        raise GaitError(f"square_strokes needs two shape variables, not {len(names)} ({', '.join(names)})")
-    (c1, c2), (a1, a2) = _per_name(centre, names, "centre (rad)"), _per_name(half_width, names, "half_width (rad)")
+        raise GaitError(
+            f"square_strokes needs two shape variables, not {len(names)} ({', '.join(names)})"
+        )
+    (c1, c2), (a1, a2) = (
+        _per_name(centre, names, "centre (rad)"),
+        _per_name(half_width, names, "half_width (rad)"),
+    )
     if a1 <= 0 or a2 <= 0:
         raise GaitError(f"half_width must be positive, not ({a1}, {a2})")
     if direction == "clockwise":
@@ -114,7 +142,9 @@ def square_strokes(centre=(0.0, PAPER_AMPLITUDE), half_width=(PAPER_AMPLITUDE, P
     if isinstance(durations, numbers.Real) and not isinstance(durations, bool):
         durations = [durations] * 4
     if isinstance(durations, str) or not hasattr(durations, "__len__") or len(durations) != 4:
-        raise GaitError(f"durations must be one number or four (s), one per moving stroke, not {durations!r}")
+        raise GaitError(
+            f"durations must be one number or four (s), one per moving stroke, not {durations!r}"
+        )
     hold = _number(hold, "hold (s)", nonnegative=True)
     corners, times = [], []
     for index, point in enumerate(points):

@@ -8,10 +8,22 @@ from collections.abc import Mapping
 import casadi
 import numpy as np
 
-from .base import (TWO_PI, Gait, GaitError, _check_period, _is_symbolic, _like, _number, _per_name,
-                   _resolve_names, _suggest)
+from .base import (
+    TWO_PI,
+    Gait,
+    GaitError,
+    _check_period,
+    _is_symbolic,
+    _like,
+    _number,
+    _per_name,
+    _resolve_names,
+    _suggest,
+)
 
-MAXIMUM_HARMONICS = 1000  # of a Fourier gait: more is a mistake, and its expression would not compile
+MAXIMUM_HARMONICS = (
+    1000  # of a Fourier gait: more is a mistake, and its expression would not compile
+)
 FOURIER_KEYS = ("mean", "cos", "sin")
 
 
@@ -41,32 +53,45 @@ class Sinusoid(Gait):
         self.angular_frequency = TWO_PI / self.period  # rad/s
         parameters = (self.amplitude, self.centre, self.phase)
         self.symbolic = any(map(_is_symbolic, (self.period,) + parameters))
-        self._columns = tuple(value if _is_symbolic(value) else casadi.DM(value) for value in parameters)
+        self._columns = tuple(
+            value if _is_symbolic(value) else casadi.DM(value) for value in parameters
+        )
         if not self.symbolic:
             self._velocity_amplitude = self.amplitude * self.angular_frequency
-            self._acceleration_amplitude = -self.amplitude * self.angular_frequency ** 2
+            self._acceleration_amplitude = -self.amplitude * self.angular_frequency**2
 
     def _evaluate(self, t):
         angle = self.angular_frequency * t[None, :] + self.phase[:, None]
         sine, cosine = np.sin(angle), np.cos(angle)
-        return (self.centre[:, None] + self.amplitude[:, None] * sine,
-                self._velocity_amplitude[:, None] * cosine,
-                self._acceleration_amplitude[:, None] * sine)
+        return (
+            self.centre[:, None] + self.amplitude[:, None] * sine,
+            self._velocity_amplitude[:, None] * cosine,
+            self._acceleration_amplitude[:, None] * sine,
+        )
 
     def _casadi(self, t):
         amplitude, centre, phase = self._columns
         angle = self.angular_frequency * t + phase
         sine, cosine = casadi.sin(angle), casadi.cos(angle)
-        return (centre + amplitude * sine,
-                amplitude * self.angular_frequency * cosine,
-                -amplitude * self.angular_frequency ** 2 * sine)
+        return (
+            centre + amplitude * sine,
+            amplitude * self.angular_frequency * cosine,
+            -amplitude * self.angular_frequency**2 * sine,
+        )
 
     def _content(self):
-        return [("period", self.period), ("amplitude", self.amplitude), ("centre", self.centre),
-                ("phase", self.phase)]
+        return [
+            ("period", self.period),
+            ("amplitude", self.amplitude),
+            ("centre", self.centre),
+            ("phase", self.phase),
+        ]
 
     def _critical_times(self):
-        peaks = np.concatenate([(math.pi / 2 - self.phase), (3 * math.pi / 2 - self.phase)]) / self.angular_frequency
+        peaks = (
+            np.concatenate([(math.pi / 2 - self.phase), (3 * math.pi / 2 - self.phase)])
+            / self.angular_frequency
+        )
         return np.mod(peaks, self.period)
 
 
@@ -85,39 +110,60 @@ class Fourier(Gait):
         self.names = _resolve_names(names)
         self.period = _check_period(period)
         if not isinstance(coefficients, Mapping):
-            raise GaitError("coefficients must be a dict name -> {'mean': a0, 'cos': [a1, ...], 'sin': [b1, ...]}")
+            raise GaitError(
+                "coefficients must be a dict name -> {'mean': a0, 'cos': [a1, ...], 'sin': [b1, ...]}"
+            )
         for key in coefficients:
             if key not in self.names:
-                raise GaitError(f"coefficients: unknown shape variable {key!r}{_suggest(str(key), self.names)}; "
-                                f"the gait's variables are {', '.join(self.names)}")
+                raise GaitError(
+                    f"coefficients: unknown shape variable {key!r}{_suggest(str(key), self.names)}; "
+                    f"the gait's variables are {', '.join(self.names)}"
+                )
         means, cosines, sines = [], [], []
         for name in self.names:
             if name not in coefficients:
-                raise GaitError(f"coefficients has no entry for {name} (give {{'mean': value}} to hold it)")
+                raise GaitError(
+                    f"coefficients has no entry for {name} (give {{'mean': value}} to hold it)"
+                )
             entry = coefficients[name]
             if not isinstance(entry, Mapping):
-                raise GaitError(f"coefficients of {name} must be a dict with keys mean, cos, sin, not {entry!r}")
+                raise GaitError(
+                    f"coefficients of {name} must be a dict with keys mean, cos, sin, not {entry!r}"
+                )
             for key in entry:
                 if key not in FOURIER_KEYS:
-                    raise GaitError(f"coefficients of {name}: unknown key {key!r}{_suggest(str(key), FOURIER_KEYS)}; "
-                                    f"the keys are {', '.join(FOURIER_KEYS)}")
+                    raise GaitError(
+                        f"coefficients of {name}: unknown key {key!r}{_suggest(str(key), FOURIER_KEYS)}; "
+                        f"the keys are {', '.join(FOURIER_KEYS)}"
+                    )
             means.append(_number(entry.get("mean", 0.0), f"mean of {name}"))
             cosines.append(self._series(entry.get("cos", ()), f"cos of {name}"))
             sines.append(self._series(entry.get("sin", ()), f"sin of {name}"))
         harmonics = max([len(row) for row in cosines + sines] + [0])
         self.mean = np.array(means)  # (n,)
-        self.cosine = np.array([row + [0.0] * (harmonics - len(row)) for row in cosines]).reshape(self.n, harmonics)
-        self.sine = np.array([row + [0.0] * (harmonics - len(row)) for row in sines]).reshape(self.n, harmonics)
+        self.cosine = np.array([row + [0.0] * (harmonics - len(row)) for row in cosines]).reshape(
+            self.n, harmonics
+        )
+        self.sine = np.array([row + [0.0] * (harmonics - len(row)) for row in sines]).reshape(
+            self.n, harmonics
+        )
         self.angular_frequency = TWO_PI / self.period  # rad/s
 
     @staticmethod
     def _series(values, what) -> list:
         if isinstance(values, str) or not hasattr(values, "__len__"):
-            raise GaitError(f"{what} must be a list of coefficients [k = 1, 2, ...], not {values!r}")
+            raise GaitError(
+                f"{what} must be a list of coefficients [k = 1, 2, ...], not {values!r}"
+            )
         if len(values) > MAXIMUM_HARMONICS:
-            raise GaitError(f"{what} has {len(values)} harmonics; a Fourier gait takes at most "
-                            f"{MAXIMUM_HARMONICS}")
-        return [_number(value, f"{what}[{index}] (harmonic {index + 1})") for index, value in enumerate(values)]
+            raise GaitError(
+                f"{what} has {len(values)} harmonics; a Fourier gait takes at most "
+                f"{MAXIMUM_HARMONICS}"
+            )
+        return [
+            _number(value, f"{what}[{index}] (harmonic {index + 1})")
+            for index, value in enumerate(values)
+        ]
 
     @property
     def harmonics(self) -> int:
@@ -129,8 +175,12 @@ class Fourier(Gait):
         (they do not change s(t), so [0.1] and [0.1, 0.0] are the same gait)."""
         nonzero = np.flatnonzero(np.any(self.cosine != 0, axis=0) | np.any(self.sine != 0, axis=0))
         harmonics = int(nonzero[-1]) + 1 if nonzero.size else 0
-        return [("period", self.period), ("mean", self.mean), ("cos", self.cosine[:, :harmonics]),
-                ("sin", self.sine[:, :harmonics])]
+        return [
+            ("period", self.period),
+            ("mean", self.mean),
+            ("cos", self.cosine[:, :harmonics]),
+            ("sin", self.sine[:, :harmonics]),
+        ]
 
     def _terms(self):
         """Per harmonic k: k w (rad/s), a_k, b_k, k w a_k, k w b_k, (k w)^2 a_k, (k w)^2 b_k,
@@ -138,7 +188,7 @@ class Fourier(Gait):
         for index in range(self.harmonics):
             frequency = (index + 1) * self.angular_frequency
             a, b = self.cosine[:, index], self.sine[:, index]
-            yield frequency, a, b, frequency * a, frequency * b, frequency ** 2 * a, frequency ** 2 * b
+            yield frequency, a, b, frequency * a, frequency * b, frequency**2 * a, frequency**2 * b
 
     def _evaluate(self, t):
         s = np.repeat(self.mean[:, None], t.size, axis=1)

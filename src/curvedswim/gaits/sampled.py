@@ -40,8 +40,10 @@ class Sampled(Gait):
         else:
             period = _check_period(period)
             if period <= last:
-                raise GaitError(f"period ({period} s) must be after the last sample time ({last} s); the value at "
-                                "t = period is the value at t = 0, so do not repeat the first sample")
+                raise GaitError(
+                    f"period ({period} s) must be after the last sample time ({last} s); the value at "
+                    "t = period is the value at t = 0, so do not repeat the first sample"
+                )
         self.period = float(period)
         breakpoints = np.append(self.times, self.period)
         closed = np.concatenate([self.values, self.values[:, :1]], axis=1)
@@ -60,7 +62,9 @@ class Sampled(Gait):
         if array.ndim != 1:
             raise GaitError(f"times must have shape (N,), not {array.shape}")
         if array.size < MINIMUM_SAMPLES:
-            raise GaitError(f"{array.size} samples; a periodic cubic spline needs at least {MINIMUM_SAMPLES}")
+            raise GaitError(
+                f"{array.size} samples; a periodic cubic spline needs at least {MINIMUM_SAMPLES}"
+            )
         bad = np.flatnonzero(~np.isfinite(array))
         if bad.size:
             raise GaitError(f"times[{bad[0]}] is {array[bad[0]]}, not a finite number")
@@ -69,16 +73,20 @@ class Sampled(Gait):
         steps = np.diff(array)
         if np.any(steps <= 0):
             index = int(np.argmax(steps <= 0)) + 1
-            raise GaitError(f"times must be strictly increasing: times[{index}] = {array[index]} s is not after "
-                            f"times[{index - 1}] = {array[index - 1]} s")
+            raise GaitError(
+                f"times must be strictly increasing: times[{index}] = {array[index]} s is not after "
+                f"times[{index - 1}] = {array[index - 1]} s"
+            )
         return array
 
     def _values(self, values, count) -> np.ndarray:
         if isinstance(values, Mapping):
             for key in values:
                 if key not in self.names:
-                    raise GaitError(f"values: unknown shape variable {key!r}{_suggest(str(key), self.names)}; "
-                                    f"the gait's variables are {', '.join(self.names)}")
+                    raise GaitError(
+                        f"values: unknown shape variable {key!r}{_suggest(str(key), self.names)}; "
+                        f"the gait's variables are {', '.join(self.names)}"
+                    )
             missing = [name for name in self.names if name not in values]
             if missing:
                 raise GaitError(f"values has no samples for {', '.join(missing)}")
@@ -88,15 +96,25 @@ class Sampled(Gait):
         try:
             array = np.array(rows, dtype=float)
         except (TypeError, ValueError):
-            raise GaitError("values must be numbers: a dict name -> N values or an array of shape (n, N)") from None
+            raise GaitError(
+                "values must be numbers: a dict name -> N values or an array of shape (n, N)"
+            ) from None
         if array.shape != (self.n, count):
-            hint = " (transpose it: one row per shape variable)" if array.shape == (count, self.n) else ""
-            raise GaitError(f"values must have shape (n, N) = ({self.n}, {count}), not {array.shape}{hint}")
+            hint = (
+                " (transpose it: one row per shape variable)"
+                if array.shape == (count, self.n)
+                else ""
+            )
+            raise GaitError(
+                f"values must have shape (n, N) = ({self.n}, {count}), not {array.shape}{hint}"
+            )
         bad = np.argwhere(~np.isfinite(array))
         if bad.size:
             row, column = bad[0]
-            raise GaitError(f"the value of {self.names[row]} at sample {column} is {array[row, column]}, "
-                            "not a finite number")
+            raise GaitError(
+                f"the value of {self.names[row]} at sample {column} is {array[row, column]}, "
+                "not a finite number"
+            )
         return array
 
     @classmethod
@@ -122,23 +140,34 @@ class Sampled(Gait):
         tau = _reduce(t, self.period, np.floor)
         index = np.searchsorted(self.breakpoints[1:-1], tau, side="right")
         d = (tau - self.breakpoints[index])[None, :]
-        c3, c2, c1, c0 = self._c3[:, index], self._c2[:, index], self._c1[:, index], self._c0[:, index]
-        return (((c3 * d + c2) * d + c1) * d + c0,
-                ((3.0 * c3) * d + 2.0 * c2) * d + c1,
-                (6.0 * c3) * d + 2.0 * c2)
+        c3, c2, c1, c0 = (
+            self._c3[:, index],
+            self._c2[:, index],
+            self._c1[:, index],
+            self._c0[:, index],
+        )
+        return (
+            ((c3 * d + c2) * d + c1) * d + c0,
+            ((3.0 * c3) * d + 2.0 * c2) * d + c1,
+            (6.0 * c3) * d + 2.0 * c2,
+        )
 
     def _casadi(self, t):
         n = self.n
         tau = _reduce(t, self.period, casadi.floor)
         starts = self.breakpoints[:-1]
-        rows = np.column_stack([starts, self._c3.T, self._c2.T, self._c1.T, self._c0.T])  # (N, 1 + 4n)
+        rows = np.column_stack(
+            [starts, self._c3.T, self._c2.T, self._c1.T, self._c0.T]
+        )  # (N, 1 + 4n)
         row = self._lookup(tau, rows)
         start = row[0]
-        c3, c2, c1, c0 = (row[1 + k * n:1 + (k + 1) * n] for k in range(4))
+        c3, c2, c1, c0 = (row[1 + k * n : 1 + (k + 1) * n] for k in range(4))
         d = tau - start
-        return (((c3 * d + c2) * d + c1) * d + c0,
-                ((3.0 * c3) * d + 2.0 * c2) * d + c1,
-                (6.0 * c3) * d + 2.0 * c2)
+        return (
+            ((c3 * d + c2) * d + c1) * d + c0,
+            ((3.0 * c3) * d + 2.0 * c2) * d + c1,
+            (6.0 * c3) * d + 2.0 * c2,
+        )
 
     def _lookup(self, tau, rows: np.ndarray):
         """CasADi: rows[i] for the piece i holding tau, in O(log N) by two linear interpolants
@@ -148,10 +177,15 @@ class Sampled(Gait):
         if pieces <= 8:
             return _select(tau, self.breakpoints[:-1], rows)
         if self._interpolants is None:
-            number = casadi.interpolant("sample_piece", "linear", [list(self.breakpoints)],
-                                        list(np.arange(pieces + 1, dtype=float)))
-            table = casadi.interpolant("sample_rows", "linear", [list(np.arange(pieces, dtype=float))],
-                                       list(rows.ravel()))  # output index fastest
+            number = casadi.interpolant(
+                "sample_piece",
+                "linear",
+                [list(self.breakpoints)],
+                list(np.arange(pieces + 1, dtype=float)),
+            )
+            table = casadi.interpolant(
+                "sample_rows", "linear", [list(np.arange(pieces, dtype=float))], list(rows.ravel())
+            )  # output index fastest
             self._interpolants = (number, table)
         number, table = self._interpolants
         index = casadi.fmin(casadi.floor(number(tau)), pieces - 1)

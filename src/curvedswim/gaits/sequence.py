@@ -65,24 +65,32 @@ class Sequence(Gait):
     start, end, gait_before, its_start, gait_after, its_start), times in s.
     """
 
-    def __init__(self, segments, *, blend: float | None = None, tolerance: float = CONTINUITY_TOLERANCE):
+    def __init__(
+        self, segments, *, blend: float | None = None, tolerance: float = CONTINUITY_TOLERANCE
+    ):
         if isinstance(segments, (str, Mapping)) or not hasattr(segments, "__iter__"):
-            raise GaitError("segments must be a list of (gait, cycles), Segment(...) or Blend(duration)")
+            raise GaitError(
+                "segments must be a list of (gait, cycles), Segment(...) or Blend(duration)"
+            )
         self.tolerance = _number(tolerance, "tolerance", nonnegative=True)
         blend = None if blend is None else _number(blend, "blend (s)", positive=True)
         pieces = [self._piece(entry, index) for index, entry in enumerate(segments)]
         if not pieces:
             raise GaitError("a Sequence needs at least one segment")
         if isinstance(pieces[0], Blend) or isinstance(pieces[-1], Blend):
-            raise GaitError("a Blend must sit between two gaits, not at the start or the end of a Sequence")
+            raise GaitError(
+                "a Blend must sit between two gaits, not at the start or the end of a Sequence"
+            )
         for first, second in zip(pieces, pieces[1:]):
             if isinstance(first, Blend) and isinstance(second, Blend):
                 raise GaitError("two Blends in a row; a Blend must sit between two gaits")
         self.names = pieces[0][0].names
         for index, piece in enumerate(pieces):
             if not isinstance(piece, Blend) and piece[0].names != self.names:
-                raise GaitError(f"segment {index} has shape variables ({', '.join(piece[0].names)}), but the "
-                                f"first has ({', '.join(self.names)}); all must match, in order")
+                raise GaitError(
+                    f"segment {index} has shape variables ({', '.join(piece[0].names)}), but the "
+                    f"first has ({', '.join(self.names)}); all must match, in order"
+                )
         # The timeline (s, sequence time): ("gait", gait, start, end) and
         # ("blend", start, end, gait_before, its_start, gait_after, its_start).
         self.timeline, time, previous = [], 0.0, None
@@ -96,10 +104,12 @@ class Sequence(Gait):
                 jump = self._jump(previous, gait, time)
                 if jump:
                     if blend is None:
-                        raise GaitError(f"Sequence: the switch at t = {time:.6g} s from segment {previous[2]} "
-                                        f"({previous[0]._describe()}) to segment {index} ({gait._describe()}) "
-                                        f"is not continuous: {jump}; put a Blend(duration) between them, or "
-                                        "give Sequence(..., blend=duration)")
+                        raise GaitError(
+                            f"Sequence: the switch at t = {time:.6g} s from segment {previous[2]} "
+                            f"({previous[0]._describe()}) to segment {index} ({gait._describe()}) "
+                            f"is not continuous: {jump}; put a Blend(duration) between them, or "
+                            "give Sequence(..., blend=duration)"
+                        )
                     self.timeline.append(["blend", time, time + blend])
                     time += blend
             self.timeline.append(["gait", gait, time, time + duration])
@@ -111,7 +121,9 @@ class Sequence(Gait):
                 entry.extend([before[1], before[2], after[1], after[2]])
         self.timeline = [tuple(entry) for entry in self.timeline]
         self.period = time
-        self._ends = np.array([entry[-1] if entry[0] == "gait" else entry[2] for entry in self.timeline])
+        self._ends = np.array(
+            [entry[-1] if entry[0] == "gait" else entry[2] for entry in self.timeline]
+        )
 
     @staticmethod
     def _piece(entry, index):
@@ -123,8 +135,10 @@ class Sequence(Gait):
         elif isinstance(entry, tuple) and len(entry) == 2:
             (gait, cycles), duration = entry, None
         else:
-            raise GaitError(f"segment {index} must be (gait, cycles), Segment(gait, cycles=... or duration=...) "
-                            f"or Blend(duration), not {entry!r}")
+            raise GaitError(
+                f"segment {index} must be (gait, cycles), Segment(gait, cycles=... or duration=...) "
+                f"or Blend(duration), not {entry!r}"
+            )
         if not isinstance(gait, Gait):
             raise GaitError(f"segment {index}: {gait!r} is not a Gait")
         if (cycles is None) == (duration is None):
@@ -143,9 +157,13 @@ class Sequence(Gait):
         words = []
         for j, name in enumerate(self.names):
             if abs(s1[j] - s0[j]) > self.tolerance:
-                words.append(f"{name} jumps by {s1[j] - s0[j]:+.6g} rad ({s0[j]:.6g} -> {s1[j]:.6g})")
+                words.append(
+                    f"{name} jumps by {s1[j] - s0[j]:+.6g} rad ({s0[j]:.6g} -> {s1[j]:.6g})"
+                )
             if abs(v1[j] - v0[j]) > self.tolerance:
-                words.append(f"{name}_dot jumps by {v1[j] - v0[j]:+.6g} rad/s ({v0[j]:.6g} -> {v1[j]:.6g})")
+                words.append(
+                    f"{name}_dot jumps by {v1[j] - v0[j]:+.6g} rad/s ({v0[j]:.6g} -> {v1[j]:.6g})"
+                )
         return "; ".join(words)
 
     @property
@@ -185,8 +203,11 @@ class Sequence(Gait):
         weight, weight1, weight2 = _profile("cycloidal", (t - start) / duration, ops)
         rate1, rate2 = weight1 / duration, weight2 / (duration * duration)
         ds, dv, da = sb - sa, vb - va, ab - aa
-        return (sa + weight * ds, va + weight * dv + rate1 * ds,
-                aa + weight * da + 2.0 * rate1 * dv + rate2 * ds)
+        return (
+            sa + weight * ds,
+            va + weight * dv + rate1 * ds,
+            aa + weight * da + 2.0 * rate1 * dv + rate2 * ds,
+        )
 
     def _evaluate(self, t):
         which = np.searchsorted(self._ends[:-1], t, side="right")
@@ -201,8 +222,14 @@ class Sequence(Gait):
                 result = gait(times - start)
             else:
                 _, start, end, before, before_start, after, after_start = entry
-                result = self._blend(before(times - before_start), after(times - after_start),
-                                     start, end - start, times[None, :], np)
+                result = self._blend(
+                    before(times - before_start),
+                    after(times - after_start),
+                    start,
+                    end - start,
+                    times[None, :],
+                    np,
+                )
             s[:, mask], s_dot[:, mask], s_ddot[:, mask] = result
         return s, s_dot, s_ddot
 
@@ -211,8 +238,14 @@ class Sequence(Gait):
             _, gait, start, _ = entry
             return gait.casadi(t - start)
         _, start, end, before, before_start, after, after_start = entry
-        return self._blend(before.casadi(t - before_start), after.casadi(t - after_start),
-                           start, end - start, t, casadi)
+        return self._blend(
+            before.casadi(t - before_start),
+            after.casadi(t - after_start),
+            start,
+            end - start,
+            t,
+            casadi,
+        )
 
     def _casadi(self, t):
         s, s_dot, s_ddot = self._piece_casadi(self.timeline[-1], t)
@@ -230,7 +263,9 @@ class Sequence(Gait):
             if entry[0] == "gait":
                 _, gait, start, end = entry
                 local = gait._check_times(samples)
-                local = np.concatenate([local[local <= end - start], np.linspace(0.0, end - start, samples)])
+                local = np.concatenate(
+                    [local[local <= end - start], np.linspace(0.0, end - start, samples)]
+                )
                 times.append(start + local)
             else:
                 times.append(np.linspace(entry[1], entry[2], samples))

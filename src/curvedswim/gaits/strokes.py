@@ -24,7 +24,11 @@ def _profile(kind: str, u, ops):
         return u - ops.sin(angle) / TWO_PI, 1.0 - ops.cos(angle), TWO_PI * ops.sin(angle)
     # "cosine", C1: f' vanishes at both ends, f'' = +-pi^2/2 there
     angle = math.pi * u
-    return (1.0 - ops.cos(angle)) / 2.0, (math.pi / 2.0) * ops.sin(angle), (math.pi ** 2 / 2.0) * ops.cos(angle)
+    return (
+        (1.0 - ops.cos(angle)) / 2.0,
+        (math.pi / 2.0) * ops.sin(angle),
+        (math.pi**2 / 2.0) * ops.cos(angle),
+    )
 
 
 def _check_profile(profile) -> str:
@@ -68,12 +72,20 @@ class Strokes(Gait):
         if isinstance(durations, numbers.Real) and not isinstance(durations, bool):
             durations = [durations] * count
         if isinstance(durations, str) or not hasattr(durations, "__len__"):
-            raise GaitError(f"durations must be a number or a sequence of {count} numbers (s), not {durations!r}")
+            raise GaitError(
+                f"durations must be a number or a sequence of {count} numbers (s), not {durations!r}"
+            )
         if len(durations) != count:
-            raise GaitError(f"durations has {len(durations)} values but there are {count} corners, "
-                            f"so {count} strokes (the last one back to corner 0)")
-        self.durations = np.array([_number(value, f"durations[{index}] (s)", positive=True)
-                                   for index, value in enumerate(durations)])
+            raise GaitError(
+                f"durations has {len(durations)} values but there are {count} corners, "
+                f"so {count} strokes (the last one back to corner 0)"
+            )
+        self.durations = np.array(
+            [
+                _number(value, f"durations[{index}] (s)", positive=True)
+                for index, value in enumerate(durations)
+            ]
+        )
         self.starts = np.concatenate([[0.0], np.cumsum(self.durations)[:-1]])  # s, (K,)
         self.period = float(np.sum(self.durations))
         self._delta = np.roll(self.corners, -1, axis=1) - self.corners  # (n, K)
@@ -82,30 +94,45 @@ class Strokes(Gait):
         if isinstance(corners, Mapping):
             for key in corners:
                 if key not in self.names:
-                    raise GaitError(f"corners: unknown shape variable {key!r}{_suggest(str(key), self.names)}; "
-                                    f"the gait's variables are {', '.join(self.names)}")
+                    raise GaitError(
+                        f"corners: unknown shape variable {key!r}{_suggest(str(key), self.names)}; "
+                        f"the gait's variables are {', '.join(self.names)}"
+                    )
             rows = []
             for name in self.names:
                 if name not in corners:
                     raise GaitError(f"corners has no values for {name}")
                 values = corners[name]
                 if isinstance(values, str) or not hasattr(values, "__len__"):
-                    raise GaitError(f"corners of {name} must be a sequence of values (rad), not {values!r}")
-                rows.append([_number(value, f"corners of {name}[{index}]") for index, value in enumerate(values)])
+                    raise GaitError(
+                        f"corners of {name} must be a sequence of values (rad), not {values!r}"
+                    )
+                rows.append(
+                    [
+                        _number(value, f"corners of {name}[{index}]")
+                        for index, value in enumerate(values)
+                    ]
+                )
             lengths = {len(row) for row in rows}
             if len(lengths) > 1:
-                raise GaitError("corners: every shape variable needs the same number of corners, not "
-                                + ", ".join(f"{name}: {len(row)}" for name, row in zip(self.names, rows)))
+                raise GaitError(
+                    "corners: every shape variable needs the same number of corners, not "
+                    + ", ".join(f"{name}: {len(row)}" for name, row in zip(self.names, rows))
+                )
             array = np.array(rows, dtype=float)
         else:
             try:
                 array = np.array(corners, dtype=float)
             except (TypeError, ValueError):
-                raise GaitError(f"corners must be a dict name -> values or an array of shape (n, K), "
-                                f"not {corners!r}") from None
+                raise GaitError(
+                    f"corners must be a dict name -> values or an array of shape (n, K), "
+                    f"not {corners!r}"
+                ) from None
             if array.ndim != 2 or array.shape[0] != self.n:
-                raise GaitError(f"corners must have shape (n, K) = ({self.n}, K), one row per shape variable, "
-                                f"not {array.shape}")
+                raise GaitError(
+                    f"corners must have shape (n, K) = ({self.n}, K), one row per shape variable, "
+                    f"not {array.shape}"
+                )
             if not np.all(np.isfinite(array)):
                 raise GaitError("corners must be finite numbers")
         if array.shape[1] < 2:
@@ -119,14 +146,20 @@ class Strokes(Gait):
         u = (tau - self.starts[index]) / duration
         f, f1, f2 = _profile(self.profile, u, np)
         delta = self._delta[:, index]
-        return (self.corners[:, index] + delta * f, delta * f1 / duration, delta * f2 / (duration * duration))
+        return (
+            self.corners[:, index] + delta * f,
+            delta * f1 / duration,
+            delta * f2 / (duration * duration),
+        )
 
     def _casadi(self, t):
         n = self.n
         tau = _reduce(t, self.period, casadi.floor)
-        rows = np.column_stack([self.starts, self.durations, self.corners.T, self._delta.T])  # (K, 2 + 2n)
+        rows = np.column_stack(
+            [self.starts, self.durations, self.corners.T, self._delta.T]
+        )  # (K, 2 + 2n)
         row = _select(tau, self.starts, rows)
-        start, duration, corner, delta = row[0], row[1], row[2:2 + n], row[2 + n:2 + 2 * n]
+        start, duration, corner, delta = row[0], row[1], row[2 : 2 + n], row[2 + n : 2 + 2 * n]
         u = (tau - start) / duration
         f, f1, f2 = _profile(self.profile, u, casadi)
         return corner + delta * f, delta * f1 / duration, delta * f2 / (duration * duration)

@@ -20,16 +20,58 @@ intervals (SI units: s, rad, kg m^2, kg m^2/s^2), one module each:
   recorded shape as the input, by Levenberg-Marquardt on CasADi's exact Jacobian.
 """
 
-from .decay import (PAPER_SPEED_RANGE, PAPER_SYMMETRY_TOLERANCE, DecayBin, DecayFit, coulomb_from_decay,
-                    decay_from_recording, held_inertia, smooth_derivatives)
-from .envelope import TiltFit, envelope_from_recording, mean_inertia, period_averages, tilt_from_envelope
+from .decay import (
+    PAPER_SPEED_RANGE,
+    PAPER_SYMMETRY_TOLERANCE,
+    DecayBin,
+    DecayFit,
+    coulomb_from_decay,
+    decay_from_recording,
+    held_inertia,
+    smooth_derivatives,
+)
+from .envelope import (
+    TiltFit,
+    envelope_from_recording,
+    mean_inertia,
+    period_averages,
+    tilt_from_envelope,
+)
 from .fit import DEFAULTS, PARAMETERS, TYPICAL, UNITS, RecordingModel, TrajectoryFit, fit_trajectory
-from .recording import MINIMUM_ROWS, SHAPE_MARGIN, IdentificationError, Recording, read_recording, recorded_shape
+from .recording import (
+    MINIMUM_ROWS,
+    SHAPE_MARGIN,
+    IdentificationError,
+    Recording,
+    read_recording,
+    recorded_shape,
+)
 
 __all__ = [
-    "DEFAULTS", "DecayBin", "DecayFit", "IdentificationError", "MINIMUM_ROWS", "PAPER_SPEED_RANGE",
-    "PAPER_SYMMETRY_TOLERANCE", "PARAMETERS", "Recording", "RecordingModel", "SHAPE_MARGIN", "TYPICAL", "TiltFit",
-    "TrajectoryFit", "UNITS", "coulomb_from_decay", "decay_from_recording", "envelope_from_recording",
-    "fit_trajectory", "held_inertia", "mean_inertia", "period_averages", "read_recording", "recorded_shape",
-    "smooth_derivatives", "tilt_from_envelope",
+    "DEFAULTS",
+    "DecayBin",
+    "DecayFit",
+    "IdentificationError",
+    "MINIMUM_ROWS",
+    "PAPER_SPEED_RANGE",
+    "PAPER_SYMMETRY_TOLERANCE",
+    "PARAMETERS",
+    "Recording",
+    "RecordingModel",
+    "SHAPE_MARGIN",
+    "TYPICAL",
+    "TiltFit",
+    "TrajectoryFit",
+    "UNITS",
+    "coulomb_from_decay",
+    "decay_from_recording",
+    "envelope_from_recording",
+    "fit_trajectory",
+    "held_inertia",
+    "mean_inertia",
+    "period_averages",
+    "read_recording",
+    "recorded_shape",
+    "smooth_derivatives",
+    "tilt_from_envelope",
 ]

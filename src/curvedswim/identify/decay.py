@@ -18,11 +18,21 @@ import numpy as np
 
 from .recording import IdentificationError, Recording, as_runs, read_recording, recorded_shape
 
-__all__ = ["DecayBin", "DecayFit", "PAPER_SPEED_RANGE", "PAPER_SYMMETRY_TOLERANCE", "coulomb_from_decay",
-           "decay_from_recording", "held_inertia", "smooth_derivatives"]
+__all__ = [
+    "DecayBin",
+    "DecayFit",
+    "PAPER_SPEED_RANGE",
+    "PAPER_SYMMETRY_TOLERANCE",
+    "coulomb_from_decay",
+    "decay_from_recording",
+    "held_inertia",
+    "smooth_derivatives",
+]
 
 PAPER_SPEED_RANGE = (0.035, 0.175)  # rad/s: SI S4, the speeds of the swimmer's experiments
-PAPER_SYMMETRY_TOLERANCE = 0.10  # SI S4: swimmer runs only when cw and ccw friction differ by less than 10 %
+PAPER_SYMMETRY_TOLERANCE = (
+    0.10  # SI S4: swimmer runs only when cw and ccw friction differ by less than 10 %
+)
 
 
 @dataclass(frozen=True)
@@ -77,26 +87,50 @@ class DecayFit:
 
     def summary(self) -> dict:
         """The numbers as a dict (JSON-ready), bins as lists."""
-        keys = ("tau_c", "tau_c_ccw", "tau_c_cw", "interval", "interval_ccw", "interval_cw", "quartiles_ccw",
-                "quartiles_cw", "asymmetry", "ratio", "symmetric", "inertia", "speed_range", "counts", "window",
-                "polyorder", "confidence")
+        keys = (
+            "tau_c",
+            "tau_c_ccw",
+            "tau_c_cw",
+            "interval",
+            "interval_ccw",
+            "interval_cw",
+            "quartiles_ccw",
+            "quartiles_cw",
+            "asymmetry",
+            "ratio",
+            "symmetric",
+            "inertia",
+            "speed_range",
+            "counts",
+            "window",
+            "polyorder",
+            "confidence",
+        )
         result = {key: getattr(self, key) for key in keys}
         result["bins"] = [vars(entry) for entry in self.bins]
         return result
 
     def __str__(self) -> str:
         low, high = self.interval
-        lines = [f"Coulomb friction from a free decay (I = {self.inertia:.6g} kg m^2, "
-                 f"|phi_dot| in [{self.speed_range[0]:g}, {self.speed_range[1]:g}] rad/s):",
-                 f"  tau_C     = {self.tau_c:.4g} kg m^2/s^2, {self.confidence:.0%} interval [{low:.4g}, {high:.4g}]",
-                 f"  ccw (phi_dot > 0): {self.tau_c_ccw:.4g}  ({self.counts[0]} samples)",
-                 f"  cw  (phi_dot < 0): {self.tau_c_cw:.4g}  ({self.counts[1]} samples)",
-                 (f"  asymmetry (ccw - cw) / tau_C = {self.asymmetry:+.3g}, ratio ccw/cw = {self.ratio:.4g}: "
-                  + ("symmetric" if self.symmetric else "NOT symmetric") + " within the paper's 10 %"
-                  if math.isfinite(self.asymmetry) else "  asymmetry unknown: the decay goes one way only"),
-                 "  phi_dot bin (rad/s)       n   median phi_ddot   quartiles (rad/s^2)"]
-        lines += [f"  [{b.low:+.4f}, {b.high:+.4f})  {b.count:5d}   {b.median:+.4e}   [{b.q25:+.4e}, {b.q75:+.4e}]"
-                  for b in self.bins]
+        lines = [
+            f"Coulomb friction from a free decay (I = {self.inertia:.6g} kg m^2, "
+            f"|phi_dot| in [{self.speed_range[0]:g}, {self.speed_range[1]:g}] rad/s):",
+            f"  tau_C     = {self.tau_c:.4g} kg m^2/s^2, {self.confidence:.0%} interval [{low:.4g}, {high:.4g}]",
+            f"  ccw (phi_dot > 0): {self.tau_c_ccw:.4g}  ({self.counts[0]} samples)",
+            f"  cw  (phi_dot < 0): {self.tau_c_cw:.4g}  ({self.counts[1]} samples)",
+            (
+                f"  asymmetry (ccw - cw) / tau_C = {self.asymmetry:+.3g}, ratio ccw/cw = {self.ratio:.4g}: "
+                + ("symmetric" if self.symmetric else "NOT symmetric")
+                + " within the paper's 10 %"
+                if math.isfinite(self.asymmetry)
+                else "  asymmetry unknown: the decay goes one way only"
+            ),
+            "  phi_dot bin (rad/s)       n   median phi_ddot   quartiles (rad/s^2)",
+        ]
+        lines += [
+            f"  [{b.low:+.4f}, {b.high:+.4f})  {b.count:5d}   {b.median:+.4e}   [{b.q25:+.4e}, {b.q75:+.4e}]"
+            for b in self.bins
+        ]
         return "\n".join(lines)
 
 
@@ -127,8 +161,10 @@ def smooth_derivatives(t, phi, window: float = 1.0, polyorder: int = 2):
     t, phi, h = _uniform(np.asarray(t, dtype=float), np.asarray(phi, dtype=float))
     length = max(polyorder + 2 + (polyorder % 2 == 0), 2 * int(round(window / (2 * h))) + 1)
     if length > phi.size:
-        raise IdentificationError(f"the filter window ({length} samples = {length * h:.3g} s) is longer than the "
-                                  f"run ({phi.size} samples); shorten window (now {window:g} s)")
+        raise IdentificationError(
+            f"the filter window ({length} samples = {length * h:.3g} s) is longer than the "
+            f"run ({phi.size} samples); shorten window (now {window:g} s)"
+        )
     phi_dot = savgol_filter(phi, length, polyorder, deriv=1, delta=h, mode="interp")
     phi_ddot = savgol_filter(phi, length, polyorder, deriv=2, delta=h, mode="interp")
     return t, phi_dot, phi_ddot, length
@@ -161,14 +197,32 @@ def _bins(phi_dot, phi_ddot, count: int, low_speed: float) -> list:
             values = phi_ddot[inside]
             q25, median, q75 = np.percentile(values, [25, 50, 75])
             bounds = (low, high) if sign > 0 else (-high, -low)
-            table.append(DecayBin(float(bounds[0]), float(bounds[1]), int(inside.sum()), float(median),
-                                  float(q25), float(q75)))
+            table.append(
+                DecayBin(
+                    float(bounds[0]),
+                    float(bounds[1]),
+                    int(inside.sum()),
+                    float(median),
+                    float(q25),
+                    float(q75),
+                )
+            )
     return sorted(table, key=lambda entry: entry.low)
 
 
-def coulomb_from_decay(t, phi, inertia: float, *, window: float = 1.0, polyorder: int = 2,
-                       speed_range=PAPER_SPEED_RANGE, bins: int = 8, confidence: float = 0.95,
-                       resamples: int = 2000, seed: int = 0) -> DecayFit:
+def coulomb_from_decay(
+    t,
+    phi,
+    inertia: float,
+    *,
+    window: float = 1.0,
+    polyorder: int = 2,
+    speed_range=PAPER_SPEED_RANGE,
+    bins: int = 8,
+    confidence: float = 0.95,
+    resamples: int = 2000,
+    seed: int = 0,
+) -> DecayFit:
     """Coulomb friction torque from a free decay (SI S4).
 
     t, phi: arrays of shape (N,) (s, rad) of a run with the shape held still, or
@@ -186,26 +240,36 @@ def coulomb_from_decay(t, phi, inertia: float, *, window: float = 1.0, polyorder
     try:
         inertia = float(inertia)
     except (TypeError, ValueError):
-        raise IdentificationError(f"inertia must be a positive number (kg m^2), not {inertia!r}") from None
+        raise IdentificationError(
+            f"inertia must be a positive number (kg m^2), not {inertia!r}"
+        ) from None
     if not (math.isfinite(inertia) and inertia > 0):
         raise IdentificationError(f"inertia must be a positive number (kg m^2), not {inertia!r}")
     low_speed, high_speed = (float(value) for value in speed_range)
     if not 0 <= low_speed < high_speed:
-        raise IdentificationError(f"speed_range must be (low, high) with 0 <= low < high (rad/s), not {speed_range}")
+        raise IdentificationError(
+            f"speed_range must be (low, high) with 0 <= low < high (rad/s), not {speed_range}"
+        )
     if not 0 < confidence < 1:
         raise IdentificationError(f"confidence must be in (0, 1), not {confidence}")
-    pieces = [smooth_derivatives(times, values, window, polyorder) for times, values in as_runs(t, phi)]
+    pieces = [
+        smooth_derivatives(times, values, window, polyorder) for times, values in as_runs(t, phi)
+    ]
     block = pieces[0][3]
     grid = np.concatenate([piece[0] for piece in pieces])
     phi_dot = np.concatenate([piece[1] for piece in pieces])
     phi_ddot = np.concatenate([piece[2] for piece in pieces])
     speed = np.abs(phi_dot)
     used = (speed >= low_speed) & (speed <= high_speed)
-    ccw = -phi_ddot[used & (phi_dot > 0)]  # decelerations, positive when friction opposes the motion
+    ccw = -phi_ddot[
+        used & (phi_dot > 0)
+    ]  # decelerations, positive when friction opposes the motion
     cw = phi_ddot[used & (phi_dot < 0)]
     if ccw.size + cw.size == 0:
-        raise IdentificationError(f"no sample has |phi_dot| in [{low_speed:g}, {high_speed:g}] rad/s "
-                                  f"(the fastest is {speed.max():.3g} rad/s); change speed_range")
+        raise IdentificationError(
+            f"no sample has |phi_dot| in [{low_speed:g}, {high_speed:g}] rad/s "
+            f"(the fastest is {speed.max():.3g} rad/s); change speed_range"
+        )
 
     def median(values):
         return inertia * float(np.median(values)) if values.size else math.nan
@@ -213,31 +277,57 @@ def coulomb_from_decay(t, phi, inertia: float, *, window: float = 1.0, polyorder
     rng = np.random.default_rng(seed)
     draws = {}
     for name, values in (("ccw", ccw), ("cw", cw)):
-        draws[name] = (inertia * np.median(values[_block_bootstrap(values, block, resamples, rng)], axis=1)
-                       if values.size else np.full(resamples, np.nan))
-    draws["all"] = np.nanmean(np.vstack([draws["ccw"], draws["cw"]]), axis=0)  # one direction may be NaN
+        draws[name] = (
+            inertia * np.median(values[_block_bootstrap(values, block, resamples, rng)], axis=1)
+            if values.size
+            else np.full(resamples, np.nan)
+        )
+    draws["all"] = np.nanmean(
+        np.vstack([draws["ccw"], draws["cw"]]), axis=0
+    )  # one direction may be NaN
     tail = 100 * (1 - confidence) / 2
 
     def interval(values):
-        return tuple(float(x) for x in np.percentile(values, [tail, 100 - tail])) if np.all(
-            np.isfinite(values)) else (math.nan, math.nan)
+        return (
+            tuple(float(x) for x in np.percentile(values, [tail, 100 - tail]))
+            if np.all(np.isfinite(values))
+            else (math.nan, math.nan)
+        )
 
     def quartiles(values):
-        return tuple(inertia * float(x) for x in np.percentile(values, [25, 75])) if values.size else (
-            math.nan, math.nan)
+        return (
+            tuple(inertia * float(x) for x in np.percentile(values, [25, 75]))
+            if values.size
+            else (math.nan, math.nan)
+        )
 
     tau_ccw, tau_cw = median(ccw), median(cw)
     tau = float(np.nanmean([tau_ccw, tau_cw]))
     both = ccw.size and cw.size
     asymmetry = (tau_ccw - tau_cw) / tau if both else math.nan
     return DecayFit(
-        tau_c=tau, tau_c_ccw=tau_ccw, tau_c_cw=tau_cw, interval=interval(draws["all"]),
-        interval_ccw=interval(draws["ccw"]), interval_cw=interval(draws["cw"]), quartiles_ccw=quartiles(ccw),
-        quartiles_cw=quartiles(cw), asymmetry=asymmetry, ratio=tau_ccw / tau_cw if both else math.nan,
-        symmetric=bool(both and abs(asymmetry) < PAPER_SYMMETRY_TOLERANCE), inertia=float(inertia),
-        speed_range=(low_speed, high_speed), counts=(int(ccw.size), int(cw.size)),
-        bins=_bins(phi_dot, phi_ddot, bins, low_speed), window=block * float(np.median(np.diff(pieces[0][0]))),
-        polyorder=polyorder, confidence=confidence, t=grid, phi_dot=phi_dot, phi_ddot=phi_ddot)
+        tau_c=tau,
+        tau_c_ccw=tau_ccw,
+        tau_c_cw=tau_cw,
+        interval=interval(draws["all"]),
+        interval_ccw=interval(draws["ccw"]),
+        interval_cw=interval(draws["cw"]),
+        quartiles_ccw=quartiles(ccw),
+        quartiles_cw=quartiles(cw),
+        asymmetry=asymmetry,
+        ratio=tau_ccw / tau_cw if both else math.nan,
+        symmetric=bool(both and abs(asymmetry) < PAPER_SYMMETRY_TOLERANCE),
+        inertia=float(inertia),
+        speed_range=(low_speed, high_speed),
+        counts=(int(ccw.size), int(cw.size)),
+        bins=_bins(phi_dot, phi_ddot, bins, low_speed),
+        window=block * float(np.median(np.diff(pieces[0][0]))),
+        polyorder=polyorder,
+        confidence=confidence,
+        t=grid,
+        phi_dot=phi_dot,
+        phi_ddot=phi_ddot,
+    )
 
 
 def held_inertia(numeric, shape, tolerance: float = 1e-3) -> float:
@@ -248,13 +338,17 @@ def held_inertia(numeric, shape, tolerance: float = 1e-3) -> float:
     if shape.ndim == 1:
         shape = shape[:, None]
     if shape.shape[0] != len(numeric.names):
-        raise IdentificationError(f"the shape has {shape.shape[0]} variables, the model {len(numeric.names)} "
-                                  f"({', '.join(numeric.names)})")
+        raise IdentificationError(
+            f"the shape has {shape.shape[0]} variables, the model {len(numeric.names)} "
+            f"({', '.join(numeric.names)})"
+        )
     spans = shape.max(axis=1) - shape.min(axis=1)
     for name, span in zip(numeric.names, spans):
         if span > tolerance:
-            raise IdentificationError(f"the shape is not held still: {name} spans {span:.3g} rad "
-                                      f"(> {tolerance:g}); a free decay needs the motors at rest")
+            raise IdentificationError(
+                f"the shape is not held still: {name} spans {span:.3g} rad "
+                f"(> {tolerance:g}); a free decay needs the motors at rest"
+            )
     return float(numeric.inertia_zz(np.median(shape, axis=1)))
 
 

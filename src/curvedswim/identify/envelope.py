@@ -19,7 +19,13 @@ import numpy as np
 from ..environment import STANDARD_GRAVITY
 from .recording import IdentificationError, Recording, as_runs, read_recording, recorded_shape
 
-__all__ = ["TiltFit", "envelope_from_recording", "mean_inertia", "period_averages", "tilt_from_envelope"]
+__all__ = [
+    "TiltFit",
+    "envelope_from_recording",
+    "mean_inertia",
+    "period_averages",
+    "tilt_from_envelope",
+]
 
 
 def period_averages(t, phi, period: float, spacing: float | None = None):
@@ -40,7 +46,9 @@ def period_averages(t, phi, period: float, spacing: float | None = None):
     spacing = period if spacing is None else spacing
     count = int(math.floor((t[-1] - t[0] - period) / spacing + 1e-9)) + 1
     if count < 1:
-        raise IdentificationError(f"the run ({t[-1] - t[0]:.4g} s) is shorter than one gait period ({period:g} s)")
+        raise IdentificationError(
+            f"the run ({t[-1] - t[0]:.4g} s) is shorter than one gait period ({period:g} s)"
+        )
     centres = t[0] + period / 2 + spacing * np.arange(count)
     integral = CubicSpline(t, phi).antiderivative()
     return centres, (integral(centres + period / 2) - integral(centres - period / 2)) / period
@@ -82,21 +90,40 @@ class TiltFit:
     phi_bar_fit: np.ndarray = field(repr=False)  # rad
 
     def summary(self) -> dict:
-        keys = ("theta_g", "theta_g_stderr", "interval", "theta_g_paper", "envelope_period", "envelope_period_stderr",
-                "envelope_period_crossings", "decay_rate", "decay_rate_stderr", "omega0", "tau_g", "I0",
-                "total_mass", "radius", "gravity", "confidence", "residual_rms")
+        keys = (
+            "theta_g",
+            "theta_g_stderr",
+            "interval",
+            "theta_g_paper",
+            "envelope_period",
+            "envelope_period_stderr",
+            "envelope_period_crossings",
+            "decay_rate",
+            "decay_rate_stderr",
+            "omega0",
+            "tau_g",
+            "I0",
+            "total_mass",
+            "radius",
+            "gravity",
+            "confidence",
+            "residual_rms",
+        )
         return {key: getattr(self, key) for key in keys}
 
     def __str__(self) -> str:
         low, high = self.interval
-        return "\n".join([
-            "Tilt from the envelope of a null gait:",
-            f"  T_env = {self.envelope_period:.5g} +- {self.envelope_period_stderr:.2g} s (zero crossings: "
-            f"{self.envelope_period_crossings:.5g} s), decay rate {self.decay_rate:.3g} +- "
-            f"{self.decay_rate_stderr:.2g} 1/s",
-            f"  theta_g = {self.theta_g:.5g} rad, {self.confidence:.0%} interval [{low:.5g}, {high:.5g}] "
-            f"(tau_g = <I0> omega0^2 = {self.tau_g:.4g} kg m^2/s^2, <I0> = {self.I0:.5g} kg m^2)",
-            f"  paper's approximation (R/g)(2 pi/T_env)^2 = {self.theta_g_paper:.4g} rad"])
+        return "\n".join(
+            [
+                "Tilt from the envelope of a null gait:",
+                f"  T_env = {self.envelope_period:.5g} +- {self.envelope_period_stderr:.2g} s (zero crossings: "
+                f"{self.envelope_period_crossings:.5g} s), decay rate {self.decay_rate:.3g} +- "
+                f"{self.decay_rate_stderr:.2g} 1/s",
+                f"  theta_g = {self.theta_g:.5g} rad, {self.confidence:.0%} interval [{low:.5g}, {high:.5g}] "
+                f"(tau_g = <I0> omega0^2 = {self.tau_g:.4g} kg m^2/s^2, <I0> = {self.I0:.5g} kg m^2)",
+                f"  paper's approximation (R/g)(2 pi/T_env)^2 = {self.theta_g_paper:.4g} rad",
+            ]
+        )
 
 
 def _crossing_period(t, values) -> float:
@@ -106,7 +133,9 @@ def _crossing_period(t, values) -> float:
     index = np.flatnonzero(sign[:-1] * sign[1:] < 0)
     if index.size < 2:
         return math.nan
-    crossings = t[index] - values[index] * (t[index + 1] - t[index]) / (values[index + 1] - values[index])
+    crossings = t[index] - values[index] * (t[index + 1] - t[index]) / (
+        values[index + 1] - values[index]
+    )
     return float(2 * np.mean(np.diff(crossings)))
 
 
@@ -115,8 +144,17 @@ def _damped_sinusoid(t, c, a, b, gamma, omega, middle):
     return c + np.exp(-gamma * x) * (a * np.cos(omega * x) + b * np.sin(omega * x))
 
 
-def tilt_from_envelope(t, phi, period: float, I0: float, total_mass: float, radius: float, *,
-                       gravity: float = STANDARD_GRAVITY, confidence: float = 0.95) -> TiltFit:
+def tilt_from_envelope(
+    t,
+    phi,
+    period: float,
+    I0: float,
+    total_mass: float,
+    radius: float,
+    *,
+    gravity: float = STANDARD_GRAVITY,
+    confidence: float = 0.95,
+) -> TiltFit:
     """theta_g (rad) from a null-gait run (SI S5).
 
     t, phi: (N,) arrays (s, rad) of a long run of a gait of ``period`` T (s) that
@@ -133,19 +171,30 @@ def tilt_from_envelope(t, phi, period: float, I0: float, total_mass: float, radi
     if len(runs) != 1:
         raise IdentificationError("tilt_from_envelope takes one run")
     t, phi = runs[0]
-    for name, value in (("period", period), ("I0", I0), ("total_mass", total_mass), ("radius", radius),
-                        ("gravity", gravity)):
+    for name, value in (
+        ("period", period),
+        ("I0", I0),
+        ("total_mass", total_mass),
+        ("radius", radius),
+        ("gravity", gravity),
+    ):
         if not (math.isfinite(value) and value > 0):
             raise IdentificationError(f"{name} must be a positive number, not {value}")
     centres, envelope = period_averages(t, phi, period)
     dense_t, dense = period_averages(t, phi, period, spacing=period / 16)
     crossing_period = _crossing_period(dense_t, dense - dense.mean())
-    if not math.isfinite(crossing_period) or np.sum(np.diff(np.sign(dense - dense.mean())) != 0) < 3:
+    if (
+        not math.isfinite(crossing_period)
+        or np.sum(np.diff(np.sign(dense - dense.mean())) != 0) < 3
+    ):
         raise IdentificationError(
             f"the envelope crosses its mean fewer than three times in {t[-1] - t[0]:.4g} s: record for longer "
-            "(about 1.5 envelope periods or more), start away from the well's bottom, or lower the friction")
+            "(about 1.5 envelope periods or more), start away from the well's bottom, or lower the friction"
+        )
     if centres.size < 8:
-        raise IdentificationError(f"{centres.size} gait periods in the run; the envelope fit needs at least 8")
+        raise IdentificationError(
+            f"{centres.size} gait periods in the run; the envelope fit needs at least 8"
+        )
     middle = float(0.5 * (centres[0] + centres[-1]))
     omega = 2 * math.pi / crossing_period
     x = centres - middle
@@ -158,34 +207,54 @@ def tilt_from_envelope(t, phi, period: float, I0: float, total_mass: float, radi
     try:
         values, covariance = curve_fit(model, centres, envelope, p0=[c, a, b, 0.0, omega])
     except (RuntimeError, ValueError) as problem:
-        raise IdentificationError(f"the damped-sinusoid fit of the envelope failed ({problem})") from None
+        raise IdentificationError(
+            f"the damped-sinusoid fit of the envelope failed ({problem})"
+        ) from None
     c, a, b, gamma, omega = (float(value) for value in values)
     omega = abs(omega)
     fitted = model(centres, c, a, b, gamma, omega)
     if not np.all(np.isfinite(covariance)) or math.sqrt(covariance[4, 4]) > 0.1 * omega:
         raise IdentificationError(
             f"the envelope shows no clear oscillation (its frequency {omega:.3g} rad/s is uncertain by more than "
-            "10 %): record for longer, start away from the well's bottom, or lower the friction")
+            "10 %): record for longer, start away from the well's bottom, or lower the friction"
+        )
     residual_rms = float(np.sqrt(np.mean((envelope - fitted) ** 2)))
     sigma_gamma, sigma_omega = (float(np.sqrt(covariance[k, k])) for k in (3, 4))
-    omega0_squared = omega ** 2 + gamma ** 2
+    omega0_squared = omega**2 + gamma**2
     gradient = np.array([2 * gamma, 2 * omega])  # of omega0^2 in (gamma, omega)
     sigma_omega0_squared = float(np.sqrt(gradient @ covariance[3:, 3:] @ gradient))
     tau_g = I0 * omega0_squared
     sine = tau_g / (total_mass * gravity * radius)
     if not sine < 1:
-        raise IdentificationError(f"the envelope's frequency ({math.sqrt(omega0_squared):.3g} rad/s) needs "
-                                  f"sin(theta_g) = {sine:.3g} >= 1: not a tilt")
+        raise IdentificationError(
+            f"the envelope's frequency ({math.sqrt(omega0_squared):.3g} rad/s) needs "
+            f"sin(theta_g) = {sine:.3g} >= 1: not a tilt"
+        )
     theta_g = math.asin(sine)
-    stderr = sine / math.sqrt(1 - sine ** 2) * sigma_omega0_squared / omega0_squared
+    stderr = sine / math.sqrt(1 - sine**2) * sigma_omega0_squared / omega0_squared
     quantile = float(student.ppf(0.5 + confidence / 2, max(1, centres.size - 5)))
     return TiltFit(
-        theta_g=theta_g, theta_g_stderr=stderr, interval=(theta_g - quantile * stderr, theta_g + quantile * stderr),
-        theta_g_paper=radius / gravity * omega ** 2, envelope_period=2 * math.pi / omega,
-        envelope_period_stderr=2 * math.pi * sigma_omega / omega ** 2, envelope_period_crossings=crossing_period,
-        decay_rate=gamma, decay_rate_stderr=sigma_gamma, omega0=math.sqrt(omega0_squared), tau_g=tau_g,
-        I0=float(I0), total_mass=float(total_mass), radius=float(radius), gravity=float(gravity),
-        confidence=confidence, residual_rms=residual_rms, t=centres, phi_bar=envelope, phi_bar_fit=fitted)
+        theta_g=theta_g,
+        theta_g_stderr=stderr,
+        interval=(theta_g - quantile * stderr, theta_g + quantile * stderr),
+        theta_g_paper=radius / gravity * omega**2,
+        envelope_period=2 * math.pi / omega,
+        envelope_period_stderr=2 * math.pi * sigma_omega / omega**2,
+        envelope_period_crossings=crossing_period,
+        decay_rate=gamma,
+        decay_rate_stderr=sigma_gamma,
+        omega0=math.sqrt(omega0_squared),
+        tau_g=tau_g,
+        I0=float(I0),
+        total_mass=float(total_mass),
+        radius=float(radius),
+        gravity=float(gravity),
+        confidence=confidence,
+        residual_rms=residual_rms,
+        t=centres,
+        phi_bar=envelope,
+        phi_bar_fit=fitted,
+    )
 
 
 def mean_inertia(numeric, recording: Recording) -> float:
@@ -196,7 +265,9 @@ def mean_inertia(numeric, recording: Recording) -> float:
     return float((recording.t[-1] - recording.t[0]) / np.trapezoid(inverse, recording.t))
 
 
-def envelope_from_recording(numeric, recording, period: float, I0: float | None = None, **options) -> TiltFit:
+def envelope_from_recording(
+    numeric, recording, period: float, I0: float | None = None, **options
+) -> TiltFit:
     """theta_g from the envelope of a recorded null-gait run (SI S5): :func:`tilt_from_envelope`
     with <I^0> from :func:`mean_inertia` unless given, and m_s and R from the model.
 
@@ -222,4 +293,6 @@ def envelope_from_recording(numeric, recording, period: float, I0: float | None 
         recording = read_recording(recording, required=("t", *numeric.names, "phi"))
     if I0 is None:
         I0 = mean_inertia(numeric, recording)
-    return tilt_from_envelope(recording.t, recording.phi, period, I0, numeric.total_mass, numeric.radius, **options)
+    return tilt_from_envelope(
+        recording.t, recording.phi, period, I0, numeric.total_mass, numeric.radius, **options
+    )

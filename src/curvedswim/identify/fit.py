@@ -23,15 +23,43 @@ from ..scenario import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 from ..schemes import fixed_step
 from .recording import IdentificationError, Recording, as_recording, recorded_shape
 
-__all__ = ["DEFAULTS", "PARAMETERS", "RecordingModel", "TYPICAL", "TrajectoryFit", "UNITS", "fit_trajectory"]
+__all__ = [
+    "DEFAULTS",
+    "PARAMETERS",
+    "RecordingModel",
+    "TYPICAL",
+    "TrajectoryFit",
+    "UNITS",
+    "fit_trajectory",
+]
 
 PARAMETERS = ("tau_c", "theta_g", "v_s", "I_track", "phi0", "L0", "phi_well")
-UNITS = {"tau_c": "kg m^2/s^2", "theta_g": "rad", "v_s": "rad/s", "I_track": "kg m^2", "phi0": "rad",
-         "L0": "kg m^2/s", "phi_well": "rad"}
-DEFAULTS = {"tau_c": PAPER_TAU_C, "theta_g": PAPER_THETA_G, "v_s": PAPER_V_S, "I_track": 0.0, "L0": 0.0,
-            "phi_well": 0.0}
-TYPICAL = {"tau_c": 1e-3, "theta_g": 1e-4, "v_s": 1e-2, "I_track": 1e-2, "phi0": 1e-2, "L0": 1e-3,
-           "phi_well": 1e-2}  # the scales of the parameters for the solver
+UNITS = {
+    "tau_c": "kg m^2/s^2",
+    "theta_g": "rad",
+    "v_s": "rad/s",
+    "I_track": "kg m^2",
+    "phi0": "rad",
+    "L0": "kg m^2/s",
+    "phi_well": "rad",
+}
+DEFAULTS = {
+    "tau_c": PAPER_TAU_C,
+    "theta_g": PAPER_THETA_G,
+    "v_s": PAPER_V_S,
+    "I_track": 0.0,
+    "L0": 0.0,
+    "phi_well": 0.0,
+}
+TYPICAL = {
+    "tau_c": 1e-3,
+    "theta_g": 1e-4,
+    "v_s": 1e-2,
+    "I_track": 1e-2,
+    "phi0": 1e-2,
+    "L0": 1e-3,
+    "phi_well": 1e-2,
+}  # the scales of the parameters for the solver
 
 
 class RecordingModel:
@@ -54,22 +82,34 @@ class RecordingModel:
     parameters (:data:`PARAMETERS`).
     """
 
-    def __init__(self, numeric, recording: Recording, max_dt: float = 0.02, gravity_law: str = "small_angle",
-                 gravity: float = STANDARD_GRAVITY):
+    def __init__(
+        self,
+        numeric,
+        recording: Recording,
+        max_dt: float = 0.02,
+        gravity_law: str = "small_angle",
+        gravity: float = STANDARD_GRAVITY,
+    ):
         from scipy.interpolate import CubicSpline
 
         if gravity_law not in ("small_angle", "full"):
-            raise IdentificationError(f"gravity_law must be small_angle or full, not {gravity_law!r}")
+            raise IdentificationError(
+                f"gravity_law must be small_angle or full, not {gravity_law!r}"
+            )
         if not (math.isfinite(max_dt) and max_dt > 0):
             raise IdentificationError(f"max_dt must be a positive number (s), not {max_dt}")
         self.numeric, self.recording = numeric, recording
         self.t = recording.t
         if self.t.size < 4:
-            raise IdentificationError(f"{recording.source}: {self.t.size} samples; a fit needs at least 4")
+            raise IdentificationError(
+                f"{recording.source}: {self.t.size} samples; a fit needs at least 4"
+            )
         shape = recorded_shape(numeric, recording)
         bad = np.argwhere(~np.isfinite(shape))
         if bad.size:
-            raise IdentificationError(f"{recording.source}: {numeric.names[bad[0][0]]}[{bad[0][1]}] is not finite")
+            raise IdentificationError(
+                f"{recording.source}: {numeric.names[bad[0][0]]}[{bad[0][1]}] is not finite"
+            )
         steps = np.diff(self.t)
         self.substeps = max(1, math.ceil(steps.max() / max_dt - 1e-9))
         m = self.substeps
@@ -79,7 +119,9 @@ class RecordingModel:
         s, s_dot = spline(stage_times), spline(stage_times, 1)
         inertia = np.asarray(numeric.inertia_zz(s)).reshape(-1, 2 * m + 1)
         momentum = np.asarray(numeric.internal_momentum(s, s_dot)).reshape(-1, 2 * m + 1)
-        self.inputs = ca.DM(np.column_stack([steps, inertia, momentum]).T)  # (1 + 2 (2m + 1), N - 1)
+        self.inputs = ca.DM(
+            np.column_stack([steps, inertia, momentum]).T
+        )  # (1 + 2 (2m + 1), N - 1)
         self.minimum_inertia = float(inertia.min())
         self.gravity_law, self.gravity = gravity_law, gravity
         self._trajectory = self._build()
@@ -91,19 +133,27 @@ class RecordingModel:
         row = ca.SX.sym("row", 1 + 2 * (2 * m + 1))
         p = ca.SX.sym("p", len(PARAMETERS))
         tau_c, theta_g, v_s, I_track, _, _, phi_well = (p[k] for k in range(len(PARAMETERS)))
-        well = GravityWell(theta_g, self.numeric.total_mass, self.numeric.radius, self.gravity_law, self.gravity,
-                           phi_well=phi_well)
+        well = GravityWell(
+            theta_g,
+            self.numeric.total_mass,
+            self.numeric.radius,
+            self.gravity_law,
+            self.gravity,
+            phi_well=phi_well,
+        )
         rates = body_rates(Environment(SmoothCoulomb(tau_c, v_s), well), p)
         h = row[0] / m
-        inertia, momentum = row[1:2 * m + 2], row[2 * m + 2:]
+        inertia, momentum = row[1 : 2 * m + 2], row[2 * m + 2 :]
 
         def substep(first):
             """The rhs of substep k, whose stages at fractions 0, 1/2, 1 are the recorded stages
             first, first + 1, first + 2; (phi, L) only, the quadratures Phi, Lambda left out."""
+
             def rhs(state, fraction):
                 stage = first + round(2 * fraction)
                 terms = ca.vertcat(inertia[stage] + I_track, momentum[stage])
                 return rates(ca.vertcat(state, 0, 0), terms, p)[:2]
+
             return rhs
 
         state = x
@@ -121,8 +171,10 @@ class RecordingModel:
         known = {**DEFAULTS, "phi0": float(self.recording.phi[0]), **values}
         unknown = sorted(set(values) - set(PARAMETERS))
         if unknown:
-            raise IdentificationError(f"unknown parameter(s) {', '.join(unknown)}; the model's are "
-                                      f"{', '.join(PARAMETERS)}")
+            raise IdentificationError(
+                f"unknown parameter(s) {', '.join(unknown)}; the model's are "
+                f"{', '.join(PARAMETERS)}"
+            )
         return np.array([float(known[name]) for name in PARAMETERS])
 
     def phi(self, values: dict | None = None) -> np.ndarray:
@@ -135,11 +187,16 @@ class RecordingModel:
         scales = np.array([self._scale(name, fixed) for name in fitted])
         z = ca.MX.sym("z", len(fitted))
         base = self.vector(fixed)
-        entries = [z[fitted.index(name)] * scales[fitted.index(name)] if name in fitted else base[k]
-                   for k, name in enumerate(PARAMETERS)]
+        entries = [
+            z[fitted.index(name)] * scales[fitted.index(name)] if name in fitted else base[k]
+            for k, name in enumerate(PARAMETERS)
+        ]
         residual = self._trajectory(ca.vertcat(*entries)) - ca.DM(self.recording.phi)
-        return (ca.Function("residual", [z], [residual]),
-                ca.Function("residual_jacobian", [z], [residual, ca.jacobian(residual, z)]), scales)
+        return (
+            ca.Function("residual", [z], [residual]),
+            ca.Function("residual_jacobian", [z], [residual, ca.jacobian(residual, z)]),
+            scales,
+        )
 
     def _scale(self, name, values) -> float:
         value = abs(float(values.get(name, 0.0)))
@@ -188,22 +245,39 @@ class TrajectoryFit:
     phi_model: np.ndarray = field(repr=False)
 
     def summary(self) -> dict:
-        keys = ("values", "fitted", "stderr", "interval", "residual_rms", "degrees_of_freedom", "iterations",
-                "converged", "message", "initial", "substeps", "confidence")
+        keys = (
+            "values",
+            "fitted",
+            "stderr",
+            "interval",
+            "residual_rms",
+            "degrees_of_freedom",
+            "iterations",
+            "converged",
+            "message",
+            "initial",
+            "substeps",
+            "confidence",
+        )
         result = {key: getattr(self, key) for key in keys}
         result["correlation"] = self.correlation.tolist()
         return result
 
     def __str__(self) -> str:
-        lines = [f"Least-squares fit of the model ({len(self.t)} samples, {self.iterations} iterations, "
-                 + ("converged" if self.converged else "NOT converged") + f": {self.message}; "
-                 f"residual rms {self.residual_rms:.3g} rad):"]
+        lines = [
+            f"Least-squares fit of the model ({len(self.t)} samples, {self.iterations} iterations, "
+            + ("converged" if self.converged else "NOT converged")
+            + f": {self.message}; "
+            f"residual rms {self.residual_rms:.3g} rad):"
+        ]
         for name in PARAMETERS:
             value = self.values[name]
             if name in self.fitted:
                 low, high = self.interval[name]
-                lines.append(f"  {name:9s} = {value:.6g} +- {self.stderr[name]:.2g} {UNITS[name]}   "
-                             f"{self.confidence:.0%} [{low:.6g}, {high:.6g}]")
+                lines.append(
+                    f"  {name:9s} = {value:.6g} +- {self.stderr[name]:.2g} {UNITS[name]}   "
+                    f"{self.confidence:.0%} [{low:.6g}, {high:.6g}]"
+                )
             else:
                 lines.append(f"  {name:9s} = {value:.6g} {UNITS[name]} (held)")
         return "\n".join(lines)
@@ -231,7 +305,9 @@ def _levenberg_marquardt(evaluate, residual, z, infeasible, max_iterations: int,
         cost_trial = 0.5 * float(r_trial @ r_trial)
         if infeasible(trial) or not (math.isfinite(cost_trial) and cost_trial < cost):
             damping *= 10
-            if damping > 1e12:  # not even a tiny gradient step lowers the cost: a minimum, to rounding
+            if (
+                damping > 1e12
+            ):  # not even a tiny gradient step lowers the cost: a minimum, to rounding
                 return z, r, J, iterations, True, "no step lowers the cost"
             continue
         decrease = (cost - cost_trial) / cost
@@ -250,9 +326,20 @@ def _levenberg_marquardt(evaluate, residual, z, infeasible, max_iterations: int,
     return z, r, J, iterations, False, "maximum number of iterations reached"
 
 
-def fit_trajectory(numeric, data, fit=("tau_c", "theta_g", "phi0"), initial: dict | None = None, v_s: float = 0.01, *,
-                   max_dt: float = 0.02, gravity_law: str = "small_angle", gravity: float = STANDARD_GRAVITY,
-                   confidence: float = 0.95, max_iterations: int = 50, tolerance: float = 1e-8) -> TrajectoryFit:
+def fit_trajectory(
+    numeric,
+    data,
+    fit=("tau_c", "theta_g", "phi0"),
+    initial: dict | None = None,
+    v_s: float = 0.01,
+    *,
+    max_dt: float = 0.02,
+    gravity_law: str = "small_angle",
+    gravity: float = STANDARD_GRAVITY,
+    confidence: float = 0.95,
+    max_iterations: int = 50,
+    tolerance: float = 1e-8,
+) -> TrajectoryFit:
     """Fit ``fit`` (names from :data:`PARAMETERS`) to a recorded phi(t) by least squares.
 
     numeric: the NumericModel of the robot; data: a :class:`Recording` (columns t,
@@ -298,7 +385,9 @@ def fit_trajectory(numeric, data, fit=("tau_c", "theta_g", "phi0"), initial: dic
     fit = tuple(fit)
     unknown = [name for name in fit if name not in PARAMETERS]
     if unknown or not fit or len(set(fit)) != len(fit):
-        raise IdentificationError(f"fit must name distinct parameters from {', '.join(PARAMETERS)}, not {fit}")
+        raise IdentificationError(
+            f"fit must name distinct parameters from {', '.join(PARAMETERS)}, not {fit}"
+        )
     model = RecordingModel(numeric, recording, max_dt, gravity_law, gravity)
     start = {"v_s": v_s, **(initial or {})}
     values = dict(zip(PARAMETERS, model.vector(start)))
@@ -318,24 +407,47 @@ def fit_trajectory(numeric, data, fit=("tau_c", "theta_g", "phi0"), initial: dic
         return {**values, **dict(zip(fit, z_ * scales))}
 
     z, r, J, iterations, converged, message = _levenberg_marquardt(
-        evaluate, lambda z_: np.asarray(residual(z_)).ravel(), z, lambda z_: model.feasible(unscaled(z_)),
-        max_iterations, tolerance)
+        evaluate,
+        lambda z_: np.asarray(residual(z_)).ravel(),
+        z,
+        lambda z_: model.feasible(unscaled(z_)),
+        max_iterations,
+        tolerance,
+    )
     dof = r.size - len(fit)
     sigma2 = float(r @ r) / max(dof, 1)
     normal = J.T @ J  # in the scaled parameters z, where its columns are of similar size
     if np.linalg.cond(normal) > 1e14:
-        raise IdentificationError(f"the parameters {', '.join(fit)} cannot all be identified from this recording "
-                                  "(J^T J is singular); fit fewer of them")
-    covariance = sigma2 * np.linalg.inv(normal) * np.outer(scales, scales)  # in the parameters' own units
+        raise IdentificationError(
+            f"the parameters {', '.join(fit)} cannot all be identified from this recording "
+            "(J^T J is singular); fit fewer of them"
+        )
+    covariance = (
+        sigma2 * np.linalg.inv(normal) * np.outer(scales, scales)
+    )  # in the parameters' own units
     stderr = np.sqrt(np.diag(covariance))
     correlation = covariance / np.outer(stderr, stderr)
     quantile = float(student.ppf(0.5 + confidence / 2, max(dof, 1)))
     final = unscaled(z)
     return TrajectoryFit(
-        values=final, fitted=fit, stderr=dict(zip(fit, stderr.tolist())),
-        interval={name: (final[name] - quantile * error, final[name] + quantile * error)
-                  for name, error in zip(fit, stderr)},
-        covariance=covariance, correlation=correlation, residual_rms=math.sqrt(float(r @ r) / r.size),
-        degrees_of_freedom=int(dof), iterations=iterations, converged=converged, message=message,
-        initial={name: float(values[name]) for name in fit}, substeps=model.substeps, confidence=confidence,
-        t=recording.t, phi_data=recording.phi, phi_model=model.phi(final))
+        values=final,
+        fitted=fit,
+        stderr=dict(zip(fit, stderr.tolist())),
+        interval={
+            name: (final[name] - quantile * error, final[name] + quantile * error)
+            for name, error in zip(fit, stderr)
+        },
+        covariance=covariance,
+        correlation=correlation,
+        residual_rms=math.sqrt(float(r @ r) / r.size),
+        degrees_of_freedom=int(dof),
+        iterations=iterations,
+        converged=converged,
+        message=message,
+        initial={name: float(values[name]) for name in fit},
+        substeps=model.substeps,
+        confidence=confidence,
+        t=recording.t,
+        phi_data=recording.phi,
+        phi_model=model.phi(final),
+    )

@@ -14,8 +14,17 @@ import numpy as np
 
 from ..files import csv_table
 
-__all__ = ["IdentificationError", "MINIMUM_ROWS", "Recording", "SHAPE_MARGIN", "as_recording", "as_runs",
-           "check_times", "read_recording", "recorded_shape"]
+__all__ = [
+    "IdentificationError",
+    "MINIMUM_ROWS",
+    "Recording",
+    "SHAPE_MARGIN",
+    "as_recording",
+    "as_runs",
+    "check_times",
+    "read_recording",
+    "recorded_shape",
+]
 
 MINIMUM_ROWS = 10  # of a recording
 
@@ -45,15 +54,19 @@ class Recording:
         columns = {name: np.asarray(values, dtype=float) for name, values in self.columns.items()}
         for name, values in columns.items():
             if values.shape != t.shape:
-                raise IdentificationError(f"{self.source}: column {name!r} has shape {values.shape}, "
-                                          f"not that of t {t.shape}")
+                raise IdentificationError(
+                    f"{self.source}: column {name!r} has shape {values.shape}, "
+                    f"not that of t {t.shape}"
+                )
         columns.setdefault("t", t)
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "columns", columns)
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name not in self.columns:
-            raise IdentificationError(f"{self.source}: no column {name!r}; it has {', '.join(self.columns)}")
+            raise IdentificationError(
+                f"{self.source}: no column {name!r}; it has {', '.join(self.columns)}"
+            )
         return self.columns[name]
 
     def __len__(self) -> int:
@@ -68,19 +81,25 @@ class Recording:
         """The shape columns ``names`` (in that order) as an array of shape (n, N)."""
         missing = [name for name in names if name not in self.columns]
         if missing:
-            raise IdentificationError(f"{self.source}: no column(s) {', '.join(missing)} for the shape; "
-                                      f"it has {', '.join(self.columns)}")
+            raise IdentificationError(
+                f"{self.source}: no column(s) {', '.join(missing)} for the shape; "
+                f"it has {', '.join(self.columns)}"
+            )
         return np.array([self.columns[name] for name in names])
 
     @classmethod
-    def from_arrays(cls, t, phi, shape=None, names=("theta_h", "theta_v"), source="arrays") -> "Recording":
+    def from_arrays(
+        cls, t, phi, shape=None, names=("theta_h", "theta_v"), source="arrays"
+    ) -> "Recording":
         """t (N,), phi (N,) and optionally the shape (n, N) with its variable ``names``."""
         columns = {"t": t, "phi": phi}
         if shape is not None:
             shape = np.atleast_2d(np.asarray(shape, dtype=float))
             if shape.shape[0] != len(names):
-                raise IdentificationError(f"{source}: the shape has {shape.shape[0]} rows but {len(names)} "
-                                          f"names ({', '.join(names)})")
+                raise IdentificationError(
+                    f"{source}: the shape has {shape.shape[0]} rows but {len(names)} "
+                    f"names ({', '.join(names)})"
+                )
             columns.update(zip(names, shape))
         return cls(np.asarray(t, dtype=float), columns, source)
 
@@ -90,7 +109,9 @@ class Recording:
         return cls.from_arrays(run.t, run.phi, run.shape, run.names, source)
 
 
-SHAPE_MARGIN = 0.02  # of each variable's range: recorded angles may overshoot the limits by sensor noise
+SHAPE_MARGIN = (
+    0.02  # of each variable's range: recorded angles may overshoot the limits by sensor noise
+)
 
 
 def recorded_shape(numeric, recording: Recording) -> np.ndarray:
@@ -98,15 +119,20 @@ def recorded_shape(numeric, recording: Recording) -> np.ndarray:
     layout's limits (with a margin of 2 % of each range for noise): a recording from another
     robot, or in other units, is refused rather than fitted."""
     shape = recording.shape(numeric.names)
-    for name, values, lower, upper in zip(numeric.names, shape, numeric.layout.lower, numeric.layout.upper):
+    for name, values, lower, upper in zip(
+        numeric.names, shape, numeric.layout.lower, numeric.layout.upper
+    ):
         margin = SHAPE_MARGIN * (upper - lower)
-        outside = (values < lower - margin) | (values > upper + margin)  # NaN is reported by the caller
+        outside = (values < lower - margin) | (
+            values > upper + margin
+        )  # NaN is reported by the caller
         if outside.any():
             row = int(np.argmax(outside))
             raise IdentificationError(
                 f"{recording.source}: {name} = {values[row]:.6g} rad at t = {recording.t[row]:.6g} s (row {row + 1} "
                 f"of the data) is outside the layout's range [{lower:.6g}, {upper:.6g}] rad of "
-                f"{numeric.layout.name}: a recording of another robot, or in other units?")
+                f"{numeric.layout.name}: a recording of another robot, or in other units?"
+            )
     return shape
 
 
@@ -120,13 +146,19 @@ def check_times(t: np.ndarray, source: str, lines=None):
     steps = np.diff(t)
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0)) + 1
-        where = f"line {lines[k]} (data row {k + 1}), column 't'" if lines is not None else f"t[{k}]"
+        where = (
+            f"line {lines[k]} (data row {k + 1}), column 't'" if lines is not None else f"t[{k}]"
+        )
         before = f" (line {lines[k - 1]})" if lines is not None else ""
-        raise IdentificationError(f"{source}: {where}: time {t[k]:g} s is not after the previous time "
-                                  f"{t[k - 1]:g} s{before}; times must be strictly increasing")
+        raise IdentificationError(
+            f"{source}: {where}: time {t[k]:g} s is not after the previous time "
+            f"{t[k - 1]:g} s{before}; times must be strictly increasing"
+        )
 
 
-def read_recording(path, required=("t", "theta_h", "theta_v", "phi"), minimum_rows: int = MINIMUM_ROWS) -> Recording:
+def read_recording(
+    path, required=("t", "theta_h", "theta_v", "phi"), minimum_rows: int = MINIMUM_ROWS
+) -> Recording:
     """Read a recording from a CSV file with a header line.
 
     The ``required`` columns (any order; other columns may follow) must hold
@@ -148,25 +180,33 @@ def read_recording(path, required=("t", "theta_h", "theta_v", "phi"), minimum_ro
     header_line, header, rows = csv_table(path, fail, ",".join(required))
     missing = [name for name in required if name not in header]
     if missing:
-        fail(f"line {header_line}: missing column(s) {', '.join(repr(name) for name in missing)}; the header has "
-             f"{', '.join(header)} (required: {', '.join(required)})")
+        fail(
+            f"line {header_line}: missing column(s) {', '.join(repr(name) for name in missing)}; the header has "
+            f"{', '.join(header)} (required: {', '.join(required)})"
+        )
     if len(rows) < minimum_rows:
         fail(f"{len(rows)} data row(s); identification needs at least {minimum_rows}")
     table = np.full((len(rows), len(header)), np.nan)
     for index, (number, cells) in enumerate(rows):
         if len(cells) != len(header):
-            fail(f"line {number} (data row {index + 1}): {len(cells)} cells, but the header has "
-                 f"{len(header)} columns")
+            fail(
+                f"line {number} (data row {index + 1}): {len(cells)} cells, but the header has "
+                f"{len(header)} columns"
+            )
         for position, cell in enumerate(cells):
             column = header[position]
             try:
                 value = float(cell)
             except ValueError:
                 if column in required:
-                    fail(f"line {number} (data row {index + 1}), column '{column}': {cell!r} is not a number")
+                    fail(
+                        f"line {number} (data row {index + 1}), column '{column}': {cell!r} is not a number"
+                    )
                 continue
             if column in required and not math.isfinite(value):
-                fail(f"line {number} (data row {index + 1}), column '{column}': {cell!r} is not a finite number")
+                fail(
+                    f"line {number} (data row {index + 1}), column '{column}': {cell!r} is not a finite number"
+                )
             table[index, position] = value
     t = table[:, header.index("t")]
     check_times(t, source, lines=[number for number, _ in rows])
@@ -190,10 +230,14 @@ def as_runs(t, phi) -> list:
         times, values = np.asarray(times, dtype=float), np.asarray(values, dtype=float)
         name = f"run {index}" if len(pairs) > 1 else "the decay"
         if times.shape != values.shape or times.ndim != 1:
-            raise IdentificationError(f"{name}: t and phi must have the same shape (N,), not {times.shape} "
-                                      f"and {values.shape}")
+            raise IdentificationError(
+                f"{name}: t and phi must have the same shape (N,), not {times.shape} "
+                f"and {values.shape}"
+            )
         if not np.all(np.isfinite(values)):
-            raise IdentificationError(f"{name}: phi[{int(np.argmax(~np.isfinite(values)))}] is not finite")
+            raise IdentificationError(
+                f"{name}: phi[{int(np.argmax(~np.isfinite(values)))}] is not finite"
+            )
         check_times(times, name)
         runs.append((times, values))
     return runs
@@ -212,5 +256,7 @@ def as_recording(numeric, data) -> Recording:
         if "t" not in data:
             raise IdentificationError(f"the columns have no 't'; they are {', '.join(data)}")
         return Recording(np.asarray(data["t"], dtype=float), dict(data), "arrays")
-    raise IdentificationError(f"data must be a Recording, a CSV path, a Trajectory or a dict of columns, "
-                              f"not {type(data).__name__}")
+    raise IdentificationError(
+        f"data must be a Recording, a CSV path, a Trajectory or a dict of columns, "
+        f"not {type(data).__name__}"
+    )

@@ -33,10 +33,26 @@ The geometry of the shape space (the curvature map, the Stokes bound) lives in
 from ..geometry import curvature_map, stokes_bound
 from .objectives import DYNAMIC_SUBSTEPS
 from .plot import plot_on_curvature_map
-from .problem import (MAX_INTERVALS, OBJECTIVES, SAMPLES_PER_INTERVAL, SMALLEST_LOOP, GaitProblem, OptimalGait,
-                      OptimizationError)
+from .problem import (
+    MAX_INTERVALS,
+    OBJECTIVES,
+    SAMPLES_PER_INTERVAL,
+    SMALLEST_LOOP,
+    GaitProblem,
+    OptimalGait,
+    OptimizationError,
+)
 from .solve import AGREEMENT, _check_agreement, optimize
 from .transcriptions import GAUSS_POINTS, GAUSS_WEIGHTS, METHODS
 
-__all__ = ["OBJECTIVES", "METHODS", "OptimalGait", "OptimizationError", "GaitProblem", "optimize",
-           "curvature_map", "plot_on_curvature_map", "stokes_bound"]
+__all__ = [
+    "OBJECTIVES",
+    "METHODS",
+    "OptimalGait",
+    "OptimizationError",
+    "GaitProblem",
+    "optimize",
+    "curvature_map",
+    "plot_on_curvature_map",
+    "stokes_bound",
+]

@@ -36,8 +36,20 @@ from ..schemes import fixed_step
 from .problem import OBJECTIVES, OptimizationError
 from .transcriptions import ShapePath, quadratic
 
-__all__ = ["DYNAMIC_SUBSTEPS", "Displacement", "Dynamic", "OBJECTIVE_CLASSES", "Objective", "Plateau", "Reach",
-           "Speed", "Terms", "force_free_displacement", "friction_environment", "objective_for"]
+__all__ = [
+    "DYNAMIC_SUBSTEPS",
+    "Displacement",
+    "Dynamic",
+    "OBJECTIVE_CLASSES",
+    "Objective",
+    "Plateau",
+    "Reach",
+    "Speed",
+    "Terms",
+    "force_free_displacement",
+    "friction_environment",
+    "objective_for",
+]
 
 DYNAMIC_SUBSTEPS = 2  # RK4 steps per interval of the dynamic objective's periodic orbit of L
 
@@ -141,7 +153,10 @@ class Plateau(Objective):
         plateau, ratchet = averaged(L_ss), averaged(0.0)
         if not problem.allow_ratchet:
             opti.subject_to(ratchet == 0)
-        return Terms(direction * plateau, {"plateau": plateau, "ratchet": ratchet, "geometric": plateau - ratchet})
+        return Terms(
+            direction * plateau,
+            {"plateau": plateau, "ratchet": ratchet, "geometric": plateau - ratchet},
+        )
 
 
 class Dynamic(Objective):
@@ -157,8 +172,15 @@ class Dynamic(Objective):
         friction_part = total - displacement  # int L / I dt: what friction's momentum adds
         if not self.problem.allow_ratchet:
             opti.subject_to(direction * friction_part <= 0)
-        return Terms(direction * total, {"displacement_per_cycle": total, "geometric": displacement,
-                                         "friction_driven": friction_part}, momentum=L_nodes)
+        return Terms(
+            direction * total,
+            {
+                "displacement_per_cycle": total,
+                "geometric": displacement,
+                "friction_driven": friction_part,
+            },
+            momentum=L_nodes,
+        )
 
     def _orbit(self, opti, path, substeps=DYNAMIC_SUBSTEPS):
         """(phi's advance per cycle, the L node variables (1, N + 1)), with L(T) = L(0)."""
@@ -167,8 +189,8 @@ class Dynamic(Objective):
         interval = ca.SX.sym("interval", 3 * n)  # s, s_dot and s_ddot of one interval
 
         def shape_path(tau):  # tau: the time into the interval
-            s, s_dot = quadratic(interval[:n], interval[n:2 * n], interval[2 * n:], tau)
-            return s, s_dot, interval[2 * n:]
+            s, s_dot = quadratic(interval[:n], interval[n : 2 * n], interval[2 * n :], tau)
+            return s, s_dot, interval[2 * n :]
 
         terms = gait_terms(self.numeric, shape_path, interval)
         L_nodes = opti.variable(1, N + 1)
@@ -179,6 +201,7 @@ class Dynamic(Objective):
             coefficients = ca.vertcat(path.S[:, k], path.V[:, k], path.U[:, k])
             state = ca.vertcat(0, L_nodes[0, k])  # (phi, L); the quadratures Phi, Lambda left out
             for j in range(substeps):
+
                 def rhs(x, fraction, start=j * step, coefficients=coefficients):
                     at = terms(start + fraction * step, coefficients)
                     return rates(ca.vertcat(x, 0, 0), at, ca.DM(0, 1))[:2]
@@ -211,7 +234,8 @@ class Dynamic(Objective):
                 f"v_s = {problem.v_s:g} rad/s is below {floor:.3g} rad/s, the change of phi_dot over one RK4 step "
                 f"({step:.3g} s at {problem.intervals} intervals) of the dynamic objective: the smoothed law is a "
                 "step the NLP cannot resolve; raise v_s or the intervals (the floor falls as 1 / intervals), or "
-                "simulate the sharp law (--friction coulomb) with the gait")
+                "simulate the sharp law (--friction coulomb) with the gait"
+            )
 
     def warm_start(self, opti, terms, warm):
         """L at the nodes once the warm start has run long enough with the friction (simulation)."""
@@ -220,9 +244,16 @@ class Dynamic(Objective):
         gait = warm.gait()
         cycles = 40
         N = warm.s_ddot.shape[1]
-        run = simulate(self.numeric, gait, friction_environment(self.problem), cycles * gait.period,
-                       gait.period / (4 * N), "rk4", output_dt=gait.period / N)
-        opti.set_initial(terms.momentum, run.L[-(N + 1):])
+        run = simulate(
+            self.numeric,
+            gait,
+            friction_environment(self.problem),
+            cycles * gait.period,
+            gait.period / (4 * N),
+            "rk4",
+            output_dt=gait.period / N,
+        )
+        opti.set_initial(terms.momentum, run.L[-(N + 1) :])
 
 
 class Reach(Objective):
@@ -237,8 +268,12 @@ class Reach(Objective):
     def loop_problem(self):
         """The displacement problem whose optimum, played a few times, is the initial guess."""
         problem = self.problem
-        return dataclasses.replace(problem, objective="displacement", intervals=max(20, problem.intervals // 8),
-                                   direction=1 if problem.target > 0 else -1)
+        return dataclasses.replace(
+            problem,
+            objective="displacement",
+            intervals=max(20, problem.intervals // 8),
+            direction=1 if problem.target > 0 else -1,
+        )
 
     def start_from(self, loop):
         self.loop = loop
@@ -252,7 +287,9 @@ class Reach(Objective):
         # turn the body without any swimming (phi = -Delta(alpha)/I)
         opti.subject_to(path.S[:, N] == path.S[:, 0])
         opti.subject_to(displacement == problem.target)
-        opti.subject_to(opti.bounded(problem.period_bounds[0], T, self.turns * problem.period_bounds[1]))
+        opti.subject_to(
+            opti.bounded(problem.period_bounds[0], T, self.turns * problem.period_bounds[1])
+        )
         return Terms(T, {"turns_of_the_initial_guess": self.turns})
 
     def initial_guess(self):
@@ -261,8 +298,10 @@ class Reach(Objective):
         guess_T = self.turns * loop.period
         t = np.linspace(0, guess_T, N + 1)
         times, shape = loop.samples()
-        phase = (t % loop.period)
-        s0 = np.vstack([np.interp(phase, times, shape[j], period=loop.period) for j in range(shape.shape[0])])
+        phase = t % loop.period
+        s0 = np.vstack(
+            [np.interp(phase, times, shape[j], period=loop.period) for j in range(shape.shape[0])]
+        )
         return guess_T, s0, np.gradient(s0, t, axis=1)
 
 

@@ -12,12 +12,21 @@ import numpy as np
 from ..scenario import PAPER_PERIOD, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 from .transcriptions import METHODS, quadratic
 
-__all__ = ["GaitProblem", "MAX_INTERVALS", "OBJECTIVES", "OptimalGait", "OptimizationError", "SMALLEST_LOOP"]
+__all__ = [
+    "GaitProblem",
+    "MAX_INTERVALS",
+    "OBJECTIVES",
+    "OptimalGait",
+    "OptimizationError",
+    "SMALLEST_LOOP",
+]
 
 OBJECTIVES = ("displacement", "speed", "plateau", "dynamic", "reach")
 SMALLEST_LOOP = 1e-3  # of the shape box: a loop that the motor limits keep smaller is refused
 SAMPLES_PER_INTERVAL = 4  # of the saved gait: a spline through these stays on the optimum's path
-MAX_INTERVALS = 2000  # ~12 000 variables and ~1 min of IPOPT (0.5 s at N = 100, roughly linear in N)
+MAX_INTERVALS = (
+    2000  # ~12 000 variables and ~1 min of IPOPT (0.5 s at N = 100, roughly linear in N)
+)
 
 
 class OptimizationError(ValueError):
@@ -106,33 +115,55 @@ class GaitProblem:
         self._validate_sizes(layout)
         self._validate_environment()
         if len(layout.shape) != 2:
-            raise OptimizationError(f"optimize works on two shape variables (the curvature map, the Stokes bound, "
-                                    f"the winding), not {len(layout.shape)} "
-                                    f"({', '.join(v.name for v in layout.shape)})")
+            raise OptimizationError(
+                f"optimize works on two shape variables (the curvature map, the Stokes bound, "
+                f"the winding), not {len(layout.shape)} "
+                f"({', '.join(v.name for v in layout.shape)})"
+            )
         if self.objective == "plateau" and not self.theta_g > 0:
-            raise OptimizationError(f"the plateau objective needs a gravity well: theta_g must be positive, not "
-                                    f"{self.theta_g}")
+            raise OptimizationError(
+                f"the plateau objective needs a gravity well: theta_g must be positive, not "
+                f"{self.theta_g}"
+            )
         if self.direction not in (None, 1, -1):
             raise OptimizationError(f"direction must be +1, -1 or None, not {self.direction!r}")
         self._validate_motors(layout)
 
     def _validate_sizes(self, layout):
         if self.objective not in OBJECTIVES:
-            raise OptimizationError(f"the objective must be one of {', '.join(OBJECTIVES)}, not {self.objective!r}")
+            raise OptimizationError(
+                f"the objective must be one of {', '.join(OBJECTIVES)}, not {self.objective!r}"
+            )
         if self.method not in METHODS:
-            raise OptimizationError(f"the method must be one of {', '.join(METHODS)}, not {self.method!r}")
-        if isinstance(self.intervals, bool) or not isinstance(self.intervals, int) or self.intervals < 8:
-            raise OptimizationError(f"intervals must be an integer of at least 8, not {self.intervals!r}")
+            raise OptimizationError(
+                f"the method must be one of {', '.join(METHODS)}, not {self.method!r}"
+            )
+        if (
+            isinstance(self.intervals, bool)
+            or not isinstance(self.intervals, int)
+            or self.intervals < 8
+        ):
+            raise OptimizationError(
+                f"intervals must be an integer of at least 8, not {self.intervals!r}"
+            )
         if self.intervals > MAX_INTERVALS:
-            variables = 3 * len(layout.shape) * self.intervals  # s, s_dot at the nodes and s_ddot per interval
+            variables = (
+                3 * len(layout.shape) * self.intervals
+            )  # s, s_dot at the nodes and s_ddot per interval
             raise OptimizationError(
                 f"intervals = {self.intervals} is above the limit of {MAX_INTERVALS}: the NLP would have about "
                 f"{variables} variables and take about {self.intervals / 100 * 0.5:.0f} s per IPOPT solve at best "
                 f"(0.5 s at 100 intervals); {MAX_INTERVALS} already resolves the loop far beyond the spline of the "
-                "saved gait")
-        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) \
-                or self.max_iterations < 1:
-            raise OptimizationError(f"max_iterations must be a positive integer, not {self.max_iterations!r}")
+                "saved gait"
+            )
+        if (
+            isinstance(self.max_iterations, bool)
+            or not isinstance(self.max_iterations, int)
+            or self.max_iterations < 1
+        ):
+            raise OptimizationError(
+                f"max_iterations must be a positive integer, not {self.max_iterations!r}"
+            )
         for name in ("period", "v_max", "a_max"):
             value = getattr(self, name)
             if not (value > 0) or math.isnan(value):
@@ -141,15 +172,18 @@ class GaitProblem:
             raise OptimizationError(f"period must be finite, not {self.period}")
         low, high = self._period_range()
         if self.period_is_free and not 0 < low <= self.period <= high < math.inf:
-            raise OptimizationError(f"a free period needs 0 < min <= period <= max < inf, not {low} <= "
-                                    f"{self.period} <= {high}")
+            raise OptimizationError(
+                f"a free period needs 0 < min <= period <= max < inf, not {low} <= "
+                f"{self.period} <= {high}"
+            )
 
     def _period_range(self) -> tuple[float, float]:
         try:
             low, high = (float(bound) for bound in self.period_bounds)
         except (TypeError, ValueError):
-            raise OptimizationError(f"period_bounds must be two numbers (min, max) in s, not "
-                                    f"{self.period_bounds!r}") from None
+            raise OptimizationError(
+                f"period_bounds must be two numbers (min, max) in s, not {self.period_bounds!r}"
+            ) from None
         return low, high
 
     def _validate_environment(self):
@@ -157,22 +191,27 @@ class GaitProblem:
             for name in ("tau_c", "v_s"):
                 value = getattr(self, name)
                 if not 0 < value < math.inf:
-                    raise OptimizationError(f"the {self.objective} objective needs a positive, finite {name}, "
-                                            f"not {value}")
+                    raise OptimizationError(
+                        f"the {self.objective} objective needs a positive, finite {name}, "
+                        f"not {value}"
+                    )
         if self.objective == "reach" and not (math.isfinite(self.target) and self.target != 0):
-            raise OptimizationError(f"the reach objective needs a finite, non-zero target, not {self.target}")
+            raise OptimizationError(
+                f"the reach objective needs a finite, non-zero target, not {self.target}"
+            )
 
     def _validate_motors(self, layout):
         # the largest circle the motors can trace in one period: radius r, w = 2 pi / T, r w <= v_max, r w^2 <= a_max
         period = self._period_range()[1] if self.period_is_free else self.period
         omega = 2 * math.pi / period
-        radius = min(self.v_max / omega, self.a_max / omega ** 2)
+        radius = min(self.v_max / omega, self.a_max / omega**2)
         box = float(np.min(layout.upper - layout.lower)) / 2
         if radius < SMALLEST_LOOP * box:
             raise OptimizationError(
                 f"the motor limits (v_max = {self.v_max:g} rad/s, a_max = {self.a_max:g} rad/s^2) allow only "
                 f"loops of radius {radius:.3g} rad in T = {period:g} s, below {SMALLEST_LOOP:g} of the shape box "
-                f"({box:.3g} rad): nothing to optimise; raise the limits or the period")
+                f"({box:.3g} rad): nothing to optimise; raise the limits or the period"
+            )
 
 
 @dataclass
@@ -196,7 +235,9 @@ class OptimalGait:
     solve_s: float
     stokes_bound: float | None = None
     resimulated: dict = field(default_factory=dict)
-    parts: dict = field(default_factory=dict)  # the objective's parts (plateau: ratchet and geometric, ...)
+    parts: dict = field(
+        default_factory=dict
+    )  # the objective's parts (plateau: ratchet and geometric, ...)
 
     @property
     def times(self) -> np.ndarray:
@@ -208,8 +249,12 @@ class OptimalGait:
         N = self.s_ddot.shape[1]
         h = self.period / N
         fraction = np.arange(per_interval) / per_interval
-        s, _ = quadratic(self.s[:, :N, None], self.s_dot[:, :N, None], self.s_ddot[:, :, None],
-                         (fraction * h)[None, None, :])
+        s, _ = quadratic(
+            self.s[:, :N, None],
+            self.s_dot[:, :N, None],
+            self.s_ddot[:, :, None],
+            (fraction * h)[None, None, :],
+        )
         t = (np.arange(N)[:, None] + fraction[None, :]) * h
         return t.ravel(), s.reshape(len(self.names), -1)
 
@@ -227,15 +272,28 @@ class OptimalGait:
 
         times, shape = self.samples()
         rows = [",".join(["t", *self.names])]
-        rows += [",".join(f"{value:.17g}" for value in (t, *shape[:, k])) for k, t in enumerate(times)]
+        rows += [
+            ",".join(f"{value:.17g}" for value in (t, *shape[:, k])) for k, t in enumerate(times)
+        ]
         write_atomic(Path(path), "\n".join(rows) + "\n")
 
     def summary(self) -> dict:
-        return {"objective": self.problem.objective, "value": self.value, "displacement": self.displacement,
-                "period": self.period, "stokes_bound": self.stokes_bound, "resimulated": self.resimulated,
-                "ipopt_status": self.ipopt_status, "iterations": self.iterations, "solve_s": self.solve_s,
-                "intervals": self.problem.intervals, "method": self.problem.method, "parts": self.parts,
-                "v_max": _none_if_infinite(self.problem.v_max), "a_max": _none_if_infinite(self.problem.a_max)}
+        return {
+            "objective": self.problem.objective,
+            "value": self.value,
+            "displacement": self.displacement,
+            "period": self.period,
+            "stokes_bound": self.stokes_bound,
+            "resimulated": self.resimulated,
+            "ipopt_status": self.ipopt_status,
+            "iterations": self.iterations,
+            "solve_s": self.solve_s,
+            "intervals": self.problem.intervals,
+            "method": self.problem.method,
+            "parts": self.parts,
+            "v_max": _none_if_infinite(self.problem.v_max),
+            "a_max": _none_if_infinite(self.problem.a_max),
+        }
 
 
 def _none_if_infinite(value):

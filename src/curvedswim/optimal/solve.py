@@ -81,12 +81,16 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
         except GaitError:  # widen the margin by twice what the spline overshoots, and solve again
             gait = result.gait()
             shape = gait(np.linspace(0, gait.period, 20001))[0]
-            excess = np.max(np.maximum(layout.lower[:, None] - shape, shape - layout.upper[:, None])
-                            / (layout.upper - layout.lower)[:, None])
+            excess = np.max(
+                np.maximum(layout.lower[:, None] - shape, shape - layout.upper[:, None])
+                / (layout.upper - layout.lower)[:, None]
+            )
             problem = dataclasses.replace(problem, margin=problem.margin + 2 * max(excess, 0.0))
     else:
-        raise OptimizationError(f"the optimum's spline leaves the layout's limits even with a margin of "
-                                f"{problem.margin:g} of the box: use more intervals or a lower a_max")
+        raise OptimizationError(
+            f"the optimum's spline leaves the layout's limits even with a margin of "
+            f"{problem.margin:g} of the box: use more intervals or a lower a_max"
+        )
     if resimulate:
         result.resimulated = _resimulate(numeric, result)
         _check_agreement(result)
@@ -100,8 +104,10 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
     objective = objective_for(numeric, problem)
     positive, negative = stokes_bound(numeric)
     if positive == 0 and negative == 0:
-        raise OptimizationError(f"{layout.name} has zero curvature everywhere in its box: no loop has a "
-                                "geometric phase to optimise")
+        raise OptimizationError(
+            f"{layout.name} has zero curvature everywhere in its box: no loop has a "
+            "geometric phase to optimise"
+        )
     sign_of_region = 1 if positive >= -negative else -1
     direction = problem.direction or _paper_direction(numeric)
     bound = max(positive, -negative)  # the largest |displacement| of one simple loop
@@ -116,7 +122,9 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
         opti.subject_to(opti.bounded(problem.period_bounds[0], T, problem.period_bounds[1]))
     displacement = force_free_displacement(numeric, path)
     centre = region_centre(numeric, sign_of_region)
-    s0, v0, orientation = _initial_guess(numeric, problem, problem.period, direction, sign_of_region, centre)
+    s0, v0, orientation = _initial_guess(
+        numeric, problem, problem.period, direction, sign_of_region, centre
+    )
     if problem.winding:
         keep_out = (SMALLEST_LOOP * 10 * float(np.min(layout.upper - layout.lower))) ** 2
         constrain_winding(opti, path, centre, orientation, keep_out)
@@ -125,7 +133,9 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
     # the displacement alone does not depend on it, and IPOPT would wander along that valley
     opti.minimize(-terms.value + problem.regularization * path.effort())
 
-    if warm is not None:  # the kinematic optimum (the zero gait is a stationary point of the others)
+    if (
+        warm is not None
+    ):  # the kinematic optimum (the zero gait is a stationary point of the others)
         s0, v0 = warm.s, warm.s_dot
         objective.warm_start(opti, terms, warm)
     opti.set_initial(path.S, s0)
@@ -134,8 +144,17 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
     if free:
         opti.set_initial(T, problem.period)
     solution, solve_s = _run_ipopt(opti, problem)
-    return _result(numeric, problem, solution, path, T, terms, displacement, solve_s,
-                   bound if objective.reports_stokes_bound else None)
+    return _result(
+        numeric,
+        problem,
+        solution,
+        path,
+        T,
+        terms,
+        displacement,
+        solve_s,
+        bound if objective.reports_stokes_bound else None,
+    )
 
 
 def _solve_reach(numeric, problem: GaitProblem) -> OptimalGait:
@@ -159,39 +178,66 @@ def _solve_reach(numeric, problem: GaitProblem) -> OptimalGait:
 def _transcribe(opti, numeric, problem: GaitProblem, T):
     """The shape path of ``problem.method`` inside the layout's box less the margin at each wall."""
     layout = numeric.layout
-    margin = problem.margin * (layout.upper - layout.lower)  # keeps the spline through the nodes inside
-    return transcription_for(problem).transcribe(opti, len(numeric.names), T / problem.intervals,
-                                                 layout.lower + margin, layout.upper - margin,
-                                                 problem.v_max, problem.a_max)
+    margin = problem.margin * (
+        layout.upper - layout.lower
+    )  # keeps the spline through the nodes inside
+    return transcription_for(problem).transcribe(
+        opti,
+        len(numeric.names),
+        T / problem.intervals,
+        layout.lower + margin,
+        layout.upper - margin,
+        problem.v_max,
+        problem.a_max,
+    )
 
 
 def _run_ipopt(opti, problem: GaitProblem):
     """(solution, seconds in IPOPT); an unsuccessful solve raises OptimizationError with its status."""
-    options = {"print_level": 0, "max_iter": problem.max_iterations, "tol": 1e-10, "acceptable_tol": 1e-8,
-               "sb": "yes"}
+    options = {
+        "print_level": 0,
+        "max_iter": problem.max_iterations,
+        "tol": 1e-10,
+        "acceptable_tol": 1e-8,
+        "sb": "yes",
+    }
     opti.solver("ipopt", {"print_time": False, "expand": True}, options)
     start = time.perf_counter()
     try:
         solution = opti.solve()
     except RuntimeError:
         stats = opti.stats()
-        raise OptimizationError(f"IPOPT did not solve the {problem.objective} problem: "
-                                f"{stats.get('return_status', 'unknown')} after {stats.get('iter_count', '?')} "
-                                "iterations") from None
+        raise OptimizationError(
+            f"IPOPT did not solve the {problem.objective} problem: "
+            f"{stats.get('return_status', 'unknown')} after {stats.get('iter_count', '?')} "
+            "iterations"
+        ) from None
     return solution, time.perf_counter() - start
 
 
-def _result(numeric, problem, solution, path, T, terms, displacement, solve_s, bound) -> OptimalGait:
+def _result(
+    numeric, problem, solution, path, T, terms, displacement, solve_s, bound
+) -> OptimalGait:
     stats = solution.stats()
-    parts = {name: part if isinstance(part, (int, float)) else float(solution.value(part))
-             for name, part in terms.parts.items()}
+    parts = {
+        name: part if isinstance(part, (int, float)) else float(solution.value(part))
+        for name, part in terms.parts.items()
+    }
     return OptimalGait(
-        problem=problem, names=numeric.names,
+        problem=problem,
+        names=numeric.names,
         period=float(solution.value(T)) if isinstance(T, ca.MX) else problem.period,
-        s=np.atleast_2d(solution.value(path.S)), s_dot=np.atleast_2d(solution.value(path.V)),
-        s_ddot=np.atleast_2d(solution.value(path.U)), value=float(solution.value(terms.value)),
-        displacement=float(solution.value(displacement)), ipopt_status=stats["return_status"],
-        iterations=int(stats["iter_count"]), solve_s=solve_s, stokes_bound=bound, parts=parts)
+        s=np.atleast_2d(solution.value(path.S)),
+        s_dot=np.atleast_2d(solution.value(path.V)),
+        s_ddot=np.atleast_2d(solution.value(path.U)),
+        value=float(solution.value(terms.value)),
+        displacement=float(solution.value(displacement)),
+        ipopt_status=stats["return_status"],
+        iterations=int(stats["iter_count"]),
+        solve_s=solve_s,
+        stokes_bound=bound,
+        parts=parts,
+    )
 
 
 def _paper_direction(numeric) -> int:
@@ -213,13 +259,23 @@ def _initial_guess(numeric, problem, period, direction, sign_of_region, centre):
     half = np.minimum(centre - layout.lower, layout.upper - centre)
     omega = 2 * math.pi / period
     turning = omega * problem.initial_turns
-    scale = min(0.8, problem.v_max / (turning * half.max()), problem.a_max / (turning ** 2 * half.max()))
+    scale = min(
+        0.8, problem.v_max / (turning * half.max()), problem.a_max / (turning**2 * half.max())
+    )
     t = np.linspace(0, period, problem.intervals + 1)
     orientation = direction * sign_of_region  # +1: counter-clockwise in (s1, s2)
-    s = np.vstack([centre[0] + scale * half[0] * np.cos(turning * t),
-                   centre[1] + orientation * scale * half[1] * np.sin(turning * t)])
-    s_dot = np.vstack([-scale * half[0] * turning * np.sin(turning * t),
-                       orientation * scale * half[1] * turning * np.cos(turning * t)])
+    s = np.vstack(
+        [
+            centre[0] + scale * half[0] * np.cos(turning * t),
+            centre[1] + orientation * scale * half[1] * np.sin(turning * t),
+        ]
+    )
+    s_dot = np.vstack(
+        [
+            -scale * half[0] * turning * np.sin(turning * t),
+            orientation * scale * half[1] * turning * np.cos(turning * t),
+        ]
+    )
     return s, s_dot, orientation
 
 
@@ -243,12 +299,23 @@ def _check_agreement(result: OptimalGait):
     """
     problem, simulated_numbers = result.problem, result.resimulated
     if problem.objective == "reach":
-        claimed, simulated, what = result.displacement, simulated_numbers["phi_end"], "phi at the end"
+        claimed, simulated, what = (
+            result.displacement,
+            simulated_numbers["phi_end"],
+            "phi at the end",
+        )
     elif problem.objective == "dynamic":
-        claimed, simulated = result.parts["displacement_per_cycle"], simulated_numbers["friction_displacement_per_cycle"]
+        claimed, simulated = (
+            result.parts["displacement_per_cycle"],
+            simulated_numbers["friction_displacement_per_cycle"],
+        )
         what = "phi per cycle with friction"
     elif problem.objective == "plateau":
-        claimed, simulated, what = result.parts["plateau"], simulated_numbers["phi_ss"], "the plateau"
+        claimed, simulated, what = (
+            result.parts["plateau"],
+            simulated_numbers["phi_ss"],
+            "the plateau",
+        )
     else:
         claimed, simulated = result.displacement, simulated_numbers["displacement_per_cycle"]
         what = "force-free phi per cycle"
@@ -258,7 +325,8 @@ def _check_agreement(result: OptimalGait):
         raise OptimizationError(
             f"the {problem.objective} optimum is refused: the optimiser gives {what} = {claimed:.6g} rad but its "
             f"re-simulation {simulated:.6g} rad, a relative gap of {gap:.3g} (above {AGREEMENT:g}); IPOPT said "
-            f"{result.ipopt_status}")
+            f"{result.ipopt_status}"
+        )
 
 
 def _resimulate(numeric, result: OptimalGait) -> dict:
@@ -269,23 +337,44 @@ def _resimulate(numeric, result: OptimalGait) -> dict:
 
     gait = result.gait()
     cycles = 3
-    run = simulate(numeric, gait, Environment(), cycles * gait.period, gait.period / 2000, "rk4",
-                   output_dt=gait.period)
-    resimulated = {"displacement_per_cycle": float(np.mean(np.diff(run.phi))),
-                   "displacement_nlp": result.displacement}
+    run = simulate(
+        numeric,
+        gait,
+        Environment(),
+        cycles * gait.period,
+        gait.period / 2000,
+        "rk4",
+        output_dt=gait.period,
+    )
+    resimulated = {
+        "displacement_per_cycle": float(np.mean(np.diff(run.phi))),
+        "displacement_nlp": result.displacement,
+    }
     if result.problem.objective == "dynamic":
         cycles = 60
-        run = simulate(numeric, gait, friction_environment(result.problem), cycles * gait.period,
-                       gait.period / 1000, "rk4", output_dt=gait.period)
+        run = simulate(
+            numeric,
+            gait,
+            friction_environment(result.problem),
+            cycles * gait.period,
+            gait.period / 1000,
+            "rk4",
+            output_dt=gait.period,
+        )
         resimulated["friction_displacement_per_cycle"] = float(np.mean(np.diff(run.phi)[-10:]))
     if result.problem.objective == "plateau":
         problem = result.problem
-        environment = Environment(SmoothCoulomb(problem.tau_c, problem.v_s),
-                                  GravityWell(problem.theta_g, numeric.total_mass, numeric.radius))
+        environment = Environment(
+            SmoothCoulomb(problem.tau_c, problem.v_s),
+            GravityWell(problem.theta_g, numeric.total_mass, numeric.radius),
+        )
         run = simulate(numeric, gait, environment, 1500.0, gait.period / 1000, "rk4")
         steady = run.steady_state()
-        resimulated.update(phi_ss=steady.phi_ss, steady_converged=steady.converged,
-                           phi_ss_general=Theory(numeric, gait, environment).phi_ss_general)
+        resimulated.update(
+            phi_ss=steady.phi_ss,
+            steady_converged=steady.converged,
+            phi_ss_general=Theory(numeric, gait, environment).phi_ss_general,
+        )
     return resimulated
 
 
@@ -301,8 +390,15 @@ def _resimulate_reach(numeric, result: OptimalGait) -> dict:
     extra = np.linspace(0, 1, 200, endpoint=False)
     blend = (1 - np.cos(np.pi * extra)) / 2
     tail_t = np.concatenate([T + extra * T / 2, 1.5 * T + extra * T / 2, 2 * T + extra * T / 2])
-    tail_s = np.hstack([np.repeat(last, 200, axis=1), last + (first - last) * blend,
-                        np.repeat(first, 200, axis=1)])
-    gait = Sampled(result.names, np.concatenate([times, tail_t]), np.hstack([shape, tail_s]), period=2.5 * T)
+    tail_s = np.hstack(
+        [np.repeat(last, 200, axis=1), last + (first - last) * blend, np.repeat(first, 200, axis=1)]
+    )
+    gait = Sampled(
+        result.names, np.concatenate([times, tail_t]), np.hstack([shape, tail_s]), period=2.5 * T
+    )
     run = simulate(numeric, gait, Environment(), T, T / 20000, "rk4", output_dt=T / 100)
-    return {"phi_end": float(run.phi[-1]), "phi_dot_end": float(run.phi_dot[-1]), "target": result.problem.target}
+    return {
+        "phi_end": float(run.phi[-1]),
+        "phi_dot_end": float(run.phi_dot[-1]),
+        "target": result.problem.target,
+    }

@@ -26,8 +26,19 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-__all__ = ["GAUSS_POINTS", "GAUSS_WEIGHTS", "HermiteSimpson", "METHODS", "ShapePath", "Shooting",
-           "TRANSCRIPTIONS", "Transcription", "constrain_winding", "quadratic", "transcription_for"]
+__all__ = [
+    "GAUSS_POINTS",
+    "GAUSS_WEIGHTS",
+    "HermiteSimpson",
+    "METHODS",
+    "ShapePath",
+    "Shooting",
+    "TRANSCRIPTIONS",
+    "Transcription",
+    "constrain_winding",
+    "quadratic",
+    "transcription_for",
+]
 
 GAUSS_POINTS = (0.5 - math.sqrt(15) / 10, 0.5, 0.5 + math.sqrt(15) / 10)  # on [0, 1]
 GAUSS_WEIGHTS = (5 / 18, 8 / 18, 5 / 18)
@@ -40,7 +51,7 @@ def quadratic(s, s_dot, s_ddot, time):
     >>> quadratic(1.0, 2.0, 4.0, 0.5)
     (2.5, 4.0)
     """
-    return s + time * s_dot + time ** 2 / 2 * s_ddot, s_dot + time * s_ddot
+    return s + time * s_dot + time**2 / 2 * s_ddot, s_dot + time * s_ddot
 
 
 @dataclass
@@ -88,7 +99,9 @@ class Transcription:
         """Constrain node k + 1 to follow from node k under the control U[:, k]."""
         raise NotImplementedError
 
-    def transcribe(self, opti, n: int, h, lower, upper, v_max=math.inf, a_max=math.inf) -> ShapePath:
+    def transcribe(
+        self, opti, n: int, h, lower, upper, v_max=math.inf, a_max=math.inf
+    ) -> ShapePath:
         """The variables of an n-variable path on ``intervals`` intervals of length h, the
         interval constraints, the box [lower, upper] and the motor limits."""
         N = self.intervals

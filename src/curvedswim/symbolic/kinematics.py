@@ -26,19 +26,23 @@ def mass_position(layout: Layout, point_mass: PointMass) -> sp.Matrix:
     R = layout.radius
     if layout.surface.kind == "sphere":
         longitude, latitude = coordinates["longitude"], coordinates["latitude"]
-        return R * sp.Matrix([
-            sp.cos(latitude) * sp.cos(longitude),
-            sp.cos(latitude) * sp.sin(longitude),
-            sp.sin(latitude),
-        ])
+        return R * sp.Matrix(
+            [
+                sp.cos(latitude) * sp.cos(longitude),
+                sp.cos(latitude) * sp.sin(longitude),
+                sp.sin(latitude),
+            ]
+        )
     angle, height = coordinates["angle"], coordinates["height"]
     return sp.Matrix([R * sp.cos(angle), R * sp.sin(angle), height])
 
 
 def rotation_z(phi) -> sp.Matrix:
     """R_z(phi): rotation by phi about +z, counter-clockwise positive."""
-    return sp.Matrix([
-        [sp.cos(phi), -sp.sin(phi), 0],
-        [sp.sin(phi), sp.cos(phi), 0],
-        [0, 0, 1],
-    ])
+    return sp.Matrix(
+        [
+            [sp.cos(phi), -sp.sin(phi), 0],
+            [sp.sin(phi), sp.cos(phi), 0],
+            [0, 0, 1],
+        ]
+    )

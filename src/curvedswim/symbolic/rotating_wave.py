@@ -39,53 +39,100 @@ from functools import cached_property
 import sympy as sp
 
 __all__ = [
-    "RotatingWave", "LATEX_NAMES",
-    "T", "tau_C", "tau_g", "eta", "I0", "I2", "I4", "omega_g", "alpha_ddot", "A",
-    "L", "L_dot", "L_ddot", "phi_bar", "phi_bar_dot", "phi_bar0", "t",
-    "m_s", "m_h", "g", "R", "theta_g", "theta_h_ddot", "T_env",
-    "I_of", "alpha_of", "L_of", "phi_of", "phi_bar_of",
+    "RotatingWave",
+    "LATEX_NAMES",
+    "T",
+    "tau_C",
+    "tau_g",
+    "eta",
+    "I0",
+    "I2",
+    "I4",
+    "omega_g",
+    "alpha_ddot",
+    "A",
+    "L",
+    "L_dot",
+    "L_ddot",
+    "phi_bar",
+    "phi_bar_dot",
+    "phi_bar0",
+    "t",
+    "m_s",
+    "m_h",
+    "g",
+    "R",
+    "theta_g",
+    "theta_h_ddot",
+    "T_env",
+    "I_of",
+    "alpha_of",
+    "L_of",
+    "phi_of",
+    "phi_bar_of",
 ]
 
 # -- symbols (SI units) -----------------------------------------------------------------
 
-t = sp.Symbol("t", real=True)                        # time, s
-T = sp.Symbol("T", positive=True)                    # gait period, s
-tau_C = sp.Symbol("tau_C", positive=True)            # Coulomb friction torque, kg m^2/s^2
-tau_g = sp.Symbol("tau_g", positive=True)            # gravity torque scale m_s g R sin(theta_g), kg m^2/s^2
-eta = sp.Symbol("eta", positive=True)                # viscous coefficient, kg m^2/s
-I0 = sp.Symbol("I0", positive=True)                  # <I^0>, kg m^2
-I2 = sp.Symbol("I2", positive=True)                  # <I^2>, kg m^2 (t^2/I >= 0, so positive)
-I4 = sp.Symbol("I4", positive=True)                  # <I^4>, kg m^2: only in the first neglected term
-omega_g = sp.Symbol("omega_g", real=True)            # geometric phase rate -(1/T) oint d alpha / I, rad/s
-alpha_ddot = sp.Symbol("alpha_ddot", positive=True)  # |alpha_ddot| at the zeros of alpha_dot, kg m^2/s^2
-A = sp.Symbol("A", positive=True)                    # amplitude of a sinusoidal alpha_dot, kg m^2/s
-L = sp.Symbol("L", real=True)                        # angular momentum (averaged), kg m^2/s
-L_dot = sp.Symbol("L_dot", real=True)                # dL/dt at the period's centre, kg m^2/s^2
-L_ddot = sp.Symbol("L_ddot", real=True)              # d^2L/dt^2 at the period's centre, kg m^2/s^3
-phi_bar = sp.Symbol("phi_bar", real=True)            # averaged position, rad
-phi_bar_dot = sp.Symbol("phi_bar_dot", real=True)    # averaged rate, rad/s
-phi_bar0 = sp.Symbol("phi_bar0", real=True)          # phi_bar(0), rad
-m_s = sp.Symbol("m_s", positive=True)                # total mass, kg
-m_h = sp.Symbol("m_h", positive=True)                # one horizontal motor, kg
-g = sp.Symbol("g", positive=True)                    # gravitational acceleration, m/s^2
-R = sp.Symbol("R", positive=True)                    # sphere radius, m
-theta_g = sp.Symbol("theta_g", positive=True)        # tilt of the equator, rad
-theta_h_ddot = sp.Symbol("theta_h_ddot", positive=True)  # |theta_h_ddot| where theta_h_dot = 0, rad/s^2
-T_env = sp.Symbol("T_env", positive=True)            # period of the envelope phi_bar(t), s
+t = sp.Symbol("t", real=True)  # time, s
+T = sp.Symbol("T", positive=True)  # gait period, s
+tau_C = sp.Symbol("tau_C", positive=True)  # Coulomb friction torque, kg m^2/s^2
+tau_g = sp.Symbol("tau_g", positive=True)  # gravity torque scale m_s g R sin(theta_g), kg m^2/s^2
+eta = sp.Symbol("eta", positive=True)  # viscous coefficient, kg m^2/s
+I0 = sp.Symbol("I0", positive=True)  # <I^0>, kg m^2
+I2 = sp.Symbol("I2", positive=True)  # <I^2>, kg m^2 (t^2/I >= 0, so positive)
+I4 = sp.Symbol("I4", positive=True)  # <I^4>, kg m^2: only in the first neglected term
+omega_g = sp.Symbol("omega_g", real=True)  # geometric phase rate -(1/T) oint d alpha / I, rad/s
+alpha_ddot = sp.Symbol(
+    "alpha_ddot", positive=True
+)  # |alpha_ddot| at the zeros of alpha_dot, kg m^2/s^2
+A = sp.Symbol("A", positive=True)  # amplitude of a sinusoidal alpha_dot, kg m^2/s
+L = sp.Symbol("L", real=True)  # angular momentum (averaged), kg m^2/s
+L_dot = sp.Symbol("L_dot", real=True)  # dL/dt at the period's centre, kg m^2/s^2
+L_ddot = sp.Symbol("L_ddot", real=True)  # d^2L/dt^2 at the period's centre, kg m^2/s^3
+phi_bar = sp.Symbol("phi_bar", real=True)  # averaged position, rad
+phi_bar_dot = sp.Symbol("phi_bar_dot", real=True)  # averaged rate, rad/s
+phi_bar0 = sp.Symbol("phi_bar0", real=True)  # phi_bar(0), rad
+m_s = sp.Symbol("m_s", positive=True)  # total mass, kg
+m_h = sp.Symbol("m_h", positive=True)  # one horizontal motor, kg
+g = sp.Symbol("g", positive=True)  # gravitational acceleration, m/s^2
+R = sp.Symbol("R", positive=True)  # sphere radius, m
+theta_g = sp.Symbol("theta_g", positive=True)  # tilt of the equator, rad
+theta_h_ddot = sp.Symbol(
+    "theta_h_ddot", positive=True
+)  # |theta_h_ddot| where theta_h_dot = 0, rad/s^2
+T_env = sp.Symbol("T_env", positive=True)  # period of the envelope phi_bar(t), s
 
 # undefined functions of time for the steps that need them
-I_of = sp.Function("I", positive=True)      # I(t), kg m^2
+I_of = sp.Function("I", positive=True)  # I(t), kg m^2
 alpha_of = sp.Function("alpha", real=True)  # alpha(t), kg m^2
-L_of = sp.Function("L", real=True)          # L(t), kg m^2/s
-phi_of = sp.Function("phi", real=True)      # phi(t), rad
+L_of = sp.Function("L", real=True)  # L(t), kg m^2/s
+phi_of = sp.Function("phi", real=True)  # phi(t), rad
 phi_bar_of = sp.Function("phi_bar", real=True)  # phi_bar(t), rad
 
 LATEX_NAMES = {
-    T: "T", tau_C: r"\tau_\mathrm{C}", tau_g: r"\tau_g", eta: r"\eta",
-    I0: r"\langle I^{(0)} \rangle", I2: r"\langle I^{(2)} \rangle", I4: r"\langle I^{(4)} \rangle",
-    omega_g: r"\omega_g", alpha_ddot: r"|\ddot{\alpha}|", A: "A", L: "L", L_dot: r"\dot{L}",
-    L_ddot: r"\ddot{L}", phi_bar: r"\bar{\phi}", phi_bar_dot: r"\dot{\bar{\phi}}", phi_bar0: r"\bar{\phi}_0",
-    m_s: "m_s", m_h: "m_h", g: "g", R: "R", theta_g: r"\theta_g", theta_h_ddot: r"|\ddot{\theta}_h|",
+    T: "T",
+    tau_C: r"\tau_\mathrm{C}",
+    tau_g: r"\tau_g",
+    eta: r"\eta",
+    I0: r"\langle I^{(0)} \rangle",
+    I2: r"\langle I^{(2)} \rangle",
+    I4: r"\langle I^{(4)} \rangle",
+    omega_g: r"\omega_g",
+    alpha_ddot: r"|\ddot{\alpha}|",
+    A: "A",
+    L: "L",
+    L_dot: r"\dot{L}",
+    L_ddot: r"\ddot{L}",
+    phi_bar: r"\bar{\phi}",
+    phi_bar_dot: r"\dot{\bar{\phi}}",
+    phi_bar0: r"\bar{\phi}_0",
+    m_s: "m_s",
+    m_h: "m_h",
+    g: "g",
+    R: "R",
+    theta_g: r"\theta_g",
+    theta_h_ddot: r"|\ddot{\theta}_h|",
     T_env: r"T_\mathrm{env}",
 }
 """Symbol -> LaTeX, for ``sympy.latex(expr, symbol_names=LATEX_NAMES)``."""
@@ -100,8 +147,9 @@ def _over_period(expr) -> sp.Integral:
 
 def _pull_constants(expr):
     """Each Integral in expr with its t-independent factor taken outside (linearity)."""
+
     def pull(integral):
-        (variable, *bounds), = integral.limits
+        ((variable, *bounds),) = integral.limits
         constant, rest = sp.expand(integral.function).as_independent(variable, as_Add=False)
         return constant * sp.Integral(rest, (variable, *bounds))
 
@@ -110,7 +158,7 @@ def _pull_constants(expr):
 
 def _reflected(integral: sp.Integral) -> sp.Integral:
     """The same integral after t -> -t: int_a^b f(t) dt = int_{-b}^{-a} f(-t) dt."""
-    (variable, a, b), = integral.limits
+    ((variable, a, b),) = integral.limits
     return sp.Integral(integral.function.subs(variable, -variable), (variable, -b, -a))
 
 
@@ -193,13 +241,23 @@ class RotatingWave:
     def momentum_taylor(self) -> sp.Expr:
         """L(t) about the period's centre t = 0, to t^4 (kg m^2/s); L, L_dot, L_ddot are its
         value and derivatives there."""
-        derivatives = [L, L_dot, L_ddot] + [sp.Symbol(f"L_{k}", real=True) for k in range(3, _TAYLOR_ORDER + 1)]
-        taylor = sp.series(L_of(t), t, 0, _TAYLOR_ORDER + 1).removeO()  # L(0) + t Subs(L'(x), x, 0) + ...
+        derivatives = [L, L_dot, L_ddot] + [
+            sp.Symbol(f"L_{k}", real=True) for k in range(3, _TAYLOR_ORDER + 1)
+        ]
+        taylor = sp.series(
+            L_of(t), t, 0, _TAYLOR_ORDER + 1
+        ).removeO()  # L(0) + t Subs(L'(x), x, 0) + ...
 
         def is_derivative_at_centre(e):
-            return isinstance(e, sp.Subs) and isinstance(e.expr, sp.Derivative) and e.expr.expr.func == L_of
+            return (
+                isinstance(e, sp.Subs)
+                and isinstance(e.expr, sp.Derivative)
+                and e.expr.expr.func == L_of
+            )
 
-        taylor = taylor.replace(is_derivative_at_centre, lambda e: derivatives[e.expr.derivative_count])
+        taylor = taylor.replace(
+            is_derivative_at_centre, lambda e: derivatives[e.expr.derivative_count]
+        )
         return taylor.subs(L_of(0), L)
 
     @cached_property
@@ -233,7 +291,8 @@ class RotatingWave:
             rules[_over_period(t**n / I_of(t))] = sp.solve(definition, inverse)[0]
         geometric = sp.Symbol("oint_dalpha_over_I")
         rules[_over_period(sp.Derivative(alpha_of(t), t) / I_of(t))] = sp.solve(
-            sp.Eq(omega_g, -geometric / T), geometric)[0]
+            sp.Eq(omega_g, -geometric / T), geometric
+        )[0]
         return rules
 
     @cached_property
@@ -329,14 +388,19 @@ class RotatingWave:
         rising crossing to the next falling one and +1 elsewhere, so the average is
         1 - (2/T) sum_k (t_2k - t_2k-1); dt_i/dL follows by implicit differentiation."""
         if n_zeros < 2 or n_zeros % 2:
-            raise ValueError("a periodic alpha_dot with simple zeros has an even number of them per period")
+            raise ValueError(
+                "a periodic alpha_dot with simple zeros has an even number of them per period"
+            )
         rate = sp.Function("alpha_dot")
         crossings = [sp.Function(f"t_{i}")(L) for i in range(1, n_zeros + 1)]
         average = 1 - 2 * sum(crossings[k + 1] - crossings[k] for k in range(0, n_zeros, 2)) / T
         conditions = [rate(c) - L for c in crossings]
-        first = sp.solve([sp.diff(c, L) for c in conditions], [sp.diff(c, L) for c in crossings], dict=True)[0]
-        second = sp.solve([sp.diff(c, L, 2) for c in conditions], [sp.diff(c, L, 2) for c in crossings],
-                          dict=True)[0]
+        first = sp.solve(
+            [sp.diff(c, L) for c in conditions], [sp.diff(c, L) for c in crossings], dict=True
+        )[0]
+        second = sp.solve(
+            [sp.diff(c, L, 2) for c in conditions], [sp.diff(c, L, 2) for c in crossings], dict=True
+        )[0]
         rates, jerks = self.zero_symbols(n_zeros)
         at_zeros = {}
         for i, c in enumerate(crossings):
@@ -378,9 +442,15 @@ class RotatingWave:
         rate, torque = (e.subs({phi_bar: phi_bar_of(t), L: L_of(t)}) for e in equations)
         momentum = sp.solve(sp.Eq(sp.Derivative(phi_bar_of(t), t), rate), L_of(t))[0]
         torque = torque.subs(L_of(t), momentum)
-        return sp.Eq(I0 * sp.Derivative(phi_bar_of(t), (t, 2)),
-                     sp.expand(I0 * sp.solve(sp.Eq(sp.diff(momentum, t), torque),
-                                             sp.Derivative(phi_bar_of(t), (t, 2)))[0]))
+        return sp.Eq(
+            I0 * sp.Derivative(phi_bar_of(t), (t, 2)),
+            sp.expand(
+                I0
+                * sp.solve(
+                    sp.Eq(sp.diff(momentum, t), torque), sp.Derivative(phi_bar_of(t), (t, 2))
+                )[0]
+            ),
+        )
 
     @cached_property
     def viscous_second_order(self) -> sp.Eq:
@@ -431,10 +501,17 @@ class RotatingWave:
     def viscous_trajectory(self) -> tuple:
         """(phi_bar(t), L(t)) for viscous friction without the well from phi_bar(0) = phi_bar0, L(0) = 0:
         phi_bar0 + (<I^0> omega_g / eta)(1 - exp(-eta t / <I^0>)) and -<I^0> omega_g (1 - exp(-eta t / <I^0>))."""
-        rate, torque = (e.subs(tau_g, 0).subs({phi_bar: phi_bar_of(t), L: L_of(t)})
-                        for e in self.viscous_equations)
-        equations = [sp.Eq(sp.Derivative(phi_bar_of(t), t), rate), sp.Eq(sp.Derivative(L_of(t), t), torque)]
-        solution = sp.dsolve(equations, [phi_bar_of(t), L_of(t)], ics={phi_bar_of(0): phi_bar0, L_of(0): 0})
+        rate, torque = (
+            e.subs(tau_g, 0).subs({phi_bar: phi_bar_of(t), L: L_of(t)})
+            for e in self.viscous_equations
+        )
+        equations = [
+            sp.Eq(sp.Derivative(phi_bar_of(t), t), rate),
+            sp.Eq(sp.Derivative(L_of(t), t), torque),
+        ]
+        solution = sp.dsolve(
+            equations, [phi_bar_of(t), L_of(t)], ics={phi_bar_of(0): phi_bar0, L_of(0): 0}
+        )
         found = {s.lhs: s.rhs for s in solution}
         return found[phi_bar_of(t)], found[L_of(t)]
 
@@ -483,7 +560,9 @@ class RotatingWave:
         equation = self.coulomb_second_order
         homogeneous = (equation.lhs - equation.rhs).subs(omega_g, 0)
         r = sp.Symbol("r")
-        polynomial = sp.expand(sp.simplify(homogeneous.subs(phi_bar_of(t), sp.exp(r * t)).doit() / sp.exp(r * t)))
+        polynomial = sp.expand(
+            sp.simplify(homogeneous.subs(phi_bar_of(t), sp.exp(r * t)).doit() / sp.exp(r * t))
+        )
         return sp.solve(polynomial, r)
 
     @cached_property
@@ -491,7 +570,7 @@ class RotatingWave:
         """omega_env^2 = tau_g/<I^0> - (2 tau_C/(T |alpha_ddot|))^2 (1/s^2): minus the square of half the
         roots' difference (positive when the envelope oscillates)."""
         r_1, r_2 = self.characteristic_roots
-        return sp.expand(-((r_1 - r_2) / 2) ** 2)
+        return sp.expand(-(((r_1 - r_2) / 2) ** 2))
 
     @cached_property
     def envelope_period_with_friction(self) -> sp.Expr:
@@ -507,7 +586,11 @@ class RotatingWave:
     def paper_robot(self) -> dict:
         """The paper robot's values (SI S3-S5, S7): <I^0> = m_s R^2 (with theta_v = 0, I_track = m_track R^2),
         tau_g = m_s g R sin(theta_g), |alpha_ddot| = 2 m_h R^2 |theta_h_ddot|."""
-        return {I0: m_s * R**2, tau_g: m_s * g * R * sp.sin(theta_g), alpha_ddot: 2 * m_h * R**2 * theta_h_ddot}
+        return {
+            I0: m_s * R**2,
+            tau_g: m_s * g * R * sp.sin(theta_g),
+            alpha_ddot: 2 * m_h * R**2 * theta_h_ddot,
+        }
 
     @cached_property
     def sin_theta_g_from_envelope(self) -> sp.Expr:

@@ -42,15 +42,19 @@ z_axis = sp.Matrix([0, 0, 1])
 
 
 def _is_even_power_of_sine(expr) -> bool:
-    return expr.is_Pow and isinstance(expr.base, sp.sin) and expr.exp.is_Integer and expr.exp % 2 == 0
+    return (
+        expr.is_Pow and isinstance(expr.base, sp.sin) and expr.exp.is_Integer and expr.exp % 2 == 0
+    )
 
 
 def _tidy(expr: sp.Expr) -> sp.Expr:
     """expr with sin^2 u -> 1 - cos^2 u and expanded, so that sin^2 + cos^2 collapses
     to 1 and cross terms cancel.  Cheap and exact (trigsimp is slow on floats)."""
     expanded = sp.expand(expr)
-    replaced = expanded.replace(_is_even_power_of_sine,
-                                lambda power: (1 - sp.cos(power.base.args[0]) ** 2) ** (power.exp // 2))
+    replaced = expanded.replace(
+        _is_even_power_of_sine,
+        lambda power: (1 - sp.cos(power.base.args[0]) ** 2) ** (power.exp // 2),
+    )
     return sp.expand(replaced)
 
 
@@ -89,8 +93,11 @@ class ShapeDynamics:
 
     def __init__(self, layout: Layout, check=True):
         if layout.motion != "rotation_z":
-            raise layout.error("motion", f"'{layout.motion}': ShapeDynamics models motion = \"rotation_z\" only; "
-                               "so3 layouts have SO3Dynamics (curvedswim derive and simulate handle them)")
+            raise layout.error(
+                "motion",
+                f"'{layout.motion}': ShapeDynamics models motion = \"rotation_z\" only; "
+                "so3 layouts have SO3Dynamics (curvedswim derive and simulate handle them)",
+            )
         self.layout = layout
         self.shape = layout.shape_symbols
         self.parameters = dict(layout.values)
@@ -107,15 +114,19 @@ class ShapeDynamics:
     def inertia_zz(self) -> sp.Expr:
         point_masses = sum(
             mass.mass * sp.factor_terms(_tidy(position.cross(z_axis.cross(position)).dot(z_axis)))
-            for mass, position in zip(self.layout.masses, self.positions.values()))
+            for mass, position in zip(self.layout.masses, self.positions.values())
+        )
         return point_masses + sum(body.inertia_zz for body in self.layout.bodies)
 
     @cached_property
     def connection(self) -> tuple:
         return tuple(
-            sum(mass.mass * sp.factor_terms(_tidy(position.cross(position.diff(s_j)).dot(z_axis)))
-                for mass, position in zip(self.layout.masses, self.positions.values()))
-            for s_j in self.shape)
+            sum(
+                mass.mass * sp.factor_terms(_tidy(position.cross(position.diff(s_j)).dot(z_axis)))
+                for mass, position in zip(self.layout.masses, self.positions.values())
+            )
+            for s_j in self.shape
+        )
 
     @cached_property
     def local_connection(self) -> tuple:
@@ -123,7 +134,9 @@ class ShapeDynamics:
 
     def angular_momentum(self, phi_dot, shape_rates) -> sp.Expr:
         """L = I(s) phi_dot + A(s).s_dot, kg m^2/s; ``shape_rates`` in shape order."""
-        return self.inertia_zz * phi_dot + sum(A_j * rate for A_j, rate in zip(self.connection, shape_rates))
+        return self.inertia_zz * phi_dot + sum(
+            A_j * rate for A_j, rate in zip(self.connection, shape_rates)
+        )
 
     # -- exactness and curvature --------------------------------------------------
 
@@ -131,8 +144,11 @@ class ShapeDynamics:
     def is_exact(self) -> bool:
         """True when dA = 0, i.e. A.s_dot = d alpha/dt for some alpha(s)."""
         A, s = self.connection, self.shape
-        return all(_vanishes(sp.diff(A[j], s[i]) - sp.diff(A[i], s[j]), s)
-                   for i in range(len(A)) for j in range(i + 1, len(A)))
+        return all(
+            _vanishes(sp.diff(A[j], s[i]) - sp.diff(A[i], s[j]), s)
+            for i in range(len(A))
+            for j in range(i + 1, len(A))
+        )
 
     @cached_property
     def alpha(self) -> sp.Expr | None:
@@ -153,24 +169,32 @@ class ShapeDynamics:
         denominator = sp.factor_terms(I) ** 2
 
         def component(i, j):
-            numerator = (I * (sp.diff(A[i], s[j]) - sp.diff(A[j], s[i]))
-                         + A[j] * sp.diff(I, s[i]) - A[i] * sp.diff(I, s[j]))
+            numerator = (
+                I * (sp.diff(A[i], s[j]) - sp.diff(A[j], s[i]))
+                + A[j] * sp.diff(I, s[i])
+                - A[i] * sp.diff(I, s[j])
+            )
             return sp.factor_terms(_tidy(numerator)) / denominator
 
         upper = {(i, j): component(i, j) for i in range(n) for j in range(i + 1, n)}
-        return sp.Matrix(n, n, lambda i, j: upper[(i, j)] if i < j else (-upper[(j, i)] if i > j else 0))
+        return sp.Matrix(
+            n, n, lambda i, j: upper[(i, j)] if i < j else (-upper[(j, i)] if i > j else 0)
+        )
 
     @property
     def height_function(self) -> sp.Expr:
         if len(self.shape) != 2:
-            raise ValueError(f"the height function needs two shape variables; {self.layout.name} has "
-                             f"{len(self.shape)}: use curvature (the 2-form)")
+            raise ValueError(
+                f"the height function needs two shape variables; {self.layout.name} has "
+                f"{len(self.shape)}: use curvature (the 2-form)"
+            )
         return self.curvature[0, 1]
 
     @cached_property
     def total_mass(self) -> sp.Expr:
         return sum(mass.mass for mass in self.layout.masses) + sum(
-            body.mass for body in self.layout.bodies if body.mass is not None)
+            body.mass for body in self.layout.bodies if body.mass is not None
+        )
 
     # -- closed paths ------------------------------------------------------------------
 
@@ -183,7 +207,10 @@ class ShapeDynamics:
         if len(path) != len(self.shape):
             raise ValueError(f"the path needs {len(self.shape)} components, one per shape variable")
         along = dict(zip(self.shape, path))
-        integrand = sum(omega_j.subs(along) * sp.diff(s_j, t) for omega_j, s_j in zip(self.local_connection, path))
+        integrand = sum(
+            omega_j.subs(along) * sp.diff(s_j, t)
+            for omega_j, s_j in zip(self.local_connection, path)
+        )
         return sp.Integral(integrand, (t, t_start, t_end))
 
     # -- numbers -------------------------------------------------------------------------
@@ -198,17 +225,28 @@ class ShapeDynamics:
         inertia = self.evaluate(self.inertia_zz)
         samples = shape_samples(layout)
         values = evaluate_on_box(layout, inertia, samples).real
-        scale = float(self.evaluate(sum(mass.mass for mass in layout.masses) * layout.radius**2
-                                    + sum(body.inertia_zz for body in layout.bodies)))
+        scale = float(
+            self.evaluate(
+                sum(mass.mass for mass in layout.masses) * layout.radius**2
+                + sum(body.inertia_zz for body in layout.bodies)
+            )
+        )
         best = int(np.argmin(values))
         point, smallest = samples[:, best], values[best]
         if inertia.free_symbols:
             function = sp.lambdify([self.shape], inertia, modules="numpy")
-            result = minimize(lambda s: float(function(s)), point, method="L-BFGS-B",
-                              bounds=list(zip(layout.lower, layout.upper)))
+            result = minimize(
+                lambda s: float(function(s)),
+                point,
+                method="L-BFGS-B",
+                bounds=list(zip(layout.lower, layout.upper)),
+            )
             if result.fun < smallest:
                 point, smallest = result.x, float(result.fun)
         if smallest <= 1e-9 * scale:
-            raise layout.error("mass", f"the moment of inertia about the axis reaches {smallest:.3g} kg m^2 at "
-                               f"{describe_point(layout, point)}, inside the shape limits: "
-                               "phi_dot = (L - A.s_dot)/I is undefined there; add a body or narrow the limits")
+            raise layout.error(
+                "mass",
+                f"the moment of inertia about the axis reaches {smallest:.3g} kg m^2 at "
+                f"{describe_point(layout, point)}, inside the shape limits: "
+                "phi_dot = (L - A.s_dot)/I is undefined there; add a body or narrow the limits",
+            )

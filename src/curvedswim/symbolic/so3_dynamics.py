@@ -104,8 +104,14 @@ def _adjugate_and_determinant(block: sp.Matrix) -> tuple:
         (a, b), (c, d) = block.tolist()
         return sp.Matrix([[d, -b], [-c, a]]), a * d - b * c
     M = block
-    cofactor = [[M[(i + 1) % 3, (j + 1) % 3] * M[(i + 2) % 3, (j + 2) % 3]
-                 - M[(i + 1) % 3, (j + 2) % 3] * M[(i + 2) % 3, (j + 1) % 3] for j in range(3)] for i in range(3)]
+    cofactor = [
+        [
+            M[(i + 1) % 3, (j + 1) % 3] * M[(i + 2) % 3, (j + 2) % 3]
+            - M[(i + 1) % 3, (j + 2) % 3] * M[(i + 2) % 3, (j + 1) % 3]
+            for j in range(3)
+        ]
+        for i in range(3)
+    ]
     determinant = sum(M[0, k] * cofactor[0][k] for k in range(3))
     return sp.Matrix(3, 3, lambda i, j: cofactor[j][i]), determinant
 
@@ -136,7 +142,9 @@ class SO3Dynamics:
 
     def __init__(self, layout: Layout, check: bool = True, axial_bodies: str = "ring"):
         if axial_bodies not in AXIAL_BODIES:
-            raise ValueError(f"axial_bodies must be one of {', '.join(AXIAL_BODIES)}, not {axial_bodies!r}")
+            raise ValueError(
+                f"axial_bodies must be one of {', '.join(AXIAL_BODIES)}, not {axial_bodies!r}"
+            )
         self.layout = layout
         self.axial_bodies = axial_bodies
         self.shape = layout.shape_symbols
@@ -163,21 +171,26 @@ class SO3Dynamics:
                 raise self.layout.error(
                     f"body[{index}] ({body.name}).inertia",
                     "missing: the SO(3) model needs the body's full 3x3 inertia about the centre "
-                    "(only inertia_zz is given)")
+                    "(only inertia_zz is given)",
+                )
         return inertias
 
     @cached_property
     def locked_inertia(self) -> sp.Matrix:
         def entry(r, a, b):
-            if a == b:  # m (|r|^2 - r_a^2): the sum of the other two squares, as ShapeDynamics writes I_zz
+            if (
+                a == b
+            ):  # m (|r|^2 - r_a^2): the sum of the other two squares, as ShapeDynamics writes I_zz
                 return sum(r[c] ** 2 for c in range(3) if c != a)
             return -r[a] * r[b]
 
         upper = {}
         for a in range(3):
             for b in range(a, 3):
-                upper[(a, b)] = sum(mass.mass * _clean(entry(r, a, b))
-                                    for mass, r in zip(self.layout.masses, self.positions.values()))
+                upper[(a, b)] = sum(
+                    mass.mass * _clean(entry(r, a, b))
+                    for mass, r in zip(self.layout.masses, self.positions.values())
+                )
                 upper[(a, b)] += sum(inertia[a, b] for inertia in self.body_inertias.values())
                 upper[(a, b)] = _zero_if_cancels(upper[(a, b)])
         return sp.Matrix(3, 3, lambda a, b: upper[(min(a, b), max(a, b))])
@@ -204,14 +217,20 @@ class SO3Dynamics:
     @cached_property
     def decoupled_z(self) -> bool:
         I, J = self.locked_inertia, self.momentum_map
-        return I[0, 2] == 0 and I[1, 2] == 0 and all(J[a, j] == 0 for a in (0, 1) for j in range(J.shape[1]))
+        return (
+            I[0, 2] == 0
+            and I[1, 2] == 0
+            and all(J[a, j] == 0 for a in (0, 1) for j in range(J.shape[1]))
+        )
 
     @cached_property
     def _inverse_blocks(self) -> list:
         """(axes, adj, det) of each block of I that no structurally non-zero entry couples to
         the other axes: I^-1 restricted to the block is adj / det."""
         I = self.locked_inertia
-        return [(group, *_adjugate_and_determinant(I.extract(group, group))) for group in _blocks(I)]
+        return [
+            (group, *_adjugate_and_determinant(I.extract(group, group))) for group in _blocks(I)
+        ]
 
     def _solve(self, rhs: sp.Matrix) -> sp.Matrix:
         """I^-1 rhs (rhs 3 x k) block by block, as adj(I) rhs / det(I), unsimplified; a block
@@ -225,7 +244,9 @@ class SO3Dynamics:
             solved = adjugate * rows
             for position, a in enumerate(group):
                 for j in range(k):
-                    result[a, j] = solved[position, j] / determinant if solved[position, j] != 0 else 0
+                    result[a, j] = (
+                        solved[position, j] / determinant if solved[position, j] != 0 else 0
+                    )
         return result
 
     @cached_property
@@ -235,12 +256,23 @@ class SO3Dynamics:
     def _curvature(self, bracket: bool) -> dict:
         # d_i A = -I^-1 (d_i J + d_i I A)  (from I A = -J), so
         # F_ij = -I^-1 (d_i J_j - d_j J_i + d_i I A_j - d_j I A_i) [+ A_i x A_j]
-        A, J, I, s, n = self.local_connection, self.momentum_map, self.locked_inertia, self.shape, len(self.shape)
+        A, J, I, s, n = (
+            self.local_connection,
+            self.momentum_map,
+            self.locked_inertia,
+            self.shape,
+            len(self.shape),
+        )
         pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
         if not pairs:
             return {}
-        columns = [J[:, j].diff(s[i]) - J[:, i].diff(s[j]) + I.diff(s[i]) * A[:, j] - I.diff(s[j]) * A[:, i]
-                   for i, j in pairs]
+        columns = [
+            J[:, j].diff(s[i])
+            - J[:, i].diff(s[j])
+            + I.diff(s[i]) * A[:, j]
+            - I.diff(s[j]) * A[:, i]
+            for i, j in pairs
+        ]
         solved = self._solve(-sp.Matrix.hstack(*columns))
         result = {}
         for k, (i, j) in enumerate(pairs):
@@ -261,14 +293,17 @@ class SO3Dynamics:
     @cached_property
     def total_mass(self) -> sp.Expr:
         return sum(mass.mass for mass in self.layout.masses) + sum(
-            body.mass for body in self.layout.bodies if body.mass is not None)
+            body.mass for body in self.layout.bodies if body.mass is not None
+        )
 
     # -- numbers -------------------------------------------------------------------------
 
     def evaluate(self, expr):
         """``expr`` with every parameter replaced by its value (xreplace: fast on the large
         unsimplified connection and curvature)."""
-        return sp.sympify(expr).xreplace({symbol: sp.Float(value) for symbol, value in self.parameters.items()})
+        return sp.sympify(expr).xreplace(
+            {symbol: sp.Float(value) for symbol, value in self.parameters.items()}
+        )
 
     def check_inertia_positive(self):
         """Raise a LayoutError when the smallest principal moment of I(s) reaches zero on the
@@ -284,6 +319,9 @@ class SO3Dynamics:
         scale = float(np.max(np.abs(values)))
         worst = int(np.argmin(smallest))
         if smallest[worst] <= 1e-9 * scale:
-            raise layout.error("mass", f"the locked inertia tensor is singular (smallest principal moment "
-                               f"{smallest[worst]:.3g} kg m^2) at {describe_point(layout, samples[:, worst])}, "
-                               "inside the shape limits: add a body with a 3x3 inertia or narrow the limits")
+            raise layout.error(
+                "mass",
+                f"the locked inertia tensor is singular (smallest principal moment "
+                f"{smallest[worst]:.3g} kg m^2) at {describe_point(layout, samples[:, worst])}, "
+                "inside the shape limits: add a body with a 3x3 inertia or narrow the limits",
+            )
