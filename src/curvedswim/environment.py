@@ -42,17 +42,6 @@ def _finite(value, name, positive=False, non_negative=False) -> float:
     return real_number(
         value, name, EnvironmentError, positive=positive, non_negative=non_negative, symbolic=True
     )
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise EnvironmentError(f"{name} must be a number, not {value!r}") from None
-    if not math.isfinite(value):
-        raise EnvironmentError(f"{name} must be finite, not {value}")
-    if positive and value <= 0:
-        raise EnvironmentError(f"{name} must be positive, not {value}")
-    if non_negative and value < 0:
-        raise EnvironmentError(f"{name} must be non-negative, not {value}")
-    return value
 
 
 class FrictionLaw:

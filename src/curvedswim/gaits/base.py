@@ -42,16 +42,6 @@ def _number(
     return real_number(
         value, what, GaitError, positive=positive, non_negative=nonnegative, symbolic=symbolic
     )
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise GaitError(f"{what} must be a real number, not {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise GaitError(f"{what} must be a finite number, not {value}")
-    if positive and value <= 0:
-        raise GaitError(f"{what} must be positive, not {value}")
-    if nonnegative and value < 0:
-        raise GaitError(f"{what} must not be negative, not {value}")
-    return value
 
 
 def _suggest(name: str, known) -> str:
