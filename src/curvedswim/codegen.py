@@ -97,7 +97,8 @@ def python_module(model, derivation: str) -> str:
         "",
         "def _stack(components, *shape):",
         '    """Components broadcast to the shape of the inputs, stacked: float array (k, ...)."""',
-        "    return numpy.stack(numpy.broadcast_arrays(*components, *shape)[:len(components)]).astype(float)",
+        "    return numpy.stack(numpy.broadcast_arrays(*components, "
+        "*shape)[:len(components)]).astype(float)",
         "",
     ]
 

@@ -236,7 +236,8 @@ def compile_functions(name: str, functions: list):
                 library = _build_library(folder, stem, identifier, source, compiler)
     except (OSError, _CompilerFailed) as problem:
         warnings.warn(
-            f"compiling {name} failed ({getattr(problem, 'strerror', None) or problem}): running CasADi's virtual machine",
+            f"compiling {name} failed ({getattr(problem, 'strerror', None) or problem}): running "
+            "CasADi's virtual machine",
             RuntimeWarning,
             stacklevel=2,
         )

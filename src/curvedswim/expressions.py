@@ -469,8 +469,9 @@ class _Builder:
             self.min_max_arguments += len(arguments)
             if self.min_max_arguments > self.max_min_max_arguments:
                 raise self.too_large(
-                    f"{self.min_max_arguments} arguments in all to {name} and other functions that take any "
-                    f"number of them; at most {self.max_min_max_arguments} are allowed (SymPy compares every pair)"
+                    f"{self.min_max_arguments} arguments in all to {name} and other functions that "
+                    f"take any number of them; at most {self.max_min_max_arguments} are allowed "
+                    "(SymPy compares every pair)"
                 )
         try:
             result = function(*arguments)

@@ -304,7 +304,8 @@ def csv_table(path, fail, example_header: str) -> tuple:
     lines = csv_lines(path, fail, comments=True)
     if not lines:
         fail(
-            f"the file is empty; expected a header line such as '{example_header}' and one row per sample"
+            f"the file is empty; expected a header line such as '{example_header}' and one row per "
+            "sample"
         )
     header_line, header = lines[0]
     for position, column in enumerate(header):

@@ -101,8 +101,8 @@ def run(options) -> int:
         print_json(summary)
     else:
         print(
-            f"{swimmer.name}: {problem.objective} optimum {result.value:.6g} ({result.ipopt_status}, "
-            f"{result.iterations} iterations, {result.solve_s:.2f} s)"
+            f"{swimmer.name}: {problem.objective} optimum {result.value:.6g} "
+            f"({result.ipopt_status}, {result.iterations} iterations, {result.solve_s:.2f} s)"
         )
         print(
             f"  T = {result.period:.6g} s, displacement per cycle {result.displacement:.6g} rad"

@@ -101,7 +101,7 @@ def run(options) -> int:
         )
         for row in result.rows:
             print(
-                f"  {result.parameter} = {float(row['value']):.6g}: phi_ss = {float(row['phi_ss']):.6g} rad, "
-                f"L_ss = {float(row['L_ss']):.6g} kg m^2/s"
+                f"  {result.parameter} = {float(row['value']):.6g}: phi_ss = "
+                f"{float(row['phi_ss']):.6g} rad, L_ss = {float(row['L_ss']):.6g} kg m^2/s"
             )
     return 0

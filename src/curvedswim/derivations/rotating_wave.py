@@ -246,7 +246,8 @@ def derive(name=None) -> dict:
     )
     rows.append(
         (
-            r"\frac{4 \tau_\mathrm{C} \langle I^{(0)} \rangle}{T |\ddot{\alpha}|}\ \text{(paper robot)}",
+            r"\frac{4 \tau_\mathrm{C} \langle I^{(0)} \rangle}{T |\ddot{\alpha}|}"
+            r"\ \text{(paper robot)}",
             rw.null_gait_damping,
             r"\quad (|\ddot{\alpha}| = 2 m_h R^2 |\ddot{\theta}_h|)",
         )

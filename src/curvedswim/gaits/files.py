@@ -143,7 +143,8 @@ def _gait_from_table(table: Mapping, names: tuple, source: str, folder: Path) ->
             hint = " (it belongs to another kind of gait)" if key in other else _suggest(key, top)
             fail(
                 key,
-                f"unknown key{hint}; a {kind} gait takes {', '.join(top)} and a table per shape variable",
+                f"unknown key{hint}; a {kind} gait takes {', '.join(top)} and a table per shape "
+                "variable",
             )
     if per_variable:
         missing = [name for name in names if name not in table]
@@ -206,7 +207,8 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
     header_line, header, rows = csv_table(path, fail, "t,theta_h,theta_v")
     if "t" not in header:
         fail(
-            f"line {header_line}: no column 't' (time, s) in the header; the columns are {', '.join(header)}"
+            f"line {header_line}: no column 't' (time, s) in the header; the columns are "
+            f"{', '.join(header)}"
         )
     shape_columns = [column for column in header if column != "t"]
     if expected is not None:
@@ -243,15 +245,15 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
     times = table[:, header.index("t")]
     if times[0] != 0.0:
         fail(
-            f"line {rows[0][0]}, column 't': the first time must be 0 (one period of commands from t = 0), "
-            f"not {times[0]:g}"
+            f"line {rows[0][0]}, column 't': the first time must be 0 (one period of commands from "
+            f"t = 0), not {times[0]:g}"
         )
     for row_index in range(1, len(rows)):
         if times[row_index] <= times[row_index - 1]:
             fail(
-                f"line {rows[row_index][0]}, column 't': time {times[row_index]:g} s is not after the "
-                f"previous time {times[row_index - 1]:g} s (line {rows[row_index - 1][0]}); times must be "
-                "strictly increasing"
+                f"line {rows[row_index][0]}, column 't': time {times[row_index]:g} s is not after "
+                f"the previous time {times[row_index - 1]:g} s (line {rows[row_index - 1][0]}); "
+                "times must be strictly increasing"
             )
     values = np.array([table[:, header.index(name)] for name in shape_columns])
     return shape_columns, times, values

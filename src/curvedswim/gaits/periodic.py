@@ -111,13 +111,15 @@ class Fourier(Gait):
         self.period = _check_period(period)
         if not isinstance(coefficients, Mapping):
             raise GaitError(
-                "coefficients must be a dict name -> {'mean': a0, 'cos': [a1, ...], 'sin': [b1, ...]}"
+                "coefficients must be a dict name -> {'mean': a0, 'cos': [a1, ...], "
+                "'sin': [b1, ...]}"
             )
         for key in coefficients:
             if key not in self.names:
                 raise GaitError(
-                    f"coefficients: unknown shape variable {key!r}{_suggest(str(key), self.names)}; "
-                    f"the gait's variables are {', '.join(self.names)}"
+                    "coefficients: unknown shape variable "
+                    f"{key!r}{_suggest(str(key), self.names)}; the gait's variables are "
+                    f"{', '.join(self.names)}"
                 )
         means, cosines, sines = [], [], []
         for name in self.names:
@@ -133,8 +135,9 @@ class Fourier(Gait):
             for key in entry:
                 if key not in FOURIER_KEYS:
                     raise GaitError(
-                        f"coefficients of {name}: unknown key {key!r}{_suggest(str(key), FOURIER_KEYS)}; "
-                        f"the keys are {', '.join(FOURIER_KEYS)}"
+                        f"coefficients of {name}: unknown key "
+                        f"{key!r}{_suggest(str(key), FOURIER_KEYS)}; the keys are "
+                        f"{', '.join(FOURIER_KEYS)}"
                     )
             means.append(_number(entry.get("mean", 0.0), f"mean of {name}"))
             cosines.append(self._series(entry.get("cos", ()), f"cos of {name}"))

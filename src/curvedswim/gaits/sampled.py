@@ -41,8 +41,8 @@ class Sampled(Gait):
             period = _check_period(period)
             if period <= last:
                 raise GaitError(
-                    f"period ({period} s) must be after the last sample time ({last} s); the value at "
-                    "t = period is the value at t = 0, so do not repeat the first sample"
+                    f"period ({period} s) must be after the last sample time ({last} s); the value "
+                    "at t = period is the value at t = 0, so do not repeat the first sample"
                 )
         self.period = float(period)
         breakpoints = np.append(self.times, self.period)
@@ -74,8 +74,8 @@ class Sampled(Gait):
         if np.any(steps <= 0):
             index = int(np.argmax(steps <= 0)) + 1
             raise GaitError(
-                f"times must be strictly increasing: times[{index}] = {array[index]} s is not after "
-                f"times[{index - 1}] = {array[index - 1]} s"
+                f"times must be strictly increasing: times[{index}] = {array[index]} s is not "
+                f"after times[{index - 1}] = {array[index - 1]} s"
             )
         return array
 

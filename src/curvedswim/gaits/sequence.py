@@ -136,8 +136,8 @@ class Sequence(Gait):
             (gait, cycles), duration = entry, None
         else:
             raise GaitError(
-                f"segment {index} must be (gait, cycles), Segment(gait, cycles=... or duration=...) "
-                f"or Blend(duration), not {entry!r}"
+                f"segment {index} must be (gait, cycles), Segment(gait, cycles=... or "
+                f"duration=...) or Blend(duration), not {entry!r}"
             )
         if not isinstance(gait, Gait):
             raise GaitError(f"segment {index}: {gait!r} is not a Gait")
