@@ -275,8 +275,8 @@ class _Parser:
         except UnknownNameError as problem:
             self.fail(
                 key,
-                f"expression {shorten(value)!r} uses undeclared symbol(s) {', '.join(problem.names)}; "
-                f"{what}",
+                f"expression {shorten(value)!r} uses undeclared symbol(s) "
+                f"{', '.join(problem.names)}; {what}",
             )
         except ExpressionError as problem:
             self.fail(key, f"expression {shorten(value)!r} {problem.verdict} ({problem.problem})")
@@ -313,8 +313,9 @@ class _Parser:
         if len(masses) > MAX_POINT_MASSES:
             self.fail(
                 "mass",
-                f"{len(masses)} point masses; at most {MAX_POINT_MASSES} are supported. Masses that "
-                "do not move with the shape can be lumped into one [[body]] with their inertia and mass",
+                f"{len(masses)} point masses; at most {MAX_POINT_MASSES} are supported. Masses "
+                "that do not move with the shape can be lumped into one [[body]] with their "
+                "inertia and mass",
             )
         point_masses = []
         for index, entry in enumerate(masses):

@@ -220,7 +220,8 @@ class Trajectory(Samples):
             f"{name}: {self.steps} {step} to t = {self.t[-1]:.6g} s",
             f"  phi_end = {self.phi[-1]:.6g} rad, L_end = {self.L[-1]:.6g} kg m^2/s",
             f"  phi_ss = {summary['phi_ss']:.6g} rad, L_ss = {summary['L_ss']:.6g} kg m^2/s "
-            f"({'converged' if summary['steady_converged'] else 'NOT converged'}: {summary['steady_how']})",
+            f"({'converged' if summary['steady_converged'] else 'NOT converged'}: "
+            f"{summary['steady_how']})",
         ]
         return "\n".join(lines + [f"  warning: {warning}" for warning in summary["warnings"]])
 

@@ -493,9 +493,12 @@ class SO3Trajectory(Samples):
         axis = summary["rotation_axis"] or [0.0, 0.0, 0.0]
         return "\n".join(
             [
-                f"{name}: {self.steps} {self.method} steps (Munthe-Kaas on SO(3)) to t = {self.t[-1]:.6g} s",
-                f"  rotation per cycle (body frame) = ({', '.join(f'{v:.6g}' for v in summary['rotation_per_cycle'])}) "
-                f"rad, {summary['rotation_angle_per_cycle']:.6g} rad about ({', '.join(f'{v:.4f}' for v in axis)})",
+                f"{name}: {self.steps} {self.method} steps (Munthe-Kaas on SO(3)) to t = "
+                f"{self.t[-1]:.6g} s",
+                "  rotation per cycle (body frame) = "
+                f"({', '.join(f'{v:.6g}' for v in summary['rotation_per_cycle'])}) rad, "
+                f"{summary['rotation_angle_per_cycle']:.6g} rad about "
+                f"({', '.join(f'{v:.4f}' for v in axis)})",
                 f"  orthogonality error {self.orthogonality_error:.2g}",
             ]
         )

@@ -89,7 +89,8 @@ class Swimmer:
                 import warnings
 
                 warnings.warn(
-                    f"the cached numeric model of {self.name} cannot be read ({problem}): derived again",
+                    f"the cached numeric model of {self.name} cannot be read ({problem}): derived "
+                    "again",
                     RuntimeWarning,
                     stacklevel=2,
                 )
@@ -279,7 +280,8 @@ class PlanarSwimmer(Swimmer):
         model, layout = self.symbolic, self.layout
         shape = ", ".join(self.names)
         lines = [
-            f"{layout.name}: {layout.surface.kind} of radius R = {layout.surface.radius} m, shape ({shape})",
+            f"{layout.name}: {layout.surface.kind} of radius R = {layout.surface.radius} m, shape "
+            f"({shape})",
             f"  I({shape}) = {sp.sstr(model.inertia_zz)}",
         ]
         lines += [f"  A_{s_j} = {A_j}" for s_j, A_j in zip(model.shape, model.connection)]
@@ -442,7 +444,8 @@ class FreeSwimmer(Swimmer):
             f"  I_{axis}* = [{', '.join(row)}]" for axis, row in zip("xyz", summary["inertia"])
         ]
         lines += [
-            f"  F_{pair} at the box centre = ({', '.join(f'{v:.6g}' for v in vector)}) rad per unit area"
+            f"  F_{pair} at the box centre = ({', '.join(f'{v:.6g}' for v in vector)}) rad per "
+            "unit area"
             for pair, vector in summary["curvature_at_centre"]["pairs"].items()
         ]
         return "\n".join(lines)
@@ -481,7 +484,8 @@ class FreeSwimmer(Swimmer):
         ]
         if not math.isclose(cycles * gait.period, scenario.t_end, rel_tol=1e-9):
             warnings.append(
-                f"t_end {scenario.t_end:g} s is run as {cycles} whole cycles ({cycles * gait.period:g} s)"
+                f"t_end {scenario.t_end:g} s is run as {cycles} whole cycles "
+                f"({cycles * gait.period:g} s)"
             )
         run = simulate_so3(
             self.numeric, gait, cycles * gait.period, scenario.dt, method=scenario.method

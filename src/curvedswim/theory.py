@@ -231,8 +231,9 @@ class Theory:
         crossings = len(self._crossings(self.L_ss)) if self.geometric else len(self.zeros)
         if crossings != len(self.zeros):
             return False, (
-                f"a = L_ss = {self.L_ss:.3g} kg m^2/s is crossed {crossings} times per period but a = 0 "
-                f"{len(self.zeros)} times: the crossings do not move linearly with L up to L_ss"
+                f"a = L_ss = {self.L_ss:.3g} kg m^2/s is crossed {crossings} times per period but "
+                f"a = 0 {len(self.zeros)} times: the crossings do not move linearly with L up to "
+                "L_ss"
             )
         mean_sign = 4 * abs(self.L_ss) / (self.period * self.alpha_ddot)
         detail = (

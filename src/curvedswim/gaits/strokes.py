@@ -73,7 +73,8 @@ class Strokes(Gait):
             durations = [durations] * count
         if isinstance(durations, str) or not hasattr(durations, "__len__"):
             raise GaitError(
-                f"durations must be a number or a sequence of {count} numbers (s), not {durations!r}"
+                f"durations must be a number or a sequence of {count} numbers (s), not "
+                f"{durations!r}"
             )
         if len(durations) != count:
             raise GaitError(

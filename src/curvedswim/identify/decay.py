@@ -115,11 +115,13 @@ class DecayFit:
         lines = [
             f"Coulomb friction from a free decay (I = {self.inertia:.6g} kg m^2, "
             f"|phi_dot| in [{self.speed_range[0]:g}, {self.speed_range[1]:g}] rad/s):",
-            f"  tau_C     = {self.tau_c:.4g} kg m^2/s^2, {self.confidence:.0%} interval [{low:.4g}, {high:.4g}]",
+            f"  tau_C     = {self.tau_c:.4g} kg m^2/s^2, {self.confidence:.0%} interval "
+            f"[{low:.4g}, {high:.4g}]",
             f"  ccw (phi_dot > 0): {self.tau_c_ccw:.4g}  ({self.counts[0]} samples)",
             f"  cw  (phi_dot < 0): {self.tau_c_cw:.4g}  ({self.counts[1]} samples)",
             (
-                f"  asymmetry (ccw - cw) / tau_C = {self.asymmetry:+.3g}, ratio ccw/cw = {self.ratio:.4g}: "
+                f"  asymmetry (ccw - cw) / tau_C = {self.asymmetry:+.3g}, ratio ccw/cw = "
+                f"{self.ratio:.4g}: "
                 + ("symmetric" if self.symmetric else "NOT symmetric")
                 + " within the paper's 10 %"
                 if math.isfinite(self.asymmetry)
@@ -128,7 +130,8 @@ class DecayFit:
             "  phi_dot bin (rad/s)       n   median phi_ddot   quartiles (rad/s^2)",
         ]
         lines += [
-            f"  [{b.low:+.4f}, {b.high:+.4f})  {b.count:5d}   {b.median:+.4e}   [{b.q25:+.4e}, {b.q75:+.4e}]"
+            f"  [{b.low:+.4f}, {b.high:+.4f})  {b.count:5d}   {b.median:+.4e}   [{b.q25:+.4e}, "
+            f"{b.q75:+.4e}]"
             for b in self.bins
         ]
         return "\n".join(lines)

@@ -116,11 +116,12 @@ class TiltFit:
         return "\n".join(
             [
                 "Tilt from the envelope of a null gait:",
-                f"  T_env = {self.envelope_period:.5g} +- {self.envelope_period_stderr:.2g} s (zero crossings: "
-                f"{self.envelope_period_crossings:.5g} s), decay rate {self.decay_rate:.3g} +- "
-                f"{self.decay_rate_stderr:.2g} 1/s",
-                f"  theta_g = {self.theta_g:.5g} rad, {self.confidence:.0%} interval [{low:.5g}, {high:.5g}] "
-                f"(tau_g = <I0> omega0^2 = {self.tau_g:.4g} kg m^2/s^2, <I0> = {self.I0:.5g} kg m^2)",
+                f"  T_env = {self.envelope_period:.5g} +- {self.envelope_period_stderr:.2g} s "
+                f"(zero crossings: {self.envelope_period_crossings:.5g} s), decay rate "
+                f"{self.decay_rate:.3g} +- {self.decay_rate_stderr:.2g} 1/s",
+                f"  theta_g = {self.theta_g:.5g} rad, {self.confidence:.0%} interval [{low:.5g}, "
+                f"{high:.5g}] (tau_g = <I0> omega0^2 = {self.tau_g:.4g} kg m^2/s^2, <I0> = "
+                f"{self.I0:.5g} kg m^2)",
                 f"  paper's approximation (R/g)(2 pi/T_env)^2 = {self.theta_g_paper:.4g} rad",
             ]
         )
@@ -188,8 +189,9 @@ def tilt_from_envelope(
         or np.sum(np.diff(np.sign(dense - dense.mean())) != 0) < 3
     ):
         raise IdentificationError(
-            f"the envelope crosses its mean fewer than three times in {t[-1] - t[0]:.4g} s: record for longer "
-            "(about 1.5 envelope periods or more), start away from the well's bottom, or lower the friction"
+            f"the envelope crosses its mean fewer than three times in {t[-1] - t[0]:.4g} s: record "
+            "for longer (about 1.5 envelope periods or more), start away from the well's bottom, "
+            "or lower the friction"
         )
     if centres.size < 8:
         raise IdentificationError(
@@ -215,8 +217,9 @@ def tilt_from_envelope(
     fitted = model(centres, c, a, b, gamma, omega)
     if not np.all(np.isfinite(covariance)) or math.sqrt(covariance[4, 4]) > 0.1 * omega:
         raise IdentificationError(
-            f"the envelope shows no clear oscillation (its frequency {omega:.3g} rad/s is uncertain by more than "
-            "10 %): record for longer, start away from the well's bottom, or lower the friction"
+            f"the envelope shows no clear oscillation (its frequency {omega:.3g} rad/s is "
+            "uncertain by more than 10 %): record for longer, start away from the well's bottom, "
+            "or lower the friction"
         )
     residual_rms = float(np.sqrt(np.mean((envelope - fitted) ** 2)))
     sigma_gamma, sigma_omega = (float(np.sqrt(covariance[k, k])) for k in (3, 4))

@@ -129,9 +129,10 @@ def recorded_shape(numeric, recording: Recording) -> np.ndarray:
         if outside.any():
             row = int(np.argmax(outside))
             raise IdentificationError(
-                f"{recording.source}: {name} = {values[row]:.6g} rad at t = {recording.t[row]:.6g} s (row {row + 1} "
-                f"of the data) is outside the layout's range [{lower:.6g}, {upper:.6g}] rad of "
-                f"{numeric.layout.name}: a recording of another robot, or in other units?"
+                f"{recording.source}: {name} = {values[row]:.6g} rad at t = {recording.t[row]:.6g} "
+                f"s (row {row + 1} of the data) is outside the layout's range [{lower:.6g}, "
+                f"{upper:.6g}] rad of {numeric.layout.name}: a recording of another robot, or in "
+                "other units?"
             )
     return shape
 
@@ -181,8 +182,8 @@ def read_recording(
     missing = [name for name in required if name not in header]
     if missing:
         fail(
-            f"line {header_line}: missing column(s) {', '.join(repr(name) for name in missing)}; the header has "
-            f"{', '.join(header)} (required: {', '.join(required)})"
+            f"line {header_line}: missing column(s) {', '.join(repr(name) for name in missing)}; "
+            f"the header has {', '.join(header)} (required: {', '.join(required)})"
         )
     if len(rows) < minimum_rows:
         fail(f"{len(rows)} data row(s); identification needs at least {minimum_rows}")
@@ -200,12 +201,14 @@ def read_recording(
             except ValueError:
                 if column in required:
                     fail(
-                        f"line {number} (data row {index + 1}), column '{column}': {cell!r} is not a number"
+                        f"line {number} (data row {index + 1}), column '{column}': {cell!r} is not "
+                        "a number"
                     )
                 continue
             if column in required and not math.isfinite(value):
                 fail(
-                    f"line {number} (data row {index + 1}), column '{column}': {cell!r} is not a finite number"
+                    f"line {number} (data row {index + 1}), column '{column}': {cell!r} is not a "
+                    "finite number"
                 )
             table[index, position] = value
     t = table[:, header.index("t")]

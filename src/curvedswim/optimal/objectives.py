@@ -231,10 +231,11 @@ class Dynamic(Objective):
         floor = float(np.max(np.abs(rate) / inertia)) * step
         if problem.v_s < floor:
             raise OptimizationError(
-                f"v_s = {problem.v_s:g} rad/s is below {floor:.3g} rad/s, the change of phi_dot over one RK4 step "
-                f"({step:.3g} s at {problem.intervals} intervals) of the dynamic objective: the smoothed law is a "
-                "step the NLP cannot resolve; raise v_s or the intervals (the floor falls as 1 / intervals), or "
-                "simulate the sharp law (--friction coulomb) with the gait"
+                f"v_s = {problem.v_s:g} rad/s is below {floor:.3g} rad/s, the change of phi_dot "
+                f"over one RK4 step ({step:.3g} s at {problem.intervals} intervals) of the dynamic "
+                "objective: the smoothed law is a step the NLP cannot resolve; raise v_s or the "
+                "intervals (the floor falls as 1 / intervals), or simulate the sharp law "
+                "(--friction coulomb) with the gait"
             )
 
     def warm_start(self, opti, terms, warm):

@@ -151,10 +151,11 @@ class GaitProblem:
                 3 * len(layout.shape) * self.intervals
             )  # s, s_dot at the nodes and s_ddot per interval
             raise OptimizationError(
-                f"intervals = {self.intervals} is above the limit of {MAX_INTERVALS}: the NLP would have about "
-                f"{variables} variables and take about {self.intervals / 100 * 0.5:.0f} s per IPOPT solve at best "
-                f"(0.5 s at 100 intervals); {MAX_INTERVALS} already resolves the loop far beyond the spline of the "
-                "saved gait"
+                f"intervals = {self.intervals} is above the limit of {MAX_INTERVALS}: the NLP "
+                f"would have about {variables} variables and take about "
+                f"{self.intervals / 100 * 0.5:.0f} s per IPOPT solve at best (0.5 s at 100 "
+                f"intervals); {MAX_INTERVALS} already resolves the loop far beyond the spline of "
+                "the saved gait"
             )
         if (
             isinstance(self.max_iterations, bool)
@@ -208,9 +209,10 @@ class GaitProblem:
         box = float(np.min(layout.upper - layout.lower)) / 2
         if radius < SMALLEST_LOOP * box:
             raise OptimizationError(
-                f"the motor limits (v_max = {self.v_max:g} rad/s, a_max = {self.a_max:g} rad/s^2) allow only "
-                f"loops of radius {radius:.3g} rad in T = {period:g} s, below {SMALLEST_LOOP:g} of the shape box "
-                f"({box:.3g} rad): nothing to optimise; raise the limits or the period"
+                f"the motor limits (v_max = {self.v_max:g} rad/s, a_max = {self.a_max:g} rad/s^2) "
+                f"allow only loops of radius {radius:.3g} rad in T = {period:g} s, below "
+                f"{SMALLEST_LOOP:g} of the shape box ({box:.3g} rad): nothing to optimise; raise "
+                "the limits or the period"
             )
 
 

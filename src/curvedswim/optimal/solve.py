@@ -323,9 +323,9 @@ def _check_agreement(result: OptimalGait):
     simulated_numbers.update(claimed=claimed, simulated=simulated, relative_gap=gap)
     if problem.objective != "plateau" and not gap <= AGREEMENT:
         raise OptimizationError(
-            f"the {problem.objective} optimum is refused: the optimiser gives {what} = {claimed:.6g} rad but its "
-            f"re-simulation {simulated:.6g} rad, a relative gap of {gap:.3g} (above {AGREEMENT:g}); IPOPT said "
-            f"{result.ipopt_status}"
+            f"the {problem.objective} optimum is refused: the optimiser gives {what} = "
+            f"{claimed:.6g} rad but its re-simulation {simulated:.6g} rad, a relative gap of "
+            f"{gap:.3g} (above {AGREEMENT:g}); IPOPT said {result.ipopt_status}"
         )
 
 
