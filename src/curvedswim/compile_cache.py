@@ -21,7 +21,8 @@ ABANDONED_AFTER = (
     3600.0  # s: a build folder this old is abandoned even if its pid is alive (reused)
 )
 _RESERVED_NAMES = ("null", "jac", "hess")  # names CasADi refuses for a function or generated file
-_PRIVATE_FOLDERS: dict = {}  # unusable cache folder -> the temporary folder this process compiles into
+# unusable cache folder -> the temporary folder this process compiles into
+_PRIVATE_FOLDERS: dict = {}
 
 
 def cache_folder() -> Path:

@@ -394,7 +394,8 @@ class _Builder:
             return sp.Integer(value)
         if isinstance(value, float):
             written = self.written(node).replace("_", "")
-            # SymPy gives a float literal the precision of its digits written out: 1e308 would carry 309
+            # SymPy gives a float literal the precision of its digits written out: 1e308 would
+            # carry 309
             digits = max(len(Decimal(written).as_tuple().digits), Decimal(written).adjusted() + 1)
             if digits > self.max_literal_digits:
                 raise self.too_large(

@@ -227,7 +227,8 @@ def stick_slip_integrator(
     try_step = ca.Function("try_step", [t, x, length, mode], [try_end, try_switching])
 
     def build():
-        # Bisection on [lo, hi] for the first fraction of the step at which the switching function is < 0
+        # Bisection on [lo, hi] for the first fraction of the step at which the switching
+        # function is < 0
         bracket = ca.SX.sym("bracket", 2)
         middle = (bracket[0] + bracket[1]) / 2
         below = either(t, x, middle * length)[1] < 0

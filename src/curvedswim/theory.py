@@ -34,13 +34,15 @@ SAMPLES = 8192  # per period: the periodic trapezoid rule is spectrally accurate
 LINEAR_REGIME = (
     0.05  # tau_C / |alpha_ddot| below which the paper's linearisation is expected to hold
 )
-# A zero of a = alpha_dot where |a_dot| is below SIMPLE_ZERO of the largest |a_dot| over the period is
-# not simple.  Near a zero a = r tau + a'' tau^2 / 2 with |a''| <~ max|a_dot| w (w = 2 pi / T), so the
-# crossing of a = L moves linearly with L only while |L| << r^2 / |a''| ~ (r / max|a_dot|)^2 max|a|:
-# at r = 1e-4 max|a_dot| that is 1e-8 of the gait's momentum, below any plateau worth a formula.
+# A zero of a = alpha_dot where |a_dot| is below SIMPLE_ZERO of the largest |a_dot| over the period
+# is not simple.  Near a zero a = r tau + a'' tau^2 / 2 with |a''| <~ max|a_dot| w (w = 2 pi / T), so
+# the crossing of a = L moves linearly with L only while |L| << r^2 / |a''| ~ (r / max|a_dot|)^2
+# max|a|: at r = 1e-4 max|a_dot| that is 1e-8 of the gait's momentum, below any plateau worth a
+# formula.
 SIMPLE_ZERO = 1e-4
-# omega_g is a mean of -a/I over the period; below ROUNDING of the mean of |a/I| it is rounding error
-# of the quadrature (~ 1e-16 sqrt(SAMPLES) relative) and is reported as 0: the gait has no geometric phase
+# omega_g is a mean of -a/I over the period; below ROUNDING of the mean of |a/I| it is rounding
+# error of the quadrature (~ 1e-16 sqrt(SAMPLES) relative) and is reported as 0: the gait has no
+# geometric phase
 ROUNDING = 1e-12
 
 

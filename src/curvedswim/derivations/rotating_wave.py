@@ -60,7 +60,8 @@ def derive(name=None) -> dict:
     assert momentum_taylor.coeff(t, 0) == L and momentum_taylor.coeff(t, 2) == L_ddot / 2
 
     # 1c. Average over one period, phi_bar_dot = (1/T) int_{-T/2}^{T/2} phi_dot dt; by linearity a
-    #     sum of the moments int t^n / I dt times L's derivatives, and the shape term int alpha_dot / I dt.
+    #     sum of the moments int t^n / I dt times L's derivatives, and the shape term
+    #     int alpha_dot / I dt.
     period_average = rw.period_average
     moment_integrals = {sp.Integral(t**n / I_of(t), (t, -T / 2, T / 2)) for n in range(5)}
     assert moment_integrals <= period_average.atoms(sp.Integral)
@@ -88,7 +89,7 @@ def derive(name=None) -> dict:
         )
     )
 
-    # -- 2. Averaged friction ------------------------------------------------------------------------
+    # -- 2. Averaged friction ---------------------------------------------------------------------
 
     # 2a. Viscous: -eta phi_dot averages to -eta phi_bar_dot.
     assert rw.viscous_friction_average == -eta * phi_bar_dot
@@ -96,7 +97,8 @@ def derive(name=None) -> dict:
 
     # 2b. Coulomb: -tau_C sgn(phi_dot) = -tau_C sgn(L - alpha_dot), as I > 0.  For
     #     alpha_dot = A sin(2 pi t/T) the crossings alpha_dot = L are t_1 = T asin(L/A)/(2 pi) and
-    #     t_2 = T/2 - t_1; sgn is -1 between them, so (1/T) int sgn(L - alpha_dot) dt = (2/pi) asin(L/A).
+    #     t_2 = T/2 - t_1; sgn is -1 between them, so
+    #     (1/T) int sgn(L - alpha_dot) dt = (2/pi) asin(L/A).
     sign_average = rw.sinusoid_sign_average
     assert sign_average == 2 * sp.asin(L / A) / sp.pi
     rows.append(
@@ -112,8 +114,8 @@ def derive(name=None) -> dict:
     assert sign_series.coeff(L, 2) == 0
     rows.append((r"", sign_series, r"+ O(L^5)"))
 
-    # 2d. |alpha_ddot| at the zeros of alpha_dot is 2 pi A / T, so A = T |alpha_ddot| / (2 pi) and the
-    #     averaged Coulomb torque is -(4 tau_C / (T |alpha_ddot|)) L + O(L^3).
+    # 2d. |alpha_ddot| at the zeros of alpha_dot is 2 pi A / T, so A = T |alpha_ddot| / (2 pi) and
+    #     the averaged Coulomb torque is -(4 tau_C / (T |alpha_ddot|)) L + O(L^3).
     rows.append((r"A", rw.sinusoid_amplitude, ""))
     coulomb_friction = rw.coulomb_friction_average
     assert sp.simplify(coulomb_friction + 4 * tau_C * L / (T * alpha_ddot)) == 0
@@ -123,8 +125,8 @@ def derive(name=None) -> dict:
 
     # 2e. Any alpha_dot with two simple zeros t_1 (rising), t_2 (falling): from the crossing times
     #     t_i(L), alpha_dot(t_i(L)) = L, implicit differentiation gives the slope at L = 0,
-    #         (2/T) (1/|alpha_ddot(t_1)| + 1/|alpha_ddot(t_2)|)  ->  4/(T |alpha_ddot|) for equal zeros,
-    #     and a curvature -(2/T) sum_i alpha_dddot(t_i)/|alpha_ddot(t_i)|^3, which vanishes when
+    #         (2/T) (1/|alpha_ddot(t_1)| + 1/|alpha_ddot(t_2)|)  ->  4/(T |alpha_ddot|)
+    #     for equal zeros, and a curvature -(2/T) sum_i alpha_dddot(t_i)/|alpha_ddot(t_i)|^3, which vanishes when
     #     alpha_dot is odd about its zeros (alpha_dddot(t_i) = 0 there).
     (rate_1, rate_2), (jerk_1, jerk_2) = rw.zero_symbols(2)
     slope, curvature = rw.sign_average_derivatives(2)
@@ -149,7 +151,7 @@ def derive(name=None) -> dict:
         (r"\partial_L^2 \overline{\operatorname{sgn}(L - \dot{\alpha})}\big|_{L=0}", curvature, "")
     )
 
-    # -- 3. The averaged equations in (phi_bar, L) ------------------------------------------------------
+    # -- 3. The averaged equations in (phi_bar, L) ------------------------------------------------
 
     # 3a. Viscous: phi_bar_dot = omega_g + L/<I^0>, dL/dt = -eta phi_bar_dot - tau_g phi_bar; with L
     #     eliminated <I^0> phi_bar'' = -eta phi_bar' - tau_g phi_bar: the geometric phase drops out.
@@ -158,8 +160,10 @@ def derive(name=None) -> dict:
     assert sp.expand(viscous_second_order.rhs - (-eta * phi_bar_dot - tau_g * phi_bar)) == 0
     rows.append((r"\dot{L}\ \text{(viscous)}", viscous[1], ""))
 
-    # 3b. Coulomb (Eq. 3): dL/dt = -(4 tau_C/(T |alpha_ddot|)) L - tau_g phi_bar; with L eliminated (Eq. 2)
-    #         <I^0> phi_bar'' = -(4 tau_C <I^0>/(T |alpha_ddot|)) (phi_bar' - omega_g) - tau_g phi_bar.
+    # 3b. Coulomb (Eq. 3): dL/dt = -(4 tau_C/(T |alpha_ddot|)) L - tau_g phi_bar; with L eliminated
+    #     (Eq. 2)
+    #         <I^0> phi_bar'' = -(4 tau_C <I^0>/(T |alpha_ddot|)) (phi_bar' - omega_g)
+    #                           - tau_g phi_bar.
     coulomb = rw.coulomb_equations
     second_order = as_symbols(rw.coulomb_second_order)
     coefficient = 4 * tau_C * I0 / (T * alpha_ddot)
@@ -179,7 +183,7 @@ def derive(name=None) -> dict:
         (r"\langle I^{(0)} \rangle \ddot{\bar{\phi}}\ \text{(Coulomb)}", second_order.rhs, "")
     )
 
-    # -- 4. Steady states, trajectories, cutoff and envelope ----------------------------------------------
+    # -- 4. Steady states, trajectories, cutoff and envelope --------------------------------------
 
     # 4a. Coulomb in the well at rest: the plateau (Eq. 4) and the opposite momentum (SI S7).
     phi_ss, L_ss = rw.phi_ss, rw.L_ss
@@ -235,9 +239,9 @@ def derive(name=None) -> dict:
     rows.append((r"\tau_{\mathrm{C}0}", rw.cutoff_friction, ""))
 
     # 4g. Envelope: phi_bar - phi_ss ~ exp(r t) with r the roots of
-    #     <I^0> r^2 + (4 tau_C <I^0>/(T |alpha_ddot|)) r + tau_g = 0; for small friction the envelope's
-    #     period is T_env = 2 pi sqrt(<I^0>/tau_g), and with <I^0> = m_s R^2, tau_g = m_s g R sin(theta_g)
-    #     (SI S5) the tilt is theta_g ~ (R/g)(2 pi / T_env)^2.
+    #     <I^0> r^2 + (4 tau_C <I^0>/(T |alpha_ddot|)) r + tau_g = 0; for small friction the
+    #     envelope's period is T_env = 2 pi sqrt(<I^0>/tau_g), and with <I^0> = m_s R^2,
+    #     tau_g = m_s g R sin(theta_g) (SI S5) the tilt is theta_g ~ (R/g)(2 pi / T_env)^2.
     roots = rw.characteristic_roots
     rows.append((r"r_\pm", roots[1], r"\ (\pm)"))
     rows.append((r"T_\mathrm{env}\ (\tau_\mathrm{C} \to 0)", rw.envelope_period, ""))

@@ -30,20 +30,23 @@ The geometry of the shape space (the curvature map, the Stokes bound) lives in
 :mod:`curvedswim.geometry` and is re-exported here.
 """
 
+# The noqa'd names are not in __all__ (nor were they before optimal became a package) but stay
+# importable from curvedswim.optimal, as the module's constants and its agreement check were: the
+# tests import MAX_INTERVALS and _check_agreement from here.
 from ..geometry import curvature_map, stokes_bound
-from .objectives import DYNAMIC_SUBSTEPS
+from .objectives import DYNAMIC_SUBSTEPS  # noqa: F401
 from .plot import plot_on_curvature_map
 from .problem import (
-    MAX_INTERVALS,
+    MAX_INTERVALS,  # noqa: F401
     OBJECTIVES,
-    SAMPLES_PER_INTERVAL,
-    SMALLEST_LOOP,
+    SAMPLES_PER_INTERVAL,  # noqa: F401
+    SMALLEST_LOOP,  # noqa: F401
     GaitProblem,
     OptimalGait,
     OptimizationError,
 )
-from .solve import AGREEMENT, _check_agreement, optimize
-from .transcriptions import GAUSS_POINTS, GAUSS_WEIGHTS, METHODS
+from .solve import AGREEMENT, _check_agreement, optimize  # noqa: F401
+from .transcriptions import GAUSS_POINTS, GAUSS_WEIGHTS, METHODS  # noqa: F401
 
 __all__ = [
     "OBJECTIVES",

@@ -202,7 +202,8 @@ class GaitProblem:
             )
 
     def _validate_motors(self, layout):
-        # the largest circle the motors can trace in one period: radius r, w = 2 pi / T, r w <= v_max, r w^2 <= a_max
+        # the largest circle the motors can trace in one period: radius r, w = 2 pi / T,
+        # r w <= v_max, r w^2 <= a_max
         period = self._period_range()[1] if self.period_is_free else self.period
         omega = 2 * math.pi / period
         radius = min(self.v_max / omega, self.a_max / omega**2)

@@ -26,7 +26,8 @@ from .transcriptions import constrain_winding, transcription_for
 
 __all__ = ["AGREEMENT", "optimize"]
 
-AGREEMENT = 0.02  # relative gap between the optimiser's number and its re-simulation above which it is refused
+# relative gap between the optimiser's number and its re-simulation above which it is refused
+AGREEMENT = 0.02
 
 
 def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalGait:
@@ -100,7 +101,7 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
 def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> OptimalGait:
     """One solve of a periodic objective (``warm``: the kinematic optimum to start from)."""
     layout = numeric.layout
-    n, N = len(numeric.names), problem.intervals
+    N = problem.intervals
     objective = objective_for(numeric, problem)
     positive, negative = stokes_bound(numeric)
     if positive == 0 and negative == 0:
