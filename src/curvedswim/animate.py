@@ -287,9 +287,10 @@ def animate_scenario(
 
     layout_name: a shipped layout name, a path to a layout .toml, a Layout or a Swimmer.
     scenario: the gait (``Scenario.build_gait``), the environment
-    (``Scenario.build_environment``) and phi0, L0; default ``Scenario()`` (the paper's gait, smoothed Coulomb friction and
-    gravity well).  The scenario's ``method``, ``dt`` and ``t_end`` are not used: the
-    run is ``cycles`` periods of the gait, integrated by ``method`` (RK4) with step dt (s).
+    (``Scenario.build_environment``) and phi0, L0; default ``Scenario()`` (the paper's gait,
+    smoothed Coulomb friction and gravity well).  The scenario's ``method``, ``dt`` and
+    ``t_end`` are not used: the run is ``cycles`` periods of the gait, integrated by ``method``
+    (RK4) with step dt (s).
     out: the file to write, .gif (Pillow) or .mp4 (needs ffmpeg on PATH).  fps: frames
     per second of the video.  frames: the number of frames (default
     ``frames_per_cycle`` per period, plus one; a test can ask for a few).

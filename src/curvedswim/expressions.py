@@ -281,7 +281,8 @@ def _chain_operators(node: ast.AST) -> dict | None:
 
 
 def _decimal_digits(number: int) -> int:
-    """How many decimal digits |NUMBER| has, without str() (which Python refuses past 4300 digits)."""
+    """How many decimal digits |NUMBER| has, without str() (which Python refuses past 4300
+    digits)."""
     number = abs(number)
     digits = max(1, int((number.bit_length() - 1) * math.log10(2)) + 1)  # exact or one short
     return digits + (number >= 10**digits)
@@ -423,7 +424,8 @@ class _Builder:
     # -- operations --------------------------------------------------------------
 
     def chain(self, node: ast.BinOp) -> sp.Expr:
-        """a + b - c + ... (or a * b / c ...), folded left to right without recursing down the chain."""
+        """a + b - c + ... (or a * b / c ...), folded left to right without recursing down the
+        chain."""
         family, whole = _chain_operators(node), node
         steps = []
         while _chain_operators(node) is family:

@@ -229,7 +229,8 @@ def write_columns_csv(path, columns: dict):
 
 
 def write_npz(path, arrays: dict, settings: dict):
-    """Write arrays (name -> array) and the settings (a dict, stored as its repr) as NPZ, atomically."""
+    """Write arrays (name -> array) and the settings (a dict, stored as its repr) as NPZ,
+    atomically."""
     import io
 
     import numpy as np

@@ -49,7 +49,8 @@ def limit(name: str) -> float:
 
 
 def check_size(name: str, requested: float, what: str):
-    """Raise LimitError when ``requested`` exceeds the limit ``name``; ``what`` says what was asked."""
+    """Raise LimitError when ``requested`` exceeds the limit ``name``; ``what`` says what was
+    asked."""
     allowed = limit(name)
     if not math.isfinite(requested) or requested > allowed:
         raise LimitError(

@@ -110,7 +110,8 @@ class Samples:
 
 @dataclass
 class March:
-    """The compiled ``step``, ``chunk``, ``block256`` and ``block16`` of one integrator on one grid."""
+    """The compiled ``step``, ``chunk``, ``block256`` and ``block16`` of one integrator on one
+    grid."""
 
     functions: dict
     grid: Grid

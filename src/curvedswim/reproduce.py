@@ -60,13 +60,15 @@ class Reproduction:
         self.cylinder = self.swimmers["cylinder"].numeric
 
     def gait(self, degrees: float = 90.0, robot: str = "sphere"):
-        """The scenario's sinusoid with phase offset phi_d = ``degrees`` on the sphere or the cylinder."""
+        """The scenario's sinusoid with phase offset phi_d = ``degrees`` on the sphere or the
+        cylinder."""
         return self.scenario.replace(phase_offset_deg=degrees).build_gait(
             self.swimmers[robot].layout
         )
 
     def environment(self, tau_c=PAPER_TAU_C, sharp=False):
-        """The sphere's gravity well with the smoothed (or, ``sharp``, the sharp) Coulomb law of tau_c."""
+        """The sphere's gravity well with the smoothed (or, ``sharp``, the sharp) Coulomb law of
+        tau_c."""
         friction = "coulomb" if sharp else "smooth"
         return self.scenario.replace(friction=friction, tau_c=tau_c).build_environment(self.sphere)
 
@@ -253,7 +255,8 @@ def fig4a(r: Reproduction):
 
 
 def _tau_c_sweep(r: Reproduction, alpha_ddot):
-    """phi_ss and L_ss from simulations over tau_C (sharp Coulomb with events, RK4), and the theories."""
+    """phi_ss and L_ss from simulations over tau_C (sharp Coulomb with events, RK4), and the
+    theories."""
     T = r.scenario.period  # s, the gait's period
     gait = r.gait()
     ratios = np.array([0.02, 0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7])

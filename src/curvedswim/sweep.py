@@ -559,7 +559,8 @@ def _table_lock(path: Path | None):
 
 
 def _progress_bar(total: int, parameter: str, enabled: bool):
-    """A bar of the runs done, with their rate and the time left; None when off or nothing to run."""
+    """A bar of the runs done, with their rate and the time left; None when off or nothing to
+    run."""
     if not enabled or total == 0:
         return None
     from tqdm import tqdm

@@ -451,7 +451,8 @@ class FreeSwimmer(Swimmer):
         return "\n".join(lines)
 
     def _derive_latex(self) -> str:
-        """The SO(3) model's LaTeX fragment (the locked inertia, the momentum map, the connection)."""
+        """The SO(3) model's LaTeX fragment (the locked inertia, the momentum map, the
+        connection)."""
         from .derivations.so3_dynamics import derive
 
         return "".join(derive(self.layout).values())

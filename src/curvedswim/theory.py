@@ -35,10 +35,10 @@ LINEAR_REGIME = (
     0.05  # tau_C / |alpha_ddot| below which the paper's linearisation is expected to hold
 )
 # A zero of a = alpha_dot where |a_dot| is below SIMPLE_ZERO of the largest |a_dot| over the period
-# is not simple.  Near a zero a = r tau + a'' tau^2 / 2 with |a''| <~ max|a_dot| w (w = 2 pi / T), so
-# the crossing of a = L moves linearly with L only while |L| << r^2 / |a''| ~ (r / max|a_dot|)^2
-# max|a|: at r = 1e-4 max|a_dot| that is 1e-8 of the gait's momentum, below any plateau worth a
-# formula.
+# is not simple.  Near a zero a = r tau + a'' tau^2 / 2 with |a''| <~ max|a_dot| w (w = 2 pi / T),
+# so the crossing of a = L moves linearly with L only while
+# |L| << r^2 / |a''| ~ (r / max|a_dot|)^2 max|a|: at r = 1e-4 max|a_dot| that is 1e-8 of the gait's
+# momentum, below any plateau worth a formula.
 SIMPLE_ZERO = 1e-4
 # omega_g is a mean of -a/I over the period; below ROUNDING of the mean of |a/I| it is rounding
 # error of the quadrature (~ 1e-16 sqrt(SAMPLES) relative) and is reported as 0: the gait has no
@@ -356,8 +356,8 @@ class Theory:
 
     @cached_property
     def ratio(self) -> float:
-        """-phi_ss / L_ss = 4 tau_C / (T |alpha_ddot| tau_g) (rad s / (kg m^2)); NaN where phi_ss is,
-        and for a gait without geometric phase (0 / 0)."""
+        """-phi_ss / L_ss = 4 tau_C / (T |alpha_ddot| tau_g) (rad s / (kg m^2)); NaN where phi_ss
+        is, and for a gait without geometric phase (0 / 0)."""
         if not (self.geometric and self._linear_to_plateau[0]):
             return math.nan
         return -1.0 / self._formula("L_ss_over_phi_ss")
@@ -441,9 +441,9 @@ class Theory:
                 self.geometric,
                 f"omega_g = {self.omega_g:.4g} rad/s"
                 if self.geometric
-                else "omega_g = 0 (a null gait: its loop encloses no area): L_ss = 0 and the paper's "
-                "phi_ss = 0; the ratio -phi_ss / L_ss is 0 / 0, undefined (the linear law's slope "
-                "is friction_slope); <I0> and the envelope period still hold",
+                else "omega_g = 0 (a null gait: its loop encloses no area): L_ss = 0 and the "
+                "paper's phi_ss = 0; the ratio -phi_ss / L_ss is 0 / 0, undefined (the linear "
+                "law's slope is friction_slope); <I0> and the envelope period still hold",
             )
         )
         holds, detail = self._linear_to_plateau

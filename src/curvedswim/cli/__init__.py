@@ -2,13 +2,18 @@
 
     curvedswim reproduce [--out DIR] [--only NAME ...]
     curvedswim derive LAYOUT [--latex] [--json] [--write [--out DIR]]
-    curvedswim simulate LAYOUT [gait, environment and integrator flags] [--json] [--csv F] [--npz F] [--plot F]
-    curvedswim sweep LAYOUT --parameter NAME --values LIST [simulate's flags] [--out F] [--resume] [--plot F]
+    curvedswim simulate LAYOUT [gait, environment and integrator flags] [--json] [--csv F]
+                        [--npz F] [--plot F]
+    curvedswim sweep LAYOUT --parameter NAME --values LIST [simulate's flags] [--out F]
+                     [--resume] [--plot F]
     curvedswim theory LAYOUT [gait and environment flags] [--json]
-    curvedswim animate LAYOUT [gait, environment and integrator flags] --out swim.gif|mp4 [--cycles N]
-    curvedswim identify LAYOUT --decay CSV | --envelope CSV [--period T] | --fit CSV [--parameters LIST] [--json]
-    curvedswim optimize LAYOUT --objective displacement|speed|plateau|dynamic|reach [--v-max V] [--a-max A]
-                        [--intervals N] [--json] [--plot F] [--save GAIT.csv]
+    curvedswim animate LAYOUT [gait, environment and integrator flags] --out swim.gif|mp4
+                       [--cycles N]
+    curvedswim identify LAYOUT --decay CSV | --envelope CSV [--period T]
+                        | --fit CSV [--parameters LIST] [--json]
+    curvedswim optimize LAYOUT --objective displacement|speed|plateau|dynamic|reach
+                        [--v-max V] [--a-max A] [--intervals N] [--json] [--plot F]
+                        [--save GAIT.csv]
 
 The gait, environment and integrator flags are made from the fields of
 :class:`curvedswim.scenario.Scenario` (its defaults are the paper's, with RK4 and

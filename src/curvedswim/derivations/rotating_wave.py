@@ -126,8 +126,8 @@ def derive(name=None) -> dict:
     # 2e. Any alpha_dot with two simple zeros t_1 (rising), t_2 (falling): from the crossing times
     #     t_i(L), alpha_dot(t_i(L)) = L, implicit differentiation gives the slope at L = 0,
     #         (2/T) (1/|alpha_ddot(t_1)| + 1/|alpha_ddot(t_2)|)  ->  4/(T |alpha_ddot|)
-    #     for equal zeros, and a curvature -(2/T) sum_i alpha_dddot(t_i)/|alpha_ddot(t_i)|^3, which vanishes when
-    #     alpha_dot is odd about its zeros (alpha_dddot(t_i) = 0 there).
+    #     for equal zeros, and a curvature -(2/T) sum_i alpha_dddot(t_i)/|alpha_ddot(t_i)|^3, which
+    #     vanishes when alpha_dot is odd about its zeros (alpha_dddot(t_i) = 0 there).
     (rate_1, rate_2), (jerk_1, jerk_2) = rw.zero_symbols(2)
     slope, curvature = rw.sign_average_derivatives(2)
     assert (

@@ -111,7 +111,8 @@ class GaitProblem:
         return self.free_period or self.objective in ("speed", "reach")
 
     def validate(self, layout):
-        """Refuse (:class:`OptimizationError`) what cannot be solved on ``layout``, before any work."""
+        """Refuse (:class:`OptimizationError`) what cannot be solved on ``layout``, before any
+        work."""
         self._validate_sizes(layout)
         self._validate_environment()
         if len(layout.shape) != 2:

@@ -194,7 +194,8 @@ def _transcribe(opti, numeric, problem: GaitProblem, T):
 
 
 def _run_ipopt(opti, problem: GaitProblem):
-    """(solution, seconds in IPOPT); an unsuccessful solve raises OptimizationError with its status."""
+    """(solution, seconds in IPOPT); an unsuccessful solve raises OptimizationError with its
+    status."""
     options = {
         "print_level": 0,
         "max_iter": problem.max_iterations,

@@ -212,14 +212,17 @@ class RotatingWave:
 
     Averaged equations, steady states, cutoff and envelope:
 
-    - ``viscous_equations``, ``coulomb_equations``: (phi_bar_dot, L_dot) as functions of (phi_bar, L)
+    - ``viscous_equations``, ``coulomb_equations``: (phi_bar_dot, L_dot) as functions of (phi_bar,
+      L)
     - ``viscous_second_order``, ``coulomb_second_order``: Eq(I0 phi_bar'', ...) with L eliminated
     - ``coulomb_steady_state``, ``phi_ss`` (rad), ``L_ss`` (kg m^2/s), ``L_ss_over_phi_ss``,
       ``gravity_torque_at_plateau``; ``coulomb_free_steady_state``
-    - ``viscous_trajectory``, ``viscous_displacement`` (rad), ``viscous_L_ss``, ``viscous_steady_state``
+    - ``viscous_trajectory``, ``viscous_displacement`` (rad), ``viscous_L_ss``,
+      ``viscous_steady_state``
     - ``stick_torque``, ``stick_condition``, ``cutoff_friction`` (tau_C0 = |alpha_ddot|)
     - ``characteristic_roots`` (1/s), ``envelope_period_with_friction``, ``envelope_period`` (s)
-    - ``paper_robot``, ``sin_theta_g_from_envelope``, ``theta_g_from_envelope`` (rad), ``null_gait_damping``
+    - ``paper_robot``, ``sin_theta_g_from_envelope``, ``theta_g_from_envelope`` (rad),
+      ``null_gait_damping``
 
     >>> rw = RotatingWave()
     >>> rw.coulomb_coefficient
@@ -232,7 +235,8 @@ class RotatingWave:
 
     @cached_property
     def phi_dot(self) -> sp.Expr:
-        """phi_dot = (L(t) - alpha_dot(t)) / I(t) (rad/s): L = I phi_dot + alpha_dot solved for phi_dot."""
+        """phi_dot = (L(t) - alpha_dot(t)) / I(t) (rad/s): L = I phi_dot + alpha_dot solved for
+        phi_dot."""
         phi_dot = sp.Derivative(phi_of(t), t)
         momentum = sp.Eq(L_of(t), I_of(t) * phi_dot + sp.Derivative(alpha_of(t), t))
         return sp.solve(momentum, phi_dot)[0]
@@ -282,7 +286,8 @@ class RotatingWave:
     @cached_property
     def moment_rules(self) -> dict:
         """Integral -> value: the odd moments (0), the even ones from the definition
-        <I^(n)>^-1 = T^-(n+1) int t^n / I dt, and int alpha_dot / I dt = oint d alpha / I = -T omega_g."""
+        <I^(n)>^-1 = T^-(n+1) int t^n / I dt, and int alpha_dot / I dt = oint d alpha / I =
+        -T omega_g."""
         moments = {0: I0, 2: I2, 4: I4}
         rules = dict(self.odd_moments)
         for n, moment in moments.items():
@@ -307,20 +312,22 @@ class RotatingWave:
 
     @cached_property
     def phi_bar_dot_series(self) -> sp.Expr:
-        """phi_bar_dot = omega_g + L/I0 + T^2 L_ddot / (2 I2), rad/s (paper, Methods; error O(T^4))."""
+        """phi_bar_dot = omega_g + L/I0 + T^2 L_ddot / (2 I2), rad/s (paper, Methods; error
+        O(T^4))."""
         return sp.series(self.phi_bar_dot_expansion, T, 0, 4).removeO()
 
     @cached_property
     def phi_bar_dot_leading(self) -> sp.Expr:
-        """phi_bar_dot = omega_g + L/I0 (rad/s): the expansion at L_ddot = 0, the rotating-wave approximation."""
+        """phi_bar_dot = omega_g + L/I0 (rad/s): the expansion at L_ddot = 0, the rotating-wave
+        approximation."""
         return self.phi_bar_dot_series.subs(L_ddot, 0)
 
     # -- 2. averaged friction ----------------------------------------------------------------------
 
     @cached_property
     def viscous_friction_average(self) -> sp.Expr:
-        """-eta phi_bar_dot (kg m^2/s^2): (1/T) int -eta phi_dot dt = -eta [phi(T/2) - phi(-T/2)] / T,
-        and phi_bar_dot is that mean rate."""
+        """-eta phi_bar_dot (kg m^2/s^2): (1/T) int -eta phi_dot dt =
+        -eta [phi(T/2) - phi(-T/2)] / T, and phi_bar_dot is that mean rate."""
         mean = sp.integrate(-eta * sp.Derivative(phi_of(t), t), (t, -T / 2, T / 2)) / T
         end = sp.solve(sp.Eq(phi_bar_dot, (phi_of(T / 2) - phi_of(-T / 2)) / T), phi_of(T / 2))[0]
         return sp.expand(mean.subs(phi_of(T / 2), end))
@@ -337,14 +344,14 @@ class RotatingWave:
 
     @cached_property
     def sinusoid_sign_average(self) -> sp.Expr:
-        """(1/T) int sgn(L - A sin(2 pi t/T)) dt = (2/pi) asin(L/A), exact for |L| < A (dimensionless);
-        +1 for L >= A and -1 for L <= -A."""
+        """(1/T) int sgn(L - A sin(2 pi t/T)) dt = (2/pi) asin(L/A), exact for |L| < A
+        (dimensionless); +1 for L >= A and -1 for L <= -A."""
         return _sign_average_by_crossings(self.sinusoid_alpha_dot, self.sinusoid_crossings)
 
     @cached_property
     def sinusoid_coulomb_average(self) -> sp.Expr:
-        """(1/T) int -tau_C sgn(phi_dot) dt = -tau_C (2/pi) asin(L/A) (kg m^2/s^2), |L| < A; sgn(phi_dot)
-        = sgn(L - alpha_dot) since I > 0."""
+        """(1/T) int -tau_C sgn(phi_dot) dt = -tau_C (2/pi) asin(L/A) (kg m^2/s^2), |L| < A;
+        sgn(phi_dot) = sgn(L - alpha_dot) since I > 0."""
         return -tau_C * self.sinusoid_sign_average
 
     @cached_property
@@ -354,7 +361,8 @@ class RotatingWave:
 
     @cached_property
     def sinusoid_amplitude(self) -> sp.Expr:
-        """A = T |alpha_ddot| / (2 pi) (kg m^2/s): |d alpha_dot/dt| at the zeros of A sin(2 pi t/T)."""
+        """A = T |alpha_ddot| / (2 pi) (kg m^2/s): |d alpha_dot/dt| at the zeros of
+        A sin(2 pi t/T)."""
         zeros = sp.solve(self.sinusoid_alpha_dot, t)
         rates = {sp.Abs(sp.diff(self.sinusoid_alpha_dot, t).subs(t, zero)) for zero in zeros}
         (rate,) = rates  # both zeros alike
@@ -368,7 +376,8 @@ class RotatingWave:
 
     @cached_property
     def coulomb_friction_average(self) -> sp.Expr:
-        """-4 tau_C L / (T |alpha_ddot|) (kg m^2/s^2): the averaged Coulomb torque to first order in L."""
+        """-4 tau_C L / (T |alpha_ddot|) (kg m^2/s^2): the averaged Coulomb torque to first order in
+        L."""
         return -self.coulomb_coefficient * L
 
     @staticmethod
@@ -382,7 +391,8 @@ class RotatingWave:
     def sign_average_derivatives(self, n_zeros: int = 2) -> tuple:
         """(slope, curvature): the first and second L-derivatives at L = 0 of
         (1/T) int sgn(L - alpha_dot) dt, for an alpha_dot with ``n_zeros`` (even) simple zeros
-        per period, in the symbols of :meth:`zero_symbols`.  The slope is (2/T) sum_i 1/|alpha_ddot(t_i)|.
+        per period, in the symbols of :meth:`zero_symbols`.  The slope is (2/T) sum_i
+        1/|alpha_ddot(t_i)|.
 
         The crossing times t_i(L) solve alpha_dot(t_i(L)) = L; sgn(L - alpha_dot) is -1 from a
         rising crossing to the next falling one and +1 elsewhere, so the average is
@@ -414,7 +424,8 @@ class RotatingWave:
     @cached_property
     def odd_alpha_dot_third_derivative(self) -> sp.Expr:
         """alpha_dddot at a zero t_i about which alpha_dot is odd: 0.  With alpha_dot(t_i + s) =
-        c_1 s + c_2 s^2 + c_3 s^3 + ..., oddness (p(s) + p(-s) = 0) forces c_2 = 0 and alpha_dddot(t_i) = 2 c_2."""
+        c_1 s + c_2 s^2 + c_3 s^3 + ..., oddness (p(s) + p(-s) = 0) forces c_2 = 0 and
+        alpha_dddot(t_i) = 2 c_2."""
         s = sp.Symbol("s", real=True)
         c = sp.symbols("c_1:4", real=True)
         local = sum(c_k * s ** (k + 1) for k, c_k in enumerate(c))
@@ -438,7 +449,8 @@ class RotatingWave:
 
     @staticmethod
     def _second_order(equations) -> sp.Eq:
-        """Eq(I0 phi_bar'', ...): L from the phi_bar_dot equation, differentiated into the L_dot one."""
+        """Eq(I0 phi_bar'', ...): L from the phi_bar_dot equation, differentiated into the L_dot
+        one."""
         rate, torque = (e.subs({phi_bar: phi_bar_of(t), L: L_of(t)}) for e in equations)
         momentum = sp.solve(sp.Eq(sp.Derivative(phi_bar_of(t), t), rate), L_of(t))[0]
         torque = torque.subs(L_of(t), momentum)
@@ -454,12 +466,14 @@ class RotatingWave:
 
     @cached_property
     def viscous_second_order(self) -> sp.Eq:
-        """<I^0> phi_bar'' = -eta phi_bar' - tau_g phi_bar (kg m^2/s^2): the geometric phase drops out."""
+        """<I^0> phi_bar'' = -eta phi_bar' - tau_g phi_bar (kg m^2/s^2): the geometric phase drops
+        out."""
         return self._second_order(self.viscous_equations)
 
     @cached_property
     def coulomb_second_order(self) -> sp.Eq:
-        """<I^0> phi_bar'' = -(4 tau_C <I^0> / (T |alpha_ddot|)) (phi_bar' - omega_g) - tau_g phi_bar (Eq. 2)."""
+        """<I^0> phi_bar'' = -(4 tau_C <I^0> / (T |alpha_ddot|)) (phi_bar' - omega_g)
+        - tau_g phi_bar (Eq. 2)."""
         return self._second_order(self.coulomb_equations)
 
     # -- 4. steady states, trajectories, cutoff, envelope ----------------------------------------
@@ -492,15 +506,17 @@ class RotatingWave:
 
     @cached_property
     def coulomb_free_steady_state(self) -> dict:
-        """{L: 0, phi_bar_dot: omega_g}: Coulomb friction without the well (tau_g = 0) stops L, not phi_bar."""
+        """{L: 0, phi_bar_dot: omega_g}: Coulomb friction without the well (tau_g = 0) stops L, not
+        phi_bar."""
         rate, torque = (e.subs(tau_g, 0) for e in self.coulomb_equations)
         (momentum,) = sp.solve(torque, L)
         return {L: momentum, phi_bar_dot: rate.subs(L, momentum)}
 
     @cached_property
     def viscous_trajectory(self) -> tuple:
-        """(phi_bar(t), L(t)) for viscous friction without the well from phi_bar(0) = phi_bar0, L(0) = 0:
-        phi_bar0 + (<I^0> omega_g / eta)(1 - exp(-eta t / <I^0>)) and -<I^0> omega_g (1 - exp(-eta t / <I^0>))."""
+        """(phi_bar(t), L(t)) for viscous friction without the well from phi_bar(0) = phi_bar0,
+        L(0) = 0: phi_bar0 + (<I^0> omega_g / eta)(1 - exp(-eta t / <I^0>)) and
+        -<I^0> omega_g (1 - exp(-eta t / <I^0>))."""
         rate, torque = (
             e.subs(tau_g, 0).subs({phi_bar: phi_bar_of(t), L: L_of(t)})
             for e in self.viscous_equations
@@ -517,7 +533,8 @@ class RotatingWave:
 
     @cached_property
     def viscous_displacement(self) -> sp.Expr:
-        """phi_bar(oo) - phi_bar0 = <I^0> omega_g / eta (rad): viscous friction stops the swimmer."""
+        """phi_bar(oo) - phi_bar0 = <I^0> omega_g / eta (rad): viscous friction stops the
+        swimmer."""
         return sp.simplify(sp.limit(self.viscous_trajectory[0], t, sp.oo) - phi_bar0)
 
     @cached_property
@@ -543,20 +560,22 @@ class RotatingWave:
 
     @cached_property
     def stick_condition(self) -> sp.Rel:
-        """|alpha_ddot| <= tau_C: static friction (at most tau_C, tau_g neglected) can supply the stick
-        torque at a zero of alpha_dot (where L = alpha_dot for L ~ 0), so the body sticks there."""
+        """|alpha_ddot| <= tau_C: static friction (at most tau_C, tau_g neglected) can supply the
+        stick torque at a zero of alpha_dot (where L = alpha_dot for L ~ 0), so the body sticks
+        there."""
         at_zero = {sp.Abs(sp.Derivative(alpha_of(t), (t, 2))): alpha_ddot}
         return sp.Le(sp.Abs(self.stick_torque).xreplace(at_zero), tau_C)
 
     @cached_property
     def cutoff_friction(self) -> sp.Expr:
-        """tau_C0 = |alpha_ddot| (kg m^2/s^2): the friction at which the stick condition starts to hold."""
+        """tau_C0 = |alpha_ddot| (kg m^2/s^2): the friction at which the stick condition starts to
+        hold."""
         return sp.solve(sp.Eq(self.stick_condition.lhs, self.stick_condition.rhs), tau_C)[0]
 
     @cached_property
     def characteristic_roots(self) -> list:
-        """The two roots r of <I^0> r^2 + (4 tau_C <I^0>/(T |alpha_ddot|)) r + tau_g = 0 (1/s): phi_bar - phi_ss
-        ~ exp(r t) for the linear averaged Coulomb equation."""
+        """The two roots r of <I^0> r^2 + (4 tau_C <I^0>/(T |alpha_ddot|)) r + tau_g = 0 (1/s):
+        phi_bar - phi_ss ~ exp(r t) for the linear averaged Coulomb equation."""
         equation = self.coulomb_second_order
         homogeneous = (equation.lhs - equation.rhs).subs(omega_g, 0)
         r = sp.Symbol("r")
@@ -567,8 +586,8 @@ class RotatingWave:
 
     @cached_property
     def envelope_angular_frequency_squared(self) -> sp.Expr:
-        """omega_env^2 = tau_g/<I^0> - (2 tau_C/(T |alpha_ddot|))^2 (1/s^2): minus the square of half the
-        roots' difference (positive when the envelope oscillates)."""
+        """omega_env^2 = tau_g/<I^0> - (2 tau_C/(T |alpha_ddot|))^2 (1/s^2): minus the square of
+        half the roots' difference (positive when the envelope oscillates)."""
         r_1, r_2 = self.characteristic_roots
         return sp.expand(-(((r_1 - r_2) / 2) ** 2))
 
@@ -584,8 +603,9 @@ class RotatingWave:
 
     @cached_property
     def paper_robot(self) -> dict:
-        """The paper robot's values (SI S3-S5, S7): <I^0> = m_s R^2 (with theta_v = 0, I_track = m_track R^2),
-        tau_g = m_s g R sin(theta_g), |alpha_ddot| = 2 m_h R^2 |theta_h_ddot|."""
+        """The paper robot's values (SI S3-S5, S7): <I^0> = m_s R^2 (with theta_v = 0,
+        I_track = m_track R^2), tau_g = m_s g R sin(theta_g),
+        |alpha_ddot| = 2 m_h R^2 |theta_h_ddot|."""
         return {
             I0: m_s * R**2,
             tau_g: m_s * g * R * sp.sin(theta_g),
@@ -594,7 +614,8 @@ class RotatingWave:
 
     @cached_property
     def sin_theta_g_from_envelope(self) -> sp.Expr:
-        """sin(theta_g) = (R/g) (2 pi / T_env)^2: the small-friction envelope period solved for the tilt."""
+        """sin(theta_g) = (R/g) (2 pi / T_env)^2: the small-friction envelope period solved for the
+        tilt."""
         sine = sp.Symbol("sin_theta_g", positive=True)
         period = self.envelope_period.subs(self.paper_robot).subs(sp.sin(theta_g), sine)
         return sp.solve(sp.Eq(T_env, period), sine)[0]
@@ -608,6 +629,7 @@ class RotatingWave:
 
     @cached_property
     def null_gait_damping(self) -> sp.Expr:
-        """4 tau_C <I^0> / (T |alpha_ddot|) for the paper robot: 2 tau_C m_s / (T m_h |theta_h_ddot|) (kg m^2/s),
-        the coefficient of phi_bar_dot in SI S5's envelope equation."""
+        """4 tau_C <I^0> / (T |alpha_ddot|) for the paper robot:
+        2 tau_C m_s / (T m_h |theta_h_ddot|) (kg m^2/s), the coefficient of phi_bar_dot in SI S5's
+        envelope equation."""
         return sp.simplify((self.coulomb_coefficient * I0).subs(self.paper_robot))
