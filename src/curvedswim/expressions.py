@@ -32,18 +32,21 @@ and ``-x`` is ``Mul(-1, x)``, so a layout means what it meant before.
 >>> theta, R = sp.symbols("theta R")
 >>> parse_expression("R*cos(theta + 0.35)/2", {"theta": theta, "R": R}, {"cos": sp.cos})
 R*cos(theta + 0.35)/2
->>> parse_expression("theta.__class__", {"theta": theta}, {})
-Traceback (most recent call last):
-    ...
-curvedswim.expressions.ExpressionError: attribute access (.__class__) is not allowed, in 'theta.__class__'
->>> parse_expression("9**9**9", {}, {})
-Traceback (most recent call last):
-    ...
-curvedswim.expressions.ExpressionTooLarge: the exponent 387420489 is beyond the limit of 1000, in '9**9**9'
->>> parse_expression("7**999", {}, {})
-Traceback (most recent call last):
-    ...
-curvedswim.expressions.ExpressionTooLarge: the power would be about 10**844; numbers beyond 10**300 are not allowed, in '7**999'
+>>> try:
+...     parse_expression("theta.__class__", {"theta": theta}, {})
+... except ExpressionError as error:
+...     print(error)
+attribute access (.__class__) is not allowed, in 'theta.__class__'
+>>> try:
+...     parse_expression("9**9**9", {}, {})
+... except ExpressionTooLarge as error:
+...     print(error)
+the exponent 387420489 is beyond the limit of 1000, in '9**9**9'
+>>> try:
+...     parse_expression("7**999", {}, {})
+... except ExpressionTooLarge as error:
+...     print(error)
+the power would be about 10**844; numbers beyond 10**300 are not allowed, in '7**999'
 """
 
 from __future__ import annotations

@@ -180,10 +180,11 @@ def check_output(path, flag: str | None = None, *, figure: bool = False) -> None
     Matplotlib writes.  ``flag`` (e.g. ``"--csv"``) is named in the message.
 
     >>> check_output("results/run.csv", "--csv")
-    >>> check_output("run.xyz", "--plot", figure=True)  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-      ...
-    curvedswim.files.OutputError: --plot run.xyz: Matplotlib cannot write .xyz figures; use one of the suffixes ...
+    >>> try:  # doctest: +ELLIPSIS
+    ...     check_output("run.xyz", "--plot", figure=True)
+    ... except OutputError as error:
+    ...     print(error)
+    --plot run.xyz: Matplotlib cannot write .xyz figures; use one of the suffixes ...
     """
     path = Path(path)
     label = _label(path, flag)

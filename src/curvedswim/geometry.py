@@ -42,8 +42,9 @@ def curvature_map(numeric, resolution: int = 400) -> tuple:
     >>> try:
     ...     curvature_map(NumericModel(ShapeDynamics(load_layout("three_arms"))))
     ... except GeometryError as error:
-    ...     print(error)
-    the curvature map and the Stokes bound need two shape variables, not 4 (theta_h, theta_1, theta_2, theta_3)
+    ...     print(*str(error).split(", not "), sep=",\\nnot ")
+    the curvature map and the Stokes bound need two shape variables,
+    not 4 (theta_h, theta_1, theta_2, theta_3)
     """
     function = height_function(numeric)  # first: it refuses a layout without two shape variables
     layout = numeric.layout

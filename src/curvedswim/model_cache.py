@@ -23,7 +23,8 @@ A cache folder that cannot be written is not an error: nothing is stored.
 >>> layout = load_layout("paper2022")
 >>> load(layout, "rotation_z") is None
 True
->>> path = store(layout, "rotation_z", {"summary": {"a": 1.5}, "describe": "d", "latex": "l", "numeric": None})
+>>> entry = {"summary": {"a": 1.5}, "describe": "d", "latex": "l", "numeric": None}
+>>> path = store(layout, "rotation_z", entry)
 >>> load(layout, "rotation_z")["summary"]
 {'a': 1.5}
 >>> del os.environ["CURVEDSWIM_CACHE"]

@@ -100,8 +100,9 @@ class NumericModel:
 
         >>> from curvedswim.layout import load_layout
         >>> built = NumericModel(ShapeDynamics(load_layout("paper2022")))
-        >>> again = NumericModel.from_functions(built.layout, {n: getattr(built, n) for n in FUNCTIONS},
-        ...                                     built.names, built.total_mass, built.radius)
+        >>> functions = {n: getattr(built, n) for n in FUNCTIONS}
+        >>> again = NumericModel.from_functions(built.layout, functions, built.names,
+        ...                                     built.total_mass, built.radius)
         >>> float(again.inertia_zz([0.1, 0.2])) == float(built.inertia_zz([0.1, 0.2]))
         True
         """
