@@ -81,11 +81,7 @@ class Swimmer:
         if stored is not None:
             try:
                 return self._numeric_from(stored)
-            except (
-                ValueError,
-                TypeError,
-                RuntimeError,
-            ) as problem:  # RuntimeError: CasADi refused the stream
+            except (ValueError, TypeError, RuntimeError) as problem:  # CasADi refused the stream
                 import warnings
 
                 warnings.warn(
