@@ -16,7 +16,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .recording import IdentificationError, Recording, as_runs, read_recording, recorded_shape
+from .recording import (
+    IdentificationError,
+    Recording,
+    as_runs,
+    read_recording,
+    recorded_shape,
+    reported,
+)
 
 __all__ = [
     "DecayBin",
@@ -87,28 +94,7 @@ class DecayFit:
 
     def summary(self) -> dict:
         """The numbers as a dict (JSON-ready), bins as lists."""
-        keys = (
-            "tau_c",
-            "tau_c_ccw",
-            "tau_c_cw",
-            "interval",
-            "interval_ccw",
-            "interval_cw",
-            "quartiles_ccw",
-            "quartiles_cw",
-            "asymmetry",
-            "ratio",
-            "symmetric",
-            "inertia",
-            "speed_range",
-            "counts",
-            "window",
-            "polyorder",
-            "confidence",
-        )
-        result = {key: getattr(self, key) for key in keys}
-        result["bins"] = [vars(entry) for entry in self.bins]
-        return result
+        return reported(self, bins=[vars(entry) for entry in self.bins])
 
     def __str__(self) -> str:
         low, high = self.interval

@@ -17,7 +17,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..environment import STANDARD_GRAVITY
-from .recording import IdentificationError, Recording, as_runs, read_recording, recorded_shape
+from .recording import (
+    IdentificationError,
+    Recording,
+    as_runs,
+    read_recording,
+    recorded_shape,
+    reported,
+)
 
 __all__ = [
     "TiltFit",
@@ -90,26 +97,8 @@ class TiltFit:
     phi_bar_fit: np.ndarray = field(repr=False)  # rad
 
     def summary(self) -> dict:
-        keys = (
-            "theta_g",
-            "theta_g_stderr",
-            "interval",
-            "theta_g_paper",
-            "envelope_period",
-            "envelope_period_stderr",
-            "envelope_period_crossings",
-            "decay_rate",
-            "decay_rate_stderr",
-            "omega0",
-            "tau_g",
-            "I0",
-            "total_mass",
-            "radius",
-            "gravity",
-            "confidence",
-            "residual_rms",
-        )
-        return {key: getattr(self, key) for key in keys}
+        """The numbers as a dict (JSON-ready)."""
+        return reported(self)
 
     def __str__(self) -> str:
         low, high = self.interval

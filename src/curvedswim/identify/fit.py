@@ -21,7 +21,7 @@ from ..body import body_rates
 from ..environment import STANDARD_GRAVITY, Environment, GravityWell, SmoothCoulomb
 from ..scenario import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 from ..schemes import fixed_step
-from .recording import IdentificationError, Recording, as_recording, recorded_shape
+from .recording import IdentificationError, Recording, as_recording, recorded_shape, reported
 
 __all__ = [
     "DEFAULTS",
@@ -245,23 +245,8 @@ class TrajectoryFit:
     phi_model: np.ndarray = field(repr=False)
 
     def summary(self) -> dict:
-        keys = (
-            "values",
-            "fitted",
-            "stderr",
-            "interval",
-            "residual_rms",
-            "degrees_of_freedom",
-            "iterations",
-            "converged",
-            "message",
-            "initial",
-            "substeps",
-            "confidence",
-        )
-        result = {key: getattr(self, key) for key in keys}
-        result["correlation"] = self.correlation.tolist()
-        return result
+        """The numbers as a dict (JSON-ready): the correlation matrix as lists, no covariance."""
+        return reported(self, omit=("covariance",), correlation=self.correlation.tolist())
 
     def __str__(self) -> str:
         lines = [

@@ -6,6 +6,8 @@ the file, the line and the column.
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -263,3 +265,12 @@ def as_recording(numeric, data) -> Recording:
         f"data must be a Recording, a CSV path, a Trajectory or a dict of columns, "
         f"not {type(data).__name__}"
     )
+
+
+def reported(result, omit=(), **replaced) -> dict:
+    """A fit's result (a dataclass) as a dict of the fields its repr shows (not the arrays kept
+    for plots), but those in ``omit``, with ``replaced`` values (JSON-ready forms) put in."""
+    fields = [
+        field.name for field in dataclasses.fields(result) if field.repr and field.name not in omit
+    ]
+    return {name: replaced[name] if name in replaced else getattr(result, name) for name in fields}

@@ -6,11 +6,13 @@ The body frame turns with the robot by phi about the surface's symmetry axis
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import sympy as sp
 
 from ..layout import Layout, PointMass
 
-__all__ = ["mass_position", "rotation_z"]
+__all__ = ["LayoutModel", "mass_position", "rotation_z"]
 
 
 def mass_position(layout: Layout, point_mass: PointMass) -> sp.Matrix:
@@ -46,3 +48,25 @@ def rotation_z(phi) -> sp.Matrix:
             [0, 0, 1],
         ]
     )
+
+
+class LayoutModel:
+    """What every symbolic model of a layout has: the layout, its shape symbols in order
+    (``shape``), its parameters' values (``parameters``, symbol -> SI number), the masses'
+    body-frame positions and the total mass m_s (kg, for the gravity well)."""
+
+    def __init__(self, layout: Layout):
+        self.layout = layout
+        self.shape = layout.shape_symbols
+        self.parameters = dict(layout.values)
+
+    @cached_property
+    def positions(self) -> dict:
+        """name -> the body-frame position r_i(s) of each point mass, a 3x1 Matrix (m)."""
+        return {mass.name: mass_position(self.layout, mass) for mass in self.layout.masses}
+
+    @cached_property
+    def total_mass(self) -> sp.Expr:
+        return sum(mass.mass for mass in self.layout.masses) + sum(
+            body.mass for body in self.layout.bodies if body.mass is not None
+        )

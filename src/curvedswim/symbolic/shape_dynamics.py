@@ -34,7 +34,7 @@ import sympy as sp
 from scipy.optimize import minimize
 
 from ..layout import Layout, describe_point, evaluate_on_box, shape_samples
-from .kinematics import mass_position
+from .kinematics import LayoutModel
 
 __all__ = ["ShapeDynamics"]
 
@@ -72,7 +72,7 @@ def _vanishes(expr: sp.Expr, symbols) -> bool:
     return sp.simplify(tidy) == 0
 
 
-class ShapeDynamics:
+class ShapeDynamics(LayoutModel):
     """The symbolic model of a layout turning about +z (``motion = "rotation_z"``).
 
     Every result is a SymPy expression in the shape variables (``shape``) and
@@ -98,17 +98,11 @@ class ShapeDynamics:
                 f"'{layout.motion}': ShapeDynamics models motion = \"rotation_z\" only; "
                 "so3 layouts have SO3Dynamics (curvedswim derive and simulate handle them)",
             )
-        self.layout = layout
-        self.shape = layout.shape_symbols
-        self.parameters = dict(layout.values)
+        super().__init__(layout)
         if check:
             self.check_inertia_positive()
 
     # -- kinematics and momentum map --------------------------------------------
-
-    @cached_property
-    def positions(self) -> dict:
-        return {mass.name: mass_position(self.layout, mass) for mass in self.layout.masses}
 
     @cached_property
     def inertia_zz(self) -> sp.Expr:
@@ -189,12 +183,6 @@ class ShapeDynamics:
                 f"{len(self.shape)}: use curvature (the 2-form)"
             )
         return self.curvature[0, 1]
-
-    @cached_property
-    def total_mass(self) -> sp.Expr:
-        return sum(mass.mass for mass in self.layout.masses) + sum(
-            body.mass for body in self.layout.bodies if body.mass is not None
-        )
 
     # -- closed paths ------------------------------------------------------------------
 

@@ -57,7 +57,7 @@ import numpy as np
 import sympy as sp
 
 from ..layout import Layout, describe_point, evaluate_on_box, shape_samples
-from .kinematics import mass_position
+from .kinematics import LayoutModel
 from .shape_dynamics import _tidy
 
 __all__ = ["AXIAL_BODIES", "SO3Dynamics", "hat"]
@@ -116,7 +116,7 @@ def _adjugate_and_determinant(block: sp.Matrix) -> tuple:
     return sp.Matrix(3, 3, lambda i, j: cofactor[j][i]), determinant
 
 
-class SO3Dynamics:
+class SO3Dynamics(LayoutModel):
     """The symbolic model of a layout rotating freely about the centre (``motion = "so3"``;
     a ``rotation_z`` layout is accepted too, to compare with :class:`ShapeDynamics`).
 
@@ -145,19 +145,13 @@ class SO3Dynamics:
             raise ValueError(
                 f"axial_bodies must be one of {', '.join(AXIAL_BODIES)}, not {axial_bodies!r}"
             )
-        self.layout = layout
+        super().__init__(layout)
         self.axial_bodies = axial_bodies
-        self.shape = layout.shape_symbols
-        self.parameters = dict(layout.values)
         self.body_inertias  # noqa: B018 -- refuse an inertia_zz-only body now, not on first use
         if check:
             self.check_inertia_positive()
 
     # -- kinematics and momentum map ------------------------------------------------
-
-    @cached_property
-    def positions(self) -> dict:
-        return {mass.name: mass_position(self.layout, mass) for mass in self.layout.masses}
 
     @cached_property
     def body_inertias(self) -> dict:
@@ -289,12 +283,6 @@ class SO3Dynamics:
     @cached_property
     def abelian_curvature(self) -> dict:
         return self._curvature(bracket=False)
-
-    @cached_property
-    def total_mass(self) -> sp.Expr:
-        return sum(mass.mass for mass in self.layout.masses) + sum(
-            body.mass for body in self.layout.bodies if body.mass is not None
-        )
 
     # -- numbers -------------------------------------------------------------------------
 
