@@ -49,6 +49,17 @@ def _suggest(name: str, known) -> str:
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
+def _known_names(table, names, what: str):
+    """GaitError for the first key of ``table`` (a mapping name -> values) that is not one of
+    the gait's shape variables ``names``; ``what`` names the argument (e.g. "values")."""
+    for key in table:
+        if key not in names:
+            raise GaitError(
+                f"{what}: unknown shape variable {key!r}{_suggest(str(key), names)}; "
+                f"the gait's variables are {', '.join(names)}"
+            )
+
+
 def _resolve_names(names) -> tuple[str, ...]:
     """The shape variable names: from a Layout (its order) or a sequence of strings."""
     if isinstance(names, Layout):

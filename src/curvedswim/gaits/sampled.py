@@ -8,7 +8,7 @@ import casadi
 import numpy as np
 from scipy.interpolate import CubicSpline, PPoly
 
-from .base import Gait, GaitError, _check_period, _reduce, _resolve_names, _select, _suggest
+from .base import Gait, GaitError, _check_period, _reduce, _resolve_names, _known_names, _select
 
 MINIMUM_SAMPLES = 4  # of a Sampled gait (periodic cubic spline)
 
@@ -81,12 +81,7 @@ class Sampled(Gait):
 
     def _values(self, values, count) -> np.ndarray:
         if isinstance(values, Mapping):
-            for key in values:
-                if key not in self.names:
-                    raise GaitError(
-                        f"values: unknown shape variable {key!r}{_suggest(str(key), self.names)}; "
-                        f"the gait's variables are {', '.join(self.names)}"
-                    )
+            _known_names(values, self.names, "values")
             missing = [name for name in self.names if name not in values]
             if missing:
                 raise GaitError(f"values has no samples for {', '.join(missing)}")

@@ -10,7 +10,7 @@ from collections.abc import Mapping
 import casadi
 import numpy as np
 
-from .base import TWO_PI, Gait, GaitError, _number, _reduce, _resolve_names, _select, _suggest
+from .base import TWO_PI, Gait, GaitError, _known_names, _number, _reduce, _resolve_names, _select
 
 # Stroke profiles f(u) for the fraction u in [0, 1] of a stroke: s = s0 + (s1 - s0) f(u).
 PROFILES = ("cycloidal", "cosine")
@@ -93,12 +93,7 @@ class Strokes(Gait):
 
     def _corners(self, corners) -> np.ndarray:
         if isinstance(corners, Mapping):
-            for key in corners:
-                if key not in self.names:
-                    raise GaitError(
-                        f"corners: unknown shape variable {key!r}{_suggest(str(key), self.names)}; "
-                        f"the gait's variables are {', '.join(self.names)}"
-                    )
+            _known_names(corners, self.names, "corners")
             rows = []
             for name in self.names:
                 if name not in corners:
