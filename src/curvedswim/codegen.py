@@ -177,18 +177,18 @@ def latex_equations(model, derivation: str) -> str:
                     rf"F_{{{sp.latex(model.shape[i])} {sp.latex(model.shape[j])}}} &= "
                     f"{sp.latex(model.curvature[i, j])}"
                 )
+    lines = [f"% {line}" for line in _header_lines(model, derivation)]
+    return "\n".join([*lines, *latex_align(rows, model)]) + "\n"
+
+
+def latex_align(rows, model) -> list:
+    """The LaTeX lines of one align environment of ``rows`` (each ``left &= right``) and the
+    model's parameter values as a closing comment."""
     values = ", ".join(
         f"{sp.latex(symbol)} = {model.parameters[symbol]:g}"
         for symbol in sorted(model.parameters, key=lambda s: s.name)
     )
-    lines = [f"% {line}" for line in _header_lines(model, derivation)]
-    lines += [
-        r"\begin{align}",
-        " \\\\\n".join(rows),
-        r"\end{align}",
-        f"% parameters (SI): {values}",
-    ]
-    return "\n".join(lines) + "\n"
+    return [r"\begin{align}", " \\\\\n".join(rows), r"\end{align}", f"% parameters (SI): {values}"]
 
 
 # -- SymPy -> CasADi -------------------------------------------------------------------

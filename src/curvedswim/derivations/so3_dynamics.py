@@ -11,7 +11,7 @@ NAME the derivation gives
 
 import sympy as sp
 
-from ..codegen import regenerate_command
+from ..codegen import latex_align, regenerate_command
 from ..files import safe_file_name
 from ..layout import Layout, load_layout, shipped_layouts
 from ..symbolic import SO3Dynamics
@@ -70,10 +70,6 @@ def derive(name_or_path) -> dict:
                 f"{sp.latex(sp.factor_terms(sp.together(F[2])))}"
             )
 
-    values = ", ".join(
-        f"{sp.latex(symbol)} = {model.parameters[symbol]:g}"
-        for symbol in sorted(model.parameters, key=lambda s: s.name)
-    )
     header = [
         f"{layout.name}: full SO(3) shape dynamics about the fixed centre of a "
         f"{layout.surface.kind} of radius R.",
@@ -89,11 +85,5 @@ def derive(name_or_path) -> dict:
             "The z axis does not decouple: A and F are long; evaluate them with "
             "curvedswim.so3.SO3Model."
         )
-    lines = [f"% {line}" for line in header]
-    lines += [
-        r"\begin{align}",
-        " \\\\\n".join(rows),
-        r"\end{align}",
-        f"% parameters (SI): {values}",
-    ]
+    lines = [f"% {line}" for line in header] + latex_align(rows, model)
     return {f"{safe_file_name(layout.name)}_so3.tex": "\n".join(lines) + "\n"}

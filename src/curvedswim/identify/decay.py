@@ -16,14 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .recording import (
-    IdentificationError,
-    Recording,
-    as_runs,
-    read_recording,
-    recorded_shape,
-    reported,
-)
+from .recording import IdentificationError, Recording, as_runs, read_recording
+from .recording import recorded_shape, reported
 
 __all__ = [
     "DecayBin",
