@@ -234,3 +234,15 @@ def test_a_run_records_the_content_it_came_from(tmp_path, capsys):
     assert shipped["gait_hash"] == edited["gait_hash"]
     settings = str(np.load(tmp_path / "run.npz")["settings"])
     assert shipped["layout_hash"] in settings and shipped["gait_hash"] in settings
+
+
+def test_a_layout_name_cannot_write_outside_the_output_folder(tmp_path, capsys):
+    """Item 3: the name is free text; the generated files' names are made plain."""
+    text = resources.files("curvedswim").joinpath("layouts/paper2022.toml").read_text()
+    path = tmp_path / "evil.toml"
+    path.write_text('name = "../../escaped"\n' + text.split("\n", 1)[1])
+    out = tmp_path / "a" / "b"
+    assert main(["derive", str(path), "--write", "--out", str(out)]) == 0
+    written = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file() and p != path)
+    assert written and all(p.parts[:2] == ("a", "b") and len(p.parts) == 3 for p in written), written
+    assert not any("escaped" in str(p) for p in tmp_path.parent.glob("*escaped*"))
