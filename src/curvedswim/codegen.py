@@ -44,9 +44,8 @@ def regenerate_command(layout) -> str:
     file)."""
     import shlex
 
-    shipped = " (shipped layout)"  # how load_layout names the source of a shipped layout
-    if layout.source.endswith(shipped):
-        return f"`curvedswim derive {shlex.quote(layout.source[: -len(shipped)])} --write`"
+    if layout.shipped_name is not None:
+        return f"`curvedswim derive {shlex.quote(layout.shipped_name)} --write`"
     return (
         f"`curvedswim derive {shlex.quote(layout.source)} --write --out DIR` "
         "(DIR: this file's folder)"

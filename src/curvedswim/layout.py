@@ -89,6 +89,7 @@ FUNCTIONS = {
 }
 _CALLABLE = {name: function for name, function in FUNCTIONS.items() if name not in CONSTANTS}
 RADIUS_NAME = "R"
+SHIPPED = " (shipped layout)"  # how a shipped layout's source is named
 # Beyond these the derivation takes minutes (200 masses: 73 s) or the check of the
 # shape box exhausts memory (20 shape variables: 26 GiB), with no feedback.
 MAX_POINT_MASSES = 64
@@ -168,6 +169,16 @@ class Layout:
     content_hash: str = ""  # SHA-256 of the file's text: results are keyed by it, never by the name
 
     @property
+    def shipped_name(self) -> str | None:
+        """The name this layout ships under (``load_layout`` found it in the package), or None
+        for a layout read from a file.
+
+        >>> load_layout("paper2022").shipped_name
+        'paper2022'
+        """
+        return self.source[: -len(SHIPPED)] if self.source.endswith(SHIPPED) else None
+
+    @property
     def shape_symbols(self) -> tuple:
         return tuple(variable.symbol for variable in self.shape)
 
@@ -205,7 +216,7 @@ def _read(name_or_path) -> tuple[str, str]:
     if not looks_like_path:
         shipped = resources.files("curvedswim") / "layouts" / f"{name_or_path}.toml"
         if shipped.is_file():
-            return shipped.read_text(encoding="utf-8"), f"{name_or_path} (shipped layout)"
+            return shipped.read_text(encoding="utf-8"), f"{name_or_path}{SHIPPED}"
         if not path.exists():
             raise LayoutError(
                 str(name_or_path),

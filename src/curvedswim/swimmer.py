@@ -190,9 +190,8 @@ class Swimmer:
         """
         from .derivations import checkout_generated
         from .files import write_generated
-        from .shipped import shipped_layouts
 
-        shipped = self.layout.source.endswith("(shipped layout)") and self.name in shipped_layouts()
+        shipped = self.layout.shipped_name is not None
         out = out if out is not None else checkout_generated() if shipped else None
         if out is None:
             raise SwimmerError(
