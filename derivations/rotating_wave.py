@@ -2,7 +2,7 @@
 
 Paper: main text Eqs. (2)-(4), Methods "Calculating Berry phases and applying the
 rotating-wave approximation" and "Two diverging friction models", SI S5 and S7
-of curved-space-swimmer.tex.
+of the paper (Li, Wang, …, Goldman, Rocklin; see the README).
 
     python derivations/rotating_wave.py            # write generated/rotating_wave.tex
     python derivations/rotating_wave.py --check    # compare with generated/, write nothing

@@ -1,6 +1,6 @@
 """Shape dynamics of a layout turning about the surface's axis.
 
-Paper: Methods "Shape dynamics" and SI S3 of curved-space-swimmer.tex.
+Paper (see the README): Methods "Shape dynamics" and SI S3.
 
     python derivations/shape_dynamics.py             # every shipped layout
     python derivations/shape_dynamics.py paper2022   # one layout (a name or a path)

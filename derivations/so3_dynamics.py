@@ -1,6 +1,6 @@
 """Full SO(3) shape dynamics of a layout rotating freely about the sphere's centre.
 
-Paper: Methods "Shape dynamics" of curved-space-swimmer.tex (the Lie-algebra
+Paper (see the README): Methods "Shape dynamics" (the Lie-algebra
 element R^-1 R_dot).
 
     python derivations/so3_dynamics.py                    # every shipped layout with motion = "so3"

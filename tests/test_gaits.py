@@ -451,7 +451,7 @@ def test_bad_csv(tmp_path, what, text, names, words):
 
 # -- gait files (TOML) -------------------------------------------------------------------
 
-DESIGN_EXAMPLE = """\
+GAIT_FILE_EXAMPLE = """\
 kind = "sinusoid"        # also "fourier", "strokes", "sampled" (with csv = "PATH")
 period = 10.73           # s
 
@@ -475,7 +475,7 @@ def same(first, second, period):
 
 def test_the_design_example_is_the_paper_gait(tmp_path):
     path = tmp_path / "gait.toml"
-    path.write_text(DESIGN_EXAMPLE)
+    path.write_text(GAIT_FILE_EXAMPLE)
     same(load_gait(path, PAPER), paper_gait(PAPER), 10.73)
     same(load_gait(f"file:{path}", "paper2022"), paper_gait(PAPER), 10.73)
 
@@ -516,9 +516,9 @@ TOML_CASES = [
 
 @pytest.mark.parametrize("what, old, new, words", TOML_CASES, ids=[case[0] for case in TOML_CASES])
 def test_bad_toml(tmp_path, what, old, new, words):
-    assert old in DESIGN_EXAMPLE
+    assert old in GAIT_FILE_EXAMPLE
     path = tmp_path / "gait.toml"
-    path.write_text(DESIGN_EXAMPLE.replace(old, new))
+    path.write_text(GAIT_FILE_EXAMPLE.replace(old, new))
     with pytest.raises(GaitError) as caught:
         load_gait(path, PAPER)
     message = str(caught.value)
