@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -272,14 +271,10 @@ class OptimalGait:
 
     def to_csv(self, path):
         """t and the shape over one period, the format of ``--gait file:GAIT.csv``."""
-        from ..files import write_atomic
+        from ..files import write_columns_csv
 
         times, shape = self.samples()
-        rows = [",".join(["t", *self.names])]
-        rows += [
-            ",".join(f"{value:.17g}" for value in (t, *shape[:, k])) for k, t in enumerate(times)
-        ]
-        write_atomic(Path(path), "\n".join(rows) + "\n")
+        write_columns_csv(path, {"t": times, **dict(zip(self.names, shape))})
 
     def summary(self) -> dict:
         return {
