@@ -35,6 +35,7 @@ __all__ = [
     "fastest_rate",
     "fixed_step_grid",
     "fixed_step_integrator",
+    "grid_step",
     "simulate",
     "steady_state",
     "step_warnings",
@@ -257,10 +258,12 @@ class Trajectory(Samples):
         save_figure(figure, path)
 
 
-def _grid_step(dynamics, terms, dt: float, method: str):
-    """One step on X = (k, phi, L, Phi, Lambda), the gait evaluated at t = (k + fraction) dt."""
+def grid_step(dynamics, terms, dt, method: str, parameters=None) -> ca.Function:
+    """One step (X, p) -> X_next on X = (k, phi, L, Phi, Lambda), the gait evaluated at
+    t = (k + fraction) dt.  dt (s) is a number, or an SX expression of ``parameters`` (the
+    column of SX symbols p, when given: a swept period makes dt = T / steps)."""
     X = ca.SX.sym("X", 5)
-    p = ca.SX.sym("p", dynamics.size1_in(2))
+    p = ca.SX.sym("p", dynamics.size1_in(2)) if parameters is None else parameters
     k, x = X[0], X[1:]
     x_next = fixed_step(
         lambda state, fraction: dynamics(state, terms((k + fraction) * dt, p), p), x, dt, method
@@ -293,7 +296,7 @@ def fixed_step_integrator(
     """Generate (and compile, by content hash) the fixed-step integrator of a scenario:
     states X = (k, phi, L, Phi, Lambda), parameters p (the column of SX symbols ``parameters``)."""
     grid = uniform_grid(t_end, dt, output_dt, error=SimulationError)
-    step = _grid_step(
+    step = grid_step(
         body_rates(environment, parameters),
         gait_terms(numeric, shape_path, parameters),
         grid.dt,

@@ -218,6 +218,12 @@ class Swimmer:
             f"the averaged theory is for rotation_z layouts; {self.name} is a free (so3) layout"
         )
 
+    def steady(self, gait, scenario, **options):
+        """The periodic orbit of ``gait`` in the scenario's environment (rotation_z layouts)."""
+        raise SwimmerError(
+            f"steady states are for rotation_z layouts; {self.name} is a free (so3) layout"
+        )
+
     def _header(self) -> dict:
         """The keys every ``derive --json`` summary starts with."""
         layout = self.layout
@@ -346,6 +352,23 @@ class PlanarSwimmer(Swimmer):
         from .theory import Theory
 
         return Theory(self.numeric, gait, self.environment(scenario))
+
+    def steady(self, gait, scenario, **options):
+        """The steady state of ``gait`` as a periodic orbit
+        (:func:`curvedswim.steady.periodic_orbit`), in the scenario's environment with its
+        fixed-step method (rk4 unless euler) and dt; ``options`` go to periodic_orbit.
+
+        Returns
+        -------
+        PeriodicOrbit
+            phi_ss, L_ss, the drift per cycle without a well, the Floquet multipliers.
+        """
+        from .steady import periodic_orbit
+
+        method = scenario.method if scenario.method in ("euler", "rk4") else "rk4"
+        return periodic_orbit(
+            self, gait, self.environment(scenario), method=method, dt=scenario.dt, **options
+        )
 
     def simulate(self, gait, scenario):
         """Integrate phi and L for ``gait`` under the scenario's environment and integrator.

@@ -1,0 +1,485 @@
+"""Steady states found directly: the periodic orbit of the period map.
+
+A steady state of the body under a periodic gait of period T is a periodic orbit of
+
+    phi_dot = (L - a(t)) / I(t),        dL/dt = tau_friction(phi_dot) + tau_potential(phi).
+
+The period map P takes (phi, L) at t = 0 to (phi, L) at t = T (with the quadratures
+Phi = int phi dt and Lambda = int L dt over the period riding along).  In a well
+(tau_g != 0) the orbit is a fixed point, P(phi, L) = (phi, L); without one nothing depends
+on phi, L alone is periodic, P_L(phi, L) = L, and phi advances by the same drift every
+cycle.  Then
+
+    phi_ss = Phi(T) / T,    L_ss = Lambda(T) / T        (the exact cycle averages),
+
+and the eigenvalues of dP at the orbit are its Floquet multipliers: the orbit attracts
+when every |multiplier| < 1, and the largest modulus is the factor by which a transient
+near the plateau shrinks per cycle.  (Without a well, phi's translation has multiplier 1
+exactly; it is left out of the multipliers reported.)
+
+:func:`periodic_orbit` solves P(z) = z by Newton's method.  With smooth laws the period map
+is a fold of the fixed-step scheme (RK4 by default, dt <= 0.01 s, which gives phi_ss to
+better than 1e-8 rad) and its Jacobian comes from CasADi's algorithmic differentiation
+through the fold.  With sharp Coulomb friction the map is the event-located stick-slip
+scheme, only piecewise smooth; its Jacobian is taken by central finite differences.
+Newton starts from the averaged theory's prediction; where it fails, a few periods of
+simulation from there give it a second start.  Where there is no attracting orbit (a well
+without dissipation, no friction and no well, an orbit that repels) it says so with a
+:class:`SteadyStateError`, never a number.
+
+>>> from curvedswim import Scenario, Swimmer
+>>> swimmer, scenario = Swimmer.from_layout("paper2022"), Scenario()
+>>> orbit = swimmer.steady(scenario.build_gait(swimmer.layout), scenario)
+>>> round(orbit.phi_ss, 4), orbit.drift_per_cycle, orbit.floquet_moduli[-1] < 1
+(-0.0829, None, True)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .body import body_rates, gait_terms
+from .compile_cache import compiled_once
+from .gaits import Sequence
+from .simulate import grid_step
+
+__all__ = ["PeriodMap", "PeriodicOrbit", "SteadyStateError", "period_map", "periodic_orbit"]
+
+TOLERANCE = 1e-13  # rad: the residual at which Newton stops (see PeriodicOrbit.residual)
+MAX_ITERATIONS = 25
+FALLBACK_PERIODS = 40  # periods simulated from the theory's start when Newton fails from it
+ATTRACTING = 1.0 - 1e-9  # the largest Floquet modulus of an orbit that attracts
+DIFFERENCE_STEP = 1e-6  # rad (and its equivalent in L): the finite differences of a sharp law
+
+
+class SteadyStateError(ValueError):
+    """No attracting periodic orbit: a well without dissipation, no friction and no well, a
+    gait that is not periodic, an orbit that repels, or Newton that does not converge."""
+
+
+@dataclass
+class PeriodicOrbit:
+    """The steady state as a periodic orbit (SI units).
+
+    phi0, L0: the orbit's state at t = 0 (and at every t = k T); phi_ss, L_ss: the averages of
+    phi and L over one period on the orbit (phi_ss is NaN without a well: phi drifts);
+    drift_per_cycle: phi(T) - phi(0) without a well (rad), None in a well; multipliers: the
+    Floquet multipliers (complex), without phi's neutral 1 when there is no well; residual:
+    the largest of |phi(T) - phi(0)| (in a well) and |L(T) - L(0)| T / I(0), in rad (a
+    mismatch of L by dL turns the body by about dL T / I over a period); iterations: Newton
+    steps; how: the method in words; solve_s: the wall time of the solve, building included.
+    """
+
+    phi0: float
+    L0: float
+    phi_ss: float
+    L_ss: float
+    drift_per_cycle: float | None
+    multipliers: np.ndarray
+    residual: float
+    iterations: int
+    how: str
+    solve_s: float
+    period: float
+    method: str
+    dt: float
+    warnings: list = field(default_factory=list)
+
+    @property
+    def floquet_moduli(self) -> list:
+        """|multipliers|, ascending."""
+        return sorted(float(abs(value)) for value in self.multipliers)
+
+    @property
+    def floquet_max(self) -> float:
+        """The largest Floquet modulus: the factor a transient near the orbit shrinks by per
+        cycle."""
+        return self.floquet_moduli[-1]
+
+    @property
+    def stable(self) -> bool:
+        return self.floquet_max < ATTRACTING
+
+    def summary(self) -> dict:
+        """What ``curvedswim steady --json`` prints (NaN becomes null)."""
+        return {
+            "phi_ss": self.phi_ss,
+            "L_ss": self.L_ss,
+            "drift_per_cycle": self.drift_per_cycle,
+            "floquet_moduli": self.floquet_moduli,
+            "floquet_multipliers": [[float(v.real), float(v.imag)] for v in self.multipliers],
+            "residual": self.residual,
+            "iterations": self.iterations,
+            "how": self.how,
+            "solve_s": self.solve_s,
+            "phi0": self.phi0,
+            "L0": self.L0,
+            "period": self.period,
+            "method": self.method,
+            "dt": self.dt,
+            "warnings": list(self.warnings),
+        }
+
+    def describe(self, name: str) -> str:
+        """The orbit in a few lines of text, for the layout called ``name``."""
+        moduli = ", ".join(f"{value:.6g}" for value in self.floquet_moduli)
+        plateau = (
+            f"  phi_ss = {self.phi_ss:.10g} rad (the average over a period on the orbit)"
+            if self.drift_per_cycle is None
+            else f"  no well: phi drifts by {self.drift_per_cycle:.10g} rad per cycle"
+        )
+        lines = [
+            f"{name}: periodic orbit of period {self.period:g} s ({self.method}, dt = "
+            f"{self.dt:.4g} s)",
+            plateau,
+            f"  L_ss = {self.L_ss:.10g} kg m^2/s",
+            f"  orbit at t = 0: phi = {self.phi0:.10g} rad, L = {self.L0:.10g} kg m^2/s",
+            f"  Floquet moduli {moduli} ({'attracting' if self.stable else 'NOT attracting'})",
+            f"  residual {self.residual:.3g} rad after {self.iterations} Newton iterations, "
+            f"{self.solve_s:.3g} s",
+            f"  how: {self.how}",
+        ]
+        return "\n".join(lines + [f"  warning: {warning}" for warning in self.warnings])
+
+
+class PeriodMap:
+    """z = (phi, L) at t = 0 -> (phi, L, Phi, Lambda) at t = T, and its Jacobian d(phi, L)/dz.
+
+    ``evaluate(z, p)`` returns (end (4,), jacobian (2, 2)); p holds the values of the
+    parameters the map was built with (a continuation's; empty by default).  Built by
+    :func:`period_map`.
+    """
+
+    def __init__(self, evaluate, period, steps, dt, method, how, sharp):
+        self._evaluate = evaluate
+        self.period, self.steps, self.dt, self.method = period, steps, dt, method
+        self.how, self.sharp = how, sharp
+
+    def __call__(self, z, p=()):
+        end, jacobian = self._evaluate(np.asarray(z, dtype=float), np.asarray(p, dtype=float))
+        return np.asarray(end, dtype=float).ravel(), np.asarray(jacobian, dtype=float)
+
+
+def steps_per_period(period: float, dt: float) -> int:
+    """The whole number of fixed steps of at most dt (s) that make one period T (s)."""
+    return max(8, math.ceil(period / dt - 1e-9))
+
+
+def period_map(
+    numeric,
+    shape_path,
+    environment,
+    period,
+    dt: float = 0.01,
+    method: str = "rk4",
+    parameters=None,
+    compile: bool = False,
+    steps: int | None = None,
+) -> PeriodMap:
+    """The period map of a gait's shape path in an environment.
+
+    Parameters
+    ----------
+    numeric : NumericModel
+        The body.
+    shape_path : callable
+        t -> (s, s_dot, s_ddot) as CasADi expressions (``Gait.casadi``), possibly in the
+        symbols ``parameters``.
+    environment : Environment
+        Friction and the well; its numbers may be symbols of ``parameters`` (smooth laws only).
+    period : float or SX
+        T (s), a number or an expression of ``parameters``; the period of a continuation's
+        largest T sets the steps.
+    dt : float
+        The largest step (s): a period is ``steps_per_period(T, dt)`` steps.
+    method : {"rk4", "euler"}
+    parameters : SX column, optional
+        The symbols left open, set by ``p`` at every call.
+    compile : bool
+        Compile the map and its Jacobian to C (cached by content): worth it for many solves.
+    steps : int, optional
+        Steps per period; by default ``steps_per_period(T, dt)``, which a symbolic T needs
+        given (from its largest value).
+    """
+    parameters = ca.SX(0, 1) if parameters is None else parameters
+    numbers = isinstance(period, (int, float))
+    if steps is None:
+        if not numbers:
+            raise ValueError("a symbolic period needs the steps per period given")
+        steps = steps_per_period(float(period), dt)
+    if environment.friction is not None and environment.friction.sharp:
+        if parameters.numel():
+            raise SteadyStateError("a sharp Coulomb law's period map takes numbers, not symbols")
+        return _event_map(numeric, shape_path, environment, float(period), steps, method, compile)
+    step = grid_step(
+        body_rates(environment, parameters),
+        gait_terms(numeric, shape_path, parameters),
+        period / steps,
+        method,
+        parameters,
+    )
+
+    def build():
+        z, p = ca.MX.sym("z", 2), ca.MX.sym("p", step.size1_in(1))
+        end = step.fold(steps)(ca.vertcat(0, z, 0, 0), p)[1:]
+        jacobian = ca.jacobian(end[:2], z)  # forward AD through the fold
+        return [ca.Function("period_map", [z, p], [end, jacobian], ["z", "p"], ["end", "dP"])]
+
+    name = f"period_map_{numeric.layout.name}_{method}"
+    function = compiled_once(name, f"{step.serialize()}|{steps}", build, compile)["period_map"]
+    how = (
+        f"{method} on {steps} steps of {float(period) / steps:.4g} s per period"
+        if numbers
+        else f"{method} on {steps} steps per period"
+    ) + ", the Jacobian by CasADi's algorithmic differentiation through the fold"
+    return PeriodMap(function, period, steps, period / steps, method, how, sharp=False)
+
+
+def _event_map(numeric, shape_path, environment, period, steps, method, compile) -> PeriodMap:
+    """The stick-slip scheme over one period, its Jacobian by central differences."""
+    from .simulate import SimulationError
+    from .stick_slip import StickSlipError, stick_slip_integrator
+
+    integrator = stick_slip_integrator(
+        numeric, shape_path, environment, steps, period / steps, method, steps, compile
+    )
+    inertia = float(numeric.inertia_zz(ca.DM(shape_path(0.0)[0])))
+    scales = np.array([1.0, inertia / period]) * DIFFERENCE_STEP
+    events = []
+
+    def end_of_period(z):
+        try:
+            samples, _, _, located = integrator.march([z[0], z[1], 0.0, 0.0])
+        except StickSlipError as problem:
+            raise SimulationError(str(problem)) from None
+        events.append(len(located))
+        return samples[-1]
+
+    def evaluate(z, p):
+        end = end_of_period(z)
+        columns = []
+        for j in range(2):
+            shift = np.zeros(2)
+            shift[j] = scales[j]
+            ahead, behind = end_of_period(z + shift), end_of_period(z - shift)
+            columns.append((ahead[:2] - behind[:2]) / (2 * scales[j]))
+        return end, np.column_stack(columns)
+
+    how = (
+        f"the event-located stick-slip scheme ({method}, {steps} steps of "
+        f"{period / steps:.4g} s per period; sharp Coulomb makes the map only piecewise smooth), "
+        "its Jacobian by central finite differences"
+    )
+    period_map_ = PeriodMap(evaluate, period, steps, period / steps, method, how, sharp=True)
+    period_map_.events = events  # the events located in each map evaluated
+    return period_map_
+
+
+def dissipation_problem(environment, well: bool) -> str | None:
+    """Why no orbit attracts in ``environment`` (numbers, not symbols), or None: a well
+    without friction keeps its energy (the multipliers lie on the unit circle), and with
+    neither friction nor a well L is conserved (every L is periodic)."""
+    friction = environment.friction
+    speeds = np.array([-1.0, -1e-3, 1e-3, 1.0])
+    dissipates = friction is not None and bool(np.any(friction.numpy(speeds) * speeds < 0))
+    if dissipates:
+        return None
+    if well:
+        return (
+            "a well without dissipation has no attracting orbit: nothing damps the swing in "
+            "the well (its Floquet multipliers lie on the unit circle); add friction"
+        )
+    return (
+        "with neither friction nor a well L is conserved: every L is a periodic orbit and "
+        "none attracts; add friction or a well"
+    )
+
+
+def has_well(environment) -> bool:
+    """Whether the potential exerts a torque (tau_g != 0): then the orbit is closed in phi."""
+    potential = environment.potential
+    return potential is not None and float(potential.tau_g) != 0.0
+
+
+def periodic_orbit(
+    swimmer,
+    gait,
+    environment,
+    *,
+    method: str = "rk4",
+    dt: float = 0.01,
+    start=None,
+    compile: bool = False,
+    require_stable: bool = True,
+    tolerance: float = TOLERANCE,
+    max_iterations: int = MAX_ITERATIONS,
+    map_=None,
+    parameters=(),
+) -> PeriodicOrbit:
+    """The periodic orbit of the body under a periodic ``gait`` in ``environment``.
+
+    Parameters
+    ----------
+    swimmer : Swimmer or NumericModel
+        The body (a rotation_z layout).
+    gait : Gait
+        A periodic gait (not a Sequence) of its shape variables.
+    environment : Environment
+        Friction and the well, numbers.
+    method, dt : str, float
+        The fixed-step scheme and its largest step (s); RK4 at 0.01 s gives phi_ss to
+        better than 1e-8 rad.
+    start : (phi, L), optional
+        Newton's start; by default the averaged theory's prediction.
+    compile : bool
+        Compile the period map to C (cached by content).
+    require_stable : bool
+        SteadyStateError for an orbit that does not attract (a continuation passes False
+        and flags it instead).
+    tolerance : float
+        The residual (rad, see :class:`PeriodicOrbit`) at which Newton stops.
+    map_, parameters : PeriodMap, sequence of float
+        A period map built before (with symbols) and the values of its parameters: a
+        continuation builds the map once.
+
+    Returns
+    -------
+    PeriodicOrbit
+    """
+    started = time.perf_counter()
+    numeric = _numeric(swimmer)
+    if isinstance(gait, Sequence):
+        raise SteadyStateError("a steady state needs a periodic gait, not a Sequence")
+    well = has_well(environment)
+    problem = dissipation_problem(environment, well)
+    if problem:
+        raise SteadyStateError(problem)
+    if map_ is None:
+        map_ = period_map(numeric, gait.casadi, environment, gait.period, dt, method, None, compile)
+    period = float(gait.period)
+    inertia = float(numeric.inertia_zz(np.atleast_1d(gait(0.0)[0])))
+    scales = np.array([1.0, period / inertia])  # rad per unit of (phi, L)
+    unknowns = [0, 1] if well else [1]
+    how = [f"Newton on the period map ({map_.how})"]
+    z = np.asarray(start, dtype=float) if start is not None else None
+    if z is None:
+        z, origin = _theory_start(numeric, gait, environment, well)
+        how.append(f"from {origin}")
+    else:
+        how.append("from the start given")
+
+    def residual_of(end, z):
+        return float(np.max(np.abs((end[:2] - z)[unknowns] * scales[unknowns])))
+
+    try:
+        z, end, jacobian, iterations, converged = _newton(
+            map_, parameters, z, unknowns, scales, residual_of, tolerance, max_iterations
+        )
+        if not converged:  # a second start: a few periods of simulation from the first one
+            for _ in range(FALLBACK_PERIODS):
+                z = np.where(np.isin([0, 1], unknowns), map_(z, parameters)[0][:2], z)
+            z, end, jacobian, more, converged = _newton(
+                map_, parameters, z, unknowns, scales, residual_of, tolerance, max_iterations
+            )
+            how.append(
+                f"Newton did not converge from there in {iterations} iterations; after "
+                f"{FALLBACK_PERIODS} periods of simulation it converged in {more}"
+                if converged
+                else ""
+            )
+            iterations += more
+    except np.linalg.LinAlgError:
+        raise SteadyStateError(
+            "the period map's Jacobian minus the identity is singular: a Floquet multiplier "
+            "is 1 (a fold of the orbit, or a neutral direction)"
+        ) from None
+    residual = residual_of(end, z)
+    if not converged or not math.isfinite(residual):
+        raise SteadyStateError(
+            f"Newton on the period map did not converge (residual {residual:.3g} rad after "
+            f"{iterations} iterations and a second start after {FALLBACK_PERIODS} periods)"
+        )
+    multipliers = np.linalg.eigvals(jacobian[np.ix_(unknowns, unknowns)])
+    orbit = PeriodicOrbit(
+        phi0=float(z[0]),
+        L0=float(z[1]),
+        phi_ss=float(end[2] / period) if well else math.nan,
+        L_ss=float(end[3] / period),
+        drift_per_cycle=None if well else float(end[0] - z[0]),
+        multipliers=multipliers,
+        residual=residual,
+        iterations=iterations,
+        how="; ".join(part for part in how if part),
+        solve_s=0.0,
+        period=period,
+        method=method,
+        dt=float(map_.dt) if isinstance(map_.dt, (int, float)) else float(period / map_.steps),
+    )
+    if require_stable and not orbit.stable:
+        raise SteadyStateError(
+            f"the periodic orbit found does not attract: its largest Floquet modulus is "
+            f"{orbit.floquet_max:.6g} >= 1 (phi_ss = {orbit.phi_ss:.6g} rad); a simulation "
+            "would leave it"
+        )
+    orbit.solve_s = time.perf_counter() - started
+    return orbit
+
+
+def _numeric(swimmer):
+    """The NumericModel of a Swimmer (or the model itself)."""
+    turning_model = getattr(swimmer, "turning_model", None)
+    return turning_model("a steady state") if turning_model else swimmer
+
+
+def _newton(map_, parameters, z, unknowns, scales, residual_of, tolerance, max_iterations):
+    """Newton's method on P(z) - z in the unknowns, with a backtracking line search.
+    Returns (z, P(z), dP(z), iterations, converged)."""
+    z = np.array(z, dtype=float)
+    end, jacobian = map_(z, parameters)
+    residual = residual_of(end, z)
+    identity = np.eye(len(unknowns))
+    for iteration in range(max_iterations):
+        if residual <= tolerance:
+            return z, end, jacobian, iteration, True
+        block = jacobian[np.ix_(unknowns, unknowns)] - identity
+        step = np.linalg.solve(block, -(end[:2] - z)[unknowns])
+        length = 1.0
+        for _ in range(12):  # halve the step until the residual falls
+            trial = z.copy()
+            trial[unknowns] += length * step
+            trial_end, trial_jacobian = map_(trial, parameters)
+            trial_residual = residual_of(trial_end, trial)
+            if trial_residual < residual or not math.isfinite(residual):
+                break
+            length /= 2
+        else:
+            return z, end, jacobian, iteration + 1, residual <= 10 * tolerance
+        z, end, jacobian, residual = trial, trial_end, trial_jacobian, trial_residual
+    return z, end, jacobian, max_iterations, residual <= tolerance
+
+
+def _theory_start(numeric, gait, environment, well):
+    """((phi, L) at t = 0, a sentence): the averaged theory's plateau and L_ss, phi shifted by
+    the periodic part of the force-free motion at t = 0."""
+    from .theory import Theory, TheoryError
+
+    try:
+        theory = Theory(numeric, gait, environment, samples=1024)
+        L_ss = -theory.I0 * theory.omega_g
+        if not well:
+            return np.array([0.0, L_ss]), "the averaged theory's L_ss"
+        potential = environment.potential
+        torque = float(theory.averaged_friction(L_ss)[0])
+        tau_g = float(potential.tau_g)
+        ratio = torque / tau_g
+        offset = math.asin(max(-1.0, min(1.0, ratio))) if potential.law == "full" else ratio
+        phi_bar = offset + float(potential.phi_well)
+        phi0 = phi_bar - (theory.averaged_start(0.0) - 0.0)  # phi(0) = phi_bar - <wobble>
+        return np.array([phi0, L_ss]), "the averaged theory's plateau and L_ss"
+    except (TheoryError, ValueError, ZeroDivisionError):
+        return np.array([0.0, 0.0]), "rest (the averaged theory gives no start here)"
