@@ -54,6 +54,8 @@ TOLERANCE = 1e-13  # rad: the residual at which Newton stops (see PeriodicOrbit.
 MAX_ITERATIONS = 25
 FALLBACK_PERIODS = 40  # periods simulated from the theory's start when Newton fails from it
 ATTRACTING = 1.0 - 1e-9  # the largest Floquet modulus of an orbit that attracts
+NEUTRAL = 1.0 + 1e-9  # moduli in [ATTRACTING, NEUTRAL] are 1: a family, not an orbit
+CHORD_RATE = 0.05  # a reused Jacobian is kept while each step shrinks the residual this much
 DIFFERENCE_STEP = 1e-6  # rad (and its equivalent in L): the finite differences of a sharp law
 
 
@@ -72,7 +74,8 @@ class PeriodicOrbit:
     Floquet multipliers (complex), without phi's neutral 1 when there is no well; residual:
     the largest of |phi(T) - phi(0)| (in a well) and |L(T) - L(0)| T / I(0), in rad (a
     mismatch of L by dL turns the body by about dL T / I over a period); iterations: Newton
-    steps; how: the method in words; solve_s: the wall time of the solve, building included.
+    steps; how: the method in words; solve_s: the wall time of the solve, building included;
+    period (s), method and dt (s) of the map; inertia: I(s(0)) (kg m^2); jacobian: dP.
     """
 
     phi0: float
@@ -88,6 +91,8 @@ class PeriodicOrbit:
     period: float
     method: str
     dt: float
+    inertia: float = math.nan  # I(s(0)), kg m^2: the scale of the residual in L
+    jacobian: np.ndarray | None = None  # dP (2, 2) at the orbit, d(phi, L)(T) / d(phi, L)(0)
     warnings: list = field(default_factory=list)
 
     @property
@@ -150,19 +155,26 @@ class PeriodicOrbit:
 class PeriodMap:
     """z = (phi, L) at t = 0 -> (phi, L, Phi, Lambda) at t = T, and its Jacobian d(phi, L)/dz.
 
-    ``evaluate(z, p)`` returns (end (4,), jacobian (2, 2)); p holds the values of the
-    parameters the map was built with (a continuation's; empty by default).  Built by
-    :func:`period_map`.
+    ``end(z, p)`` is the state at T (4,); ``map_(z, p)`` returns (end (4,), jacobian (2, 2)).
+    p holds the values of the parameters the map was built with (a continuation's; empty by
+    default).  Built by :func:`period_map`; ``how`` says how, in words.
     """
 
-    def __init__(self, evaluate, period, steps, dt, method, how, sharp):
-        self._evaluate = evaluate
+    def __init__(self, end, with_jacobian, period, steps, dt, method, how, sharp):
+        self._end, self._with_jacobian = end, with_jacobian
         self.period, self.steps, self.dt, self.method = period, steps, dt, method
         self.how, self.sharp = how, sharp
 
+    def end(self, z, p=()) -> np.ndarray:
+        return _array(self._end(np.asarray(z, dtype=float), np.asarray(p, dtype=float))).ravel()
+
     def __call__(self, z, p=()):
-        end, jacobian = self._evaluate(np.asarray(z, dtype=float), np.asarray(p, dtype=float))
-        return np.asarray(end, dtype=float).ravel(), np.asarray(jacobian, dtype=float)
+        end, jacobian = self._with_jacobian(np.asarray(z, dtype=float), np.asarray(p, dtype=float))
+        return _array(end).ravel(), _array(jacobian)
+
+
+def _array(value) -> np.ndarray:
+    return value.full() if isinstance(value, ca.DM) else np.asarray(value, dtype=float)
 
 
 def steps_per_period(period: float, dt: float) -> int:
@@ -228,16 +240,28 @@ def period_map(
         z, p = ca.MX.sym("z", 2), ca.MX.sym("p", step.size1_in(1))
         end = step.fold(steps)(ca.vertcat(0, z, 0, 0), p)[1:]
         jacobian = ca.jacobian(end[:2], z)  # forward AD through the fold
-        return [ca.Function("period_map", [z, p], [end, jacobian], ["z", "p"], ["end", "dP"])]
+        return [
+            ca.Function("period_end", [z, p], [end], ["z", "p"], ["end"]),
+            ca.Function("period_map", [z, p], [end, jacobian], ["z", "p"], ["end", "dP"]),
+        ]
 
     name = f"period_map_{numeric.layout.name}_{method}"
-    function = compiled_once(name, f"{step.serialize()}|{steps}", build, compile)["period_map"]
+    functions = compiled_once(name, f"{step.serialize()}|{steps}", build, compile)
     how = (
         f"{method} on {steps} steps of {float(period) / steps:.4g} s per period"
         if numbers
         else f"{method} on {steps} steps per period"
     ) + ", the Jacobian by CasADi's algorithmic differentiation through the fold"
-    return PeriodMap(function, period, steps, period / steps, method, how, sharp=False)
+    return PeriodMap(
+        functions["period_end"],
+        functions["period_map"],
+        period,
+        steps,
+        period / steps,
+        method,
+        how,
+        sharp=False,
+    )
 
 
 def _event_map(numeric, shape_path, environment, period, steps, method, compile) -> PeriodMap:
@@ -275,7 +299,16 @@ def _event_map(numeric, shape_path, environment, period, steps, method, compile)
         f"{period / steps:.4g} s per period; sharp Coulomb makes the map only piecewise smooth), "
         "its Jacobian by central finite differences"
     )
-    period_map_ = PeriodMap(evaluate, period, steps, period / steps, method, how, sharp=True)
+    period_map_ = PeriodMap(
+        lambda z, p: end_of_period(z),
+        evaluate,
+        period,
+        steps,
+        period / steps,
+        method,
+        how,
+        sharp=True,
+    )
     period_map_.events = events  # the events located in each map evaluated
     return period_map_
 
@@ -286,7 +319,9 @@ def dissipation_problem(environment, well: bool) -> str | None:
     neither friction nor a well L is conserved (every L is periodic)."""
     friction = environment.friction
     speeds = np.array([-1.0, -1e-3, 1e-3, 1.0])
-    dissipates = friction is not None and bool(np.any(friction.numpy(speeds) * speeds < 0))
+    dissipates = friction is not None and bool(
+        np.any(_array(ca.DM(friction.torque(ca.DM(speeds)))).ravel() * speeds < 0)
+    )
     if dissipates:
         return None
     if well:
@@ -320,6 +355,7 @@ def periodic_orbit(
     max_iterations: int = MAX_ITERATIONS,
     map_=None,
     parameters=(),
+    jacobian=None,
 ) -> PeriodicOrbit:
     """The periodic orbit of the body under a periodic ``gait`` in ``environment``.
 
@@ -346,6 +382,8 @@ def periodic_orbit(
     map_, parameters : PeriodMap, sequence of float
         A period map built before (with symbols) and the values of its parameters: a
         continuation builds the map once.
+    jacobian : array (2, 2), optional
+        dP at a neighbouring orbit, reused by Newton while it converges fast.
 
     Returns
     -------
@@ -378,13 +416,13 @@ def periodic_orbit(
 
     try:
         z, end, jacobian, iterations, converged = _newton(
-            map_, parameters, z, unknowns, scales, residual_of, tolerance, max_iterations
+            map_, parameters, z, unknowns, residual_of, tolerance, max_iterations, jacobian
         )
         if not converged:  # a second start: a few periods of simulation from the first one
             for _ in range(FALLBACK_PERIODS):
-                z = np.where(np.isin([0, 1], unknowns), map_(z, parameters)[0][:2], z)
+                z = np.where(np.isin([0, 1], unknowns), map_.end(z, parameters)[:2], z)
             z, end, jacobian, more, converged = _newton(
-                map_, parameters, z, unknowns, scales, residual_of, tolerance, max_iterations
+                map_, parameters, z, unknowns, residual_of, tolerance, max_iterations, None
             )
             how.append(
                 f"Newton did not converge from there in {iterations} iterations; after "
@@ -419,7 +457,16 @@ def periodic_orbit(
         period=period,
         method=method,
         dt=float(map_.dt) if isinstance(map_.dt, (int, float)) else float(period / map_.steps),
+        inertia=inertia,
+        jacobian=jacobian,
     )
+    if ATTRACTING <= orbit.floquet_max <= NEUTRAL:  # never an isolated orbit
+        raise SteadyStateError(
+            f"the steady state is not isolated: a Floquet modulus is 1 to within "
+            f"{NEUTRAL - 1:.0e} ({orbit.floquet_max:.12g}), so a family of states repeats "
+            "(a body that stays stuck through the whole period, for one: every phi in a band "
+            "is steady); there is no single plateau"
+        )
     if require_stable and not orbit.stable:
         raise SteadyStateError(
             f"the periodic orbit found does not attract: its largest Floquet modulus is "
@@ -436,31 +483,53 @@ def _numeric(swimmer):
     return turning_model("a steady state") if turning_model else swimmer
 
 
-def _newton(map_, parameters, z, unknowns, scales, residual_of, tolerance, max_iterations):
+def _newton(map_, parameters, z, unknowns, residual_of, tolerance, max_iterations, jacobian):
     """Newton's method on P(z) - z in the unknowns, with a backtracking line search.
-    Returns (z, P(z), dP(z), iterations, converged)."""
+
+    The Jacobian is reused while it works (a chord step that shrinks the residual at least
+    CHORD_RATE times) and evaluated again where it does not; ``jacobian`` may bring one
+    from a neighbouring orbit (a continuation's).  At the end dP is evaluated at the orbit
+    itself, for its Floquet multipliers.  Returns (z, P(z), dP(z), iterations, converged).
+    """
     z = np.array(z, dtype=float)
-    end, jacobian = map_(z, parameters)
+    if jacobian is None:
+        end, jacobian = map_(z, parameters)
+        fresh = True
+    else:
+        end, fresh = map_.end(z, parameters), False
     residual = residual_of(end, z)
     identity = np.eye(len(unknowns))
-    for iteration in range(max_iterations):
-        if residual <= tolerance:
-            return z, end, jacobian, iteration, True
+    iterations, converged = 0, residual <= tolerance
+    while not converged and iterations < max_iterations:
+        iterations += 1
         block = jacobian[np.ix_(unknowns, unknowns)] - identity
         step = np.linalg.solve(block, -(end[:2] - z)[unknowns])
         length = 1.0
         for _ in range(12):  # halve the step until the residual falls
             trial = z.copy()
             trial[unknowns] += length * step
-            trial_end, trial_jacobian = map_(trial, parameters)
+            trial_end = map_.end(trial, parameters)
             trial_residual = residual_of(trial_end, trial)
-            if trial_residual < residual or not math.isfinite(residual):
+            if trial_residual < residual:
                 break
             length /= 2
         else:
-            return z, end, jacobian, iteration + 1, residual <= 10 * tolerance
-        z, end, jacobian, residual = trial, trial_end, trial_jacobian, trial_residual
-    return z, end, jacobian, max_iterations, residual <= tolerance
+            if fresh:  # no step along a fresh Jacobian lowers the residual: as far as it goes
+                converged = residual <= 10 * tolerance
+                break
+            end, jacobian = map_(z, parameters)
+            fresh = True
+            continue
+        slow = trial_residual > CHORD_RATE * residual
+        z, end, residual = trial, trial_end, trial_residual
+        converged = residual <= tolerance
+        fresh = False
+        if slow and not converged:
+            end, jacobian = map_(z, parameters)
+            fresh = True
+    if not fresh:
+        end, jacobian = map_(z, parameters)
+    return z, end, jacobian, iterations, converged
 
 
 def _theory_start(numeric, gait, environment, well):

@@ -1,0 +1,287 @@
+"""Following a periodic orbit along a parameter: continuation of steady states.
+
+:func:`steady_curve` solves the periodic orbit (:mod:`curvedswim.steady`) at each value of
+one of the scenario's numbers in turn, each solve started from a secant predictor through
+the last two orbits, so that it follows one branch.  With smooth laws the period map is
+built once, the parameter an input of one (compiled) CasADi function; with sharp Coulomb
+friction each value builds its own event-located map.  Along the way it flags
+
+* ``fold``: det(dP - 1) changes sign between two values, so a real Floquet multiplier
+  crossed +1 (the branch turns back, or two orbits meet);
+* ``stability``: the largest Floquet modulus crosses 1 (the orbit stops or starts
+  attracting);
+* ``jump``: the orbit found is far from the predictor, further than the last step moved
+  it (the solve left the branch for another orbit);
+* ``failed``: no orbit at a value (the reason is kept; the next value starts afresh).
+
+>>> from curvedswim import Scenario, Swimmer
+>>> curve = steady_curve(Swimmer.from_layout("paper2022"), Scenario(), "tau_c",
+...                      [1e-3, 2e-3, 3e-3], compile=False)
+>>> [round(float(value), 4) for value in curve.phi_ss], curve.notes
+([-0.0292, -0.0556, -0.0766], [])
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .scenario import SWEEPABLE_GAIT, Scenario
+from .steady import SteadyStateError, period_map, periodic_orbit, steps_per_period
+
+__all__ = ["CONTINUABLE", "ContinuationError", "SteadyCurve", "steady_curve"]
+
+# The scenario's numbers an orbit depends on (phi0 and L0 only pick the start)
+CONTINUABLE = ("tau_c", "v_s", "eta", "theta_g") + SWEEPABLE_GAIT
+JUMP_FACTOR = 10.0  # a correction this many times the last step's move is a jump off the branch
+JUMP_FLOOR = 1e-6  # rad: corrections below this are never jumps (the predictor's own error)
+
+
+class ContinuationError(ValueError):
+    """A parameter an orbit cannot be followed along, or values that cannot be used."""
+
+
+@dataclass
+class SteadyCurve:
+    """The orbits along ``parameter`` at ``values`` (arrays of shape (N,), NaN where no orbit
+    was found): phi_ss (rad), L_ss (kg m^2/s), drift (rad per cycle; NaN in a well),
+    floquet_max, residual (rad), iterations; ``notes`` lists (value, kind, sentence) with
+    kind fold, stability, jump or failed; ``orbits`` the PeriodicOrbit of each value (None
+    where it failed); solve_s the wall time of the whole curve."""
+
+    parameter: str
+    values: np.ndarray
+    orbits: list
+    notes: list = field(default_factory=list)
+    solve_s: float = 0.0
+
+    def _column(self, read) -> np.ndarray:
+        return np.array([math.nan if orbit is None else read(orbit) for orbit in self.orbits])
+
+    @property
+    def phi_ss(self) -> np.ndarray:
+        return self._column(lambda orbit: orbit.phi_ss)
+
+    @property
+    def L_ss(self) -> np.ndarray:
+        return self._column(lambda orbit: orbit.L_ss)
+
+    @property
+    def drift(self) -> np.ndarray:
+        return self._column(
+            lambda orbit: math.nan if orbit.drift_per_cycle is None else orbit.drift_per_cycle
+        )
+
+    @property
+    def floquet_max(self) -> np.ndarray:
+        return self._column(lambda orbit: orbit.floquet_max)
+
+    @property
+    def residual(self) -> np.ndarray:
+        return self._column(lambda orbit: orbit.residual)
+
+    @property
+    def iterations(self) -> np.ndarray:
+        return self._column(lambda orbit: orbit.iterations)
+
+    @property
+    def stable(self) -> np.ndarray:
+        """Whether each orbit attracts (False where none was found)."""
+        return np.array([orbit is not None and orbit.stable for orbit in self.orbits])
+
+    def notes_of(self, kind: str) -> list:
+        """The values flagged with ``kind`` (fold, stability, jump or failed)."""
+        return [value for value, flagged, _ in self.notes if flagged == kind]
+
+
+def _symbolic_map(swimmer, scenario: Scenario, parameter: str, periods, compile: bool):
+    """One period map with ``parameter`` as its input p (smooth laws)."""
+    numeric, layout = swimmer.numeric, swimmer.layout
+    symbol = ca.SX.sym(parameter)
+    environment = scenario.build_environment(numeric, {parameter: symbol})
+    period = symbol if parameter == "period" else float(periods[0])
+    steps = steps_per_period(max(periods), scenario.dt)  # dt = T / steps <= scenario.dt
+    return period_map(
+        numeric,
+        lambda t: scenario.gait_casadi(layout, t, {parameter: symbol}),
+        environment,
+        period,
+        scenario.dt,
+        _method(scenario),
+        symbol,
+        compile,
+        steps,
+    )
+
+
+def _method(scenario: Scenario) -> str:
+    return scenario.method if scenario.method in ("euler", "rk4") else "rk4"
+
+
+def steady_curve(
+    swimmer,
+    scenario: Scenario,
+    parameter: str,
+    values,
+    *,
+    compile: bool = True,
+    progress: bool = False,
+) -> SteadyCurve:
+    """The periodic orbit at each of ``values`` of ``parameter``, followed in the given order.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+        A rotation_z swimmer.
+    scenario : Scenario
+        The fixed settings (its method, rk4 or euler, and dt integrate the period map).
+    parameter : str
+        One of :data:`CONTINUABLE`: tau_c, v_s, eta, theta_g, or (sinusoids) the
+        phase_offset_deg, period, amplitude_h, amplitude_v or centre_v.
+    values : sequence of float
+        The values, in the order to follow them (monotone, for a branch to be followed).
+    compile : bool
+        Compile the smooth laws' period map to C (cached by content).
+    progress : bool
+        A bar of the values done.
+
+    Returns
+    -------
+    SteadyCurve
+    """
+    if parameter not in CONTINUABLE:
+        raise ContinuationError(
+            f"cannot follow an orbit along {parameter!r}: the parameters are "
+            f"{', '.join(CONTINUABLE)}"
+        )
+    if parameter in SWEEPABLE_GAIT and not scenario.is_sinusoid:
+        raise ContinuationError(
+            f"only the sinusoid's parameters can be followed; {parameter} of the gait "
+            f"{scenario.gait!r} cannot"
+        )
+    values = np.asarray([float(value) for value in values])
+    if not values.size or not np.all(np.isfinite(values)):
+        raise ContinuationError("a curve needs finite values")
+    started = time.perf_counter()
+    numeric, layout = swimmer.turning_model("a steady curve"), swimmer.layout
+    scenarios = [scenario.replace(**{parameter: float(value)}) for value in values]
+    gaits, environments = [], []
+    for value, run in zip(values, scenarios):
+        try:
+            gaits.append(run.build_gait(layout))
+            environments.append(swimmer.environment(run))
+        except ValueError as problem:
+            raise type(problem)(f"{parameter} = {value:g}: {problem}") from None
+    sharp = scenario.friction == "coulomb"
+    shared_map = (
+        None
+        if sharp
+        else _symbolic_map(swimmer, scenario, parameter, [g.period for g in gaits], compile)
+    )
+    curve = SteadyCurve(parameter, values, [])
+    history = []  # (value, z, scaled z) of the orbits found on the branch being followed
+    bar = _progress_bar(len(values), parameter, progress)
+    for index, (value, gait, environment) in enumerate(zip(values, gaits, environments)):
+        start = _predictor(history, value)
+        try:
+            orbit = periodic_orbit(
+                numeric,
+                gait,
+                environment,
+                method=_method(scenario),
+                dt=scenario.dt,
+                start=None if start is None else start[0],
+                require_stable=False,
+                map_=shared_map,
+                parameters=[] if sharp else [value],
+                jacobian=None if start is None else history[-1][2].jacobian,
+            )
+        except SteadyStateError as problem:
+            curve.orbits.append(None)
+            curve.notes.append((float(value), "failed", str(problem)))
+            history = []  # the branch is lost: start the next value afresh
+        else:
+            curve.orbits.append(orbit)
+            _flag(curve, history, orbit, value, start)
+            history.append((float(value), np.array([orbit.phi0, orbit.L0]), orbit))
+        if bar:
+            bar.update(1)
+    if bar:
+        bar.close()
+    curve.solve_s = time.perf_counter() - started
+    return curve
+
+
+def _predictor(history, value):
+    """(z, move): the orbit at ``value`` extrapolated through the last orbits of the branch (a
+    polynomial through up to three: a quadratic predictor), and its move from the last one;
+    None before any orbit."""
+    if not history:
+        return None
+    recent = history[-3:]
+    last_z = recent[-1][1]
+    known = np.array([entry[0] for entry in recent])
+    states = np.array([entry[1] for entry in recent])
+    # Lagrange weights of the known values at ``value``
+    weights = np.array(
+        [
+            np.prod([(value - other) / (known[i] - other) for other in np.delete(known, i)])
+            for i in range(len(known))
+        ]
+    )
+    predicted = weights @ states
+    return predicted, predicted - last_z
+
+
+def _determinant(orbit) -> float:
+    """det(dP - 1) over the unknowns, from the multipliers: prod(mu - 1)."""
+    return float(np.real(np.prod(np.asarray(orbit.multipliers) - 1.0)))
+
+
+def _flag(curve: SteadyCurve, history, orbit, value, start):
+    """Note a fold, a change of stability or a jump between the last orbit and this one."""
+    if not history:
+        return
+    last_value, last_z, last_orbit = history[-1]
+    between = f"between {curve.parameter} = {last_value:g} and {value:g}"
+    if np.sign(_determinant(orbit)) != np.sign(_determinant(last_orbit)):
+        curve.notes.append(
+            (float(value), "fold", f"a Floquet multiplier crossed +1 {between}: a fold")
+        )
+    if orbit.stable != last_orbit.stable:
+        change = "stops" if last_orbit.stable else "starts"
+        curve.notes.append(
+            (
+                float(value),
+                "stability",
+                f"the orbit {change} attracting {between} (largest Floquet modulus "
+                f"{last_orbit.floquet_max:.4g} -> {orbit.floquet_max:.4g})",
+            )
+        )
+    if start is not None:
+        scale = np.array([1.0, orbit.period / orbit.inertia])
+        z = np.array([orbit.phi0, orbit.L0])
+        correction = float(np.max(np.abs((z - start[0]) * scale)))
+        move = float(np.max(np.abs(start[1] * scale)))
+        if correction > max(JUMP_FACTOR * move, JUMP_FLOOR) and len(history) >= 2:
+            curve.notes.append(
+                (
+                    float(value),
+                    "jump",
+                    f"the orbit at {curve.parameter} = {value:g} is {correction:.3g} rad from "
+                    f"the predictor, {correction / max(move, 1e-300):.3g} times its step: it "
+                    "may belong to another branch",
+                )
+            )
+
+
+def _progress_bar(total: int, parameter: str, enabled: bool):
+    if not enabled or total == 0:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=f"steady {parameter}", unit="orbit", leave=False)
