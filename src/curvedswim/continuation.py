@@ -33,7 +33,14 @@ import numpy as np
 from .scenario import SWEEPABLE_GAIT, Scenario
 from .steady import SteadyStateError, period_map, periodic_orbit, steps_per_period
 
-__all__ = ["CONTINUABLE", "ContinuationError", "SteadyCurve", "steady_curve"]
+__all__ = [
+    "CONTINUABLE",
+    "ContinuationError",
+    "SteadyCurve",
+    "SteadyGrid",
+    "steady_curve",
+    "steady_map",
+]
 
 # The scenario's numbers an orbit depends on (phi0 and L0 only pick the start)
 CONTINUABLE = ("tau_c", "v_s", "eta", "theta_g") + SWEEPABLE_GAIT
@@ -98,21 +105,22 @@ class SteadyCurve:
         return [value for value, flagged, _ in self.notes if flagged == kind]
 
 
-def _symbolic_map(swimmer, scenario: Scenario, parameter: str, periods, compile: bool):
-    """One period map with ``parameter`` as its input p (smooth laws)."""
+def _symbolic_map(swimmer, scenario: Scenario, names: tuple, periods, compile: bool):
+    """One period map with the parameters ``names`` as its input p, in that order (smooth
+    laws); ``periods``: every period (s) it will be used for."""
     numeric, layout = swimmer.numeric, swimmer.layout
-    symbol = ca.SX.sym(parameter)
-    environment = scenario.build_environment(numeric, {parameter: symbol})
-    period = symbol if parameter == "period" else float(periods[0])
+    symbols = {name: ca.SX.sym(name) for name in names}
+    environment = scenario.build_environment(numeric, symbols)
+    period = symbols["period"] if "period" in symbols else float(periods[0])
     steps = steps_per_period(max(periods), scenario.dt)  # dt = T / steps <= scenario.dt
     return period_map(
         numeric,
-        lambda t: scenario.gait_casadi(layout, t, {parameter: symbol}),
+        lambda t: scenario.gait_casadi(layout, t, symbols),
         environment,
         period,
         scenario.dt,
         _method(scenario),
-        symbol,
+        ca.vertcat(*symbols.values()),
         compile,
         steps,
     )
@@ -120,6 +128,40 @@ def _symbolic_map(swimmer, scenario: Scenario, parameter: str, periods, compile:
 
 def _method(scenario: Scenario) -> str:
     return scenario.method if scenario.method in ("euler", "rk4") else "rk4"
+
+
+def _check_parameter(parameter: str, scenario: Scenario):
+    if parameter not in CONTINUABLE:
+        raise ContinuationError(
+            f"cannot follow an orbit along {parameter!r}: the parameters are "
+            f"{', '.join(CONTINUABLE)}"
+        )
+    if parameter in SWEEPABLE_GAIT and not scenario.is_sinusoid:
+        raise ContinuationError(
+            f"only the sinusoid's parameters can be followed; {parameter} of the gait "
+            f"{scenario.gait!r} cannot"
+        )
+
+
+def _checked_values(values) -> np.ndarray:
+    values = np.asarray([float(value) for value in values])
+    if not values.size or not np.all(np.isfinite(values)):
+        raise ContinuationError("a curve needs finite values")
+    return values
+
+
+def _runs(swimmer, scenario: Scenario, changes: list) -> tuple[list, list]:
+    """The gait and environment of each scenario change ({name: value}), checked."""
+    gaits, environments = [], []
+    for change in changes:
+        run = scenario.replace(**change)
+        try:
+            gaits.append(run.build_gait(swimmer.layout))
+            environments.append(swimmer.environment(run))
+        except ValueError as problem:
+            shown = ", ".join(f"{name} = {value:g}" for name, value in change.items())
+            raise type(problem)(f"{shown}: {problem}") from None
+    return gaits, environments
 
 
 def steady_curve(
@@ -153,35 +195,26 @@ def steady_curve(
     -------
     SteadyCurve
     """
-    if parameter not in CONTINUABLE:
-        raise ContinuationError(
-            f"cannot follow an orbit along {parameter!r}: the parameters are "
-            f"{', '.join(CONTINUABLE)}"
-        )
-    if parameter in SWEEPABLE_GAIT and not scenario.is_sinusoid:
-        raise ContinuationError(
-            f"only the sinusoid's parameters can be followed; {parameter} of the gait "
-            f"{scenario.gait!r} cannot"
-        )
-    values = np.asarray([float(value) for value in values])
-    if not values.size or not np.all(np.isfinite(values)):
-        raise ContinuationError("a curve needs finite values")
+    _check_parameter(parameter, scenario)
+    values = _checked_values(values)
     started = time.perf_counter()
-    numeric, layout = swimmer.turning_model("a steady curve"), swimmer.layout
-    scenarios = [scenario.replace(**{parameter: float(value)}) for value in values]
-    gaits, environments = [], []
-    for value, run in zip(values, scenarios):
-        try:
-            gaits.append(run.build_gait(layout))
-            environments.append(swimmer.environment(run))
-        except ValueError as problem:
-            raise type(problem)(f"{parameter} = {value:g}: {problem}") from None
-    sharp = scenario.friction == "coulomb"
+    swimmer.turning_model("a steady curve")
+    gaits, environments = _runs(swimmer, scenario, [{parameter: value} for value in values])
     shared_map = (
         None
-        if sharp
-        else _symbolic_map(swimmer, scenario, parameter, [g.period for g in gaits], compile)
+        if scenario.friction == "coulomb"
+        else _symbolic_map(swimmer, scenario, (parameter,), [g.period for g in gaits], compile)
     )
+    curve = _follow(
+        swimmer, scenario, parameter, values, gaits, environments, shared_map, (), progress
+    )
+    curve.solve_s = time.perf_counter() - started
+    return curve
+
+
+def _follow(swimmer, scenario, parameter, values, gaits, environments, shared_map, fixed, progress):
+    """The SteadyCurve along ``values`` (the map's p is (value, *fixed) for smooth laws)."""
+    numeric, sharp = swimmer.numeric, shared_map is None
     curve = SteadyCurve(parameter, values, [])
     history = []  # (value, z, scaled z) of the orbits found on the branch being followed
     bar = _progress_bar(len(values), parameter, progress)
@@ -197,7 +230,7 @@ def steady_curve(
                 start=None if start is None else start[0],
                 require_stable=False,
                 map_=shared_map,
-                parameters=[] if sharp else [value],
+                parameters=[] if sharp else [value, *fixed],
                 jacobian=None if start is None else history[-1][2].jacobian,
             )
         except SteadyStateError as problem:
@@ -212,7 +245,6 @@ def steady_curve(
             bar.update(1)
     if bar:
         bar.close()
-    curve.solve_s = time.perf_counter() - started
     return curve
 
 
@@ -277,6 +309,79 @@ def _flag(curve: SteadyCurve, history, orbit, value, start):
                     "may belong to another branch",
                 )
             )
+
+
+@dataclass
+class SteadyGrid:
+    """Orbits over two parameters: ``curves[j]`` follows ``parameter`` along ``values`` at
+    ``across`` = ``across_values[j]``.  The 2-D arrays (len(across_values), len(values)) of
+    phi_ss, L_ss and floquet_max come from the curves; solve_s is the wall time."""
+
+    parameter: str
+    values: np.ndarray
+    across: str
+    across_values: np.ndarray
+    curves: list
+    solve_s: float = 0.0
+
+    def grid(self, name: str) -> np.ndarray:
+        """The 2-D array of one of SteadyCurve's columns (phi_ss, L_ss, floquet_max, ...)."""
+        return np.array([getattr(curve, name) for curve in self.curves])
+
+
+def steady_map(
+    swimmer,
+    scenario: Scenario,
+    parameter: str,
+    values,
+    across: str,
+    across_values,
+    *,
+    compile: bool = True,
+    progress: bool = False,
+) -> SteadyGrid:
+    """Orbits over a grid of two parameters: a :func:`steady_curve` along ``parameter`` at
+    each of ``across_values`` of ``across``, all from one period map with both as inputs
+    (smooth laws; sharp Coulomb builds a map per orbit).  Arguments as steady_curve's."""
+    _check_parameter(parameter, scenario)
+    _check_parameter(across, scenario)
+    if parameter == across:
+        raise ContinuationError(f"a map needs two different parameters, not {parameter} twice")
+    values, across_values = _checked_values(values), _checked_values(across_values)
+    started = time.perf_counter()
+    runs = [
+        _runs(swimmer, scenario.replace(**{across: float(other)}), [{parameter: v} for v in values])
+        for other in across_values
+    ]
+    periods = [gait.period for gaits, _ in runs for gait in gaits]
+    shared_map = (
+        None
+        if scenario.friction == "coulomb"
+        else _symbolic_map(swimmer, scenario, (parameter, across), periods, compile)
+    )
+    bar = _progress_bar(len(values) * len(across_values), f"{parameter} x {across}", progress)
+    curves = []
+    for other, (gaits, environments) in zip(across_values, runs):
+        curves.append(
+            _follow(
+                swimmer,
+                scenario.replace(**{across: float(other)}),
+                parameter,
+                values,
+                gaits,
+                environments,
+                shared_map,
+                (float(other),),
+                False,
+            )
+        )
+        if bar:
+            bar.update(len(values))
+    if bar:
+        bar.close()
+    return SteadyGrid(
+        parameter, values, across, across_values, curves, time.perf_counter() - started
+    )
 
 
 def _progress_bar(total: int, parameter: str, enabled: bool):
