@@ -152,11 +152,13 @@ def _checked_values(values) -> np.ndarray:
 
 def _runs(swimmer, scenario: Scenario, changes: list) -> tuple[list, list]:
     """The gait and environment of each scenario change ({name: value}), checked."""
-    gaits, environments = [], []
+    gaits, environments, fixed_gait = [], [], None
     for change in changes:
         run = scenario.replace(**change)
         try:
-            gaits.append(run.build_gait(swimmer.layout))
+            if fixed_gait is None or set(change) & set(SWEEPABLE_GAIT):
+                fixed_gait = run.build_gait(swimmer.layout)  # the same gait unless it changes
+            gaits.append(fixed_gait)
             environments.append(swimmer.environment(run))
         except ValueError as problem:
             shown = ", ".join(f"{name} = {value:g}" for name, value in change.items())

@@ -50,12 +50,13 @@ from .simulate import grid_step
 
 __all__ = ["PeriodMap", "PeriodicOrbit", "SteadyStateError", "period_map", "periodic_orbit"]
 
-TOLERANCE = 1e-13  # rad: the residual at which Newton stops (see PeriodicOrbit.residual)
+TOLERANCE = 1e-12  # rad: the residual at which Newton stops (see PeriodicOrbit.residual)
 MAX_ITERATIONS = 25
 FALLBACK_PERIODS = 40  # periods simulated from the theory's start when Newton fails from it
 ATTRACTING = 1.0 - 1e-9  # the largest Floquet modulus of an orbit that attracts
 NEUTRAL = 1.0 + 1e-9  # moduli in [ATTRACTING, NEUTRAL] are 1: a family, not an orbit
 CHORD_RATE = 0.05  # a reused Jacobian is kept while each step shrinks the residual this much
+NEAR = 1e-7  # rad: within this of the orbit dP is evaluated once more, for Newton's last steps
 DIFFERENCE_STEP = 1e-6  # rad (and its equivalent in L): the finite differences of a sharp law
 
 
@@ -486,22 +487,26 @@ def _numeric(swimmer):
 def _newton(map_, parameters, z, unknowns, residual_of, tolerance, max_iterations, jacobian):
     """Newton's method on P(z) - z in the unknowns, with a backtracking line search.
 
-    The Jacobian is reused while it works (a chord step that shrinks the residual at least
-    CHORD_RATE times) and evaluated again where it does not; ``jacobian`` may bring one
-    from a neighbouring orbit (a continuation's).  At the end dP is evaluated at the orbit
-    itself, for its Floquet multipliers.  Returns (z, P(z), dP(z), iterations, converged).
+    dP (by AD, or differences for a sharp law) is evaluated only where it pays: a Jacobian
+    brought from a neighbouring orbit (a continuation's ``jacobian``) or evaluated before is
+    reused (chord steps) while each step shrinks the residual at least CHORD_RATE times;
+    it is evaluated afresh where a step does not, and once the residual is below NEAR, so
+    that the last steps are Newton's own.  The Floquet multipliers come from dP at the last
+    iterate where it was evaluated, at most NEAR (rad) from the orbit.
+    Returns (z, P(z), dP, iterations, converged).
     """
     z = np.array(z, dtype=float)
     if jacobian is None:
         end, jacobian = map_(z, parameters)
-        fresh = True
+        evaluated_at = z.copy()  # where jacobian is dP
     else:
-        end, fresh = map_.end(z, parameters), False
+        end, evaluated_at = map_.end(z, parameters), None
     residual = residual_of(end, z)
     identity = np.eye(len(unknowns))
     iterations, converged = 0, residual <= tolerance
     while not converged and iterations < max_iterations:
         iterations += 1
+        fresh = evaluated_at is not None and np.array_equal(evaluated_at, z)
         block = jacobian[np.ix_(unknowns, unknowns)] - identity
         step = np.linalg.solve(block, -(end[:2] - z)[unknowns])
         length = 1.0
@@ -518,16 +523,16 @@ def _newton(map_, parameters, z, unknowns, residual_of, tolerance, max_iteration
                 converged = residual <= 10 * tolerance
                 break
             end, jacobian = map_(z, parameters)
-            fresh = True
+            evaluated_at = z.copy()
             continue
         slow = trial_residual > CHORD_RATE * residual
         z, end, residual = trial, trial_end, trial_residual
         converged = residual <= tolerance
-        fresh = False
-        if slow and not converged:
+        near = evaluated_at is not None and residual_of(np.r_[evaluated_at, 0, 0], z) <= NEAR
+        if not converged and (slow or (residual <= NEAR and not near)):
             end, jacobian = map_(z, parameters)
-            fresh = True
-    if not fresh:
+            evaluated_at = z.copy()
+    if evaluated_at is None or residual_of(np.r_[evaluated_at, 0, 0], z) > NEAR:
         end, jacobian = map_(z, parameters)
     return z, end, jacobian, iterations, converged
 
