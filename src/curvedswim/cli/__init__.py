@@ -7,6 +7,7 @@
     curvedswim sweep LAYOUT --parameter NAME --values LIST [simulate's flags] [--out F]
                      [--resume] [--plot F]
     curvedswim theory LAYOUT [gait and environment flags] [--json]
+    curvedswim steady LAYOUT [gait, environment and integrator flags] [--json]
     curvedswim animate LAYOUT [gait, environment and integrator flags] --out swim.gif|mp4
                        [--cycles N]
     curvedswim identify LAYOUT --decay CSV | --envelope CSV [--period T]
@@ -27,7 +28,7 @@ from __future__ import annotations
 import os
 import sys
 
-from . import animate, derive, identify, optimize, reproduce, simulate, sweep, theory
+from . import animate, derive, identify, optimize, reproduce, simulate, steady, sweep, theory
 from .common import BadInput, Parser
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "build_parser", "main"]
@@ -35,7 +36,7 @@ __all__ = ["EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "build_parser", "main"]
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130  # as a shell reports SIGINT
 EXIT_BROKEN_PIPE = 141  # as a shell reports SIGPIPE
-VERBS = (reproduce, derive, simulate, optimize, animate, identify, theory, sweep)
+VERBS = (reproduce, derive, simulate, optimize, animate, identify, theory, steady, sweep)
 
 
 def build_parser() -> Parser:
@@ -106,6 +107,7 @@ def _bad_input_errors() -> tuple:
     from ..limits import LimitError
     from ..optimal import OptimizationError
     from ..simulate import SimulationError
+    from ..steady import SteadyStateError
     from ..sweep import SweepError
     from ..swimmer import SwimmerError
     from ..theory import TheoryError
@@ -118,6 +120,7 @@ def _bad_input_errors() -> tuple:
         GaitError,
         EnvironmentError,
         SimulationError,
+        SteadyStateError,
         SweepError,
         TheoryError,
         OptimizationError,

@@ -1,7 +1,8 @@
 """The averaged (rotating-wave) theory for a gait and environment (``curvedswim theory``).
 
 omega_g, <I0>, |alpha_ddot|, the plateau (the paper's formula and the averaged law itself), L_ss,
-the ratio, the cutoff and the envelope period, with the assumptions that hold.
+the ratio, the cutoff and the envelope period, with the assumptions that hold; beside them the
+exact phi_ss and L_ss of the periodic orbit (``curvedswim steady``, RK4 with dt = 0.01 s).
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ ROWS = [
     ("alpha_ddot", "kg m^2/s^2", "|alpha_ddot| at the zeros"),
     ("phi_ss", "rad", "plateau, the paper's formula"),
     ("phi_ss_general", "rad", "plateau of the averaged law"),
+    ("phi_ss_exact", "rad", "plateau of the periodic orbit (steady)"),
     ("L_ss", "kg m^2/s", "-<I^0> omega_g"),
+    ("L_ss_exact", "kg m^2/s", "L_ss of the periodic orbit (steady)"),
     ("ratio", "rad s/(kg m^2)", "-phi_ss / L_ss"),
     ("tau_c_cutoff", "kg m^2/s^2", "tau_C0 = |alpha_ddot|"),
     ("envelope_period", "s", "2 pi sqrt(<I0>/tau_g)"),
@@ -35,8 +38,9 @@ def run(options) -> int:
 
     scenario = scenario_from(options)
     swimmer = Swimmer.from_layout(options.layout)
-    theory = swimmer.theory(scenario.build_gait(swimmer.layout), scenario)
-    summary = {"layout": swimmer.name, **theory.summary()}
+    gait = scenario.build_gait(swimmer.layout)
+    theory = swimmer.theory(gait, scenario)
+    summary = {"layout": swimmer.name, **theory.summary(), **exact_plateau(swimmer, gait, scenario)}
     if options.json:
         print_json(summary)
         return 0
@@ -45,8 +49,34 @@ def run(options) -> int:
         value = summary[key]
         shown = "n/a" if value is None or not math.isfinite(value) else f"{value:.6g}"
         print(f"  {key:16s} = {shown:>12s} {unit:15s} {meaning}")
+    if "exact_note" in summary:
+        print(f"  (exact: {summary['exact_note']})")
     for assumption in theory.assumptions():
         print(
             f"  [{'holds' if assumption.holds else 'FAILS'}] {assumption.name}: {assumption.detail}"
         )
     return 0
+
+
+def exact_plateau(swimmer, gait, scenario) -> dict:
+    """phi_ss_exact (rad) and L_ss_exact (kg m^2/s) of the periodic orbit, found with the
+    scenario's integrator (theory takes no integrator flags: RK4, dt = 0.01 s); None where there
+    is no orbit, or no plateau (without a well phi drifts), and then ``exact_note`` says why."""
+    import math
+
+    from ..simulate import SimulationError
+    from ..steady import SteadyStateError
+
+    try:
+        orbit = swimmer.steady(gait, scenario)
+    except (SteadyStateError, SimulationError) as problem:
+        return {"phi_ss_exact": None, "L_ss_exact": None, "exact_note": str(problem)}
+    exact = {
+        "phi_ss_exact": orbit.phi_ss if math.isfinite(orbit.phi_ss) else None,
+        "L_ss_exact": orbit.L_ss,
+    }
+    if orbit.drift_per_cycle is not None:
+        exact["exact_note"] = (
+            f"no well: phi has no plateau, it drifts by {orbit.drift_per_cycle:.6g} rad per cycle"
+        )
+    return exact
