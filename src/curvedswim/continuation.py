@@ -24,6 +24,7 @@ friction each value builds its own event-located map.  Along the way it flags
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -31,7 +32,7 @@ import casadi as ca
 import numpy as np
 
 from .scenario import SWEEPABLE_GAIT, Scenario
-from .steady import SteadyStateError, period_map, periodic_orbit, steps_per_period
+from .steady import SteadyStateError, period_map, solve_orbit, steps_per_period
 
 __all__ = [
     "CONTINUABLE",
@@ -44,6 +45,7 @@ __all__ = [
 
 # The scenario's numbers an orbit depends on (phi0 and L0 only pick the start)
 CONTINUABLE = ("tau_c", "v_s", "eta", "theta_g") + SWEEPABLE_GAIT
+SEGMENT = 16  # values: the shortest segment of a curve worth a thread of its own
 JUMP_FACTOR = 10.0  # a correction this many times the last step's move is a jump off the branch
 JUMP_FLOOR = 1e-6  # rad: corrections below this are never jumps (the predictor's own error)
 
@@ -174,6 +176,7 @@ def steady_curve(
     *,
     compile: bool = True,
     progress: bool = False,
+    threads: int | None = None,
 ) -> SteadyCurve:
     """The periodic orbit at each of ``values`` of ``parameter``, followed in the given order.
 
@@ -192,11 +195,16 @@ def steady_curve(
         Compile the smooth laws' period map to C (cached by content).
     progress : bool
         A bar of the values done.
+    threads : int, optional
+        Threads (default: every core).  With smooth laws the values are cut into one
+        contiguous segment per thread (of at least SEGMENT values), each followed from its
+        own start, side by side; a fold or change of stability at a join is still noted.
 
     Returns
     -------
     SteadyCurve
     """
+    threads = threads or os.cpu_count() or 1
     _check_parameter(parameter, scenario)
     values = _checked_values(values)
     started = time.perf_counter()
@@ -207,24 +215,52 @@ def steady_curve(
         if scenario.friction == "coulomb"
         else _symbolic_map(swimmer, scenario, (parameter,), [g.period for g in gaits], compile)
     )
-    curve = _follow(
-        swimmer, scenario, parameter, values, gaits, environments, shared_map, (), progress
+    # smooth laws: the values in one contiguous segment per thread, followed side by side
+    segments = 1 if shared_map is None else max(1, min(threads, len(values) // SEGMENT))
+    bounds = np.linspace(0, len(values), segments + 1).round().astype(int)
+    bar = _progress_bar(len(values), parameter, progress)
+    pieces = _side_by_side(
+        [
+            _branch(
+                swimmer,
+                scenario,
+                parameter,
+                values[lo:hi],
+                gaits[lo:hi],
+                environments[lo:hi],
+                shared_map,
+                (),
+                bar,
+            )
+            for lo, hi in zip(bounds[:-1], bounds[1:])
+        ],
+        threads,
     )
+    if bar:
+        bar.close()
+    curve = SteadyCurve(parameter, values, [])
+    for piece in pieces:
+        last = [entry for entry in zip(curve.values, curve.orbits) if entry[1] is not None][-1:]
+        if last and piece.orbits[0] is not None:  # the join: a fold or a change of stability
+            value, orbit = last[-1]
+            _flag(curve, [(value, None, orbit)], piece.orbits[0], piece.values[0], None)
+        curve.orbits += piece.orbits
+        curve.notes += piece.notes
     curve.solve_s = time.perf_counter() - started
     return curve
 
 
-def _follow(swimmer, scenario, parameter, values, gaits, environments, shared_map, fixed, progress):
-    """The SteadyCurve along ``values`` (the map's p is (value, *fixed) for smooth laws)."""
-    numeric, sharp = swimmer.numeric, shared_map is None
-    curve = SteadyCurve(parameter, values, [])
-    history = []  # (value, z, scaled z) of the orbits found on the branch being followed
-    bar = _progress_bar(len(values), parameter, progress)
-    for index, (value, gait, environment) in enumerate(zip(values, gaits, environments)):
+def _branch(swimmer, scenario, parameter, values, gaits, environments, shared_map, fixed, bar):
+    """The SteadyCurve along ``values`` as a generator of period-map requests (see
+    :func:`curvedswim.steady.solve_orbit`); the map's p is (value, *fixed) for smooth laws."""
+    sharp = shared_map is None
+    curve = SteadyCurve(parameter, np.asarray(values), [])
+    history = []  # (value, z, orbit) of the orbits found on the branch being followed
+    for value, gait, environment in zip(values, gaits, environments):
         start = _predictor(history, value)
         try:
-            orbit = periodic_orbit(
-                numeric,
+            orbit = yield from solve_orbit(
+                swimmer.numeric,
                 gait,
                 environment,
                 method=_method(scenario),
@@ -245,9 +281,40 @@ def _follow(swimmer, scenario, parameter, values, gaits, environments, shared_ma
             history.append((float(value), np.array([orbit.phi0, orbit.L0]), orbit))
         if bar:
             bar.update(1)
-    if bar:
-        bar.close()
     return curve
+
+
+def _side_by_side(branches: list, threads: int) -> list:
+    """Run the generators ``branches`` to their results, up to ``threads`` at a time: in each
+    round the pending requests on one map are evaluated in one threaded call (all of them
+    with the Jacobian where one asks for it).  Returns the results in order."""
+    results, pending = [None] * len(branches), {}
+    waiting = list(enumerate(branches))[::-1]
+
+    def advance(index, generator, reply):
+        try:
+            pending[index] = (generator, generator.send(reply))
+        except StopIteration as finished:
+            results[index] = finished.value
+
+    while waiting or pending:
+        while waiting and len(pending) < threads:
+            index, generator = waiting.pop()
+            advance(index, generator, None)
+        groups = {}
+        for index, (generator, request) in pending.items():
+            groups.setdefault(id(request[0]), []).append(index)
+        for indices in groups.values():
+            requests = [pending[index][1] for index in indices]
+            kind = "full" if any(request[2] == "full" for request in requests) else "end"
+            answers = requests[0][0].batch(
+                kind, [r[3] for r in requests], [r[1] for r in requests], threads
+            )
+            for index, request, reply in zip(indices, requests, answers):
+                if kind == "full" and request[2] == "end":
+                    reply = reply[0]
+                advance(index, pending.pop(index)[0], reply)
+    return results
 
 
 def _predictor(history, value):
@@ -341,10 +408,13 @@ def steady_map(
     *,
     compile: bool = True,
     progress: bool = False,
+    threads: int | None = None,
 ) -> SteadyGrid:
     """Orbits over a grid of two parameters: a :func:`steady_curve` along ``parameter`` at
     each of ``across_values`` of ``across``, all from one period map with both as inputs
-    (smooth laws; sharp Coulomb builds a map per orbit).  Arguments as steady_curve's."""
+    (smooth laws; sharp Coulomb builds a map per orbit), the curves followed side by side
+    on ``threads``.  Arguments as steady_curve's."""
+    threads = threads or os.cpu_count() or 1
     _check_parameter(parameter, scenario)
     _check_parameter(across, scenario)
     if parameter == across:
@@ -362,10 +432,9 @@ def steady_map(
         else _symbolic_map(swimmer, scenario, (parameter, across), periods, compile)
     )
     bar = _progress_bar(len(values) * len(across_values), f"{parameter} x {across}", progress)
-    curves = []
-    for other, (gaits, environments) in zip(across_values, runs):
-        curves.append(
-            _follow(
+    curves = _side_by_side(
+        [
+            _branch(
                 swimmer,
                 scenario.replace(**{across: float(other)}),
                 parameter,
@@ -374,11 +443,12 @@ def steady_map(
                 environments,
                 shared_map,
                 (float(other),),
-                False,
+                bar,
             )
-        )
-        if bar:
-            bar.update(len(values))
+            for other, (gaits, environments) in zip(across_values, runs)
+        ],
+        threads,
+    )
     if bar:
         bar.close()
     return SteadyGrid(

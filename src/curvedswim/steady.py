@@ -48,13 +48,23 @@ from .compile_cache import compiled_once
 from .gaits import Sequence
 from .simulate import grid_step
 
-__all__ = ["PeriodMap", "PeriodicOrbit", "SteadyStateError", "period_map", "periodic_orbit"]
+__all__ = [
+    "PeriodMap",
+    "PeriodicOrbit",
+    "SteadyStateError",
+    "period_map",
+    "periodic_orbit",
+    "serve",
+    "solve_orbit",
+]
 
 TOLERANCE = 1e-12  # rad: the residual at which Newton stops (see PeriodicOrbit.residual)
 MAX_ITERATIONS = 25
 FALLBACK_PERIODS = 40  # periods simulated from the theory's start when Newton fails from it
-ATTRACTING = 1.0 - 1e-9  # the largest Floquet modulus of an orbit that attracts
-NEUTRAL = 1.0 + 1e-9  # moduli in [ATTRACTING, NEUTRAL] are 1: a family, not an orbit
+# How well the multipliers are known: a modulus within this of 1 is 1 (a family of states,
+# not an isolated orbit).  AD through the fold is exact to rounding; central differences over
+# the event-located map of a sharp law, with steps of DIFFERENCE_STEP, to about 1e-6.
+MULTIPLIER_ACCURACY = {"ad": 1e-9, "differences": 1e-5}
 CHORD_RATE = 0.05  # a reused Jacobian is kept while each step shrinks the residual this much
 NEAR = 1e-7  # rad: within this of the orbit dP is evaluated once more, for Newton's last steps
 DIFFERENCE_STEP = 1e-6  # rad (and its equivalent in L): the finite differences of a sharp law
@@ -94,6 +104,7 @@ class PeriodicOrbit:
     dt: float
     inertia: float = math.nan  # I(s(0)), kg m^2: the scale of the residual in L
     jacobian: np.ndarray | None = None  # dP (2, 2) at the orbit, d(phi, L)(T) / d(phi, L)(0)
+    accuracy: float = MULTIPLIER_ACCURACY["ad"]  # of the multipliers' moduli
     warnings: list = field(default_factory=list)
 
     @property
@@ -109,7 +120,13 @@ class PeriodicOrbit:
 
     @property
     def stable(self) -> bool:
-        return self.floquet_max < ATTRACTING
+        """Whether the orbit attracts: every modulus below 1 by more than their accuracy."""
+        return self.floquet_max < 1.0 - self.accuracy
+
+    @property
+    def neutral(self) -> bool:
+        """Whether a modulus is 1 to within its accuracy: a family of states, not an orbit."""
+        return abs(self.floquet_max - 1.0) <= self.accuracy
 
     def summary(self) -> dict:
         """What ``curvedswim steady --json`` prints (NaN becomes null)."""
@@ -163,8 +180,10 @@ class PeriodMap:
 
     def __init__(self, end, with_jacobian, period, steps, dt, method, how, sharp):
         self._end, self._with_jacobian = end, with_jacobian
+        self._mapped = {}  # (kind, count, threads) -> the mapped Function of batch()
         self.period, self.steps, self.dt, self.method = period, steps, dt, method
         self.how, self.sharp = how, sharp
+        self.accuracy = MULTIPLIER_ACCURACY["differences" if sharp else "ad"]
 
     def end(self, z, p=()) -> np.ndarray:
         return _array(self._end(np.asarray(z, dtype=float), np.asarray(p, dtype=float))).ravel()
@@ -172,6 +191,25 @@ class PeriodMap:
     def __call__(self, z, p=()):
         end, jacobian = self._with_jacobian(np.asarray(z, dtype=float), np.asarray(p, dtype=float))
         return _array(end).ravel(), _array(jacobian)
+
+    def batch(self, kind: str, points: list, parameters: list, threads: int) -> list:
+        """The answers (see :func:`answer`) of len(points) requests of one ``kind``, "end"
+        or "full", evaluated in one call spread over ``threads`` (a sharp law's map, which
+        is Python between its events, answers them one by one)."""
+        if self.sharp or len(points) == 1:
+            return [answer(self, p, kind, z) for z, p in zip(points, parameters)]
+        count = len(points)
+        key = (kind, count, threads)
+        if key not in self._mapped:
+            function = self._end if kind == "end" else self._with_jacobian
+            self._mapped[key] = function.map(count, "thread", max(1, min(threads, count)))
+        Z = np.column_stack(points)
+        P = np.column_stack([np.asarray(p, dtype=float).reshape(-1) for p in parameters])
+        if kind == "end":
+            ends = _array(self._mapped[key](Z, P))
+            return [ends[:, j] for j in range(count)]
+        ends, jacobians = (_array(value) for value in self._mapped[key](Z, P))
+        return [(ends[:, j], jacobians[:, 2 * j : 2 * j + 2]) for j in range(count)]
 
 
 def _array(value) -> np.ndarray:
@@ -390,40 +428,85 @@ def periodic_orbit(
     -------
     PeriodicOrbit
     """
+    return serve(
+        solve_orbit(
+            swimmer,
+            gait,
+            environment,
+            method=method,
+            dt=dt,
+            start=start,
+            compile=compile,
+            require_stable=require_stable,
+            tolerance=tolerance,
+            max_iterations=max_iterations,
+            map_=map_,
+            parameters=parameters,
+            jacobian=jacobian,
+        )
+    )
+
+
+def solve_orbit(
+    swimmer,
+    gait,
+    environment,
+    *,
+    method="rk4",
+    dt=0.01,
+    start=None,
+    compile=False,
+    require_stable=True,
+    tolerance=TOLERANCE,
+    max_iterations=MAX_ITERATIONS,
+    map_=None,
+    parameters=(),
+    jacobian=None,
+):
+    """:func:`periodic_orbit` as a generator (the same arguments): it yields the period-map
+    evaluations it needs, (map_, parameters, "end" | "full", z), is sent their answers
+    (:func:`answer`) and returns the PeriodicOrbit, so that a caller can evaluate the
+    requests of several solves together (:mod:`curvedswim.continuation` runs branches side
+    by side on threads); :func:`serve` runs one alone.  SteadyStateError where there is no
+    orbit."""
     started = time.perf_counter()
     numeric = _numeric(swimmer)
     if isinstance(gait, Sequence):
         raise SteadyStateError("a steady state needs a periodic gait, not a Sequence")
     well = has_well(environment)
     problem = dissipation_problem(environment, well)
-    if problem:
+    if problem:  # before building anything
         raise SteadyStateError(problem)
     if map_ is None:
         map_ = period_map(numeric, gait.casadi, environment, gait.period, dt, method, None, compile)
+    if start is None:
+        start, origin = _theory_start(numeric, gait, environment, well)
+        origin = f"from {origin}"
+    else:
+        origin = "from the start given"
     period = float(gait.period)
     inertia = float(numeric.inertia_zz(np.atleast_1d(gait(0.0)[0])))
     scales = np.array([1.0, period / inertia])  # rad per unit of (phi, L)
     unknowns = [0, 1] if well else [1]
-    how = [f"Newton on the period map ({map_.how})"]
-    z = np.asarray(start, dtype=float) if start is not None else None
-    if z is None:
-        z, origin = _theory_start(numeric, gait, environment, well)
-        how.append(f"from {origin}")
-    else:
-        how.append("from the start given")
+    how = [f"Newton on the period map ({map_.how})", origin]
+    z = np.asarray(start, dtype=float)
 
     def residual_of(end, z):
         return float(np.max(np.abs((end[:2] - z)[unknowns] * scales[unknowns])))
 
+    def request(kind, point):
+        return map_, parameters, kind, point
+
     try:
-        z, end, jacobian, iterations, converged = _newton(
-            map_, parameters, z, unknowns, residual_of, tolerance, max_iterations, jacobian
+        z, end, jacobian, iterations, converged = yield from _newton(
+            request, z, unknowns, residual_of, tolerance, max_iterations, jacobian
         )
         if not converged:  # a second start: a few periods of simulation from the first one
             for _ in range(FALLBACK_PERIODS):
-                z = np.where(np.isin([0, 1], unknowns), map_.end(z, parameters)[:2], z)
-            z, end, jacobian, more, converged = _newton(
-                map_, parameters, z, unknowns, residual_of, tolerance, max_iterations, None
+                end = yield request("end", z)
+                z = np.where(np.isin([0, 1], unknowns), end[:2], z)
+            z, end, jacobian, more, converged = yield from _newton(
+                request, z, unknowns, residual_of, tolerance, max_iterations, None
             )
             how.append(
                 f"Newton did not converge from there in {iterations} iterations; after "
@@ -456,15 +539,16 @@ def periodic_orbit(
         how="; ".join(part for part in how if part),
         solve_s=0.0,
         period=period,
-        method=method,
+        method=map_.method,
         dt=float(map_.dt) if isinstance(map_.dt, (int, float)) else float(period / map_.steps),
         inertia=inertia,
         jacobian=jacobian,
+        accuracy=map_.accuracy,
     )
-    if ATTRACTING <= orbit.floquet_max <= NEUTRAL:  # never an isolated orbit
+    if orbit.neutral:  # never an isolated orbit
         raise SteadyStateError(
             f"the steady state is not isolated: a Floquet modulus is 1 to within "
-            f"{NEUTRAL - 1:.0e} ({orbit.floquet_max:.12g}), so a family of states repeats "
+            f"{orbit.accuracy:.0e} ({orbit.floquet_max:.12g}), so a family of states repeats "
             "(a body that stays stuck through the whole period, for one: every phi in a band "
             "is steady); there is no single plateau"
         )
@@ -478,13 +562,29 @@ def periodic_orbit(
     return orbit
 
 
+def serve(steps):
+    """Run a generator of period-map requests (see :func:`orbit_steps`) to its result,
+    answering each request by a call of its map."""
+    request = next(steps)
+    while True:
+        try:
+            request = steps.send(answer(*request))
+        except StopIteration as finished:
+            return finished.value
+
+
+def answer(map_, parameters, kind, z):
+    """A request's answer: P(z) for ``end``, (P(z), dP(z)) for ``full``."""
+    return map_.end(z, parameters) if kind == "end" else map_(z, parameters)
+
+
 def _numeric(swimmer):
     """The NumericModel of a Swimmer (or the model itself)."""
     turning_model = getattr(swimmer, "turning_model", None)
     return turning_model("a steady state") if turning_model else swimmer
 
 
-def _newton(map_, parameters, z, unknowns, residual_of, tolerance, max_iterations, jacobian):
+def _newton(request, z, unknowns, residual_of, tolerance, max_iterations, jacobian):
     """Newton's method on P(z) - z in the unknowns, with a backtracking line search.
 
     dP (by AD, or differences for a sharp law) is evaluated only where it pays: a Jacobian
@@ -493,14 +593,15 @@ def _newton(map_, parameters, z, unknowns, residual_of, tolerance, max_iteration
     it is evaluated afresh where a step does not, and once the residual is below NEAR, so
     that the last steps are Newton's own.  The Floquet multipliers come from dP at the last
     iterate where it was evaluated, at most NEAR (rad) from the orbit.
-    Returns (z, P(z), dP, iterations, converged).
+    A generator of the map's evaluations (``request(kind, z)``, see :func:`orbit_steps`);
+    returns (z, P(z), dP, iterations, converged).
     """
     z = np.array(z, dtype=float)
     if jacobian is None:
-        end, jacobian = map_(z, parameters)
+        end, jacobian = yield request("full", z)
         evaluated_at = z.copy()  # where jacobian is dP
     else:
-        end, evaluated_at = map_.end(z, parameters), None
+        end, evaluated_at = (yield request("end", z)), None
     residual = residual_of(end, z)
     identity = np.eye(len(unknowns))
     iterations, converged = 0, residual <= tolerance
@@ -513,7 +614,7 @@ def _newton(map_, parameters, z, unknowns, residual_of, tolerance, max_iteration
         for _ in range(12):  # halve the step until the residual falls
             trial = z.copy()
             trial[unknowns] += length * step
-            trial_end = map_.end(trial, parameters)
+            trial_end = yield request("end", trial)
             trial_residual = residual_of(trial_end, trial)
             if trial_residual < residual:
                 break
@@ -522,7 +623,7 @@ def _newton(map_, parameters, z, unknowns, residual_of, tolerance, max_iteration
             if fresh:  # no step along a fresh Jacobian lowers the residual: as far as it goes
                 converged = residual <= 10 * tolerance
                 break
-            end, jacobian = map_(z, parameters)
+            end, jacobian = yield request("full", z)
             evaluated_at = z.copy()
             continue
         slow = trial_residual > CHORD_RATE * residual
@@ -530,10 +631,10 @@ def _newton(map_, parameters, z, unknowns, residual_of, tolerance, max_iteration
         converged = residual <= tolerance
         near = evaluated_at is not None and residual_of(np.r_[evaluated_at, 0, 0], z) <= NEAR
         if not converged and (slow or (residual <= NEAR and not near)):
-            end, jacobian = map_(z, parameters)
+            end, jacobian = yield request("full", z)
             evaluated_at = z.copy()
     if evaluated_at is None or residual_of(np.r_[evaluated_at, 0, 0], z) > NEAR:
-        end, jacobian = map_(z, parameters)
+        end, jacobian = yield request("full", z)
     return z, end, jacobian, iterations, converged
 
 
