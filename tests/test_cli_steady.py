@@ -9,7 +9,9 @@ import sys
 
 import pytest
 
+from curvedswim import Scenario
 from curvedswim.cli import main
+from curvedswim.scenario import PAPER_PERIOD
 
 CONTRACT = {
     "phi_ss": (float, type(None)),
@@ -43,7 +45,10 @@ def test_json_keys_and_types(paper_orbit):
         assert isinstance(paper_orbit[key], kind), (key, paper_orbit[key])
     assert paper_orbit["layout"] == "paper2022"
     assert (paper_orbit["method"], paper_orbit["dt"]) == ("rk4", 0.01)  # the Scenario's default
-    assert paper_orbit["phi_ss"] == pytest.approx(-0.0829071, abs=1e-6)
+    # against a transient run on the same grid, 300 periods long (0.89^300 ~ 1e-15 of the
+    # start is left): its average over the last period (phi_bar, from the running integral)
+    run = Scenario(t_end=300 * PAPER_PERIOD).run("paper2022")
+    assert paper_orbit["phi_ss"] == pytest.approx(run.phi_bar[-1], abs=1e-8)
     assert paper_orbit["L_ss"] > 0 > paper_orbit["phi_ss"]  # negative momentum (Fig. 5a)
     assert paper_orbit["residual"] < 1e-10 and paper_orbit["iterations"] >= 1
     assert all(isinstance(value, float) for value in paper_orbit["floquet_moduli"])
@@ -67,7 +72,11 @@ def test_plain_output_describes_the_orbit(capsys):
     assert main(["steady", "paper2022"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("paper2022: periodic orbit of period 10.73 s (rk4")
-    assert "phi_ss = -0.0829" in out and "Floquet moduli" in out and "attracting" in out
+    orbit = (
+        json.loads(capsys.readouterr().out) if main(["steady", "paper2022", "--json"]) == 0 else {}
+    )
+    assert f"phi_ss = {orbit['phi_ss']:.10g} rad" in out
+    assert "Floquet moduli" in out and "attracting" in out
 
 
 def test_euler_works_and_agrees_with_rk4(paper_orbit, capsys):
