@@ -13,11 +13,14 @@ substituted:
 from __future__ import annotations
 
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import casadi as ca
 
 from .codegen import to_casadi
-from .symbolic import ShapeDynamics
+
+if TYPE_CHECKING:  # the SymPy model is imported only where it is derived
+    from .symbolic import ShapeDynamics
 
 __all__ = ["NumericModel"]
 
@@ -99,6 +102,7 @@ class NumericModel:
             Returns the ShapeDynamics when ``model`` is first used (default: derive it).
 
         >>> from curvedswim.layout import load_layout
+        >>> from curvedswim.symbolic import ShapeDynamics
         >>> built = NumericModel(ShapeDynamics(load_layout("paper2022")))
         >>> functions = {n: getattr(built, n) for n in FUNCTIONS}
         >>> again = NumericModel.from_functions(built.layout, functions, built.names,
@@ -115,5 +119,12 @@ class NumericModel:
         for name in FUNCTIONS:
             setattr(numeric, name, functions[name])
         numeric.total_mass, numeric.radius = total_mass, radius
-        numeric._derive = derive if derive is not None else (lambda: ShapeDynamics(layout))
+        numeric._derive = derive if derive is not None else (lambda: _derived(layout))
         return numeric
+
+
+def _derived(layout) -> "ShapeDynamics":
+    """The SymPy model of ``layout``, derived now."""
+    from .symbolic import ShapeDynamics
+
+    return ShapeDynamics(layout)

@@ -6,7 +6,6 @@ from collections.abc import Mapping
 
 import casadi
 import numpy as np
-from scipy.interpolate import CubicSpline, PPoly
 
 from .base import Gait, GaitError, _check_period, _reduce, _resolve_names, _known_names, _select
 
@@ -47,6 +46,8 @@ class Sampled(Gait):
         self.period = float(period)
         breakpoints = np.append(self.times, self.period)
         closed = np.concatenate([self.values, self.values[:, :1]], axis=1)
+        from scipy.interpolate import CubicSpline  # here: scipy.interpolate takes ~0.5 s to import
+
         self.spline = CubicSpline(breakpoints, closed.T, bc_type="periodic", axis=0)
         self.breakpoints = self.spline.x  # (N + 1,)
         c = self.spline.c  # (4, N, n): piece i is sum_k c[k, i] (t - x_i)^(3 - k)
@@ -190,6 +191,8 @@ class Sampled(Gait):
         return [("period", self.period), ("times", self.times), ("values", self.values)]
 
     def _critical_times(self):
+        from scipy.interpolate import PPoly
+
         extremes = [self.times]
         for j in range(self.n):
             slope = PPoly(self.spline.c[:, :, j], self.breakpoints).derivative()

@@ -31,7 +31,6 @@ from functools import cached_property
 
 import numpy as np
 import sympy as sp
-from scipy.optimize import minimize
 
 from ..layout import Layout, describe_point, evaluate_on_box, shape_samples
 from .kinematics import LayoutModel
@@ -209,6 +208,8 @@ class ShapeDynamics(LayoutModel):
 
     def check_inertia_positive(self):
         """Raise a LayoutError when I(s) can reach zero inside the shape limits."""
+        from scipy.optimize import minimize  # here: scipy.optimize takes ~0.3 s to import
+
         layout = self.layout
         inertia = self.evaluate(self.inertia_zz)
         samples = shape_samples(layout)
