@@ -32,7 +32,8 @@ import casadi as ca
 import numpy as np
 
 from .scenario import SWEEPABLE_GAIT, Scenario
-from .steady import SteadyStateError, period_map, solve_orbit, steps_per_period
+from .period_map import period_map, steps_per_period
+from .steady import SteadyStateError, solve_orbit
 
 __all__ = [
     "CONTINUABLE",
