@@ -57,12 +57,17 @@ def test_gait_averages_match_quadrature_of_the_generated_model(paper_numeric, al
 
     omega_g = quad(local_connection, 0, PERIOD, epsabs=1e-15, limit=200)[0] / PERIOD
     I0 = PERIOD / quad(inverse_inertia, 0, PERIOD, epsabs=1e-15, limit=200)[0]
-    I2 = PERIOD ** 3 / quad(lambda t: t * t * inverse_inertia(t), -PERIOD / 2, PERIOD / 2, limit=200)[0]
+    I2 = (
+        PERIOD**3
+        / quad(lambda t: t * t * inverse_inertia(t), -PERIOD / 2, PERIOD / 2, limit=200)[0]
+    )
     assert theory.omega_g == pytest.approx(omega_g, rel=1e-12)
     assert theory.I0 == pytest.approx(I0, rel=1e-12)
     assert theory.I2 == pytest.approx(I2, rel=1e-9)
     assert theory.alpha_ddot == pytest.approx(alpha_ddot, rel=1e-12)
-    assert [time for time, _ in theory.zeros] == pytest.approx([PERIOD / 4, 3 * PERIOD / 4], abs=1e-12)
+    assert [time for time, _ in theory.zeros] == pytest.approx(
+        [PERIOD / 4, 3 * PERIOD / 4], abs=1e-12
+    )
 
 
 def test_averaged_sharp_law_is_the_arcsine_of_a_sinusoidal_alpha_dot(paper_numeric, alpha_ddot):
@@ -92,7 +97,9 @@ def test_averaged_smooth_law_matches_quadrature(paper_numeric):
         expected = quad(torque, 0, PERIOD, args=(L,), limit=400, epsabs=1e-14)[0] / PERIOD
         assert theory.averaged_friction(L)[0] == pytest.approx(expected, rel=1e-8)
     step = 1e-6
-    finite_difference = (theory.averaged_friction(step)[0] - theory.averaged_friction(-step)[0]) / (2 * step)
+    finite_difference = (theory.averaged_friction(step)[0] - theory.averaged_friction(-step)[0]) / (
+        2 * step
+    )
     assert theory.friction_slope == pytest.approx(finite_difference, rel=1e-5)
 
 
@@ -103,8 +110,15 @@ def test_averaged_smooth_law_matches_quadrature(paper_numeric):
 def test_force_free_cycles_advance_by_omega_g_T(paper_numeric, degrees):
     phase = math.radians(degrees)
     theory = _theory(paper_numeric, Environment(), phase)
-    run = simulate(paper_numeric, paper_gait(paper_numeric.layout, phase_offset=phase), Environment(), 4 * PERIOD,
-                   PERIOD / 1000, "rk4", output_dt=PERIOD)
+    run = simulate(
+        paper_numeric,
+        paper_gait(paper_numeric.layout, phase_offset=phase),
+        Environment(),
+        4 * PERIOD,
+        PERIOD / 1000,
+        "rk4",
+        output_dt=PERIOD,
+    )
     assert abs(theory.omega_g * PERIOD) > 1e-3
     np.testing.assert_allclose(np.diff(run.phi), theory.omega_g * PERIOD, rtol=0, atol=1e-9)
 
@@ -139,7 +153,9 @@ def test_sharp_coulomb_plateau_L_ss_and_ratio(paper_numeric, well, alpha_ddot, r
 
 
 @pytest.mark.parametrize("ratio", [0.05, 0.2])
-def test_smoothed_law_general_prediction_where_the_paper_formula_fails(paper_numeric, well, alpha_ddot, ratio):
+def test_smoothed_law_general_prediction_where_the_paper_formula_fails(
+    paper_numeric, well, alpha_ddot, ratio
+):
     environment = Environment(SmoothCoulomb(ratio * alpha_ddot, 0.01), well)
     theory = _theory(paper_numeric, environment)
     steady = _steady(paper_numeric, environment, 2000.0)
@@ -162,14 +178,19 @@ def test_viscous_friction_steady_displacement_and_return(paper_numeric, well):
 
 def test_plateau_is_largest_between_0_4_and_1_5_alpha_ddot(paper_numeric, well, alpha_ddot):
     ratios = [0.2, 0.4, 0.6, 0.8, 1.0, 1.5, 2.0]
-    plateaus = [abs(_steady(paper_numeric, Environment(Coulomb(r * alpha_ddot), well), 1500.0).phi_ss) for r in ratios]
+    plateaus = [
+        abs(_steady(paper_numeric, Environment(Coulomb(r * alpha_ddot), well), 1500.0).phi_ss)
+        for r in ratios
+    ]
     best = ratios[int(np.argmax(plateaus))]
     assert 0.4 <= best <= 1.5, dict(zip(ratios, plateaus))
     assert plateaus[0] < max(plateaus) and plateaus[-1] < max(plateaus)  # it rises, then falls
 
 
 @pytest.mark.parametrize("ratio,tolerance", [(0.05, 0.02), (0.2, 0.05)])
-def test_averaged_ode_reaches_the_full_models_plateau(paper_numeric, well, alpha_ddot, ratio, tolerance):
+def test_averaged_ode_reaches_the_full_models_plateau(
+    paper_numeric, well, alpha_ddot, ratio, tolerance
+):
     environment = Environment(Coulomb(ratio * alpha_ddot), well)
     theory = _theory(paper_numeric, environment)
     averaged = theory.averaged_trajectory(2000.0)
@@ -182,8 +203,11 @@ def test_averaged_ode_reaches_the_full_models_plateau(paper_numeric, well, alpha
 def test_a_gait_with_six_zeros_of_alpha_dot(paper_numeric, well):
     # theta_h = 0.25 sin(w t) + 0.08 sin(3 w t): theta_h_dot has six simple zeros, unalike;
     # the linearised law sums 1/|alpha_ddot_i| over them (measured 1.1 % from the simulation)
-    gait = Fourier(paper_numeric.layout, PERIOD, {"theta_h": {"sin": [0.25, 0.0, 0.08]},
-                                                   "theta_v": {"mean": 0.35, "cos": [0.3]}})
+    gait = Fourier(
+        paper_numeric.layout,
+        PERIOD,
+        {"theta_h": {"sin": [0.25, 0.0, 0.08]}, "theta_v": {"mean": 0.35, "cos": [0.3]}},
+    )
     alpha_ddot = Theory(paper_numeric, gait, Environment()).alpha_ddot
     environment = Environment(Coulomb(0.05 * alpha_ddot), well)
     theory = Theory(paper_numeric, gait, environment)
@@ -200,11 +224,30 @@ def test_a_gait_with_six_zeros_of_alpha_dot(paper_numeric, well):
 def test_a_double_zero_of_alpha_dot_has_no_linear_law(paper_numeric, well):
     # theta_h = 0.3 sin^3(w t) = 0.225 sin(w t) - 0.075 sin(3 w t): theta_h_dot = 0.9 w sin^2 cos has double
     # zeros, where the averaged sgn is not linear in L; the paper's formula has no value there
-    gait = Fourier(paper_numeric.layout, PERIOD, {"theta_h": {"sin": [0.225, 0.0, -0.075]},
-                                                   "theta_v": {"mean": 0.35, "cos": [0.3]}})
+    gait = Fourier(
+        paper_numeric.layout,
+        PERIOD,
+        {"theta_h": {"sin": [0.225, 0.0, -0.075]}, "theta_v": {"mean": 0.35, "cos": [0.3]}},
+    )
     theory = Theory(paper_numeric, gait, Environment(Coulomb(1e-3), well))
     assert theory.alpha_ddot == 0.0 and math.isnan(theory.phi_ss)
     assert math.isfinite(theory.phi_ss_general)
     notes = {note.name: note for note in theory.assumptions()}
     assert not notes["two alike simple zeros of alpha_dot"].holds
     assert "not simple" in notes["two alike simple zeros of alpha_dot"].detail
+
+
+def test_strokes_that_rest_at_a_zero_give_a_slope_not_a_crash():
+    """Square strokes hold each corner, so a = A . s_dot and a_dot vanish together: the
+    smoothed law's slope is a finite number, the sharp linearisation's is infinite."""
+    from curvedswim import Scenario, Swimmer
+
+    swimmer = Swimmer.from_layout("paper2022")
+    smooth, sharp = Scenario(gait="strokes"), Scenario(gait="strokes", friction="coulomb")
+    gait = smooth.build_gait(swimmer.layout)
+    slope = swimmer.theory(gait, smooth).friction_slope
+    step = 1e-9  # the averaged law's slope at L = 0 by a central difference
+    theory = swimmer.theory(gait, smooth)
+    F = theory.averaged_friction(np.array([-step, step]))
+    assert math.isfinite(slope) and slope == pytest.approx((F[1] - F[0]) / (2 * step), rel=1e-4)
+    assert swimmer.theory(gait, sharp).friction_slope == -math.inf

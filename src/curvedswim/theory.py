@@ -298,8 +298,14 @@ class Theory:
     def friction_slope(self) -> float:
         """dF/dL at L = 0 (1/s): for a sharp law the exact linearisation
         -(2 tau_C / T) sum_i 1/|a_dot(t_i)|, plus the smooth laws' slope by quadrature."""
+        # a zero where a_dot = 0 too (a stroke that rests) makes the sharp slope infinite
         sharp = (
-            -2.0 * self.sharp_tau_c / self.period * sum(1.0 / abs(rate) for _, rate in self.zeros)
+            -2.0
+            * self.sharp_tau_c
+            / self.period
+            * sum(1.0 / abs(rate) if rate else math.inf for _, rate in self.zeros)
+            if self.sharp_tau_c
+            else 0.0
         )
         step = 1e-7 * max(np.abs(self.momentum).max(), 1e-12)
         smooth = self._smooth_friction(np.array([-step, step]))
