@@ -60,9 +60,8 @@ class FrictionLaw:
     def numpy(self, phi_dot) -> np.ndarray:
         """The torque on an array of phi_dot (rad/s), same shape, kg m^2/s^2."""
         phi_dot = np.asarray(phi_dot, dtype=float)
-        x = ca.MX.sym("phi_dot")
-        function = ca.Function("torque", [x], [self.torque(x)])
-        return np.asarray(function(phi_dot.ravel()[None, :])).reshape(phi_dot.shape)
+        torque = self.torque(ca.DM(phi_dot.ravel()))  # element by element on numbers
+        return ca.DM(torque).full().reshape(phi_dot.shape)
 
     def __add__(self, other):
         return FrictionSum((self, other))

@@ -40,7 +40,6 @@ import math
 import time
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 
 from .gaits import Sequence
@@ -171,9 +170,7 @@ def dissipation_problem(environment, well: bool) -> str | None:
     neither friction nor a well L is conserved (every L is periodic)."""
     friction = environment.friction
     speeds = np.array([-1.0, -1e-3, 1e-3, 1.0])
-    dissipates = friction is not None and bool(
-        np.any(ca.DM(friction.torque(ca.DM(speeds))).full().ravel() * speeds < 0)
-    )
+    dissipates = friction is not None and bool(np.any(friction.numpy(speeds) * speeds < 0))
     if dissipates:
         return None
     if well:
@@ -291,7 +288,7 @@ def solve_orbit(
     if problem:  # before building anything
         raise SteadyStateError(problem)
     if map_ is None:
-        map_ = period_map(numeric, gait.casadi, environment, gait.period, dt, method, None, compile)
+        map_ = _period_map_of(numeric, gait, environment, dt, method, compile)
     if start is None:
         start, origin = _theory_start(numeric, gait, environment, well)
         origin = f"from {origin}"
@@ -375,6 +372,28 @@ def solve_orbit(
     return orbit
 
 
+_MAPS: dict = {}  # (model, gait content, environment, dt, method, compile) -> PeriodMap
+MAPS_KEPT = 32
+
+
+def _period_map_of(numeric, gait, environment, dt, method, compile):
+    """The period map of a gait in an environment, built once per process for the same
+    content (a study solves the same scenario many times)."""
+    try:
+        key = (id(numeric), gait.content_hash, environment, float(dt), method, compile)
+        hash(key)
+    except TypeError:  # an environment holding an unhashable law: build it afresh
+        return period_map(numeric, gait.casadi, environment, gait.period, dt, method, None, compile)
+    if key not in _MAPS:
+        if len(_MAPS) >= MAPS_KEPT:
+            _MAPS.pop(next(iter(_MAPS)))
+        built = period_map(
+            numeric, gait.casadi, environment, gait.period, dt, method, None, compile
+        )
+        _MAPS[key] = (numeric, built)  # the model kept alive, so its id is not reused
+    return _MAPS[key][1]
+
+
 def serve(steps):
     """Run a generator of period-map requests (see :func:`orbit_steps`) to its result,
     answering each request by a call of its map."""
@@ -452,7 +471,7 @@ def _theory_start(numeric, gait, environment, well):
     from .theory import Theory, TheoryError
 
     try:
-        theory = Theory(numeric, gait, environment, samples=1024)
+        theory = Theory(numeric, gait, environment, samples=256)  # a start, not a result
         L_ss = -theory.I0 * theory.omega_g
         if not well:
             return np.array([0.0, L_ss]), "the averaged theory's L_ss"
