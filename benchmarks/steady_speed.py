@@ -50,6 +50,7 @@ ACCURACY = 1e-6  # rad: phi_ss wanted to this
 TARGET = 50.0  # the orbit at least this many times faster than the transient
 SEARCH_PERIODS = 400  # the long run the shortest transient is looked for in (0.89^400 ~ 1e-20)
 FINE_DT = 0.0025  # s: the orbit's own accuracy, against this step
+CURVE_POINTS, CURVE_RANGE, CURVE_TARGET = 200, (1e-4, 1e-2), 1.0  # orbits, kg m^2/s^2, s
 
 
 class BenchmarkError(RuntimeError):
@@ -215,8 +216,37 @@ def timed_rows(setup: Setup, repeats: int) -> tuple[object, list, str]:
 
 
 def continuation_curve(setup: Setup, orbit, repeats: int) -> list:
-    """3. A 200-point tau_C continuation curve: not measured yet."""
-    return [Row("tau_C continuation, 200 points", "not measured yet", math.nan, math.nan)]
+    """3. A 200-point tau_C curve (curvedswim.continuation.steady_curve), compiled and warm,
+    on every core; target: under CURVE_TARGET s.  Its value at the paper's tau_C is checked
+    against the single orbit."""
+    from curvedswim.continuation import steady_curve
+
+    values = np.linspace(CURVE_RANGE[0], CURVE_RANGE[1], CURVE_POINTS)
+    values[np.argmin(abs(values - setup.scenario.tau_c))] = setup.scenario.tau_c
+    curve = steady_curve(setup.swimmer, setup.scenario, "tau_c", values)  # compiles: warm below
+    at_paper = float(curve.phi_ss[np.argmin(abs(values - setup.scenario.tau_c))])
+    if abs(at_paper - orbit.phi_ss) > ACCURACY:
+        raise BenchmarkError(
+            f"the curve gives {at_paper!r} at the paper's tau_C, the orbit {orbit.phi_ss!r}"
+        )
+    seconds = best_of(
+        {"curve": lambda: steady_curve(setup.swimmer, setup.scenario, "tau_c", values)}, repeats
+    )["curve"]
+    status = "PASS" if seconds < CURVE_TARGET else "MISS"
+    note = (
+        f"tau_C {CURVE_RANGE[0]:g}..{CURVE_RANGE[1]:g} kg m^2/s^2, {int(np.sum(curve.iterations))} "
+        f"Newton iterations in all, {len(curve.notes)} notes; target < {CURVE_TARGET:g} s on "
+        f"{os.cpu_count()} cores: {status}"
+    )
+    return [
+        Row(
+            f"tau_C curve, {CURVE_POINTS} orbits",
+            "steady_curve, compiled, warm",
+            at_paper,
+            seconds,
+            note,
+        )
+    ]
 
 
 def plateau_optimisation(setup: Setup, orbit, repeats: int) -> list:
