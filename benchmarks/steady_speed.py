@@ -50,6 +50,7 @@ ACCURACY = 1e-6  # rad: phi_ss wanted to this
 TARGET = 50.0  # the orbit at least this many times faster than the transient
 SEARCH_PERIODS = 400  # the long run the shortest transient is looked for in (0.89^400 ~ 1e-20)
 FINE_DT = 0.0025  # s: the orbit's own accuracy, against this step
+MULTIPLIER_TAU_C = (1e-4, 1e-2)  # kg m^2/s^2: slow approaches (floquet_max ~0.97, ~0.99)
 CURVE_POINTS, CURVE_RANGE, CURVE_TARGET = 200, (1e-4, 1e-2), 1.0  # orbits, kg m^2/s^2, s
 
 
@@ -76,8 +77,8 @@ class Row:
     note: str = ""
 
 
-def build_setup() -> Setup:
-    swimmer, scenario = Swimmer.from_layout("paper2022"), Scenario()
+def build_setup(scenario: Scenario | None = None) -> Setup:
+    swimmer, scenario = Swimmer.from_layout("paper2022"), scenario or Scenario()
     gait = scenario.build_gait(swimmer.layout)
     return Setup(swimmer, scenario, gait, swimmer.environment(scenario))
 
@@ -116,16 +117,16 @@ def transient(setup: Setup, orbit, periods: int) -> np.ndarray:
     return np.diff(run.phi_integral) / period
 
 
-def shortest_transient(setup: Setup, orbit) -> tuple[int, np.ndarray]:
+def shortest_transient(setup: Setup, orbit, search: int = 0) -> tuple[int, np.ndarray]:
     """(K, gaps): the fewest whole periods K whose last-period average is within ACCURACY of
     the orbit's phi_ss and stays within it up to SEARCH_PERIODS, and |average - phi_ss| (rad)
     after each period of that long run."""
-    gaps = np.abs(transient(setup, orbit, SEARCH_PERIODS) - orbit.phi_ss)
+    search = search or SEARCH_PERIODS
+    gaps = np.abs(transient(setup, orbit, search) - orbit.phi_ss)
     outside = np.flatnonzero(gaps > ACCURACY)
     if gaps[-1] > ACCURACY:
         raise BenchmarkError(
-            f"the transient is {gaps[-1]:.3g} rad from the orbit's phi_ss after "
-            f"{SEARCH_PERIODS} periods"
+            f"the transient is {gaps[-1]:.3g} rad from the orbit's phi_ss after {search} periods"
         )
     # gaps[j] is the average over period j + 1: the first period inside follows the last out
     return (int(outside[-1]) + 2 if len(outside) else 1), gaps
@@ -254,7 +255,38 @@ def plateau_optimisation(setup: Setup, orbit, repeats: int) -> list:
     return [Row("exact plateau optimisation", "not measured yet", math.nan, math.nan)]
 
 
-MEASUREMENTS = [continuation_curve, plateau_optimisation]
+def by_multiplier(setup: Setup, orbit, repeats: int) -> list:
+    """5. The same race where the orbit attracts slowly: the transient needs about
+    ln(gap) / ln(floquet_max) periods, the orbit a few evaluations of the map whatever the
+    multiplier, so the ratio grows as floquet_max -> 1 (small and large tau_C)."""
+    rows = []
+    for tau_c in MULTIPLIER_TAU_C:
+        other = build_setup(setup.scenario.replace(tau_c=tau_c))
+        fast = other.swimmer.steady(other.gait, other.scenario, compile=True)
+        search = int(math.log(1e-12) / math.log(fast.floquet_max)) + 10
+        periods, _ = shortest_transient(other, fast, search)
+        transient(other, fast, periods)  # compiled: warm below
+        best = best_of(
+            {
+                "orbit": lambda: other.swimmer.steady(other.gait, other.scenario, compile=True),
+                "transient": lambda: transient(other, fast, periods),
+            },
+            repeats,
+        )
+        rows.append(
+            Row(
+                f"tau_C = {tau_c:g}: orbit / transient",
+                f"floquet_max {fast.floquet_max:.4f}; transient {periods} T",
+                fast.phi_ss,
+                best["orbit"],
+                f"transient {_seconds(best['transient'])}: "
+                f"{best['transient'] / best['orbit']:.1f}x",
+            )
+        )
+    return rows
+
+
+MEASUREMENTS = [continuation_curve, plateau_optimisation, by_multiplier]
 
 
 # -- the report -------------------------------------------------------------------------------
