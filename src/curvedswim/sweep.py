@@ -16,6 +16,9 @@ gait's content hash), the parameter, the fixed settings and the package
 the same model, not merely the same names.  While a sweep writes a table it
 holds an advisory lock on ``.NAME.lock`` beside it, so a second sweep of the
 same table is refused instead of overwriting the first one's rows.
+
+``steady=True`` (``sweep --steady``): rows from periodic orbits, any friction law, with
+STEADY_COLUMNS (:mod:`curvedswim.sweep_steady`); steady and transient never resume each other.
 """
 
 from __future__ import annotations
@@ -29,7 +32,8 @@ import os
 import re
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass
+from functools import partial
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
@@ -42,6 +46,7 @@ from .simulate import fixed_step_grid, fixed_step_integrator, steady_state, step
 
 __all__ = [
     "COLUMNS",
+    "STEADY_COLUMNS",
     "SweepError",
     "SweepInterrupted",
     "SweepResult",
@@ -53,6 +58,7 @@ __all__ = [
 ]
 
 COLUMNS = ("value", "phi_end", "L_end", "phi_ss", "L_ss", "steady_converged", "t_end", "steps")
+STEADY_COLUMNS = COLUMNS + ("floquet_max", "drift_per_cycle")  # steady=True: see sweep_steady
 FLOAT_COLUMNS = ("value", "phi_end", "L_end", "phi_ss", "L_ss", "t_end")
 FINITE_COLUMNS = (
     "value",
@@ -103,6 +109,8 @@ class SweepResult:
     rows: list  # dicts with the keys of COLUMNS
     ran: int  # runs done by this call (the others came from the table being resumed)
     path: Path | None
+    steady: bool = False  # rows from periodic orbits (sweep_steady), with STEADY_COLUMNS
+    notes: list = field(default_factory=list)  # steady: (value, kind, sentence) of this call
 
     def column(self, name) -> np.ndarray:
         return np.array([float(row[name]) for row in self.rows])
@@ -179,6 +187,10 @@ def _header_differences(table: dict, now: dict) -> list[str]:
     """What differs between a table's header and this sweep's, in words; [] when it is the same
     study.  The gait's spec string (such as file:g.csv) is not compared when both record the
     gait's content hash: the content decides."""
+    steady = table.get("steady") is True
+    if steady != (now.get("steady") is True):
+        kinds = ("a transient sweep (long runs)", "a steady sweep (periodic orbits, --steady)")
+        return [f"the table is {kinds[steady]}, this one is {kinds[not steady]}"]
     differences = []
     for key, what in (("layout_hash", "layout"), ("gait_hash", "gait")):
         if key not in table:
@@ -196,16 +208,17 @@ def _header_differences(table: dict, now: dict) -> list[str]:
             differences.append(
                 f"{key}: {_shown(table.get(key))} in the table, {_shown(now[key])} now"
             )
-    table_settings = table.get("scenario") if isinstance(table.get("scenario"), dict) else {}
     content_decides = table.get("gait_hash") is not None and now["gait_hash"] is not None
-    for key in sorted(set(table_settings) | set(now["scenario"])):
-        if key == "gait" and content_decides:
-            continue
-        if table_settings.get(key) != now["scenario"].get(key):
-            differences.append(
-                f"scenario.{key}: {_shown(table_settings.get(key))} in the table, "
-                f"{_shown(now['scenario'].get(key))} now"
-            )
+    for section in ("scenario", "steady_settings") if steady else ("scenario",):
+        table_settings = table.get(section) if isinstance(table.get(section), dict) else {}
+        for key in sorted(set(table_settings) | set(now[section])):
+            if key == "gait" and content_decides:
+                continue
+            if table_settings.get(key) != now[section].get(key):
+                differences.append(
+                    f"{section}.{key}: {_shown(table_settings.get(key))} in the table, "
+                    f"{_shown(now[section].get(key))} now"
+                )
     return differences
 
 
@@ -229,22 +242,24 @@ def read_table(path, *, steps: int | None = None, t_end: float | None = None) ->
     steady_converged not True or False, steps not a whole number), a value given
     twice, or, with ``steps`` and ``t_end``, a row run on another time grid is a
     SweepError naming the file, the line and the column: a resumed sweep must not
-    carry on a row that a plot would trip over after the whole run.
+    carry on a row that a plot would trip over after the whole run.  A steady table has
+    STEADY_COLUMNS and cells that agree (sweep_steady); t_end is the period there.
     """
     path = Path(path)
     lines = _table_text(path).splitlines()
     header = _parse_header(path, lines[0] if lines else "")
+    columns = STEADY_COLUMNS if header.get("steady") is True else COLUMNS
     reader = csv.DictReader(lines[1:])
-    if reader.fieldnames is None or tuple(reader.fieldnames) != COLUMNS:
-        raise SweepError(f"{path}: line 2: the columns must be {','.join(COLUMNS)}")
+    if reader.fieldnames is None or tuple(reader.fieldnames) != columns:
+        raise SweepError(f"{path}: line 2: the columns must be {','.join(columns)}")
     rows, lines_of_values = [], {}
     for row in reader:
         number = reader.line_num + 1  # the reader starts at line 2 (and skips blank lines)
         if None in row or any(value is None for value in row.values()):
             raise SweepError(
-                f"{path}: line {number} is not a complete row of {len(COLUMNS)} columns"
+                f"{path}: line {number} is not a complete row of {len(columns)} columns"
             )
-        _check_cells(f"{path}: line {number}", row, steps, t_end)
+        _check_cells(f"{path}: line {number}", row, steps, t_end, columns is STEADY_COLUMNS)
         value = float(row["value"])
         if value in lines_of_values:
             raise SweepError(
@@ -290,13 +305,13 @@ def _parse_header(path: Path, line: str) -> dict:
     return header
 
 
-def _check_cells(where: str, row: dict, steps: int | None, t_end: float | None):
+def _check_cells(where: str, row: dict, steps, t_end, steady: bool = False):
     """SweepError naming ``where`` and the column of the first cell of ``row`` that is wrong."""
 
     def refuse(column, problem):
         raise SweepError(f"{where}, column {column}: {row[column]!r} {problem}")
 
-    for column in FLOAT_COLUMNS:
+    for column in FLOAT_COLUMNS + (STEADY_COLUMNS[len(COLUMNS) :] if steady else ()):
         if not FLOAT_CELL.fullmatch(row[column]):
             refuse(column, "is not a number")
     for column in FINITE_COLUMNS:
@@ -306,19 +321,25 @@ def _check_cells(where: str, row: dict, steps: int | None, t_end: float | None):
         refuse("steady_converged", "is not True or False")
     if not re.fullmatch(r"[0-9]+", row["steps"]):
         refuse("steps", "is not a whole number of steps")
+    grid, end = ("period / dt", "'s period is") if steady else ("t_end / dt", " ends at t_end =")
     if steps is not None and int(row["steps"]) != steps:
         refuse(
             "steps",
-            f"steps, but this sweep takes {steps} (t_end / dt): the row was run on another grid",
+            f"steps, but this sweep takes {steps} ({grid}): the row was run on another grid",
         )
     if t_end is not None and float(row["t_end"]) != t_end:
-        refuse("t_end", f"s, but this sweep ends at t_end = {t_end!r} s")
+        refuse("t_end", f"s, but this sweep{end} {t_end!r} s")
+    if steady:
+        from .sweep_steady import check_row
+
+        check_row(row, refuse)
 
 
 def _write_table(path: Path, header: dict, rows: list):
     buffer = io.StringIO()
     buffer.write(HEADER_TAG + json.dumps(header, sort_keys=True) + "\n")
-    writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
+    columns = STEADY_COLUMNS if header.get("steady") else COLUMNS
+    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
     writer.writeheader()
     writer.writerows(sorted(rows, key=lambda row: float(row["value"])))
     write_atomic(path, buffer.getvalue())
@@ -353,9 +374,11 @@ def run_sweep(
     batch: int | None = None,
     progress: bool = True,
     compile: bool = True,
+    steady: bool = False,
 ) -> SweepResult:
     """Run ``scenario`` for each value of ``parameter`` on the model ``numeric``, with its
-    fixed-step method (euler or rk4), every value through one compiled integrator.
+    fixed-step method (euler or rk4), every value through one compiled integrator; or,
+    with ``steady``, solve each value's periodic orbit (sweep_steady).
 
     Parameters
     ----------
@@ -374,13 +397,16 @@ def run_sweep(
         Keep the rows the table already has (SweepError naming what differs if it holds
         another study, by content) and run the other values.
     workers : int, optional
-        Threads (default: all cores).
+        Threads (default: all cores; ``steady``: segments of a batch followed side by side).
     batch : int, optional
-        Runs per batch (default: one per thread at first, then about BATCH_SECONDS of runs).
+        Runs per batch (default: one per thread, or 4 orbits, then about BATCH_SECONDS).
     progress : bool
         A bar of the runs done.
     compile : bool
         Compile the integrator to C.
+    steady : bool
+        Fill phi_ss and L_ss from periodic orbits, followed from value to value (any
+        friction law; not phi0 or L0; t_end is not used), with the columns STEADY_COLUMNS.
 
     Returns
     -------
@@ -401,31 +427,47 @@ def run_sweep(
         raise SweepError(
             f"a sweep runs a fixed-step method (euler or rk4), not {scenario.method!r}"
         )
-    if scenario.friction == "coulomb":
-        raise SweepError("a sweep runs smooth laws; sharp Coulomb needs the event-aware simulate")
+    if scenario.friction == "coulomb" and not steady:
+        raise SweepError("a transient sweep runs smooth laws; for sharp Coulomb give --steady")
     values = [float(value) for value in values]
     if len(set(values)) != len(values):
         raise SweepError("the sweep values repeat")
     layout = numeric.layout
     path = None if out is None else Path(out)
     header = _header(layout, parameter, scenario)
-    steps, _ = fixed_step_grid(scenario.t_end, scenario.dt)
+    if steady:
+        from . import sweep_steady
+
+        header, steps, t_end = sweep_steady.prepared(header, parameter, scenario, layout)
+    else:
+        t_end, (steps, _) = scenario.t_end, fixed_step_grid(scenario.t_end, scenario.dt)
     with _table_lock(path):
-        kept, ran, todo = 0, 0, []
+        kept, ran, todo, notes = 0, 0, [], []
         try:
-            rows = _rows_to_keep(path, header, resume, steps, scenario.t_end)
+            rows = _rows_to_keep(path, header, resume, steps, t_end)
             kept = len(rows)
             todo = [value for value in values if value not in rows]
             gaits = dict(zip(todo, _checked_runs(scenario, parameter, todo, layout, numeric)))
-            integrator = _sweep_integrator(numeric, scenario, parameter, gaits, compile)
             workers = max(1, workers or os.cpu_count() or 1)
-            size = batch or workers
-            bar = _progress_bar(len(todo), parameter, progress)
+            if steady:
+                batches = sweep_steady.SteadyBatches(
+                    numeric, scenario, parameter, gaits, compile, workers
+                )
+                run, next_size = batches.run, batches.next_size
+                size, notes = batch or sweep_steady.FIRST_BATCH, batches.notes
+            else:
+                integrator = _sweep_integrator(numeric, scenario, parameter, gaits, compile)
+                run = partial(
+                    _run_batch, integrator, scenario, parameter, gaits=gaits, workers=workers
+                )
+                next_size = partial(_next_batch_size, workers)
+                size = batch or workers
+            bar = _progress_bar(len(todo), parameter, progress, "orbit" if steady else "run")
             try:
                 while ran < len(todo):
                     chunk = todo[ran : ran + size]
                     started = time.perf_counter()
-                    rows.update(_run_batch(integrator, scenario, parameter, chunk, gaits, workers))
+                    rows.update(run(chunk))
                     if path is not None:
                         _write_table(path, header, list(rows.values()))
                         kept = len(rows)
@@ -433,17 +475,17 @@ def run_sweep(
                     if bar:
                         bar.update(len(chunk))
                     if batch is None:
-                        size = _next_batch_size(workers, time.perf_counter() - started, len(chunk))
+                        size = next_size(time.perf_counter() - started, len(chunk))
             finally:
                 if bar:
                     bar.close()
         except KeyboardInterrupt:
             table = path if path is not None and path.exists() else None
             raise SweepInterrupted(table, kept if table else 0, ran, len(todo)) from None
-    return SweepResult(parameter, [rows[value] for value in values], len(todo), path)
+    return SweepResult(parameter, [rows[v] for v in values], len(todo), path, steady, notes)
 
 
-def _rows_to_keep(path: Path | None, header: dict, resume: bool, steps: int, t_end: float) -> dict:
+def _rows_to_keep(path: Path | None, header: dict, resume: bool, steps, t_end) -> dict:
     """value -> row of the table being resumed ({} for a new one); SweepError if the table
     exists without ``resume``, or holds another study, or has a row this sweep cannot keep."""
     if path is None or not path.exists():
@@ -558,14 +600,14 @@ def _table_lock(path: Path | None):
         os.close(descriptor)
 
 
-def _progress_bar(total: int, parameter: str, enabled: bool):
-    """A bar of the runs done, with their rate and the time left; None when off or nothing to
-    run."""
+def _progress_bar(total: int, parameter: str, enabled: bool, unit: str = "run"):
+    """A bar of the runs (or orbits) done, with their rate and the time left; None when off or
+    nothing to run."""
     if not enabled or total == 0:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=f"sweep {parameter}", unit="run", leave=False)
+    return tqdm(total=total, desc=f"sweep {parameter}", unit=unit, leave=False)
 
 
 def plot_sweep(result: SweepResult, path, scenario: Scenario | None = None):
@@ -601,9 +643,7 @@ def plot_sweep(result: SweepResult, path, scenario: Scenario | None = None):
     if len(values) > 2 and values.min() > 0 and values.max() / values.min() > 50:
         lower.set_xscale("log")
     if scenario is not None:
-        upper.set_title(
-            f"steady state after {scenario.t_end:g} s, {scenario.method} h = {scenario.dt:g} s",
-            fontsize=10,
-        )
+        how = "periodic orbits" if result.steady else f"steady state after {scenario.t_end:g} s"
+        upper.set_title(f"{how}, {scenario.method} h = {scenario.dt:g} s", fontsize=10)
     figure.tight_layout()
     save_figure(figure, path)

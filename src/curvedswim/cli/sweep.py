@@ -2,7 +2,10 @@
 
 Run the simulate scenario for each value of one parameter, all values through one compiled
 integrator, batched over threads. The table (CSV) is rewritten after every batch, so an interrupted
-sweep keeps its finished runs; --resume runs only the missing values.
+sweep keeps its finished runs; --resume runs only the missing values. With --steady each value's
+steady state is its periodic orbit instead (Newton on the period map, followed from value to
+value), for every friction law including sharp Coulomb, and the table adds floquet_max and
+drift_per_cycle (docs/conventions.md, "Sweep tables").
 """
 
 from __future__ import annotations
@@ -42,6 +45,12 @@ def add_parser(commands):
         help="the results table (default sweep.csv)",
     )
     parser.add_argument("--resume", action="store_true", help="continue the table in --out")
+    parser.add_argument(
+        "--steady",
+        action="store_true",
+        help="phi_ss and L_ss from periodic orbits instead of runs to --t-end (which is not "
+        "used); any --friction, coulomb too; adds the columns floquet_max and drift_per_cycle",
+    )
     parser.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
     parser.add_argument(
         "--plot", type=Path, metavar="F", help="plot phi_ss and L_ss against the parameter"
@@ -71,6 +80,7 @@ def run(options) -> int:
             resume=options.resume,
             workers=options.workers,
             progress=not options.no_progress,
+            steady=options.steady,
         )
     except (
         SweepInterrupted
@@ -84,6 +94,7 @@ def run(options) -> int:
         return 130
     if options.plot is not None:
         plot_sweep(result, options.plot, scenario)
+    steady = {"steady": True, "notes": result.notes} if options.steady else {}
     if options.json:
         print_json(
             {
@@ -91,17 +102,45 @@ def run(options) -> int:
                 "parameter": result.parameter,
                 "out": str(options.out),
                 "ran": result.ran,
+                **steady,
                 "rows": result.rows,
             }
         )
-    else:
+        return 0
+    what = "orbits solved" if options.steady else "run"
+    print(
+        f"{swimmer.name}: {len(result.rows)} values of {result.parameter} "
+        f"({result.ran} {what} now) in {options.out}"
+    )
+    for row in result.rows:
+        shown = f"  {result.parameter} = {float(row['value']):.6g}:"
+        if options.steady and row["steady_converged"] != "True":
+            print(f"{shown} no attracting orbit")
+            continue
+        floquet = f", floquet_max = {float(row['floquet_max']):.6g}" if options.steady else ""
         print(
-            f"{swimmer.name}: {len(result.rows)} values of {result.parameter} "
-            f"({result.ran} run now) in {options.out}"
+            f"{shown} phi_ss = {float(row['phi_ss']):.6g} rad, L_ss = "
+            f"{float(row['L_ss']):.6g} kg m^2/s{floquet}"
         )
-        for row in result.rows:
-            print(
-                f"  {result.parameter} = {float(row['value']):.6g}: phi_ss = "
-                f"{float(row['phi_ss']):.6g} rad, L_ss = {float(row['L_ss']):.6g} kg m^2/s"
-            )
+    if options.steady:
+        _print_reasons(result)
     return 0
+
+
+def _print_reasons(result):
+    """Why values have no attracting orbit (counted by reason), and the folds, changes of
+    stability and jumps that the continuation noted."""
+    from ..sweep_steady import reasons
+
+    missing = sum(row["steady_converged"] != "True" for row in result.rows)
+    if missing:
+        print(f"{missing} value(s) without an attracting orbit (phi_ss, L_ss nan):")
+        counted = reasons(result.notes)
+        for count, reason in counted:
+            print(f"  {count} x {reason}")
+        earlier = missing - sum(count for count, _ in counted)
+        if earlier > 0:
+            print(f"  {earlier} from the table resumed (their reasons are not recorded)")
+    for value, kind, sentence in result.notes:
+        if kind in ("fold", "stability", "jump"):
+            print(f"  note at {result.parameter} = {value:.6g}: {sentence}")
