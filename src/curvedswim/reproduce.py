@@ -9,8 +9,10 @@ number with its source ("formula", "simulation", "averaged law").
     curvedswim reproduce [--out DIR] [--only NAME ...]
 
 Figures (:data:`FIGURES`): fig1b, fig2c, fig3b, fig4a, fig4b, fig5a, fig5b, s5, s6, s7;
-and ``table``.  Simulations use the paper's smoothed Coulomb law (SI S6) with RK4
-unless a figure says otherwise.
+``map`` (beyond the paper: phi_ss over tau_C and phi_d, with the orbits' stability) and
+``table``.  Simulations use the paper's smoothed Coulomb law (SI S6) with RK4 unless a
+figure says otherwise; fig4b, fig5b, s7 and map are drawn from exact periodic orbits
+(:mod:`curvedswim.reproduce_steady`).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import numpy as np
 from .environment import Environment
 from .files import new_figure, write_atomic
 from .gaits import Blend, Segment, Sequence, horizontal_null_gait
+from .reproduce_steady import fig4b_5b_s7, plateau_map
 from .scenario import PAPER_EULER_STEP, PAPER_TAU_C, Scenario
 from .simulate import simulate
 from .swimmer import Swimmer
@@ -254,89 +257,6 @@ def fig4a(r: Reproduction):
     r.save(figure, "fig4a_plateau")
 
 
-def _tau_c_sweep(r: Reproduction, alpha_ddot):
-    """phi_ss and L_ss from simulations over tau_C (sharp Coulomb with events, RK4), and the
-    theories."""
-    T = r.scenario.period  # s, the gait's period
-    gait = r.gait()
-    ratios = np.array([0.02, 0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7])
-    results = []
-    for ratio in ratios:
-        environment = r.environment(ratio * alpha_ddot, sharp=True)
-        t_end = min(6000.0, max(1500.0, 30 * T / (4 * ratio)))
-        steady = simulate(r.sphere, gait, environment, t_end, 0.02, "rk4").steady_state()
-        theory = Theory(r.sphere, gait, environment, samples=2048)
-        smooth_theory = Theory(r.sphere, gait, r.environment(ratio * alpha_ddot), samples=2048)
-        results.append(
-            (
-                ratio * alpha_ddot,
-                steady.phi_ss,
-                steady.L_ss,
-                theory.phi_ss,
-                theory.phi_ss_general,
-                smooth_theory.phi_ss_general,
-                theory.L_ss,
-                theory.ratio,
-            )
-        )
-    return np.array(results)
-
-
-def fig4b_5b_s7(r: Reproduction):
-    """phi_ss against tau_C (Fig. 4b), -phi_ss/L_ss (Fig. 5b) and L_ss (SI S7)."""
-    theory = Theory(r.sphere, r.gait(), r.environment(sharp=True), samples=2048)
-    alpha_ddot = theory.alpha_ddot
-    table = _tau_c_sweep(r, alpha_ddot)
-    tau_c, phi_ss, L_ss, paper, general, _, L_theory, ratio_theory = table.T
-    figure, axis = new_figure(figsize=(6.5, 4.5))
-    axis.plot(tau_c, -phi_ss, "ko-", label="simulation (sharp Coulomb, stick-slip located)")
-    linear = tau_c <= alpha_ddot
-    axis.plot(tau_c[linear], -paper[linear], "b--", label="first-order theory (paper Eq. 4)")
-    axis.plot(tau_c, -general, "g:", lw=2, label="averaged law (general)")
-    axis.axvline(alpha_ddot, color="r", lw=1, label=r"cutoff $\tau_{C0} = |\ddot\alpha|$")
-    axis.set_xlabel(r"$\tau_C$ (kg m$^2$/s$^2$)")
-    axis.set_ylabel(r"$-\phi_{ss}$ (rad)")
-    axis.set_ylim(0, 1.3 * np.max(-phi_ss))
-    axis.legend(fontsize=8)
-    figure.tight_layout()
-    r.save(figure, "fig4b_plateau_vs_friction")
-
-    figure, axis = new_figure(figsize=(6.5, 4.5))
-    axis.plot(tau_c, -phi_ss / L_ss, "ko-", label="simulation")
-    axis.plot(tau_c, ratio_theory, "b--", label=r"theory $4\tau_C/(T|\ddot\alpha|\tau_g)$")
-    axis.set_xlabel(r"$\tau_C$ (kg m$^2$/s$^2$)")
-    axis.set_ylabel(r"$-\phi_{ss}/L_{ss}$ (rad s/(kg m$^2$))")
-    axis.set_yscale("log")
-    axis.legend(fontsize=8)
-    figure.tight_layout()
-    r.save(figure, "fig5b_ratio")
-
-    figure, axis = new_figure(figsize=(6.5, 4.5))
-    axis.plot(tau_c, L_ss, "ko-", label="simulation")
-    axis.plot(tau_c, L_theory, "b--", label=r"theory $L_{ss} = -\langle I^0\rangle\omega_g$")
-    axis.set_xlabel(r"$\tau_C$ (kg m$^2$/s$^2$)")
-    axis.set_ylabel(r"$L_{ss}$ (kg m$^2$/s)")
-    axis.legend(fontsize=8)
-    figure.tight_layout()
-    r.save(figure, "s7_momentum_vs_friction")
-    for row in table:
-        r.add(
-            f"phi_ss at tau_C = {row[0]:.3g} (tau_C/|alpha_ddot| = {row[0] / alpha_ddot:.2f})",
-            row[1],
-            "rad",
-            "simulation",
-            f"paper formula {row[3]:.4g} ({row[3] / row[1] - 1:+.1%}), general {row[4]:.4g}",
-        )
-    best = table[int(np.argmax(-phi_ss)), 0]
-    r.add(
-        "tau_C of the largest plateau / |alpha_ddot|",
-        best / alpha_ddot,
-        "",
-        "simulation",
-        "the paper: the plateau levels off near the cutoff |alpha_ddot|",
-    )
-
-
 def fig5a(r: Reproduction):
     """phi and L through null -> swim -> null at tau_C = 2.3e-3 and 8.9e-3."""
     T = r.scenario.period  # s, the gait's period
@@ -521,6 +441,7 @@ FIGURES = {
     "s5": s5,
     "s6": s6,
     "s7": fig4b_5b_s7,
+    "map": plateau_map,
     "table": table,
 }
 

@@ -1,7 +1,8 @@
 """The paper's figures and a table of theory against simulation (``curvedswim reproduce``).
 
-Write the paper's simulation figures (Fig. 1b, 2c, 3b, 4a, 4b, 5a, 5b, SI S5, S6, S7) as PNG and PDF
-and a summary table (Markdown and CSV) of theory against simulation. The paper's experimental data
+Write the paper's simulation figures (Fig. 1b, 2c, 3b, 4a, 4b, 5a, 5b, SI S5, S6, S7) and a map
+beyond the paper (map: the plateau over tau_C and phi_d) as PNG and PDF, and a summary table
+(Markdown and CSV) of theory against simulation. The paper's experimental data
 are not public: these are its simulations and analyses, with its parameters.
 """
 
@@ -22,6 +23,7 @@ FIGURE_NAMES = (
     "s5",
     "s6",
     "s7",
+    "map",
     "table",
 )
 
