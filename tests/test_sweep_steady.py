@@ -131,16 +131,24 @@ def test_a_sharp_coulomb_steady_sweep_stops_at_the_cutoff(paper_numeric):
 
 
 def test_the_edge_of_a_stuck_band_is_no_plateau(paper_numeric):
-    """In a steep well, Newton stops on the edge of the band of phi where the body stays stuck,
-    and the finite differences straddle it (modulus ~0.99998, so periodic_orbit calls it an
-    attracting orbit); the sweep sees that the state next to it repeats too."""
-    scenario = COULOMB.replace(theta_g=1e-2)
-    result = steady(paper_numeric, scenario, "tau_c", [1e-2])
+    """In a steep well, Newton can stop on the edge of the band of phi where the body stays
+    stuck, where the finite differences straddle it (a modulus ~0.99998, not 1); the state
+    next to it repeats too, so periodic_orbit refuses it and the sweep's row has no plateau."""
+    scenario = COULOMB.replace(theta_g=1e-2, tau_c=1e-2, dt=0.02)
+    gait = scenario.build_gait(paper_numeric.layout)
+    with pytest.raises(SteadyStateError, match="repeats too"):
+        periodic_orbit(
+            paper_numeric,
+            gait,
+            scenario.build_environment(paper_numeric),
+            dt=0.02,
+            start=(0.5, 0.0101),
+        )
+    result = steady(paper_numeric, scenario.replace(dt=0.01), "tau_c", [1e-2])
     (row,) = result.rows
     assert row["steady_converged"] == "False" and math.isnan(float(row["phi_ss"]))
-    assert 0.999 < float(row["floquet_max"]) < 1  # what the finite differences said
-    assert [kind for _, kind, _ in result.notes] == ["family"]
-    assert sweep_steady.reasons(result.notes) == [(1, "the orbit is one of a family")]
+    assert [kind for _, kind, _ in result.notes] == ["failed"]
+    assert sweep_steady.reasons(result.notes) == [(1, "the steady state is not isolated")]
 
 
 # -- the table is a contract -----------------------------------------------------------------

@@ -33,7 +33,7 @@ import numpy as np
 
 from .scenario import SWEEPABLE_GAIT, Scenario
 from .period_map import period_map, steps_per_period
-from .steady import SteadyStateError, solve_orbit
+from .steady import SteadyStateError, has_well, solve_orbit
 
 __all__ = [
     "CONTINUABLE",
@@ -257,7 +257,10 @@ def _branch(swimmer, scenario, parameter, values, gaits, environments, shared_ma
     sharp = shared_map is None
     curve = SteadyCurve(parameter, np.asarray(values), [])
     history = []  # (value, z, orbit) of the orbits found on the branch being followed
+    well = None
     for value, gait, environment in zip(values, gaits, environments):
+        if has_well(environment) != well:  # phi is neutral without a well: no start for one
+            well, history = has_well(environment), []
         start = _predictor(history, value)
         try:
             orbit = yield from solve_orbit(

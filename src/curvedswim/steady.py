@@ -61,6 +61,7 @@ TOLERANCE = 1e-12  # rad: the residual at which Newton stops (see PeriodicOrbit.
 MAX_ITERATIONS = 25
 FALLBACK_PERIODS = 40  # periods simulated from the theory's start when Newton fails from it
 CHORD_RATE = 0.05  # a reused Jacobian is kept while each step shrinks the residual this much
+FAMILY_STEP = 1e-4  # rad: a neighbour that repeats too makes the orbit one of a band
 NEAR = 1e-7  # rad: within this of the orbit dP is evaluated once more, for Newton's last steps
 
 
@@ -355,6 +356,18 @@ def solve_orbit(
         jacobian=jacobian,
         accuracy=map_.accuracy,
     )
+    if map_.sharp and well and not orbit.neutral:
+        # on the edge of a band of states that stay stuck all period the differences give a
+        # modulus just below 1: a neighbour in phi that repeats too tells the band
+        for shift in (FAMILY_STEP, -FAMILY_STEP):
+            neighbour = z + np.array([shift, 0.0])
+            if residual_of((yield request("end", neighbour)), neighbour) <= tolerance:
+                raise SteadyStateError(
+                    f"the steady state is not isolated: the state {shift:+g} rad from it in "
+                    "phi repeats too, so a family of states repeats (a body that stays stuck "
+                    "through the whole period: every phi in a band is steady); there is no "
+                    "single plateau"
+                )
     if orbit.neutral:  # never an isolated orbit
         raise SteadyStateError(
             f"the steady state is not isolated: a Floquet modulus is 1 to within "

@@ -30,10 +30,9 @@ and the other columns mean, in a steady row,
 
 Where there is none, :class:`SteadyBatches` keeps the reason in ``notes``, (value, kind,
 sentence) with kind ``failed`` (steady_curve's), ``repels`` (the orbit found does not
-attract) or ``family`` (sharp Coulomb beyond the cutoff: the body stays stuck through the
-period, every phi of a band repeats, and Newton stopped on the band's edge, where the
-finite-difference Jacobian gives a modulus just below 1; :func:`_in_a_family` tells it by a
-neighbouring state that repeats too), and steady_curve's ``fold``, ``stability`` and ``jump``.
+attract; steady_curve's ``failed`` covers a family of states too, such as sharp Coulomb
+beyond the cutoff, where the body stays stuck through the period and every phi of a band
+repeats), and steady_curve's ``fold``, ``stability`` and ``jump``.
 
 The header records ``"steady": true`` and ``"steady_settings"`` (the method, rk4 or euler,
 dt in s and Newton's tolerance in rad); its ``scenario`` leaves out what no orbit depends on:
@@ -47,10 +46,10 @@ import math
 import re
 from collections import Counter
 
-import numpy as np
 
 from .continuation import steady_curve
-from .steady import TOLERANCE, period_map, steps_per_period
+from .period_map import steps_per_period
+from .steady import TOLERANCE
 from .sweep import BATCH_SECONDS, MAXIMUM_BATCH, STEADY_COLUMNS, SweepError
 
 __all__ = [
@@ -65,7 +64,6 @@ __all__ = [
 NOT_USED = ("t_end", "phi0", "L0", "rtol", "atol", "method", "dt")  # of the header's scenario
 FIRST_BATCH = 4  # values: the first rows land soon, whatever building the map costs
 LEAD_IN = 2  # orbits of the batch before that lead a batch in (smooth laws)
-FAMILY_STEP = 1e-4  # rad: the neighbour in phi that repeats too if the orbit is in a family
 
 
 def check_steady_sweep(parameter: str):
@@ -184,13 +182,7 @@ class SteadyBatches:
 
     def _row(self, value: float, orbit, period: float, steps: int) -> dict:
         attracting = orbit is not None and orbit.stable
-        if attracting and self.sharp and orbit.drift_per_cycle is None:
-            run = self.scenario.replace(**{self.parameter: value})
-            family = _in_a_family(self.body.numeric, run, self.gaits[value], orbit, self.compile)
-            if family:
-                self.notes.append((value, "family", family))
-                attracting = False
-        elif orbit is not None and not attracting:
+        if orbit is not None and not attracting:
             self.notes.append(
                 (
                     value,
@@ -225,32 +217,10 @@ class SteadyBatches:
         return max(1, min(int(BATCH_SECONDS / max(pace, 1e-6)), MAXIMUM_BATCH))
 
 
-def _in_a_family(numeric, run, gait, orbit, compile: bool) -> str | None:
-    """Why the orbit (sharp Coulomb, in a well) is one of a family of periodic states, or
-    None: a state FAMILY_STEP rad from it in phi repeats after a period too (to Newton's
-    tolerance), as every phi of the band where the body stays stuck all period does."""
-    environment = run.build_environment(numeric)
-    map_ = period_map(
-        numeric, gait.casadi, environment, gait.period, run.dt, run.method, compile=compile
-    )
-    for shift in (FAMILY_STEP, -FAMILY_STEP):
-        z = np.array([orbit.phi0 + shift, orbit.L0])
-        end = map_.end(z)
-        residual = max(abs(end[0] - z[0]), abs(end[1] - z[1]) * orbit.period / orbit.inertia)
-        if residual <= TOLERANCE:
-            return (
-                f"the orbit is one of a family: the state {shift:+g} rad from it in phi "
-                f"repeats too (residual {residual:.2g} rad), so the body stays stuck through "
-                f"the period and every phi of a band is steady; no single plateau (the "
-                f"finite-difference modulus {orbit.floquet_max:.9g} is the band's edge)"
-            )
-    return None
-
-
 def reasons(notes: list) -> list:
     """(count, reason) of the values without an attracting orbit, most frequent first: the
-    sentences of ``notes`` of kind failed, repels or family, cut before their numbers."""
-    kinds = ("failed", "repels", "family")
+    sentences of ``notes`` of kind failed or repels, cut before their numbers."""
+    kinds = ("failed", "repels")
     counted = Counter(
         re.split(r"[:;(]", sentence, maxsplit=1)[0].strip()
         for _, kind, sentence in notes
