@@ -1,10 +1,13 @@
 """Optimal periodic gaits (CasADi Opti + IPOPT) (``curvedswim optimize``).
 
 Find the gait that maximises an objective under the layout's limits and the motor limits.
-displacement: force-free phi per cycle; speed: per second, with T free; plateau: the averaged
-theory's plateau in the gravity well with smoothed Coulomb friction; dynamic: a periodic orbit with
-friction (geometric and friction-driven parts reported apart); reach: from rest to --target and back
-to rest in the same shape, in minimum time. Every optimum is re-simulated.
+displacement: force-free phi per cycle; speed: per second, with T free; plateau: the exact plateau
+in the gravity well with smoothed Coulomb friction, the average of phi over a period on the body's
+periodic orbit (its states are variables of the optimisation; the averaged theory's plateau and its
+ratchet and geometric parts are reported beside it); dynamic: a periodic orbit with friction
+(geometric and friction-driven parts reported apart); reach: from rest to --target and back to rest
+in the same shape, in minimum time. Every optimum is re-simulated (plateau: by the periodic orbit
+of the saved gait) and refused if the two disagree.
 """
 
 from __future__ import annotations

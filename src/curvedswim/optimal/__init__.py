@@ -4,7 +4,10 @@ A gait is discretised on N intervals of one period T, with s and s_dot at the no
 and s_ddot constant on each interval; an objective is maximised under the layout's
 box, the motor limits and (for two shape variables) a winding constraint that keeps
 the loop to one turn per period.  Every optimum is re-simulated by the simulation
-engine and refused if the two disagree.
+engine and refused if the two disagree.  The ``plateau`` objective is exact: the
+body's periodic orbit in the gravity well (phi, L and the quadrature of phi at the
+nodes) is part of the NLP, and its average of phi is checked against
+:func:`curvedswim.steady.periodic_orbit` on the saved gait.
 
 The modules, one concern each:
 
@@ -45,7 +48,7 @@ from .problem import (
     OptimalGait,
     OptimizationError,
 )
-from .solve import AGREEMENT, _check_agreement, optimize  # noqa: F401
+from .solve import AGREEMENT, PLATEAU_AGREEMENT, _check_agreement, optimize  # noqa: F401
 from .transcriptions import GAUSS_POINTS, GAUSS_WEIGHTS, METHODS  # noqa: F401
 
 __all__ = [

@@ -3,11 +3,14 @@
 * ``displacement`` (:class:`Displacement`): force-free phi per cycle,
   int -A(s).s_dot / I(s) dt (L = 0);
 * ``speed`` (:class:`Speed`): displacement / T with T free;
-* ``plateau`` (:class:`Plateau`): the plateau of the averaged theory in the gravity
-  well, F(L_ss) / tau_g with L_ss = -<I0> omega_g and F the smoothed Coulomb law
-  averaged over the period (the general averaged law of ``theory.py``, smooth, so
-  IPOPT can use it).  Its part F(0) / tau_g is friction-driven (a ratchet, there
-  even without geometric phase); ``allow_ratchet=False`` holds it at 0;
+* ``plateau`` (:class:`Plateau`): the exact plateau in the gravity well with the
+  smoothed Coulomb law, phi_bar = Phi(T) / T on the body's periodic orbit, whose
+  states phi, L and Phi = int phi dt are NLP variables at the nodes (RK4 between them,
+  phi(T) = phi(0), L(T) = L(0)).  ``allow_ratchet=False`` holds the averaged theory's
+  ratchet F(0) at 0 and keeps the friction-driven part of the same gait's motion
+  without the well from helping (as ``dynamic``).  The averaged theory's plateau
+  F(L_ss) / tau_g and its split into F(0) / tau_g (the ratchet) and the rest
+  (:func:`averaged_plateau`) are reported beside it (they are not exact);
 * ``dynamic`` (:class:`Dynamic`): the full dynamics with the smoothed Coulomb law (no
   well): a periodic orbit of L (L(T) = L(0)) on which phi advances each cycle by the
   geometric part int -A.s_dot / I dt plus the friction-driven part int L / I dt (both
@@ -33,7 +36,7 @@ import numpy as np
 
 from ..body import body_rates, gait_terms
 from ..schemes import fixed_step
-from .problem import OBJECTIVES, OptimizationError
+from .problem import OBJECTIVES, SAMPLES_PER_INTERVAL, OptimizationError
 from .transcriptions import ShapePath, quadratic
 
 __all__ = [
@@ -42,16 +45,21 @@ __all__ = [
     "Dynamic",
     "OBJECTIVE_CLASSES",
     "Objective",
+    "PLATEAU_SUBSTEPS",
     "Plateau",
     "Reach",
     "Speed",
     "Terms",
+    "averaged_friction",
+    "averaged_plateau",
+    "check_smoothing",
     "force_free_displacement",
     "friction_environment",
     "objective_for",
 ]
 
 DYNAMIC_SUBSTEPS = 2  # RK4 steps per interval of the dynamic objective's periodic orbit of L
+PLATEAU_SUBSTEPS = 2  # RK4 steps per interval of the plateau objective's periodic orbit
 
 
 def force_free_displacement(numeric, path: ShapePath):
@@ -66,15 +74,44 @@ def friction_environment(problem):
     return Environment(SmoothCoulomb(problem.tau_c, problem.v_s))
 
 
+def check_smoothing(numeric, problem, gait, substeps):
+    """Refuse a smoothing speed v_s that the RK4 steps cannot resolve.
+
+    The law -tau_C (2/pi) atan(phi_dot / v_s) turns over within |phi_dot| ~ v_s, and phi_dot =
+    (L - a) / I passes 0 at a rate ~ |a_dot| / I.  One RK4 step of h / ``substeps`` moves
+    phi_dot by |a_dot| / I times that step; if v_s is smaller, the law is a step inside one RK4
+    step: the NLP's friction impulse is then a property of the grid, not of the law, and its
+    derivative in L (~ tau_C / (v_s I)) is huge at one step and zero at the next, which IPOPT
+    cannot follow.  The rate is that of ``gait``, the loop the optimum starts from, at
+    SAMPLES_PER_INTERVAL points per interval.
+    """
+    samples = problem.intervals * SAMPLES_PER_INTERVAL
+    s, s_dot, s_ddot = gait(np.arange(samples) * gait.period / samples)
+    rate = np.asarray(numeric.internal_momentum_rate(s, s_dot, s_ddot)).ravel()
+    inertia = np.asarray(numeric.inertia_zz(s)).ravel()
+    step = gait.period / (problem.intervals * substeps)
+    floor = float(np.max(np.abs(rate) / inertia)) * step
+    if problem.v_s < floor:
+        raise OptimizationError(
+            f"v_s = {problem.v_s:g} rad/s is below {floor:.3g} rad/s, the change of phi_dot "
+            f"over one RK4 step ({step:.3g} s at {problem.intervals} intervals) of the "
+            f"{problem.objective} objective: the smoothed law is a step the NLP cannot resolve; "
+            "raise v_s or the intervals (the floor falls as 1 / intervals), or simulate the sharp "
+            "law (--friction coulomb) with the gait"
+        )
+
+
 @dataclass
 class Terms:
     """An objective's contribution: ``value`` (an expression, or T for ``reach``), the
-    ``parts`` reported beside it (name -> expression or number) and, for ``dynamic``, the
-    node variables of L (``momentum``) to warm-start."""
+    ``parts`` reported beside it (name -> expression or number), for ``dynamic`` the node
+    variables of L (``momentum``) to warm-start, and ``states`` (name -> a row of node
+    expressions) kept in the result (``OptimalGait.states``)."""
 
     value: object
     parts: dict = field(default_factory=dict)
     momentum: object = None
+    states: dict = field(default_factory=dict)
 
 
 class Objective:
@@ -100,6 +137,14 @@ class Objective:
     def warm_start(self, opti, terms: Terms, warm):
         """Set the initial values of this objective's own variables from the warm start."""
 
+    def initial_states(self, opti, terms: Terms, s, s_dot, s_ddot, period):
+        """Set the initial values of this objective's own variables from the initial path
+        (s, s_dot (n, N + 1), s_ddot (n, N) at the nodes, period in s)."""
+
+    def report(self, result) -> dict:
+        """Parts computed on the solved result (numbers), added to ``result.parts``."""
+        return {}
+
 
 class Displacement(Objective):
     """Force-free phi per cycle in the wanted direction (T fixed unless ``free_period``)."""
@@ -121,41 +166,166 @@ class Speed(Objective):
         return Terms(direction * displacement / T)
 
 
-class Plateau(Objective):
-    """(F(L_ss), F(0)) / tau_g (rad): the smoothed Coulomb law averaged over the period at
-    L = L_ss = -<I0> omega_g, and at L = 0.  F(0) is what friction does with no geometric
-    phase at all (a ratchet: the gait moves one way faster than the other).
+def averaged_friction(numeric, problem, path: ShapePath, T, L):
+    """F(L) / tau_g (rad): the smoothed Coulomb law averaged over the period by the path's
+    Gauss points on phi_dot = (L - A.s_dot) / I for one constant L (kg m^2/s), over the
+    well's tau_g; an expression of the path's variables, or a number for a path of numbers."""
+    from ..environment import GravityWell
 
-    This is the averaged theory, not a motion: the law is evaluated at the Gauss points on
-    phi_dot = (L - A.s_dot) / I for one constant L, so the body's right-hand side and a
-    step do not enter.
+    law = friction_environment(problem).friction
+    tau_g = GravityWell(problem.theta_g, numeric.total_mass, numeric.radius).tau_g
+    value = path.integral(lambda s, v: law.torque(numeric.phi_dot(s, v, L))) / T / tau_g
+    return float(value) if isinstance(value, ca.DM) else value
+
+
+def averaged_plateau(numeric, problem, path: ShapePath, T, displacement) -> dict:
+    """The averaged theory's plateau and its split on a path of numbers (rad): F(L_ss) / tau_g
+    (``plateau_averaged``) with L_ss = -<I0> omega_g, F(0) / tau_g (``ratchet``, what friction
+    does with the body's momentum held at zero: the gait moves one way faster than the other)
+    and their difference (``geometric``); F as in :func:`averaged_friction`."""
+    inverse_inertia = float(path.integral(lambda s, v: 1 / numeric.inertia_zz(s))) / T  # 1/<I0>
+    L_ss = -displacement / T / inverse_inertia
+    plateau = averaged_friction(numeric, problem, path, T, L_ss)
+    ratchet = averaged_friction(numeric, problem, path, T, 0.0)
+    return {"plateau_averaged": plateau, "ratchet": ratchet, "geometric": plateau - ratchet}
+
+
+class Plateau(Objective):
+    """phi_bar = Phi(T) / T (rad), the exact average of phi over a period on the periodic
+    orbit of the body in the gravity well (small-angle) with the smoothed Coulomb law.
+
+    The orbit's states phi (rad), L (kg m^2/s) and the quadrature Phi = int phi dt (rad s)
+    are NLP variables at the N + 1 nodes; the body's right-hand side
+    (:func:`curvedswim.body.body_rates`, friction and well) is stepped by RK4
+    (:data:`PLATEAU_SUBSTEPS` steps per interval) along each interval's exact quadratic path
+    from node k to node k + 1, with Phi(0) = 0 and the periodicity phi(T) = phi(0),
+    L(T) = L(0).  In a well with friction the orbit is a fixed point of the period map, so
+    these constraints pick the steady state itself, not a transient.  The states start on
+    the periodic orbit of the initial loop (:meth:`initial_states`).
+
+    ``allow_ratchet=False`` forbids friction-driven propulsion twice over.  The averaged
+    theory's ratchet F(0) / tau_g is held at 0 as before (played with the body's momentum held
+    at zero, the gait draws no net friction torque); alone, it does not stop the exact orbit
+    ratcheting (measured at the paper gait's motor limits: -1.10 rad with it, -1.145 rad
+    without).  So, as ``dynamic`` does, the friction-driven part of the same gait's motion
+    without the well must not help either: on the periodic orbit of L with the friction alone
+    (more NLP states, the same steps), phi's advance per cycle minus the force-free one,
+    int L / I dt (``friction_driven_per_cycle``), is not in the wanted direction.
+
+    Reported beside the exact ``plateau`` (and the orbit's start ``phi0``, ``L0``), computed
+    on the optimum after the solve: the averaged theory's ``plateau_averaged`` and its split
+    ``ratchet`` + ``geometric`` (:func:`averaged_plateau`; they sum to ``plateau_averaged``,
+    not to ``plateau``: the exact orbit has no such split).
     """
 
     name = "plateau"
 
+    @property
+    def scale(self) -> float:
+        """I at the box's centre (kg m^2): L / scale (rad/s) is the NLP's state, of the size of
+        phi's, so IPOPT sees like-sized variables and residuals."""
+        layout = self.numeric.layout
+        return float(self.numeric.inertia_zz((layout.lower + layout.upper) / 2))
+
+    def environment(self, which="well"):
+        """The smoothed Coulomb law and the small-angle gravity well of the problem (``well``)
+        or the law alone (``free``), as an Environment."""
+        from ..environment import Environment, GravityWell
+
+        if which == "free":
+            return friction_environment(self.problem)
+        problem, numeric = self.problem, self.numeric
+        well = GravityWell(problem.theta_g, numeric.total_mass, numeric.radius)
+        return Environment(friction_environment(problem).friction, well)
+
     def terms(self, opti, path, T, displacement, direction):
-        from ..environment import GravityWell
+        self.orbits = {}
+        well = self._orbit(opti, path, "well")
+        opti.subject_to(well[:2, -1] == well[:2, 0])  # phi(T) = phi(0), L(T) = L(0)
+        plateau = well[2, -1] / T
+        parts = {"plateau": plateau, "phi0": well[0, 0], "L0": well[1, 0] * self.scale}
+        states = {"phi": well[0, :], "L": well[1, :] * self.scale, "Phi": well[2, :]}
+        if not self.problem.allow_ratchet:
+            # the averaged ratchet held at 0 as before, and the exact criterion beside it
+            opti.subject_to(averaged_friction(self.numeric, self.problem, path, T, 0.0) == 0)
+            free = self._orbit(opti, path, "free")
+            opti.subject_to(free[1, -1] == free[1, 0])  # L(T) = L(0); phi drifts
+            friction_part = free[0, -1] - displacement
+            opti.subject_to(direction * friction_part <= 0)
+            parts["friction_driven_per_cycle"] = friction_part
+            states.update(phi_free=free[0, :], L_free=free[1, :] * self.scale)
+        return Terms(direction * plateau, parts, states=states)
 
-        numeric, problem = self.numeric, self.problem
-        inverse_inertia = sum(w / numeric.inertia_zz(s) for s, _, w in path.points) / T  # 1 / <I0>
-        omega_g = displacement / T
-        # L_ss as a variable of its own: written out, it would couple every point to every other
-        # in the terms below and make the exact Hessian dense
-        L_ss = opti.variable()
-        opti.subject_to(L_ss * inverse_inertia == -omega_g)
-        opti.set_initial(L_ss, 0.0)
-        law = friction_environment(problem).friction
-        tau_g = GravityWell(problem.theta_g, numeric.total_mass, numeric.radius).tau_g
+    def _orbit(self, opti, path, which):
+        """The node states (3, N + 1) of the orbit in the well (``well``) or with the friction
+        alone (``free``), tied node to node by the interval map, from Phi(0) = 0 (and
+        phi(0) = 0 for ``free``); the periodicity is the caller's."""
+        N = path.intervals
+        states = opti.variable(3, N + 1)  # phi (rad), L / scale (rad/s), Phi (rad s)
+        coefficients = ca.vertcat(path.S[:, :N], path.V[:, :N], path.U)
+        ends = self.interval_map(which).map(N)(states[:, :N], coefficients, path.h)
+        opti.subject_to(states[:, 1:] == ends)
+        opti.subject_to(states[2, 0] == 0)
+        if which == "free":
+            opti.subject_to(states[0, 0] == 0)
+        self.orbits[which] = states
+        return states
 
-        def averaged(L):
-            return path.integral(lambda s, v: law.torque(numeric.phi_dot(s, v, L))) / T / tau_g
+    def interval_map(self, which="well", substeps=PLATEAU_SUBSTEPS):
+        """(x_k (3,), coefficients (3 n,), h) -> x_{k+1}: RK4 over one interval of the exact
+        quadratic path (coefficients: s, s_dot, s_ddot at its start), an SX Function;
+        x = (phi, L / scale, Phi), in :meth:`environment` ``which``."""
+        n = len(self.numeric.names)
+        rates = body_rates(self.environment(which), ca.SX(0, 1))
+        interval = ca.SX.sym("interval", 3 * n)
+        h = ca.SX.sym("h")
 
-        plateau, ratchet = averaged(L_ss), averaged(0.0)
-        if not problem.allow_ratchet:
-            opti.subject_to(ratchet == 0)
-        return Terms(
-            direction * plateau,
-            {"plateau": plateau, "ratchet": ratchet, "geometric": plateau - ratchet},
+        def shape_path(tau):
+            s, s_dot = quadratic(interval[:n], interval[n : 2 * n], interval[2 * n :], tau)
+            return s, s_dot, interval[2 * n :]
+
+        terms = gait_terms(self.numeric, shape_path, interval)
+        scale = np.array([1.0, self.scale, 1.0])
+        x = ca.SX.sym("x", 3)
+        state, step = x * scale, h / substeps
+        for j in range(substeps):
+
+            def rhs(y, fraction, start=j * step):
+                at = terms(start + fraction * step, interval)
+                return rates(ca.vertcat(y, 0), at, ca.DM(0, 1))[:3]
+
+            state = fixed_step(rhs, state, step, "rk4")
+        return ca.Function(f"plateau_interval_{which}", [x, interval, h], [state / scale])
+
+    def initial_states(self, opti, terms, s, s_dot, s_ddot, period):
+        """Start the states on the periodic orbits of the initial path (s, s_dot (n, N + 1),
+        s_ddot (n, N)): each orbit's start from :func:`curvedswim.steady.periodic_orbit` on
+        the path as a gait, carried from node to node by the NLP's own interval map (so the
+        start is nearly feasible).  A v_s the steps cannot resolve is refused first."""
+        from ..steady import SteadyStateError, periodic_orbit
+        from .problem import path_gait
+
+        gait = path_gait(self.numeric.names, period, s, s_dot, s_ddot)
+        check_smoothing(self.numeric, self.problem, gait, PLATEAU_SUBSTEPS)
+        N = s_ddot.shape[1]
+        coefficients = np.vstack([s[:, :N], s_dot[:, :N], s_ddot])
+        for which, states in self.orbits.items():
+            try:
+                orbit = periodic_orbit(self.numeric, gait, self.environment(which))
+                start = [orbit.phi0 if which == "well" else 0.0, orbit.L0 / self.scale, 0.0]
+            except SteadyStateError:  # from rest IPOPT still converges, if more slowly
+                start = [0.0, 0.0, 0.0]
+            nodes = self.interval_map(which).mapaccum(N)(
+                start, coefficients, np.full((1, N), period / N)
+            )
+            opti.set_initial(states, np.hstack([np.c_[start], np.asarray(nodes)]))
+
+    def report(self, result) -> dict:
+        """The averaged theory's parts on the optimum (:func:`averaged_plateau`)."""
+        N = result.s_ddot.shape[1]
+        path = ShapePath.of(result.s, result.s_dot, result.s_ddot, result.period / N)
+        return averaged_plateau(
+            self.numeric, self.problem, path, result.period, result.displacement
         )
 
 
@@ -212,31 +382,7 @@ class Dynamic(Objective):
         return total, L_nodes
 
     def check_warm_start(self, warm):
-        """Refuse a smoothing speed v_s that the RK4 steps cannot resolve.
-
-        The law -tau_C (2/pi) atan(phi_dot / v_s) turns over within |phi_dot| ~ v_s, and phi_dot =
-        (L - a) / I passes 0 at a rate ~ |a_dot| / I.  One RK4 step of h / DYNAMIC_SUBSTEPS moves
-        phi_dot by |a_dot| / I times that step; if v_s is smaller, the law is a step inside one RK4
-        step: the NLP's friction impulse is then a property of the grid, not of the law, and its
-        derivative in L (~ tau_C / (v_s I)) is huge at one step and zero at the next, which IPOPT
-        cannot follow.  The rate is the kinematic optimum's (the warm start), the loop the
-        dynamic optimum starts from.
-        """
-        numeric, problem = self.numeric, self.problem
-        t, _ = warm.samples()
-        s, s_dot, s_ddot = warm.gait()(t)
-        rate = np.asarray(numeric.internal_momentum_rate(s, s_dot, s_ddot)).ravel()
-        inertia = np.asarray(numeric.inertia_zz(s)).ravel()
-        step = warm.period / (problem.intervals * DYNAMIC_SUBSTEPS)
-        floor = float(np.max(np.abs(rate) / inertia)) * step
-        if problem.v_s < floor:
-            raise OptimizationError(
-                f"v_s = {problem.v_s:g} rad/s is below {floor:.3g} rad/s, the change of phi_dot "
-                f"over one RK4 step ({step:.3g} s at {problem.intervals} intervals) of the dynamic "
-                "objective: the smoothed law is a step the NLP cannot resolve; raise v_s or the "
-                "intervals (the floor falls as 1 / intervals), or simulate the sharp law "
-                "(--friction coulomb) with the gait"
-            )
+        check_smoothing(self.numeric, self.problem, warm.gait(), DYNAMIC_SUBSTEPS)
 
     def warm_start(self, opti, terms, warm):
         """L at the nodes once the warm start has run long enough with the friction (simulation)."""

@@ -62,7 +62,7 @@ class GaitProblem:
     tau_c, v_s, theta_g : float
         The environment of the ``dynamic`` and ``plateau`` objectives: smoothed Coulomb
         friction tau_c (kg m^2/s^2) with smoothing speed v_s (rad/s), and (``plateau``)
-        the gravity well's tilt theta_g (rad).
+        the gravity well's tilt theta_g (rad; the small-angle well -tau_g phi).
     max_iterations : int
         IPOPT's iteration limit.
     regularization : float
@@ -70,7 +70,10 @@ class GaitProblem:
     margin : float
         Fraction of the box kept clear at each wall (for the spline of the saved gait).
     allow_ratchet : bool
-        ``plateau``, ``dynamic``: may friction-driven propulsion help?
+        ``plateau``, ``dynamic``: may friction-driven propulsion help?  If not, ``dynamic``
+        keeps the friction-driven part of phi's advance per cycle from helping; ``plateau``
+        does the same on the gait's orbit without the well and holds the averaged theory's
+        ratchet F(0) at 0 (see :class:`~curvedswim.optimal.objectives.Plateau`).
     target : float
         ``reach``: the phi to reach (rad).
     initial_turns : int
@@ -238,9 +241,12 @@ class OptimalGait:
     solve_s: float
     stokes_bound: float | None = None
     resimulated: dict = field(default_factory=dict)
-    parts: dict = field(
-        default_factory=dict
-    )  # the objective's parts (plateau: ratchet and geometric, ...)
+    # the objective's parts (plateau: the exact plateau, the orbit's start, the averaged
+    # theory's plateau, ratchet and geometric parts; dynamic: geometric and friction-driven ...)
+    parts: dict = field(default_factory=dict)
+    # node values (N + 1,) of the objective's own states (plateau: the orbit's phi (rad), L
+    # (kg m^2/s) and Phi (rad s) in the well; without the ratchet also phi_free, L_free)
+    states: dict = field(default_factory=dict)
 
     @property
     def times(self) -> np.ndarray:
@@ -249,25 +255,12 @@ class OptimalGait:
     def samples(self, per_interval: int = SAMPLES_PER_INTERVAL) -> tuple[np.ndarray, np.ndarray]:
         """(t (M,), s (n, M)): the exact piecewise-quadratic path at ``per_interval`` points per
         interval over one period (t = period not repeated)."""
-        N = self.s_ddot.shape[1]
-        h = self.period / N
-        fraction = np.arange(per_interval) / per_interval
-        s, _ = quadratic(
-            self.s[:, :N, None],
-            self.s_dot[:, :N, None],
-            self.s_ddot[:, :, None],
-            (fraction * h)[None, None, :],
-        )
-        t = (np.arange(N)[:, None] + fraction[None, :]) * h
-        return t.ravel(), s.reshape(len(self.names), -1)
+        return path_samples(self.period, self.s, self.s_dot, self.s_ddot, per_interval)
 
     def gait(self):
         """The path as a Sampled gait (a periodic C2 spline through dense samples), which is
         what simulate reads back from the CSV."""
-        from ..gaits import Sampled
-
-        t, s = self.samples()
-        return Sampled(self.names, t, s, period=self.period)
+        return path_gait(self.names, self.period, self.s, self.s_dot, self.s_ddot)
 
     def to_csv(self, path):
         """t and the shape over one period, the format of ``--gait file:GAIT.csv``."""
@@ -293,6 +286,28 @@ class OptimalGait:
             "v_max": _none_if_infinite(self.problem.v_max),
             "a_max": _none_if_infinite(self.problem.a_max),
         }
+
+
+def path_samples(period, s, s_dot, s_ddot, per_interval: int = SAMPLES_PER_INTERVAL):
+    """(t (M,), s (n, M)): the piecewise-quadratic path from the nodes s, s_dot (n, N + 1)
+    with s_ddot (n, N) on each interval at ``per_interval`` points per interval of one period
+    (s), t = period not repeated."""
+    N = s_ddot.shape[1]
+    h = period / N
+    fraction = np.arange(per_interval) / per_interval
+    values, _ = quadratic(
+        s[:, :N, None], s_dot[:, :N, None], s_ddot[:, :, None], (fraction * h)[None, None, :]
+    )
+    t = (np.arange(N)[:, None] + fraction[None, :]) * h
+    return t.ravel(), values.reshape(s.shape[0], -1)
+
+
+def path_gait(names, period, s, s_dot, s_ddot):
+    """The path of :func:`path_samples` as a Sampled gait (a periodic C2 spline)."""
+    from ..gaits import Sampled
+
+    t, values = path_samples(period, s, s_dot, s_ddot)
+    return Sampled(names, t, values, period=period)
 
 
 def _none_if_infinite(value):

@@ -1,13 +1,12 @@
 """optimize(): the Opti problem from a problem, a transcription and an objective; IPOPT;
 the re-simulation of the optimum and the agreement check.
 
-Every result is re-simulated by the simulation engine (``simulate``) and both
-numbers are reported with their relative gap; an optimum whose re-simulation
-disagrees with the optimiser's number by more than :data:`AGREEMENT` is refused
-(the plateau objective excepted: its averaged-theory proxy is known to be off
-by tens of percent from the simulation, so its gap is only reported).  An IPOPT
-failure raises :class:`OptimizationError` with its status and is never
-returned as a result.
+Every result is re-simulated by the simulation engine (``simulate``; the plateau
+by :func:`curvedswim.steady.periodic_orbit`, the exact steady state of the saved
+gait) and both numbers are reported with their relative gap; an optimum whose
+re-simulation disagrees with the optimiser's number by more than :data:`AGREEMENT`
+(:data:`PLATEAU_AGREEMENT` for the plateau) is refused.  An IPOPT failure raises
+:class:`OptimizationError` with its status and is never returned as a result.
 """
 
 from __future__ import annotations
@@ -24,10 +23,13 @@ from .objectives import force_free_displacement, friction_environment, objective
 from .problem import SMALLEST_LOOP, GaitProblem, OptimalGait, OptimizationError
 from .transcriptions import constrain_winding, transcription_for
 
-__all__ = ["AGREEMENT", "optimize"]
+__all__ = ["AGREEMENT", "PLATEAU_AGREEMENT", "optimize"]
 
 # relative gap between the optimiser's number and its re-simulation above which it is refused
 AGREEMENT = 0.02
+# the plateau's, held to 1 %: the NLP's orbit and periodic_orbit share only the model (measured
+# gaps ~1e-6 at N = 100, from the Sampled spline through the path and the steps)
+PLATEAU_AGREEMENT = 0.01
 
 
 def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalGait:
@@ -46,7 +48,7 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
     resimulate : bool
         Run the optimum through the simulation engine, report both numbers in
         ``result.resimulated`` and refuse an optimum they contradict (by more than
-        :data:`AGREEMENT`, relative; the plateau's gap is only reported).
+        :data:`AGREEMENT`, relative; :data:`PLATEAU_AGREEMENT` for the plateau).
 
     Returns
     -------
@@ -134,18 +136,18 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
     # the displacement alone does not depend on it, and IPOPT would wander along that valley
     opti.minimize(-terms.value + problem.regularization * path.effort())
 
-    if (
-        warm is not None
-    ):  # the kinematic optimum (the zero gait is a stationary point of the others)
+    if warm is not None:  # the kinematic optimum (the zero gait is a stationary point of some)
         s0, v0 = warm.s, warm.s_dot
         objective.warm_start(opti, terms, warm)
+    u0 = np.diff(v0, axis=1) / (problem.period / N)
+    objective.initial_states(opti, terms, s0, v0, u0, problem.period)
     opti.set_initial(path.S, s0)
     opti.set_initial(path.V, v0)
-    opti.set_initial(path.U, np.diff(v0, axis=1) / (problem.period / N))
+    opti.set_initial(path.U, u0)
     if free:
         opti.set_initial(T, problem.period)
     solution, solve_s = _run_ipopt(opti, problem)
-    return _result(
+    result = _result(
         numeric,
         problem,
         solution,
@@ -156,6 +158,8 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
         solve_s,
         bound if objective.reports_stokes_bound else None,
     )
+    result.parts.update(objective.report(result))
+    return result
 
 
 def _solve_reach(numeric, problem: GaitProblem) -> OptimalGait:
@@ -239,6 +243,7 @@ def _result(
         solve_s=solve_s,
         stokes_bound=bound,
         parts=parts,
+        states={name: np.ravel(solution.value(row)) for name, row in terms.states.items()},
     )
 
 
@@ -291,15 +296,16 @@ def _relative_gap(claimed: float, simulated: float) -> float:
 def _check_agreement(result: OptimalGait):
     """Add the optimiser's number, the re-simulation's and their relative gap to
     ``result.resimulated`` (keys claimed, simulated, relative_gap), and refuse the optimum
-    (OptimizationError) when the gap exceeds AGREEMENT.
+    (OptimizationError) when the gap exceeds AGREEMENT (PLATEAU_AGREEMENT for the plateau).
 
     Compared: displacement and speed, the force-free phi per cycle of the NLP's quadrature
     with that of the simulated spline; dynamic, phi per cycle on the NLP's periodic orbit of L
-    with the last cycles of a simulation from rest; reach, phi at the end (the target) with the
-    simulated phi there.  Plateau: the averaged theory's F(L_ss) / tau_g with the simulated
-    plateau, reported only (the proxy is known to be off by tens of percent).
+    with the last cycles of a simulation from rest; plateau, phi_bar = Phi(T) / T on the NLP's
+    periodic orbit in the well with the plateau of :func:`curvedswim.steady.periodic_orbit`
+    on the saved spline; reach, phi at the end (the target) with the simulated phi there.
     """
     problem, simulated_numbers = result.problem, result.resimulated
+    tolerance = AGREEMENT
     if problem.objective == "reach":
         claimed, simulated, what = (
             result.displacement,
@@ -313,29 +319,25 @@ def _check_agreement(result: OptimalGait):
         )
         what = "phi per cycle with friction"
     elif problem.objective == "plateau":
-        claimed, simulated, what = (
-            result.parts["plateau"],
-            simulated_numbers["phi_ss"],
-            "the plateau",
-        )
+        claimed, simulated = result.parts["plateau"], simulated_numbers["phi_ss"]
+        what, tolerance = "the plateau", PLATEAU_AGREEMENT
     else:
         claimed, simulated = result.displacement, simulated_numbers["displacement_per_cycle"]
         what = "force-free phi per cycle"
     gap = _relative_gap(claimed, simulated) if math.isfinite(simulated) else math.nan
     simulated_numbers.update(claimed=claimed, simulated=simulated, relative_gap=gap)
-    if problem.objective != "plateau" and not gap <= AGREEMENT:
+    if not gap <= tolerance:
         raise OptimizationError(
             f"the {problem.objective} optimum is refused: the optimiser gives {what} = "
             f"{claimed:.6g} rad but its re-simulation {simulated:.6g} rad, a relative gap of "
-            f"{gap:.3g} (above {AGREEMENT:g}); IPOPT said {result.ipopt_status}"
+            f"{gap:.3g} (above {tolerance:g}); IPOPT said {result.ipopt_status}"
         )
 
 
 def _resimulate(numeric, result: OptimalGait) -> dict:
     """Run the optimum (as the Sampled gait a CSV would give) through the simulation engine."""
-    from ..environment import Environment, GravityWell, SmoothCoulomb
+    from ..environment import Environment
     from ..simulate import simulate
-    from ..theory import Theory
 
     gait = result.gait()
     cycles = 3
@@ -365,19 +367,43 @@ def _resimulate(numeric, result: OptimalGait) -> dict:
         )
         resimulated["friction_displacement_per_cycle"] = float(np.mean(np.diff(run.phi)[-10:]))
     if result.problem.objective == "plateau":
-        problem = result.problem
-        environment = Environment(
-            SmoothCoulomb(problem.tau_c, problem.v_s),
-            GravityWell(problem.theta_g, numeric.total_mass, numeric.radius),
-        )
-        run = simulate(numeric, gait, environment, 1500.0, gait.period / 1000, "rk4")
-        steady = run.steady_state()
-        resimulated.update(
-            phi_ss=steady.phi_ss,
-            steady_converged=steady.converged,
-            phi_ss_general=Theory(numeric, gait, environment).phi_ss_general,
-        )
+        resimulated.update(_resimulate_plateau(numeric, result, gait))
     return resimulated
+
+
+def _resimulate_plateau(numeric, result: OptimalGait, gait) -> dict:
+    """The plateau of the saved gait from :func:`curvedswim.steady.periodic_orbit` (its own
+    period map: RK4 at dt = 0.01 s on the Sampled spline, Newton, the Floquet multipliers),
+    which shares nothing with the NLP but the body's model and the environment, and the
+    averaged theory's plateau of the same gait beside it.  An orbit that does not attract (a
+    simulation would leave it) or that Newton cannot find refuses the optimum.
+
+    Keys: ``phi_ss`` (rad, the orbit's average of phi: what the NLP's plateau is checked
+    against), ``steady_converged`` (True: periodic_orbit raises otherwise), ``phi_ss_general``
+    (rad, :class:`~curvedswim.theory.Theory`'s averaged plateau of the saved gait),
+    ``floquet_max`` (the largest Floquet modulus, < 1), ``orbit_phi0`` (rad), ``orbit_L0``
+    (kg m^2/s), the orbit's state at t = 0, and ``orbit_residual`` (rad, Newton's)."""
+    from ..steady import SteadyStateError, periodic_orbit
+    from ..theory import Theory
+    from .objectives import objective_for
+
+    environment = objective_for(numeric, result.problem).environment()
+    try:
+        orbit = periodic_orbit(numeric, gait, environment, method="rk4", dt=0.01)
+    except SteadyStateError as problem:
+        raise OptimizationError(
+            f"the plateau optimum is refused: its re-simulation finds no attracting periodic "
+            f"orbit ({problem}); IPOPT said {result.ipopt_status}"
+        ) from None
+    return {
+        "phi_ss": orbit.phi_ss,
+        "steady_converged": True,  # periodic_orbit raises where Newton does not converge
+        "phi_ss_general": Theory(numeric, gait, environment).phi_ss_general,
+        "floquet_max": orbit.floquet_max,
+        "orbit_phi0": orbit.phi0,
+        "orbit_L0": orbit.L0,
+        "orbit_residual": orbit.residual,
+    }
 
 
 def _resimulate_reach(numeric, result: OptimalGait) -> dict:

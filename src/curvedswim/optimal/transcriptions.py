@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 __all__ = [
     "GAUSS_POINTS",
@@ -56,37 +57,59 @@ def quadratic(s, s_dot, s_ddot, time):
 
 @dataclass
 class ShapePath:
-    """The path's variables S, V (n, N + 1) and U (n, N) on intervals of length h, with
-    ``points`` [(s, s_dot, weight)] at the Gauss points (weights in s, summing to N h)."""
+    """The path's variables S, V (n, N + 1) and U (n, N) on intervals of length h, with the
+    Gauss points of every interval as columns: ``gauss_s``, ``gauss_v`` (n, 3 N), interval k's
+    three points in columns 3 k to 3 k + 2, and their ``weights`` (1, 3 N) in s, summing to
+    N h.  Whole rows of points go through each CasADi call: the NLP is built from a few large
+    expressions, not thousands of small ones (which is what its building time goes on)."""
 
     S: object
     V: object
     U: object
     h: object
-    points: list
+    gauss_s: object = None
+    gauss_v: object = None
+    weights: object = None
+
+    @classmethod
+    def of(cls, S, V, U, h) -> "ShapePath":
+        """The path of given nodes (NumPy arrays or CasADi expressions) and its Gauss points:
+        the NLP's variables, or a solved path's numbers for the NLP's own quadrature."""
+        path = cls(S, V, U, h)
+        N = path.intervals
+        columns = [path.at(slice(0, N), tau * h) for tau in GAUSS_POINTS]  # each (n, N)
+        order = [j * N + k for k in range(N) for j in range(len(GAUSS_POINTS))]
+        path.gauss_s = ca.horzcat(*(s for s, _ in columns))[:, order]
+        path.gauss_v = ca.horzcat(*(v for _, v in columns))[:, order]
+        path.weights = ca.DM([list(GAUSS_WEIGHTS) * N]) * h
+        if all(isinstance(value, np.ndarray) for value in (S, V, U)):
+            path.gauss_s, path.gauss_v = np.array(path.gauss_s), np.array(path.gauss_v)
+            path.weights = np.array(path.weights, dtype=float)
+        return path
 
     @property
     def intervals(self) -> int:
         return self.U.shape[1]
 
-    def at(self, k: int, time):
-        """(s, s_dot) at ``time`` (s) into interval k."""
+    def at(self, k, time):
+        """(s, s_dot) at ``time`` (s) into interval k (an index or a slice of them)."""
         return quadratic(self.S[:, k], self.V[:, k], self.U[:, k], time)
 
     def integral(self, integrand):
-        """int integrand(s, s_dot) dt over the path by the Gauss points."""
-        return sum(integrand(s, v) * weight for s, v, weight in self.points)
+        """int integrand(s, s_dot) dt over the path by the Gauss points; ``integrand`` takes
+        the points as columns (n, 3 N) and returns a row (1, 3 N)."""
+        return ca.sum2(integrand(self.gauss_s, self.gauss_v) * self.weights)
 
     def effort(self):
         """int |s_ddot|^2 dt."""
-        return sum(self.h * ca.sumsqr(self.U[:, k]) for k in range(self.intervals))
+        return self.h * ca.sumsqr(self.U)
 
 
 class Transcription:
     """How the NLP ties the nodes of the shape path together (a strategy of :func:`optimize`).
 
     A subclass names itself (``name``, the ``GaitProblem.method`` that picks it) and writes
-    the constraints of one interval (:meth:`link`); the variables, the quadrature, the box
+    the constraints of the intervals (:meth:`link`); the variables, the quadrature, the box
     and the motor limits are the same for all.
     """
 
@@ -95,8 +118,8 @@ class Transcription:
     def __init__(self, intervals: int):
         self.intervals = intervals
 
-    def link(self, opti, S, V, U, k: int, h):
-        """Constrain node k + 1 to follow from node k under the control U[:, k]."""
+    def link(self, opti, S, V, U, h):
+        """Constrain every node k + 1 to follow from node k under the control U[:, k]."""
         raise NotImplementedError
 
     def transcribe(
@@ -106,15 +129,13 @@ class Transcription:
         interval constraints, the box [lower, upper] and the motor limits."""
         N = self.intervals
         S, V, U = opti.variable(n, N + 1), opti.variable(n, N + 1), opti.variable(n, N)
-        path = ShapePath(S, V, U, h, [])
-        for k in range(N):
-            self.link(opti, S, V, U, k, h)
-            for tau, weight in zip(GAUSS_POINTS, GAUSS_WEIGHTS):
-                path.points.append((*path.at(k, tau * h), weight * h))
-            # the whole quadratic stays in the box when its Bernstein control point s_k + h v_k / 2
-            # and its ends do (convex hull); along a wall these constraints stay independent
-            opti.subject_to(opti.bounded(lower, S[:, k] + h / 2 * V[:, k], upper))
-        opti.subject_to(opti.bounded(lower, S, upper))
+        path = ShapePath.of(S, V, U, h)
+        self.link(opti, S, V, U, h)
+        # the whole quadratic stays in the box when its Bernstein control point s_k + h v_k / 2
+        # and its ends do (convex hull); along a wall these constraints stay independent
+        lower, upper = (np.repeat(np.reshape(b, (n, 1)), N, axis=1) for b in (lower, upper))
+        opti.subject_to(opti.bounded(lower, S[:, :N] + h / 2 * V[:, :N], upper))
+        opti.subject_to(opti.bounded(lower[:, :1], S, upper[:, :1]))
         if math.isfinite(v_max):
             opti.subject_to(opti.bounded(-v_max, V, v_max))
         if math.isfinite(a_max):
@@ -127,10 +148,11 @@ class Shooting(Transcription):
 
     name = "shooting"
 
-    def link(self, opti, S, V, U, k, h):
-        s_next, v_next = quadratic(S[:, k], V[:, k], U[:, k], h)
-        opti.subject_to(S[:, k + 1] == s_next)
-        opti.subject_to(V[:, k + 1] == v_next)
+    def link(self, opti, S, V, U, h):
+        N = U.shape[1]
+        s_next, v_next = quadratic(S[:, :N], V[:, :N], U, h)
+        opti.subject_to(S[:, 1:] == s_next)
+        opti.subject_to(V[:, 1:] == v_next)
 
 
 class HermiteSimpson(Transcription):
@@ -138,13 +160,14 @@ class HermiteSimpson(Transcription):
 
     name = "collocation"
 
-    def link(self, opti, S, V, U, k, h):
-        n = S.shape[0]
-        middle_s, middle_v = opti.variable(n), opti.variable(n)
-        opti.subject_to(middle_s == (S[:, k] + S[:, k + 1]) / 2 + h / 8 * (V[:, k] - V[:, k + 1]))
-        opti.subject_to(middle_v == (V[:, k] + V[:, k + 1]) / 2)
-        opti.subject_to(S[:, k + 1] - S[:, k] == h / 6 * (V[:, k] + 4 * middle_v + V[:, k + 1]))
-        opti.subject_to(V[:, k + 1] - V[:, k] == h * U[:, k])
+    def link(self, opti, S, V, U, h):
+        n, N = U.shape
+        middle_s, middle_v = opti.variable(n, N), opti.variable(n, N)
+        start_s, end_s, start_v, end_v = S[:, :N], S[:, 1:], V[:, :N], V[:, 1:]
+        opti.subject_to(middle_s == (start_s + end_s) / 2 + h / 8 * (start_v - end_v))
+        opti.subject_to(middle_v == (start_v + end_v) / 2)
+        opti.subject_to(end_s - start_s == h / 6 * (start_v + 4 * middle_v + end_v))
+        opti.subject_to(end_v - start_v == h * U)
 
 
 TRANSCRIPTIONS = {cls.name: cls for cls in (Shooting, HermiteSimpson)}
@@ -168,12 +191,11 @@ def constrain_winding(opti, path: ShapePath, centre, orientation: int, keep_out:
     is held >= 0 at the Gauss points and integrated by their quadrature, so a path that
     whirls between the nodes counts too.
     """
-    turning = 0
-    for s_point, v_point, weight in path.points:
-        a = s_point - centre
-        distance = ca.sumsqr(a)
-        rate = orientation * (a[0] * v_point[1] - a[1] * v_point[0])
-        opti.subject_to(rate >= 0)
-        opti.subject_to(distance >= keep_out)
-        turning += weight * rate / distance
-    opti.subject_to(turning <= 3 * math.pi)
+    points = path.gauss_s.shape[1]
+    a = path.gauss_s - np.repeat(np.reshape(centre, (-1, 1)), points, axis=1)
+    v = path.gauss_v
+    distance = ca.sum1(a**2)
+    rate = orientation * (a[0, :] * v[1, :] - a[1, :] * v[0, :])
+    opti.subject_to(rate >= 0)
+    opti.subject_to(distance >= keep_out)
+    opti.subject_to(ca.sum2(path.weights * rate / distance) <= 3 * math.pi)
