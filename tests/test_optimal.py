@@ -12,8 +12,10 @@ from curvedswim import ShapeDynamics, load_layout
 from curvedswim.environment import Environment, GravityWell, SmoothCoulomb
 from curvedswim.gaits import load_gait, paper_gait
 from curvedswim.numeric import NumericModel
-from curvedswim.optimal import GaitProblem, OptimizationError, optimize, stokes_bound
+from curvedswim.optimal import GaitProblem, OptimalGait, OptimizationError, optimize, stokes_bound
+from curvedswim.scenario import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 from curvedswim.simulate import simulate
+from curvedswim.steady import periodic_orbit
 
 PERIOD = 10.73
 PAPER_MOTORS = {"v_max": 0.3, "a_max": 0.3}
@@ -117,9 +119,15 @@ def test_the_plateau_gait_plateaus_higher_than_the_paper_gait(paper_numeric, all
     default = simulate(paper_numeric, paper_gait(paper_numeric.layout), environment, 1500.0, 0.01, "rk4")
     assert result.resimulated["steady_converged"]
     assert abs(result.resimulated["phi_ss"]) > abs(default.steady_state().phi_ss)
+    # the plateau is exact now: the NLP's phi_bar and periodic_orbit's on the saved gait agree
+    assert result.resimulated["claimed"] == result.parts["plateau"]
+    assert result.resimulated["relative_gap"] <= 0.01 and result.resimulated["floquet_max"] < 1
+    # and the long simulation from rest reaches it too
+    run = simulate(paper_numeric, result.gait(), environment, 1500.0, 0.01, "rk4")
+    assert run.steady_state().phi_ss == pytest.approx(result.parts["plateau"], rel=0.01)
     if not allow_ratchet:
         assert abs(result.parts["ratchet"]) < 1e-9
-    else:  # measured: friction alone moves the body (-2.26 of the predicted -2.30 rad)
+    else:  # measured: the averaged theory's ratchet is -1.09 of its -1.16 rad; the exact plateau -2.22 rad
         assert abs(result.parts["ratchet"]) > abs(result.parts["geometric"])
 
 
@@ -178,3 +186,123 @@ def test_layouts_optimize_cannot_take_are_refused():
     with pytest.raises(OptimizationError, match="needs a gravity well"):
         optimize(NumericModel(ShapeDynamics(load_layout("paper2022"))),
                  GaitProblem(objective="plateau", theta_g=0.0, **PAPER_MOTORS))
+
+
+# -- the plateau objective is exact: the periodic orbit in the well, not the averaged proxy ----------
+
+
+@pytest.fixture(scope="module")
+def paper_limits(paper_numeric):
+    """The paper gait's own motor limits: its largest |s_dot| (rad/s) and |s_ddot| (rad/s^2)."""
+    gait = paper_gait(paper_numeric.layout)
+    _, s_dot, s_ddot = gait(np.linspace(0, gait.period, 4001))
+    return {"v_max": float(np.abs(s_dot).max()), "a_max": float(np.abs(s_ddot).max())}
+
+
+@pytest.fixture(scope="module")
+def well_environment(paper_numeric):
+    """The Scenario's environment: smoothed Coulomb friction and the small-angle well."""
+    return Environment(SmoothCoulomb(PAPER_TAU_C, PAPER_V_S),
+                       GravityWell(PAPER_THETA_G, paper_numeric.total_mass, paper_numeric.radius))
+
+
+@pytest.fixture(scope="module")
+def paper_orbit(paper_numeric, well_environment):
+    return periodic_orbit(paper_numeric, paper_gait(paper_numeric.layout), well_environment)
+
+
+@pytest.fixture(scope="module")
+def exact_plateaus(paper_numeric, paper_limits):
+    """allow_ratchet -> the plateau optimum at N = 100 under the paper gait's limits, solved when
+    first asked for (re-simulated by the tests themselves)."""
+    solved = {}
+
+    def solve(allow_ratchet):
+        if allow_ratchet not in solved:
+            problem = GaitProblem(objective="plateau", allow_ratchet=allow_ratchet, **paper_limits)
+            solved[allow_ratchet] = optimize(paper_numeric, problem, resimulate=False)
+        return solved[allow_ratchet]
+
+    return solve
+
+
+@pytest.fixture(params=[True, False], ids=["ratchet", "no_ratchet"])
+def exact_plateau(request, exact_plateaus):
+    return exact_plateaus(request.param)
+
+
+def test_the_exact_plateau_is_that_of_the_periodic_orbit(paper_numeric, well_environment, exact_plateau):
+    orbit = periodic_orbit(paper_numeric, exact_plateau.gait(), well_environment)
+    assert exact_plateau.ipopt_status == "Solve_Succeeded"
+    assert exact_plateau.parts["plateau"] == pytest.approx(orbit.phi_ss, rel=0.01)
+    assert exact_plateau.value == pytest.approx(-exact_plateau.parts["plateau"], rel=1e-12)  # the paper's sign
+    # the NLP's orbit starts where periodic_orbit's does (measured: 1e-6 rad, 1e-9 kg m^2/s apart)
+    assert exact_plateau.parts["phi0"] == pytest.approx(orbit.phi0, abs=1e-4)
+    assert exact_plateau.parts["L0"] == pytest.approx(orbit.L0, rel=1e-3)
+    assert orbit.floquet_max < 1
+    # the averaged theory's proxy, reported beside it, is far off (measured -0.458 and -0.135 rad)
+    assert abs(exact_plateau.parts["plateau_averaged"] - orbit.phi_ss) > 0.1 * abs(orbit.phi_ss)
+
+
+def test_the_exact_plateau_orbit_is_periodic(paper_numeric, well_environment, exact_plateau):
+    states, T = exact_plateau.states, exact_plateau.period
+    assert len(states["phi"]) == exact_plateau.problem.intervals + 1
+    assert abs(states["phi"][-1] - states["phi"][0]) < 1e-9
+    assert abs(states["L"][-1] - states["L"][0]) < 1e-11
+    assert states["Phi"][0] == pytest.approx(0.0, abs=1e-12)
+    assert states["Phi"][-1] / T == pytest.approx(exact_plateau.parts["plateau"], rel=1e-12)
+    # an independent integrator, from the NLP's state at t = 0, comes back to it after one period
+    run = simulate(paper_numeric, exact_plateau.gait(), well_environment, T, 0.01, "rk4",
+                   phi0=states["phi"][0], L0=states["L"][0], output_dt=T)
+    assert run.phi[-1] == pytest.approx(states["phi"][0], abs=1e-5)
+    assert run.L[-1] == pytest.approx(states["L"][0], abs=1e-8)
+
+
+def test_the_exact_plateau_beats_the_paper_gait_under_its_limits(paper_numeric, well_environment, paper_orbit,
+                                                                paper_limits, exact_plateau):
+    orbit = periodic_orbit(paper_numeric, exact_plateau.gait(), well_environment)
+    assert paper_orbit.phi_ss == pytest.approx(-0.0829, abs=5e-4)
+    assert np.sign(orbit.phi_ss) == np.sign(paper_orbit.phi_ss)
+    # measured: -1.145 rad with the ratchet (13.8 times), -0.290 rad without (3.5 times)
+    assert abs(orbit.phi_ss) > 3 * abs(paper_orbit.phi_ss)
+    assert np.abs(exact_plateau.s_dot).max() <= paper_limits["v_max"] * (1 + 1e-7)
+    assert np.abs(exact_plateau.s_ddot).max() <= paper_limits["a_max"] * (1 + 1e-7)
+
+
+def test_without_the_ratchet_friction_does_not_help(paper_numeric, exact_plateaus):
+    result = exact_plateaus(False)
+    parts = result.parts
+    assert abs(parts["ratchet"]) < 1e-9  # the averaged theory's F(0), held at 0
+    # the exact criterion, checked by periodic_orbit on the gait with the friction alone (no well):
+    # phi's drift per cycle is not helped beyond the force-free displacement
+    orbit = periodic_orbit(paper_numeric, result.gait(), Environment(SmoothCoulomb(PAPER_TAU_C, PAPER_V_S)))
+    friction_part = orbit.drift_per_cycle - result.displacement
+    assert friction_part == pytest.approx(parts["friction_driven_per_cycle"], abs=1e-6)
+    assert -friction_part <= 1e-6  # direction -1: friction must not push phi further down
+    # with the ratchet allowed, friction does push it (measured -0.066 rad per cycle against the
+    # force-free -0.0058)
+    free = exact_plateaus(True)
+    drift = periodic_orbit(paper_numeric, free.gait(), Environment(SmoothCoulomb(PAPER_TAU_C, PAPER_V_S)))
+    assert drift.drift_per_cycle - free.displacement < -10 * abs(free.displacement)
+
+
+def _claimed_plateau(plateau, phi_ss):
+    """A plateau result that claims ``plateau`` where its re-simulation gives ``phi_ss`` (rad)."""
+    return OptimalGait(problem=GaitProblem(objective="plateau"), names=("theta_h", "theta_v"), period=PERIOD,
+                       s=np.zeros((2, 9)), s_dot=np.zeros((2, 9)), s_ddot=np.zeros((2, 8)), value=-plateau,
+                       displacement=0.0, ipopt_status="Solve_Succeeded", iterations=1, solve_s=0.0,
+                       parts={"plateau": plateau}, resimulated={"phi_ss": phi_ss})
+
+
+def test_a_plateau_its_orbit_contradicts_is_refused():
+    from curvedswim.optimal import _check_agreement
+    from curvedswim.optimal.solve import PLATEAU_AGREEMENT
+
+    assert PLATEAU_AGREEMENT <= 0.01
+    with pytest.raises(OptimizationError, match=r"the plateau = -0\.13 rad but its re-simulation -0\.1 rad"):
+        _check_agreement(_claimed_plateau(-0.13, -0.10))
+    with pytest.raises(OptimizationError, match=r"relative gap of 0\.0196"):  # within 2 %, not 1 %
+        _check_agreement(_claimed_plateau(-0.102, -0.10))
+    close = _claimed_plateau(-0.1005, -0.10)
+    _check_agreement(close)
+    assert close.resimulated["relative_gap"] == pytest.approx(0.0005 / 0.1005)
