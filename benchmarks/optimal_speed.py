@@ -55,6 +55,14 @@ twice: curvedswim shooting with its winding constraint (does it hold the loop to
 one turn?) and with ``winding=False`` (the problem opty solves), to see whether a
 double loop pays at these limits.
 
+A last section (``--plateau-only`` runs it alone, ``--no-plateau`` skips it) times an
+exact plateau optimisation, ``optimize`` with ``objective="plateau"`` (the body's periodic
+orbit in the gravity well as NLP states) at N = 100 (``--plateau-intervals``) under the
+paper gait's own motor limits, with the ratchet allowed and forbidden, and checks each
+optimum's plateau against ``curvedswim.steady.periodic_orbit`` on the saved gait and
+against the paper gait's; the target is under 5 s for the ``optimize`` call at N = 100
+(MISS otherwise).
+
 This is a benchmark, not a test: it exits 0 unless a run fails or the hand-written
 model disagrees with curvedswim's.
 """
@@ -363,6 +371,82 @@ def run_curvedswim(numeric, intervals, repeats, two_turn_start):
     return [best[job] for job in jobs], skipped
 
 
+# -- an exact plateau optimisation (objective plateau: the periodic orbit in the well) -----------------
+
+
+def paper_limits(numeric) -> dict:
+    """The paper gait's own motor limits: its largest |s_dot| (rad/s) and |s_ddot| (rad/s^2)."""
+    from curvedswim.gaits import paper_gait
+
+    gait = paper_gait(numeric.layout)
+    _, s_dot, s_ddot = gait(np.linspace(0, gait.period, 4001))
+    return {"v_max": float(np.abs(s_dot).max()), "a_max": float(np.abs(s_ddot).max())}
+
+
+def run_plateau(numeric, intervals, repeats) -> tuple[list, float]:
+    """The exact plateau optimum under the paper gait's limits, with and without the ratchet, at
+    each N: best-of-``repeats`` wall time of ``optimize(..., resimulate=False)`` (warm: one solve
+    beforehand) and its ``solve_s``, CPU time, the NLP's plateau against periodic_orbit's on the
+    saved gait; and the paper gait's periodic orbit (its plateau, rad)."""
+    from curvedswim.environment import Environment, GravityWell, SmoothCoulomb
+    from curvedswim.gaits import paper_gait
+    from curvedswim.optimal import GaitProblem, OptimizationError, optimize
+    from curvedswim.scenario import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
+    from curvedswim.steady import periodic_orbit
+
+    environment = Environment(SmoothCoulomb(PAPER_TAU_C, PAPER_V_S),
+                              GravityWell(PAPER_THETA_G, numeric.total_mass, numeric.radius))
+    paper = periodic_orbit(numeric, paper_gait(numeric.layout), environment).phi_ss
+    limits = paper_limits(numeric)
+    jobs = [(N, allow) for N in intervals for allow in (True, False)]
+    problem = lambda N, allow: GaitProblem(objective="plateau", allow_ratchet=allow, intervals=N, **limits)
+    optimize(numeric, problem(intervals[0], True), resimulate=False)  # warm-up
+    best = {}
+    for _ in range(repeats):
+        for job in jobs:
+            wall, cpu = time.perf_counter(), time.process_time()
+            try:
+                result = optimize(numeric, problem(*job), resimulate=False)
+            except OptimizationError as failure:
+                best.setdefault(job, {"N": job[0], "ratchet": job[1], "status": str(failure)})
+                continue
+            wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+            if job not in best or wall < best[job].get("wall_s", math.inf):
+                best[job] = {"N": job[0], "ratchet": job[1], "status": result.ipopt_status,
+                             "iterations": result.iterations, "wall_s": wall, "cpu_s": cpu,
+                             "solve_s": result.solve_s, "plateau": result.parts["plateau"], "gait": result.gait()}
+    for row in best.values():
+        if "gait" in row:
+            start = time.perf_counter()
+            orbit = periodic_orbit(numeric, row.pop("gait"), environment)
+            row.update(orbit=orbit.phi_ss, floquet=orbit.floquet_max, orbit_s=time.perf_counter() - start,
+                       gap=abs(row["plateau"] - orbit.phi_ss) / abs(orbit.phi_ss))
+    return [best[job] for job in jobs], paper
+
+
+def render_plateau(rows, paper, repeats) -> list[str]:
+    """The exact plateau rows as a Markdown table, with the target (under 5 s at N = 100)."""
+    lines = ["", f"Exact plateau optimisation (`--objective plateau`) on paper2022 under the paper gait's own motor "
+             f"limits, smoothed Coulomb friction and the small-angle well of the Scenario defaults; the paper gait's "
+             f"plateau (periodic_orbit) is {paper:.6g} rad. Wall and CPU of the warm `optimize(..., "
+             f"resimulate=False)` call, best of {repeats}; solve: its IPOPT call (building the NLP's derivatives "
+             f"included). The NLP's phi_bar against periodic_orbit on the saved gait.", "",
+             "| N | ratchet | plateau NLP (rad) | periodic_orbit (rad) | relative gap | x paper gait | Floquet max "
+             "| iterations | status | wall (s) | CPU (s) | solve (s) | target |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for row in rows:
+        if "wall_s" not in row:
+            lines.append(f"| {row['N']} | {'allowed' if row['ratchet'] else 'forbidden'} | - | - | - | - | - | - "
+                         f"| {row['status']} | - | - | - | - |")
+            continue
+        target = "" if row["N"] != 100 else ("ok" if row["wall_s"] < 5.0 else "MISS")
+        lines.append(f"| {row['N']} | {'allowed' if row['ratchet'] else 'forbidden'} | {row['plateau']:.6f} "
+                     f"| {row['orbit']:.6f} | {row['gap']:.1e} | {row['orbit'] / paper:.2f} | {row['floquet']:.4f} "
+                     f"| {row['iterations']} | {row['status']} | {row['wall_s']:.2f} | {row['cpu_s']:.2f} "
+                     f"| {row['solve_s']:.2f} | {target} |")
+    return lines
+
+
 # -- the report ---------------------------------------------------------------------------------------
 
 
@@ -509,11 +593,18 @@ def parse_arguments(argv=None):
     parser.add_argument("--no-two-turn-start", dest="two_turn_start", action="store_false",
                         help="skip the solves from a two-turn initial guess")
     parser.add_argument("--no-opty", action="store_true", help="skip opty")
+    parser.add_argument("--no-plateau", action="store_true", help="skip the exact plateau optimisation")
+    parser.add_argument("--plateau-only", action="store_true",
+                        help="only the exact plateau optimisation (about 30 s)")
+    parser.add_argument("--plateau-intervals", type=int, nargs="+", default=[100], metavar="N",
+                        help="numbers of intervals of the plateau optimisation (default 100)")
     parser.add_argument("--out", type=Path, metavar="FILE.md", help="also write the report (atomically)")
     parser.add_argument("--opty-worker", action="store_true", help=argparse.SUPPRESS)
     options = parser.parse_args(argv)
-    if options.repeats < 1 or options.opty_repeats < 1 or min(options.intervals) < 8:
+    if options.repeats < 1 or options.opty_repeats < 1 or min(options.intervals + options.plateau_intervals) < 8:
         parser.error("repeats must be at least 1 and every N at least 8")
+    if options.no_plateau and options.plateau_only:
+        parser.error("--no-plateau and --plateau-only exclude each other")
     return options
 
 
@@ -529,6 +620,16 @@ def main(argv=None) -> int:
 
     started = time.perf_counter()
     numeric = Swimmer.from_layout("paper2022").numeric
+    plateau = [] if options.no_plateau else render_plateau(
+        *run_plateau(numeric, options.plateau_intervals, options.repeats), options.repeats)
+    if options.plateau_only:
+        report = "\n".join(plateau[1:] + ["", f"total time: {time.perf_counter() - started:.1f} s", ""])
+        print(report, end="")
+        if options.out:
+            from curvedswim.files import write_atomic
+
+            write_atomic(options.out, report)
+        return 0
     p = layout_parameters(numeric.layout)
     check_model(numeric, p)
     bound, negative = stokes_bound(numeric)
@@ -560,6 +661,7 @@ def main(argv=None) -> int:
             notes.append(f"opty not available: {why_not}")
     rows = [describe(row, spec["centre"], p) for row in rows]
     report = render(rows, bound, negative, notes, versions, spec, time.perf_counter() - started, options)
+    report += "\n".join(plateau[1:] + [""]) if plateau else ""
     print(report, end="")
     if options.out:
         from curvedswim.files import write_atomic
