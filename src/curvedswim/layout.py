@@ -57,7 +57,8 @@ SURFACE_COORDINATES = {"sphere": ("longitude", "latitude"), "cylinder": ("angle"
 
 TOP_KEYS = ("name", "description", "motion", "surface", "parameters", "shape", "mass", "body")
 SURFACE_KEYS = ("kind", "radius")
-SHAPE_KEYS = ("min", "max")
+SHAPE_KEYS = ("min", "max")  # required
+MOTOR_KEYS = ("v_max", "a_max", "command_per_rad", "command_offset", "command_min", "command_max")
 MASS_KEYS = ("name", "mass", "longitude", "latitude", "angle", "height", "position")
 BODY_KEYS = ("name", "mass", "inertia_zz", "inertia")
 
@@ -115,12 +116,32 @@ class Surface:
 
 @dataclass(frozen=True)
 class ShapeVariable:
-    """One shape variable s_j with its limits (rad, or m for a length)."""
+    """One shape variable s_j with its limits (rad, or m for a length).
+
+    Optional, for the motor that drives it: v_max (per s) and a_max (per s^2), the default
+    motor limits of ``optimize`` (inf: none); command_per_rad and command_offset, the linear
+    map command = command_offset + command_per_rad * s to what the servo is sent, and
+    command_min, command_max, the servo's range in commands (None: unbounded).
+    """
 
     name: str
     symbol: sp.Symbol
     min: float
     max: float
+    v_max: float = math.inf
+    a_max: float = math.inf
+    command_per_rad: float = 1.0
+    command_offset: float = 0.0
+    command_min: float | None = None
+    command_max: float | None = None
+
+    def command(self, s):
+        """The servo command of the shape value s (a number or an array)."""
+        return self.command_offset + self.command_per_rad * s
+
+    def shape_of(self, command):
+        """The shape value of the servo command (a number or an array)."""
+        return (command - self.command_offset) / self.command_per_rad
 
 
 @dataclass(frozen=True)
@@ -260,6 +281,28 @@ class _Parser:
             self.fail(key, f"must be positive, not {value!r}")
         return float(value)
 
+    def motor(self, limits: dict, where: str) -> dict:
+        """The optional motor keys of a [shape.NAME] table, checked."""
+        motor = {}
+        for key in ("v_max", "a_max"):
+            if key in limits:
+                motor[key] = self.number(limits[key], f"{where}.{key}", positive=True)
+        if "command_per_rad" in limits:
+            motor["command_per_rad"] = self.number(
+                limits["command_per_rad"], f"{where}.command_per_rad"
+            )
+            if motor["command_per_rad"] == 0:
+                self.fail(
+                    f"{where}.command_per_rad", "must not be 0 (commands must tell shapes apart)"
+                )
+        for key in ("command_offset", "command_min", "command_max"):
+            if key in limits:
+                motor[key] = self.number(limits[key], f"{where}.{key}")
+        low, high = motor.get("command_min"), motor.get("command_max")
+        if low is not None and high is not None and low >= high:
+            self.fail(where, f"command_min ({low}) must be less than command_max ({high})")
+        return motor
+
     def identifier(self, value, key: str) -> str:
         if not isinstance(value, str) or not value.isidentifier():
             self.fail(key, f"must be a name made of letters, digits and _, not {value!r}")
@@ -396,7 +439,7 @@ class _Parser:
                 self.fail(where, f"'{name}' is already a parameter")
             if not isinstance(limits, dict):
                 self.fail(where, "must be a table with min and max")
-            self.check_keys(limits, SHAPE_KEYS, where + ".")
+            self.check_keys(limits, SHAPE_KEYS + MOTOR_KEYS, where + ".")
             for bound in SHAPE_KEYS:
                 if bound not in limits:
                     self.fail(f"{where}.{bound}", "missing (required)")
@@ -404,7 +447,9 @@ class _Parser:
             upper = self.number(limits["max"], f"{where}.max")
             if lower >= upper:
                 self.fail(where, f"min ({lower}) must be less than max ({upper})")
-            variables.append(ShapeVariable(name, sp.Symbol(name), lower, upper))
+            variables.append(
+                ShapeVariable(name, sp.Symbol(name), lower, upper, **self.motor(limits, where))
+            )
         return variables
 
     def point_mass(
