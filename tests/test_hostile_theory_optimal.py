@@ -151,11 +151,14 @@ def test_a_dynamic_value_its_simulation_contradicts_is_refused(numeric, small_op
                                   resimulated={"friction_displacement_per_cycle": -0.0098})
     with pytest.raises(OptimizationError, match=r"3\.18e\+06.*-0\.0098.*relative gap of 1"):
         _check_agreement(claimed)
-    # the plateau's averaged proxy is off by tens of percent: reported, not refused
+    # the plateau is the periodic orbit's now, exact: a gap beyond 1 % is refused like the others
     plateau = dataclasses.replace(small_optimum, problem=GaitProblem(objective="plateau", **MOTORS),
                                   parts={"plateau": -0.13}, resimulated={"phi_ss": -0.10})
-    _check_agreement(plateau)
-    assert plateau.resimulated["relative_gap"] == pytest.approx(0.03 / 0.13)
+    with pytest.raises(OptimizationError, match=r"-0\.13.*-0\.1\b"):
+        _check_agreement(plateau)
+    close = dataclasses.replace(plateau, resimulated={"phi_ss": -0.1301})
+    _check_agreement(close)
+    assert close.resimulated["relative_gap"] == pytest.approx(0.0001 / 0.1301)
 
 
 def test_a_step_like_smoothing_speed_is_refused_before_the_solve(numeric):
