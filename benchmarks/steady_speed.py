@@ -208,12 +208,10 @@ def timed_rows(setup: Setup, repeats: int) -> tuple[object, list, str]:
     return orbit, rows, costs
 
 
-# -- 3 and 4: further measurements, for others to add --------------------------------------
+# -- 3 and 5: further measurements ------------------------------------------------------------
 # Each is a function (setup, orbit, repeats) -> list of Row, appended to MEASUREMENTS below;
-# its rows are printed in the same table, with their time against the transient's.
-#   3. a 200-point tau_C continuation curve (curvedswim.continuation): the whole curve's time,
-#      against 200 transients like the one above.
-#   4. an exact plateau optimisation (the gait optimised for phi_ss on the orbit itself).
+# its rows are printed in the same table, with their time against the transient's.  (4, the
+# exact plateau optimisation at N = 100, is timed by optimal_speed.py --plateau-only.)
 
 
 def continuation_curve(setup: Setup, orbit, repeats: int) -> list:
@@ -250,11 +248,6 @@ def continuation_curve(setup: Setup, orbit, repeats: int) -> list:
     ]
 
 
-def plateau_optimisation(setup: Setup, orbit, repeats: int) -> list:
-    """4. An exact plateau optimisation: not measured yet."""
-    return [Row("exact plateau optimisation", "not measured yet", math.nan, math.nan)]
-
-
 def by_multiplier(setup: Setup, orbit, repeats: int) -> list:
     """5. The same race where the orbit attracts slowly: the transient needs about
     ln(gap) / ln(floquet_max) periods, the orbit a few evaluations of the map whatever the
@@ -286,7 +279,7 @@ def by_multiplier(setup: Setup, orbit, repeats: int) -> list:
     return rows
 
 
-MEASUREMENTS = [continuation_curve, plateau_optimisation, by_multiplier]
+MEASUREMENTS = [continuation_curve, by_multiplier]
 
 
 # -- the report -------------------------------------------------------------------------------
