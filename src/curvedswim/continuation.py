@@ -7,7 +7,8 @@ built once, the parameter an input of one (compiled) CasADi function; with sharp
 friction each value builds its own event-located map.  Along the way it flags
 
 * ``fold``: det(dP - 1) changes sign between two values, so a real Floquet multiplier
-  crossed +1 (the branch turns back, or two orbits meet);
+  crossed +1 (the branch turns back, or two orbits meet), or the branch ends with a real
+  multiplier near +1 (the orbit meets an unstable one and both vanish);
 * ``stability``: the largest Floquet modulus crosses 1 (the orbit stops or starts
   attracting);
 * ``jump``: the orbit found is far from the predictor, further than the last step moved
@@ -47,6 +48,7 @@ __all__ = [
 # The scenario's numbers an orbit depends on (phi0 and L0 only pick the start)
 CONTINUABLE = ("tau_c", "v_s", "eta", "theta_g") + SWEEPABLE_GAIT
 SEGMENT = 16  # values: the shortest segment of a curve worth a thread of its own
+FOLD_NEAR = 0.02  # a branch that ends with a real multiplier this close to +1 ends in a fold
 JUMP_FACTOR = 10.0  # a correction this many times the last step's move is a jump off the branch
 JUMP_FLOOR = 1e-6  # rad: corrections below this are never jumps (the predictor's own error)
 
@@ -276,6 +278,17 @@ def _branch(swimmer, scenario, parameter, values, gaits, environments, shared_ma
                 jacobian=None if start is None else history[-1][2].jacobian,
             )
         except SteadyStateError as problem:
+            if history and _near_fold(history[-1][2]):
+                last_value, _, last = history[-1]
+                curve.notes.append(
+                    (
+                        float(value),
+                        "fold",
+                        f"the branch ends between {parameter} = {last_value:g} and {value:g}: "
+                        f"its last orbit's largest multiplier {last.floquet_max:.6g} is real and "
+                        "near +1, so the orbit meets another and both vanish (a fold)",
+                    )
+                )
             curve.orbits.append(None)
             curve.notes.append((float(value), "failed", str(problem)))
             history = []  # the branch is lost: start the next value afresh
@@ -340,6 +353,12 @@ def _predictor(history, value):
     )
     predicted = weights @ states
     return predicted, predicted - last_z
+
+
+def _near_fold(orbit) -> bool:
+    """Whether the orbit's largest multiplier is real and within FOLD_NEAR of +1."""
+    largest = max(orbit.multipliers, key=abs)
+    return abs(largest.imag) < 1e-9 and abs(largest.real - 1.0) < FOLD_NEAR
 
 
 def _determinant(orbit) -> float:
