@@ -1,5 +1,7 @@
 """Gait files: :func:`load_gait` (TOML, or a CSV of samples), the keys of the TOML schema,
-and the reader of the CSV of sampled commands."""
+and the reader of the CSV of sampled shape values or of servo commands (the file of
+:meth:`curvedswim.commands.ServoCommands.to_csv`, turned into shape values through the
+layout's command map)."""
 
 from __future__ import annotations
 
@@ -29,14 +31,17 @@ VARIABLE_KEYS = {
     "strokes": ("corners",),
     "sampled": (),
 }
+COMMAND_SUFFIX = "_command"  # the column of a servo command of shape variable NAME: NAME_command
 
 
 def load_gait(spec, layout, *, check: bool = True) -> Gait:
     """Read a gait for ``layout`` (a Layout, or a name or path for load_layout).
 
     spec: a path (str or Path, optionally written ``file:PATH``) to a TOML gait
-    file (docs/gaits.md, "Gait files (TOML)") or to a CSV of sampled commands (columns t
-    and one per shape variable, one period); an already parsed TOML table
+    file (docs/gaits.md, "Gait files (TOML)") or to a CSV of samples (columns t and one per
+    shape variable, one period), or of servo commands (columns t and NAME_command per shape
+    variable, turned into shape values by the layout's command map, each command within the
+    servo's range; docs/gaits.md "Servo commands"); an already parsed TOML table
     (dict; a csv path in it is relative to the working directory); or a Gait.
     The TOML file has ``kind`` = "sinusoid" | "fourier" | "strokes" | "sampled"
     and one table per shape variable of the layout:
@@ -53,13 +58,12 @@ def load_gait(spec, layout, *, check: bool = True) -> Gait:
     """
     if not isinstance(layout, Layout):
         layout = load_layout(layout)
-    names = tuple(variable.name for variable in layout.shape)
     if isinstance(spec, Gait):
         gait = spec
         source = repr(spec)
     elif isinstance(spec, Mapping):
         source = "gait table"
-        gait = _gait_from_table(spec, names, source, Path.cwd())
+        gait = _gait_from_table(spec, layout, source, Path.cwd())
     elif isinstance(spec, (str, Path)):
         text = str(spec)
         if text.startswith("file:"):
@@ -67,7 +71,7 @@ def load_gait(spec, layout, *, check: bool = True) -> Gait:
         path = Path(text)
         source = str(path)
         if path.suffix.lower() == ".csv":
-            gait = Sampled.from_csv(path, names=names)
+            gait = Sampled.from_csv(path, names=layout)
         else:
             try:
                 content = path.read_text(encoding="utf-8")
@@ -82,7 +86,7 @@ def load_gait(spec, layout, *, check: bool = True) -> Gait:
                     f"{source}: not a valid TOML file ({problem}); a gait file is TOML "
                     "(or a .csv of sampled commands)"
                 ) from None
-            gait = _gait_from_table(table, names, source, path.parent)
+            gait = _gait_from_table(table, layout, source, path.parent)
     else:
         raise GaitError(
             f"a gait spec must be a path to a .toml or .csv file, a table or a Gait, not {spec!r}"
@@ -95,7 +99,9 @@ def load_gait(spec, layout, *, check: bool = True) -> Gait:
     return gait
 
 
-def _gait_from_table(table: Mapping, names: tuple, source: str, folder: Path) -> Gait:
+def _gait_from_table(table: Mapping, layout: Layout, source: str, folder: Path) -> Gait:
+    names = tuple(variable.name for variable in layout.shape)
+
     def fail(key, problem):
         raise GaitError(f"{source}: {key}: {problem}" if key else f"{source}: {problem}")
 
@@ -182,7 +188,7 @@ def _gait_from_table(table: Mapping, names: tuple, source: str, folder: Path) ->
             fail("csv", "missing: the path of the CSV of commands (relative to this file)")
         if not isinstance(table["csv"], str):
             fail("csv", f"must be a path in quotes, not {table['csv']!r}")
-        return Sampled.from_csv(folder / table["csv"], names=names, period=table.get("period"))
+        return Sampled.from_csv(folder / table["csv"], names=layout, period=table.get("period"))
     except GaitError as problem:
         if str(problem).startswith(source):
             raise
@@ -190,14 +196,19 @@ def _gait_from_table(table: Mapping, names: tuple, source: str, folder: Path) ->
 
 
 def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
-    """The columns, times (N,) and values (n, N) of one period of commands in the CSV file
+    """The columns, times (N,) and values (n, N) of one period of shape samples in the CSV file
     ``path`` (the format of :meth:`Sampled.from_csv`, which reads it so).
 
     names: a Layout or the expected variable names (then the columns must be exactly t and
-    these); None takes every column but t, in file order.  Every problem raises GaitError
-    naming the file and the line or column.
+    these); None takes every column but t, in file order.  With a Layout, a CSV of servo
+    commands (columns t and NAME_command for every shape variable, docs/gaits.md "Servo
+    commands") is read too: each command is checked against the servo's range
+    [command_min, command_max] and turned into its shape value through the layout's command map
+    (``ShapeVariable.shape_of``).  Every problem raises GaitError naming the file and the line
+    or column.
     """
     source = str(path)
+    layout = names if isinstance(names, Layout) else None
     expected = None if names is None else _resolve_names(names)
 
     def fail(problem):
@@ -211,20 +222,32 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
             f"{', '.join(header)}"
         )
     shape_columns = [column for column in header if column != "t"]
+    commands = _is_commands_header(shape_columns, expected)
+    if commands and layout is None:
+        fail(
+            f"line {header_line}: the columns {', '.join(shape_columns)} are servo commands, "
+            "which are read through a layout's command map: load_gait(path, layout), or "
+            "--gait file:PATH with the layout"
+        )
+    suffix, what = (
+        (COMMAND_SUFFIX, "the command of a motor") if commands else ("", "a shape variable")
+    )
     if expected is not None:
+        wanted = [name + suffix for name in expected]
+        listed = f"expected t and {', '.join(wanted)}"
         for column in shape_columns:
-            if column not in expected:
+            if column not in wanted:
+                hint = _suggest(column, wanted)
+                if not hint and layout is not None and column.endswith(COMMAND_SUFFIX):
+                    hint = f" (servo commands are a column NAME{COMMAND_SUFFIX} for every motor)"
                 fail(
-                    f"line {header_line}: column '{column}' is not a shape variable of the gait"
-                    f"{_suggest(column, expected)}; expected t and {', '.join(expected)}"
+                    f"line {header_line}: column '{column}' is not {what} of the gait{hint}; "
+                    f"{listed}"
                 )
-        for name in expected:
-            if name not in shape_columns:
-                fail(
-                    f"line {header_line}: no column '{name}' (a shape variable of the gait); "
-                    f"expected t and {', '.join(expected)}"
-                )
-        shape_columns = list(expected)
+        for column in wanted:
+            if column not in shape_columns:
+                fail(f"line {header_line}: no column '{column}' ({what} of the gait); {listed}")
+        shape_columns = wanted
     if not shape_columns:
         fail(f"line {header_line}: no shape variable columns besides 't'")
     if len(rows) < MINIMUM_SAMPLES:
@@ -256,4 +279,40 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
                 "times must be strictly increasing"
             )
     values = np.array([table[:, header.index(name)] for name in shape_columns])
+    if commands:
+        values = _shape_of_commands(layout, values, [number for number, _ in rows], fail)
+        shape_columns = list(expected)
     return shape_columns, times, values
+
+
+def _is_commands_header(columns: list, expected) -> bool:
+    """Whether the columns but t are servo commands (each NAME_command) rather than shape
+    values: they all end in the suffix and are not simply the shape variables' names."""
+    if not columns or not all(column.endswith(COMMAND_SUFFIX) for column in columns):
+        return False
+    return expected is None or set(columns) != set(expected)
+
+
+def _shape_of_commands(layout: Layout, commands: np.ndarray, lines: list, fail) -> np.ndarray:
+    """The shape values (n, N) of the commands (n, N) of a commands CSV, each command checked
+    against its servo's range; ``lines`` are the rows' line numbers in the file."""
+    from ..commands import command_tolerance  # commands.py imports the gaits
+
+    for variable, row in zip(layout.shape, commands):
+        tolerance = command_tolerance(variable, row)
+        column = variable.name + COMMAND_SUFFIX
+        for bound, sign, key in (
+            (variable.command_min, -1.0, "min"),
+            (variable.command_max, 1.0, "max"),
+        ):
+            if bound is None:
+                continue
+            beyond = sign * (row - bound)
+            index = int(np.argmax(beyond))
+            if beyond[index] > tolerance:
+                fail(
+                    f"line {lines[index]}, column '{column}': the command {row[index]:g} is "
+                    f"{'below' if sign < 0 else 'above'} the servo's command_{key} = {bound:g} "
+                    f"of motor {variable.name} in layout {layout.name}"
+                )
+    return np.array([variable.shape_of(row) for variable, row in zip(layout.shape, commands)])
