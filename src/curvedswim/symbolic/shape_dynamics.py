@@ -32,7 +32,8 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
-from ..layout import Layout, describe_point, evaluate_on_box, shape_samples
+from ..layout import Layout
+from ..layout_box import describe_point, evaluate_on_box, shape_samples
 from .kinematics import LayoutModel
 
 __all__ = ["ShapeDynamics"]

@@ -1,0 +1,89 @@
+"""A layout's expressions evaluated over its shape box: the samples of the box, the values of an
+expression there, and the check that every mass stays on the surface for every shape.
+
+Loading a layout (:func:`curvedswim.layout.load_layout`) runs :func:`check_on_surface`; the
+symbolic models sample the box the same way to check their inertia.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import sympy as sp
+
+if TYPE_CHECKING:
+    from .layout import Layout
+
+__all__ = ["check_on_surface", "describe_point", "evaluate_on_box", "shape_samples"]
+
+
+def shape_samples(layout: Layout, points_per_variable: int | None = None) -> np.ndarray:
+    """A grid over the shape box, corners included: array of shape (n, N)."""
+    n = len(layout.shape)
+    if points_per_variable is None:
+        points_per_variable = max(3, min(41, int(round(4000 ** (1.0 / n)))))
+    axes = [np.linspace(v.min, v.max, points_per_variable) for v in layout.shape]
+    return np.array([grid.ravel() for grid in np.meshgrid(*axes, indexing="ij")])
+
+
+def evaluate_on_box(layout: Layout, expr: sp.Expr, samples: np.ndarray) -> np.ndarray:
+    """Values of ``expr`` (parameters substituted) at the shape samples, shape (N,)."""
+    function = sp.lambdify(layout.shape_symbols, expr.subs(layout.values), modules="numpy")
+    with np.errstate(all="ignore"):
+        values = np.asarray(function(*samples), dtype=complex)
+    return np.broadcast_to(values, samples.shape[1:]).copy()
+
+
+def describe_point(layout: Layout, point) -> str:
+    return ", ".join(f"{v.name}={x:.4g}" for v, x in zip(layout.shape, point))
+
+
+def check_on_surface(layout: Layout):
+    """Every coordinate must be real and finite over the shape box, latitudes
+    within [-pi/2, pi/2], and Cartesian positions on the surface."""
+    samples = shape_samples(layout)
+    radius = layout.surface.radius
+    for index, mass in enumerate(layout.masses):
+        where = f"mass[{index}] ({mass.name})"
+        for key, expr in mass.coordinates.items():
+            components = list(expr) if key == "position" else [expr]
+            values = []
+            for axis, component in enumerate(components):
+                label = f"{where}.{key}" + (f"[{axis}]" if key == "position" else "")
+                value = evaluate_on_box(layout, component, samples)
+                bad = ~np.isfinite(value) | (np.abs(value.imag) > 1e-12)
+                if bad.any():
+                    point = samples[:, np.argmax(bad)]
+                    raise layout.error(
+                        label, f"is not a finite real number at {describe_point(layout, point)}"
+                    )
+                values.append(value.real)
+            if key == "latitude":
+                worst = np.argmax(np.abs(values[0]))
+                if abs(values[0][worst]) > math.pi / 2 + 1e-12:
+                    raise layout.error(
+                        f"{where}.latitude",
+                        f"off the surface: latitude {values[0][worst]:.4g} rad is beyond "
+                        f"+-pi/2 at {describe_point(layout, samples[:, worst])}",
+                    )
+            if key == "position":
+                x, y, z = values
+                distance = (
+                    np.hypot(x, y)
+                    if layout.surface.kind == "cylinder"
+                    else np.sqrt(x * x + y * y + z * z)
+                )
+                worst = np.argmax(np.abs(distance - radius))
+                if abs(distance[worst] - radius) > 1e-9 * radius:
+                    measured = (
+                        "distance from the axis"
+                        if layout.surface.kind == "cylinder"
+                        else "distance from the centre"
+                    )
+                    raise layout.error(
+                        f"{where}.position",
+                        f"off the surface: {measured} is {distance[worst]:.6g} m, not the "
+                        f"radius {radius} m, at {describe_point(layout, samples[:, worst])}",
+                    )
