@@ -178,8 +178,31 @@ def test_few_intervals_cannot_whirl_past_the_bound(paper_numeric, bound):
     assert abs(result.resimulated["displacement_per_cycle"]) <= bound * (1 + 1e-3)
 
 
-def test_layouts_optimize_cannot_take_are_refused():
-    for name, words in (("three_arms", "two shape variables"), ("cylinder2022", "zero curvature")):
+ONE_VARIABLE = """name = "one_track"
+motion = "rotation_z"
+[surface]
+kind = "sphere"
+radius = 0.46
+[shape.theta_h]
+min = -0.35
+max = 0.35
+[[mass]]
+name = "east"
+mass = 0.116
+longitude = "theta_h"
+latitude = "0"
+[[body]]
+name = "track"
+inertia_zz = 0.1
+"""
+
+
+def test_layouts_optimize_cannot_take_are_refused(tmp_path):
+    # three_arms (four shape variables) is optimised now (tests/test_optimal_nd.py); one variable
+    # encloses nothing
+    (tmp_path / "one.toml").write_text(ONE_VARIABLE)
+    for name, words in ((tmp_path / "one.toml", "at least two shape variables"),
+                        ("cylinder2022", "zero curvature")):
         numeric = NumericModel(ShapeDynamics(load_layout(name)))
         with pytest.raises(OptimizationError, match=words):
             optimize(numeric, GaitProblem(**PAPER_MOTORS))

@@ -37,8 +37,19 @@ def add_parser(commands):
     )
     add("--period-min", type=finite_float, default=1.0, help="s, for speed (default 1)")
     add("--period-max", type=finite_float, default=60.0, help="s, for speed (default 60)")
-    add("--v-max", type=float, default=math.inf, help="|s_dot| limit, rad/s (default none)")
-    add("--a-max", type=float, default=math.inf, help="|s_ddot| limit, rad/s^2 (default none)")
+    add(
+        "--v-max",
+        default=None,
+        metavar="V",
+        help="|s_dot| limit, rad/s: one number for every motor or NAME=V,NAME=V per motor "
+        "(default: the layout's [shape.NAME] v_max, none where absent)",
+    )
+    add(
+        "--a-max",
+        default=None,
+        metavar="A",
+        help="|s_ddot| limit, rad/s^2: one number or NAME=A,... (default: the layout's a_max)",
+    )
     add("--intervals", type=int, default=100, help="N (default 100)")
     add("--method", choices=("shooting", "collocation"), default="shooting")
     add(
@@ -48,6 +59,12 @@ def add_parser(commands):
         help="the sign of the displacement (default: that of the paper's gait)",
     )
     add("--no-winding", action="store_true", help="drop the one-turn-per-period constraint")
+    add(
+        "--saved-limits",
+        action="store_true",
+        help="hold the saved gait (the spline --save writes), not only the optimiser's nodes, "
+        "to --v-max and --a-max (solves again with lower limits where it rings past them)",
+    )
     add(
         "--no-ratchet",
         action="store_true",
@@ -66,26 +83,24 @@ def run(options) -> int:
     from ..optimal import GaitProblem, optimize, plot_on_curvature_map
     from ..swimmer import Swimmer
 
-    for name in ("v_max", "a_max"):
-        value = getattr(options, name)
-        if math.isnan(value) or value <= 0:
-            raise BadInput(f"--{name.replace('_', '-')} must be positive, not {value}")
     check_outputs(options, files=("save",), figures=("plot",))
     swimmer = Swimmer.from_layout(options.layout)
+    limits = {name: _limits(options, name, swimmer) for name in ("v_max", "a_max")}
     numeric = swimmer.turning_model("optimize")
     problem = GaitProblem(
         objective=options.objective,
         period=options.period,
         free_period=options.objective == "speed",
         period_bounds=(options.period_min, options.period_max),
-        v_max=options.v_max,
-        a_max=options.a_max,
+        v_max=limits["v_max"],
+        a_max=limits["a_max"],
         intervals=options.intervals,
         method=options.method,
         direction=None
         if options.direction is None
         else (1 if options.direction == "positive" else -1),
         winding=not options.no_winding,
+        saved_limits=options.saved_limits,
         allow_ratchet=not options.no_ratchet,
         target=options.target,
         tau_c=options.tau_c,
@@ -111,8 +126,53 @@ def run(options) -> int:
             f"  T = {result.period:.6g} s, displacement per cycle {result.displacement:.6g} rad"
             + (f", Stokes bound {result.stokes_bound:.6g} rad" if result.stokes_bound else "")
         )
+        if len(numeric.names) > 2 and result.projection_bounds:
+            report = result.projection_bounds
+            print(
+                f"  the coordinate planes' bound {report['bound']:.6g} rad"
+                + ("" if report["holds"] else " (not a bound of this loop: see docs/optimize.md)")
+            )
+        print(
+            f"  motor limits: v_max {_per_motor(summary['v_max_per_motor'])} rad/s, "
+            f"a_max {_per_motor(summary['a_max_per_motor'])} rad/s^2"
+        )
         print(f"  re-simulated: {result.resimulated}")
     return 0
+
+
+def _limits(options, name: str, swimmer):
+    """--v-max / --a-max as GaitProblem takes it: None (the layout's), a number or a dict
+    name -> number; BadInput for a value that is not positive or a name the layout lacks."""
+    from ..optimal.motors import parse_limits
+
+    flag, text = f"--{name.replace('_', '-')}", getattr(options, name)
+    if text is None:
+        return None
+    try:
+        value = parse_limits(text)
+    except ValueError as problem:
+        raise BadInput(
+            f"{flag} must be a number or NAME=VALUE pairs separated by commas "
+            f"(e.g. {swimmer.names[0]}=0.3), not {text!r}: {problem}"
+        ) from None
+    for variable, limit in value.items() if isinstance(value, dict) else [(None, value)]:
+        if variable is not None and variable not in swimmer.names:
+            raise BadInput(
+                f"{flag}: {variable!r} is not a shape variable of {swimmer.name} "
+                f"(its variables: {', '.join(swimmer.names)})"
+            )
+        if math.isnan(limit) or limit <= 0:
+            where = "" if variable is None else f" {variable}"
+            raise BadInput(f"{flag}{where} must be positive, not {limit}")
+    return value
+
+
+def _per_motor(limits: dict) -> str:
+    values = set(limits.values())
+    if len(values) == 1:
+        (value,) = values
+        return "none" if value is None else f"{value:g}"
+    return ", ".join(f"{name}={'none' if v is None else f'{v:g}'}" for name, v in limits.items())
 
 
 def _paper_gait_beside(layout, period) -> list:

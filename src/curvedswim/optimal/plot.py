@@ -1,19 +1,26 @@
-"""The optimum's loop drawn on the curvature map of the shape box."""
+"""The optimum's loop drawn on the curvature map of the shape box (two shape variables), or its
+projections onto the coordinate planes on their curvature F_ij (more)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from ..geometry import curvature_map
+from ..geometry import curvature_functions, curvature_map, pair_name
 from .problem import OptimalGait
 
-__all__ = ["plot_on_curvature_map"]
+__all__ = ["plot_on_curvature_map", "plot_projections"]
 
 
 def plot_on_curvature_map(numeric, result: OptimalGait, path, compare=()):
     """The optimum's loop on the curvature (height function) map of the shape box, with the
-    Stokes bound, next to other gaits ``compare`` = [(label, gait)], written atomically."""
+    Stokes bound, next to other gaits ``compare`` = [(label, gait)], written atomically; with
+    more than two shape variables, :func:`plot_projections` (``compare`` is not drawn)."""
     from ..files import new_figure, save_figure
+
+    if len(numeric.names) > 2:
+        return plot_projections(numeric, result, path)
 
     s1, s2, F = curvature_map(numeric, 300)
     figure, axis = new_figure(figsize=(6.5, 5.5))
@@ -39,6 +46,60 @@ def plot_on_curvature_map(numeric, result: OptimalGait, path, compare=()):
         title += f", Stokes bound {result.stokes_bound:.4g} rad"
     axis.set_title(title, fontsize=10)
     axis.legend(loc="lower center", fontsize=7, framealpha=0.9)
+    figure.tight_layout()
+    save_figure(figure, path)
+
+
+def plot_projections(numeric, result: OptimalGait, path, resolution: int = 120):
+    """The loop's projection onto each coordinate plane (s_i, s_j), on F_ij with the other
+    variables at the loop's mean, each panel titled with the plane's part of the displacement
+    and its bound (:func:`curvedswim.optimal.loops.projection_report`); written atomically."""
+    from ..files import new_figure, save_figure
+
+    names, layout = numeric.names, numeric.layout
+    n = len(names)
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+    columns = math.ceil(math.sqrt(len(pairs)))
+    rows = math.ceil(len(pairs) / columns)
+    figure, axes = new_figure(rows, columns, figsize=(3.6 * columns, 3.2 * rows))
+    axes = np.atleast_1d(axes).ravel()
+    _, shape = result.samples()
+    closed = np.concatenate([shape, shape[:, :1]], axis=1)
+    mean = shape.mean(axis=1)
+    functions = curvature_functions(numeric)
+    planes = (result.projection_bounds or {}).get("planes", {})
+    for axis, (i, j) in zip(axes, pairs):
+        low, high = layout.lower, layout.upper
+        si = np.linspace(low[i], high[i], resolution)
+        sj = np.linspace(low[j], high[j], resolution)
+        grid_i, grid_j = np.meshgrid(si, sj)
+        arguments = [np.full(grid_i.shape, value) for value in mean]
+        arguments[i], arguments[j] = grid_i, grid_j
+        F = (
+            np.broadcast_to(functions[(i, j)](*arguments), grid_i.shape)
+            if (i, j) in functions
+            else np.zeros(grid_i.shape)
+        )
+        limit = float(np.max(np.abs(F))) or 1.0
+        axis.pcolormesh(si, sj, F, cmap="RdBu_r", vmin=-limit, vmax=limit, shading="auto")
+        axis.plot(closed[i], closed[j], "k-", lw=1.6)
+        axis.set_xlabel(f"${_latex_name(names[i])}$ (rad)")
+        axis.set_ylabel(f"${_latex_name(names[j])}$ (rad)")
+        plane = planes.get(pair_name(names, i, j))
+        if plane is not None:
+            bound = max(plane["positive"], -plane["negative"])
+            axis.set_title(f"part {plane['loop']:.3g} rad, bound {bound:.3g} rad", fontsize=8)
+    for axis in axes[len(pairs) :]:
+        axis.set_visible(False)
+    problem = result.problem
+    total = (result.projection_bounds or {}).get("bound")
+    figure.suptitle(
+        f"{layout.name}: {problem.objective}, T = {result.period:.4g} s, Δφ = "
+        f"{result.displacement:.4g} rad per cycle"
+        + (f" (planes' bound {total:.4g} rad)" if total else "")
+        + "; F_ij at the loop's mean",
+        fontsize=9,
+    )
     figure.tight_layout()
     save_figure(figure, path)
 

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -47,8 +48,12 @@ class GaitProblem:
         Let T vary within ``period_bounds`` (always so for ``speed`` and ``reach``).
     period_bounds : tuple of float
         (min, max) of a free period (s); ``reach`` may take several times max.
-    v_max, a_max : float
-        Motor limits |s_dot| <= v_max (rad/s) and |s_ddot| <= a_max (rad/s^2); inf: none.
+    v_max, a_max : float, mapping, sequence or None
+        Motor limits |s_dot_j| <= v_max_j (rad/s) and |s_ddot_j| <= a_max_j (rad/s^2): one
+        number for every motor (inf: none, the default), a mapping shape variable -> number
+        (the others keep the layout's own), n numbers in the layout's order, or None: the
+        layout's own ``[shape.NAME]`` ``v_max`` / ``a_max`` keys (inf where absent); see
+        :func:`~curvedswim.optimal.motors.motor_limits` and :meth:`motor_limits`.
     intervals : int
         N, the intervals of the period (8 to :data:`MAX_INTERVALS`).
     method : str
@@ -58,7 +63,9 @@ class GaitProblem:
         +1 or -1, the sign of phi's displacement wanted; None: the sign of the paper's
         default gait on this layout.
     winding : bool
-        Hold the loop to a single turn about the centre of the wanted curvature.
+        Hold the loop to a single turn about the centre of the wanted curvature (two shape
+        variables), or, with more, its projection onto one plane to a single turn about the
+        loop's centre (:mod:`curvedswim.optimal.loops`).
     tau_c, v_s, theta_g : float
         The environment of the ``dynamic`` and ``plateau`` objectives: smoothed Coulomb
         friction tau_c (kg m^2/s^2) with smoothing speed v_s (rad/s), and (``plateau``)
@@ -78,6 +85,14 @@ class GaitProblem:
         ``reach``: the phi to reach (rad).
     initial_turns : int
         Turns of the initial guess about its centre (a study of the winding constraint).
+    saved_limits : bool
+        Hold the saved gait (the C2 spline through the optimum's path, what ``--save``
+        writes and simulate reads back) to the motor limits too, not only the NLP's nodes:
+        where the spline's ringing exceeds a motor's limit, that limit is lowered in the NLP
+        and the problem solved again (``reach`` keeps its limits at the nodes only).  Off by
+        default: the spline overshoots a binding a_max by up to 13 % where s_ddot jumps (and
+        v_max by ~0.1 %), and holding it costs displacement (0.13 % at v_max = a_max = 0.3,
+        2 % at the paper gait's own limits) and two or three more solves.
 
     Examples
     --------
@@ -91,8 +106,8 @@ class GaitProblem:
     period: float = PAPER_PERIOD
     free_period: bool = False
     period_bounds: tuple = (1.0, 60.0)
-    v_max: float = math.inf
-    a_max: float = math.inf
+    v_max: float | Mapping | Sequence | None = math.inf
+    a_max: float | Mapping | Sequence | None = math.inf
     intervals: int = 100
     method: str = "shooting"
     direction: int | None = None
@@ -106,21 +121,29 @@ class GaitProblem:
     allow_ratchet: bool = True
     target: float = 0.05
     initial_turns: int = 1
+    saved_limits: bool = False
 
     @property
     def period_is_free(self) -> bool:
         """Is T a variable of the NLP?"""
         return self.free_period or self.objective in ("speed", "reach")
 
+    def motor_limits(self, layout) -> tuple[np.ndarray, np.ndarray]:
+        """(v_max (n,) in rad/s, a_max (n,) in rad/s^2): the limit of each of ``layout``'s
+        motors, inf where none (OptimizationError for a limit that cannot be used)."""
+        from .motors import motor_limits
+
+        return motor_limits(layout, "v_max", self.v_max), motor_limits(layout, "a_max", self.a_max)
+
     def validate(self, layout):
         """Refuse (:class:`OptimizationError`) what cannot be solved on ``layout``, before any
         work."""
         self._validate_sizes(layout)
         self._validate_environment()
-        if len(layout.shape) != 2:
+        if len(layout.shape) < 2:
             raise OptimizationError(
-                f"optimize works on two shape variables (the curvature map, the Stokes bound, "
-                f"the winding), not {len(layout.shape)} "
+                f"optimize needs at least two shape variables (a loop of one encloses nothing: "
+                f"no geometric phase), not {len(layout.shape)} "
                 f"({', '.join(v.name for v in layout.shape)})"
             )
         if self.objective == "plateau" and not self.theta_g > 0:
@@ -168,10 +191,9 @@ class GaitProblem:
             raise OptimizationError(
                 f"max_iterations must be a positive integer, not {self.max_iterations!r}"
             )
-        for name in ("period", "v_max", "a_max"):
-            value = getattr(self, name)
-            if not (value > 0) or math.isnan(value):
-                raise OptimizationError(f"{name} must be positive, not {value}")
+        if not (self.period > 0) or math.isnan(self.period):
+            raise OptimizationError(f"period must be positive, not {self.period}")
+        self.motor_limits(layout)  # refuses a limit that is not positive or names no variable
         if not math.isfinite(self.period):
             raise OptimizationError(f"period must be finite, not {self.period}")
         low, high = self._period_range()
@@ -206,17 +228,19 @@ class GaitProblem:
 
     def _validate_motors(self, layout):
         # the largest circle the motors can trace in one period: radius r, w = 2 pi / T,
-        # r w <= v_max, r w^2 <= a_max
+        # r w <= v_max, r w^2 <= a_max, per motor; a loop needs two motors, so the second
+        # largest radius is the loop's (with one limit for all, every motor's)
         period = self._period_range()[1] if self.period_is_free else self.period
         omega = 2 * math.pi / period
-        radius = min(self.v_max / omega, self.a_max / omega**2)
+        v_max, a_max = self.motor_limits(layout)
+        radius = float(np.sort(np.minimum(v_max / omega, a_max / omega**2))[-2])
         box = float(np.min(layout.upper - layout.lower)) / 2
         if radius < SMALLEST_LOOP * box:
             raise OptimizationError(
-                f"the motor limits (v_max = {self.v_max:g} rad/s, a_max = {self.a_max:g} rad/s^2) "
-                f"allow only loops of radius {radius:.3g} rad in T = {period:g} s, below "
-                f"{SMALLEST_LOOP:g} of the shape box ({box:.3g} rad): nothing to optimise; raise "
-                "the limits or the period"
+                f"the motor limits (v_max = {_limits_text(layout, v_max)} rad/s, a_max = "
+                f"{_limits_text(layout, a_max)} rad/s^2) allow only loops of radius "
+                f"{radius:.3g} rad in T = {period:g} s, below {SMALLEST_LOOP:g} of the shape box "
+                f"({box:.3g} rad): nothing to optimise; raise the limits or the period"
             )
 
 
@@ -225,7 +249,12 @@ class OptimalGait:
     """A solved gait: node values over one period, the objective and how it was found.
 
     s, s_dot: (n, N + 1) at t_k = k T / N (the last equals the first, but for ``reach``);
-    s_ddot: (n, N), constant on each interval.
+    s_ddot: (n, N), constant on each interval.  ``v_max``, ``a_max``: (n,) the per-motor
+    limits the optimum was solved under (rad/s, rad/s^2; inf: none).  ``projection_bounds``:
+    the bound of every coordinate plane and the loop's part in it
+    (:func:`curvedswim.optimal.loops.projection_report`); ``winding``: the plane the winding
+    constraint held and the turns of the loop's projections
+    (:func:`curvedswim.optimal.loops.winding_report`).
     """
 
     problem: GaitProblem
@@ -247,6 +276,13 @@ class OptimalGait:
     # node values (N + 1,) of the objective's own states (plateau: the orbit's phi (rad), L
     # (kg m^2/s) and Phi (rad s) in the well; without the ratchet also phi_free, L_free)
     states: dict = field(default_factory=dict)
+    v_max: np.ndarray | None = None
+    a_max: np.ndarray | None = None
+    projection_bounds: dict | None = None
+    winding: dict | None = None
+    # the saved spline against the motor limits: the NLP's limits that kept it within them
+    # (v_max_nlp, a_max_nlp) and its own largest |s_dot_j|, |s_ddot_j| (v_saved, a_saved), (n,)
+    saved: dict | None = None
 
     @property
     def times(self) -> np.ndarray:
@@ -283,9 +319,35 @@ class OptimalGait:
             "intervals": self.problem.intervals,
             "method": self.problem.method,
             "parts": self.parts,
-            "v_max": _none_if_infinite(self.problem.v_max),
-            "a_max": _none_if_infinite(self.problem.a_max),
+            **self._limits_summary(),
+            "projection_bounds": self.projection_bounds,
+            "winding": self.winding,
+            "saved_limits": self._saved_summary(),
         }
+
+    def _saved_summary(self) -> dict | None:
+        if self.saved is None:
+            return None
+        summary = {"checked": self.saved["limits_checked"]}
+        for key in ("v_max_nlp", "a_max_nlp", "v_saved", "a_saved"):
+            summary[key] = {
+                name: float(value) if math.isfinite(value) else None
+                for name, value in zip(self.names, self.saved[key])
+            }
+        return summary
+
+    def _limits_summary(self) -> dict:
+        from .motors import limits_summary
+
+        if self.v_max is None or self.a_max is None:  # a result built by hand: the problem's
+            n = len(self.names)
+            v_max, a_max = (
+                np.full(n, value) if isinstance(value, (int, float)) else np.full(n, math.inf)
+                for value in (self.problem.v_max, self.problem.a_max)
+            )
+        else:
+            v_max, a_max = self.v_max, self.a_max
+        return limits_summary(self.names, v_max, a_max)
 
 
 def path_samples(period, s, s_dot, s_ddot, per_interval: int = SAMPLES_PER_INTERVAL):
@@ -310,5 +372,8 @@ def path_gait(names, period, s, s_dot, s_ddot):
     return Sampled(names, t, values, period=period)
 
 
-def _none_if_infinite(value):
-    return value if math.isfinite(value) else None
+def _limits_text(layout, limits) -> str:
+    """One number when every motor has it, else name=number pairs."""
+    if np.all(limits == limits[0]):
+        return f"{limits[0]:g}"
+    return ", ".join(f"{v.name}={limit:g}" for v, limit in zip(layout.shape, limits))

@@ -14,14 +14,23 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from ..geometry import region_centre, stokes_bound
+from ..geometry import projection_bounds, region_centre, stokes_bound
+from .loops import (
+    WindingPlane,
+    initial_loop,
+    leading_plane,
+    principal_plane,
+    projection_report,
+    winding_report,
+)
 from .objectives import force_free_displacement, friction_environment, objective_for
 from .problem import SMALLEST_LOOP, GaitProblem, OptimalGait, OptimizationError
-from .transcriptions import constrain_winding, transcription_for
+from .transcriptions import ShapePath, constrain_winding, transcription_for
 
 __all__ = ["AGREEMENT", "PLATEAU_AGREEMENT", "optimize"]
 
@@ -62,8 +71,6 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
         A problem that cannot be solved (checked before any work), an IPOPT failure, a
         spline that leaves the box, or an optimum its re-simulation contradicts.
     """
-    from ..gaits import GaitError
-
     problem.validate(numeric.layout)
     objective = objective_for(numeric, problem)
     if not objective.periodic:
@@ -75,46 +82,161 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
     if objective.warm_started:
         warm = _solve(numeric, dataclasses.replace(problem, objective="displacement"))
         objective.check_warm_start(warm)
-    layout = numeric.layout
-    for _ in range(4):
-        result = _solve(numeric, problem, warm)
-        try:
-            result.gait().check_limits(layout)
-            break
-        except GaitError:  # widen the margin by twice what the spline overshoots, and solve again
-            gait = result.gait()
-            shape = gait(np.linspace(0, gait.period, 20001))[0]
-            excess = np.max(
-                np.maximum(layout.lower[:, None] - shape, shape - layout.upper[:, None])
-                / (layout.upper - layout.lower)[:, None]
-            )
-            problem = dataclasses.replace(problem, margin=problem.margin + 2 * max(excess, 0.0))
-    else:
-        raise OptimizationError(
-            f"the optimum's spline leaves the layout's limits even with a margin of "
-            f"{problem.margin:g} of the box: use more intervals or a lower a_max"
-        )
+    result = _solve_saved(numeric, problem, warm)
+    N = result.s_ddot.shape[1]
+    path = ShapePath.of(result.s, result.s_dot, result.s_ddot, result.period / N)
+    result.projection_bounds = projection_report(numeric, projection_bounds(numeric), path)
     if resimulate:
         result.resimulated = _resimulate(numeric, result)
         _check_agreement(result)
     return result
 
 
-def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> OptimalGait:
-    """One solve of a periodic objective (``warm``: the kinematic optimum to start from)."""
+REPLANS = 2  # n > 2: solves again with the loop's own plane where the winding plane binds
+SAVED_SOLVES = 6  # solves in all while the saved spline leaves the box or the motor limits
+SAVED_SAMPLES = 20001  # of one period, where the saved spline is checked (its knots among them)
+SAVED_TOLERANCE = 1e-7  # relative: how far above a motor limit the saved spline may go
+TIGHTEN = 1 - 1e-6  # the NLP's limit is set this much below what the spline's overshoot asks
+
+
+def _solve_saved(numeric, problem: GaitProblem, warm) -> OptimalGait:
+    """Solve until the saved gait (the C2 spline through the optimum's path, which rings where
+    s_ddot jumps) keeps to the layout's box and (``problem.saved_limits``) to every motor's
+    limits at :data:`SAVED_SAMPLES` points: a spline that leaves the box widens the margin at
+    the walls by twice its overshoot and is solved again from the same start; one that
+    exceeds a motor's limit lowers that motor's limit in the NLP by the ratio of its excess
+    and is solved again from the optimum (up to :data:`SAVED_SOLVES` solves in all)."""
     layout = numeric.layout
-    N = problem.intervals
-    objective = objective_for(numeric, problem)
+    v_max, a_max = problem.motor_limits(layout)
+    nlp = (v_max.copy(), a_max.copy())
+    solving, start = problem, warm
+    for _ in range(SAVED_SOLVES):
+        result = _solve(numeric, solving, start)
+        box, speed, acceleration = _saved_maxima(result, layout)
+        ratios = (speed / v_max, acceleration / a_max)
+        over = [ratio > 1 + SAVED_TOLERANCE for ratio in ratios]
+        if not problem.saved_limits:
+            over = [np.zeros_like(mask) for mask in over]
+        if box is None and not any(np.any(mask) for mask in over):
+            break
+        if box is not None:  # widen the margin by twice what the spline overshoots, solve again
+            solving = dataclasses.replace(solving, margin=solving.margin + 2 * max(box, 0.0))
+        else:
+            start = result
+        for limits, ratio, mask in zip(nlp, ratios, over):
+            limits[mask] *= TIGHTEN / ratio[mask]
+        solving = dataclasses.replace(solving, v_max=tuple(nlp[0]), a_max=tuple(nlp[1]))
+    else:
+        raise OptimizationError(
+            f"the optimum's spline leaves the layout's limits or the motors' even with a margin "
+            f"of {solving.margin:g} of the box and the NLP's limits lowered "
+            f"{SAVED_SOLVES - 1} times: use more intervals or a lower a_max"
+        )
+    result.problem = dataclasses.replace(problem, margin=solving.margin)
+    result.v_max, result.a_max = v_max, a_max
+    result.saved = {
+        "limits_checked": bool(problem.saved_limits),
+        "v_max_nlp": nlp[0],
+        "a_max_nlp": nlp[1],
+        "v_saved": speed,
+        "a_saved": acceleration,
+    }
+    return result
+
+
+def _saved_maxima(result: OptimalGait, layout):
+    """(box, speed, acceleration) of the saved spline: None if it keeps to the box
+    (Gait.check_limits), else its largest excursion beyond it (a fraction of the box); its
+    largest |s_dot_j| (n,) and |s_ddot_j| (n,) at SAVED_SAMPLES points of one period and at
+    its knots (rad/s, rad/s^2)."""
+    from ..gaits import GaitError
+
+    gait = result.gait()
+    times = np.union1d(np.linspace(0, gait.period, SAVED_SAMPLES), gait.breakpoints[:-1])
+    shape, speed, acceleration = gait(times)
+    box = None
+    try:
+        gait.check_limits(layout)
+    except GaitError:
+        box = float(
+            np.max(
+                np.maximum(layout.lower[:, None] - shape, shape - layout.upper[:, None])
+                / (layout.upper - layout.lower)[:, None]
+            )
+        )
+    return box, np.max(np.abs(speed), axis=1), np.max(np.abs(acceleration), axis=1)
+
+
+@dataclass
+class _Start:
+    """What a periodic solve starts from: the sign wanted, the one-loop bound (two variables),
+    the initial loop (s, s_dot (n, N + 1)) and the winding constraint's centre, orientation
+    and keep-out (two variables) or its plane (more)."""
+
+    direction: int
+    bound: float | None
+    s0: np.ndarray
+    v0: np.ndarray
+    centre: np.ndarray | None = None
+    orientation: int = 1
+    keep_out: float = 0.0
+    plane: WindingPlane | None = None
+
+
+def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> OptimalGait:
+    """One solve of a periodic objective (``warm``: the kinematic optimum to start from); with
+    more than two shape variables, solved again (up to :data:`REPLANS` times) in the loop's own
+    principal plane while its winding plane binds (:mod:`curvedswim.optimal.loops`)."""
+    start = _start(numeric, problem)
+    result = _solve_from(numeric, problem, start, warm)
+    if start.plane is None or not problem.winding:
+        return result
+    for _ in range(REPLANS):
+        if not result.winding["active"]:
+            break
+        plane = principal_plane(result.s[:, :-1], start.plane.scale)
+        start = dataclasses.replace(start, plane=plane)
+        result = _solve_from(numeric, problem, start, result)
+    return result
+
+
+def _start(numeric, problem: GaitProblem) -> _Start:
+    """The direction, the bound and the initial loop with its winding constraint."""
+    layout = numeric.layout
+    direction = problem.direction or _paper_direction(numeric)
+    v_max, a_max = problem.motor_limits(layout)
+    if len(numeric.names) > 2:
+        turning = 2 * math.pi / problem.period * problem.initial_turns
+        plane = leading_plane(numeric, v_max, a_max, turning)
+        if plane is None:
+            raise _flat(layout)
+        t = np.linspace(0, problem.period, problem.intervals + 1)
+        s0, v0 = initial_loop(plane, t, turning, direction)
+        return _Start(direction, None, s0, v0, plane=plane)
     positive, negative = stokes_bound(numeric)
     if positive == 0 and negative == 0:
-        raise OptimizationError(
-            f"{layout.name} has zero curvature everywhere in its box: no loop has a "
-            "geometric phase to optimise"
-        )
+        raise _flat(layout)
     sign_of_region = 1 if positive >= -negative else -1
-    direction = problem.direction or _paper_direction(numeric)
+    centre = region_centre(numeric, sign_of_region)
+    s0, v0, orientation = _initial_guess(
+        numeric, problem, problem.period, direction, sign_of_region, centre, v_max, a_max
+    )
+    keep_out = (SMALLEST_LOOP * 10 * float(np.min(layout.upper - layout.lower))) ** 2
     bound = max(positive, -negative)  # the largest |displacement| of one simple loop
+    return _Start(direction, bound, s0, v0, centre, orientation, keep_out)
 
+
+def _flat(layout) -> OptimizationError:
+    return OptimizationError(
+        f"{layout.name} has zero curvature everywhere in its box: no loop has a "
+        "geometric phase to optimise"
+    )
+
+
+def _solve_from(numeric, problem, start: _Start, warm=None) -> OptimalGait:
+    """Build the NLP from ``start`` (and ``warm``, a solved gait to start from) and solve it."""
+    N = problem.intervals
+    objective = objective_for(numeric, problem)
     opti = ca.Opti()
     free = problem.period_is_free
     T = opti.variable() if free else problem.period
@@ -124,18 +246,19 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
     if free:
         opti.subject_to(opti.bounded(problem.period_bounds[0], T, problem.period_bounds[1]))
     displacement = force_free_displacement(numeric, path)
-    centre = region_centre(numeric, sign_of_region)
-    s0, v0, orientation = _initial_guess(
-        numeric, problem, problem.period, direction, sign_of_region, centre
-    )
-    if problem.winding:
-        keep_out = (SMALLEST_LOOP * 10 * float(np.min(layout.upper - layout.lower))) ** 2
-        constrain_winding(opti, path, centre, orientation, keep_out)
-    terms = objective.terms(opti, path, T, displacement, direction)
+    plane = start.plane
+    if problem.winding and plane is None:
+        constrain_winding(opti, path, start.centre, start.orientation, start.keep_out)
+    elif problem.winding:
+        constrain_winding(
+            opti, path, plane.centre, plane.orientation, plane.keep_out, plane.projection
+        )
+    terms = objective.terms(opti, path, T, displacement, start.direction)
     # a tiny cost on s_ddot picks one time-parametrisation of the loop: with loose motor limits
     # the displacement alone does not depend on it, and IPOPT would wander along that valley
     opti.minimize(-terms.value + problem.regularization * path.effort())
 
+    s0, v0 = start.s0, start.v0
     if warm is not None:  # the kinematic optimum (the zero gait is a stationary point of some)
         s0, v0 = warm.s, warm.s_dot
         objective.warm_start(opti, terms, warm)
@@ -156,10 +279,31 @@ def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> Op
         terms,
         displacement,
         solve_s,
-        bound if objective.reports_stokes_bound else None,
+        start.bound if objective.reports_stokes_bound else None,
     )
     result.parts.update(objective.report(result))
+    if plane is None:  # two variables: the plane is theirs, about the region's centre
+        plane = WindingPlane(start.centre, np.eye(2), np.ones(2), start.orientation, start.keep_out)
+    active = _winding_active(result, plane) if problem.winding else None
+    shown = start.plane if problem.winding else None
+    widths = numeric.layout.upper - numeric.layout.lower
+    result.winding = winding_report(numeric.names, widths, result.samples()[1], shown, active)
     return result
+
+
+def _winding_active(result: OptimalGait, plane: WindingPlane, tolerance=1e-6) -> bool:
+    """Does the optimum touch its winding constraint: the projection's turning rate about the
+    centre at 0 somewhere (at the Gauss points), or the keep-out disc?"""
+    N = result.s_ddot.shape[1]
+    path = ShapePath.of(result.s, result.s_dot, result.s_ddot, result.period / N)
+    P = plane.projection
+    a = P @ (path.gauss_s - plane.centre[:, None])
+    v = P @ path.gauss_v
+    rate = plane.orientation * (a[0] * v[1] - a[1] * v[0])
+    return bool(
+        np.min(rate) <= tolerance * np.max(np.abs(rate))
+        or np.min(np.sum(a**2, axis=0)) <= plane.keep_out * (1 + tolerance)
+    )
 
 
 def _solve_reach(numeric, problem: GaitProblem) -> OptimalGait:
@@ -186,14 +330,15 @@ def _transcribe(opti, numeric, problem: GaitProblem, T):
     margin = problem.margin * (
         layout.upper - layout.lower
     )  # keeps the spline through the nodes inside
+    v_max, a_max = problem.motor_limits(layout)
     return transcription_for(problem).transcribe(
         opti,
         len(numeric.names),
         T / problem.intervals,
         layout.lower + margin,
         layout.upper - margin,
-        problem.v_max,
-        problem.a_max,
+        v_max,
+        a_max,
     )
 
 
@@ -225,6 +370,7 @@ def _result(
     numeric, problem, solution, path, T, terms, displacement, solve_s, bound
 ) -> OptimalGait:
     stats = solution.stats()
+    v_max, a_max = problem.motor_limits(numeric.layout)
     parts = {
         name: part if isinstance(part, (int, float)) else float(solution.value(part))
         for name, part in terms.parts.items()
@@ -244,6 +390,8 @@ def _result(
         stokes_bound=bound,
         parts=parts,
         states={name: np.ravel(solution.value(row)) for name, row in terms.states.items()},
+        v_max=v_max,
+        a_max=a_max,
     )
 
 
@@ -259,15 +407,16 @@ def _paper_direction(numeric) -> int:
     return -1 if omega_g < 0 else 1
 
 
-def _initial_guess(numeric, problem, period, direction, sign_of_region, centre):
-    """An ellipse about ``centre``, inside the box and the motor limits, going round the way the
-    objective wants."""
+def _initial_guess(numeric, problem, period, direction, sign_of_region, centre, v_max, a_max):
+    """An ellipse about ``centre``, inside the box and the motor limits v_max, a_max (n,),
+    going round the way the objective wants (two shape variables)."""
     layout = numeric.layout
     half = np.minimum(centre - layout.lower, layout.upper - centre)
     omega = 2 * math.pi / period
     turning = omega * problem.initial_turns
+    # one limit for all: the widest axis binds, min(v / (turning * max(half)), ...) as before
     scale = min(
-        0.8, problem.v_max / (turning * half.max()), problem.a_max / (turning**2 * half.max())
+        0.8, float(np.min(v_max / (turning * half))), float(np.min(a_max / (turning**2 * half)))
     )
     t = np.linspace(0, period, problem.intervals + 1)
     orientation = direction * sign_of_region  # +1: counter-clockwise in (s1, s2)

@@ -15,8 +15,9 @@ transcriptions differ only in how consecutive nodes are tied together:
 Everything else is shared (:meth:`Transcription.transcribe`): integrals over the
 path use three Gauss-Legendre points per interval on the quadratic; the layout's
 box holds at the nodes and at each interval's Bernstein control point (so on the
-whole quadratic); |s_dot| <= v_max at the nodes, |s_ddot| <= a_max per interval.
-:func:`constrain_winding` holds a two-variable loop to one turn about a point.
+whole quadratic); |s_dot_j| <= v_max_j at the nodes, |s_ddot_j| <= a_max_j per interval
+(one number for all motors, or one per shape variable).  :func:`constrain_winding` holds a
+two-variable loop (or a loop's projection onto a plane) to one turn about a point.
 """
 
 from __future__ import annotations
@@ -126,7 +127,8 @@ class Transcription:
         self, opti, n: int, h, lower, upper, v_max=math.inf, a_max=math.inf
     ) -> ShapePath:
         """The variables of an n-variable path on ``intervals`` intervals of length h, the
-        interval constraints, the box [lower, upper] and the motor limits."""
+        interval constraints, the box [lower, upper] and the motor limits ``v_max`` (rad/s)
+        and ``a_max`` (rad/s^2): a number for every motor or n of them (inf: none)."""
         N = self.intervals
         S, V, U = opti.variable(n, N + 1), opti.variable(n, N + 1), opti.variable(n, N)
         path = ShapePath.of(S, V, U, h)
@@ -136,11 +138,20 @@ class Transcription:
         lower, upper = (np.repeat(np.reshape(b, (n, 1)), N, axis=1) for b in (lower, upper))
         opti.subject_to(opti.bounded(lower, S[:, :N] + h / 2 * V[:, :N], upper))
         opti.subject_to(opti.bounded(lower[:, :1], S, upper[:, :1]))
-        if math.isfinite(v_max):
-            opti.subject_to(opti.bounded(-v_max, V, v_max))
-        if math.isfinite(a_max):
-            opti.subject_to(opti.bounded(-a_max, U, a_max))
+        _limit(opti, V, v_max)
+        _limit(opti, U, a_max)
         return path
+
+
+def _limit(opti, X, limit):
+    """|X_j| <= limit_j on every row j of X with a finite limit (one number: every row)."""
+    limits = np.broadcast_to(np.asarray(limit, dtype=float), (X.shape[0],))
+    if np.all(limits == limits[0]):  # one limit for all: one constraint block, as it always was
+        if math.isfinite(limits[0]):
+            opti.subject_to(opti.bounded(-limits[0], X, limits[0]))
+        return
+    for j in np.flatnonzero(np.isfinite(limits)):
+        opti.subject_to(opti.bounded(-limits[j], X[int(j), :], limits[j]))
 
 
 class Shooting(Transcription):
@@ -179,9 +190,12 @@ def transcription_for(problem) -> Transcription:
     return TRANSCRIPTIONS[problem.method](problem.intervals)
 
 
-def constrain_winding(opti, path: ShapePath, centre, orientation: int, keep_out: float):
+def constrain_winding(
+    opti, path: ShapePath, centre, orientation: int, keep_out: float, projection=None
+):
     """Hold a two-variable loop to one turn about ``centre``, the way ``orientation`` says
-    (+1: counter-clockwise in (s1, s2)).
+    (+1: counter-clockwise in (s1, s2)); with ``projection`` P (2, n), the loop's projection
+    p = P (s - centre) onto a plane, about p = 0 (then ``keep_out`` is in p's units).
 
     Seen from the fixed point c = ``centre``, the loop turns the chosen way all along, keeps
     out of the disc |s - c|^2 < keep_out, and turns by at most 3 pi in all.  A closed loop
@@ -194,6 +208,8 @@ def constrain_winding(opti, path: ShapePath, centre, orientation: int, keep_out:
     points = path.gauss_s.shape[1]
     a = path.gauss_s - np.repeat(np.reshape(centre, (-1, 1)), points, axis=1)
     v = path.gauss_v
+    if projection is not None:
+        a, v = ca.mtimes(ca.DM(projection), a), ca.mtimes(ca.DM(projection), v)
     distance = ca.sum1(a**2)
     rate = orientation * (a[0, :] * v[1, :] - a[1, :] * v[0, :])
     opti.subject_to(rate >= 0)
