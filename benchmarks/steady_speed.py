@@ -228,14 +228,21 @@ def continuation_curve(setup: Setup, orbit, repeats: int) -> list:
         raise BenchmarkError(
             f"the curve gives {at_paper!r} at the paper's tau_C, the orbit {orbit.phi_ss!r}"
         )
-    seconds = best_of(
-        {"curve": lambda: steady_curve(setup.swimmer, setup.scenario, "tau_c", values)}, repeats
-    )["curve"]
+    best = best_of(
+        {
+            threads: lambda threads=threads: steady_curve(
+                setup.swimmer, setup.scenario, "tau_c", values, threads=threads
+            )
+            for threads in (1, 2)
+        },
+        repeats,
+    )
+    seconds = best[1]
     status = "PASS" if seconds < CURVE_TARGET else "MISS"
     note = (
         f"tau_C {CURVE_RANGE[0]:g}..{CURVE_RANGE[1]:g} kg m^2/s^2, {int(np.sum(curve.iterations))} "
-        f"Newton iterations in all, {len(curve.notes)} notes; target < {CURVE_TARGET:g} s on "
-        f"{os.cpu_count()} cores: {status}"
+        f"Newton iterations in all, {len(curve.notes)} notes; target < {CURVE_TARGET:g} s: "
+        f"{status}; with threads=2 (segments side by side) {_seconds(best[2])}"
     )
     return [
         Row(

@@ -25,7 +25,6 @@ friction each value builds its own event-located map.  Along the way it flags
 from __future__ import annotations
 
 import math
-import os
 import time
 from dataclasses import dataclass, field
 
@@ -179,7 +178,7 @@ def steady_curve(
     *,
     compile: bool = True,
     progress: bool = False,
-    threads: int | None = None,
+    threads: int = 1,
 ) -> SteadyCurve:
     """The periodic orbit at each of ``values`` of ``parameter``, followed in the given order.
 
@@ -198,16 +197,19 @@ def steady_curve(
         Compile the smooth laws' period map to C (cached by content).
     progress : bool
         A bar of the values done.
-    threads : int, optional
-        Threads (default: every core).  With smooth laws the values are cut into one
-        contiguous segment per thread (of at least SEGMENT values), each followed from its
-        own start, side by side; a fold or change of stability at a join is still noted.
+    threads : int
+        With smooth laws and threads > 1 the values are cut into one contiguous segment per
+        thread (of at least SEGMENT values), each followed from its own start, their map
+        evaluations made together by CasADi's threaded map; a fold or change of stability at
+        a join is still noted.  The default is 1: on a busy 2-core machine two threads were
+        slower (1.2-1.3 s against 0.93-1.09 s for 200 orbits); benchmarks/steady_speed.py
+        times both.
 
     Returns
     -------
     SteadyCurve
     """
-    threads = threads or os.cpu_count() or 1
+    threads = max(1, int(threads))
     _check_parameter(parameter, scenario)
     values = _checked_values(values)
     started = time.perf_counter()
@@ -431,13 +433,13 @@ def steady_map(
     *,
     compile: bool = True,
     progress: bool = False,
-    threads: int | None = None,
+    threads: int = 1,
 ) -> SteadyGrid:
     """Orbits over a grid of two parameters: a :func:`steady_curve` along ``parameter`` at
     each of ``across_values`` of ``across``, all from one period map with both as inputs
-    (smooth laws; sharp Coulomb builds a map per orbit), the curves followed side by side
-    on ``threads``.  Arguments as steady_curve's."""
-    threads = threads or os.cpu_count() or 1
+    (smooth laws; sharp Coulomb builds a map per orbit), up to ``threads`` curves followed
+    side by side.  Arguments as steady_curve's."""
+    threads = max(1, int(threads))
     _check_parameter(parameter, scenario)
     _check_parameter(across, scenario)
     if parameter == across:

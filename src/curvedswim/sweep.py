@@ -397,7 +397,7 @@ def run_sweep(
         Keep the rows the table already has (SweepError naming what differs if it holds
         another study, by content) and run the other values.
     workers : int, optional
-        Threads (default: all cores; ``steady``: segments of a batch followed side by side).
+        Threads (default: all cores; ``steady``: 1, or segments of a batch side by side).
     batch : int, optional
         Runs per batch (default: one per thread, or 4 orbits, then about BATCH_SECONDS).
     progress : bool
@@ -448,10 +448,10 @@ def run_sweep(
             kept = len(rows)
             todo = [value for value in values if value not in rows]
             gaits = dict(zip(todo, _checked_runs(scenario, parameter, todo, layout, numeric)))
-            workers = max(1, workers or os.cpu_count() or 1)
+            requested, workers = workers, max(1, workers or os.cpu_count() or 1)
             if steady:
-                batches = sweep_steady.SteadyBatches(
-                    numeric, scenario, parameter, gaits, compile, workers
+                batches = sweep_steady.SteadyBatches(  # one thread unless asked: see steady_curve
+                    numeric, scenario, parameter, gaits, compile, requested or 1
                 )
                 run, next_size = batches.run, batches.next_size
                 size, notes = batch or sweep_steady.FIRST_BATCH, batches.notes
