@@ -55,6 +55,7 @@ __all__ = [
     "SO3Model",
     "SO3Trajectory",
     "matrix_to_quaternion",
+    "munthe_kaas_step",
     "quaternion_to_matrix",
     "rotation_matrix",
     "rotation_vector",
@@ -321,14 +322,15 @@ def _dexpinv(u, omega):
     return omega + first / 2 + _cross(u, first) / 12
 
 
-def _step(rates, dt: float, method: str, normalize: bool):
-    """One Lie-group step (X, p) -> X_next of X = (k, q, L_s); p is empty (the march's form)."""
-    X, p = ca.SX.sym("X", STATE), ca.SX.sym("p", 0)
-    k, q, L = X[0], X[1:5], X[5:8]
+def munthe_kaas_step(rates, q, L, dt, time, method: str = "rk4"):
+    """(q_next, L_next) of one Lie-group step from (q (4,), L_s (3,)) over dt (s, a number or
+    SX), q_next not yet divided by |q_next|: what :func:`_step` and the reorientation NLP
+    (curvedswim.optimal.reorient) both take.  rates(t, q, L) -> (Omega (3,) rad/s, the lab
+    torque tau (3,) kg m^2/s^2); time(fraction) -> the stage's t (here (k + fraction) h)."""
 
     def stage(fraction, u, L_stage):
         q_stage = q if u is None else _quaternion_product(q, _quaternion_exp(u))
-        return rates((k + fraction) * dt, q_stage, L_stage)
+        return rates(time(fraction), q_stage, L_stage)
 
     if method == "euler":
         omega, tau = stage(0.0, None, L)
@@ -346,7 +348,14 @@ def _step(rates, dt: float, method: str, normalize: bool):
         k4 = _dexpinv(u4, omega)
         theta = dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         L_next = L + dt / 6 * (l1 + 2 * l2 + 2 * l3 + l4)
-    q_next = _quaternion_product(q, _quaternion_exp(theta))
+    return _quaternion_product(q, _quaternion_exp(theta)), L_next
+
+
+def _step(rates, dt: float, method: str, normalize: bool):
+    """One Lie-group step (X, p) -> X_next of X = (k, q, L_s); p is empty (the march's form)."""
+    X, p = ca.SX.sym("X", STATE), ca.SX.sym("p", 0)
+    k, q, L = X[0], X[1:5], X[5:8]
+    q_next, L_next = munthe_kaas_step(rates, q, L, dt, lambda fraction: (k + fraction) * dt, method)
     if normalize:
         q_next = q_next / ca.norm_2(q_next)
     return ca.Function("step", [X, p], [ca.vertcat(k + 1, q_next, L_next)], {"cse": True})
