@@ -143,19 +143,34 @@ def test_three_arms_equals_the_paper_robot_with_the_arms_lumped(folder, arms):
 
 def test_three_arms_loop_turns_once(arms):
     _, shape = arms.samples(16)
-    plane = arms.winding["plane"]
     names = arms.names
-    centre = np.array([plane["centre"][name] for name in names])
-    directions = np.array([[direction[name] for name in names] for direction in plane["directions"]])
-    # winding numbers are invariant under the plane's linear maps: dot products will do
-    p = directions @ (shape - centre[:, None])
-    assert abs(winding_about(p, (0.0, 0.0))) == pytest.approx(1, abs=1e-9)
+    centre = np.array([arms.winding["centre"][name] for name in names])
+    # the planes with curvature are (theta_h, theta_k); in each the loop goes once round the
+    # constraint's centre, and no coordinate plane sees it go round any point twice
+    assert set(arms.winding["constrained"]) == {f"theta_h,theta_{k}" for k in (1, 2, 3)}
+    for k in (1, 2, 3):
+        assert abs(winding_about(shape[[0, k]], centre[[0, k]])) == pytest.approx(1, abs=1e-9)
     for i in range(4):
         for j in range(i + 1, 4):
             counted = most_turns(shape[[i, j]])
             assert counted <= 1, (names[i], names[j], counted)
             assert arms.winding["coordinate_planes"][f"{names[i]},{names[j]}"] == counted
-    assert arms.winding["constrained"] in (1, -1) and arms.winding["plane_turns"] == 1
+
+
+def test_without_the_winding_the_three_arms_go_round_three_times(arms_numeric):
+    # loose motors, both from the same one-turn start: without the constraint the loop goes
+    # round three times in each (theta_h, theta_k) plane (measured 0.0882 rad per cycle, 2.7 times
+    # the planes' bound); with it, once, within the bound (measured 0.0294 rad)
+    loose = {"v_max": 1.0, "a_max": 2.0, "period": 15.0}
+    free = optimize(arms_numeric, GaitProblem(winding=False, **loose), resimulate=False)
+    held = optimize(arms_numeric, GaitProblem(**loose), resimulate=False)
+    bound = held.projection_bounds["bound"]
+    assert abs(free.displacement) > 2 * bound
+    assert most_turns(free.samples(8)[1][[0, 1]]) >= 2
+    assert held.projection_bounds["holds"] and abs(held.displacement) <= bound
+    assert all(most_turns(held.samples(8)[1][[0, k]]) == 1 for k in (1, 2, 3))
+    with pytest.raises(OptimizationError, match="initial_turns = 2 with the winding constraint"):
+        optimize(arms_numeric, GaitProblem(initial_turns=2, **loose))
 
 
 def test_three_arms_planes_split_and_bound_the_displacement(arms, arms_numeric):

@@ -7,7 +7,8 @@ periodic orbit (its states are variables of the optimisation; the averaged theor
 ratchet and geometric parts are reported beside it); dynamic: a periodic orbit with friction
 (geometric and friction-driven parts reported apart); reach: from rest to --target and back to rest
 in the same shape, in minimum time. Every optimum is re-simulated (plateau: by the periodic orbit
-of the saved gait) and refused if the two disagree.
+of the saved gait) and refused if the two disagree. Any number of shape variables; motor limits per
+motor (--v-max theta_h=0.3,theta_v=0.2), by default the layout's own v_max and a_max keys.
 """
 
 from __future__ import annotations

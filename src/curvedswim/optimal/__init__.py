@@ -2,8 +2,9 @@
 
 A gait is discretised on N intervals of one period T, with s and s_dot at the nodes
 and s_ddot constant on each interval; an objective is maximised under the layout's
-box, the motor limits and (for two shape variables) a winding constraint that keeps
-the loop to one turn per period.  Every optimum is re-simulated by the simulation
+box, the motor limits (one per motor) and a winding constraint that keeps the loop
+to one turn per period (with more than two shape variables, in every coordinate
+plane that carries curvature).  Every optimum is re-simulated by the simulation
 engine and refused if the two disagree.  The ``plateau`` objective is exact: the
 body's periodic orbit in the gravity well (phi, L and the quadrature of phi at the
 nodes) is part of the NLP, and its average of phi is checked against
@@ -26,8 +27,15 @@ The modules, one concern each:
 ``solve``
     :func:`optimize`: the Opti problem from a problem, a transcription and an
     objective; IPOPT; the re-simulation and the agreement check.
+``loops``
+    Loops of more than two shape variables: the initial loop, the coordinate planes
+    that hold it to one turn, the turns of its projections and the planes' bounds
+    (``projection_bounds``).
+``motors``
+    Per-motor limits from a number, a mapping or a sequence, the layout's keys as
+    the default.
 ``plot``
-    :func:`plot_on_curvature_map`.
+    :func:`plot_on_curvature_map` (and the projections, with more than two).
 
 The geometry of the shape space (the curvature map, the Stokes bound) lives in
 :mod:`curvedswim.geometry` and is re-exported here.

@@ -1,33 +1,36 @@
-"""Loops of more than two shape variables: where to start, the plane that keeps them to one
+"""Loops of more than two shape variables: where to start, the planes that keep them to one
 turn, how many turns their projections make and how the planes' bounds bound them.
 
 With n > 2 shape variables there is no "region the loop encloses" and no planar
-winding number, so :func:`curvedswim.optimal.optimize` holds the loop to one turn
-in one plane (:class:`WindingPlane`):
+winding number.  :func:`curvedswim.optimal.optimize` holds the loop to one turn in
+every coordinate plane that carries curvature:
 
-* the start: the centre c is the centroid of the box weighted by the largest
-  curvature a small loop at each point could collect (the top singular value of
-  D F(s) D, D the half-widths of the box), and the plane the one of the two leading
-  singular vectors x, y of D F(c) D, with D now what the box and the motors allow
-  each variable to move about c in one period; the initial loop is the ellipse
-  c + a D (x cos wt +- y sin wt), which collects the most curvature a small loop at c
-  can (:func:`leading_plane`, :func:`initial_loop`);
-* the constraint: the loop's projection p = P (s - c) onto that plane
-  (P = [x; y] D^-1) turns about p = 0 one way only, keeps out of a small disc about
-  it and turns by at most 3 pi, so by exactly one turn (or none), as
-  :func:`~curvedswim.optimal.transcriptions.constrain_winding` does in two dimensions;
-* where the solved loop makes the constraint active (it turns back about c in the
-  plane, or grazes the disc), the plane is moved to the loop's own: the two leading
-  principal directions of its node cloud (in units of D) about its centroid
-  (:func:`principal_plane`), and the problem solved again from it.
+* the start (:func:`leading_plane`, :func:`initial_loop`): the centre c is the
+  centroid of the box weighted by the largest curvature a small loop at each point
+  could collect (the top singular value of H F(s) H, H the half-widths of the box);
+  D is what the box and the motors let each variable move about c in one period
+  (min(room to the wall, v_max / w, a_max / w^2)), and the initial loop the ellipse
+  c + a D (x cos wt +- y sin wt) in the plane of the two leading singular vectors
+  x, y of D F(c) D: the plane where a small loop at c collects the most;
+* the constraint (:func:`coordinate_planes`): in each coordinate plane (s_i, s_j)
+  where F_ij is not identically zero, the loop's projection, in units of D,
+  p = ((s_i - c_i) / D_i, (s_j - c_j) / D_j), turns about p = 0 one way only (the
+  way the initial loop turns there), keeps out of the disc |p| < :data:`KEEP_OUT` and
+  turns by at most 3 pi: by exactly one turn, as
+  :func:`~curvedswim.optimal.transcriptions.constrain_winding` holds a two-variable
+  loop (with two variables the one plane is the (s1, s2) plane, as it always was).
 
-What this excludes: loops whose projection onto that plane turns about the
-loop's centre more than once, or turns back about it (not star-shaped there);
-it does not count the turns the loop makes in directions out of the plane.
-These are reported, not constrained: :func:`winding_report` counts the turns of
-the loop's projection onto every coordinate plane (the largest |winding number|
-about any point of it), and :func:`projection_report` splits the displacement
-into the planes' parts and bounds it by the planes' Stokes bounds.
+What this excludes: loops whose projection onto a plane with curvature turns about
+c's projection more than once, turns back about it (is not star-shaped about it) or
+passes within the disc; so every variable that shares a plane with curvature moves
+about c (at least 1 % of D).  Planes without curvature are not constrained: a loop
+may do there what it likes, which adds nothing to the displacement.  One plane alone
+would not do: a loop can turn once in a plane while the variables it mixes go round
+twice each (measured on three_arms, from a start that turns twice: 0.043 rad per
+cycle against the planes' bound of 0.033).  :func:`winding_report` counts the
+turns of the loop's projection onto every coordinate plane (the largest |winding
+number| about any point of it), and :func:`projection_report` splits the
+displacement into the planes' parts and bounds it by the planes' Stokes bounds.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from ..geometry import curvature_functions, pair_name
@@ -43,32 +47,36 @@ from .transcriptions import ShapePath
 __all__ = [
     "KEEP_OUT",
     "WindingPlane",
+    "constrain_one_turn",
+    "coordinate_planes",
     "curvature_at",
     "initial_loop",
     "leading_plane",
-    "principal_plane",
     "projection_report",
     "turns",
     "winding_report",
 ]
 
-KEEP_OUT = 0.01  # radius of the disc about c the projection keeps out of, in units of D
+KEEP_OUT = 0.01  # radius of the disc about c each projection keeps out of, in units of D
 CENTRE_POINTS = 20_000  # of the grid the centre is weighted on
 CONE_POINTS = 12  # Gauss-Legendre points along the cone's rays (projection_report)
 
 
 @dataclass
 class WindingPlane:
-    """The plane a loop of n shape variables is held to one turn in: the centre c (n,), the
-    orthonormal ``basis`` x, y (2, n) in units of ``scale`` D (n,), so p = P (s - c) with
-    P = basis / D; ``orientation`` +1 for the turning sense x -> y; ``keep_out``: |p|^2 below
-    which the loop may not pass (default: a disc of radius :data:`KEEP_OUT`)."""
+    """A plane of shape space about a centre c (n,): the orthonormal ``basis`` x, y (2, n) in
+    units of ``scale`` D (n,), so p = P (s - c) with P = basis / D; ``orientation`` +1 for the
+    turning sense x -> y; ``keep_out``: |p|^2 below which a loop held to it may not pass
+    (default: a disc of radius :data:`KEEP_OUT`); ``name``: "s_i,s_j" for a coordinate
+    plane.  The initial loop's plane (:func:`leading_plane`) and each constrained coordinate
+    plane (:func:`coordinate_planes`) are one."""
 
     centre: np.ndarray
     basis: np.ndarray
     scale: np.ndarray
     orientation: int = 1
     keep_out: float = KEEP_OUT**2
+    name: str = ""
 
     @property
     def projection(self) -> np.ndarray:
@@ -141,17 +149,55 @@ def initial_loop(plane: WindingPlane, times: np.ndarray, turning: float, orienta
     return s, s_dot
 
 
-def principal_plane(s: np.ndarray, scale: np.ndarray) -> WindingPlane:
-    """The plane of the two leading principal directions of the node cloud s (n, M) in units
-    of ``scale`` (n,), about its centroid, oriented the way the cloud's loop turns in it."""
-    centre = s.mean(axis=1)
-    z = (s - centre[:, None]) / scale[:, None]
-    _, _, Vt = np.linalg.svd(z.T, full_matrices=False)
-    plane = WindingPlane(centre, Vt[:2], scale)
-    p = plane.projection @ (s - centre[:, None])
-    area = np.sum(p[0] * np.roll(p[1], -1) - np.roll(p[0], -1) * p[1])
-    plane.orientation = 1 if area >= 0 else -1
-    return plane
+def coordinate_planes(numeric, start: WindingPlane, s0: np.ndarray, functions=None) -> list:
+    """The coordinate planes (s_i, s_j) with F_ij not identically zero, about the centre of
+    ``start`` in its units D, each oriented the way the initial loop s0 (n, M) turns in it
+    (where it does not, the way that collects the curvature at c in the direction the
+    initial loop collects it: sign of F_ij(c) times the initial loop's own turning sense)."""
+    functions = curvature_functions(numeric) if functions is None else functions
+    names, n = numeric.names, len(numeric.names)
+    F = curvature_at(numeric, start.centre[:, None], functions)[0]
+    planes = []
+    for i, j in sorted(functions):
+        basis = np.zeros((2, n))
+        basis[0, i] = basis[1, j] = 1.0
+        plane = WindingPlane(start.centre, basis, start.scale, name=pair_name(names, i, j))
+        p = plane.projection @ (s0 - start.centre[:, None])
+        area = float(np.sum(p[0] * np.roll(p[1], -1) - np.roll(p[0], -1) * p[1]))
+        if abs(area) > 1e-6:
+            plane.orientation = 1 if area > 0 else -1
+        else:
+            plane.orientation = int(np.sign(F[i, j]) or 1) * start.orientation
+        planes.append(plane)
+    return planes
+
+
+def constrain_one_turn(opti, path: ShapePath, plane: WindingPlane):
+    """Hold the loop's projection p = P (s - c) onto ``plane`` to one turn about p = 0, the
+    way ``plane.orientation`` says.
+
+    At the Gauss points, as in two variables, the turning rate about 0 is of that sign and
+    |p|^2 >= ``plane.keep_out``.  The turns are counted on the polygon of the Gauss points
+    (in order, closed): each step from one to the next turns the chosen way by less than a
+    quarter turn (cross >= 0, dot >= 0), and the steps' angles atan2(cross, dot), which are
+    exact, sum to at most 3 pi.  (Two variables sum the rate over |p|^2 by the quadrature
+    instead, which a path that rushes past the disc between Gauss points fools: measured on
+    paper2022 from a start that turns twice, the optimum kept both turns, 150 % of the Stokes
+    bound.)  A step of a quarter turn at most keeps the loop at least about v dt / (pi / 2)
+    from c, dt the longest gap between Gauss points (0.39 of an interval)."""
+    points = path.gauss_s.shape[1]
+    P = ca.DM(plane.projection)
+    a = ca.mtimes(P, path.gauss_s - np.repeat(plane.centre[:, None], points, axis=1))
+    v = ca.mtimes(P, path.gauss_v)
+    o = plane.orientation
+    opti.subject_to(o * (a[0, :] * v[1, :] - a[1, :] * v[0, :]) >= 0)
+    opti.subject_to(ca.sum1(a**2) >= plane.keep_out)
+    following = ca.horzcat(a[:, 1:], a[:, :1])
+    cross = o * (a[0, :] * following[1, :] - a[1, :] * following[0, :])
+    dot = a[0, :] * following[0, :] + a[1, :] * following[1, :]
+    opti.subject_to(cross >= 0)
+    opti.subject_to(dot >= 0)
+    opti.subject_to(ca.sum2(ca.atan2(cross, dot)) <= 3 * math.pi)
 
 
 def turns(p: np.ndarray, widths=(1.0, 1.0), resolution: int = 64) -> int:
@@ -180,14 +226,14 @@ def turns(p: np.ndarray, widths=(1.0, 1.0), resolution: int = 64) -> int:
     return int(np.max(np.abs(winding)))
 
 
-def winding_report(
-    names, widths, s: np.ndarray, plane: WindingPlane | None, active: bool | None
-) -> dict:
-    """The turns of the loop s (n, M) (samples over one period): about the constrained plane's
-    centre (``constrained``: its winding number there), and the largest |winding number| of its
-    projection onto the plane (``plane``) and onto each coordinate plane (``coordinate_planes``:
-    "s_i,s_j" -> turns, :func:`turns`), with the plane itself (None without the constraint:
-    two variables, or winding off) and whether its constraints were active at the optimum."""
+def winding_report(names, widths, s: np.ndarray, planes, active: bool | None) -> dict:
+    """The turns of the loop s (n, M) (samples over one period): ``coordinate_planes``, the
+    largest |winding number| of its projection onto each coordinate plane ("s_i,s_j" ->
+    turns, :func:`turns`; ``widths`` (n,), the box's, tell a segment from a loop);
+    ``constrained``, for each plane the winding constraint held ("s_i,s_j" -> the signed
+    winding number of the projection about the centre's, in the plane's orientation: 1), with
+    the ``centre`` (name -> value) and whether any constraint was ``active`` at the optimum
+    (None, and no planes, without the constraint)."""
     n = s.shape[0]
     report = {
         "coordinate_planes": {
@@ -195,27 +241,29 @@ def winding_report(
             for i in range(n)
             for j in range(i + 1, n)
         },
-        "plane": None,
         "constrained": None,
+        "centre": None,
         "active": active,
     }
-    if plane is not None:
-        p = plane.projection @ (s - plane.centre[:, None])
-        closed = np.hstack([p, p[:, :1]])
-        angles = np.unwrap(np.arctan2(closed[1], closed[0]))
-        report.update(
-            plane=plane.summary(names),
-            constrained=int(np.rint((angles[-1] - angles[0]) / (2 * np.pi))),
-            plane_turns=turns(p, (1.0, 1.0)),
-        )
+    if planes:
+        constrained = {}
+        for plane in planes:
+            p = plane.projection @ (s - plane.centre[:, None])
+            angles = np.unwrap(np.arctan2(p[1], p[0]))
+            step = np.angle(np.exp(1j * (angles[0] - angles[-1])))  # the closing step
+            total = angles[-1] + step - angles[0]
+            constrained[plane.name] = int(np.rint(plane.orientation * total / (2 * np.pi)))
+        report["constrained"] = constrained
+        report["centre"] = dict(zip(names, map(float, planes[0].centre)))
     return report
 
 
-def projection_report(numeric, box: dict, path: ShapePath, functions=None) -> dict:
+def projection_report(numeric, box: dict, path: ShapePath, apex=None, functions=None) -> dict:
     """The displacement split among the coordinate planes and bounded by them (rad).
 
-    With c the centroid of the loop's Gauss points (inside the convex box), Stokes' theorem on
-    the cone from c over the loop gives the force-free displacement as sum_{i<j} D_ij,
+    With c = ``apex`` (n,) (default: the centroid of the loop's Gauss points; any point of the
+    convex box will do), Stokes' theorem on the cone from c over the loop gives the force-free
+    displacement as sum_{i<j} D_ij,
 
         D_ij = int_0^T int_0^1 F_ij(c + r (s - c)) r [(s_i - c_i) s_dot_j - (s_j - c_j) s_dot_i]
                dr dt,
@@ -231,7 +279,7 @@ def projection_report(numeric, box: dict, path: ShapePath, functions=None) -> di
     functions = curvature_functions(numeric) if functions is None else functions
     names = numeric.names
     s, v, weights = path.gauss_s, path.gauss_v, np.ravel(path.weights)
-    centre = np.sum(s * weights, axis=1) / np.sum(weights)
+    centre = np.sum(s * weights, axis=1) / np.sum(weights) if apex is None else np.asarray(apex)
     a = s - centre[:, None]
     nodes, node_weights = np.polynomial.legendre.leggauss(CONE_POINTS)
     r, r_weights = (nodes + 1) / 2, node_weights / 2

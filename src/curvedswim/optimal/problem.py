@@ -151,6 +151,13 @@ class GaitProblem:
                 f"the plateau objective needs a gravity well: theta_g must be positive, not "
                 f"{self.theta_g}"
             )
+        if len(layout.shape) > 2 and self.winding and self.initial_turns != 1:
+            raise OptimizationError(
+                f"initial_turns = {self.initial_turns} with the winding constraint on "
+                f"{len(layout.shape)} shape variables: the constraint admits one turn in each "
+                "plane with curvature, and a loop cannot unwind through the centre it keeps out "
+                "of (IPOPT finds the start infeasible); start from one turn, or drop the winding"
+            )
         if self.direction not in (None, 1, -1):
             raise OptimizationError(f"direction must be +1, -1 or None, not {self.direction!r}")
         self._validate_motors(layout)

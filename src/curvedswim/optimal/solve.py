@@ -23,8 +23,9 @@ from ..geometry import projection_bounds, region_centre, stokes_bound
 from .loops import (
     WindingPlane,
     initial_loop,
+    constrain_one_turn,
+    coordinate_planes,
     leading_plane,
-    principal_plane,
     projection_report,
     winding_report,
 )
@@ -85,14 +86,16 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
     result = _solve_saved(numeric, problem, warm)
     N = result.s_ddot.shape[1]
     path = ShapePath.of(result.s, result.s_dot, result.s_ddot, result.period / N)
-    result.projection_bounds = projection_report(numeric, projection_bounds(numeric), path)
+    # the cone's apex: the winding constraint's centre, about which each plane is star-shaped
+    centre = result.winding.get("centre") if result.winding else None
+    apex = None if centre is None else np.array([centre[name] for name in numeric.names])
+    result.projection_bounds = projection_report(numeric, projection_bounds(numeric), path, apex)
     if resimulate:
         result.resimulated = _resimulate(numeric, result)
         _check_agreement(result)
     return result
 
 
-REPLANS = 2  # n > 2: solves again with the loop's own plane where the winding plane binds
 SAVED_SOLVES = 6  # solves in all while the saved spline leaves the box or the motor limits
 SAVED_SAMPLES = 20001  # of one period, where the saved spline is checked (its knots among them)
 SAVED_TOLERANCE = 1e-7  # relative: how far above a motor limit the saved spline may go
@@ -171,7 +174,8 @@ def _saved_maxima(result: OptimalGait, layout):
 class _Start:
     """What a periodic solve starts from: the sign wanted, the one-loop bound (two variables),
     the initial loop (s, s_dot (n, N + 1)) and the winding constraint's centre, orientation
-    and keep-out (two variables) or its plane (more)."""
+    and keep-out (two variables) or its planes (more: the coordinate planes with curvature;
+    ``plane``, the initial loop's)."""
 
     direction: int
     bound: float | None
@@ -181,23 +185,21 @@ class _Start:
     orientation: int = 1
     keep_out: float = 0.0
     plane: WindingPlane | None = None
+    planes: list | None = None
+
+    @property
+    def winding_planes(self) -> list:
+        """The planes the winding constraint holds (two variables: the (s1, s2) plane about
+        the region's centre, in s's own units)."""
+        if self.planes is not None:
+            return self.planes
+        plane = WindingPlane(self.centre, np.eye(2), np.ones(2), self.orientation, self.keep_out)
+        return [dataclasses.replace(plane, name="")]
 
 
 def _solve(numeric, problem: GaitProblem, warm: OptimalGait | None = None) -> OptimalGait:
-    """One solve of a periodic objective (``warm``: the kinematic optimum to start from); with
-    more than two shape variables, solved again (up to :data:`REPLANS` times) in the loop's own
-    principal plane while its winding plane binds (:mod:`curvedswim.optimal.loops`)."""
-    start = _start(numeric, problem)
-    result = _solve_from(numeric, problem, start, warm)
-    if start.plane is None or not problem.winding:
-        return result
-    for _ in range(REPLANS):
-        if not result.winding["active"]:
-            break
-        plane = principal_plane(result.s[:, :-1], start.plane.scale)
-        start = dataclasses.replace(start, plane=plane)
-        result = _solve_from(numeric, problem, start, result)
-    return result
+    """One solve of a periodic objective (``warm``: the kinematic optimum to start from)."""
+    return _solve_from(numeric, problem, _start(numeric, problem), warm)
 
 
 def _start(numeric, problem: GaitProblem) -> _Start:
@@ -212,7 +214,8 @@ def _start(numeric, problem: GaitProblem) -> _Start:
             raise _flat(layout)
         t = np.linspace(0, problem.period, problem.intervals + 1)
         s0, v0 = initial_loop(plane, t, turning, direction)
-        return _Start(direction, None, s0, v0, plane=plane)
+        planes = coordinate_planes(numeric, plane, s0)
+        return _Start(direction, None, s0, v0, plane=plane, planes=planes)
     positive, negative = stokes_bound(numeric)
     if positive == 0 and negative == 0:
         raise _flat(layout)
@@ -246,13 +249,11 @@ def _solve_from(numeric, problem, start: _Start, warm=None) -> OptimalGait:
     if free:
         opti.subject_to(opti.bounded(problem.period_bounds[0], T, problem.period_bounds[1]))
     displacement = force_free_displacement(numeric, path)
-    plane = start.plane
-    if problem.winding and plane is None:
+    if problem.winding and start.planes is None:  # two variables, as it always was
         constrain_winding(opti, path, start.centre, start.orientation, start.keep_out)
     elif problem.winding:
-        constrain_winding(
-            opti, path, plane.centre, plane.orientation, plane.keep_out, plane.projection
-        )
+        for plane in start.planes:
+            constrain_one_turn(opti, path, plane)
     terms = objective.terms(opti, path, T, displacement, start.direction)
     # a tiny cost on s_ddot picks one time-parametrisation of the loop: with loose motor limits
     # the displacement alone does not depend on it, and IPOPT would wander along that valley
@@ -282,12 +283,14 @@ def _solve_from(numeric, problem, start: _Start, warm=None) -> OptimalGait:
         start.bound if objective.reports_stokes_bound else None,
     )
     result.parts.update(objective.report(result))
-    if plane is None:  # two variables: the plane is theirs, about the region's centre
-        plane = WindingPlane(start.centre, np.eye(2), np.ones(2), start.orientation, start.keep_out)
-    active = _winding_active(result, plane) if problem.winding else None
-    shown = start.plane if problem.winding else None
+    planes = start.winding_planes if problem.winding else []
+    if len(numeric.names) == 2 and planes:
+        planes[0].name = ",".join(numeric.names)
+    active = any(_winding_active(result, plane) for plane in planes) if planes else None
     widths = numeric.layout.upper - numeric.layout.lower
-    result.winding = winding_report(numeric.names, widths, result.samples()[1], shown, active)
+    result.winding = winding_report(numeric.names, widths, result.samples()[1], planes, active)
+    if start.plane is not None:
+        result.winding["initial_plane"] = start.plane.summary(numeric.names)
     return result
 
 
