@@ -42,7 +42,7 @@ import casadi as ca
 import numpy as np
 
 from ..geometry import curvature_functions, pair_name
-from .transcriptions import ShapePath
+from .transcriptions import ShapePath, quadratic
 
 __all__ = [
     "KEEP_OUT",
@@ -285,6 +285,7 @@ def projection_report(numeric, box: dict, path: ShapePath, apex=None, functions=
     r, r_weights = (nodes + 1) / 2, node_weights / 2
     cone = centre[:, None, None] + r[None, :, None] * a[:, None, :]  # (n, R, M)
     widths = numeric.layout.upper - numeric.layout.lower
+    dense, rates = _dense(path)
     pairs = [tuple(names.index(name) for name in key.split(",")) for key in box]
     crosses = [a[i] * v[j] - a[j] * v[i] for i, j in pairs]
     # a plane the loop moves in by less than 1e-9 of the most it moves in any (in units of the
@@ -295,7 +296,7 @@ def projection_report(numeric, box: dict, path: ShapePath, apex=None, functions=
     floor = 1e-9 * max(sizes)
     planes, total, holds = {}, 0.0, True
     for (key, bounds), (i, j), cross, size in zip(box.items(), pairs, crosses, sizes):
-        star = bool(size <= floor or _one_way(cross, a[i], a[j], weights))
+        star = bool(size <= floor or _one_way(dense[[i, j]] - centre[[i, j], None], rates[[i, j]]))
         loop = 0.0
         if (i, j) in functions:
             F = np.broadcast_to(functions[(i, j)](*cone), cone.shape[1:])
@@ -313,14 +314,26 @@ def projection_report(numeric, box: dict, path: ShapePath, apex=None, functions=
     }
 
 
-def _one_way(cross, a_i, a_j, weights, tolerance=1e-6) -> bool:
-    """Does the projection turn about its centre one way only, by at most a turn?  (A segment
-    through it, cross = 0 throughout, does.)"""
+def _dense(path: ShapePath, per_interval: int = 16):
+    """(s, s_dot) (n, per_interval N) on the exact piecewise-quadratic path of a solved path."""
+    S, V, U = (np.asarray(x, dtype=float) for x in (path.S, path.V, path.U))
+    n, N = U.shape
+    tau = np.arange(per_interval) / per_interval * float(path.h)
+    s, s_dot = quadratic(S[:, :N, None], V[:, :N, None], U[:, :, None], tau[None, None, :])
+    return s.reshape(n, -1), s_dot.reshape(n, -1)
+
+
+def _one_way(p, p_dot, tolerance=1e-6) -> bool:
+    """Does the closed curve p (2, M) (dense samples, p_dot its rates) turn about 0 one way
+    only, by at most one turn?  The rate cross(p, p_dot) keeps one sign (to ``tolerance`` of
+    its largest), and the polygon of the samples turns by at most 2 pi (its steps' angles
+    atan2(cross, dot), exact for the polygon).  A segment through 0 (cross = 0) does."""
+    cross = p[0] * p_dot[1] - p[1] * p_dot[0]
     largest = float(np.max(np.abs(cross)))
     if largest == 0:
         return True
     if not (np.all(cross >= -tolerance * largest) or np.all(cross <= tolerance * largest)):
         return False
-    distance = a_i**2 + a_j**2
-    turning = abs(float(np.sum(weights * cross / np.maximum(distance, 1e-300))))
-    return turning <= 2 * math.pi * (1 + 1e-3)
+    following = np.roll(p, -1, axis=1)
+    steps = np.arctan2(p[0] * following[1] - p[1] * following[0], np.sum(p * following, axis=0))
+    return abs(float(np.sum(steps))) <= 2 * math.pi * (1 + tolerance)
