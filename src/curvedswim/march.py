@@ -194,14 +194,18 @@ def compiled_march(name: str, step: ca.Function, grid: Grid, compile: bool = Tru
     """The march of ``step`` (X, p) -> X_next on ``grid``, compiled to C (cached by the step's
     content and the grid's chunk length) unless ``compile`` is False."""
     output_steps = grid.output_steps
+    # only the blocks the run can use: a block of 256 chunks of a whole period each costs
+    # seconds to build for a run of three periods
+    sizes = [size for size in BLOCKS if size <= grid.outputs]
 
     def build():
         X, p = ca.MX.sym("X", step.size1_in(0)), ca.MX.sym("p", step.size1_in(1))
         chunk = ca.Function("chunk", [X, p], [step.fold(output_steps)(X, p)])
         blocks = [
             ca.Function(f"block{size}", [X, p], [chunk.mapaccum(size)(X, ca.repmat(p, 1, size))])
-            for size in BLOCKS
+            for size in sizes
         ]
         return [step, chunk, *blocks]
 
-    return March(compiled_once(name, f"{step.serialize()}|{output_steps}", build, compile), grid)
+    key = f"{step.serialize()}|{output_steps}|{sizes}"
+    return March(compiled_once(name, key, build, compile), grid)
