@@ -43,6 +43,7 @@ __all__ = [
     "MOTOR_TOLERANCE",
     "ServoCommands",
     "command_tolerance",
+    "replayed",
     "servo_commands",
 ]
 
@@ -383,3 +384,47 @@ def _limit_problems(layout, times, shape, commands, speed, acceleration, rate) -
                     f"above {key} = {limit:g}{unit}"
                 )
     return problems
+
+
+def replayed(swimmer, commands: ServoCommands, result) -> dict:
+    """The shape recovered from the commands, re-simulated, beside the optimum it came from:
+    for a body turning about z the force-free displacement per cycle (rad) against
+    ``result.displacement``; for a free (so3) body the rotation vector reached (rad) against
+    ``result.target_rotation``.  Returns {"replayed": {...}} with the numbers and their gap."""
+    gait = commands.shape_gait()
+    steps = max(2000, 8 * commands.times.size)  # RK4 steps per loop: well below the ticks
+    if swimmer.motion == "so3":
+        from .so3 import rotation_vector, simulate_so3
+
+        run = simulate_so3(swimmer.numeric, gait, gait.period, gait.period / steps)
+        reached = rotation_vector(run.R[-1] @ run.R[0].T)
+        target = np.asarray(result.target_rotation, dtype=float)
+        return {
+            "replayed": {
+                "rotation": [float(value) for value in reached],
+                "target_rotation": [float(value) for value in target],
+                "mismatch": float(np.linalg.norm(reached - target)),
+            }
+        }
+    from .environment import Environment
+    from .simulate import simulate
+
+    run = simulate(
+        swimmer.numeric,
+        gait,
+        Environment(),
+        gait.period,
+        gait.period / steps,
+        "rk4",
+        output_dt=gait.period,
+        compile=False,
+    )  # fmt: skip; one run of a gait of its own: the virtual machine, not a compiler
+    displacement = float(run.phi[-1] - run.phi[0])
+    return {
+        "replayed": {
+            "displacement_per_cycle": displacement,
+            "optimum": float(result.displacement),
+            "relative_gap": abs(displacement - result.displacement)
+            / max(abs(result.displacement), 1e-300),
+        }
+    }

@@ -98,6 +98,7 @@ def _one_line(problem) -> str:
 def _bad_input_errors() -> tuple:
     """The exceptions that mean bad input (imported only when something was raised)."""
     from ..animate import AnimationError
+    from ..commands import CommandError
     from ..continuation import ContinuationError
     from ..environment import EnvironmentError
     from ..files import OutputError
@@ -122,6 +123,7 @@ def _bad_input_errors() -> tuple:
         EnvironmentError,
         SimulationError,
         SteadyStateError,
+        CommandError,
         ContinuationError,
         SweepError,
         TheoryError,

@@ -26,8 +26,21 @@ def add_parser(commands):
     add = parser.add_argument
     add(
         "--objective",
-        choices=("displacement", "speed", "plateau", "dynamic", "reach"),
+        choices=("displacement", "speed", "plateau", "dynamic", "reach", "reorient"),
         default="displacement",
+    )
+    add(
+        "--target-rotation",
+        type=_rotation_vector,
+        default=None,
+        metavar="X,Y,Z",
+        help="reorient: the orientation to reach, a rotation vector, rad",
+    )
+    add(
+        "--cost",
+        choices=("time", "effort"),
+        default="time",
+        help="reorient: minimum time, or minimum int |s_ddot|^2 dt over --period (default time)",
     )
     add("--target", type=finite_float, default=0.05, help="reach: the phi to reach, rad")
     add(
@@ -77,16 +90,46 @@ def add_parser(commands):
     add("--json", action="store_true", help="print one JSON object")
     add("--plot", type=Path, metavar="F", help="draw the optimum on the curvature map")
     add("--save", type=Path, metavar="GAIT.csv", help="save the gait (for --gait file:GAIT.csv)")
+    add(
+        "--save-commands",
+        type=Path,
+        metavar="FILE.csv",
+        help="save the servo commands (t and NAME_command, in the layout's command units)",
+    )
+    add("--rate", type=finite_float, default=100.0, help="servo rate of --save-commands, Hz")
     parser.set_defaults(run=run)
+
+
+def _rotation_vector(text: str) -> tuple:
+    """X,Y,Z as three finite floats (rad)."""
+    import argparse
+
+    parts = text.split(",")
+    try:
+        values = tuple(float(part) for part in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(value) for value in values):
+        raise argparse.ArgumentTypeError(f"must be three finite numbers X,Y,Z (rad), not {text!r}")
+    return values
 
 
 def run(options) -> int:
     from ..optimal import GaitProblem, optimize, plot_on_curvature_map
     from ..swimmer import Swimmer
 
-    check_outputs(options, files=("save",), figures=("plot",))
+    check_outputs(options, files=("save", "save_commands"), figures=("plot",))
     swimmer = Swimmer.from_layout(options.layout)
     limits = {name: _limits(options, name, swimmer) for name in ("v_max", "a_max")}
+    if options.objective == "reorient":
+        return _reorient(options, swimmer, limits)
+    if options.target_rotation is not None:
+        raise BadInput("--target-rotation is for --objective reorient")
+    if swimmer.motion == "so3":
+        raise BadInput(
+            f"{swimmer.name} is a free (so3) layout: it turns in SO(3), and its objective is "
+            "reorient (--objective reorient --target-rotation X,Y,Z)"
+        )
     numeric = swimmer.turning_model("optimize")
     problem = GaitProblem(
         objective=options.objective,
@@ -116,6 +159,8 @@ def run(options) -> int:
             numeric, result, options.plot, _paper_gait_beside(swimmer.layout, result.period)
         )
     summary = {"layout": swimmer.name, **result.summary()}
+    if options.save_commands is not None:
+        summary["commands"] = _save_commands(options, swimmer, result)
     if options.json:
         print_json(summary)
     else:
@@ -138,7 +183,82 @@ def run(options) -> int:
             f"a_max {_per_motor(summary['a_max_per_motor'])} rad/s^2"
         )
         print(f"  re-simulated: {result.resimulated}")
+        _print_commands(summary)
     return 0
+
+
+def _reorient(options, swimmer, limits) -> int:
+    """--objective reorient: a free swimmer turned to --target-rotation (so3 layouts)."""
+    from ..optimal.reorient import reorient
+
+    if options.target_rotation is None:
+        raise BadInput("--objective reorient needs --target-rotation X,Y,Z (rad)")
+    result = reorient(
+        swimmer,
+        options.target_rotation,
+        cost=options.cost,
+        intervals=options.intervals,
+        v_max=limits["v_max"],
+        a_max=limits["a_max"],
+        period=options.period if options.cost == "effort" else None,
+    )
+    if options.save is not None:
+        result.to_csv(options.save)
+    summary = {"layout": swimmer.name, **result.summary()}
+    if options.save_commands is not None:
+        summary["commands"] = _save_commands(options, swimmer, result)
+    if options.json:
+        print_json(summary)
+        return 0
+    target, reached = summary["target_rotation"], summary["resimulated_rotation"]
+    print(
+        f"{swimmer.name}: reorient to ({', '.join(f'{v:.6g}' for v in target)}) rad in "
+        f"{result.period:.6g} s ({options.cost}; {result.ipopt_status}, {result.iterations} "
+        f"iterations, {result.solve_s:.2f} s)"
+    )
+    print(
+        f"  re-simulated: ({', '.join(f'{v:.6g}' for v in reached)}) rad, "
+        f"{result.mismatch:.2g} rad from the target"
+    )
+    _print_commands(summary)
+    return 0
+
+
+def _save_commands(options, swimmer, result) -> dict:
+    """Write the servo commands of ``result`` at --rate and re-simulate the shape they give:
+    the displacement per cycle (rotation_z) or the rotation reached (so3), beside the
+    optimum's.  CommandError (exit 2) where a command breaks a servo's limits."""
+    import warnings
+
+    from ..commands import CommandWarning, replayed, servo_commands
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", CommandWarning)
+        commands = servo_commands(result, swimmer.layout, options.rate)
+    commands.to_csv(options.save_commands)
+    report = {
+        "path": str(options.save_commands),
+        "rate": commands.rate,
+        "ticks": int(commands.times.size),
+        "period": commands.period,
+        "max_speed": [float(value) for value in commands.max_speed],
+        "max_acceleration": [float(value) for value in commands.max_acceleration],
+        "warnings": [str(warning.message) for warning in caught],
+    }
+    report.update(replayed(swimmer, commands, result))
+    return report
+
+
+def _print_commands(summary: dict):
+    report = summary.get("commands")
+    if report is None:
+        return
+    print(
+        f"  servo commands: {report['ticks']} ticks at {report['rate']:g} Hz written to "
+        f"{report['path']}; replayed: {report['replayed']}"
+    )
+    for warning in report["warnings"]:
+        print(f"  warning: {warning}")
 
 
 def _limits(options, name: str, swimmer):
