@@ -393,7 +393,7 @@ def replayed(swimmer, commands: ServoCommands, result) -> dict:
     ``result.target_rotation``.  Returns {"replayed": {...}} with the numbers and their gap."""
     gait = commands.shape_gait()
     steps = max(2000, 8 * commands.times.size)  # RK4 steps per loop: well below the ticks
-    if swimmer.motion == "so3":
+    if hasattr(result, "target_rotation"):  # a reorientation of a free body
         from .so3 import rotation_vector, simulate_so3
 
         run = simulate_so3(swimmer.numeric, gait, gait.period, gait.period / steps)

@@ -116,7 +116,7 @@ def _rotation_vector(text: str) -> tuple:
 
 def run(options) -> int:
     from ..optimal import GaitProblem, optimize, plot_on_curvature_map
-    from ..swimmer import Swimmer
+    from ..swimmer import Swimmer, SwimmerError
 
     check_outputs(options, files=("save", "save_commands"), figures=("plot",))
     swimmer = Swimmer.from_layout(options.layout)
@@ -125,12 +125,12 @@ def run(options) -> int:
         return _reorient(options, swimmer, limits)
     if options.target_rotation is not None:
         raise BadInput("--target-rotation is for --objective reorient")
-    if swimmer.motion == "so3":
+    try:
+        numeric = swimmer.turning_model("optimize")
+    except SwimmerError as problem:  # a free body: reorientation is its objective
         raise BadInput(
-            f"{swimmer.name} is a free (so3) layout: it turns in SO(3), and its objective is "
-            "reorient (--objective reorient --target-rotation X,Y,Z)"
-        )
-    numeric = swimmer.turning_model("optimize")
+            f"{problem}; its objective is reorient (--objective reorient --target-rotation X,Y,Z)"
+        ) from None
     problem = GaitProblem(
         objective=options.objective,
         period=options.period,
