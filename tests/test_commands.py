@@ -191,9 +191,9 @@ def test_a_period_that_is_not_whole_ticks_is_stretched_with_a_warning(layout):
 @pytest.mark.parametrize(
     "arguments, words",
     [
-        ({"rate": 0.0}, "rate (Hz) must be a positive finite number, not 0.0"),
-        ({"rate": math.inf}, "rate (Hz) must be a positive finite number"),
-        ({"rate": True}, "rate (Hz) must be a positive finite number"),
+        ({"rate": 0.0}, "rate (Hz) must be positive, not 0.0"),
+        ({"rate": math.inf}, "rate (Hz) must be a finite number, not inf"),
+        ({"rate": True}, "rate (Hz) must be a real number, not True"),
         ({"rate": 200.0, "cycles": 0}, "cycles must be a positive integer, not 0"),
         ({"rate": 200.0, "cycles": 1.5}, "cycles must be a positive integer"),
         ({"rate": 0.2}, "2.146 ticks; the replayed spline needs at least 4"),

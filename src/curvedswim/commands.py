@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .checks import real_number
 from .gaits.base import LIMIT_TOLERANCE, Gait
 from .gaits.files import COMMAND_SUFFIX
 from .gaits.sampled import MINIMUM_SAMPLES, Sampled
@@ -210,7 +211,7 @@ def servo_commands(gait, layout: Layout, rate: float, cycles: int = 1) -> ServoC
             f"the gait's shape variables ({', '.join(gait_names)}) are not the layout "
             f"{layout.name}'s ({', '.join(names)}, in this order)"
         )
-    rate = _positive(rate, "rate (Hz)")
+    rate = real_number(rate, "rate (Hz)", CommandError, positive=True)
     if isinstance(cycles, bool) or not isinstance(cycles, numbers.Integral) or cycles < 1:
         raise CommandError(f"cycles must be a positive integer, not {cycles!r}")
     cycles = int(cycles)
@@ -262,17 +263,6 @@ def servo_commands(gait, layout: Layout, rate: float, cycles: int = 1) -> ServoC
         max_speed=np.abs(speed).max(axis=1),
         max_acceleration=np.abs(acceleration).max(axis=1),
     )
-
-
-def _positive(value, what: str) -> float:
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, numbers.Real)
-        or not math.isfinite(value)
-        or value <= 0
-    ):
-        raise CommandError(f"{what} must be a positive finite number, not {value!r}")
-    return float(value)
 
 
 def _path_of(gait):
