@@ -17,15 +17,19 @@ when every |multiplier| < 1, and the largest modulus is the factor by which a tr
 near the plateau shrinks per cycle.  (Without a well, phi's translation has multiplier 1
 exactly; it is left out of the multipliers reported.)
 
-:func:`periodic_orbit` solves P(z) = z by Newton's method.  With smooth laws the period map
-is a fold of the fixed-step scheme (RK4 by default, dt <= 0.01 s, which gives phi_ss to
-better than 1e-8 rad) and its Jacobian comes from CasADi's algorithmic differentiation
-through the fold.  With sharp Coulomb friction the map is the event-located stick-slip
-scheme, only piecewise smooth; its Jacobian is taken by central finite differences.
-Newton starts from the averaged theory's prediction; where it fails, a few periods of
-simulation from there give it a second start.  Where there is no attracting orbit (a well
-without dissipation, no friction and no well, an orbit that repels) it says so with a
-:class:`SteadyStateError`, never a number.
+:func:`periodic_orbit` solves P(z) = z by Newton's method on the map of
+:mod:`curvedswim.period_map`.  With smooth laws that is a fold of the fixed-step scheme (RK4
+by default, dt <= 0.01 s, which gives phi_ss to better than 1e-8 rad), its Jacobian by
+CasADi's algorithmic differentiation through the fold; with sharp Coulomb friction the
+event-located stick-slip scheme, only piecewise smooth, its Jacobian by central differences.
+The Jacobian is reused while chord steps converge fast and evaluated once more near the
+orbit.  Newton starts from the averaged theory's prediction; where it fails, a few periods
+of simulation from there give it a second start.  Where there is no attracting orbit (a
+well without dissipation, no friction and no well, an orbit that repels, a family of states
+such as a band where the body stays stuck all period) it says so with a
+:class:`SteadyStateError`, never a number.  :func:`solve_orbit` is the same solve as a
+generator of the map's evaluations, so that several solves can share calls
+(:mod:`curvedswim.continuation`).
 
 >>> from curvedswim import Scenario, Swimmer
 >>> swimmer, scenario = Swimmer.from_layout("paper2022"), Scenario()
