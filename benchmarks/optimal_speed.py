@@ -63,6 +63,14 @@ optimum's plateau against ``curvedswim.steady.periodic_orbit`` on the saved gait
 against the paper gait's; the target is under 5 s for the ``optimize`` call at N = 100
 (MISS otherwise).
 
+A section of its own (``--cli-only`` runs it alone, ``--no-cli`` skips it) times the whole
+command ``curvedswim optimize paper2022 --objective displacement --v-max 0.3 --a-max 0.3
+--json`` in a fresh interpreter, warm (one run beforehand fills the model and compile
+caches), the best of ``--repeats`` wall times against the target of 1.5 s (MISS
+otherwise), with that run's split: ``setup_s``, ``solve_s`` and ``resimulate_s`` of the
+``optimize`` call and the rest (the interpreter, the imports, loading the layout and its
+model, printing).
+
 This is a benchmark, not a test: it exits 0 unless a run fails or the hand-written
 model disagrees with curvedswim's.
 """
@@ -374,6 +382,30 @@ def run_curvedswim(numeric, intervals, repeats, two_turn_start):
 # -- an exact plateau optimisation (objective plateau: the periodic orbit in the well) -----------------
 
 
+CLI_COMMAND = ("optimize", "paper2022", "--objective", "displacement", "--v-max", "0.3", "--a-max", "0.3",
+               "--json")
+CLI_TARGET = 1.5  # s, warm wall time of CLI_COMMAND
+
+
+def run_cli(repeats) -> list[str]:
+    """The section on the warm wall time of CLI_COMMAND (one run first, then the best of ``repeats``)."""
+    runs = []
+    for _ in range(repeats + 1):
+        began = time.perf_counter()
+        done = subprocess.run([sys.executable, "-m", "curvedswim", *CLI_COMMAND], capture_output=True,
+                              text=True, check=True)
+        runs.append((time.perf_counter() - began, json.loads(done.stdout)))
+    wall, summary = min(runs[1:], key=lambda run: run[0])
+    inside = [summary[key] or 0.0 for key in ("setup_s", "solve_s", "resimulate_s")]
+    verdict = "met" if wall <= CLI_TARGET else "MISS"
+    return ["", "## The command line, warm", "", f"`curvedswim {' '.join(CLI_COMMAND)}`, best of {repeats} "
+            f"warm runs: **{wall:.2f} s** against the target of {CLI_TARGET} s ({verdict}); all runs: "
+            + ", ".join(f"{run[0]:.2f}" for run in runs[1:]) + " s.", "",
+            "| setup_s | solve_s | resimulate_s | the rest (interpreter, imports, layout, model) |",
+            "|---|---|---|---|",
+            "| " + " | ".join(f"{value:.2f}" for value in inside) + f" | {wall - sum(inside):.2f} |"]
+
+
 def paper_limits(numeric) -> dict:
     """The paper gait's own motor limits: its largest |s_dot| (rad/s) and |s_ddot| (rad/s^2)."""
     from curvedswim.gaits import paper_gait
@@ -598,6 +630,8 @@ def parse_arguments(argv=None):
                         help="only the exact plateau optimisation (about 30 s)")
     parser.add_argument("--plateau-intervals", type=int, nargs="+", default=[100], metavar="N",
                         help="numbers of intervals of the plateau optimisation (default 100)")
+    parser.add_argument("--no-cli", action="store_true", help="skip the warm command-line timing")
+    parser.add_argument("--cli-only", action="store_true", help="only the warm command-line timing")
     parser.add_argument("--out", type=Path, metavar="FILE.md", help="also write the report (atomically)")
     parser.add_argument("--opty-worker", action="store_true", help=argparse.SUPPRESS)
     options = parser.parse_args(argv)
@@ -605,6 +639,8 @@ def parse_arguments(argv=None):
         parser.error("repeats must be at least 1 and every N at least 8")
     if options.no_plateau and options.plateau_only:
         parser.error("--no-plateau and --plateau-only exclude each other")
+    if options.no_cli and options.cli_only:
+        parser.error("--no-cli and --cli-only exclude each other")
     return options
 
 
@@ -619,11 +655,20 @@ def main(argv=None) -> int:
     from curvedswim.optimal import GaitProblem, stokes_bound
 
     started = time.perf_counter()
+    cli = [] if options.no_cli else run_cli(options.repeats)
+    if options.cli_only:
+        report = "\n".join(cli[1:] + [""])
+        print(report, end="")
+        if options.out:
+            from curvedswim.files import write_atomic
+
+            write_atomic(options.out, report)
+        return 0
     numeric = Swimmer.from_layout("paper2022").numeric
     plateau = [] if options.no_plateau else render_plateau(
         *run_plateau(numeric, options.plateau_intervals, options.repeats), options.repeats)
     if options.plateau_only:
-        report = "\n".join(plateau[1:] + ["", f"total time: {time.perf_counter() - started:.1f} s", ""])
+        report = "\n".join(plateau[1:] + cli + ["", f"total time: {time.perf_counter() - started:.1f} s", ""])
         print(report, end="")
         if options.out:
             from curvedswim.files import write_atomic
@@ -662,6 +707,7 @@ def main(argv=None) -> int:
     rows = [describe(row, spec["centre"], p) for row in rows]
     report = render(rows, bound, negative, notes, versions, spec, time.perf_counter() - started, options)
     report += "\n".join(plateau[1:] + [""]) if plateau else ""
+    report += "\n".join(cli[1:] + [""]) if cli else ""
     print(report, end="")
     if options.out:
         from curvedswim.files import write_atomic

@@ -2,17 +2,19 @@
 paper gait, re-simulation and each other; infeasible and failed solves are refused."""
 
 import math
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import dblquad
 
 from conftest import generated_module
-from curvedswim import ShapeDynamics, load_layout
+from curvedswim import ShapeDynamics, geometry, load_layout
 from curvedswim.environment import Environment, GravityWell, SmoothCoulomb
 from curvedswim.gaits import load_gait, paper_gait
 from curvedswim.numeric import NumericModel
-from curvedswim.optimal import GaitProblem, OptimalGait, OptimizationError, optimize, stokes_bound
+from curvedswim.optimal import GaitProblem, OptimalGait, OptimizationError, loops, optimize, stokes_bound
 from curvedswim.scenario import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 from curvedswim.simulate import simulate
 from curvedswim.steady import periodic_orbit
@@ -329,3 +331,44 @@ def test_a_plateau_its_orbit_contradicts_is_refused():
     close = _claimed_plateau(-0.1005, -0.10)
     _check_agreement(close)
     assert close.resimulated["relative_gap"] == pytest.approx(0.0005 / 0.1005)
+
+
+# -- timings and the caches kept per layout content ---------------------------------------------
+
+
+def test_the_split_of_the_time_is_reported(paper_numeric):
+    began = time.perf_counter()
+    result = optimize(paper_numeric, GaitProblem(**PAPER_MOTORS))
+    wall = time.perf_counter() - began
+    summary = result.summary()
+    for key in ("setup_s", "solve_s", "resimulate_s"):
+        assert isinstance(summary[key], float) and summary[key] > 0, key
+    assert summary["setup_s"] + summary["solve_s"] + summary["resimulate_s"] <= wall
+    assert optimize(paper_numeric, GaitProblem(**PAPER_MOTORS), resimulate=False).resimulate_s is None
+
+
+def test_two_layouts_of_one_structure_keep_their_own_bounds(tmp_path):
+    """The Stokes bound and the region's centre come from the CasADi model (no SymPy), kept per
+    layout content: two files both named paper2022, with different motor masses, each get
+    SymPy's numbers (geometry's), in either order, and their own optimum."""
+    text = (Path(geometry.__file__).parent / "layouts" / "paper2022.toml").read_text()
+    heavier = tmp_path / "heavier.toml"
+    heavier.write_text(text.replace("m_v = 0.116", "m_v = 0.2"))
+    numerics = [NumericModel(ShapeDynamics(load_layout(name))) for name in ("paper2022", heavier)]
+    assert numerics[0].layout.name == numerics[1].layout.name
+    results = {}
+    for index in (0, 1, 0):
+        numeric = numerics[index]
+        result = optimize(numeric, GaitProblem(**PAPER_MOTORS), resimulate=False)
+        positive, negative = geometry.stokes_bound(numeric)
+        assert result.stokes_bound == pytest.approx(positive, rel=1e-12)
+        plane = result.projection_bounds["planes"]["theta_h,theta_v"]
+        assert (plane["positive"], plane["negative"]) == (pytest.approx(positive, rel=1e-12), negative)
+        functions = loops.height_functions(numeric)
+        assert functions is not None  # the CasADi path, not the fallback
+        np.testing.assert_allclose(loops.region_centre(numeric, functions, 1),
+                                   geometry.region_centre(numeric, 1), rtol=1e-12, atol=1e-15)
+        if index in results:  # the same problem again: the same optimum
+            assert result.displacement == pytest.approx(results[index].displacement, rel=1e-9)
+        results[index] = result
+    assert results[1].stokes_bound != pytest.approx(results[0].stokes_bound, rel=1e-3)

@@ -337,3 +337,127 @@ def _one_way(p, p_dot, tolerance=1e-6) -> bool:
     following = np.roll(p, -1, axis=1)
     steps = np.arctan2(p[0] * following[1] - p[1] * following[0], np.sum(p * following, axis=0))
     return abs(float(np.sum(steps))) <= 2 * math.pi * (1 + tolerance)
+
+
+# -- the curvature of two shape variables without SymPy ----------------------------------
+
+# CasADi's elementwise operations on NumPy arrays (unary, then binary)
+_UNARY = {
+    ca.OP_ASSIGN: lambda x: x, ca.OP_NEG: np.negative, ca.OP_EXP: np.exp, ca.OP_LOG: np.log,
+    ca.OP_SQRT: np.sqrt, ca.OP_SQ: np.square, ca.OP_TWICE: lambda x: 2 * x, ca.OP_SIN: np.sin,
+    ca.OP_COS: np.cos, ca.OP_TAN: np.tan, ca.OP_ASIN: np.arcsin, ca.OP_ACOS: np.arccos,
+    ca.OP_ATAN: np.arctan, ca.OP_SINH: np.sinh, ca.OP_COSH: np.cosh, ca.OP_TANH: np.tanh,
+    ca.OP_FABS: np.abs, ca.OP_INV: lambda x: 1 / x, ca.OP_SIGN: np.sign,
+}  # fmt: skip
+_BINARY = {
+    ca.OP_ADD: np.add, ca.OP_SUB: np.subtract, ca.OP_MUL: np.multiply, ca.OP_DIV: np.divide,
+    ca.OP_POW: np.power, ca.OP_CONSTPOW: np.power, ca.OP_ATAN2: np.arctan2, ca.OP_FMIN: np.fmin,
+    ca.OP_FMAX: np.fmax, ca.OP_HYPOT: np.hypot,
+}  # fmt: skip
+_HEIGHT_FUNCTIONS: dict = {}  # layout content hash -> {(0, 1): F_12} or None, in this process
+_STOKES_BOUNDS: dict = {}  # layout content hash -> (positive, negative), in this process
+GRID_BLOCK = 1 << 15  # points of the curvature grid evaluated at once
+ROUNDING = 1e-13  # relative to the grid's largest |F|: below it, F is taken as 0
+FLAT = 1e-12  # rad: a box whose |F| integrates below this is left to SymPy (exact zeros)
+
+
+def _numpy_function(function: ca.Function):
+    """``function`` (SX, one scalar output) as a NumPy function of its scalar inputs (arrays
+    that broadcast), operation by operation; None if it uses an operation not listed here."""
+    steps = []
+    for k in range(function.n_instructions()):
+        op = function.instruction_id(k)
+        if op not in (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, *_UNARY, *_BINARY):
+            return None
+        steps.append(
+            (
+                op,
+                function.instruction_input(k),
+                function.instruction_output(k),
+                function.instruction_constant(k) if op == ca.OP_CONST else None,
+            )
+        )
+
+    def evaluate(*arguments):
+        work = {}
+        for op, inputs, outputs, constant in steps:
+            if op == ca.OP_INPUT:
+                work[outputs[0]] = np.asarray(arguments[inputs[0]], dtype=float)
+            elif op == ca.OP_OUTPUT:
+                return work[inputs[0]]
+            elif op == ca.OP_CONST:
+                work[outputs[0]] = constant
+            elif op in _UNARY:
+                work[outputs[0]] = _UNARY[op](work[inputs[0]])
+            else:
+                work[outputs[0]] = _BINARY[op](work[inputs[0]], work[inputs[1]])
+        return 0.0
+
+    return evaluate
+
+
+def height_functions(numeric):
+    """{(0, 1): F_12(s1, s2)} of a two-variable layout, as :func:`curvedswim.geometry.
+    curvature_functions` gives it, from the CasADi model (F_12 = d_1(-A_2/I) - d_2(-A_1/I) by
+    automatic differentiation, evaluated with NumPy: no SymPy derivation); None where that
+    cannot stand in for SymPy's (more variables, an operation not listed, no content hash, or
+    a box so flat that rounding could replace SymPy's exact zeros).  Kept per layout content
+    in this process."""
+    layout = numeric.layout
+    if len(numeric.names) != 2 or not layout.content_hash:
+        return None
+    if layout.content_hash not in _HEIGHT_FUNCTIONS:
+        s = ca.SX.sym("s", 2)
+        omega = -numeric.connection(s) / numeric.inertia_zz(s)
+        height = ca.jacobian(omega[1], s)[0] - ca.jacobian(omega[0], s)[1]
+        casadi_function = ca.Function("F", [s[0], s[1]], [height])
+        function = _numpy_function(casadi_function)
+        if function is not None:  # checked against CasADi's own evaluation on a grid
+            lower, upper = layout.lower, layout.upper
+            grid = np.meshgrid(*(np.linspace(lower[k], upper[k], 41) for k in range(2)))
+            values = np.broadcast_to(function(*grid), grid[0].shape).ravel()
+            expected = np.array(casadi_function(grid[0].ravel(), grid[1].ravel())).ravel()
+            largest = float(np.max(np.abs(expected)))
+            if not (
+                largest * float(np.prod(upper - lower)) > FLAT
+                and np.max(np.abs(values - expected)) <= 1e-12 * largest
+            ):
+                function = None
+        _HEIGHT_FUNCTIONS[layout.content_hash] = None if function is None else {(0, 1): function}
+    return _HEIGHT_FUNCTIONS[layout.content_hash]
+
+
+def curvature_grid(layout, function, resolution: int) -> tuple:
+    """(s1, s2, F) of :func:`curvedswim.geometry.curvature_map`, from ``function`` (F_12)."""
+    (low1, low2), (high1, high2) = layout.lower, layout.upper
+    s1 = low1 + (np.arange(resolution) + 0.5) * (high1 - low1) / resolution
+    s2 = low2 + (np.arange(resolution) + 0.5) * (high2 - low2) / resolution
+    grid1, grid2 = np.meshgrid(s1, s2)
+    F = np.empty(grid1.shape)
+    rows = max(1, GRID_BLOCK // resolution)  # a block of rows at a time: each step in cache
+    for start in range(0, resolution, rows):
+        block = slice(start, start + rows)
+        F[block] = np.broadcast_to(function(grid1[block], grid2[block]), grid1[block].shape)
+    # rounding where SymPy's F is exactly zero (on a line, say) is not curvature of either sign
+    F[np.abs(F) <= ROUNDING * np.max(np.abs(F))] = 0.0
+    return s1, s2, F
+
+
+def stokes_bound(numeric, functions) -> tuple[float, float]:
+    """:func:`curvedswim.geometry.stokes_bound` of a two-variable layout from ``functions``
+    (:func:`height_functions`), with geometry's grid and sums; kept per layout content."""
+    key = numeric.layout.content_hash
+    if key not in _STOKES_BOUNDS:
+        s1, s2, F = curvature_grid(numeric.layout, functions[(0, 1)], 1200)
+        cell = (s1[1] - s1[0]) * (s2[1] - s2[0])
+        positive, negative = np.sum(np.clip(F, 0, None)) * cell, np.sum(np.clip(F, None, 0)) * cell
+        _STOKES_BOUNDS[key] = float(positive), float(negative)
+    return _STOKES_BOUNDS[key]
+
+
+def region_centre(numeric, functions, sign_of_region: int) -> np.ndarray:
+    """:func:`curvedswim.geometry.region_centre` from ``functions`` (:func:`height_functions`)."""
+    s1, s2, F = curvature_grid(numeric.layout, functions[(0, 1)], 200)
+    weight = np.clip(sign_of_region * F, 0, None)
+    grid1, grid2 = np.meshgrid(s1, s2)
+    return np.array([np.sum(weight * grid1), np.sum(weight * grid2)]) / np.sum(weight)

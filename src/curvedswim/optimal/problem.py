@@ -290,6 +290,11 @@ class OptimalGait:
     # the saved spline against the motor limits: the NLP's limits that kept it within them
     # (v_max_nlp, a_max_nlp) and its own largest |s_dot_j|, |s_ddot_j| (v_saved, a_saved), (n,)
     saved: dict | None = None
+    # seconds of the optimize() call besides solve_s (the last IPOPT solve): setup_s, the rest
+    # (the start, building the NLPs, earlier solves, the saved spline's checks, the planes'
+    # report) and resimulate_s (the re-simulation; None: not re-simulated)
+    setup_s: float | None = None
+    resimulate_s: float | None = None
 
     @property
     def times(self) -> np.ndarray:
@@ -323,6 +328,8 @@ class OptimalGait:
             "ipopt_status": self.ipopt_status,
             "iterations": self.iterations,
             "solve_s": self.solve_s,
+            "setup_s": self.setup_s,
+            "resimulate_s": self.resimulate_s,
             "intervals": self.problem.intervals,
             "method": self.problem.method,
             "parts": self.parts,

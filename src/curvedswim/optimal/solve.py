@@ -19,7 +19,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..geometry import projection_bounds, region_centre, stokes_bound
+from .. import geometry
+from ..geometry import pair_name
+from . import loops
 from .loops import (
     WindingPlane,
     initial_loop,
@@ -72,12 +74,14 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
         A problem that cannot be solved (checked before any work), an IPOPT failure, a
         spline that leaves the box, or an optimum its re-simulation contradicts.
     """
+    began = time.perf_counter()
     problem.validate(numeric.layout)
     objective = objective_for(numeric, problem)
     if not objective.periodic:
         result = _solve_reach(numeric, problem)
         if resimulate:
-            result.resimulated = _resimulate_reach(numeric, result)
+            _timed_resimulation(result, _resimulate_reach, numeric)
+        result.setup_s = _setup_seconds(result, began)
         return result
     warm = None
     if objective.warm_started:
@@ -89,11 +93,30 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
     # the cone's apex: the winding constraint's centre, about which each plane is star-shaped
     centre = result.winding.get("centre") if result.winding else None
     apex = None if centre is None else np.array([centre[name] for name in numeric.names])
-    result.projection_bounds = projection_report(numeric, projection_bounds(numeric), path, apex)
+    functions = loops.height_functions(numeric)  # two variables: without SymPy
+    if functions is None:
+        box = geometry.projection_bounds(numeric)
+    else:
+        positive, negative = loops.stokes_bound(numeric, functions)
+        box = {pair_name(numeric.names, 0, 1): {"positive": positive, "negative": negative}}
+    result.projection_bounds = projection_report(numeric, box, path, apex, functions)
     if resimulate:
-        result.resimulated = _resimulate(numeric, result)
+        _timed_resimulation(result, _resimulate, numeric)
         _check_agreement(result)
+    result.setup_s = _setup_seconds(result, began)
     return result
+
+
+def _timed_resimulation(result: OptimalGait, resimulation, numeric) -> None:
+    """``result.resimulated`` from ``resimulation`` and its seconds in ``result.resimulate_s``."""
+    start = time.perf_counter()
+    result.resimulated = resimulation(numeric, result)
+    result.resimulate_s = time.perf_counter() - start
+
+
+def _setup_seconds(result: OptimalGait, began: float) -> float:
+    """The seconds since ``began`` neither in the last IPOPT solve nor in the re-simulation."""
+    return time.perf_counter() - began - result.solve_s - (result.resimulate_s or 0.0)
 
 
 SAVED_SOLVES = 6  # solves in all while the saved spline leaves the box or the motor limits
@@ -216,11 +239,18 @@ def _start(numeric, problem: GaitProblem) -> _Start:
         s0, v0 = initial_loop(plane, t, turning, direction)
         planes = coordinate_planes(numeric, plane, s0)
         return _Start(direction, None, s0, v0, plane=plane, planes=planes)
-    positive, negative = stokes_bound(numeric)
+    functions = loops.height_functions(numeric)  # the CasADi model's F_12, else SymPy's
+    if functions is None:
+        positive, negative = geometry.stokes_bound(numeric)
+    else:
+        positive, negative = loops.stokes_bound(numeric, functions)
     if positive == 0 and negative == 0:
         raise _flat(layout)
     sign_of_region = 1 if positive >= -negative else -1
-    centre = region_centre(numeric, sign_of_region)
+    if functions is None:
+        centre = geometry.region_centre(numeric, sign_of_region)
+    else:
+        centre = loops.region_centre(numeric, functions, sign_of_region)
     s0, v0, orientation = _initial_guess(
         numeric, problem, problem.period, direction, sign_of_region, centre, v_max, a_max
     )
