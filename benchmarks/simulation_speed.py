@@ -21,6 +21,7 @@ Competitors, each timed warm (compiled code built once beforehand), best of seve
 repeats interleaved round-robin so that a noisy machine hurts all of them alike:
 
     curvedswim.simulate(method="rk4")   the public call, with its default output sampling
+    ... samples="end", rk4 and rk6       the end state only (one compiled fold per chunk of steps)
     C RK4                               a hand-written loop, cc -O3, called through ctypes
     scipy solve_ivp                     RK45, DOP853, LSODA with a scalar math right-hand side
     pure-Python RK4                     the math module in a Python loop
@@ -28,7 +29,8 @@ repeats interleaved round-robin so that a noisy machine hurts all of them alike:
 
 Errors are |phi(1000 s) - phi_ref| with phi_ref from curvedswim RK4 at dt = 1e-3 s,
 which is checked against RK4 at dt = 5e-4 s, the C RK4 at 1e-3 s and DOP853 at
-rtol = 1e-13.  A convergence study (SI S6) fits the observed orders of Euler and RK4.
+rtol = 1e-13.  At equal accuracy (error <= 1e-8 rad) rk4 sampled, rk4 end-state-only and
+rk6 end-state-only are timed side by side against the best solve_ivp.  A convergence study (SI S6) fits the observed orders of Euler and RK4.
 
 This is a benchmark, not a test: the targets print PASS or MISS and the exit status
 is 0 either way; only a disagreement between the models (or a failed run) is an error.
@@ -70,6 +72,14 @@ SOLVE_IVP_RTOLS = (1e-8, 1e-9, 1e-10, 1e-11, 1e-12)  # tightened in this order u
 SOLVE_IVP_ATOL = 1e-12
 # dt candidates for the equal-accuracy scan: each divides 1000 s exactly, ratio ~1.25
 RK4_SCAN_DTS = (0.2, 0.16, 0.125, 0.1, 0.08, 0.0625, 0.05, 0.04, 0.032, 0.025, 0.02)
+RK6_SCAN_DTS = (0.25, 0.2, 0.16, 0.125, 0.1, 0.08, 0.0625, 0.05)
+# the variants compared side by side at equal accuracy: (label, method, samples, scanned dts)
+EQUAL_ACCURACY_VARIANTS = (
+    ("rk4 (sampled)", "rk4", "all", RK4_SCAN_DTS),
+    ("rk4 (end state only)", "rk4", "end", RK4_SCAN_DTS),
+    ("rk6 (end state only)", "rk6", "end", RK6_SCAN_DTS),
+)
+STAGES = {"euler": 1, "rk4": 4, "rk6": 7}  # right-hand side evaluations per step
 
 PER_STEP_TARGET = 1.3  # curvedswim RK4 ns/step over C RK4 ns/step, at most
 SPEEDUP_TARGET, SPEEDUP_STRETCH = 20.0, 50.0  # over the best solve_ivp at equal accuracy, at least
@@ -232,14 +242,16 @@ def fixed_grid(t_end: float, dt: float) -> tuple[int, float]:
     return steps, t_end / steps
 
 
-def curvedswim_run(setup: Setup, dt: float, method: str = "rk4", t_end: float = T_END) -> Run:
-    """curvedswim.simulate as a user calls it (default output sampling)."""
+def curvedswim_run(setup: Setup, dt: float, method: str = "rk4", t_end: float = T_END,
+                   samples: str = "all") -> Run:
+    """curvedswim.simulate as a user calls it (default output sampling, or samples="end")."""
     from curvedswim.simulate import simulate
 
-    run = simulate(setup.numeric, setup.gait, setup.environment, t_end=t_end, dt=dt, method=method)
+    run = simulate(setup.numeric, setup.gait, setup.environment, t_end=t_end, dt=dt, method=method,
+                   samples=samples)
     if not math.isclose(float(run.t[-1]), t_end, rel_tol=1e-14):
         raise BenchmarkError(f"simulate ended at t = {run.t[-1]!r}, not {t_end}")
-    return Run(float(run.phi[-1]), int(run.steps), (4 if method == "rk4" else 1) * int(run.steps), t_end)
+    return Run(float(run.phi[-1]), int(run.steps), STAGES.get(method, 1) * int(run.steps), t_end)
 
 
 C_SOURCE = r"""
@@ -603,18 +615,21 @@ class Study:
     def equal_accuracy_comparison(self) -> dict:
         """The largest scanned RK4 dt with error <= EQUAL_ACCURACY, against the fastest
         solve_ivp method that reaches it (rtol tightened until it does)."""
-        self.log(f"equal accuracy: scanning curvedswim rk4 dt and solve_ivp rtol for error <= {EQUAL_ACCURACY:g}")
-        scan = []
-        for dt in sorted(RK4_SCAN_DTS):  # smallest first: the chosen dt must have every smaller dt passing too
-            error = self.error(curvedswim_run(self.setup, dt))
-            scan.append({"dt": dt, "error": error})
-        chosen_dt = None
-        for entry in scan:
-            if entry["error"] > EQUAL_ACCURACY:
-                break
-            chosen_dt = entry["dt"]
-        if chosen_dt is None:
-            raise BenchmarkError(f"no scanned RK4 dt reaches an error of {EQUAL_ACCURACY:g}: {scan}")
+        self.log(f"equal accuracy: scanning curvedswim rk4/rk6 dt and solve_ivp rtol for error <= {EQUAL_ACCURACY:g}")
+        scans, chosen = {}, {}
+        for label, method, samples, dts in EQUAL_ACCURACY_VARIANTS:
+            scan = []
+            for dt in sorted(dts):  # smallest first: the chosen dt must have every smaller dt passing too
+                error = self.error(curvedswim_run(self.setup, dt, method, samples=samples))
+                scan.append({"dt": dt, "error": error})
+            for entry in scan:
+                if entry["error"] > EQUAL_ACCURACY:
+                    break
+                chosen[label] = entry["dt"]
+            if label not in chosen:
+                raise BenchmarkError(f"no scanned {method} dt reaches an error of {EQUAL_ACCURACY:g}: {scan}")
+            scans[label] = scan
+        scan, chosen_dt = scans["rk4 (sampled)"], chosen["rk4 (sampled)"]
         needed = {}
         for method in SOLVE_IVP_METHODS:
             for rtol in SOLVE_IVP_RTOLS:
@@ -625,13 +640,17 @@ class Study:
             else:
                 needed[method] = None
         jobs = {"curvedswim": lambda: curvedswim_run(self.setup, chosen_dt)}
+        for label, method, samples, _ in EQUAL_ACCURACY_VARIANTS[1:]:
+            jobs[label] = (lambda dt=chosen[label], method=method, samples=samples:
+                           curvedswim_run(self.setup, dt, method, samples=samples))
         if self.c_integrator:  # for scale: the same steps without simulate's fixed costs
             jobs["C"] = lambda: self.c_integrator.run(chosen_dt, self.setup.default_output_dt)
         jobs["pure-Python RK4"] = lambda: python_rk4_run(self.setup.hand, chosen_dt, T_END)  # for scale
         for method, found in needed.items():
             if found:
                 jobs[method] = lambda method=method, rtol=found["rtol"]: solve_ivp_run(self.setup.hand, method, rtol)
-        timings = time_interleaved(jobs, self.settings.repeats, warm_up=["curvedswim"], log=self.log)
+        timings = time_interleaved(jobs, self.settings.repeats,
+                                   warm_up=["curvedswim", *(v[0] for v in EQUAL_ACCURACY_VARIANTS[1:])], log=self.log)
         ours = timings["curvedswim"]
         _, dt = fixed_grid(T_END, chosen_dt)
         self.rows.append(Row("curvedswim simulate rk4", f"dt = {dt:g} s (largest scanned with error <= {EQUAL_ACCURACY:g})",
@@ -653,6 +672,19 @@ class Study:
         fastest = min(reached, key=lambda method: reached[method]["seconds"]) if reached else None
         result = {"scan": scan, "dt": dt, "seconds": ours.best, "error": self.error(ours.run), "solve_ivp": methods,
                   "fastest_solve_ivp": fastest, "speedup": reached[fastest]["speedup"] if fastest else math.nan}
+        variants = {}
+        for label, method, samples, _ in EQUAL_ACCURACY_VARIANTS:
+            timing = timings["curvedswim" if label == "rk4 (sampled)" else label]
+            variants[label] = {"method": method, "samples": samples, "dt": fixed_grid(T_END, chosen[label])[1],
+                               "scan": scans[label], "steps": timing.run.steps, "seconds": timing.best,
+                               "error": self.error(timing.run),
+                               "speedup": reached[fastest]["seconds"] / timing.best if fastest else math.nan}
+            if label != "rk4 (sampled)":
+                self.rows.append(Row(f"curvedswim simulate {label}", f"dt = {variants[label]['dt']:g} s "
+                                     f"(largest scanned with error <= {EQUAL_ACCURACY:g})", T_END, timing.run.steps,
+                                     timing.run.rhs_evaluations, timing.best, timing.repeats,
+                                     self.error(timing.run), f"equal accuracy, samples={samples!r}"))
+        result["variants"] = variants
         result.update(python_seconds=timings["pure-Python RK4"].best, python_error=self.error(timings["pure-Python RK4"].run))
         if self.c_integrator:
             c_seconds = timings["C"].best
@@ -736,6 +768,13 @@ def targets(report: Report) -> list[dict]:
     lines.append({"target": f">= {SPEEDUP_TARGET:g}x faster than the best solve_ivp at error <= {EQUAL_ACCURACY:g} "
                             f"(stretch {SPEEDUP_STRETCH:g}x)",
                   "value": f"{speedup:.1f}x over {equal.get('fastest_solve_ivp')}", "status": status})
+    for label, entry in equal.get("variants", {}).items():
+        if label == "rk4 (sampled)":
+            continue  # the line above
+        ratio = entry["speedup"]
+        status = "MISS" if not ratio >= SPEEDUP_TARGET else ("PASS (stretch too)" if ratio >= SPEEDUP_STRETCH else "PASS")
+        lines.append({"target": f"  the same, curvedswim {label} at dt = {entry['dt']:g} s",
+                      "value": f"{ratio:.1f}x over {equal.get('fastest_solve_ivp')}", "status": status})
     return lines
 
 
@@ -809,6 +848,19 @@ def render_markdown(report: Report) -> str:
         else:
             rows.append([f"solve_ivp {method}", entry["note"], "-", "-", "-"])
     out += _table(["competitor", "settings", "wall time", "error (rad)", "its time / curvedswim's"], rows)
+    if equal.get("variants"):
+        fastest = equal.get("fastest_solve_ivp")
+        out += ["", f"Side by side, each at its largest scanned dt with error <= {EQUAL_ACCURACY:g} rad, against "
+                f"the best solve_ivp ({fastest}; target {SPEEDUP_TARGET:g}x, stretch {SPEEDUP_STRETCH:g}x):", ""]
+        vrows = [[label, f"dt = {entry['dt']:g} s", str(entry["steps"]), _seconds(entry["seconds"]),
+                  f"{entry['error']:.2e}", f"{entry['speedup']:.1f}x",
+                  "MISS" if not entry["speedup"] >= SPEEDUP_TARGET else "PASS"]
+                 for label, entry in equal["variants"].items()]
+        out += _table(["curvedswim simulate", "step", "steps", "wall time", "error (rad)",
+                       f"{fastest} time / its", f">= {SPEEDUP_TARGET:g}x"], vrows)
+        for label, entry in equal["variants"].items():
+            if label != "rk4 (sampled)":
+                out.append(f"{label} dt scan: " + ", ".join(f"{e['dt']:g} s -> {e['error']:.1e}" for e in entry["scan"]))
     out += ["", "## Convergence (SI S6): global error of phi against the reference", ""]
     rows = []
     for label, entry in report.convergence.items():

@@ -103,7 +103,8 @@ def test_final_time_is_exact_when_dt_does_not_divide_it(paper_numeric):
 
 
 @pytest.mark.parametrize("settings,words", [
-    ({"method": "leapfrog"}, "method must be one of euler, rk4"),
+    ({"method": "leapfrog"}, "method must be one of euler, rk4, rk6"),
+    ({"samples": "every"}, "samples must be one of all, end"),
     ({"t_end": -1.0}, "must be positive"),
     ({"dt": float("nan")}, "dt must be finite"),
 ])
@@ -141,3 +142,77 @@ def test_adaptive_refuses_sharp_coulomb(paper_numeric):
     with pytest.raises(SimulationError, match="smooth friction laws"):
         simulate(paper_numeric, paper_gait(paper_numeric.layout), Environment(Coulomb(3.4e-3)), 10.0, 0.01,
                  "adaptive")
+
+
+# -- RK6 (Butcher's seven-stage tableau) and end-state-only runs -----------------------------
+
+
+def _end_phi(numeric, environment, dt, method, t_end=3 * PERIOD):
+    gait = paper_gait(numeric.layout)
+    return simulate(numeric, gait, environment, t_end, dt, method, samples="end").phi[-1]
+
+
+def test_rk6_is_sixth_order(paper_numeric, paper_environment):
+    reference = _end_phi(paper_numeric, paper_environment, PERIOD / 3200, "rk6")
+    errors = [abs(_end_phi(paper_numeric, paper_environment, PERIOD / n, "rk6") - reference)
+              for n in (200, 400)]
+    assert errors[0] / errors[1] == pytest.approx(2**6, rel=0.1)  # measured 68.3
+
+
+def test_rk6_agrees_with_rk4_at_a_fine_step(paper_numeric, paper_environment):
+    rk4 = _end_phi(paper_numeric, paper_environment, PERIOD / 4000, "rk4")
+    rk6 = _end_phi(paper_numeric, paper_environment, PERIOD / 4000, "rk6")
+    assert abs(rk6 - rk4) < 1e-10
+    assert rk6 != rk4  # a different scheme, not the same one under another name
+
+
+def test_rk6_stability_limit_is_its_polynomial_s():
+    from curvedswim.schemes import STABILITY_LIMIT, TABLEAUS
+    from curvedswim.simulate import STABILITY_LIMIT as USED
+
+    c, a, b = TABLEAUS["rk6"]
+    matrix = np.array([[*row, *[0.0] * (len(c) - len(row))] for row in a])
+    # R(z) = 1 + sum_j z^j b . A^(j-1) . 1
+    coefficients = [1.0] + [np.array(b) @ np.linalg.matrix_power(matrix, j - 1) @ np.ones(len(c))
+                            for j in range(1, len(c) + 1)]
+    z = -np.linspace(0.0, 4.0, 400001)
+    first_unstable = z[np.argmax(np.abs(np.polyval(coefficients[::-1], z)) > 1 + 1e-12)]
+    assert -first_unstable == pytest.approx(STABILITY_LIMIT["rk6"], abs=2e-4)
+    assert USED is STABILITY_LIMIT
+    assert sum(b) == pytest.approx(1.0, abs=1e-15)
+    assert all(sum(row) == pytest.approx(fraction, abs=1e-15) for row, fraction in zip(a, c))
+
+
+@pytest.mark.parametrize("method,dt", [("rk4", 0.04), ("rk6", 0.125), ("euler", 0.01)])
+def test_end_state_only_is_the_full_run_s_end_to_the_bit(paper_numeric, paper_environment, method, dt):
+    gait = paper_gait(paper_numeric.layout)
+    t_end = 20 * PERIOD + 1.0  # not whole chunks: the compiled rest is used too
+    full = simulate(paper_numeric, gait, paper_environment, t_end, dt, method, output_dt=dt)
+    end = simulate(paper_numeric, gait, paper_environment, t_end, dt, method, samples="end")
+    assert full.output_steps == 1 and len(full.t) == full.steps + 1
+    assert len(end.t) == 2 and end.steps == full.steps and end.dt == full.dt
+    assert end.t[-1] == full.t[-1] == t_end
+    for name in ("phi", "L", "phi_integral", "L_integral", "phi_dot"):
+        assert getattr(end, name)[-1] == getattr(full, name)[-1], name
+        assert getattr(end, name)[0] == getattr(full, name)[0], name
+
+
+def test_sharp_coulomb_takes_rk6_and_its_end_state(paper_numeric):
+    from curvedswim.environment import Coulomb
+
+    gait, environment = paper_gait(paper_numeric.layout), Environment(Coulomb(3.4e-3))
+    rk4 = simulate(paper_numeric, gait, environment, 3 * PERIOD, 0.005, "rk4")
+    rk6 = simulate(paper_numeric, gait, environment, 3 * PERIOD, 0.01, "rk6")
+    end = simulate(paper_numeric, gait, environment, 3 * PERIOD, 0.01, "rk6", samples="end")
+    assert len(rk6.events) == len(rk4.events) > 0
+    assert abs(rk6.phi[-1] - rk4.phi[-1]) < 1e-10
+    assert end.phi[-1] == rk6.phi[-1] and len(end.t) == 2
+
+
+def test_so3_swimmers_refuse_rk6():
+    from curvedswim import Scenario, Swimmer
+    from curvedswim.swimmer import SwimmerError
+
+    swimmer, scenario = Swimmer.from_layout("paper2022_free"), Scenario(method="rk6", t_end=20.0)
+    with pytest.raises(SwimmerError, match="euler or rk4 .*not rk6"):
+        swimmer.simulate(scenario.build_gait(swimmer.layout), scenario)

@@ -8,7 +8,8 @@ and p the parameters it leaves open (a sweep's values; possibly none).  From it
 and 16 chunks (mapaccum, every chunk's end kept), compiled to C by content, and
 :meth:`March.march` walks them: few Python calls, memory bounded by the samples.  The
 body's motion about z (simulate) and the free rotation in SO(3) share it; the stick-slip
-scheme takes the same grid, with event-guarded steps of its own.
+scheme takes the same grid, with event-guarded steps of its own.  A run that keeps only its
+end state (``fold_rest``) also folds the steps after the last whole chunk in one call.
 """
 
 from __future__ import annotations
@@ -181,7 +182,9 @@ class March:
                     progress(block * self.output_steps)
         state = samples[-1]
         remaining = self.steps - outputs * self.output_steps
-        for _ in range(remaining):  # the last steps after the last whole chunk
+        if remaining and "rest" in functions:  # the last steps as one compiled fold
+            state = np.asarray(functions["rest"](state, parameters)).reshape(size, runs)
+        for _ in range(remaining if "rest" not in functions else 0):  # or step by step
             state = np.asarray(functions["step"](state, parameters)).reshape(size, runs)
         if remaining:
             samples.append(state)
@@ -190,10 +193,15 @@ class March:
         return np.array(samples)
 
 
-def compiled_march(name: str, step: ca.Function, grid: Grid, compile: bool = True) -> March:
+def compiled_march(
+    name: str, step: ca.Function, grid: Grid, compile: bool = True, fold_rest: bool = False
+) -> March:
     """The march of ``step`` (X, p) -> X_next on ``grid``, compiled to C (cached by the step's
-    content and the grid's chunk length) unless ``compile`` is False."""
+    content and the grid's chunk length) unless ``compile`` is False.  ``fold_rest``: the
+    steps after the last whole chunk are one compiled fold ``rest`` (a long chunk's remainder;
+    the same steps, the same arithmetic) rather than Python calls of ``step``."""
     output_steps = grid.output_steps
+    rest = grid.steps - grid.outputs * output_steps if fold_rest else 0
     # only the blocks the run can use: a block of 256 chunks of a whole period each costs
     # seconds to build for a run of three periods
     sizes = [size for size in BLOCKS if size <= grid.outputs]
@@ -205,7 +213,8 @@ def compiled_march(name: str, step: ca.Function, grid: Grid, compile: bool = Tru
             ca.Function(f"block{size}", [X, p], [chunk.mapaccum(size)(X, ca.repmat(p, 1, size))])
             for size in sizes
         ]
-        return [step, chunk, *blocks]
+        folded = [ca.Function("rest", [X, p], [step.fold(rest)(X, p)])] if rest else []
+        return [step, chunk, *blocks, *folded]
 
-    key = f"{step.serialize()}|{output_steps}|{sizes}"
+    key = f"{step.serialize()}|{output_steps}|{sizes}" + (f"|rest{rest}" if rest else "")
     return March(compiled_once(name, key, build, compile), grid)

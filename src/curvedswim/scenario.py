@@ -49,12 +49,13 @@ PAPER_EULER_STEP = 3.1e-4  # s, the paper's forward-Euler step
 DEFAULT_STEP = {
     "rk4": 0.01,
     "euler": PAPER_EULER_STEP,
+    "rk6": 0.1,  # ~7e-10 rad at 1000 s of the paper's run (benchmarks/simulation_speed.py)
     "adaptive": 0.01,
 }  # s; adaptive: the output grid
 
 GAITS = ("sinusoid", "null", "strokes")  # and file:PATH
 FRICTIONS = ("smooth", "coulomb", "viscous", "none")
-METHODS = ("euler", "rk4", "adaptive")
+METHODS = ("euler", "rk4", "rk6", "adaptive")
 SWEEPABLE_GAIT = ("phase_offset_deg", "period", "amplitude_h", "amplitude_v", "centre_v")
 SWEEPABLE = ("tau_c", "v_s", "eta", "theta_g", "phi0", "L0") + SWEEPABLE_GAIT
 # The groups of flags a verb can take: a verb takes only the groups it uses.

@@ -493,9 +493,10 @@ class FreeSwimmer(Swimmer):
         """
         from .so3 import simulate_so3
 
-        if scenario.method == "adaptive":
+        if scenario.method not in ("euler", "rk4"):
             raise SwimmerError(
-                "so3 layouts are integrated with euler or rk4 (Lie-group schemes), not adaptive"
+                "so3 layouts are integrated with euler or rk4 (Lie-group schemes), "
+                f"not {scenario.method}"
             )
         cycles = max(1, math.floor(scenario.t_end / gait.period + 1e-9))  # every t = kT a sample
         warnings = [
