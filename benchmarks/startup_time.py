@@ -4,7 +4,10 @@ Times, side by side in one run (each command run REPEATS times, interleaved, the
 reported): ``curvedswim --help`` and each ``curvedswim VERB --help`` (target: under 0.3 s),
 then ``curvedswim derive paper2022 --json`` and ``curvedswim theory paper2022 --json`` with a
 cold model cache (its models/ folder emptied before each run; compiled libraries kept, so
-only the SymPy derivation differs) against a warm one, with their ratio.
+only the SymPy derivation differs) against a warm one, with their ratio; last, the warm
+``curvedswim theory paper2022`` against its 1 s target, beside the old path it replaced (the
+same command after deriving the closed forms with SymPy's RotatingWave and importing scipy's
+optimize and integrate for brentq and quad, as theory.py did before generated_rotating_wave.py).
 
     python benchmarks/startup_time.py [--repeats 5]
 
@@ -25,6 +28,17 @@ import time
 from pathlib import Path
 
 HELP_TARGET = 0.3  # s
+THEORY_TARGET = 1.0  # s, warm
+# the old path of `curvedswim theory paper2022`: its SymPy derivation and scipy imports, then the command
+OLD_THEORY = (
+    "from curvedswim.symbolic import RotatingWave\n"
+    "rw = RotatingWave()\n"
+    "for name in ('L_ss', 'phi_ss', 'L_ss_over_phi_ss', 'cutoff_friction', 'envelope_period'):\n"
+    "    getattr(rw, name)\n"
+    "import scipy.optimize, scipy.integrate\n"
+    "from curvedswim.cli import main\n"
+    "raise SystemExit(main(['theory', 'paper2022']))\n"
+)
 
 
 def command() -> list:
@@ -39,10 +53,10 @@ def verbs() -> list:
     return [verb.__name__.rsplit(".", 1)[-1] for verb in VERBS]
 
 
-def run_once(arguments: list, env: dict) -> float:
-    """Seconds of one run (wall clock); a failed run is an error."""
+def run_once(arguments: list, env: dict, program: list | None = None) -> float:
+    """Seconds of one run (wall clock) of curvedswim, or of ``program``; a failed run is an error."""
     start = time.perf_counter()
-    done = subprocess.run([*command(), *arguments], env=env, capture_output=True, text=True)
+    done = subprocess.run(program or [*command(), *arguments], env=env, capture_output=True, text=True)
     elapsed = time.perf_counter() - start
     if done.returncode != 0:
         raise SystemExit(f"curvedswim {' '.join(arguments)} failed ({done.returncode}):\n{done.stderr[-2000:]}")
@@ -70,6 +84,10 @@ def main(argv=None) -> int:
                 shutil.rmtree(models, ignore_errors=True)
                 times.setdefault((name, "cold"), []).append(run_once(arguments, env))
                 times.setdefault((name, "warm"), []).append(run_once(arguments, env))
+            theory = ["theory", "paper2022"]
+            times.setdefault("theory new", []).append(run_once(theory, env))
+            old = [sys.executable, "-c", OLD_THEORY]
+            times.setdefault("theory old", []).append(run_once(theory, env, old))
     median = {key: statistics.median(values) for key, values in times.items()}
     print(f"curvedswim start-up, median of {options.repeats} runs (s); command: {' '.join(command())}\n")
     print("| command | median s | min s | max s | target |")
@@ -85,6 +103,12 @@ def main(argv=None) -> int:
         name = " ".join(arguments)
         cold, warm = median[(name, "cold")], median[(name, "warm")]
         print(f"| curvedswim {name} | {cold:.3f} | {warm:.3f} | {cold / warm:.2f} |")
+    new, old = median["theory new"], median["theory old"]
+    verdict = "ok" if new <= THEORY_TARGET else "MISS"
+    print("\n| command (warm) | now s | old path s | old / now | target |")
+    print("| --- | ---: | ---: | ---: | --- |")
+    print(f"| curvedswim theory paper2022 | {new:.3f} | {old:.3f} | {old / new:.2f} | "
+          f"<= {THEORY_TARGET} s: {verdict} |")
     return 0
 
 
