@@ -147,3 +147,10 @@ def test_theory_table_has_the_exact_rows(capsys):
     assert main(["theory", "paper2022", "--tau-c", "2e-3"]) == 0
     out = capsys.readouterr().out
     assert "phi_ss_exact" in out and "L_ss_exact" in out and "periodic orbit" in out
+
+
+def test_rk6_at_its_default_step_agrees_with_rk4(paper_orbit, capsys):
+    """RK6 at its default step (about 0.1 s, ten times RK4's) gives the same plateau to 1e-8."""
+    rk6 = run_json(capsys, "steady", "paper2022", "--method", "rk6")
+    assert rk6["method"] == "rk6" and rk6["dt"] > 0.05
+    assert rk6["phi_ss"] == pytest.approx(paper_orbit["phi_ss"], abs=1e-8)

@@ -131,7 +131,7 @@ def _symbolic_map(swimmer, scenario: Scenario, names: tuple, periods, compile: b
 
 
 def _method(scenario: Scenario) -> str:
-    return scenario.method if scenario.method in ("euler", "rk4") else "rk4"
+    return "rk4" if scenario.method == "adaptive" else scenario.method  # fixed steps
 
 
 def _check_parameter(parameter: str, scenario: Scenario):

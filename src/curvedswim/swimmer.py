@@ -365,7 +365,7 @@ class PlanarSwimmer(Swimmer):
         """
         from .steady import periodic_orbit
 
-        method = scenario.method if scenario.method in ("euler", "rk4") else "rk4"
+        method = "rk4" if scenario.method == "adaptive" else scenario.method  # fixed steps
         return periodic_orbit(
             self, gait, self.environment(scenario), method=method, dt=scenario.dt, **options
         )

@@ -5,14 +5,14 @@ gives the orbit the body settles on: phi_ss (rad) and L_ss (kg m^2/s), the exact
 a period, and the Floquet moduli, the factors by which a transient shrinks per cycle.
 Without a well (--theta-g 0) phi drifts by the same angle every cycle. The map is a
 fixed-step scheme: RK4 with dt = 0.01 s by default (phi_ss to about 1e-8 rad), or --method
-euler; --method adaptive is refused. Rotation_z layouts only (docs/steady.md).
+rk6 or euler; --method adaptive is refused. Rotation_z layouts only (docs/steady.md).
 """
 
 from __future__ import annotations
 
 from .common import BadInput, add_scenario_flags, print_json, scenario_from, verb_parser
 
-FIXED_STEP = ("rk4", "euler")  # the schemes a period map is a fold of
+FIXED_STEP = ("rk4", "rk6", "euler")  # the schemes a period map is a fold of
 
 
 def add_parser(commands):
