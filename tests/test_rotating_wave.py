@@ -360,14 +360,14 @@ def test_generated_closed_forms_evaluate_the_symbolic_ones(rw):
 
 
 def test_the_theory_runs_without_the_symbolic_derivation():
-    """`curvedswim theory` evaluates the generated closed forms: neither SymPy's RotatingWave nor
-    scipy (its brentq and quad ~0.8 s to import) is loaded."""
+    """`curvedswim theory` evaluates the generated closed forms: SymPy's RotatingWave is not
+    loaded (it derives them in ~2 s)."""
     import subprocess
     import sys
 
     program = ("import sys\nfrom curvedswim import Scenario, Swimmer\n"
                "swimmer, scenario = Swimmer.from_layout('paper2022'), Scenario()\n"
                "swimmer.theory(scenario.build_gait(swimmer.layout), scenario).summary()\n"
-               "print(sorted(m for m in sys.modules if m.startswith(('scipy', 'curvedswim.symbolic'))))")
+               "print(sorted(m for m in sys.modules if m.startswith('curvedswim.symbolic')))")
     done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]", done.stdout + done.stderr

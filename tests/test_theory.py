@@ -251,32 +251,3 @@ def test_strokes_that_rest_at_a_zero_give_a_slope_not_a_crash():
     F = theory.averaged_friction(np.array([-step, step]))
     assert math.isfinite(slope) and slope == pytest.approx((F[1] - F[0]) / (2 * step), rel=1e-4)
     assert swimmer.theory(gait, sharp).friction_slope == -math.inf
-
-
-# -- the theory's own root finder and quadrature (no scipy at run time) ---------------------------
-
-def test_brent_root_takes_scipys_brentq_steps():
-    from scipy.optimize import brentq
-
-    from curvedswim.theory import _brent_root
-
-    rng = np.random.default_rng(7)
-    for _ in range(300):
-        c = rng.normal(size=3)
-        f = lambda x, c=c: math.sin(3 * x + c[0]) + c[1] * x**3 + 0.3 * math.cos(7 * x) + c[2]
-        if f(-2.0) * f(2.0) < 0:
-            for xtol in (1e-14, 1e-6):
-                assert _brent_root(f, -2.0, 2.0, xtol) == brentq(f, -2.0, 2.0, xtol=xtol)
-
-
-@pytest.mark.parametrize("integrand", [
-    lambda t: t * t / (1.2 + np.cos(2 * np.pi * t / 3) + 0.3 * np.sin(4 * np.pi * t / 3)),
-    lambda t: t * t / (1 + np.abs(np.sin(3 * t))),  # kinks: adaptive, not one rule
-    lambda t: np.exp(-50 * t * t),
-])
-def test_adaptive_quadrature_agrees_with_quad(integrand):
-    from curvedswim.theory import _adaptive_quadrature
-
-    expected = quad(lambda t: float(integrand(np.array([t]))[0]), -1.5, 1.5, limit=200, epsabs=0,
-                    epsrel=1e-13)[0]
-    assert _adaptive_quadrature(integrand, -1.5, 1.5) == pytest.approx(expected, rel=1e-12, abs=0)

@@ -55,77 +55,6 @@ def _coulomb_torque(friction) -> float:
     return float(friction.tau_c) if isinstance(friction, (Coulomb, SmoothCoulomb)) else 0.0
 
 
-def _brent_root(f, a: float, b: float, xtol: float, rtol: float = 4 * np.finfo(float).eps):
-    """The root of f in [a, b] (f(a), f(b) of opposite signs) by Brent's method, step for step
-    as scipy.optimize.brentq takes it (here so that the theory does not import scipy: ~0.4 s)."""
-    previous, current = a, b
-    f_previous, f_current = f(previous), f(current)
-    if f_previous == 0 or f_current == 0:
-        return previous if f_previous == 0 else current
-    if math.copysign(1, f_previous) == math.copysign(1, f_current):
-        raise TheoryError(f"no sign change of the momentum between t = {a!r} and {b!r}")
-    block = f_block = step_before = step = 0.0
-    for _ in range(100):
-        if f_previous and f_current and (f_previous < 0) != (f_current < 0):
-            block, f_block = previous, f_previous
-            step_before = step = current - previous
-        if abs(f_block) < abs(f_current):  # current: the better end of the bracket
-            previous, current, block = current, block, current
-            f_previous, f_current, f_block = f_current, f_block, f_current
-        delta = (xtol + rtol * abs(current)) / 2
-        bisection = (block - current) / 2
-        if f_current == 0 or abs(bisection) < delta:
-            return current
-        if abs(step_before) > delta and abs(f_current) < abs(f_previous):
-            if previous == block:  # secant
-                trial = -f_current * (current - previous) / (f_current - f_previous)
-            else:  # inverse quadratic
-                d_previous = (f_previous - f_current) / (previous - current)
-                d_block = (f_block - f_current) / (block - current)
-                trial = (
-                    -f_current
-                    * (f_block * d_block - f_previous * d_previous)
-                    / (d_block * d_previous * (f_block - f_previous))
-                )
-            if 2 * abs(trial) < min(abs(step_before), 3 * abs(bisection) - delta):
-                step_before, step = step, trial
-            else:
-                step_before = step = bisection
-        else:
-            step_before = step = bisection
-        previous, f_previous = current, f_current
-        current += step if abs(step) > delta else math.copysign(delta, bisection)
-        f_current = f(current)
-    return current
-
-
-def _adaptive_quadrature(f, a: float, b: float, rtol: float = 1e-13, order: int = 10) -> float:
-    """int_a^b f dt, f of an array of times, by globally adaptive Gauss-Legendre: each piece
-    by the order- and 2 order-point rules, the pieces where they differ by more than the
-    piece's share of rtol |integral| halved (at most 60 times) and the rest kept."""
-    from numpy.polynomial.legendre import leggauss
-
-    rules = [leggauss(order), leggauss(2 * order)]
-    edges = np.linspace(a, b, 9)
-    low, high, kept = edges[:-1], edges[1:], 0.0
-    for _ in range(60):
-        middle, half = (low + high) / 2, (high - low) / 2
-        coarse, fine = (
-            f((middle[:, None] + half[:, None] * nodes).ravel()).reshape(len(low), -1)
-            @ weights
-            * half
-            for nodes, weights in rules
-        )
-        total = kept + fine.sum()
-        good = np.abs(fine - coarse) <= rtol * abs(total) * (high - low) / (b - a)
-        kept += fine[good].sum()
-        if good.all():
-            return float(kept)
-        low, middle, high = low[~good], middle[~good], high[~good]
-        low, high = np.concatenate([low, middle]), np.concatenate([middle, high])
-    return float(kept + fine[~good].sum())
-
-
 class TheoryError(ValueError):
     """A gait or environment the averaged theory cannot describe."""
 
@@ -220,12 +149,15 @@ class Theory:
     def I2(self) -> float:
         """<I^2> with <I^2>^-1 = T^-3 int_{-T/2}^{T/2} t^2 / I dt, t from the gait's t = 0 (kg m^2).
         t^2 is not periodic, so this one is adaptive quadrature, not the periodic grid."""
+        from scipy.integrate import quad  # here: only <I^2> needs it
 
-        def weighted(times):
-            return times * times / np.asarray(self.numeric.inertia_zz(self.gait(times)[0])).ravel()
+        def weighted(time):
+            return time * time / float(self.numeric.inertia_zz(self.gait(time)[0]))
 
         half = self.period / 2
-        return float(self.period**3 / _adaptive_quadrature(weighted, -half, half))
+        return float(
+            self.period**3 / quad(weighted, -half, half, limit=200, epsabs=0, epsrel=1e-13)[0]
+        )
 
     @cached_property
     def zeros(self) -> list[tuple[float, float]]:
@@ -234,6 +166,8 @@ class Theory:
 
     def _crossings(self, level: float) -> list[tuple[float, float]]:
         """Times where a(t) = level on one period, refined on the gait, with a_dot there."""
+        from scipy.optimize import brentq  # here: importing scipy.optimize takes ~0.4 s
+
         values = self.momentum - level
         following = np.roll(values, -1)
         found = []
@@ -244,7 +178,7 @@ class Theory:
             start = self.t[j]
             end = start + self.period / self.samples
             found.append(
-                _brent_root(lambda time: self._momentum_at(time) - level, start, end, xtol=1e-14)
+                brentq(lambda time: self._momentum_at(time) - level, start, end, xtol=1e-14)
             )
         rates = [float(self._momentum_rate_at(time)) for time in found]
         return [(float(time) % self.period, rate) for time, rate in zip(found, rates)]
