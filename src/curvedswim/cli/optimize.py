@@ -166,7 +166,8 @@ def run(options) -> int:
     else:
         print(
             f"{swimmer.name}: {problem.objective} optimum {result.value:.6g} "
-            f"({result.ipopt_status}, {result.iterations} iterations, {result.solve_s:.2f} s)"
+            f"({result.ipopt_status}, {result.iterations} iterations, {result.solve_s:.2f} s; "
+            f"setup {result.setup_s:.2f} s, re-simulation {result.resimulate_s or 0.0:.2f} s)"
         )
         print(
             f"  T = {result.period:.6g} s, displacement per cycle {result.displacement:.6g} rad"
