@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..compile_cache import compiled_once
 from ..geometry import curvature_functions, pair_name
 from .transcriptions import ShapePath, quadratic
 
@@ -341,19 +342,6 @@ def _one_way(p, p_dot, tolerance=1e-6) -> bool:
 
 # -- the curvature of two shape variables without SymPy ----------------------------------
 
-# CasADi's elementwise operations on NumPy arrays (unary, then binary)
-_UNARY = {
-    ca.OP_ASSIGN: lambda x: x, ca.OP_NEG: np.negative, ca.OP_EXP: np.exp, ca.OP_LOG: np.log,
-    ca.OP_SQRT: np.sqrt, ca.OP_SQ: np.square, ca.OP_TWICE: lambda x: 2 * x, ca.OP_SIN: np.sin,
-    ca.OP_COS: np.cos, ca.OP_TAN: np.tan, ca.OP_ASIN: np.arcsin, ca.OP_ACOS: np.arccos,
-    ca.OP_ATAN: np.arctan, ca.OP_SINH: np.sinh, ca.OP_COSH: np.cosh, ca.OP_TANH: np.tanh,
-    ca.OP_FABS: np.abs, ca.OP_INV: lambda x: 1 / x, ca.OP_SIGN: np.sign,
-}  # fmt: skip
-_BINARY = {
-    ca.OP_ADD: np.add, ca.OP_SUB: np.subtract, ca.OP_MUL: np.multiply, ca.OP_DIV: np.divide,
-    ca.OP_POW: np.power, ca.OP_CONSTPOW: np.power, ca.OP_ATAN2: np.arctan2, ca.OP_FMIN: np.fmin,
-    ca.OP_FMAX: np.fmax, ca.OP_HYPOT: np.hypot,
-}  # fmt: skip
 _HEIGHT_FUNCTIONS: dict = {}  # layout content hash -> {(0, 1): F_12} or None, in this process
 _STOKES_BOUNDS: dict = {}  # layout content hash -> (positive, negative), in this process
 GRID_BLOCK = 1 << 15  # points of the curvature grid evaluated at once
@@ -361,37 +349,33 @@ ROUNDING = 1e-13  # relative to the grid's largest |F|: below it, F is taken as 
 FLAT = 1e-12  # rad: a box whose |F| integrates below this is left to SymPy (exact zeros)
 
 
-def _numpy_function(function: ca.Function):
-    """``function`` (SX, one scalar output) as a NumPy function of its scalar inputs (arrays
-    that broadcast), operation by operation; None if it uses an operation not listed here."""
-    steps = []
-    for k in range(function.n_instructions()):
-        op = function.instruction_id(k)
-        if op not in (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, *_UNARY, *_BINARY):
-            return None
-        steps.append(
-            (
-                op,
-                function.instruction_input(k),
-                function.instruction_output(k),
-                function.instruction_constant(k) if op == ca.OP_CONST else None,
-            )
-        )
+def _compiled_grid(name: str, point: ca.Function) -> ca.Function:
+    """``point`` (two scalars -> one) mapped over GRID_BLOCK points and compiled to C, cached by
+    content."""
 
-    def evaluate(*arguments):
-        work = {}
-        for op, inputs, outputs, constant in steps:
-            if op == ca.OP_INPUT:
-                work[outputs[0]] = np.asarray(arguments[inputs[0]], dtype=float)
-            elif op == ca.OP_OUTPUT:
-                return work[inputs[0]]
-            elif op == ca.OP_CONST:
-                work[outputs[0]] = constant
-            elif op in _UNARY:
-                work[outputs[0]] = _UNARY[op](work[inputs[0]])
-            else:
-                work[outputs[0]] = _BINARY[op](work[inputs[0]], work[inputs[1]])
-        return 0.0
+    def build():
+        first, second = ca.MX.sym("s1", 1, GRID_BLOCK), ca.MX.sym("s2", 1, GRID_BLOCK)
+        return [ca.Function("F_grid", [first, second], [point.map(GRID_BLOCK)(first, second)])]
+
+    key = f"{point.serialize()}|{GRID_BLOCK}"
+    return compiled_once(f"height_function_{name}", key, build)["F_grid"]
+
+
+def _on_arrays(function: ca.Function):
+    """``function`` of two scalars (a map over GRID_BLOCK points, compiled) as a function of two
+    arrays of one shape, evaluated block by block."""
+
+    def evaluate(first, second):
+        first, second = np.broadcast_arrays(np.asarray(first, float), np.asarray(second, float))
+        points = np.vstack([first.ravel(), second.ravel()])
+        values = np.empty(points.shape[1])
+        for start in range(0, points.shape[1], GRID_BLOCK):
+            block = points[:, start : start + GRID_BLOCK]
+            padded = np.pad(block, ((0, 0), (0, GRID_BLOCK - block.shape[1])), mode="edge")
+            values[start : start + block.shape[1]] = np.asarray(
+                function(padded[:1], padded[1:])
+            ).ravel()[: block.shape[1]]
+        return values.reshape(first.shape)
 
     return evaluate
 
@@ -399,10 +383,9 @@ def _numpy_function(function: ca.Function):
 def height_functions(numeric):
     """{(0, 1): F_12(s1, s2)} of a two-variable layout, as :func:`curvedswim.geometry.
     curvature_functions` gives it, from the CasADi model (F_12 = d_1(-A_2/I) - d_2(-A_1/I) by
-    automatic differentiation, evaluated with NumPy: no SymPy derivation); None where that
-    cannot stand in for SymPy's (more variables, an operation not listed, no content hash, or
-    a box so flat that rounding could replace SymPy's exact zeros).  Kept per layout content
-    in this process."""
+    automatic differentiation, compiled: no SymPy derivation); None where that cannot stand in
+    for SymPy's (more variables, no content hash, or a box so flat that rounding could
+    replace SymPy's exact zeros).  Kept per layout content in this process."""
     layout = numeric.layout
     if len(numeric.names) != 2 or not layout.content_hash:
         return None
@@ -410,19 +393,14 @@ def height_functions(numeric):
         s = ca.SX.sym("s", 2)
         omega = -numeric.connection(s) / numeric.inertia_zz(s)
         height = ca.jacobian(omega[1], s)[0] - ca.jacobian(omega[0], s)[1]
-        casadi_function = ca.Function("F", [s[0], s[1]], [height])
-        function = _numpy_function(casadi_function)
-        if function is not None:  # checked against CasADi's own evaluation on a grid
-            lower, upper = layout.lower, layout.upper
-            grid = np.meshgrid(*(np.linspace(lower[k], upper[k], 41) for k in range(2)))
-            values = np.broadcast_to(function(*grid), grid[0].shape).ravel()
-            expected = np.array(casadi_function(grid[0].ravel(), grid[1].ravel())).ravel()
-            largest = float(np.max(np.abs(expected)))
-            if not (
-                largest * float(np.prod(upper - lower)) > FLAT
-                and np.max(np.abs(values - expected)) <= 1e-12 * largest
-            ):
-                function = None
+        point = ca.Function("F", [s[0], s[1]], [height])
+        # mapped and compiled to C (cached by content): the Stokes bound needs 1.4 million points
+        function = _on_arrays(_compiled_grid(layout.name, point))
+        lower, upper = layout.lower, layout.upper
+        grid = np.meshgrid(*(np.linspace(lower[k], upper[k], 41) for k in range(2)))
+        largest = float(np.max(np.abs(function(*grid))))
+        if not largest * float(np.prod(upper - lower)) > FLAT:
+            function = None  # a flat box: SymPy's exact zeros decide
         _HEIGHT_FUNCTIONS[layout.content_hash] = None if function is None else {(0, 1): function}
     return _HEIGHT_FUNCTIONS[layout.content_hash]
 
