@@ -143,7 +143,7 @@ class Scenario:
         choices=METHODS,
     )
     dt: float | None = _setting(
-        None, "integrator", "fixed step, s (default 0.01 for rk4, 3.1e-4 for euler)"
+        None, "integrator", "fixed step, s (default 0.01 for rk4, 0.1 for rk6, 3.1e-4 for euler)"
     )
     t_end: float = _setting(1000.0, "duration", "s (default {default})")
     rtol: float = _setting(
