@@ -139,7 +139,8 @@ def fig2c(r: Reproduction):
 
     s1, s2, F = curvature_map(r.sphere, 300)
     figure, axis = new_figure(figsize=(6.2, 5.2))
-    mesh = axis.pcolormesh(s1, s2, F, cmap="Reds", shading="auto")
+    # rasterized: a PDF of the mesh's vector cells took 15 s to write
+    mesh = axis.pcolormesh(s1, s2, F, cmap="Reds", shading="auto", rasterized=True)
     figure.colorbar(mesh, ax=axis, label=r"curvature $F$ (rad$^{-1}$)")
     t = np.linspace(0, T, 400)
     for index, degrees in enumerate((30, 60, 90, 120, 150)):

@@ -342,8 +342,9 @@ def plateau_map(r):
     figure, axis = new_figure(figsize=(7.5, 5.2))
     largest = np.nanmax(np.abs(phi_ss))
     mesh = axis.pcolormesh(
-        tau_c, phases, phi_ss, cmap="RdBu_r", vmin=-largest, vmax=largest, shading="nearest"
-    )
+        tau_c, phases, phi_ss, cmap="RdBu_r", vmin=-largest, vmax=largest, shading="nearest",
+        rasterized=True,  # a PDF of 1200 vector cells takes seconds to write
+    )  # fmt: skip
     figure.colorbar(mesh, ax=axis, label=r"$\phi_{ss}$ (rad)")
     lines = axis.contour(tau_c, phases, phi_ss, levels=9, colors="k", linewidths=0.6)
     axis.clabel(lines, fontsize=6, fmt="%.3f")

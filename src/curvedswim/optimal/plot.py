@@ -25,7 +25,9 @@ def plot_on_curvature_map(numeric, result: OptimalGait, path, compare=()):
     s1, s2, F = curvature_map(numeric, 300)
     figure, axis = new_figure(figsize=(6.5, 5.5))
     limit = float(np.max(np.abs(F))) or 1.0
-    mesh = axis.pcolormesh(s1, s2, F, cmap="RdBu_r", vmin=-limit, vmax=limit, shading="auto")
+    mesh = axis.pcolormesh(
+        s1, s2, F, cmap="RdBu_r", vmin=-limit, vmax=limit, shading="auto", rasterized=True
+    )
     figure.colorbar(mesh, ax=axis, label="curvature $F$ (rad per rad$^2$)")
     _, path_s = result.samples()
     closed = np.concatenate([path_s, path_s[:, :1]], axis=1)
@@ -81,7 +83,9 @@ def plot_projections(numeric, result: OptimalGait, path, resolution: int = 120):
             else np.zeros(grid_i.shape)
         )
         limit = float(np.max(np.abs(F))) or 1.0
-        axis.pcolormesh(si, sj, F, cmap="RdBu_r", vmin=-limit, vmax=limit, shading="auto")
+        axis.pcolormesh(
+            si, sj, F, cmap="RdBu_r", vmin=-limit, vmax=limit, shading="auto", rasterized=True
+        )
         axis.plot(closed[i], closed[j], "k-", lw=1.6)
         axis.set_xlabel(f"${_latex_name(names[i])}$ (rad)")
         axis.set_ylabel(f"${_latex_name(names[j])}$ (rad)")
