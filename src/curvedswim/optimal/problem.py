@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -13,6 +14,8 @@ from ..scenario import PAPER_PERIOD, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 from .transcriptions import METHODS, quadratic
 
 __all__ = [
+    "IPOPT_OPTIONS",
+    "run_ipopt",
     "GaitProblem",
     "MAX_INTERVALS",
     "OBJECTIVES",
@@ -31,6 +34,24 @@ MAX_INTERVALS = (
 
 class OptimizationError(ValueError):
     """A request that cannot be solved, or a solve that failed (with IPOPT's status)."""
+
+
+IPOPT_OPTIONS = {"print_level": 0, "tol": 1e-10, "acceptable_tol": 1e-8, "sb": "yes"}
+
+
+def run_ipopt(opti, max_iterations: int, failure, expand: bool = True, **options):
+    """Solve ``opti`` with IPOPT (:data:`IPOPT_OPTIONS`, ``max_iterations`` and ``options``);
+    (solution, seconds in IPOPT).  An unsuccessful solve raises the error that
+    ``failure(status, iterations)`` makes of IPOPT's return status and iteration count."""
+    settings = {**IPOPT_OPTIONS, "max_iter": max_iterations, **options}
+    opti.solver("ipopt", {"print_time": False, "expand": expand}, settings)
+    start = time.perf_counter()
+    try:
+        solution = opti.solve()
+    except RuntimeError:
+        stats = opti.stats()
+        raise failure(stats.get("return_status", "unknown"), stats.get("iter_count", "?")) from None
+    return solution, time.perf_counter() - start
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,6 @@ give another time.
 from __future__ import annotations
 
 import math
-import time
 from collections import namedtuple
 from dataclasses import dataclass, field
 
@@ -36,7 +35,7 @@ import numpy as np
 
 from .. import so3
 from ..scenario import PAPER_PERIOD
-from .problem import MAX_INTERVALS, OptimizationError, path_samples
+from .problem import MAX_INTERVALS, OptimizationError, path_samples, run_ipopt
 from .transcriptions import Shooting, quadratic
 
 __all__ = ["Reorientation", "ReorientationError", "check_reachable", "interval_map", "reorient"]
@@ -379,22 +378,19 @@ def _solve(problem: _Problem, margin: float, initial) -> Reorientation:
         opti.set_initial(variable, value)
     nodes = step.mapaccum(N)(identity, np.vstack([s0[:, :N], v0[:, :N], u0]), guess_T / N)
     opti.set_initial(Q, np.hstack([identity[:, None], np.asarray(nodes)]))
-    options = {"print_level": 0, "max_iter": problem.max_iterations, "tol": 1e-10, "sb": "yes"}
-    options.update({"acceptable_tol": 1e-8, **(WARM_START if problem.warm else {})})
     # not expanded: the map keeps one interval's derivatives, which build in a fraction of
     # the time the expanded NLP's take and evaluate about as fast
-    opti.solver("ipopt", {"print_time": False, "expand": False}, options)
-    began = time.perf_counter()
-    try:
-        solution = opti.solve()
-    except RuntimeError:
-        stats = opti.stats()
-        raise ReorientationError(
+    solution, solve_s = run_ipopt(
+        opti,
+        problem.max_iterations,
+        lambda status, iterations: ReorientationError(
             f"IPOPT did not solve the reorientation of {layout.name} to {_vector(target)} rad "
-            f"(cost {cost}): {stats.get('return_status')} after {stats.get('iter_count')} "
-            "iterations; the target may be too far for the box, the limits or the duration"
-        ) from None
-    solve_s = time.perf_counter() - began
+            f"(cost {cost}): {status} after {iterations} iterations; the target may be too far "
+            "for the box, the limits or the duration"
+        ),
+        expand=False,
+        **(WARM_START if problem.warm else {}),
+    )
     stats = solution.stats()
     return Reorientation(
         layout=layout.name,

@@ -32,7 +32,7 @@ from .loops import (
     winding_report,
 )
 from .objectives import force_free_displacement, friction_environment, objective_for
-from .problem import SMALLEST_LOOP, GaitProblem, OptimalGait, OptimizationError
+from .problem import SMALLEST_LOOP, GaitProblem, OptimalGait, OptimizationError, run_ipopt
 from .transcriptions import ShapePath, constrain_winding, transcription_for
 
 __all__ = ["AGREEMENT", "PLATEAU_AGREEMENT", "optimize"]
@@ -378,25 +378,14 @@ def _transcribe(opti, numeric, problem: GaitProblem, T):
 def _run_ipopt(opti, problem: GaitProblem):
     """(solution, seconds in IPOPT); an unsuccessful solve raises OptimizationError with its
     status."""
-    options = {
-        "print_level": 0,
-        "max_iter": problem.max_iterations,
-        "tol": 1e-10,
-        "acceptable_tol": 1e-8,
-        "sb": "yes",
-    }
-    opti.solver("ipopt", {"print_time": False, "expand": True}, options)
-    start = time.perf_counter()
-    try:
-        solution = opti.solve()
-    except RuntimeError:
-        stats = opti.stats()
-        raise OptimizationError(
-            f"IPOPT did not solve the {problem.objective} problem: "
-            f"{stats.get('return_status', 'unknown')} after {stats.get('iter_count', '?')} "
+    return run_ipopt(
+        opti,
+        problem.max_iterations,
+        lambda status, iterations: OptimizationError(
+            f"IPOPT did not solve the {problem.objective} problem: {status} after {iterations} "
             "iterations"
-        ) from None
-    return solution, time.perf_counter() - start
+        ),
+    )
 
 
 def _result(
