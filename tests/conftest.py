@@ -99,3 +99,24 @@ class RandomLayout:
             velocity = (r_plus - r_minus) / (2 * step)
             total += mass * np.cross(r, velocity)[2]
         return total
+
+
+@pytest.fixture
+def progress_bars(monkeypatch):
+    """The tqdm bars a test makes, recorded instead of drawn: each with the settings it was
+    made with and the counts it was updated by."""
+    bars = []
+
+    class Recorder:
+        def __init__(self, **settings):
+            self.settings, self.updates = settings, []
+            bars.append(self)
+
+        def update(self, count):
+            self.updates.append(count)
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr("tqdm.tqdm", Recorder)
+    return bars

@@ -201,21 +201,8 @@ def test_later_batches_fill_about_the_aimed_seconds():
     assert _next_batch_size(4, 2.0, 8) == 4 * int(sweep_module.BATCH_SECONDS)  # two rounds of 1 s
 
 
-def test_the_progress_bar_counts_runs(paper_numeric, monkeypatch):
-    bars = []
-
-    class Recorder:
-        def __init__(self, **settings):
-            self.settings, self.updates = settings, []
-            bars.append(self)
-
-        def update(self, count):
-            self.updates.append(count)
-
-        def close(self):
-            pass
-
-    monkeypatch.setattr("tqdm.tqdm", Recorder)
+def test_the_progress_bar_counts_runs(paper_numeric, progress_bars):
+    bars = progress_bars
     run_sweep(paper_numeric, SHORT, "tau_c", VALUES[:5], workers=2, batch=2, progress=True)
     (bar,) = bars
     assert bar.settings["total"] == 5 and bar.settings["unit"] == "run"

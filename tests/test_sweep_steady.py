@@ -281,21 +281,8 @@ def test_steady_and_transient_tables_never_continue_each_other(paper_numeric, tm
     assert len(read_table(transient_out)[1]) == len(read_table(steady_out)[1]) == 1
 
 
-def test_the_progress_bar_counts_orbits(paper_numeric, monkeypatch):
-    bars = []
-
-    class Recorder:
-        def __init__(self, **settings):
-            self.settings, self.updates = settings, []
-            bars.append(self)
-
-        def update(self, count):
-            self.updates.append(count)
-
-        def close(self):
-            pass
-
-    monkeypatch.setattr("tqdm.tqdm", Recorder)
+def test_the_progress_bar_counts_orbits(paper_numeric, progress_bars):
+    bars = progress_bars
     run_sweep(
         paper_numeric,
         SMOOTH,
