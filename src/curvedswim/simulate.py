@@ -23,6 +23,7 @@ from .files import new_figure, save_figure, write_columns_csv, write_npz
 from .body import body_rates, gait_terms
 from .environment import Environment
 from .march import Grid, March, Samples, compiled_march, uniform_grid
+from .memo import memoized
 from .numeric import NumericModel
 from .schemes import STABILITY_LIMIT, fixed_step
 
@@ -52,25 +53,6 @@ STEPS_PER_PERIOD_MINIMUM = 8  # fewer cannot follow the gait at all
 STEPS_PER_PERIOD_ADVISED = 100
 END_CHUNK = 1024  # steps per compiled fold of an end-state run (a longer fold runs slower)
 PHI0_LIMIT = 1e6  # rad: beyond this a double resolves phi to worse than 1e-10 rad
-
-
-_BUILT = {}  # in-process memo of the built integrators and rates, by content (see _memoized)
-
-
-def _memoized(kind, numeric, gait, environment, build, *settings):
-    """build(), remembered (at most 32) by what defines it: the model object (held, so its id
-    stays its own), the layout's and gait's content hashes and every law and number of the
-    environment.  A repeated run skips building the CasADi graph and hashing it."""
-    try:
-        key = (kind, id(numeric), numeric.layout.content_hash, gait.content_hash)
-    except Exception:  # a gait with symbols (a sweep's) has no content hash: not remembered
-        return build()
-    key += (repr(environment), *settings)
-    if key not in _BUILT:
-        if len(_BUILT) >= 32:
-            _BUILT.pop(next(iter(_BUILT)))
-        _BUILT[key] = (numeric, build())
-    return _BUILT[key][1]
 
 
 class SimulationError(ValueError):
@@ -381,7 +363,7 @@ def step_warnings(
             f"dt = {dt:g} s is coarse against the gait's period {gait.cycle_period:g} s "
             f"({per_period:.3g} steps per period; {STEPS_PER_PERIOD_ADVISED} or more advised)"
         )
-    rate = _memoized(
+    rate = memoized(
         "rate", numeric, gait, environment, lambda: fastest_rate(numeric, gait, environment)
     )
     limit = STABILITY_LIMIT[method]
@@ -545,7 +527,7 @@ def simulate(
         )
     else:
         options = (t_end, dt, method, output_dt, compile, end_only)
-        integrator = _memoized(
+        integrator = memoized(
             "march",
             numeric,
             gait,

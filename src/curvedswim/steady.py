@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .gaits import Sequence
+from .memo import memoized
 from .period_map import MULTIPLIER_ACCURACY, PeriodMap, answer, period_map, steps_per_period
 
 __all__ = [
@@ -293,7 +294,18 @@ def solve_orbit(
     if problem:  # before building anything
         raise SteadyStateError(problem)
     if map_ is None:
-        map_ = _period_map_of(numeric, gait, environment, dt, method, compile)
+        map_ = memoized(  # a study solves the same scenario many times: built once
+            "period_map",
+            numeric,
+            gait,
+            environment,
+            lambda: period_map(
+                numeric, gait.casadi, environment, gait.period, dt, method, None, compile
+            ),
+            float(dt),
+            method,
+            compile,
+        )
     if start is None:
         start, origin = _theory_start(numeric, gait, environment, well)
         origin = f"from {origin}"
@@ -389,28 +401,6 @@ def solve_orbit(
     return orbit
 
 
-_MAPS: dict = {}  # (model, gait content, environment, dt, method, compile) -> PeriodMap
-MAPS_KEPT = 32
-
-
-def _period_map_of(numeric, gait, environment, dt, method, compile):
-    """The period map of a gait in an environment, built once per process for the same
-    content (a study solves the same scenario many times)."""
-    try:
-        key = (id(numeric), gait.content_hash, environment, float(dt), method, compile)
-        hash(key)
-    except TypeError:  # an environment holding an unhashable law: build it afresh
-        return period_map(numeric, gait.casadi, environment, gait.period, dt, method, None, compile)
-    if key not in _MAPS:
-        if len(_MAPS) >= MAPS_KEPT:
-            _MAPS.pop(next(iter(_MAPS)))
-        built = period_map(
-            numeric, gait.casadi, environment, gait.period, dt, method, None, compile
-        )
-        _MAPS[key] = (numeric, built)  # the model kept alive, so its id is not reused
-    return _MAPS[key][1]
-
-
 def serve(steps):
     """Run a generator of period-map requests (see :func:`orbit_steps`) to its result,
     answering each request by a call of its map."""
@@ -437,10 +427,16 @@ def _newton(request, z, unknowns, residual_of, tolerance, max_iterations, jacobi
     it is evaluated afresh where a step does not, and once the residual is below NEAR, so
     that the last steps are Newton's own.  The Floquet multipliers come from dP at the last
     iterate where it was evaluated, at most NEAR (rad) from the orbit.
-    A generator of the map's evaluations (``request(kind, z)``, see :func:`orbit_steps`);
+    A generator of the map's evaluations (``request(kind, z)``, see :func:`solve_orbit`);
     returns (z, P(z), dP, iterations, converged).
     """
     z = np.array(z, dtype=float)
+
+    def near(point) -> bool:
+        """Whether dP evaluated at ``point`` serves at z: residual_of measures |P - z|, so
+        given point in P's place it is the distance of z from point (rad)."""
+        return point is not None and residual_of(np.r_[point, 0.0, 0.0], z) <= NEAR
+
     if jacobian is None:
         end, jacobian = yield request("full", z)
         evaluated_at = z.copy()  # where jacobian is dP
@@ -473,11 +469,10 @@ def _newton(request, z, unknowns, residual_of, tolerance, max_iterations, jacobi
         slow = trial_residual > CHORD_RATE * residual
         z, end, residual = trial, trial_end, trial_residual
         converged = residual <= tolerance
-        near = evaluated_at is not None and residual_of(np.r_[evaluated_at, 0, 0], z) <= NEAR
-        if not converged and (slow or (residual <= NEAR and not near)):
+        if not converged and (slow or (residual <= NEAR and not near(evaluated_at))):
             end, jacobian = yield request("full", z)
             evaluated_at = z.copy()
-    if evaluated_at is None or residual_of(np.r_[evaluated_at, 0, 0], z) > NEAR:
+    if not near(evaluated_at):
         end, jacobian = yield request("full", z)
     return z, end, jacobian, iterations, converged
 
