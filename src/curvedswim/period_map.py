@@ -178,14 +178,12 @@ def _event_map(numeric, shape_path, environment, period, steps, method, compile)
     )
     inertia = float(numeric.inertia_zz(ca.DM(shape_path(0.0)[0])))
     scales = np.array([1.0, inertia / period]) * DIFFERENCE_STEP
-    events = []
 
     def end_of_period(z):
         try:
-            samples, _, _, located = integrator.march([z[0], z[1], 0.0, 0.0])
+            samples, _, _, _ = integrator.march([z[0], z[1], 0.0, 0.0])
         except StickSlipError as problem:
             raise SimulationError(str(problem)) from None
-        events.append(len(located))
         return samples[-1]
 
     def evaluate(z, p):
@@ -203,18 +201,9 @@ def _event_map(numeric, shape_path, environment, period, steps, method, compile)
         f"{period / steps:.4g} s per period; sharp Coulomb makes the map only piecewise smooth), "
         "its Jacobian by central finite differences"
     )
-    period_map_ = PeriodMap(
-        lambda z, p: end_of_period(z),
-        evaluate,
-        period,
-        steps,
-        period / steps,
-        method,
-        how,
-        sharp=True,
+    return PeriodMap(
+        lambda z, p: end_of_period(z), evaluate, period, steps, period / steps, method, how, True
     )
-    period_map_.events = events  # the events located in each map evaluated
-    return period_map_
 
 
 def answer(map_, parameters, kind, z):
