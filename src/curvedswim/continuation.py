@@ -33,7 +33,7 @@ import numpy as np
 
 from .scenario import SWEEPABLE_GAIT, Scenario
 from .period_map import period_map, steps_per_period
-from .steady import SteadyStateError, has_well, solve_orbit
+from .steady import SteadyStateError, has_well, solve_orbit, turning_model
 
 __all__ = [
     "CONTINUABLE",
@@ -109,10 +109,10 @@ class SteadyCurve:
         return [value for value, flagged, _ in self.notes if flagged == kind]
 
 
-def _symbolic_map(swimmer, scenario: Scenario, names: tuple, periods, compile: bool):
+def _symbolic_map(numeric, scenario: Scenario, names: tuple, periods, compile: bool):
     """One period map with the parameters ``names`` as its input p, in that order (smooth
     laws); ``periods``: every period (s) it will be used for."""
-    numeric, layout = swimmer.numeric, swimmer.layout
+    layout = numeric.layout
     symbols = {name: ca.SX.sym(name) for name in names}
     environment = scenario.build_environment(numeric, symbols)
     period = symbols["period"] if "period" in symbols else float(periods[0])
@@ -154,16 +154,16 @@ def _checked_values(values) -> np.ndarray:
     return values
 
 
-def _runs(swimmer, scenario: Scenario, changes: list) -> tuple[list, list]:
+def _runs(numeric, scenario: Scenario, changes: list) -> tuple[list, list]:
     """The gait and environment of each scenario change ({name: value}), checked."""
     gaits, environments, fixed_gait = [], [], None
     for change in changes:
         run = scenario.replace(**change)
         try:
             if fixed_gait is None or set(change) & set(SWEEPABLE_GAIT):
-                fixed_gait = run.build_gait(swimmer.layout)  # the same gait unless it changes
+                fixed_gait = run.build_gait(numeric.layout)  # the same gait unless it changes
             gaits.append(fixed_gait)
-            environments.append(swimmer.environment(run))
+            environments.append(run.build_environment(numeric))
         except ValueError as problem:
             shown = ", ".join(f"{name} = {value:g}" for name, value in change.items())
             raise type(problem)(f"{shown}: {problem}") from None
@@ -184,8 +184,8 @@ def steady_curve(
 
     Parameters
     ----------
-    swimmer : Swimmer
-        A rotation_z swimmer.
+    swimmer : Swimmer or NumericModel
+        A rotation_z swimmer (or its numeric model).
     scenario : Scenario
         The fixed settings (its method, rk4 or euler, and dt integrate the period map).
     parameter : str
@@ -213,12 +213,12 @@ def steady_curve(
     _check_parameter(parameter, scenario)
     values = _checked_values(values)
     started = time.perf_counter()
-    swimmer.turning_model("a steady curve")
-    gaits, environments = _runs(swimmer, scenario, [{parameter: value} for value in values])
+    numeric = turning_model(swimmer, "a steady curve")
+    gaits, environments = _runs(numeric, scenario, [{parameter: value} for value in values])
     shared_map = (
         None
         if scenario.friction == "coulomb"
-        else _symbolic_map(swimmer, scenario, (parameter,), [g.period for g in gaits], compile)
+        else _symbolic_map(numeric, scenario, (parameter,), [g.period for g in gaits], compile)
     )
     # smooth laws: the values in one contiguous segment per thread, followed side by side
     segments = 1 if shared_map is None else max(1, min(threads, len(values) // SEGMENT))
@@ -227,7 +227,7 @@ def steady_curve(
     pieces = _side_by_side(
         [
             _branch(
-                swimmer,
+                numeric,
                 scenario,
                 parameter,
                 values[lo:hi],
@@ -255,7 +255,7 @@ def steady_curve(
     return curve
 
 
-def _branch(swimmer, scenario, parameter, values, gaits, environments, shared_map, fixed, bar):
+def _branch(numeric, scenario, parameter, values, gaits, environments, shared_map, fixed, bar):
     """The SteadyCurve along ``values`` as a generator of period-map requests (see
     :func:`curvedswim.steady.solve_orbit`); the map's p is (value, *fixed) for smooth laws."""
     sharp = shared_map is None
@@ -268,7 +268,7 @@ def _branch(swimmer, scenario, parameter, values, gaits, environments, shared_ma
         start = _predictor(history, value)
         try:
             orbit = yield from solve_orbit(
-                swimmer.numeric,
+                numeric,
                 gait,
                 environment,
                 method=_method(scenario),
@@ -446,21 +446,22 @@ def steady_map(
         raise ContinuationError(f"a map needs two different parameters, not {parameter} twice")
     values, across_values = _checked_values(values), _checked_values(across_values)
     started = time.perf_counter()
+    numeric = turning_model(swimmer, "a steady map")
     runs = [
-        _runs(swimmer, scenario.replace(**{across: float(other)}), [{parameter: v} for v in values])
+        _runs(numeric, scenario.replace(**{across: float(other)}), [{parameter: v} for v in values])
         for other in across_values
     ]
     periods = [gait.period for gaits, _ in runs for gait in gaits]
     shared_map = (
         None
         if scenario.friction == "coulomb"
-        else _symbolic_map(swimmer, scenario, (parameter, across), periods, compile)
+        else _symbolic_map(numeric, scenario, (parameter, across), periods, compile)
     )
     bar = _progress_bar(len(values) * len(across_values), f"{parameter} x {across}", progress)
     curves = _side_by_side(
         [
             _branch(
-                swimmer,
+                numeric,
                 scenario.replace(**{across: float(other)}),
                 parameter,
                 values,

@@ -286,7 +286,7 @@ def solve_orbit(
     by side on threads); :func:`serve` runs one alone.  SteadyStateError where there is no
     orbit."""
     started = time.perf_counter()
-    numeric = _numeric(swimmer)
+    numeric = turning_model(swimmer)
     if isinstance(gait, Sequence):
         raise SteadyStateError("a steady state needs a periodic gait, not a Sequence")
     well = has_well(environment)
@@ -412,10 +412,11 @@ def serve(steps):
             return finished.value
 
 
-def _numeric(swimmer):
-    """The NumericModel of a Swimmer (or the model itself)."""
-    turning_model = getattr(swimmer, "turning_model", None)
-    return turning_model("a steady state") if turning_model else swimmer
+def turning_model(swimmer, what: str = "a steady state"):
+    """The NumericModel of a Swimmer (its ``turning_model``: SwimmerError for a free one), or
+    the model itself."""
+    model_of = getattr(swimmer, "turning_model", None)
+    return model_of(what) if model_of else swimmer
 
 
 def _newton(request, z, unknowns, residual_of, tolerance, max_iterations, jacobian):

@@ -106,19 +106,6 @@ def check_row(row: dict, refuse):
             refuse(column, "is a number, but steady_converged says no orbit attracts (nan)")
 
 
-class _Body:
-    """A NumericModel as the swimmer steady_curve takes (the model a sweep is given)."""
-
-    def __init__(self, numeric):
-        self.numeric, self.layout = numeric, numeric.layout
-
-    def turning_model(self, what: str):
-        return self.numeric
-
-    def environment(self, scenario):
-        return scenario.build_environment(self.numeric)
-
-
 class SteadyBatches:
     """The rows of consecutive batches of values, each batch one :func:`steady_curve`.
 
@@ -128,7 +115,7 @@ class SteadyBatches:
     """
 
     def __init__(self, numeric, scenario, parameter, gaits: dict, compile: bool, threads: int):
-        self.body, self.scenario, self.parameter = _Body(numeric), scenario, parameter
+        self.numeric, self.scenario, self.parameter = numeric, scenario, parameter
         self.gaits, self.compile, self.threads = gaits, compile, threads
         self.sharp = scenario.friction == "coulomb"
         self.lead: list = []  # the last values whose orbits were found, for the next batch
@@ -158,7 +145,7 @@ class SteadyBatches:
         lead = [value for value in lead if self._well(value) == self._well(chunk[0])]
         solved = lead + list(chunk)
         curve = steady_curve(
-            self.body,
+            self.numeric,
             self.scenario,
             self.parameter,
             solved,
