@@ -26,7 +26,7 @@ def test_some_figures_and_the_table(tmp_path, capsys):
     phase, omega_g = float(rows["force-free phase per cycle"]["value"]), float(rows["omega_g, phi_d = 90 deg"]["value"])
     assert phase == pytest.approx(omega_g * 10.73, rel=1e-8)
     assert float(rows["Euler convergence order"]["value"]) == pytest.approx(1.0, abs=0.05)
-    assert (tmp_path / "summary.md").read_text().startswith("# Theory against simulation")
+    assert (tmp_path / "summary.md").read_text().startswith("# The paper's claims against this reproduction")
 
 
 def test_unknown_figure_exits_2(tmp_path, capsys):
@@ -52,11 +52,11 @@ def test_fig4b_5b_s7_from_exact_orbits(tmp_path):
     import numpy as np
 
     from curvedswim import Scenario, Swimmer
-    from curvedswim.reproduce_steady import MASK_FRACTION, masked_ratio
+    from curvedswim.reproduce.steady_figures import MASK_FRACTION, masked_ratio
     from curvedswim.scenario import PAPER_TAU_C
     from curvedswim.steady import periodic_orbit
 
-    assert main(["reproduce", "--out", str(tmp_path), "--only", "fig4b", "--no-progress"]) == 0
+    assert main(["reproduce", "--out", str(tmp_path), "--only", "fig4b", "fig5b", "s7", "--no-progress"]) == 0
     for name in ("fig4b_plateau_vs_friction", "fig5b_ratio", "s7_momentum_vs_friction"):
         assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
     smooth = _columns(tmp_path / "steady_vs_friction_smooth.csv")
@@ -94,7 +94,7 @@ def test_the_map_of_the_plateau_over_friction_and_phase(tmp_path, capsys, monkey
     """On a coarser grid than the figure's 40 x 30 (which test_every_figure draws)."""
     import numpy as np
 
-    from curvedswim import reproduce_steady
+    from curvedswim.reproduce import steady_figures as reproduce_steady
 
     monkeypatch.setattr(reproduce_steady, "MAP_TAU_C", (1e-4, 2e-2, 12))
     monkeypatch.setattr(reproduce_steady, "MAP_PHASE_DEG", (5.0, 175.0, 8))

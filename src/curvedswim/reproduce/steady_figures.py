@@ -25,12 +25,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .continuation import SteadyCurve, steady_curve, steady_map
-from .files import new_figure, write_columns_csv
-from .scenario import PAPER_TAU_C, PAPER_V_S
-from .theory import Theory
+from ..continuation import SteadyCurve, steady_curve, steady_map
+from ..files import new_figure, write_columns_csv
+from ..scenario import PAPER_TAU_C, PAPER_V_S
+from ..theory import Theory
 
-__all__ = ["FrictionCurve", "fig4b_5b_s7", "masked_ratio", "plateau_map"]
+__all__ = ["FrictionCurve", "fig4b", "fig5b", "masked_ratio", "plateau_map", "s7"]
 
 SMOOTH_VALUES = 200  # tau_C values of the smoothed law's curve (and the paper's tau_C)
 SMOOTH_RANGE = (0.005, 2.0)  # tau_C / |alpha_ddot|, smoothed law
@@ -167,9 +167,20 @@ def _write_curve(r, curve: FrictionCurve, name: str):
     r.written.append(path)
 
 
-def fig4b_5b_s7(r):
-    """phi_ss against tau_C (Fig. 4b), -phi_ss/L_ss (Fig. 5b) and L_ss (SI S7) from the exact
-    orbits of the smoothed law (dense) and of sharp Coulomb friction, and the theories."""
+@dataclass
+class FrictionStudy:
+    """The orbits along tau_C of both laws and the averaged theories, shared by Fig. 4b, 5b
+    and S7: ``curves`` maps "smoothed law" and "sharp Coulomb" to their FrictionCurve."""
+
+    alpha_ddot: float  # kg m^2/s^2, |alpha_ddot|: the cutoff tau_C0
+    curves: dict
+    theory: dict
+    theory_s: float  # s, the time of the averaged theories
+
+
+def _friction_study(r) -> FrictionStudy:
+    """The orbits of the smoothed law (dense) and of sharp Coulomb friction along tau_C, and
+    the averaged theories below the cutoff."""
     alpha_ddot = Theory(r.sphere, r.gait(), r.environment(sharp=True), samples=2048).alpha_ddot
     smooth = _friction_curve(
         r, "smooth", [_values(alpha_ddot, np.linspace(*SMOOTH_RANGE, SMOOTH_VALUES))]
@@ -178,14 +189,38 @@ def fig4b_5b_s7(r):
     sharp = _friction_curve(r, "coulomb", [below, np.array(SHARP_BEYOND) * alpha_ddot])
     started = time.perf_counter()
     theory = _theories(r, alpha_ddot)
-    theory_s = time.perf_counter() - started
     curves = {"smoothed law": smooth, "sharp Coulomb": sharp}
-    _plateau_figure(r, curves, theory, alpha_ddot)
-    masks = _ratio_figure(r, curves, theory, alpha_ddot)
-    _momentum_figure(r, curves, theory, alpha_ddot)
+    study = FrictionStudy(alpha_ddot, curves, theory, time.perf_counter() - started)
     _write_curve(r, smooth, "steady_vs_friction_smooth")
     _write_curve(r, sharp, "steady_vs_friction_coulomb")
-    _plateau_rows(r, curves, theory_s, alpha_ddot, masks)
+    return study
+
+
+def fig4b(r):
+    """phi_ss against tau_C (Fig. 4b) from the exact orbits of both laws, and the theories."""
+    study = r.study("friction", _friction_study)
+    _plateau_figure(r, study.curves, study.theory, study.alpha_ddot)
+    _plateau_rows(r, study.curves, study.theory_s, study.alpha_ddot)
+
+
+def fig5b(r):
+    """-phi_ss / L_ss against tau_C (Fig. 5b) from the exact orbits, masked where 0 / 0."""
+    study = r.study("friction", _friction_study)
+    masks = _ratio_figure(r, study.curves, study.theory, study.alpha_ddot)
+    for label, curve in study.curves.items():
+        r.add(
+            f"-phi_ss/L_ss values masked on the {label} curve",
+            int(masks[label].sum()),
+            "",
+            "orbit",
+            f"of {len(curve.tau_c)}: |L_ss| < {MASK_FRACTION:.0%} of max |L_ss|",
+        )
+
+
+def s7(r):
+    """L_ss against tau_C (SI S7) from the exact orbits, and the theory."""
+    study = r.study("friction", _friction_study)
+    _momentum_figure(r, study.curves, study.theory, study.alpha_ddot)
 
 
 def _stuck_region(axis, sharp: FrictionCurve, alpha_ddot: float):
@@ -275,7 +310,7 @@ def _momentum_figure(r, curves, theory, alpha_ddot):
     r.save(figure, "s7_momentum_vs_friction")
 
 
-def _plateau_rows(r, curves, theory_s, alpha_ddot, masks):
+def _plateau_rows(r, curves, theory_s, alpha_ddot):
     sharp = curves["sharp Coulomb"]
     for label, curve in curves.items():
         orbit = curve.curve.orbits[curve.at(PAPER_TAU_C)]
@@ -283,7 +318,7 @@ def _plateau_rows(r, curves, theory_s, alpha_ddot, masks):
             f"phi_ss at tau_C = {PAPER_TAU_C:g}, exact orbit ({label})",
             orbit.phi_ss,
             "rad",
-            "periodic orbit",
+            "orbit",
             f"L_ss {orbit.L_ss:.4g} kg m^2/s, largest Floquet modulus {orbit.floquet_max:.4f}",
         )
     for label, curve in curves.items():
@@ -292,7 +327,7 @@ def _plateau_rows(r, curves, theory_s, alpha_ddot, masks):
             f"largest -phi_ss on the {label} curve",
             -curve.phi_ss[best],
             "rad",
-            "periodic orbit",
+            "orbit",
             f"at tau_C = {curve.tau_c[best]:.4g} = {curve.tau_c[best] / alpha_ddot:.3f} "
             f"|alpha_ddot| (spacing {np.diff(curve.tau_c).max() / alpha_ddot:.3f} |alpha_ddot|)",
         )
@@ -300,9 +335,8 @@ def _plateau_rows(r, curves, theory_s, alpha_ddot, masks):
             f"orbits on the {label} tau_C curve",
             len(curve.tau_c),
             "",
-            "periodic orbit",
-            f"tau_C in [{curve.tau_c[0]:.3g}, {curve.tau_c[-1]:.3g}]; -phi_ss/L_ss masked at "
-            f"{int(masks[label].sum())} (|L_ss| < {MASK_FRACTION:.0%} of max |L_ss|)",
+            "orbit",
+            f"tau_C in [{curve.tau_c[0]:.3g}, {curve.tau_c[-1]:.3g}]",
         )
         r.add(f"time of the {label} tau_C curve", curve.seconds, "s", "timing")
     failed = sharp.curve.notes_of("failed")
@@ -310,7 +344,7 @@ def _plateau_rows(r, curves, theory_s, alpha_ddot, masks):
         "largest tau_C with a sharp-law orbit / |alpha_ddot|",
         sharp.tau_c[-1] / alpha_ddot,
         "",
-        "periodic orbit",
+        "orbit",
         f"none at {', '.join(f'{v / alpha_ddot:.3f}' for v in failed)} (stuck all period)"
         if failed
         else "no failure in the range",
@@ -324,7 +358,7 @@ def _plateau_rows(r, curves, theory_s, alpha_ddot, masks):
             f"{sharp.tau_c[index] / alpha_ddot:.3f} |alpha_ddot|",
             paper.phi_ss / sharp.phi_ss[index] - 1,
             "",
-            "formula vs periodic orbit",
+            "orbit",
         )
     r.add(f"time of the averaged theories, 2 laws x {THEORY_VALUES} tau_C", theory_s, "s", "timing")
 
@@ -418,7 +452,7 @@ def _map_rows(r, grid, phi_ss, floquet, unstable, verdict):
         "largest |phi_ss| over the (tau_C, phi_d) map (smoothed)",
         abs(phi_ss[row, column]),
         "rad",
-        "periodic orbit",
+        "orbit",
         f"phi_ss {phi_ss[row, column]:.4g} at tau_C = {tau_c[column]:.3g}, "
         f"phi_d = {phases[row]:.0f} deg",
     )
@@ -426,7 +460,7 @@ def _map_rows(r, grid, phi_ss, floquet, unstable, verdict):
         "orbits that do not attract or fail on the map",
         unstable,
         "",
-        "periodic orbit",
+        "orbit",
         f"of {phi_ss.size} ({tau_c.size} tau_C in [{tau_c[0]:g}, {tau_c[-1]:g}] x "
         f"{phases.size} phi_d in [{phases[0]:g}, {phases[-1]:g}] deg); "
         + verdict.replace("\n", " "),
@@ -435,6 +469,6 @@ def _map_rows(r, grid, phi_ss, floquet, unstable, verdict):
         "largest Floquet modulus on the map",
         np.nanmax(floquet),
         "",
-        "periodic orbit",
+        "orbit",
         f"smallest {np.nanmin(floquet):.4f}; the map took {grid.solve_s:.1f} s",
     )
