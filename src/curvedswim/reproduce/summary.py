@@ -8,42 +8,71 @@ import io
 
 from ..files import write_atomic
 from ..theory import Theory
+from .claims import REPORTED
 from .core import Reproduction
 
 __all__ = ["table", "write_table"]
 
 
 def table(r: Reproduction):
-    """The theory's numbers (formula) next to the figures' simulation rows."""
+    """The averaged theory's numbers for the paper's gait (phi_d = 90 deg) at the paper's
+    friction and tilt, beside the figures' rows: the closed forms, and the two the paper
+    states a number for (the tilt's torque tau_g; the cutoff)."""
     theory = Theory(r.sphere, r.gait(), r.environment(sharp=True))
     smooth = Theory(r.sphere, r.gait(), r.environment())
+    paper_gait = "the paper's gait (sinusoid, phi_d = 90 deg)"
     r.add(
-        "omega_g, phi_d = 90 deg", theory.omega_g, "rad/s", "formula", "-(1/T) int A.s_dot / I dt"
+        "omega_g: the geometric phase rate",
+        theory.omega_g,
+        "rad/s",
+        "formula",
+        f"-(1/T) int A.s_dot / I dt over {paper_gait}",
     )
-    r.add("<I0>", theory.I0, "kg m^2", "formula")
+    r.add("<I0>: the averaged moment of inertia", theory.I0, "kg m^2", "formula", paper_gait)
     r.add(
-        "|alpha_ddot| = tau_C0 (cutoff)",
+        "|alpha_ddot| = tau_C0: the cutoff friction",
         theory.alpha_ddot,
         "kg m^2/s^2",
         "formula",
-        "2 m_h R^2 |theta_h_ddot|",
+        "the rate of the internal momentum where it vanishes, " + paper_gait,
     )
     r.add(
-        "phi_ss at tau_C = 3.4e-3, paper's first-order formula",
+        "tau_g = m_s g R sin(theta_g): the tilt's torque constant",
+        theory.tau_g,
+        "kg m^2/s^2",
+        "formula",
+        "the paper states it for its own robot (SI S6 caption), with its measured theta_g",
+        paper=REPORTED["s6_tau_g"],
+    )
+    r.add(
+        "phi_ss by the paper's first-order formula (Eq. 4), sharp Coulomb",
         theory.phi_ss,
         "rad",
         "formula",
-        "Eq. 4",
+        "tau_C = the paper's Fig. 4a friction",
     )
     r.add(
-        "phi_ss at tau_C = 3.4e-3, averaged smoothed law",
+        "phi_ss by the averaged smoothed law",
         smooth.phi_ss_general,
         "rad",
         "averaged law",
+        "tau_C = the paper's Fig. 4a friction",
     )
-    r.add("L_ss = -<I0> omega_g", theory.L_ss, "kg m^2/s", "formula")
-    r.add("-phi_ss/L_ss at tau_C = 3.4e-3", theory.ratio, "rad s/(kg m^2)", "formula")
-    r.add("envelope period 2 pi sqrt(<I0>/tau_g)", theory.envelope_period, "s", "formula")
+    r.add("L_ss = -<I0> omega_g", theory.L_ss, "kg m^2/s", "formula", paper_gait)
+    r.add(
+        "-phi_ss/L_ss = 4 tau_C/(T |alpha_ddot| tau_g)",
+        theory.ratio,
+        "rad s/(kg m^2)",
+        "formula",
+        "tau_C = the paper's Fig. 4a friction",
+    )
+    r.add(
+        "envelope period 2 pi sqrt(<I0>/tau_g) of the paper's gait",
+        theory.envelope_period,
+        "s",
+        "formula",
+        "the swimming gait's well; SI S5's null gait has its own (fig. s5)",
+    )
 
 
 HEADER = ("quantity", "paper", "value", "unit", "source", "difference_percent", "note")
@@ -74,7 +103,7 @@ def write_table(r: Reproduction):
         "| " + " | ".join(HEADER) + " |",
         "|---" * len(HEADER) + "|",
     ]
-    lines += ["| " + " | ".join(row) + " |" for row in cells]
+    lines += ["| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |" for row in cells]
     write_atomic(r.out / "summary.md", "\n".join(lines) + "\n")
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
