@@ -62,7 +62,10 @@ def reproduce(out="reproduction", only=None, progress=True) -> Reproduction:
         raise ValueError(f"unknown figure {unknown[0]!r}: choose from {', '.join(FIGURES)}")
     out.mkdir(parents=True, exist_ok=True)
     r = Reproduction(out)
-    for name in tqdm(names, desc="reproduce", unit="figure", disable=not progress):
+    bar = tqdm(total=len(names), desc="reproduce", unit="figure", disable=not progress)
+    for name in names:
         FIGURES[name](r)
+        bar.update(1)
+    bar.close()
     write_table(r)
     return r
