@@ -39,7 +39,7 @@ def test_a_tiny_gif_has_the_frames_asked_for(tmp_path):
     assert out == tmp_path / "swim.gif"
     count, size = frames_of(out)
     assert count == 3
-    assert size == (640, 304)
+    assert size == (960, 520)
     assert leftovers(tmp_path, {"swim.gif"}) == []  # no temporary file left behind
 
 
@@ -48,14 +48,14 @@ def test_sphere_and_cylinder_side_by_side(tmp_path):
                            compare_cylinder=True)
     count, size = frames_of(out)
     assert count == 2
-    assert size == (960, 304)  # two 3-D panels and the phi / shape column
+    assert size == (1300, 520)  # two 3-D panels and the phi / shape columns
 
 
 def test_the_low_level_api_takes_a_layout_a_gait_and_a_comparison(tmp_path):
     gait = paper_gait(load_layout("paper2022"))
     out = animate("paper2022", gait, None, gait.period / 2, tmp_path / "low.gif", fps=4, frames=2,
                   compare=["cylinder2022"])
-    assert frames_of(out) == (2, (960, 304))
+    assert frames_of(out) == (2, (1300, 520))
 
 
 def test_default_frames_follow_the_cycles(tmp_path, monkeypatch):
@@ -152,7 +152,8 @@ def test_masses_are_drawn_where_the_run_puts_them():
     expected_east = R * np.array([math.cos(theta_h + 0.35 + phi), math.sin(theta_h + 0.35 + phi), 0.0])
     expected_north = R * np.array([math.cos(theta_v) * math.cos(phi), math.cos(theta_v) * math.sin(phi),
                                    math.sin(theta_v)])
-    drawn = [np.array(line.get_data_3d()).ravel() for line in body.lines if line.get_marker() == "o"]
+    drawn = [np.array(line.get_data_3d()).ravel() for line in body.lines
+             if line.get_marker() == "o" and len(line.get_data_3d()[0]) == 1]
     assert any(np.allclose(point, expected_east) for point in drawn)
     assert any(np.allclose(point, expected_north) for point in drawn)
     assert abs(phi) > 1e-3  # the body has turned, so the check sees the rotation
@@ -173,3 +174,146 @@ def test_a_free_layout_is_refused_in_plain_words():
         prepare("paper2022_free", gait, None, 1.0)
     with pytest.raises(AnimationError, match="expected a Swimmer"):
         prepare(42, gait, None, 1.0)
+
+
+# -- the frame as teaching material (issue 16, item 6) ----------------------------------------
+
+
+def scene_of(monkeypatch, tmp_path, scenario, **options):
+    """The _Scene animate_scenario would write (nothing is written)."""
+    seen = {}
+    monkeypatch.setattr(animation_module, "_write", lambda scene, out, fps, dpi: seen.setdefault("scene", scene))
+    animate_scenario("paper2022", scenario, tmp_path / "x.gif", frames=4, **options)
+    return seen["scene"]
+
+
+def texts_of(figure):
+    from matplotlib.text import Text
+
+    return [text for text in figure.findobj(Text) if text.get_visible() and text.get_text()]
+
+
+@pytest.mark.parametrize("scenario, words", [
+    (Scenario(), ["smoothed Coulomb friction", r"$\tau_C$ = 3.4$\times$10$^{-3}$", r"$\theta_g$ = 1.2$\times$10$^{-4}$ rad"]),
+    (Scenario(friction="coulomb", tau_c=0.002, theta_g=0.0), ["Coulomb friction (stick-slip)", r"$\tau_C$ = 2$\times$10$^{-3}$", "no tilt"]),
+    (Scenario(friction="none", theta_g=0.0), ["no friction, no tilt"]),
+])
+def test_the_frame_states_the_environment(monkeypatch, tmp_path, scenario, words):
+    scene = scene_of(monkeypatch, tmp_path, scenario)
+    header = " ".join(text.get_text() for text in texts_of(scene.figure))
+    for word in words:
+        assert word in header
+
+
+def test_a_force_free_snapshot_says_so():
+    layout = load_layout("paper2022")
+    gait = paper_gait(layout)
+    figure = snapshot(prepare(layout, gait, None, gait.period / 4), 0.1)
+    assert any("no friction, no tilt" in text.get_text() for text in texts_of(figure))
+
+
+@pytest.mark.parametrize("compare", [False, True])
+def test_no_text_is_clipped_and_the_legends_keep_off_the_data(monkeypatch, tmp_path, compare):
+    scene = scene_of(monkeypatch, tmp_path, Scenario(), compare_cylinder=compare)
+    figure = scene.figure
+    for frame in (0, len(scene.times) - 1):  # the readout is longest at the end
+        scene.draw(frame)
+        figure.canvas.draw()
+        renderer = figure.canvas.get_renderer()
+        box = figure.bbox
+        for text in texts_of(figure):
+            extent = text.get_window_extent(renderer)
+            assert (extent.x0 >= box.x0 - 0.5 and extent.y0 >= box.y0 - 0.5
+                    and extent.x1 <= box.x1 + 0.5 and extent.y1 <= box.y1 + 0.5), text.get_text()
+    data = [axis.get_window_extent(renderer) for axis in figure.axes]
+    assert len(scene.legends) == len(scene.swimmers) + 2  # the tracks of each body, phi, the loop
+    for legend in scene.legends:
+        extent = legend.get_window_extent(renderer)
+        assert box.contains(extent.x0, extent.y0) and box.contains(extent.x1, extent.y1)
+        for region in data:
+            assert not extent.overlaps(region), [t.get_text() for t in legend.get_texts()]
+    # every mass's colour is in its body's legend
+    for swimmer, legend in zip(scene.swimmers, scene.legends):
+        labels = [text.get_text() for text in legend.get_texts()]
+        assert all(name.replace("_", " ") in labels for name in swimmer.tracks)
+
+
+def test_the_net_rotation_readout_is_that_of_an_independent_run(monkeypatch, tmp_path):
+    import re
+
+    from curvedswim.simulate import simulate
+
+    scenario = Scenario()
+    scene = scene_of(monkeypatch, tmp_path, scenario, cycles=2)
+    scene.draw(len(scene.times) - 1)
+    shown = float(re.search(r"paper2022 ([+-][0-9.]+)°", scene.readout.get_text()).group(1))
+    swimmer = Swimmer.from_layout("paper2022")
+    gait = scenario.build_gait(swimmer.layout)
+    run = simulate(swimmer.numeric, gait, scenario.build_environment(swimmer.numeric), 2 * gait.period,
+                   scenario.dt, method=scenario.method)
+    expected = math.degrees(run.phi[-1] - run.phi[0])
+    assert abs(expected) > 1.0  # the net motion the readout is there to show
+    assert shown == pytest.approx(expected, abs=0.006)
+
+
+def test_phi_bar_is_drawn_bold_over_the_raw_phi_and_alone_on_its_own_scale(monkeypatch, tmp_path):
+    scene = scene_of(monkeypatch, tmp_path, Scenario(friction="none", theta_g=0.0))
+    scene.draw(len(scene.times) - 1)
+    raw, average, _, t, phi, phi_bar, alone, _ = scene.phi_lines[0]
+    assert average.get_linewidth() >= 3 * raw.get_linewidth()
+    assert average.get_zorder() >= raw.get_zorder() and scene.phi_axis.lines.index(average) > scene.phi_axis.lines.index(raw)
+    shown = np.isfinite(phi_bar)
+    low, high = scene.phi_bar_axis.get_ylim()
+    assert low <= np.min(phi_bar[shown]) and np.max(phi_bar[shown]) <= high
+    drift = np.ptp(phi_bar[shown])
+    assert (high - low) < 2 * drift  # phi-bar fills its panel: its drift is visible
+    assert (high - low) < 0.5 * np.ptp(phi)  # a finer scale than the raw phi's
+    assert not scene.phi_bar_wait.get_visible()
+    scene.draw(0)
+    assert scene.phi_bar_wait.get_visible()  # before one cycle there is no phi-bar yet
+
+
+def test_default_animation_shows_enough_cycles(tmp_path, monkeypatch):
+    seen = {}
+    monkeypatch.setattr(animation_module, "_write", lambda scene, out, fps, dpi: seen.setdefault("scene", scene))
+    animate_scenario("paper2022", Scenario(friction="none", theta_g=0.0), tmp_path / "x.gif", frames=4)
+    gait = paper_gait(load_layout("paper2022"))
+    assert seen["scene"].times[-1] == pytest.approx(animation_module.DEFAULT_CYCLES * gait.period)
+    assert animation_module.DEFAULT_CYCLES >= 4
+
+
+def test_the_loop_arrows_point_along_the_gait():
+    layout = load_layout("paper2022")
+    gait = paper_gait(layout)
+    figure = snapshot(prepare(layout, gait, None, gait.period / 2), 1.0)
+    arrows = [text for text in figure.axes[-1].texts if text.get_gid() == "loop direction"]
+    assert len(arrows) >= 4
+    times = np.linspace(0.0, gait.period, 4001)
+    s, s_dot, _ = gait(times)
+    for arrow in arrows:
+        head, tail = np.array(arrow.xy), np.array(arrow.xyann)
+        middle = (head + tail) / 2
+        nearest = np.argmin(np.hypot(*(s - middle[:, None])))
+        assert np.hypot(*(s[:, nearest] - middle)) < 1e-3  # on the loop
+        tangent = s_dot[:, nearest] / np.hypot(*s_dot[:, nearest])
+        along = (head - tail) / np.hypot(*(head - tail))
+        assert along @ tangent > 0.999  # the way the gait goes, not against it
+
+
+def test_the_current_shape_is_marked_boldly():
+    layout = load_layout("paper2022")
+    gait = paper_gait(layout)
+    figure = snapshot(prepare(layout, gait, None, gait.period / 2), 0.2 * gait.period)
+    scene_point = [line for line in figure.axes[-1].lines if line.get_markersize() >= 12]
+    assert len(scene_point) == 1
+    assert np.allclose(np.ravel(scene_point[0].get_data()), gait(0.2 * gait.period)[0])
+
+
+def test_frames_from_the_kept_still_parts_match_a_full_draw(monkeypatch, tmp_path):
+    scene = scene_of(monkeypatch, tmp_path, Scenario(friction="none"))
+    fast = scene.image(2).astype(int)
+    scene.draw(2)
+    scene.figure.canvas.draw()
+    full = np.array(scene.figure.canvas.buffer_rgba()).astype(int)
+    assert fast.shape == full.shape == (520, 960, 4)
+    assert np.mean(np.abs(fast - full) > 40) < 0.002  # only where a mass passes behind the mesh

@@ -5,7 +5,7 @@ Fig. 2d for a sphere and a cylinder side by side).
     from curvedswim.animate import animate_scenario
     from curvedswim.scenario import Scenario
 
-    animate_scenario("paper2022", Scenario(), "swim.gif")                  # 2 cycles, 10 fps
+    animate_scenario("paper2022", Scenario(), "swim.gif")                  # 4 cycles, 10 fps
     animate_scenario("paper2022", Scenario(), "fig2d.gif", compare_cylinder=True)  # | cylinder2022
     animate_scenario("paper2022", Scenario(), "tiny.gif", frames=4)       # a test: 4 frames
 
@@ -16,10 +16,17 @@ phi(t) about +z, and the tracks (the curves each mass can reach over the layout'
 shape box) turned with them.  Time runs ``frames_per_cycle`` frames per period of the
 gait (the video plays faster than real time: one 10.73 s period in 2.4 s at 10 fps).
 
-A ``.gif`` is written with Pillow; a ``.mp4`` needs ``ffmpeg`` on PATH (else an
-:class:`AnimationError` suggests a ``.gif``).  The file appears atomically (a
-temporary file in the same folder, then ``os.replace``).  No pyplot is used: the
-figure has its own Agg canvas, so a notebook's backend is left alone, and
+The frame states the environment (friction law and tau_C, tilt theta_g, or "no friction,
+no tilt"), draws phi(t) thin under its cycle average phi-bar in bold, phi-bar alone on its
+own scale (its drift, about 1 degree a cycle for the paper's robot, is what swims), the loop
+in shape space with arrows along its direction and the current shape, a legend for the
+tracks and markers, and the net rotation phi(t) - phi(0) in degrees.  The default is
+DEFAULT_CYCLES = 4 periods: phi-bar needs one before it starts.
+
+A ``.gif`` is written with Pillow (the still parts of the frame drawn once); a ``.mp4``
+needs ``ffmpeg`` on PATH (else an :class:`AnimationError` suggests a ``.gif``).  The file
+appears atomically (a temporary file in the same folder, then ``os.replace``).  No pyplot is
+used: the figure has its own Agg canvas, so a notebook's backend is left alone, and
 :func:`build_animation` gives the figure and the ``FuncAnimation`` for
 ``animation.to_jshtml()``.
 """
@@ -44,6 +51,7 @@ from .scene import (  # the figure, re-exported: the public names of animations
     _scene,
     _Scene,
     build_animation,
+    describe_environment,
     position_function,
     snapshot,
     track_curves,
@@ -62,6 +70,7 @@ __all__ = [
     "animate_scenario",
     "build_animation",
     "check_output",
+    "describe_environment",
     "frame_times",
     "position_function",
     "prepare",
@@ -72,6 +81,7 @@ __all__ = [
 
 FORMATS = (".gif", ".mp4")
 FRAMES_PER_CYCLE = 24
+DEFAULT_CYCLES = 4  # phi-bar needs one cycle; three more show its drift of about 1 deg a cycle
 MAX_DEFAULT_FRAMES = 400  # a long run (a Sequence) is shown coarser rather than as a huge file
 # -- one simulated swimmer ----------------------------------------------------------------------
 
@@ -118,8 +128,8 @@ def prepare(
     model: a Swimmer, NumericModel, ShapeDynamics, Layout or layout name/path.  gait: a Gait of
     its shape variables.  environment: an Environment, a function numeric ->
     Environment (so one recipe fits models of different mass), or None (force-free).
-    t_end (s): default two periods of the gait (a Sequence: all of it).  The run keeps samples every
-    ``output_dt`` (default period / 64) for the phi(t) panel.
+    t_end (s): default DEFAULT_CYCLES (4) periods of the gait (a Sequence: all of it).  The run
+    keeps samples every ``output_dt`` (default period / 64) for the phi(t) panel.
     """
     from .simulate import simulate
 
@@ -143,14 +153,15 @@ def prepare(
         run,
         position_function(numeric.model),
         track_curves(numeric.model),
+        environment,
     )
 
 
 def _default_end(gait) -> float:
-    """Two periods of a periodic gait; the whole of a Sequence."""
+    """DEFAULT_CYCLES periods of a periodic gait; the whole of a Sequence."""
     from .gaits import Sequence
 
-    return float(gait.period) if isinstance(gait, Sequence) else 2.0 * float(gait.period)
+    return float(gait.period) if isinstance(gait, Sequence) else DEFAULT_CYCLES * float(gait.period)
 
 
 def _default_frames(t_end: float, cycle: float, frames_per_cycle) -> int:
@@ -204,7 +215,9 @@ def _write(what, out, fps, dpi) -> Path:
     handle, temporary = tempfile.mkstemp(dir=out.parent, prefix=f".{out.stem}.", suffix=out.suffix)
     os.close(handle)
     try:
-        if isinstance(what, _Scene):
+        if isinstance(what, _Scene) and out.suffix.lower() == ".gif":
+            _write_gif(what, temporary, fps)
+        elif isinstance(what, _Scene):
             with writer.saving(what.figure, temporary, dpi):
                 for frame in range(len(what.times)):
                     what.draw(frame)
@@ -219,6 +232,30 @@ def _write(what, out, fps, dpi) -> Path:
         Path(temporary).unlink(missing_ok=True)
         raise
     return out
+
+
+def _write_gif(scene: _Scene, path, fps: int) -> None:
+    """The frames of a scene as a looping GIF (what matplotlib's PillowWriter writes, with
+    each frame from :meth:`_Scene.image`: the still parts of the frame are drawn once)."""
+    from PIL import Image
+
+    frames = []
+    for frame in range(len(scene.times)):
+        scene.draw(frame)  # the frame's state (a test may interrupt here)
+        rgb = Image.fromarray(scene.image(frame)).convert("RGB")
+        # max coverage keeps the small saturated areas (the track colours) in the palette,
+        # which an adaptive (median cut) palette merges into the curvature map's shades
+        frames.append(
+            rgb.quantize(256, method=Image.Quantize.MAXCOVERAGE, dither=Image.Dither.NONE)
+        )
+    frames[0].save(
+        path,
+        format="GIF",
+        save_all=True,
+        append_images=frames[1:],
+        duration=int(1000 / fps),
+        loop=0,
+    )
 
 
 def animate(
@@ -241,7 +278,7 @@ def animate(
 ) -> Path:
     """Simulate and animate ``model`` (a Swimmer, NumericModel, ShapeDynamics, Layout or
     layout name/path) driven by ``gait`` in ``environment`` (an Environment, a function
-    numeric -> Environment, or None for force-free) from t = 0 to t_end (s; default two
+    numeric -> Environment, or None for force-free) from t = 0 to t_end (s; default four
     periods, or all of a Sequence), and write ``out`` (.gif or .mp4).
 
     compare: other models (one, or a list) shown beside it with the same gait and
@@ -271,7 +308,7 @@ def animate_scenario(
     layout_name,
     scenario=None,
     out="swim.gif",
-    cycles: float = 2,
+    cycles: float = DEFAULT_CYCLES,
     fps: int = 10,
     compare_cylinder: bool = False,
     frames: int | None = None,

@@ -1,7 +1,8 @@
 """A 3-D animation of the swimmer, with phi(t) and the shape loop (``curvedswim animate``).
 
-Draw the surface, the tracks and the moving masses turned by the body's phi(t), with phi(t) and the
-shape-space loop beside it. GIF (Pillow) or MP4 (only when ffmpeg is installed).
+Draw the surface, the tracks and the moving masses turned by the body's phi(t), with phi(t) under
+its cycle average, the cycle average alone, the shape-space loop with its direction, the
+environment and the net rotation in degrees. GIF (Pillow) or MP4 (only when ffmpeg is installed).
 """
 
 from __future__ import annotations
@@ -9,6 +10,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from .common import add_scenario_flags, finite_float, scenario_from, verb_parser
+
+DEFAULT_CYCLES = 4  # curvedswim.animate.DEFAULT_CYCLES (not imported: --help stays quick)
 
 
 def add_parser(commands):
@@ -18,7 +21,11 @@ def add_parser(commands):
         "--out", type=Path, default=Path("swim.gif"), metavar="F", help=".gif or .mp4"
     )
     parser.add_argument(
-        "--cycles", type=finite_float, default=2.0, help="gait periods to show (default 2)"
+        "--cycles",
+        type=finite_float,
+        default=float(DEFAULT_CYCLES),
+        help=f"gait periods to show (default {DEFAULT_CYCLES}: the cycle average needs one, "
+        "and its net drift shows over the others)",
     )
     parser.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
     parser.add_argument(
