@@ -1,146 +1,363 @@
-"""The geometric phase without friction: one force-free cycle (Fig. 1b), the curvature map
-with the loops of several phase offsets (Fig. 2c) and the initial velocity against phi_d
-(Fig. 3b)."""
+"""The geometric phase without friction: one force-free cycle and its gait diagram (Fig. 1b),
+the curvature map with the loops of several phase offsets (Fig. 2c) and the initial velocity
+against phi_d (Fig. 3b).
+
+The symmetry behind Fig. 3b's two starts.  The robot is its own mirror image under
+theta_h -> -theta_h: the inertia I(s) is even and the internal momentum a(s, s_dot) odd in
+theta_h, the friction law is odd in phi_dot and the well's torque -tau_g phi odd in phi, so the
+mirror image of a run (theta_h -> -theta_h, phi -> -phi, L -> -L) is again a run.  The mirror
+image of the sinusoid of phase offset phi_d,
+(-A sin(w t), c + A sin(w t + phi_d)), is the sinusoid of phi_d - 180 deg started half a period
+later: (A sin(w t + pi), c + A sin(w t + pi + phi_d - pi)).  So the mirror image of "null gait
+(phi_d = 0) for 10 cycles, a blend of T/2, then phi_d + 180 deg", all started with theta_h rising,
+is "the null gait of the other diagonal (phi_d = 180 deg) for 10 cycles, the blend, then phi_d",
+every gait half a period later (theta_h falling first).  Its omega_i is exactly minus that of
+phi_d + 180 deg started the present way; the tilt does not break this (its well is centred on
+phi = 0, where every run starts).  The loop of -phi_d is that of +phi_d run backwards, not its
+mirror image (the mirror image of the phi_d = 30 deg loop is the -150 deg loop), so only at
+phi_d = +-90 deg is the mirrored start of -phi_d the mirror image of +phi_d's present start.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from ..environment import Environment
-from ..gaits import Blend, Segment, Sequence
 from ..files import new_figure
+from ..gaits import Blend, Segment, Sequence
+from ..gaits.periodic import Sinusoid
+from ..scenario import PAPER_TAU_C
 from ..simulate import simulate
 from ..theory import Theory
 from .core import PHASES_DEG, Reproduction
 
-__all__ = ["fig1b", "fig2c", "fig3b"]
+__all__ = ["FIG2C_PHASES_DEG", "NULL_CYCLES", "AVERAGED_CYCLES", "fig1b", "fig2c", "fig3b"]
+
+FIG2C_PHASES_DEG = (-120, -60, 30, 90, 150)  # five different ellipses (+-phi_d share one)
+HIGHLIGHTED_DEG = 90  # the loop whose enclosed area is hatched
+CURVATURE_RESOLUTION = 150  # cells per side of the curvature map drawn and written
+NULL_CYCLES = 10  # cycles of the null gait before the swimming gait (Fig. 3b)
+AVERAGED_CYCLES = 3  # omega_i is the mean of phi_dot over these cycles after the blend
+PRESENT, MIRRORED = "theta_h rising first", "theta_h falling first"
 
 
 def fig1b(r: Reproduction):
-    """phi(t) over one force-free cycle, coloured by stroke quarter, and the gait diagram."""
+    """phi(t) over one force-free cycle of phi_d = 90 deg, coloured by stroke (quarter of the
+    cycle), and the gait diagram theta_v(theta_h) in the same colours, with the direction."""
     T = r.scenario.period  # s, the gait's period
     gait = r.gait()
-    run = simulate(r.sphere, gait, Environment(), T, T / 2000, "rk4", output_dt=T / 400)
-    figure, (upper, lower) = new_figure(2, 1, sharex=True, figsize=(6.5, 5.5))
-    for quarter in range(4):
-        inside = (run.t >= quarter * T / 4) & (run.t <= (quarter + 1) * T / 4)
-        upper.plot(
-            run.t[inside],
-            run.phi[inside],
-            lw=2.5,
-            color=f"C{quarter}",
-            label=f"stroke {quarter + 1}",
+    samples = 400  # per cycle, 100 per stroke
+    run = simulate(r.sphere, gait, Environment(), T, T / 2000, "rk4", output_dt=T / samples)
+    phase = Theory(r.sphere, gait, Environment()).omega_g * T  # rad
+    theta_h, theta_v = run.shape[0], run.shape[1]
+    figure, (upper, lower) = new_figure(
+        2, 1, figsize=(6.4, 8.0), gridspec_kw={"height_ratios": [1.0, 1.6]}
+    )
+    figure.set_layout_engine("constrained")
+    columns = {key: [] for key in ("t [s]", "theta_h [rad]", "theta_v [rad]", "phi [rad]")}
+    columns["stroke"] = []
+    quarter = samples // 4
+    for stroke in range(4):
+        inside = slice(stroke * quarter, (stroke + 1) * quarter + 1)  # shares its ends
+        color = f"C{stroke}"
+        label = f"stroke {stroke + 1}"
+        upper.plot(run.t[inside], run.phi[inside], lw=2.5, color=color, label=label)
+        lower.plot(theta_h[inside], theta_v[inside], lw=2.5, color=color, label=label)
+        middle = stroke * quarter + quarter // 2
+        lower.annotate(
+            "",
+            xy=(theta_h[middle + 2], theta_v[middle + 2]),
+            xytext=(theta_h[middle - 2], theta_v[middle - 2]),
+            arrowprops={"arrowstyle": "-|>", "color": color, "lw": 2, "mutation_scale": 22},
         )
+        for key, values in zip(columns, (run.t, theta_h, theta_v, run.phi)):
+            columns[key].extend(values[inside])
+        columns["stroke"].extend([stroke + 1] * len(run.t[inside]))
+    lower.plot(theta_h[0], theta_v[0], "ko", ms=6, label="start, $t = 0$")
+    upper.axhline(0, color="0.8", lw=0.8, zorder=0)
+    upper.set_xlabel("$t$ (s)")
     upper.set_ylabel(r"$\phi$ (rad)")
     upper.set_title(
-        r"one force-free cycle, $\varphi_d = 90^\circ$: net $\Delta\phi = $"
-        + f"{run.phi[-1]:.4f} rad",
+        r"one force-free cycle, $\varphi_d = 90^\circ$: $\phi(T) = $"
+        + f"{run.phi[-1]:.5f} rad"
+        + r" $= \omega_g T$",
         fontsize=10,
     )
-    upper.legend(fontsize=8)
-    lower.plot(run.t, run.shape[0], label=r"$\theta_h$")
-    lower.plot(run.t, run.shape[1], label=r"$\theta_v$")
-    lower.set_xlabel("$t$ (s)")
-    lower.set_ylabel("motor angle (rad)")
-    lower.legend(fontsize=8)
-    figure.tight_layout()
+    upper.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    lower.set_aspect("equal")
+    lower.set_xlabel(r"$\theta_h$ (rad)")
+    lower.set_ylabel(r"$\theta_v$ (rad)")
+    lower.set_title("gait diagram: the loop in shape space, strokes 1-4", fontsize=10)
+    lower.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     r.save(figure, "fig1b_one_cycle")
+    r.write_data(
+        "fig1b_one_cycle",
+        "one force-free cycle: phi(t) and the gait diagram, by stroke (quarter of the cycle; "
+        "each stroke's end point is also the next one's first)",
+        {"phi_d [deg]": 90.0, "T [s]": T, "method": "rk4", "dt [s]": T / 2000},
+        columns,
+    )
     r.add(
         "force-free phase per cycle",
         run.phi[-1],
         "rad",
         "simulation",
-        "RK4, T/2000, phi_d = 90 deg",
+        f"RK4, T/2000, phi_d = 90 deg; omega_g T by quadrature = {phase:.10f} rad",
     )
+
+
+def _signed_area(theta_h, theta_v) -> float:
+    """The loop's area by the shoelace formula, rad^2: positive counter-clockwise."""
+    return 0.5 * float(np.sum(theta_h * np.roll(theta_v, -1) - np.roll(theta_h, -1) * theta_v))
 
 
 def fig2c(r: Reproduction):
-    """The curvature (height function) map with the loops of several phi_d and their phases."""
+    """The curvature map F(theta_h, theta_v) with the loops of several phi_d, each with its
+    direction and omega_g T = the integral of F over what it encloses (counter-clockwise)."""
     from ..geometry import curvature_map
 
     T = r.scenario.period  # s, the gait's period
+    s1, s2, F = curvature_map(r.sphere, CURVATURE_RESOLUTION)
+    figure, axis = new_figure(figsize=(6.6, 7.0))
+    figure.set_layout_engine("constrained")
+    from matplotlib import colormaps
+    from matplotlib.colors import ListedColormap, to_rgb
 
-    s1, s2, F = curvature_map(r.sphere, 300)
-    figure, axis = new_figure(figsize=(6.2, 5.2))
-    # rasterized: a PDF of the mesh's vector cells took 15 s to write
-    mesh = axis.pcolormesh(s1, s2, F, cmap="Reds", shading="auto", rasterized=True)
-    figure.colorbar(mesh, ax=axis, label=r"curvature $F$ (rad$^{-1}$)")
-    t = np.linspace(0, T, 400)
-    for index, degrees in enumerate((30, 60, 90, 120, 150)):
+    light = ListedColormap(colormaps["Reds"](np.linspace(0.0, 0.6, 256)))  # the loops show on it
+    mesh = axis.pcolormesh(s1, s2, F, cmap=light, vmin=0, shading="gouraud", rasterized=True)
+    figure.colorbar(mesh, ax=axis, label=r"curvature $F$ (rad$^{-1}$)", shrink=0.75)
+    t = np.linspace(0, T, 401)
+    loops = {key: [] for key in ("phi_d [deg]", "t [s]", "theta_h [rad]", "theta_v [rad]")}
+    loops["omega_g T [rad]"] = []
+    (low_h, low_v), (high_h, high_v) = r.sphere.layout.lower, r.sphere.layout.upper
+    for index, degrees in enumerate(FIG2C_PHASES_DEG):
         gait = r.gait(degrees)
         shape = gait(t)[0]
         phase = Theory(r.sphere, gait, Environment(), samples=2048).omega_g * T
+        color = f"C{index}"
+        way = "counter-clockwise" if _signed_area(*shape[:, :-1]) > 0 else "clockwise"
+        if degrees == HIGHLIGHTED_DEG:
+            axis.fill(
+                shape[0],
+                shape[1],
+                facecolor="none",
+                edgecolor=(*to_rgb(color), 0.5),
+                hatch="//",
+                hatch_linewidth=0.6,
+                lw=0,
+            )
         axis.plot(
             shape[0],
             shape[1],
-            color=f"C{index}",
-            lw=1.6,
-            label=rf"$\varphi_d$ = {degrees}$^\circ$: $\omega_g T$ = {phase:.4f} rad",
+            color=color,
+            lw=1.8,
+            label=rf"$\varphi_d = {degrees}^\circ$: $\omega_g T = {phase:+.4f}$ rad, {way}",
         )
+        # two arrows, at the loop's points farthest from the box's edges (and half a cycle on)
+        margin = np.minimum.reduce(
+            [shape[0] - low_h, high_h - shape[0], shape[1] - low_v, high_v - shape[1]]
+        )
+        first = int(np.argmax(margin[:200]))
+        for k in (first, first + 200):
+            axis.annotate(
+                "",
+                xy=(shape[0, k + 3], shape[1, k + 3]),
+                xytext=(shape[0, k - 3], shape[1, k - 3]),
+                arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.8, "mutation_scale": 18},
+            )
+        for key, values in zip(
+            loops, ([degrees] * len(t), t, shape[0], shape[1], [phase] * len(t))
+        ):
+            loops[key].extend(values)
+    axis.set_aspect("equal")
     axis.set_xlabel(r"$\theta_h$ (rad)")
     axis.set_ylabel(r"$\theta_v$ (rad)")
-    axis.legend(fontsize=7, loc="lower center")
-    axis.set_title("geometric phase = area integral of the curvature", fontsize=10)
-    figure.tight_layout()
+    axis.set_title(
+        r"geometric phase $\omega_g T$ = integral of $F$ over the enclosed area"
+        "\n"
+        rf"(hatched: the $\varphi_d = {HIGHLIGHTED_DEG}^\circ$ loop's), positive counter-clockwise;"
+        "\n"
+        r"$\varphi_d \to -\varphi_d$ runs the same loop backwards",
+        fontsize=10,
+    )
+    figure.legend(fontsize=8, loc="outside lower center", ncol=1)
     r.save(figure, "fig2c_curvature_map")
+    settings = {"T [s]": T, "loop samples": len(t)}
+    r.write_data(
+        "fig2c_curvature_map",
+        "the loops of several phi_d in shape space and their omega_g T (one row per sample)",
+        settings,
+        loops,
+    )
+    grid1, grid2 = np.meshgrid(s1, s2)
+    r.write_data(
+        "fig2c_curvature_map_curvature",
+        "the curvature map drawn behind the loops, at the centres of a grid of cells",
+        {"grid": f"{CURVATURE_RESOLUTION} x {CURVATURE_RESOLUTION} cells of the layout box"},
+        {
+            "theta_h [rad]": grid1.ravel(),
+            "theta_v [rad]": grid2.ravel(),
+            "F [1/rad]": F.ravel(),
+        },
+    )
+
+
+def _half_period_later(gait: Sinusoid) -> Sinusoid:
+    """The same sinusoid started half a period later: theta_h falling first."""
+    return Sinusoid(gait.names, gait.period, gait.amplitude, gait.centre, gait.phase + math.pi)
+
+
+def _after_null(r: Reproduction, degrees: float, mirrored: bool) -> float:
+    """omega_i (rad/s): phi's mean rate over AVERAGED_CYCLES cycles from the end of the T/2
+    blend that follows NULL_CYCLES cycles of the null gait, with friction and the well.
+    ``mirrored``: the null gait of the other diagonal, every gait half a period later (the
+    mirror image of the present start of phi_d + 180 deg; see the module's docstring)."""
+    T = r.scenario.period  # s
+    null, swim = r.gait(0.0), r.gait(degrees)
+    if mirrored:
+        null, swim = _half_period_later(r.gait(180.0)), _half_period_later(swim)
+    switched = Sequence(
+        [Segment(null, cycles=NULL_CYCLES), Blend(T / 2), Segment(swim, cycles=AVERAGED_CYCLES)]
+    )
+    start = NULL_CYCLES * T + T / 2  # s, the end of the blend
+    run = simulate(
+        r.sphere,
+        switched,
+        r.environment(),
+        start + AVERAGED_CYCLES * T,
+        T / 500,
+        "rk4",
+        output_dt=T / 2,
+    )
+    marks = [int(np.argmin(np.abs(run.t - (start + k * T)))) for k in (0, AVERAGED_CYCLES)]
+    return float((run.phi[marks[1]] - run.phi[marks[0]]) / (AVERAGED_CYCLES * T))
 
 
 def fig3b(r: Reproduction):
-    """The initial velocity against phi_d: omega_g, the force-free first cycle, the first
-    cycle after a null gait with friction and tilt, and the cylinder."""
+    """The initial velocity against phi_d: omega_g, the force-free first cycle, the cycles
+    after a null gait with friction and tilt (theta_h rising first, and the mirror image:
+    falling first), and the cylinder."""
     T = r.scenario.period  # s, the gait's period
-    null = r.gait(0.0)
-    environment = r.environment()
-    rows = []
+    free_environment = Environment()
+    series = {
+        "force-free, first cycle": [],
+        f"after a null gait, {PRESENT}": [],
+        f"after a null gait, {MIRRORED}": [],
+        "cylinder, force-free, first cycle": [],
+    }
+    omega_g = []
     for degrees in PHASES_DEG:
         swim = r.gait(degrees)
-        omega_g = Theory(r.sphere, swim, Environment(), samples=2048).omega_g
-        free = simulate(r.sphere, swim, Environment(), T, T / 500, "rk4", output_dt=T).phi[-1] / T
-        switched = Sequence([Segment(null, cycles=10), Blend(T / 2), Segment(swim, cycles=4)])
-        start = 10 * T + T / 2
-        run = simulate(
-            r.sphere, switched, environment, start + 3 * T, T / 500, "rk4", output_dt=T / 500
+        omega_g.append(Theory(r.sphere, swim, free_environment, samples=2048).omega_g)
+        free = simulate(r.sphere, swim, free_environment, T, T / 500, "rk4", output_dt=T)
+        cylinder = simulate(
+            r.cylinder, r.gait(degrees, "cylinder"), free_environment, T, T / 500, "rk4",
+            output_dt=T,
+        )  # fmt: skip
+        values = (
+            free.phi[-1] / T,
+            _after_null(r, degrees, mirrored=False),
+            _after_null(r, degrees, mirrored=True),
+            cylinder.phi[-1] / T,
         )
-        marks = [int(np.argmin(np.abs(run.t - (start + k * T)))) for k in (0, 3)]
-        after_null = (run.phi[marks[1]] - run.phi[marks[0]]) / (3 * T)
-        cylinder_gait = r.gait(degrees, "cylinder")
-        cylinder = (
-            simulate(r.cylinder, cylinder_gait, Environment(), T, T / 500, "rk4", output_dt=T).phi[
-                -1
-            ]
-            / T
-        )
-        rows.append((degrees, omega_g, free, after_null, cylinder))
-    degrees, omega_g, free, after_null, cylinder = map(np.array, zip(*rows))
-    figure, axis = new_figure(figsize=(6.5, 4.5))
+        for name, value in zip(series, values):
+            series[name].append(value)
+    degrees = np.array(PHASES_DEG, dtype=float)
+    omega_g = np.array(omega_g)
+    series = {name: np.array(values) for name, values in series.items()}
     fine = np.linspace(-170, 170, 69)
-    curve = [Theory(r.sphere, r.gait(d), Environment(), samples=1024).omega_g for d in fine]
-    axis.plot(fine, curve, "k--", label=r"$\omega_g$ (geometric phase)")
-    axis.plot(degrees, free, "o", label="simulation, force-free, first cycle")
-    axis.plot(
-        degrees,
-        after_null,
-        "s",
-        label=r"simulation, after a null gait, $\tau_C$ = 3.4e-3, first 3 cycles",
+    curve = np.array(
+        [Theory(r.sphere, r.gait(d), free_environment, samples=1024).omega_g for d in fine]
     )
-    axis.plot(degrees, cylinder, "^", label="cylinder, force-free")
-    axis.axhline(0, color="0.8", lw=0.8)
+
+    figure, axis = new_figure(figsize=(6.6, 6.0))
+    figure.set_layout_engine("constrained")
+    axis.plot(fine, curve, "k--", label=r"$\omega_g$ (geometric phase)")
+    markers = {
+        "force-free, first cycle": ("o", 7),
+        f"after a null gait, {PRESENT}": ("s", 6),
+        f"after a null gait, {MIRRORED}": ("D", 5),
+        "cylinder, force-free, first cycle": ("^", 6),
+    }
+    labels = {
+        "force-free, first cycle": "simulation, force-free, first cycle",
+        f"after a null gait, {PRESENT}": r"after a null gait, $\theta_h$ rising first",
+        f"after a null gait, {MIRRORED}": r"after a null gait, $\theta_h$ falling first "
+        r"(mirror image of $\varphi_d \pm 180^\circ$)",
+        "cylinder, force-free, first cycle": "cylinder, force-free, first cycle",
+    }
+    for name, values in series.items():
+        marker, size = markers[name]
+        axis.plot(degrees, values, marker, ms=size, label=labels[name])
+    axis.axhline(0, color="0.8", lw=0.8, zorder=0)
     axis.set_xlabel(r"$\varphi_d$ (deg)")
     axis.set_ylabel(r"initial velocity $\omega_i$ (rad/s)")
-    axis.legend(fontsize=7)
-    figure.tight_layout()
+    axis.set_title(
+        rf"after a null gait: $\tau_C = {PAPER_TAU_C * 1e3:.1f}\times 10^{{-3}}$ "
+        r"kg m$^2$/s$^2$ and the tilt well;"
+        "\n"
+        rf"$\omega_i$ = mean $\dot\phi$ over the first {AVERAGED_CYCLES} cycles of the swimming "
+        "gait,\n"
+        rf"from the end of the $T/2$ blend that follows {NULL_CYCLES} cycles of the null gait",
+        fontsize=9,
+    )
+    figure.legend(fontsize=8, loc="outside lower center", ncol=2)
     r.save(figure, "fig3b_initial_velocity")
+
+    columns = {"series": [], "phi_d [deg]": [], "omega_i [rad/s]": [], "omega_g [rad/s]": []}
+    columns["omega_i / omega_g"] = []
+    rows = [("omega_g, formula", fine, curve, curve)]
+    rows += [(name, degrees, values, omega_g) for name, values in series.items()]
+    for name, phases, values, reference in rows:
+        columns["series"].extend([name] * len(phases))
+        columns["phi_d [deg]"].extend(phases)
+        columns["omega_i [rad/s]"].extend(values)
+        columns["omega_g [rad/s]"].extend(reference)
+        columns["omega_i / omega_g"].extend(
+            np.divide(values, reference, out=np.full(len(values), np.nan), where=reference != 0)
+        )
+    r.write_data(
+        "fig3b_initial_velocity",
+        "initial velocity omega_i against phi_d (one row per phi_d and series; omega_g is the "
+        "sphere's, also on the cylinder's rows)",
+        {
+            "T [s]": T,
+            "tau_C [kg m^2/s^2]": PAPER_TAU_C,
+            "theta_g [rad]": r.scenario.theta_g,
+            "null cycles": NULL_CYCLES,
+            "blend [s]": T / 2,
+            "averaged cycles": AVERAGED_CYCLES,
+            "method": "rk4",
+            "dt [s]": T / 500,
+        },
+        columns,
+    )
     r.add(
-        "max |omega_i - omega_g|, force-free",
-        np.max(np.abs(free - omega_g)),
+        "max |omega_i - omega_g|, force-free first cycle",
+        np.max(np.abs(series["force-free, first cycle"] - omega_g)),
         "rad/s",
         "simulation",
     )
-    r.add(
-        "omega_i / omega_g after a null gait, phi_d = 90 deg",
-        after_null[degrees == 90][0] / omega_g[degrees == 90][0],
-        "",
-        "simulation",
-        "friction and tilt: start-up is not force-free (see the issue-4 note)",
+    window = (
+        f"mean over {AVERAGED_CYCLES} cycles from the end of the T/2 blend after "
+        f"{NULL_CYCLES} null cycles; tau_C and the tilt well"
     )
-    r.add("max |omega_i| on the cylinder", np.max(np.abs(cylinder)), "rad/s", "simulation")
+    for start in (PRESENT, MIRRORED):
+        ratios = series[f"after a null gait, {start}"] / omega_g
+        for phi_d, ratio in zip(PHASES_DEG, ratios):
+            r.add(
+                f"omega_i / omega_g after a null gait, phi_d = {phi_d} deg, {start} "
+                "(paper: omega_i matches omega_g in both directions)",
+                ratio,
+                "",
+                "simulation",
+                window,
+            )
+    r.add(
+        "max |omega_i| on the cylinder (paper: no significant net movement)",
+        np.max(np.abs(series["cylinder, force-free, first cycle"])),
+        "rad/s",
+        "simulation",
+    )
