@@ -8,7 +8,7 @@ largest change of phi_end and phi_ss over the 64 runs against dt = 0.005 s.
 
     python benchmarks/sweep_speed.py [--repeats 3] [--out FILE.md]
 
-Target (issue 3): under 1 s warm on 2 cores.  A miss prints MISS; it is not an error.
+Target (issue 15): under 1 s warm on 2 cores, 1.8x or more over one core.  A miss prints MISS; it is not an error.
 """
 
 from __future__ import annotations

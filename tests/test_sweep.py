@@ -122,3 +122,37 @@ def test_range_messages_are_specific():
         parse_values("1e-3:2e-3:0")
     with pytest.raises(SweepError, match="positive ends"):
         parse_values("log:0:1:3")
+
+
+@pytest.mark.parametrize("method,dt", [("rk4", 0.02), ("rk4", 0.01), ("euler", 0.005)])
+def test_tabulated_rows_equal_simulate_with_the_same_samples(paper_numeric, method, dt):
+    """A sweep of an environment number runs its values four to a step with the gait's terms
+    tabulated once per period (sweep_march); phi_end, L_end and phi_ss, L_ss (from samples
+    every period / 16, as the sweep takes them) equal simulate's to round-off."""
+    from curvedswim.sweep_march import LANES, sweep_march
+
+    scenario = Scenario(method=method, dt=dt, t_end=60.0)
+    values = [1e-3, 2.5e-3, 4e-3, 7e-3, 1.1e-2]  # not a whole number of lanes: one is padded
+    gait = scenario.build_gait(paper_numeric.layout)
+    march = sweep_march(paper_numeric, scenario, "tau_c", {v: gait for v in values},
+                        gait.period / sweep_module.SAMPLES_PER_PERIOD, True)
+    assert march.lanes == LANES and march.table is not None
+    result = run_sweep(paper_numeric, scenario, "tau_c", values, workers=2, progress=False)
+    for row, value in zip(result.rows, values):
+        run = scenario.replace(tau_c=value)
+        alone = simulate(paper_numeric, gait, run.build_environment(paper_numeric), run.t_end,
+                         run.dt, run.method, output_dt=gait.period / sweep_module.SAMPLES_PER_PERIOD)
+        steady = alone.steady_state()
+        for column, expected, scale in (("phi_end", alone.phi[-1], 1e-15), ("L_end", alone.L[-1], 1e-17),
+                                        ("phi_ss", steady.phi_ss, 1e-15), ("L_ss", steady.L_ss, 1e-17)):
+            assert float(row[column]) == pytest.approx(expected, rel=1e-12, abs=scale), column
+        assert row["steady_converged"] == str(steady.converged)
+
+
+def test_a_period_off_the_grid_or_a_gait_parameter_runs_the_direct_march(paper_numeric):
+    from curvedswim.sweep_march import sweep_march
+
+    gait = SHORT.replace(period=10.7301).build_gait(paper_numeric.layout)
+    off_grid = sweep_march(paper_numeric, SHORT.replace(period=10.7301), "tau_c", {1e-3: gait}, 1.0, True)
+    swept_gait = sweep_march(paper_numeric, SHORT, "amplitude_h", {0.2: gait}, 1.0, True)
+    assert off_grid.table is None and swept_gait.table is None and off_grid.lanes == 1

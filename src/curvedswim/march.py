@@ -9,7 +9,10 @@ and 16 chunks (mapaccum, every chunk's end kept), compiled to C by content, and
 :meth:`March.march` walks them: few Python calls, memory bounded by the samples.  The
 body's motion about z (simulate) and the free rotation in SO(3) share it; the stick-slip
 scheme takes the same grid, with event-guarded steps of its own.  A run that keeps only its
-end state (``fold_rest``) also folds the steps after the last whole chunk in one call.
+end state (``fold_rest``) also folds the steps after the last whole chunk in one call.  A step
+may take a third input ``step(X, p, g)``, a column of numbers per step that every run shares
+(a sweep's tabulated gait terms): :meth:`March.march` then asks ``table(first, count)`` for
+the columns of the steps first .. first + count - 1 and hands them to every run unrepeated.
 """
 
 from __future__ import annotations
@@ -134,12 +137,18 @@ class March:
         """The length of p."""
         return self.functions["step"].size1_in(1)
 
+    @property
+    def tabulated(self) -> bool:
+        """True when the step takes a third input, one shared column per step."""
+        return self.functions["step"].n_in() == 3
+
     def march(
         self,
         states: np.ndarray,
         parameters: np.ndarray | None = None,
         workers: int = 1,
         progress=None,
+        table=None,
     ) -> np.ndarray:
         """Integrate N runs from t = 0 to the grid's end.
 
@@ -153,6 +162,9 @@ class March:
             Threads the N runs are spread over.
         progress : callable, optional
             Called with the number of steps done since the last call.
+        table : callable, optional
+            ``table(first, count)``: the shared columns (array (rows, count)) of the steps
+            first .. first + count - 1, for a step with a third input (:attr:`tabulated`).
 
         Returns
         -------
@@ -162,35 +174,73 @@ class March:
         states = np.asarray(states, dtype=float)
         size, runs = states.shape
         parameters = ca.DM(np.zeros((0, runs)) if parameters is None else parameters)
-        functions = (
-            self.functions
-            if runs == 1
-            else {
-                name: function.map(runs, "thread", max(1, min(workers, runs)))
+        threads = max(1, min(workers, runs))
+        if runs == 1:
+            functions = self.functions
+        elif self.tabulated:  # input 2, the table, is the same for every run
+            functions = {
+                name: _shared_table_map(function, runs, threads)
                 for name, function in self.functions.items()
             }
-        )
+        else:
+            functions = {
+                name: function.map(runs, "thread", threads)
+                for name, function in self.functions.items()
+            }
+
+        def call(name, state, first, count):
+            arguments = [state, parameters]
+            if self.tabulated:
+                arguments.append(table(first, count))
+            return np.asarray(functions[name](*arguments))
+
         samples = [states]
-        outputs = self.grid.outputs
+        outputs, output_steps = self.grid.outputs, self.output_steps
         for name, block in [*((f"block{block}", block) for block in BLOCKS), ("chunk", 1)]:
             while outputs - (len(samples) - 1) >= block:
-                ends = np.asarray(functions[name](samples[-1], parameters)).reshape(
+                first = (len(samples) - 1) * output_steps
+                ends = call(name, samples[-1], first, block * output_steps).reshape(
                     size, runs, block
                 )
                 samples.extend(ends.transpose(2, 0, 1))
                 if progress:
-                    progress(block * self.output_steps)
+                    progress(block * output_steps)
         state = samples[-1]
-        remaining = self.steps - outputs * self.output_steps
+        done = outputs * output_steps
+        remaining = self.steps - done
         if remaining and "rest" in functions:  # the last steps as one compiled fold
-            state = np.asarray(functions["rest"](state, parameters)).reshape(size, runs)
-        for _ in range(remaining if "rest" not in functions else 0):  # or step by step
-            state = np.asarray(functions["step"](state, parameters)).reshape(size, runs)
+            state = call("rest", state, done, remaining).reshape(size, runs)
+        for index in range(remaining if "rest" not in functions else 0):  # or step by step
+            state = call("step", state, done + index, 1).reshape(size, runs)
         if remaining:
             samples.append(state)
             if progress:
                 progress(remaining)
         return np.array(samples)
+
+
+_SHARED_MAPS: dict = {}  # (id of the function, runs, threads) -> (the function, its map)
+
+
+def _shared_table_map(function: ca.Function, runs: int, threads: int) -> ca.Function:
+    """``function`` (X, p, g) mapped over ``runs`` columns of X and p on ``threads`` threads,
+    with one g for all of them (repeated inside, a copy per run, not per Python call); kept,
+    as building it costs tens of ms (a sweep's batches and repeated sweeps reuse it)."""
+    key = (id(function), runs, threads)
+    if key not in _SHARED_MAPS:
+        if len(_SHARED_MAPS) >= 64:
+            _SHARED_MAPS.pop(next(iter(_SHARED_MAPS)))
+        _SHARED_MAPS[key] = (function, _build_shared_map(function, runs, threads))
+    return _SHARED_MAPS[key][1]
+
+
+def _build_shared_map(function: ca.Function, runs: int, threads: int) -> ca.Function:
+    X, p = (ca.MX.sym(name, function.size1_in(i), runs) for i, name in enumerate("Xp"))
+    g = ca.MX.sym("g", function.sparsity_in(2))
+    mapped = function.map(runs, "thread", threads)
+    return ca.Function(
+        f"{function.name()}_shared", [X, p, g], [mapped(X, p, ca.repmat(g, 1, runs))]
+    )
 
 
 def compiled_march(
@@ -206,15 +256,28 @@ def compiled_march(
     # seconds to build for a run of three periods
     sizes = [size for size in BLOCKS if size <= grid.outputs]
 
+    tabulated = step.n_in() == 3
+
     def build():
         X, p = ca.MX.sym("X", step.size1_in(0)), ca.MX.sym("p", step.size1_in(1))
-        chunk = ca.Function("chunk", [X, p], [step.fold(output_steps)(X, p)])
-        blocks = [
-            ca.Function(f"block{size}", [X, p], [chunk.mapaccum(size)(X, ca.repmat(p, 1, size))])
-            for size in sizes
-        ]
-        folded = [ca.Function("rest", [X, p], [step.fold(rest)(X, p)])] if rest else []
-        return [step, chunk, *blocks, *folded]
+
+        def shared(count):  # the tabulated step's columns for ``count`` steps, or nothing
+            return [ca.MX.sym("g", step.size1_in(2), count)] if tabulated else []
+
+        def folded(name, count):  # ``count`` steps, the end kept
+            g = shared(count)
+            return ca.Function(name, [X, p, *g], [step.fold(count)(X, p, *g)])
+
+        def accumulated(name, function, count):  # ``count`` chunks, every chunk's end kept
+            g = shared(count * output_steps)
+            return ca.Function(
+                name, [X, p, *g], [function.mapaccum(count)(X, ca.repmat(p, 1, count), *g)]
+            )
+
+        chunk = folded("chunk", output_steps)
+        blocks = [accumulated(f"block{size}", chunk, size) for size in sizes]
+        last = [folded("rest", rest)] if rest else []
+        return [step, chunk, *blocks, *last]
 
     key = f"{step.serialize()}|{output_steps}|{sizes}" + (f"|rest{rest}" if rest else "")
     return March(compiled_once(name, key, build, compile), grid)

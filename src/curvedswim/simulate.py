@@ -37,9 +37,11 @@ __all__ = [
     "Trajectory",
     "cycle_average",
     "fastest_rate",
+    "fastest_rates",
     "fixed_step_grid",
     "fixed_step_integrator",
     "grid_step",
+    "rate_slopes",
     "simulate",
     "steady_state",
     "step_warnings",
@@ -318,38 +320,64 @@ def fixed_step_integrator(
     )
 
 
+def rate_slopes(environment: Environment, parameters=None) -> ca.Function | None:
+    """(phi, phi_dot, p) -> (-d tau_friction / d phi_dot, -d tau_potential / d phi) of the
+    smooth part of ``environment``, whose laws may hold the MX symbols ``parameters`` (a
+    column; a sweep's); None when it has no friction and no well."""
+    _, smooth = environment.split()
+    phi, phi_dot = ca.MX.sym("phi"), ca.MX.sym("phi_dot")
+    torque = smooth.torque(phi, phi_dot)
+    if not isinstance(torque, ca.MX):
+        return None  # no friction and no well
+    p = ca.MX(0, 1) if parameters is None else parameters
+    return ca.Function(
+        "slopes", [phi, phi_dot, p], [-ca.jacobian(torque, phi_dot), -ca.jacobian(torque, phi)]
+    )
+
+
+SPEEDS = np.concatenate([[0.0], np.geomspace(1e-8, 1e3, 45), -np.geomspace(1e-8, 1e3, 45)])
+
+
 def fastest_rate(numeric: NumericModel, gait, environment: Environment) -> float:
     """The body's fastest rate (1/s) in the smooth part of its environment: the larger of
     c / I_min and sqrt(k / I_min), with c = max -d tau_friction / d phi_dot (the steepest slope
     of the friction law, at phi_dot = 0 for the atan law), k = -d tau_potential / d phi at
     phi = 0 and I_min the smallest I(s) along one period of the gait.  Sharp Coulomb parts
     are left out: the event-aware schemes handle them exactly."""
-    _, smooth = environment.split()
-    phi, phi_dot = ca.MX.sym("phi"), ca.MX.sym("phi_dot")
-    torque = smooth.torque(phi, phi_dot)
-    if not isinstance(torque, ca.MX):
-        return 0.0  # no friction and no well
-    slopes = ca.Function(
-        "slopes", [phi, phi_dot], [-ca.jacobian(torque, phi_dot), -ca.jacobian(torque, phi)]
-    )
-    speeds = np.concatenate([[0.0], np.geomspace(1e-8, 1e3, 45), -np.geomspace(1e-8, 1e3, 45)])
+    return float(fastest_rates(numeric, [gait], rate_slopes(environment), np.zeros((0, 1)))[0])
+
+
+def fastest_rates(numeric: NumericModel, gaits: list, slopes, values) -> np.ndarray:
+    """:func:`fastest_rate` of N runs at once: ``gaits`` (N, or one for all), ``slopes`` the
+    :func:`rate_slopes` of their environment and ``values`` (len p, N) its parameters'."""
+    values = np.asarray(values, dtype=float)
+    runs = values.shape[1]
+    if slopes is None:
+        return np.zeros(runs)  # no friction and no well
+    count = len(SPEEDS)
     friction_slope, well_stiffness = (
-        np.asarray(value).ravel() for value in slopes(0.0, speeds[None, :])
+        np.asarray(result).reshape(runs, count)
+        for result in slopes(0.0, np.tile(SPEEDS, runs)[None, :], np.repeat(values, count, axis=1))
     )
-    shape = np.atleast_2d(gait(np.linspace(0.0, gait.cycle_period, 257))[0])
-    inertia = float(np.min(np.asarray(numeric.inertia_zz(shape))))
-    return max(
-        float(np.max(friction_slope)) / inertia,
-        math.sqrt(max(float(well_stiffness[0]), 0.0) / inertia),
+    inertia = {}  # by gait: the smallest I(s) over a period
+    for gait in gaits:
+        if id(gait) not in inertia:
+            shape = np.atleast_2d(gait(np.linspace(0.0, gait.cycle_period, 257))[0])
+            inertia[id(gait)] = float(np.min(np.asarray(numeric.inertia_zz(shape))))
+    inertia = np.array([inertia[id(gait)] for gait in gaits])
+    return np.maximum(
+        np.max(friction_slope, axis=1) / inertia,
+        np.sqrt(np.maximum(well_stiffness[:, 0], 0.0) / inertia),
     )
 
 
 def step_warnings(
-    numeric: NumericModel, gait, environment: Environment, dt: float, method: str
+    numeric: NumericModel, gait, environment: Environment, dt: float, method: str, rate=None
 ) -> list:
     """Warnings (str) about a fixed step dt (s) that is coarse against the gait's period or the
-    body's fastest rate; SimulationError where the scheme cannot follow the run at all (fewer
-    than 8 steps per period, or a step beyond the explicit scheme's stability limit)."""
+    body's fastest rate (``rate``, 1/s, when the caller has it); SimulationError where the
+    scheme cannot follow the run at all (fewer than 8 steps per period, or a step beyond the
+    explicit scheme's stability limit)."""
     warnings = []
     per_period = gait.cycle_period / dt
     if per_period < STEPS_PER_PERIOD_MINIMUM:
@@ -363,9 +391,10 @@ def step_warnings(
             f"dt = {dt:g} s is coarse against the gait's period {gait.cycle_period:g} s "
             f"({per_period:.3g} steps per period; {STEPS_PER_PERIOD_ADVISED} or more advised)"
         )
-    rate = memoized(
-        "rate", numeric, gait, environment, lambda: fastest_rate(numeric, gait, environment)
-    )
+    if rate is None:
+        rate = memoized(
+            "rate", numeric, gait, environment, lambda: fastest_rate(numeric, gait, environment)
+        )
     limit = STABILITY_LIMIT[method]
     if rate * dt > limit:
         raise SimulationError(

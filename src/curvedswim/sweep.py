@@ -36,13 +36,13 @@ from functools import partial
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 from . import __version__
 from .files import new_figure, save_figure, write_atomic
 from .scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
-from .simulate import fixed_step_grid, fixed_step_integrator, steady_state, step_warnings
+from .simulate import fixed_step_grid, steady_state
+from .sweep_march import checked_runs, sweep_march
 
 __all__ = [
     "COLUMNS",
@@ -345,23 +345,6 @@ def _write_table(path: Path, header: dict, rows: list):
     write_atomic(path, buffer.getvalue())
 
 
-def _checked_runs(scenario: Scenario, parameter: str, values, layout, numeric) -> list:
-    """The numeric gait of every value (GaitError, EnvironmentError or SimulationError
-    for a value that cannot run, naming the value)."""
-    gaits = []
-    for value in values:
-        run = scenario.replace(**{parameter: value})
-        try:
-            gait = run.build_gait(layout)
-            step_warnings(
-                numeric, gait, run.build_environment(numeric), run.dt, run.method
-            )  # refuses an unstable step
-            gaits.append(gait)
-        except ValueError as problem:
-            raise type(problem)(f"{parameter} = {value:g}: {problem}") from None
-    return gaits
-
-
 def run_sweep(
     numeric,
     scenario: Scenario,
@@ -447,7 +430,7 @@ def run_sweep(
             rows = _rows_to_keep(path, header, resume, steps, t_end)
             kept = len(rows)
             todo = [value for value in values if value not in rows]
-            gaits = dict(zip(todo, _checked_runs(scenario, parameter, todo, layout, numeric)))
+            gaits = dict(zip(todo, checked_runs(scenario, parameter, todo, layout, numeric)))
             requested, workers = workers, max(1, workers or os.cpu_count() or 1)
             if steady:
                 batches = sweep_steady.SteadyBatches(  # one thread unless asked: see steady_curve
@@ -456,12 +439,15 @@ def run_sweep(
                 run, next_size = batches.run, batches.next_size
                 size, notes = batch or sweep_steady.FIRST_BATCH, batches.notes
             else:
-                integrator = _sweep_integrator(numeric, scenario, parameter, gaits, compile)
+                periods = [gait.period for gait in gaits.values()] or [scenario.period]
+                integrator = sweep_march(  # one compiled march, the value its input
+                    numeric, scenario, parameter, gaits, min(periods) / SAMPLES_PER_PERIOD, compile
+                )
                 run = partial(
                     _run_batch, integrator, scenario, parameter, gaits=gaits, workers=workers
                 )
-                next_size = partial(_next_batch_size, workers)
-                size = batch or workers
+                next_size = partial(_next_batch_size, workers * integrator.lanes)
+                size = batch or workers  # the first rows soon: one run per thread
             bar = _progress_bar(len(todo), parameter, progress, "orbit" if steady else "run")
             try:
                 while ran < len(todo):
@@ -502,27 +488,6 @@ def _rows_to_keep(path: Path | None, header: dict, resume: bool, steps, t_end) -
     return {float(row["value"]): row for row in rows}
 
 
-def _sweep_integrator(numeric, scenario: Scenario, parameter: str, gaits: dict, compile: bool):
-    """The one compiled integrator of the sweep, with ``parameter`` as its input."""
-    layout = numeric.layout
-    symbol = ca.SX.sym(parameter)
-    shape_path = lambda t: scenario.gait_casadi(layout, t, {parameter: symbol})  # noqa: E731
-    environment = scenario.build_environment(numeric, {parameter: symbol})
-    periods = [gait.period for gait in gaits.values()] or [scenario.period]
-    return fixed_step_integrator(
-        numeric,
-        shape_path,
-        environment,
-        symbol,
-        scenario.t_end,
-        scenario.dt,
-        scenario.method,
-        min(periods) / SAMPLES_PER_PERIOD,
-        compile,
-        name=f"sweep_{parameter}",
-    )
-
-
 def _run_batch(
     integrator, scenario: Scenario, parameter: str, chunk: list, gaits: dict, workers: int
 ) -> dict:
@@ -530,7 +495,7 @@ def _run_batch(
     states = np.zeros((5, len(chunk)))
     for name, row in {"phi0": 1, "L0": 2}.items():
         states[row] = [value if parameter == name else getattr(scenario, name) for value in chunk]
-    samples = integrator.march(states, np.array([chunk]), workers)
+    samples = integrator.run(states, np.array([chunk]), workers)
     t = samples[:, 0, 0] / integrator.steps * scenario.t_end  # the same grid for every run
     rows = {}
     for column, value in enumerate(chunk):
@@ -550,7 +515,8 @@ def _run_batch(
 
 
 def _next_batch_size(workers: int, seconds: float, runs: int) -> int:
-    """Runs for the next batch: whole rounds of one run per thread, as many as fill about
+    """Runs for the next batch: whole rounds of one run per thread (``workers``: runs in a
+    round, the threads times the runs a thread steps side by side), as many as fill about
     BATCH_SECONDS at the pace of the last batch (``runs`` runs in ``seconds``), at least
     one round and at most MAXIMUM_BATCH runs."""
     seconds_per_round = seconds / math.ceil(runs / workers)
