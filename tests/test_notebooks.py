@@ -1,9 +1,11 @@
 """The teaching notebooks: stored without outputs, each opening with a markdown cell that
-says what it shows and cites the paper, listed in notebooks/README.md, and each running
-top to bottom without an error (or anything on stderr) in a python3 kernel of this
-interpreter."""
+says what it shows and cites the paper, with its equations in LaTeX in the markdown, ending
+with an Exercises cell, referring to nothing outside the repository, listed in
+notebooks/README.md, and each running top to bottom without an error (or anything on
+stderr) in a python3 kernel of this interpreter."""
 
 import json
+import re
 import sys
 import time
 from pathlib import Path
@@ -43,6 +45,52 @@ def test_opens_by_saying_what_it_shows(path):
     text = "".join(first["source"])
     assert first["cell_type"] == "markdown" and text.startswith("# ")
     assert "Fig." in text, f"{path.name}: the opening cell should cite the paper's figures"
+
+
+def markdown(path) -> list[str]:
+    return ["".join(cell["source"]) for cell in read(path)["cells"] if cell["cell_type"] == "markdown"]
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=ids(NOTEBOOKS))
+def test_equations_in_latex(path):
+    """The key equations are typeset: inline $...$ or display $$...$$ math with a LaTeX
+    command in it (not only Unicode or code output)."""
+    maths = [m for text in markdown(path) for m in re.findall(r"\$\$(.+?)\$\$|\$([^$\n]+?)\$", text, re.S)]
+    commands = [m for pair in maths for m in pair if "\\" in m]
+    assert commands, f"{path.name}: no LaTeX ($...$ with a \\command) in any markdown cell"
+    assert any("$$" in text for text in markdown(path)), f"{path.name}: no displayed equation ($$...$$)"
+    for index, text in enumerate(markdown(path)):
+        unescaped = len(re.findall(r"(?<!\\)\$", text))
+        assert unescaped % 2 == 0, f"{path.name}: markdown cell {index} has an unpaired $ ({text[:60]!r}...)"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=ids(NOTEBOOKS))
+def test_ends_with_exercises(path):
+    last = read(path)["cells"][-1]
+    text = "".join(last["source"])
+    assert last["cell_type"] == "markdown" and text.startswith("## Exercises"), \
+        f"{path.name}: the last cell should be a markdown cell starting '## Exercises'"
+    assert text.count("\n1. ") + text.count("\n- ") >= 1 and "`" in text, \
+        f"{path.name}: the Exercises cell should list knobs (variables in `code`)"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=ids(NOTEBOOKS))
+def test_refers_to_nothing_outside_the_repository(path):
+    """No notes or paths outside a clone (../shared, DESIGN.md): the paper by title and
+    authors, the repository's docs/ by relative links that exist."""
+    raw = path.read_text(encoding="utf-8")
+    for banned in ("../shared", "shared/", "DESIGN"):
+        assert banned not in raw, f"{path.name} mentions {banned!r}"
+    for link in re.findall(r"\]\((\.\./[^)#\s]+)", "\n".join(markdown(path))):
+        assert (FOLDER / link).resolve().exists(), f"{path.name}: link {link} is not in the repository"
+
+
+def test_the_readme_refers_to_nothing_outside_the_repository():
+    readme = (FOLDER / "README.md").read_text(encoding="utf-8")
+    for banned in ("../shared", "DESIGN"):
+        assert banned not in readme
+    for link in re.findall(r"\]\((\.\./[^)#\s]+)", readme):
+        assert (FOLDER / link).resolve().exists(), f"README.md: link {link} is not in the repository"
 
 
 def test_the_readme_lists_every_notebook():
