@@ -44,50 +44,24 @@ def _columns(path):
     import numpy as np
 
     with open(path) as stream:
+        stream.readline()  # the line naming the figure and its settings
         rows = list(csv.DictReader(stream))
     return {name: np.array([float(row[name]) for row in rows]) for name in rows[0]}
 
 
 def test_fig4b_5b_s7_from_exact_orbits(tmp_path):
-    import numpy as np
-
-    from curvedswim import Scenario, Swimmer
-    from curvedswim.reproduce.steady_figures import MASK_FRACTION, masked_ratio
-    from curvedswim.scenario import PAPER_TAU_C
-    from curvedswim.steady import periodic_orbit
-
+    """The three figures and their rows (tests/test_figures_steady.py checks their CSVs)."""
     assert main(["reproduce", "--out", str(tmp_path), "--only", "fig4b", "fig5b", "s7", "--no-progress"]) == 0
     for name in ("fig4b_plateau_vs_friction", "fig5b_ratio", "s7_momentum_vs_friction"):
         assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
-    smooth = _columns(tmp_path / "steady_vs_friction_smooth.csv")
-    sharp = _columns(tmp_path / "steady_vs_friction_coulomb.csv")
+        assert (tmp_path / f"{name}.csv").read_text().startswith(f"# {name}: ")
     rows = _rows(tmp_path)
-    # the smoothed law: a dense curve of orbits, every one found
-    assert np.sum(smooth["orbit"] == 1) >= 100 and np.all(np.isfinite(smooth["phi_ss"]))
-    assert float(rows["orbits on the smoothed law tau_C curve"]["value"]) == len(smooth["tau_c"])
-    # the figure's number at one tau_C is an independent solve's
-    swimmer, index = Swimmer.from_layout("paper2022"), 57
-    scenario = Scenario(tau_c=float(smooth["tau_c"][index]))
-    orbit = periodic_orbit(swimmer, scenario.build_gait(swimmer.layout), swimmer.environment(scenario))
-    assert smooth["phi_ss"][index] == pytest.approx(orbit.phi_ss, abs=1e-9)
-    assert smooth["L_ss"][index] == pytest.approx(orbit.L_ss, rel=1e-7)
-    paper = float(rows["phi_ss at tau_C = 0.0034, exact orbit (smoothed law)"]["value"])
-    assert paper == pytest.approx(smooth["phi_ss"][smooth["tau_c"] == PAPER_TAU_C][0], abs=1e-15)
-    # the sharp law: fewer values, stopping where the body sticks (no isolated orbit)
-    kept = sharp["orbit"] == 1
-    assert 30 <= len(sharp["tau_c"]) <= 40 and 0 < np.sum(~kept) and np.all(kept[: np.sum(kept)])
     last = rows["largest tau_C with a sharp-law orbit / |alpha_ddot|"]
     assert float(last["value"]) < 1 and "stuck all period" in last["note"]
-    # -phi_ss/L_ss is masked where L_ss -> 0, not plotted as 1e6..1e12
-    for curve in (smooth, sharp):
-        L_ss = curve["L_ss"][curve["orbit"] == 1]
-        ratio, masked = curve["ratio"][curve["orbit"] == 1], curve["ratio_masked"][curve["orbit"] == 1] == 1
-        tiny = np.abs(L_ss) < MASK_FRACTION * np.max(np.abs(L_ss))
-        assert np.array_equal(masked, tiny) and np.all(np.isnan(ratio[tiny]))
-        assert np.all(np.isfinite(ratio[~tiny])) and np.max(ratio[~tiny]) < 1e5
-    assert np.any(sharp["ratio_masked"] == 1)
-    ratio, masked = masked_ratio([-0.1, -0.1, np.nan], [1e-3, 1e-9, 1e-3])
-    assert ratio[0] == pytest.approx(100) and np.isnan(ratio[2]) and list(masked) == [False, True, False]
+    for law in ("smoothed law", "sharp Coulomb"):
+        peak = rows[f"tau_C of the largest -phi_ss / |alpha_ddot| ({law})"]
+        assert 0.3 < float(peak["value"]) < 1 and float(peak["paper"]) == 1
+    assert rows["-phi_ss/L_ss = 4 tau_C/(T |alpha_ddot| tau_g) at tau_C = 0.0034"]["source"] == "formula"
 
 
 def test_the_map_of_the_plateau_over_friction_and_phase(tmp_path, capsys, monkeypatch):
@@ -103,9 +77,10 @@ def test_the_map_of_the_plateau_over_friction_and_phase(tmp_path, capsys, monkey
     assert (tmp_path / "map_plateau_tau_c_phase.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "map_plateau_tau_c_phase.pdf").read_bytes()[:4] == b"%PDF"
     grid = _columns(tmp_path / "map_plateau_tau_c_phase.csv")
-    assert len(np.unique(grid["tau_c"])) * len(np.unique(grid["phase_offset_deg"])) == len(grid["tau_c"]) == 96
+    tau_c, phases = grid["tau_C [kg m^2/s^2]"], grid["phi_d [deg]"]
+    assert len(np.unique(tau_c)) * len(np.unique(phases)) == len(tau_c) == 96
     rows = _rows(tmp_path)
-    lost = np.isnan(grid["phi_ss"]) | (grid["floquet_max"] >= 1)
+    lost = np.isnan(grid["phi_ss [rad]"]) | (grid["floquet_max"] >= 1)
     row = rows["orbits that do not attract or fail on the map"]
     assert float(row["value"]) == np.sum(lost)
     assert ("no loss of stability in the range" in row["note"]) == (not np.any(lost))
