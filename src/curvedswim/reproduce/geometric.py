@@ -43,6 +43,14 @@ AVERAGED_CYCLES = 3  # omega_i is the mean of phi_dot over these cycles after th
 PRESENT, MIRRORED = "theta_h rising first", "theta_h falling first"
 
 
+def _laid_out(figure):
+    """``figure`` with its constrained layout computed once and then frozen: saving draws a
+    figure three times (the clipped-text check, PNG, PDF), and the layout need not be redone."""
+    figure.draw_without_rendering()
+    figure.set_layout_engine("none")
+    return figure
+
+
 def fig1b(r: Reproduction):
     """phi(t) over one force-free cycle of phi_d = 90 deg, coloured by stroke (quarter of the
     cycle), and the gait diagram theta_v(theta_h) in the same colours, with the direction."""
@@ -91,7 +99,7 @@ def fig1b(r: Reproduction):
     lower.set_ylabel(r"$\theta_v$ (rad)")
     lower.set_title("gait diagram: the loop in shape space, strokes 1-4", fontsize=10)
     lower.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    r.save(figure, "fig1b_one_cycle")
+    r.save(_laid_out(figure), "fig1b_one_cycle")
     r.write_data(
         "fig1b_one_cycle",
         "one force-free cycle: phi(t) and the gait diagram, by stroke (quarter of the cycle; "
@@ -126,12 +134,19 @@ def fig2c(r: Reproduction):
     from matplotlib.colors import ListedColormap, to_rgb
 
     light = ListedColormap(colormaps["Reds"](np.linspace(0.0, 0.6, 256)))  # the loops show on it
-    mesh = axis.pcolormesh(s1, s2, F, cmap=light, vmin=0, shading="gouraud", rasterized=True)
+    (low_h, low_v), (high_h, high_v) = r.sphere.layout.lower, r.sphere.layout.upper
+    mesh = axis.imshow(
+        F,
+        cmap=light,
+        vmin=0,
+        origin="lower",
+        extent=(low_h, high_h, low_v, high_v),  # the cells' edges
+        interpolation="bilinear",
+    )
     figure.colorbar(mesh, ax=axis, label=r"curvature $F$ (rad$^{-1}$)", shrink=0.75)
     t = np.linspace(0, T, 401)
     loops = {key: [] for key in ("phi_d [deg]", "t [s]", "theta_h [rad]", "theta_v [rad]")}
     loops["omega_g T [rad]"] = []
-    (low_h, low_v), (high_h, high_v) = r.sphere.layout.lower, r.sphere.layout.upper
     for index, degrees in enumerate(FIG2C_PHASES_DEG):
         gait = r.gait(degrees)
         shape = gait(t)[0]
@@ -171,6 +186,9 @@ def fig2c(r: Reproduction):
             loops, ([degrees] * len(t), t, shape[0], shape[1], [phase] * len(t))
         ):
             loops[key].extend(values)
+    pad = 0.04 * (high_h - low_h)  # rad: the loops touch the box; keep their lines whole
+    axis.set_xlim(low_h - pad, high_h + pad)
+    axis.set_ylim(low_v - pad, high_v + pad)
     axis.set_aspect("equal")
     axis.set_xlabel(r"$\theta_h$ (rad)")
     axis.set_ylabel(r"$\theta_v$ (rad)")
@@ -183,7 +201,7 @@ def fig2c(r: Reproduction):
         fontsize=10,
     )
     figure.legend(fontsize=8, loc="outside lower center", ncol=1)
-    r.save(figure, "fig2c_curvature_map")
+    r.save(_laid_out(figure), "fig2c_curvature_map")
     settings = {"T [s]": T, "loop samples": len(t)}
     r.write_data(
         "fig2c_curvature_map",
@@ -209,19 +227,40 @@ def _half_period_later(gait: Sinusoid) -> Sinusoid:
     return Sinusoid(gait.names, gait.period, gait.amplitude, gait.centre, gait.phase + math.pi)
 
 
-def _after_null(r: Reproduction, degrees: float, mirrored: bool) -> float:
-    """omega_i (rad/s): phi's mean rate over AVERAGED_CYCLES cycles from the end of the T/2
-    blend that follows NULL_CYCLES cycles of the null gait, with friction and the well.
-    ``mirrored``: the null gait of the other diagonal, every gait half a period later (the
-    mirror image of the present start of phi_d + 180 deg; see the module's docstring)."""
+def _null_gait(r: Reproduction, mirrored: bool) -> Sinusoid:
+    """The null gait before the swimming gait: phi_d = 0, or (``mirrored``) its mirror image,
+    the other diagonal (phi_d = 180 deg) half a period later."""
+    return _half_period_later(r.gait(180.0)) if mirrored else r.gait(0.0)
+
+
+def _before_switch(r: Reproduction, mirrored: bool) -> tuple[float, float]:
+    """(phi (rad), L (kg m^2/s)) after NULL_CYCLES - 1 cycles of the null gait from rest, with
+    friction and the well: the null gait is periodic, so every phi_d's run goes on from here
+    (its last null cycle, the blend and the swimming gait) instead of repeating them."""
     T = r.scenario.period  # s
-    null, swim = r.gait(0.0), r.gait(degrees)
-    if mirrored:
-        null, swim = _half_period_later(r.gait(180.0)), _half_period_later(swim)
-    switched = Sequence(
-        [Segment(null, cycles=NULL_CYCLES), Blend(T / 2), Segment(swim, cycles=AVERAGED_CYCLES)]
+    null = _null_gait(r, mirrored)
+    run = simulate(
+        r.sphere, null, r.environment(), (NULL_CYCLES - 1) * T, T / 500, "rk4", output_dt=T
     )
-    start = NULL_CYCLES * T + T / 2  # s, the end of the blend
+    return float(run.phi[-1]), float(run.L[-1])
+
+
+def _after_null(r: Reproduction, degrees: float, mirrored: bool, state) -> float:
+    """omega_i (rad/s): phi's mean rate over AVERAGED_CYCLES cycles from the end of the T/2
+    blend that follows NULL_CYCLES cycles of the null gait from rest, with friction and the
+    well; ``state`` is :func:`_before_switch`'s.  ``mirrored``: the null gait of the other
+    diagonal, every gait half a period later (the mirror image of the present start of
+    phi_d + 180 deg; see the module's docstring)."""
+    T = r.scenario.period  # s
+    swim = _half_period_later(r.gait(degrees)) if mirrored else r.gait(degrees)
+    switched = Sequence(
+        [
+            Segment(_null_gait(r, mirrored), cycles=1),  # the last null cycle
+            Blend(T / 2),
+            Segment(swim, cycles=AVERAGED_CYCLES),
+        ]
+    )
+    start = T + T / 2  # s after the state, the end of the blend
     run = simulate(
         r.sphere,
         switched,
@@ -229,6 +268,8 @@ def _after_null(r: Reproduction, degrees: float, mirrored: bool) -> float:
         start + AVERAGED_CYCLES * T,
         T / 500,
         "rk4",
+        phi0=state[0],
+        L0=state[1],
         output_dt=T / 2,
     )
     marks = [int(np.argmin(np.abs(run.t - (start + k * T)))) for k in (0, AVERAGED_CYCLES)]
@@ -248,6 +289,7 @@ def fig3b(r: Reproduction):
         "cylinder, force-free, first cycle": [],
     }
     omega_g = []
+    states = {mirrored: _before_switch(r, mirrored) for mirrored in (False, True)}
     for degrees in PHASES_DEG:
         swim = r.gait(degrees)
         omega_g.append(Theory(r.sphere, swim, free_environment, samples=2048).omega_g)
@@ -258,8 +300,8 @@ def fig3b(r: Reproduction):
         )  # fmt: skip
         values = (
             free.phi[-1] / T,
-            _after_null(r, degrees, mirrored=False),
-            _after_null(r, degrees, mirrored=True),
+            _after_null(r, degrees, False, states[False]),
+            _after_null(r, degrees, True, states[True]),
             cylinder.phi[-1] / T,
         )
         for name, value in zip(series, values):
@@ -304,7 +346,7 @@ def fig3b(r: Reproduction):
         fontsize=9,
     )
     figure.legend(fontsize=8, loc="outside lower center", ncol=2)
-    r.save(figure, "fig3b_initial_velocity")
+    r.save(_laid_out(figure), "fig3b_initial_velocity")
 
     columns = {"series": [], "phi_d [deg]": [], "omega_i [rad/s]": [], "omega_g [rad/s]": []}
     columns["omega_i / omega_g"] = []
@@ -321,7 +363,9 @@ def fig3b(r: Reproduction):
     r.write_data(
         "fig3b_initial_velocity",
         "initial velocity omega_i against phi_d (one row per phi_d and series; omega_g is the "
-        "sphere's, also on the cylinder's rows)",
+        "sphere's, also on the cylinder's rows; theta_h rising first: the null gait phi_d = 0 "
+        "then phi_d; theta_h falling first: the null gait phi_d = 180 deg then phi_d, every gait "
+        "half a period later, the mirror image of phi_d + 180 deg rising first)",
         {
             "T [s]": T,
             "tau_C [kg m^2/s^2]": PAPER_TAU_C,
