@@ -179,3 +179,39 @@ def test_fig3b_a_summary_row_for_every_phi_d_and_start(made):
             expected = series[f"after a null gait, {start}"][degrees] / _omega_g(degrees)
             assert rows[claim].ours == pytest.approx(expected, rel=1e-9)
             assert rows[claim].paper is None and "issue" not in rows[claim].note
+
+
+def test_the_robot_is_its_own_mirror_image_and_an_off_centre_well_breaks_it():
+    """The premise of the mirrored start: I(s) even and a(s, s_dot) odd in theta_h; the tilt's
+    well keeps the symmetry only because it is centred where the runs start (phi = 0)."""
+    import dataclasses
+
+    from curvedswim.reproduce import geometric
+
+    r = Reproduction(None)
+    generator = np.random.default_rng(3)
+    s = generator.uniform([-0.35, 0.0], [0.35, 0.7], size=(64, 2)).T
+    s_dot = generator.normal(size=(2, 64))
+    mirror = np.array([[-1.0], [1.0]])
+    inertia = np.asarray(r.sphere.inertia_zz(s)).ravel()
+    momentum = np.asarray(r.sphere.internal_momentum(s, s_dot)).ravel()
+    assert np.allclose(np.asarray(r.sphere.inertia_zz(mirror * s)).ravel(), inertia, rtol=1e-13)
+    mirrored = np.asarray(r.sphere.internal_momentum(mirror * s, mirror * s_dot)).ravel()
+    assert np.allclose(mirrored, -momentum, rtol=1e-12, atol=1e-15)
+
+    def pair(reproduction):
+        states = {m: geometric._before_switch(reproduction, m) for m in (False, True)}
+        return (
+            geometric._after_null(reproduction, 90.0, False, states[False]),
+            geometric._after_null(reproduction, -90.0, True, states[True]),
+        )
+
+    present, mirrored_start = pair(r)
+    assert mirrored_start == pytest.approx(-present, rel=1e-9)
+    centred = r.environment()
+    off_centre = dataclasses.replace(
+        centred, potential=dataclasses.replace(centred.potential, phi_well=0.05)
+    )
+    r.environment = lambda *arguments, **keywords: off_centre
+    present, mirrored_start = pair(r)
+    assert abs(mirrored_start + present) > 1e-3 * abs(present)
