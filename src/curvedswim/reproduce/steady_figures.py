@@ -46,6 +46,8 @@ SHARP_RATIOS = (0.02, 0.1, 0.2, 0.3, 0.4, 0.5, 0.55, 0.6, 0.7, 0.8, 0.9, 0.98)
 SHARP_BEYOND = 1.02  # tau_C / |alpha_ddot|: past the cutoff, where the orbit fails (stuck)
 THEORY_VALUES = 30  # tau_C values of the averaged theories, below their cutoff
 MASK_FRACTION = 0.01  # -phi_ss/L_ss is masked where |L_ss| < this fraction of max |L_ss|
+# The map's grid (20 x 15 = 300 orbits; 40 x 30 drew the same contours, extremum and
+# stability, in four times the time)
 MAP_TAU_C = (1e-4, 2e-2, 20)  # kg m^2/s^2: the map's tau_C, geometric (first, last, count)
 MAP_PHASE_DEG = (5.0, 175.0, 15)  # deg: the map's phi_d (first, last, count)
 CONVERGENCE_LEVELS = (0.9, 0.99)  # largest Floquet moduli drawn when every orbit attracts
@@ -403,8 +405,9 @@ def _plateau_rows(r, study):
             curve.tau_c[best] / alpha_ddot,
             "",
             "orbit",
-            f"the plateau levels off there: -phi_ss = {-curve.phi_ss[best]:.4g} rad at tau_C = "
-            f"{curve.tau_c[best]:.4g} (values {spacing:.3f} |alpha_ddot| apart there)",
+            f"-phi_ss = {-curve.phi_ss[best]:.4g} rad at tau_C = {curve.tau_c[best]:.4g}, "
+            f"then falls (values {spacing:.3f} |alpha_ddot| apart there); the paper: linear, "
+            "levelling off at about |alpha_ddot|",
             paper=REPORTED["cutoff_over_alpha_ddot"],
         )
         r.add(
