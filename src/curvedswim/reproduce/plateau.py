@@ -19,12 +19,16 @@ from ..simulate import simulate
 from .claims import REPORTED
 from .core import DT, Reproduction
 
+LAYOUT_DPI = 130  # the dpi Reproduction.save writes PNGs at
+
 __all__ = ["FIG4A_OUTPUT_DT", "FIG4A_PHASES_DEG", "FIG5A_CYCLES", "fig4a", "fig5a", "in_one_gait"]
 
 FIG4A_PHASES_DEG = (30, 60, 90, 120)  # phi_d of Fig. 4a, degrees
 FIG4A_RAW_DEG = 90  # the phi_d whose raw phi(t) is drawn under the averages
 FIG4A_T_END = 1000.0  # s
-FIG4A_OUTPUT_DT = 0.2  # s, the spacing of the samples drawn and written (53 per gait period)
+FIG4A_OUTPUT_DT = 0.1  # s, the samples of each run (phi_bar from them) ...
+FIG4A_STRIDE = 5  # ... of which every 5th (0.5 s, 21 per gait period) is drawn and written
+FIG5A_STRIDE = 3  # Fig. 5a draws and writes every 3rd sample of T / 64 (0.50 s)
 FIG5A_CYCLES = (5, 70, 40)  # gait periods of null, swim, null
 SETTLED = 0.01  # phi_bar settled: it moves by less than this fraction of |phi_ss| ...
 SETTLED_CYCLES = 10  # ... over the last 10 gait periods of the swim
@@ -58,25 +62,29 @@ def fig4a(r: Reproduction):
     figure, (axis, cylinder_axis) = new_figure(
         1, 2, figsize=(10, 4.4), gridspec_kw={"width_ratios": [3, 1]}
     )
+    figure.set_dpi(LAYOUT_DPI)  # lay out and check at the saved dpi: text parsed once
     columns = {name: [] for name in ("robot", "phi_d [deg]", "t [s]", "phi [rad]", "phi_bar [rad]")}
 
     def keep(robot, degrees, run):
-        columns["robot"] += [robot] * len(run.t)
-        columns["phi_d [deg]"] += [degrees] * len(run.t)
-        columns["t [s]"] += list(run.t)
-        columns["phi [rad]"] += list(run.phi)
-        columns["phi_bar [rad]"] += list(run.phi_bar)
+        """(t, phi, phi_bar) of every FIG4A_STRIDE-th sample, also into the CSV's columns."""
+        t, phi, phi_bar = (values[::FIG4A_STRIDE] for values in (run.t, run.phi, run.phi_bar))
+        columns["robot"] += [robot] * len(t)
+        columns["phi_d [deg]"] += [degrees] * len(t)
+        columns["t [s]"] += list(t)
+        columns["phi [rad]"] += list(phi)
+        columns["phi_bar [rad]"] += list(phi_bar)
+        return t, phi, phi_bar
 
     for index, degrees in enumerate(FIG4A_PHASES_DEG):
         gait = r.gait(degrees)
         run = simulate(
             r.sphere, gait, environment, FIG4A_T_END, DT, "rk4", output_dt=FIG4A_OUTPUT_DT
         )
-        keep("sphere", degrees, run)
+        t, phi, phi_bar = keep("sphere", degrees, run)
         if degrees == FIG4A_RAW_DEG:
             axis.plot(
-                run.t,
-                run.phi,
+                t,
+                phi,
                 color=f"C{index}",
                 lw=0.4,
                 alpha=0.5,
@@ -101,8 +109,8 @@ def fig4a(r: Reproduction):
                 f"{steady.phi_ss - orbit.phi_ss:.2g} rad",
             )
         axis.plot(
-            run.t,
-            run.phi_bar,
+            t,
+            phi_bar,
             color=f"C{index}",
             lw=2,
             zorder=3,
@@ -144,9 +152,9 @@ def fig4a(r: Reproduction):
         "rk4",
         output_dt=FIG4A_OUTPUT_DT,
     )
-    keep("cylinder", 90, run)
-    cylinder_axis.plot(run.t, run.phi, lw=0.4, color="0.55", alpha=0.6, label=r"$\phi$")
-    cylinder_axis.plot(run.t, run.phi_bar, lw=2, color="k", label=r"$\bar\phi$")
+    t, phi, phi_bar = keep("cylinder", 90, run)
+    cylinder_axis.plot(t, phi, lw=0.4, color="0.55", alpha=0.6, label=r"$\phi$")
+    cylinder_axis.plot(t, phi_bar, lw=2, color="k", label=r"$\bar\phi$")
     cylinder_axis.set_title("cylinder, $\\varphi_d$ = 90$^\\circ$:\nno plateau", fontsize=10)
     cylinder_axis.set_xlabel("$t$ (s)")
     cylinder_axis.set_ylabel(r"$\phi$, $\bar\phi$ (rad)")
@@ -157,7 +165,7 @@ def fig4a(r: Reproduction):
     )
     r.add(
         "cylinder phi_bar at the end, phi_d = 90 deg",
-        run.phi_bar[-1],
+        phi_bar[-1],
         "rad",
         "simulation",
         "the cylinder encloses no curvature: no plateau",
@@ -167,15 +175,15 @@ def fig4a(r: Reproduction):
     r.write_data(
         "fig4a_plateau",
         "phi(t) and its cycle average phi_bar (over the period T ending at t) for several phi_d; "
-        f"raw phi sampled every {FIG4A_OUTPUT_DT:g} s (drawn for phi_d = {FIG4A_RAW_DEG} and "
-        "the cylinder only)",
+        f"phi and phi_bar every {FIG4A_OUTPUT_DT * FIG4A_STRIDE:g} s (phi drawn for phi_d = "
+        f"{FIG4A_RAW_DEG} and the cylinder only)",
         {
             "tau_C [kg m^2/s^2]": r.scenario.tau_c,
             "theta_g [rad]": r.scenario.theta_g,
             "T [s]": T,
             "method": "rk4",
             "dt [s]": DT,
-            "output_dt [s]": FIG4A_OUTPUT_DT,
+            "spacing [s]": FIG4A_OUTPUT_DT * FIG4A_STRIDE,
             "orbit phi_ss phi_d=90 [rad]": orbit.phi_ss,
         },
         columns,
@@ -221,6 +229,7 @@ def fig5a(r: Reproduction):
     figure, axes = new_figure(
         3, 2, sharex=True, figsize=(10, 8), gridspec_kw={"height_ratios": [1.3, 1, 1]}
     )
+    figure.set_dpi(LAYOUT_DPI)  # lay out and check at the saved dpi: text parsed once
     columns = {
         name: []
         for name in (
@@ -232,19 +241,20 @@ def fig5a(r: Reproduction):
                 "swim to [s]": swim_end, "window from [s]": window_start}  # fmt: skip
     for column, tau_c in enumerate(REPORTED["fig5a_tau_c"]):
         run = simulate(r.sphere, sequence, r.environment(tau_c), sequence.period, DT, "rk4")
-        valid = in_one_gait(sequence, run.t, T)
-        phi_bar = np.where(valid, run.phi_bar, np.nan)
-        L_bar = np.where(valid, run.L_bar, np.nan)
-        window = (run.t >= window_start) & (run.t <= swim_end) & np.isfinite(phi_bar)
+        t, phi, L = run.t[::FIG5A_STRIDE], run.phi[::FIG5A_STRIDE], run.L[::FIG5A_STRIDE]
+        valid = in_one_gait(sequence, t, T)
+        phi_bar = np.where(valid, run.phi_bar[::FIG5A_STRIDE], np.nan)
+        L_bar = np.where(valid, run.L_bar[::FIG5A_STRIDE], np.nan)
+        window = (t >= window_start) & (t <= swim_end) & np.isfinite(phi_bar)
         phi_ss, L_ss = float(np.mean(phi_bar[window])), float(np.mean(L_bar[window]))
-        last = (run.t >= swim_end - SETTLED_CYCLES * T) & window
+        last = (t >= swim_end - SETTLED_CYCLES * T) & window
         moved = float(phi_bar[last][-1] - phi_bar[last][0])  # rad, over the swim's last cycles
         settled = abs(moved) < SETTLED * abs(phi_ss)
         orbit = r.swimmers["sphere"].steady(swim, r.scenario.replace(tau_c=tau_c))
-        stage = _stage(sequence, swim, run.t)
+        stage = _stage(sequence, swim, t)
         for name, values in (
-            ("t [s]", run.t), ("tau_C [kg m^2/s^2]", np.full(run.t.size, tau_c)),
-            ("phi [rad]", run.phi), ("phi_bar [rad]", phi_bar), ("L [kg m^2/s]", run.L),
+            ("t [s]", t), ("tau_C [kg m^2/s^2]", np.full(t.size, tau_c)),
+            ("phi [rad]", phi), ("phi_bar [rad]", phi_bar), ("L [kg m^2/s]", L),
             ("L_bar [kg m^2/s]", L_bar), ("stage", stage),
         ):  # fmt: skip
             columns[name] += list(values)
@@ -254,8 +264,8 @@ def fig5a(r: Reproduction):
         top, middle, bottom = axes[:, column]
         for axis in axes[:, column]:
             axis.axvspan(swim_start, swim_end, color="0.92", zorder=0, label="swimming gait")
-        top.plot(run.t, run.phi, lw=0.3, color="0.55", label=r"$\phi$")
-        top.plot(run.t, phi_bar, "k", lw=1.8, label=r"$\bar\phi$")
+        top.plot(t, phi, lw=0.3, color="0.55", label=r"$\phi$")
+        top.plot(t, phi_bar, "k", lw=1.8, label=r"$\bar\phi$")
         top.plot(
             [window_start, swim_end],
             [phi_ss] * 2,
@@ -283,9 +293,9 @@ def fig5a(r: Reproduction):
             rf"$\phi_{{ss}}$ = {phi_ss:.3f} rad (orbit {orbit.phi_ss:.3f} rad)" "\n" + state,
             fontsize=9,
         )  # fmt: skip
-        middle.plot(run.t, run.L, lw=0.3, color="tab:blue", label="$L$")
+        middle.plot(t, L, lw=0.3, color="tab:blue", label="$L$")
         bottom.axhline(0.0, color="k", lw=0.6)
-        bottom.plot(run.t, L_bar, color="navy", lw=1.8, label=r"$\bar L$")
+        bottom.plot(t, L_bar, color="navy", lw=1.8, label=r"$\bar L$")
         bottom.plot(
             [window_start, swim_end],
             [L_ss] * 2,
@@ -328,7 +338,7 @@ def fig5a(r: Reproduction):
             "orbit",
             f"phi_ss = {orbit.phi_ss:.4g} rad, L_ss = {orbit.L_ss:.3g} kg m^2/s",
         )
-        after = (run.t > swim_end) & np.isfinite(phi_bar)
+        after = (t > swim_end) & np.isfinite(phi_bar)
         r.add(
             f"largest |phi_bar - phi_ss| after the swim / |phi_ss|, tau_C = {tau_c:g}",
             np.max(np.abs(phi_bar[after] - phi_ss)) / abs(phi_ss),
@@ -353,8 +363,8 @@ def fig5a(r: Reproduction):
     r.write_data(
         "fig5a_negative_momentum",
         "null -> swim -> null at two frictions: phi, L and their cycle averages over the period "
-        "T ending at t (NaN where that window is not inside one gait); stage: null, blend or "
-        "swim",
+        f"T ending at t, every {FIG5A_STRIDE} x T/64 s (NaN where that window is not inside one "
+        "gait); stage: null, blend or swim",
         settings,
         columns,
     )

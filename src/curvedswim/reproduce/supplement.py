@@ -24,13 +24,16 @@ from ..theory import Theory
 from .claims import REPORTED
 from .core import DT, Reproduction
 
+LAYOUT_DPI = 130  # the dpi Reproduction.save writes PNGs at
+
 __all__ = ["S5_TAU_C", "S6_STEPS", "S6_T_END", "relative_errors", "s5", "s6"]
 
 S5_TAU_C = 3e-4  # kg m^2/s^2, the null gait's friction here (the paper's is REPORTED["s5_tau_c"])
 S5_T_END = 600.0  # s, about five envelope periods (the envelope has decayed by then)
 S5_PHI0 = 0.02  # rad, the start away from the well's bottom
 S6_T_END = 700.0  # s, the paper's run (its close-up is near 650 s)
-S6_OUTPUT_DT = 0.05  # s, the samples kept of each Euler run
+S6_OUTPUT_DT = 0.05  # s, the samples kept of each Euler run (all drawn in the close-up) ...
+S6_STRIDE = 4  # ... every 4th (0.2 s) drawn over the whole run
 S6_REFERENCE = ("rk6", DT, 0.02)  # method, step (s), output spacing (s) of the converged reference
 S6_STEPS = (PAPER_EULER_STEP, *(REPORTED["s6_steps"][1] * 2**k for k in range(4)))  # s
 S6_CLOSEUP = 10.0  # s, the close-up spans REPORTED["s6_closeup_time"] +- this
@@ -73,11 +76,11 @@ def s5(r: Reproduction):
     curve = _envelope_curve(fit, dense)
     omega0 = 2 * math.pi / theory.envelope_period  # rad/s, the well's frequency
     gamma_paper = 2 * REPORTED["s5_tau_c"] / (T * theory.alpha_ddot)  # 1/s at the paper's friction
-    swimming = Theory(r.sphere, r.gait(), r.environment(), samples=2048)
 
     figure, (raw, axis) = new_figure(
         2, 1, sharex=True, figsize=(8, 5.6), gridspec_kw={"height_ratios": [1, 2]}
     )
+    figure.set_dpi(LAYOUT_DPI)  # lay out and check at the saved dpi: text parsed once
     raw.plot(run.t, run.phi, lw=0.3, color="0.5", label=r"$\phi$")
     raw.set_ylabel(r"$\phi$ (rad)")
     raw.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
@@ -156,15 +159,9 @@ def s5(r: Reproduction):
         theory.envelope_period,
         "s",
         "formula",
-        f"<I0> = {theory.I0:.5g} kg m^2 of the null gait",
+        f"<I0> = {theory.I0:.5g} kg m^2 of the null gait (the swimming gait's is in the "
+        "theory rows)",
         paper=REPORTED["envelope_period"],
-    )
-    r.add(
-        "envelope period, swimming gait phi_d = 90 deg: 2 pi sqrt(<I0>/tau_g) (undamped)",
-        swimming.envelope_period,
-        "s",
-        "formula",
-        f"<I0> = {swimming.I0:.5g} kg m^2 of the swimming gait",
     )
     r.add(
         "theta_g inferred from the envelope (null gait, tau_C = 3e-4)",
@@ -217,6 +214,7 @@ def s6(r: Reproduction):
     fitted = np.exp(offset) * steps**order
 
     figure, axes = new_figure(2, 2, figsize=(10, 7.5))
+    figure.set_dpi(LAYOUT_DPI)  # lay out and check at the saved dpi: text parsed once
     grid = axes[0, 0].get_gridspec()
     for axis in axes[0]:
         axis.remove()
@@ -238,11 +236,13 @@ def s6(r: Reproduction):
         run = runs[h]
         error = run.phi - exact(run.t)
         label = rf"Euler, $h = {h * 1e4:.1f}\times10^{{-4}}$ s"
-        whole.plot(run.t, run.phi, style, color=colour, lw=0.6, label=label)
+        whole.plot(run.t[::S6_STRIDE], run.phi[::S6_STRIDE], style, color=colour, lw=0.6,
+                   label=label)  # fmt: skip
         near = np.abs(run.t - centre) <= S6_CLOSEUP
         closeup.plot(run.t[near], error[near], style, color=colour, lw=1.2, label=label)
-        for t, phi, value in zip(run.t, run.phi, error):
-            row("a", "", h, t, phi, value, math.nan, math.nan)
+        for panel, kept in (("a", slice(None, None, S6_STRIDE)), ("a close-up", near)):
+            for t, phi, value in zip(run.t[kept], run.phi[kept], error[kept]):
+                row(panel, "", h, t, phi, value, math.nan, math.nan)
     whole.axvspan(centre - S6_CLOSEUP, centre + S6_CLOSEUP, color="0.9", zorder=0,
                   label="close-up below")  # fmt: skip
     whole.set_xlabel("$t$ (s)")
@@ -280,7 +280,8 @@ def s6(r: Reproduction):
     r.save(figure, "s6_euler_convergence")
     r.write_data(
         "s6_euler_convergence",
-        "forward Euler: (a) phi(t) at the paper's two steps and its error against the reference; "
+        "forward Euler: (a) phi(t) at the paper's two steps (every 0.2 s; the close-up every "
+        "0.05 s) and its error against the reference; "
         "(b) relative error against h, definition ours = mean|phi_h - phi_ref| / mean|phi_ref|, "
         "paper = mean of |phi_h - phi_ref| / |phi_h|",
         {
