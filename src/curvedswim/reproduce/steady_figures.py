@@ -269,10 +269,11 @@ def _stuck_region(axis, sharp: FrictionCurve, alpha_ddot: float):
 
 
 def _finish(figure, axis, r, name):
-    """The axes' labels and a legend outside them, right of the plot, then save."""
+    """The axes' labels and a legend outside them, right of the plot, then save (fixed
+    margins for the 9 x 4.6 in figure: tight_layout would cost a drawing of its own)."""
     axis.set_xlabel(r"$\tau_C$ (kg m$^2$/s$^2$)")
     axis.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
-    figure.tight_layout()
+    figure.subplots_adjust(left=0.09, right=0.76, bottom=0.12, top=0.92)
     r.save(figure, name)
 
 
