@@ -227,7 +227,7 @@ def fig5a(r: Reproduction):
     sequence, swim, swim_start, swim_end = _fig5a_sequence(r)
     window_start = swim_end - REPORTED["steady_window"] * (swim_end - swim_start)
     figure, axes = new_figure(
-        3, 2, sharex=True, figsize=(10, 8), gridspec_kw={"height_ratios": [1.3, 1, 1]}
+        2, 2, sharex=True, figsize=(10, 6.6), gridspec_kw={"height_ratios": [1.3, 1]}
     )
     figure.set_dpi(LAYOUT_DPI)  # lay out and check at the saved dpi: text parsed once
     columns = {
@@ -261,7 +261,7 @@ def fig5a(r: Reproduction):
         settings[f"orbit phi_ss tau_C={tau_c:g} [rad]"] = orbit.phi_ss
         settings[f"orbit L_ss tau_C={tau_c:g} [kg m^2/s]"] = orbit.L_ss
 
-        top, middle, bottom = axes[:, column]
+        top, bottom = axes[:, column]
         for axis in axes[:, column]:
             axis.axvspan(swim_start, swim_end, color="0.92", zorder=0, label="swimming gait")
         top.plot(t, phi, lw=0.3, color="0.55", label=r"$\phi$")
@@ -293,7 +293,6 @@ def fig5a(r: Reproduction):
             rf"$\phi_{{ss}}$ = {phi_ss:.3f} rad (orbit {orbit.phi_ss:.3f} rad)" "\n" + state,
             fontsize=9,
         )  # fmt: skip
-        middle.plot(t, L, lw=0.3, color="tab:blue", label="$L$")
         bottom.axhline(0.0, color="k", lw=0.6)
         bottom.plot(t, L_bar, color="navy", lw=1.8, label=r"$\bar L$")
         bottom.plot(
@@ -315,7 +314,9 @@ def fig5a(r: Reproduction):
         sign = "<" if phi_ss * L_ss < 0 else ">"
         bottom.set_title(
             rf"$L_{{ss}}$ = {L_ss:+.2e} kg m$^2$/s (orbit {orbit.L_ss:+.2e}): "
-            rf"$\phi_{{ss}} L_{{ss}} {sign} 0$",
+            rf"$\phi_{{ss}} L_{{ss}} {sign} 0$"
+            "\n"
+            rf"(raw $L$ swings to $\pm${np.max(np.abs(L)):.1e}, off this scale; in the CSV)",
             fontsize=9,
         )
         shown = [0.0, orbit.L_ss, *L_bar[window]]  # the paper's window, the orbit and zero
@@ -347,9 +348,8 @@ def fig5a(r: Reproduction):
             "how far phi_bar swings back from the plateau once the null gait resumes",
         )
     axes[0, 0].set_ylabel(r"$\phi$, $\bar\phi$ (rad)")
-    axes[1, 0].set_ylabel(r"$L$ (kg m$^2$/s)")
-    axes[2, 0].set_ylabel(r"$\bar L$ (kg m$^2$/s), zoomed")
-    for axis in axes[2]:
+    axes[1, 0].set_ylabel(r"$\bar L$ (kg m$^2$/s)")
+    for axis in axes[1]:
         axis.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
     handles, labels = [], []
     for axis in axes[:, 0]:
@@ -363,8 +363,8 @@ def fig5a(r: Reproduction):
     r.write_data(
         "fig5a_negative_momentum",
         "null -> swim -> null at two frictions: phi, L and their cycle averages over the period "
-        f"T ending at t, every {FIG5A_STRIDE} x T/64 s (NaN where that window is not inside one "
-        "gait); stage: null, blend or swim",
+        f"T ending at t, every {FIG5A_STRIDE} x T/64 s (raw L not drawn; NaN where that window "
+        "is not inside one gait); stage: null, blend or swim",
         settings,
         columns,
     )

@@ -34,7 +34,8 @@ S5_PHI0 = 0.02  # rad, the start away from the well's bottom
 S6_T_END = 700.0  # s, the paper's run (its close-up is near 650 s)
 S6_OUTPUT_DT = 0.05  # s, the samples kept of each Euler run (all drawn in the close-up) ...
 S6_STRIDE = 4  # ... every 4th (0.2 s) drawn over the whole run
-S6_REFERENCE = ("rk6", DT, 0.02)  # method, step (s), output spacing (s) of the converged reference
+S6_ERROR_DT = 0.5  # s, the spacing of the samples the relative errors average over
+S6_REFERENCE = ("rk6", DT, 0.05)  # method, step (s), output spacing (s) of the converged reference
 S6_STEPS = (PAPER_EULER_STEP, *(REPORTED["s6_steps"][1] * 2**k for k in range(4)))  # s
 S6_CLOSEUP = 10.0  # s, the close-up spans REPORTED["s6_closeup_time"] +- this
 
@@ -201,13 +202,17 @@ def s6(r: Reproduction):
     method, step, spacing = S6_REFERENCE
     reference = simulate(r.sphere, gait, environment, S6_T_END, step, method, output_dt=spacing)
     exact = CubicHermiteSpline(reference.t, reference.phi, reference.phi_dot)
+    drawn = REPORTED["s6_steps"]  # panel (a)'s runs, sampled densely for the close-up
     runs = {
-        h: simulate(r.sphere, gait, environment, S6_T_END, h, "euler", output_dt=S6_OUTPUT_DT)
+        h: simulate(r.sphere, gait, environment, S6_T_END, h, "euler",
+                    output_dt=S6_OUTPUT_DT if h in drawn else S6_ERROR_DT)
         for h in S6_STEPS
-    }
-    ours, papers = np.array(
-        [relative_errors(run.phi[1:], exact(run.t[1:])) for run in runs.values()]
-    ).T
+    }  # fmt: skip
+    errors = []
+    for h, run in runs.items():
+        kept = slice(1, None, round(S6_ERROR_DT / S6_OUTPUT_DT) if h in drawn else 1)
+        errors.append(relative_errors(run.phi[kept], exact(run.t[kept])))
+    ours, papers = np.array(errors).T
     steps = np.array(S6_STEPS)
     order, offset = np.polyfit(np.log(steps), np.log(ours), 1)
     order_paper = np.polyfit(np.log(steps), np.log(papers), 1)[0]
