@@ -269,8 +269,8 @@ def s6(r: Reproduction):
     convergence.loglog(steps, fitted, "-", color="C0", lw=1, label="least-squares line")
     convergence.loglog(steps, papers, "s", color="C3", mfc="none",
                        label=f"the paper's definition (order {order_paper:.2f})")  # fmt: skip
-    convergence.loglog(steps, 2 * fitted[0] * steps / steps[0], "k--", lw=0.8,
-                       label=r"$O(h)$ (offset $\times 2$)")  # fmt: skip
+    convergence.loglog(steps, fitted[0] / 2 * steps / steps[0], "k--", lw=0.8,
+                       label=r"$O(h)$ (offset $\times 1/2$, below the data)")  # fmt: skip
     convergence.set_xlabel("$h$ (s)")
     convergence.set_ylabel(r"relative error of $\phi$")
     convergence.set_title("(b) convergence against RK6", fontsize=10)
