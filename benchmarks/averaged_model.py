@@ -17,7 +17,16 @@ The deviation is max |phi_bar_full - phi_bar_avg| over t >= T, relative to |phi_
 of the full model.  Timings are warm, best of 3: the averaged model (tabulating F
 included) against the full model at RK4 h = 0.02 s and at the paper's Euler h = 3.1e-4 s.
 
-    python benchmarks/averaged_model.py [--plot envelope.png] [--out table.md]
+Last, the speed target (issue 15: the averaged model >= 100x cheaper than the full simulation of
+the same span) on the paper's scenario (``Scenario()``: smoothed Coulomb tau_C = 3.4e-3,
+theta_g = 1.2e-4) over SPEED_SPAN = 1500 s: the full simulation is ``simulate`` with RK4 at
+dt = 0.01 s, compiled and warm; the averaged model is ``Theory(...).averaged_trajectory(1500)``
+from scratch (the gait's averages on 8192 points per period, the table of F, the ODE), and, as
+parts of it, the Theory alone, the table of F alone and the ODE given the Theory.  Every job runs
+interleaved with the others (best of --repeats, default 5); the ratio is printed against the
+target with ok or MISS.
+
+    python benchmarks/averaged_model.py [--plot envelope.png] [--out table.md] [--speed-only]
 """
 
 from __future__ import annotations
@@ -38,6 +47,8 @@ from curvedswim.theory import Theory
 
 RATIOS = (0.05, 0.2, 0.58)
 T_END = 2000.0
+SPEED_SPAN = 1500.0  # s, the span of the speed target
+SPEED_TARGET = 100.0  # the averaged model at least this many times cheaper than the full one
 
 
 def best_time(job, repeats=3):
@@ -48,6 +59,62 @@ def best_time(job, repeats=3):
         job()
         best = min(best, time.perf_counter() - start)
     return best
+
+
+def interleaved(jobs: dict, repeats: int) -> dict:
+    """name -> the best wall time (s) of ``jobs[name]()``, each run once first (warm), then
+    ``repeats`` rounds of all of them in turn: a slow moment of the machine hits every job alike."""
+    for job in jobs.values():
+        job()
+    best = dict.fromkeys(jobs, np.inf)
+    for _ in range(repeats):
+        for name, job in jobs.items():
+            start = time.perf_counter()
+            job()
+            best[name] = min(best[name], time.perf_counter() - start)
+    return best
+
+
+def speed(repeats: int) -> str:
+    """The speed target's table (Markdown): the paper's scenario over SPEED_SPAN."""
+    swimmer, scenario = Swimmer.from_layout("paper2022"), Scenario()
+    numeric, gait = swimmer.numeric, scenario.build_gait(swimmer.layout)
+    environment = swimmer.environment(scenario)
+    theory = Theory(numeric, gait, environment)
+    reach = 2 * max(abs(theory.L_ss), 1e-3 * np.abs(theory.momentum).max(), 1e-6 * theory.I0)
+    levels = np.linspace(-reach, reach, 41)  # as averaged_trajectory tabulates F from rest
+    steps = int(round(SPEED_SPAN / scenario.dt))
+    seconds = interleaved(
+        {
+            "full": lambda: simulate(numeric, gait, environment, SPEED_SPAN, scenario.dt, "rk4"),
+            "averaged": lambda: Theory(numeric, gait, environment).averaged_trajectory(SPEED_SPAN),
+            "theory": lambda: Theory(numeric, gait, environment),
+            "table": lambda: theory._tabulated_friction(levels),
+            "ode": lambda: theory.averaged_trajectory(SPEED_SPAN),
+        },
+        repeats,
+    )
+    ode_steps = theory.averaged_trajectory(SPEED_SPAN).steps
+    ratio, ode_ratio = seconds["full"] / seconds["averaged"], seconds["full"] / seconds["ode"]
+    verdict = "ok" if ratio >= SPEED_TARGET else "MISS"
+    lines = [
+        f"Speed: paper2022, Scenario() (smoothed Coulomb, theta_g = 1.2e-4), {SPEED_SPAN:g} s, "
+        f"warm, best of {repeats} interleaved",
+        "",
+        "| model | ms | steps | full / this | target |",
+        "| --- | ---: | ---: | ---: | --- |",
+        f"| full: simulate, RK4 dt = {scenario.dt:g} s, compiled | {seconds['full'] * 1e3:.1f} "
+        f"| {steps} | 1 | |",
+        f"| averaged: Theory + averaged_trajectory | {seconds['averaged'] * 1e3:.1f} | {ode_steps} "
+        f"| {ratio:.1f}x | >= {SPEED_TARGET:g}x: {verdict} |",
+        f"| - of it, Theory (I, a, a_dot on {theory.samples} points) | {seconds['theory'] * 1e3:.1f} "
+        f"| | {seconds['full'] / seconds['theory']:.1f}x | |",
+        f"| - of it, the table of F (41 levels x {theory.samples} points) | "
+        f"{seconds['table'] * 1e3:.1f} | | {seconds['full'] / seconds['table']:.1f}x | |",
+        f"| averaged_trajectory alone, Theory given | {seconds['ode'] * 1e3:.1f} | {ode_steps} "
+        f"| {ode_ratio:.1f}x | |",
+    ]
+    return "\n".join(lines) + "\n"
 
 
 def variants(theory, t_end, run):
@@ -130,13 +197,21 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, help="also write the table (Markdown)")
     parser.add_argument("--plot", type=Path, help="draw the envelopes")
+    parser.add_argument("--speed-only", action="store_true", help="only the speed target's table")
+    parser.add_argument("--repeats", type=int, default=5, help="rounds of the speed table (default 5)")
     options = parser.parse_args(argv)
+    if options.speed_only:
+        text = speed(options.repeats)
+        print(text)
+        if options.out:
+            write_atomic(options.out, text)
+        return 0
     swimmer = Swimmer.from_layout("paper2022")
     scenario = Scenario(friction="coulomb")  # the paper's gait and gravity well, sharp Coulomb friction
     numeric, gait = swimmer.numeric, scenario.build_gait(swimmer.layout)
     alpha_ddot = Theory(numeric, gait, Environment()).alpha_ddot
     results = [compare(numeric, gait, ratio, alpha_ddot, scenario) for ratio in RATIOS]
-    text = markdown(results)
+    text = markdown(results) + "\n" + speed(options.repeats)
     print(text)
     if options.out:
         write_atomic(options.out, text)

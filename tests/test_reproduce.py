@@ -23,7 +23,7 @@ def test_some_figures_and_the_table(tmp_path, capsys):
     rows = _rows(tmp_path)
     assert {row["source"] for row in rows.values()} >= {"formula", "simulation"}
     # the simulated force-free phase per cycle is the formula's omega_g T
-    phase, omega_g = float(rows["force-free phase per cycle"]["value"]), float(rows["omega_g, phi_d = 90 deg"]["value"])
+    phase, omega_g = float(rows["force-free phase per cycle"]["value"]), float(rows["omega_g: the geometric phase rate"]["value"])
     assert phase == pytest.approx(omega_g * 10.73, rel=1e-8)
     assert float(rows["Euler convergence order"]["value"]) == pytest.approx(1.0, abs=0.05)
     assert (tmp_path / "summary.md").read_text().startswith("# The paper's claims against this reproduction")

@@ -80,6 +80,9 @@ class Coulomb(FrictionLaw):
     def torque(self, phi_dot):
         return -self.tau_c * ca.sign(phi_dot)
 
+    def numpy(self, phi_dot) -> np.ndarray:  # the same law in NumPy: DM is slow on big arrays
+        return -self.tau_c * np.sign(np.asarray(phi_dot, dtype=float))
+
 
 @dataclass(frozen=True)
 class SmoothCoulomb(FrictionLaw):
@@ -95,6 +98,9 @@ class SmoothCoulomb(FrictionLaw):
     def torque(self, phi_dot):
         return -self.tau_c * (2 / math.pi) * ca.atan(phi_dot / self.v_s)
 
+    def numpy(self, phi_dot) -> np.ndarray:  # the same law in NumPy: DM is slow on big arrays
+        return -self.tau_c * (2 / math.pi) * np.arctan(np.asarray(phi_dot, dtype=float) / self.v_s)
+
 
 @dataclass(frozen=True)
 class Viscous(FrictionLaw):
@@ -107,6 +113,9 @@ class Viscous(FrictionLaw):
 
     def torque(self, phi_dot):
         return -self.eta * phi_dot
+
+    def numpy(self, phi_dot) -> np.ndarray:  # the same law in NumPy: DM is slow on big arrays
+        return -self.eta * np.asarray(phi_dot, dtype=float)
 
 
 @dataclass(frozen=True)
@@ -152,6 +161,9 @@ class FrictionSum(FrictionLaw):
 
     def torque(self, phi_dot):
         return sum((law.torque(phi_dot) for law in self.laws[1:]), self.laws[0].torque(phi_dot))
+
+    def numpy(self, phi_dot) -> np.ndarray:
+        return sum((law.numpy(phi_dot) for law in self.laws[1:]), self.laws[0].numpy(phi_dot))
 
     def split(self):
         parts = [law.split() for law in self.laws]

@@ -1,8 +1,10 @@
 """A layout's expressions evaluated over its shape box: the samples of the box, the values of an
 expression there, and the check that every mass stays on the surface for every shape.
 
-Loading a layout (:func:`curvedswim.layout.load_layout`) runs :func:`check_on_surface`; the
-symbolic models sample the box the same way to check their inertia.
+Loading a layout (:func:`curvedswim.layout.load_layout`) runs :func:`check_on_surface` on a text
+it has not checked before and keeps what the check found in the model cache; the symbolic models
+sample the box the same way to check their inertia.  SymPy is imported where an expression is
+evaluated, not with this module.
 """
 
 from __future__ import annotations
@@ -11,9 +13,10 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
 
 if TYPE_CHECKING:
+    import sympy as sp
+
     from .layout import Layout
 
 __all__ = ["check_on_surface", "describe_point", "evaluate_on_box", "shape_samples"]
@@ -30,6 +33,8 @@ def shape_samples(layout: Layout, points_per_variable: int | None = None) -> np.
 
 def evaluate_on_box(layout: Layout, expr: sp.Expr, samples: np.ndarray) -> np.ndarray:
     """Values of ``expr`` (parameters substituted) at the shape samples, shape (N,)."""
+    import sympy as sp
+
     function = sp.lambdify(layout.shape_symbols, expr.subs(layout.values), modules="numpy")
     with np.errstate(all="ignore"):
         values = np.asarray(function(*samples), dtype=complex)
@@ -40,11 +45,17 @@ def describe_point(layout: Layout, point) -> str:
     return ", ".join(f"{v.name}={x:.4g}" for v, x in zip(layout.shape, point))
 
 
-def check_on_surface(layout: Layout):
+def check_on_surface(layout: Layout) -> dict:
     """Every coordinate must be real and finite over the shape box, latitudes
-    within [-pi/2, pi/2], and Cartesian positions on the surface."""
+    within [-pi/2, pi/2], and Cartesian positions on the surface (LayoutError if not).
+
+    Returns what the check found, JSON-able: for every coordinate (``mass[0] (m_h).latitude``,
+    ``mass[1] (m).position[2]``, ...) and every Cartesian mass's distance from the centre (the
+    axis on a cylinder; ``... .position distance``) its [min, max] over the box.
+    """
     samples = shape_samples(layout)
     radius = layout.surface.radius
+    found = {}
     for index, mass in enumerate(layout.masses):
         where = f"mass[{index}] ({mass.name})"
         for key, expr in mass.coordinates.items():
@@ -60,6 +71,7 @@ def check_on_surface(layout: Layout):
                         label, f"is not a finite real number at {describe_point(layout, point)}"
                     )
                 values.append(value.real)
+                found[label] = [float(value.real.min()), float(value.real.max())]
             if key == "latitude":
                 worst = np.argmax(np.abs(values[0]))
                 if abs(values[0][worst]) > math.pi / 2 + 1e-12:
@@ -75,6 +87,7 @@ def check_on_surface(layout: Layout):
                     if layout.surface.kind == "cylinder"
                     else np.sqrt(x * x + y * y + z * z)
                 )
+                found[f"{where}.position distance"] = [float(distance.min()), float(distance.max())]
                 worst = np.argmax(np.abs(distance - radius))
                 if abs(distance[worst] - radius) > 1e-9 * radius:
                     measured = (
@@ -87,3 +100,4 @@ def check_on_surface(layout: Layout):
                         f"off the surface: {measured} is {distance[worst]:.6g} m, not the "
                         f"radius {radius} m, at {describe_point(layout, samples[:, worst])}",
                     )
+    return found

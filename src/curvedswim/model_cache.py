@@ -17,6 +17,15 @@ that lacks a key is ignored with a RuntimeWarning (and removed); the caller deri
 A cache folder that cannot be written is not an error: nothing is stored.
 ``$CURVEDSWIM_NO_MODEL_CACHE=1`` turns the cache off.
 
+Beside the models it keeps one record per layout text that passed every check of
+:func:`curvedswim.layout.load_layout` (the parse of every key and expression, and
+:func:`~curvedswim.layout_box.check_on_surface` over the shape box),
+``checks/<key>_<SHA-256>.json``, keyed by the text's SHA-256 and the versions of curvedswim,
+SymPy and NumPy (:func:`checks_key`), holding what the box check found.  A text with a record
+is read without SymPy; a text without one (never loaded, changed by a byte, or failing a check,
+which stores nothing) is checked in full.  Reading a key costs no SymPy import: its version is
+read from the installed package.
+
 >>> import os, tempfile
 >>> from curvedswim.layout import load_layout
 >>> os.environ["CURVEDSWIM_CACHE"] = tempfile.mkdtemp()
@@ -39,12 +48,26 @@ import os
 import warnings
 from pathlib import Path
 
-__all__ = ["ENTRY_KEYS", "enabled", "folder", "functions", "key", "load", "serialized", "store"]
+__all__ = [
+    "ENTRY_KEYS",
+    "checks",
+    "checks_key",
+    "enabled",
+    "folder",
+    "functions",
+    "key",
+    "load",
+    "serialized",
+    "store",
+    "store_checks",
+]
 
 FORMAT = 1  # the layout of an entry; a change of it changes every key
 ENTRY_KEYS = ("format", "key", "summary", "describe", "latex", "numeric")
 NUMERIC_KEYS = ("functions", "names", "total_mass", "radius")
 _CLASS = b"SXFunction"  # the only kind of function an entry may hold
+# the modules whose code decides whether a layout text passes (their source is in checks_key)
+CHECKING_CODE = ("layout.py", "layout_parser.py", "layout_box.py", "expressions.py")
 
 
 def enabled() -> bool:
@@ -54,9 +77,33 @@ def enabled() -> bool:
 
 def folder() -> Path:
     """Where the entries live: ``cache_folder() / "models"``."""
-    from .codegen import cache_folder
+    from .compile_cache import cache_folder
 
     return cache_folder() / "models"
+
+
+def _version(package: str) -> str:
+    """The version of ``package`` (sympy, numpy), without importing it when it is not imported
+    yet: read from its ``release.py`` or ``version.py`` as installed, else imported."""
+    import re
+    import sys
+    from importlib.util import find_spec
+
+    if package in sys.modules:
+        return sys.modules[package].__version__
+    spec = find_spec(package)
+    if spec is not None and spec.origin:
+        for name in ("release.py", "version.py"):
+            try:
+                text = (Path(spec.origin).parent / name).read_text(encoding="utf-8")
+            except OSError:
+                continue
+            found = re.search(r"^(?:__version__|version)\s*=\s*['\"]([^'\"]+)['\"]", text, re.M)
+            if found:
+                return found.group(1)
+    import importlib
+
+    return importlib.import_module(package).__version__
 
 
 def key(layout, kind: str) -> str:
@@ -70,7 +117,6 @@ def key(layout, kind: str) -> str:
         The swimmer's kind (its motion: "rotation_z" or "so3").
     """
     import casadi
-    import sympy
 
     from . import __version__
 
@@ -80,7 +126,7 @@ def key(layout, kind: str) -> str:
         layout.source,
         kind,
         __version__,
-        sympy.__version__,
+        _version("sympy"),
         casadi.__version__,
     ]
     return hashlib.sha256("\n".join(parts).encode("utf-8")).hexdigest()
@@ -117,8 +163,14 @@ def load(layout, kind: str) -> dict | None:
     if not layout.content_hash or not enabled():
         return None
     name = key(layout, kind)
+    return _read_entry(folder(), name, lambda entry: _valid(entry, name), ", ".join(ENTRY_KEYS))
+
+
+def _read_entry(where: Path, prefix: str, valid, keys: str) -> dict | None:
+    """The first file ``where / <prefix>_<SHA-256>.json`` that matches its checksum, parses and
+    is ``valid``; the others are refused (removed with a RuntimeWarning)."""
     try:
-        candidates = sorted(folder().glob(f"{name}_*.json"))
+        candidates = sorted(where.glob(f"{prefix}_*.json"))
     except OSError:
         return None
     for path in candidates:
@@ -126,7 +178,7 @@ def load(layout, kind: str) -> dict | None:
             data = path.read_bytes()
         except OSError:
             continue
-        if hashlib.sha256(data).hexdigest() != path.stem[len(name) + 1 :]:
+        if hashlib.sha256(data).hexdigest() != path.stem[len(prefix) + 1 :]:
             _refuse(path, "does not match its SHA-256 checksum (truncated or changed)")
             continue
         try:
@@ -134,10 +186,8 @@ def load(layout, kind: str) -> dict | None:
         except ValueError:
             _refuse(path, "is not valid JSON")
             continue
-        if not _valid(entry, name):
-            _refuse(
-                path, f"lacks one of the keys {', '.join(ENTRY_KEYS)} (or is of another format)"
-            )
+        if not valid(entry):
+            _refuse(path, f"lacks one of the keys {keys} (or is of another format)")
             continue
         return entry
     return None
@@ -146,20 +196,81 @@ def load(layout, kind: str) -> dict | None:
 def store(layout, kind: str, entry: dict) -> Path | None:
     """Write ``entry`` (summary, describe, latex and numeric: JSON-able) for ``layout``; returns
     the file, or None when the cache is off or its folder cannot be written."""
-    from .files import OutputError, write_atomic
-
     if not layout.content_hash or not enabled():
         return None
     name = key(layout, kind)
     text = json.dumps(
         {"format": FORMAT, "key": name, **entry}, allow_nan=True
     )  # order kept: printed as it is
-    path = folder() / f"{name}_{hashlib.sha256(text.encode('utf-8')).hexdigest()}.json"
+    return _write_entry(folder(), name, text)
+
+
+def _write_entry(where: Path, prefix: str, text: str) -> Path | None:
+    from .files import OutputError, write_atomic
+
+    path = where / f"{prefix}_{hashlib.sha256(text.encode('utf-8')).hexdigest()}.json"
     try:
         write_atomic(path, text)
     except (OutputError, OSError):
         return None
     return path
+
+
+def checks_key(content_hash: str) -> str:
+    """The SHA-256 (hex) naming the record of a layout text's checks: the text's SHA-256, the
+    versions of curvedswim, SymPy (the parser and lambdify) and NumPy (the box's values), and
+    the source of the checking code itself (CHECKING_CODE), so that a changed check (a
+    development version keeps its number) checks every text again."""
+    import numpy
+
+    from . import __version__
+
+    here = Path(__file__).parent
+    code = hashlib.sha256(b"".join((here / name).read_bytes() for name in CHECKING_CODE))
+    parts = [
+        f"checks format {FORMAT}",
+        content_hash,
+        __version__,
+        _version("sympy"),
+        numpy.__version__,
+        code.hexdigest(),
+    ]
+    return hashlib.sha256("\n".join(parts).encode("utf-8")).hexdigest()
+
+
+def checks(content_hash: str) -> dict | None:
+    """What the checks of :func:`curvedswim.layout.load_layout` found for the layout text whose
+    SHA-256 is ``content_hash`` (check_on_surface's dict), or None: never checked (or it failed,
+    or the cache is off): check it in full."""
+    if not content_hash or not enabled():
+        return None
+    name = checks_key(content_hash)
+    entry = _read_entry(
+        folder() / "checks",
+        name,
+        lambda entry: (
+            isinstance(entry, dict)
+            and entry.get("format") == FORMAT
+            and entry.get("key") == name
+            and entry.get("content_hash") == content_hash
+            and isinstance(entry.get("checks"), dict)
+        ),
+        "format, key, content_hash, checks",
+    )
+    return None if entry is None else entry["checks"]
+
+
+def store_checks(content_hash: str, found: dict) -> Path | None:
+    """Record that the layout text of ``content_hash`` passed every check, with what the box
+    check found (call it only then); returns the file, or None (cache off or not writable)."""
+    if not content_hash or not enabled():
+        return None
+    name = checks_key(content_hash)
+    text = json.dumps(
+        {"format": FORMAT, "key": name, "content_hash": content_hash, "checks": found},
+        allow_nan=False,
+    )
+    return _write_entry(folder() / "checks", name, text)
 
 
 def serialized(functions) -> dict:
@@ -174,13 +285,22 @@ def serialized(functions) -> dict:
     return texts
 
 
+def _decoded(text: str) -> bytes:
+    """The bytes of a stream of letters a-p, two per byte, low nibble first (NumPy: a model's
+    streams hold ~10^5 letters, which a Python loop reads in milliseconds)."""
+    import numpy as np
+
+    nibbles = np.frombuffer(text.encode("ascii"), dtype=np.uint8) - 97
+    return (nibbles[0::2] | (nibbles[1::2] << 4)).astype(np.uint8).tobytes()
+
+
 def _plain_sx(text: str) -> bool:
     """Whether a serialised stream is one SXFunction that names no other kind of function.
     CasADi writes each byte as two letters a-p (low nibble first); its header is 18 bytes,
     then the class name, length first (4 bytes, little-endian)."""
     if not isinstance(text, str) or len(text) % 2 or any(c < "a" or c > "p" for c in set(text)):
         return False
-    data = bytes((ord(text[i]) - 97) | (ord(text[i + 1]) - 97) << 4 for i in range(0, len(text), 2))
+    data = _decoded(text)
     named = (
         data[18:22] == len(_CLASS).to_bytes(4, "little") and data[22 : 22 + len(_CLASS)] == _CLASS
     )

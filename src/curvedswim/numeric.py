@@ -17,8 +17,6 @@ from typing import TYPE_CHECKING
 
 import casadi as ca
 
-from .codegen import to_casadi
-
 if TYPE_CHECKING:  # the SymPy model is imported only where it is derived
     from .symbolic import ShapeDynamics
 
@@ -36,6 +34,8 @@ class NumericModel:
     """
 
     def __init__(self, model: ShapeDynamics):
+        from .codegen import to_casadi  # here: SymPy's printers, not needed by from_functions
+
         self.model = model
         self.layout = model.layout
         self.names = tuple(symbol.name for symbol in model.shape)

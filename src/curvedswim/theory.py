@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -53,6 +53,34 @@ def _coulomb_torque(friction) -> float:
     if isinstance(friction, FrictionSum):
         return sum(_coulomb_torque(law) for law in friction.laws)
     return float(friction.tau_c) if isinstance(friction, (Coulomb, SmoothCoulomb)) else 0.0
+
+
+@lru_cache(maxsize=16)
+def _terms_function(numeric, n: int, samples: int):
+    """(s; s_dot; s_ddot) (3n x samples) -> (I; a; a_dot) (3 x samples): the model's three
+    functions as one SX Function mapped over the samples (one call, shared subexpressions)."""
+    import casadi as ca
+
+    x = ca.SX.sym("x", 3 * n)
+    s, s_dot, s_ddot = x[:n], x[n : 2 * n], x[2 * n :]
+    terms = ca.vertcat(
+        numeric.inertia_zz(s),
+        numeric.internal_momentum(s, s_dot),
+        numeric.internal_momentum_rate(s, s_dot, s_ddot),
+    )
+    return ca.Function("theory_gait_terms", [x], [terms]).map(samples)
+
+
+def _gait_terms(numeric, gait, t: np.ndarray) -> tuple:
+    """I, a and a_dot (arrays of shape t.shape) of ``gait`` at the times t: one call of CasADi's
+    virtual machine on all of them (~2 ms at 8192 points; three calls on NumPy arrays took
+    ~25 ms, most of it CasADi reading the arrays, which it reads ~10x faster from a list)."""
+    import casadi as ca
+
+    stacked = np.vstack(gait(t)[:3])  # (3n, N)
+    arguments = ca.DM(ca.Sparsity.dense(*stacked.shape), stacked.ravel(order="F").tolist())
+    values = np.asarray(_terms_function(numeric, len(stacked) // 3, t.size)(arguments))
+    return values[0].copy(), values[1].copy(), values[2].copy()
 
 
 class TheoryError(ValueError):
@@ -112,12 +140,8 @@ class Theory:
         self.period = float(gait.period)
         self.samples = int(samples)
         self.t = np.arange(self.samples) * (self.period / self.samples)  # one period, periodic grid
-        s, s_dot, s_ddot = gait(self.t)
-        self.inertia = np.asarray(numeric.inertia_zz(s)).ravel()  # I(t), kg m^2
-        self.momentum = np.asarray(numeric.internal_momentum(s, s_dot)).ravel()  # a(t), kg m^2/s
-        self.momentum_rate = np.asarray(
-            numeric.internal_momentum_rate(s, s_dot, s_ddot)
-        ).ravel()  # a_dot
+        # I(t) (kg m^2), a(t) (kg m^2/s) and a_dot(t) (kg m^2/s^2) on the grid
+        self.inertia, self.momentum, self.momentum_rate = _gait_terms(numeric, gait, self.t)
         self.sharp_tau_c, self.smooth = (
             environment.split()
         )  # the part with stick-slip, and the rest
