@@ -20,6 +20,8 @@ from .claims import REPORTED
 from .core import DT, Reproduction
 
 LAYOUT_DPI = 130  # the dpi Reproduction.save writes PNGs at
+# Each figure's margins are fixed (what tight_layout found, which would draw each figure once
+# more); Reproduction.save checks that no text reaches outside.
 
 __all__ = ["FIG4A_OUTPUT_DT", "FIG4A_PHASES_DEG", "FIG5A_CYCLES", "fig4a", "fig5a", "in_one_gait"]
 
@@ -170,7 +172,7 @@ def fig4a(r: Reproduction):
         "simulation",
         "the cylinder encloses no curvature: no plateau",
     )
-    figure.tight_layout()
+    figure.subplots_adjust(left=0.09, right=0.985, bottom=0.26, top=0.88, wspace=0.22)
     r.save(figure, "fig4a_plateau")
     r.write_data(
         "fig4a_plateau",
@@ -358,7 +360,7 @@ def fig5a(r: Reproduction):
                 handles.append(handle)
                 labels.append(label)
     figure.legend(handles, labels, loc="upper center", ncol=4, fontsize=8, frameon=False)
-    figure.tight_layout(rect=(0, 0, 1, 0.92))
+    figure.subplots_adjust(left=0.09, right=0.985, bottom=0.09, top=0.81, wspace=0.16, hspace=0.36)
     r.save(figure, "fig5a_negative_momentum")
     r.write_data(
         "fig5a_negative_momentum",

@@ -25,6 +25,8 @@ from .claims import REPORTED
 from .core import DT, Reproduction
 
 LAYOUT_DPI = 130  # the dpi Reproduction.save writes PNGs at
+# Each figure's margins are fixed (what tight_layout found, which would draw each figure once
+# more); Reproduction.save checks that no text reaches outside.
 
 __all__ = ["S5_TAU_C", "S6_STEPS", "S6_T_END", "relative_errors", "s5", "s6"]
 
@@ -114,7 +116,7 @@ def s5(r: Reproduction):
         r"the envelope would not oscillate.",
         fontsize=8, va="bottom",
     )  # fmt: skip
-    figure.tight_layout(rect=(0, 0.09, 1, 1))
+    figure.subplots_adjust(left=0.12, right=0.75, bottom=0.195, top=0.935, hspace=0.1)
     r.save(figure, "s5_tilt_from_envelope")
     r.write_data(
         "s5_tilt_from_envelope",
@@ -281,7 +283,7 @@ def s6(r: Reproduction):
     for h, value, paper, line in zip(steps, ours, papers, fitted):
         row("b", "ours", h, math.nan, math.nan, math.nan, value, line)
         row("b", "paper", h, math.nan, math.nan, math.nan, paper, math.nan)
-    figure.tight_layout()
+    figure.subplots_adjust(left=0.086, right=0.81, bottom=0.18, top=0.95, wspace=0.24, hspace=0.38)
     r.save(figure, "s6_euler_convergence")
     r.write_data(
         "s6_euler_convergence",
