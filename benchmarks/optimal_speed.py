@@ -67,9 +67,10 @@ A section of its own (``--cli-only`` runs it alone, ``--no-cli`` skips it) times
 command ``curvedswim optimize paper2022 --objective displacement --v-max 0.3 --a-max 0.3
 --json`` in a fresh interpreter, warm (one run beforehand fills the model and compile
 caches), the best of ``--repeats`` wall times against the target of 1.5 s (MISS
-otherwise), with that run's split: ``setup_s``, ``solve_s`` and ``resimulate_s`` of the
-``optimize`` call and the rest (the interpreter, the imports, loading the layout and its
-model, printing).
+otherwise) and their ratio, with that run's split: ``setup_s``, ``solve_s`` and
+``resimulate_s`` of the ``optimize`` call, the interpreter with the command's imports (the
+best of fresh ``python -c 'import ...'`` runs interleaved with the command's) and the rest
+(loading the layout and its model, printing).
 
 This is a benchmark, not a test: it exits 0 unless a run fails or the hand-written
 model disagrees with curvedswim's.
@@ -387,23 +388,40 @@ CLI_COMMAND = ("optimize", "paper2022", "--objective", "displacement", "--v-max"
 CLI_TARGET = 1.5  # s, warm wall time of CLI_COMMAND
 
 
+CLI_IMPORTS = "import curvedswim.cli, curvedswim.cli.optimize, curvedswim.optimal, curvedswim.swimmer"
+
+
 def run_cli(repeats) -> list[str]:
-    """The section on the warm wall time of CLI_COMMAND (one run first, then the best of ``repeats``)."""
-    runs = []
-    for _ in range(repeats + 1):
+    """The section on the warm wall time of CLI_COMMAND (one run first, then the best of ``repeats``),
+    its ratio against CLI_TARGET beside its split: ``setup_s``, ``solve_s`` and ``resimulate_s`` of the
+    ``optimize`` call, the interpreter with the command's imports (the best of as many fresh
+    ``python -c 'CLI_IMPORTS'`` runs, interleaved with the command's) and the rest (loading the layout
+    and its model, the model cache, printing)."""
+    runs, imports = [], []
+    for index in range(repeats + 1):
         began = time.perf_counter()
         done = subprocess.run([sys.executable, "-m", "curvedswim", *CLI_COMMAND], capture_output=True,
                               text=True, check=True)
         runs.append((time.perf_counter() - began, json.loads(done.stdout)))
+        began = time.perf_counter()
+        subprocess.run([sys.executable, "-c", CLI_IMPORTS], check=True)
+        if index:
+            imports.append(time.perf_counter() - began)
     wall, summary = min(runs[1:], key=lambda run: run[0])
     inside = [summary[key] or 0.0 for key in ("setup_s", "solve_s", "resimulate_s")]
+    imported = min(imports)
     verdict = "met" if wall <= CLI_TARGET else "MISS"
+    split = [*inside, imported, wall - sum(inside) - imported]
     return ["", "## The command line, warm", "", f"`curvedswim {' '.join(CLI_COMMAND)}`, best of {repeats} "
             f"warm runs: **{wall:.2f} s** against the target of {CLI_TARGET} s ({verdict}); all runs: "
             + ", ".join(f"{run[0]:.2f}" for run in runs[1:]) + " s.", "",
-            "| setup_s | solve_s | resimulate_s | the rest (interpreter, imports, layout, model) |",
-            "|---|---|---|---|",
-            "| " + " | ".join(f"{value:.2f}" for value in inside) + f" | {wall - sum(inside):.2f} |"]
+            "| wall | target | wall / target | setup_s | solve_s | resimulate_s | interpreter + imports "
+            "| the rest (layout, model, printing) |",
+            "|---|---|---|---|---|---|---|---|",
+            f"| {wall:.2f} | {CLI_TARGET} | {wall / CLI_TARGET:.2f} | "
+            + " | ".join(f"{value:.2f}" for value in split) + " |", "",
+            f"IPOPT: {summary['ipopt_status']}, {summary['iterations']} iterations; value "
+            f"{summary['value']:.12g} rad, displacement {summary['displacement']:.12g} rad."]
 
 
 def paper_limits(numeric) -> dict:

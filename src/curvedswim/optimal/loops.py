@@ -35,6 +35,7 @@ displacement into the planes' parts and bounds it by the planes' Stokes bounds.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 
@@ -214,16 +215,19 @@ def turns(p: np.ndarray, widths=(1.0, 1.0), resolution: int = 64) -> int:
     if not np.all(extent > 1e-6):
         return 0  # a segment or a point: it winds round nothing
     offsets = [(np.arange(resolution) + 0.5 + shift) / (resolution + 1) for shift in (0.318, 0.368)]
-    gx, gy = np.meshgrid(low[0] + offsets[0] * extent[0], low[1] + offsets[1] * extent[1])
-    x, y = gx.ravel()[:, None], gy.ravel()[:, None]
+    # the grid's rows share their y: each edge's crossing of a row is found once per row
+    x = (low[0] + offsets[0] * extent[0])[None, :, None]  # (1, columns, 1)
+    y = (low[1] + offsets[1] * extent[1])[:, None]  # (rows, 1)
     x0, y0 = p[0][None, :], p[1][None, :]
     x1, y1 = np.roll(p[0], -1)[None, :], np.roll(p[1], -1)[None, :]
-    upward = (y0 <= y) & (y < y1)
+    upward = (y0 <= y) & (y < y1)  # (rows, M)
     downward = (y1 <= y) & (y < y0)
     with np.errstate(divide="ignore", invalid="ignore"):
         crossing = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-    right = crossing > x
-    winding = np.sum(upward & right, axis=1) - np.sum(downward & right, axis=1)
+    right = crossing[:, None, :] > x  # (rows, columns, M)
+    winding = np.sum(upward[:, None, :] & right, axis=2) - np.sum(
+        downward[:, None, :] & right, axis=2
+    )
     return int(np.max(np.abs(winding)))
 
 
@@ -344,6 +348,9 @@ def _one_way(p, p_dot, tolerance=1e-6) -> bool:
 
 _HEIGHT_FUNCTIONS: dict = {}  # layout content hash -> {(0, 1): F_12} or None, in this process
 _STOKES_BOUNDS: dict = {}  # layout content hash -> (positive, negative), in this process
+_HEIGHT_DIGESTS: dict = {}  # layout content hash -> SHA-256 of F_12's CasADi serialization
+STOKES_RESOLUTION = 1200  # of the Stokes bound's grid (each way)
+NUMBERS_FILE_VERSION = "1"  # of the saved numbers' files: raise it when their computation changes
 GRID_BLOCK = 1 << 15  # points of the curvature grid evaluated at once
 ROUNDING = 1e-13  # relative to the grid's largest |F|: below it, F is taken as 0
 FLAT = 1e-12  # rad: a box whose |F| integrates below this is left to SymPy (exact zeros)
@@ -394,6 +401,8 @@ def height_functions(numeric):
         omega = -numeric.connection(s) / numeric.inertia_zz(s)
         height = ca.jacobian(omega[1], s)[0] - ca.jacobian(omega[0], s)[1]
         point = ca.Function("F", [s[0], s[1]], [height])
+        digest = hashlib.sha256(point.serialize().encode()).hexdigest()
+        _HEIGHT_DIGESTS[layout.content_hash] = digest
         # mapped and compiled to C (cached by content): the Stokes bound needs 1.4 million points
         function = _on_arrays(_compiled_grid(layout.name, point))
         lower, upper = layout.lower, layout.upper
@@ -423,19 +432,121 @@ def curvature_grid(layout, function, resolution: int) -> tuple:
 
 def stokes_bound(numeric, functions) -> tuple[float, float]:
     """:func:`curvedswim.geometry.stokes_bound` of a two-variable layout from ``functions``
-    (:func:`height_functions`), with geometry's grid and sums; kept per layout content."""
+    (:func:`height_functions`), with geometry's grid and sums; kept per layout content in this
+    process and, beside the compiled models (:func:`curvedswim.compile_cache.cache_folder`), in
+    a small file named by the SHA-256 of everything the two numbers depend on (the layout's
+    content, F_12's CasADi function, the grid, CasADi's version): the grid of 1.44 million
+    points costs ~0.3 s, reading the file a millisecond."""
     key = numeric.layout.content_hash
     if key not in _STOKES_BOUNDS:
-        s1, s2, F = curvature_grid(numeric.layout, functions[(0, 1)], 1200)
-        cell = (s1[1] - s1[0]) * (s2[1] - s2[0])
-        positive, negative = np.sum(np.clip(F, 0, None)) * cell, np.sum(np.clip(F, None, 0)) * cell
-        _STOKES_BOUNDS[key] = float(positive), float(negative)
+        saved = _stokes_file(key)
+        bounds = _read_bounds(saved)
+        if bounds is None:
+            s1, s2, F = curvature_grid(numeric.layout, functions[(0, 1)], STOKES_RESOLUTION)
+            cell = (s1[1] - s1[0]) * (s2[1] - s2[0])
+            positive = np.sum(np.clip(F, 0, None)) * cell
+            negative = np.sum(np.clip(F, None, 0)) * cell
+            bounds = float(positive), float(negative)
+            _write_bounds(saved, bounds)
+        _STOKES_BOUNDS[key] = bounds
     return _STOKES_BOUNDS[key]
 
 
+def _stokes_file(content_hash: str):
+    """The file of a layout's Stokes bound (None: F_12's digest unknown, nothing saved)."""
+    return _numbers_file("stokes_bound", content_hash, [str(STOKES_RESOLUTION), repr(ROUNDING)])
+
+
+def layout_file(numeric, kind: str, *parts: str):
+    """The file (beside the compiled models) of numbers of ``kind`` that depend on the layout's
+    content, its CasADi model (F_12's function) and ``parts``; None where these are unknown
+    (more than two shape variables, no content hash): then nothing is saved."""
+    if len(numeric.names) != 2 or not numeric.layout.content_hash:
+        return None
+    height_functions(numeric)  # F_12's digest
+    return _numbers_file(kind, numeric.layout.content_hash, list(parts))
+
+
+def _numbers_file(kind: str, content_hash: str, parts: list):
+    from ..compile_cache import cache_folder
+
+    digest = _HEIGHT_DIGESTS.get(content_hash)
+    if digest is None:
+        return None
+    key = "|".join([NUMBERS_FILE_VERSION, kind, content_hash, digest, *parts, ca.__version__])
+    return cache_folder() / f"{kind}_{hashlib.sha256(key.encode()).hexdigest()}.json"
+
+
+def _read_bounds(path):
+    """(positive, negative) from ``path``, or None (absent, unreadable or not two finite
+    numbers of the right signs: then it is computed again and the file rewritten)."""
+    numbers = read_numbers(path, ("positive", "negative"))
+    if numbers is None or not numbers[0] >= 0 >= numbers[1]:
+        return None
+    return numbers
+
+
+def _write_bounds(path, bounds) -> None:
+    write_numbers(path, {"positive": bounds[0], "negative": bounds[1]})
+
+
+def read_numbers(path, keys) -> tuple | None:
+    """The finite numbers ``keys`` of the JSON file ``path``, or None (no file, unreadable,
+    a key missing or not a finite number)."""
+    import json
+
+    if path is None:
+        return None
+    try:
+        content = json.loads(path.read_text())
+        numbers = tuple(float(content[key]) for key in keys)
+    except (OSError, ValueError, TypeError, KeyError):
+        return None
+    return numbers if all(math.isfinite(number) for number in numbers) else None
+
+
+def write_numbers(path, numbers: dict) -> None:
+    """Save ``numbers`` to ``path`` whole (a temporary file renamed into place); a cache folder
+    that cannot be written is no error (the numbers are computed again next time)."""
+    import contextlib
+    import json
+    import os
+    import tempfile
+
+    if path is None:
+        return
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, temporary = tempfile.mkstemp(prefix=".numbers-", dir=path.parent)
+    except OSError:
+        return
+    try:
+        with os.fdopen(handle, "w") as stream:
+            json.dump(numbers, stream)
+        os.replace(temporary, path)
+    except OSError:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+
+
+CENTRE_RESOLUTION = 200  # of the region centre's grid (each way)
+
+
 def region_centre(numeric, functions, sign_of_region: int) -> np.ndarray:
-    """:func:`curvedswim.geometry.region_centre` from ``functions`` (:func:`height_functions`)."""
-    s1, s2, F = curvature_grid(numeric.layout, functions[(0, 1)], 200)
+    """:func:`curvedswim.geometry.region_centre` from ``functions`` (:func:`height_functions`),
+    kept beside the compiled models as the Stokes bound is (:func:`stokes_bound`)."""
+    saved = _numbers_file(
+        "region_centre",
+        numeric.layout.content_hash,
+        [str(CENTRE_RESOLUTION), repr(ROUNDING), str(int(sign_of_region))],
+    )
+    numbers = read_numbers(saved, ("s1", "s2"))
+    if numbers is not None:
+        return np.array(numbers)
+    s1, s2, F = curvature_grid(numeric.layout, functions[(0, 1)], CENTRE_RESOLUTION)
     weight = np.clip(sign_of_region * F, 0, None)
     grid1, grid2 = np.meshgrid(s1, s2)
-    return np.array([np.sum(weight * grid1), np.sum(weight * grid2)]) / np.sum(weight)
+    centre = np.array([np.sum(weight * grid1), np.sum(weight * grid2)]) / np.sum(weight)
+    if np.all(np.isfinite(centre)):
+        write_numbers(saved, {"s1": float(centre[0]), "s2": float(centre[1])})
+    return centre

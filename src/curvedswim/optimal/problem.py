@@ -43,8 +43,20 @@ def run_ipopt(opti, max_iterations: int, failure, expand: bool = True, **options
     """Solve ``opti`` with IPOPT (:data:`IPOPT_OPTIONS`, ``max_iterations`` and ``options``);
     (solution, seconds in IPOPT).  An unsuccessful solve raises the error that
     ``failure(status, iterations)`` makes of IPOPT's return status and iteration count."""
+    configure_ipopt(opti, max_iterations, expand, **options)
+    return solve_timed(opti, failure)
+
+
+def configure_ipopt(opti, max_iterations: int, expand: bool = True, **options):
+    """Give ``opti`` IPOPT with :data:`IPOPT_OPTIONS`, ``max_iterations`` and ``options`` (the
+    solver is built by its first solve and kept for the next while the problem is unchanged)."""
     settings = {**IPOPT_OPTIONS, "max_iter": max_iterations, **options}
     opti.solver("ipopt", {"print_time": False, "expand": expand}, settings)
+
+
+def solve_timed(opti, failure):
+    """(solution, seconds) of ``opti.solve()``, its solver already chosen; an unsuccessful solve
+    raises ``failure(status, iterations)``."""
     start = time.perf_counter()
     try:
         solution = opti.solve()

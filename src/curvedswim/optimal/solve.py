@@ -25,15 +25,22 @@ from . import loops
 from .loops import (
     WindingPlane,
     initial_loop,
-    constrain_one_turn,
     coordinate_planes,
     leading_plane,
     projection_report,
     winding_report,
 )
 from .objectives import force_free_displacement, friction_environment, objective_for
-from .problem import SMALLEST_LOOP, GaitProblem, OptimalGait, OptimizationError, run_ipopt
-from .transcriptions import ShapePath, constrain_winding, transcription_for
+from .nlp import periodic_nlp
+from .problem import (
+    SMALLEST_LOOP,
+    GaitProblem,
+    OptimalGait,
+    OptimizationError,
+    run_ipopt,
+    solve_timed,
+)
+from .transcriptions import ShapePath, transcription_for
 
 __all__ = ["AGREEMENT", "PLATEAU_AGREEMENT", "optimize"]
 
@@ -178,7 +185,10 @@ def _saved_maxima(result: OptimalGait, layout):
     from ..gaits import GaitError
 
     gait = result.gait()
-    times = np.union1d(np.linspace(0, gait.period, SAVED_SAMPLES), gait.breakpoints[:-1])
+    # np.union1d's sorted unique times, without np.unique (which imports numpy.ma, ~40 ms)
+    grid = np.linspace(0, gait.period, SAVED_SAMPLES)
+    times = np.sort(np.concatenate([grid, gait.breakpoints[:-1]]))
+    times = times[np.concatenate([[True], np.diff(times) > 0])]
     shape, speed, acceleration = gait(times)
     box = None
     try:
@@ -267,27 +277,13 @@ def _flat(layout) -> OptimizationError:
 
 
 def _solve_from(numeric, problem, start: _Start, warm=None) -> OptimalGait:
-    """Build the NLP from ``start`` (and ``warm``, a solved gait to start from) and solve it."""
+    """Solve the NLP of ``problem``'s structure (built once, :func:`periodic_nlp`) from
+    ``start`` (and ``warm``, a solved gait to start from)."""
     N = problem.intervals
-    objective = objective_for(numeric, problem)
-    opti = ca.Opti()
-    free = problem.period_is_free
-    T = opti.variable() if free else problem.period
-    path = _transcribe(opti, numeric, problem, T)
-    opti.subject_to(path.S[:, N] == path.S[:, 0])
-    opti.subject_to(path.V[:, N] == path.V[:, 0])
-    if free:
-        opti.subject_to(opti.bounded(problem.period_bounds[0], T, problem.period_bounds[1]))
-    displacement = force_free_displacement(numeric, path)
-    if problem.winding and start.planes is None:  # two variables, as it always was
-        constrain_winding(opti, path, start.centre, start.orientation, start.keep_out)
-    elif problem.winding:
-        for plane in start.planes:
-            constrain_one_turn(opti, path, plane)
-    terms = objective.terms(opti, path, T, displacement, start.direction)
-    # a tiny cost on s_ddot picks one time-parametrisation of the loop: with loose motor limits
-    # the displacement alone does not depend on it, and IPOPT would wander along that valley
-    opti.minimize(-terms.value + problem.regularization * path.effort())
+    nlp = periodic_nlp(numeric, problem, start)
+    opti, path, T, terms, objective = nlp.opti, nlp.path, nlp.T, nlp.terms, nlp.objective
+    objective.problem = problem  # the numbers of this solve (the structure's are the same)
+    nlp.set_values(numeric, problem, start)
 
     s0, v0 = start.s0, start.v0
     if warm is not None:  # the kinematic optimum (the zero gait is a stationary point of some)
@@ -298,9 +294,9 @@ def _solve_from(numeric, problem, start: _Start, warm=None) -> OptimalGait:
     opti.set_initial(path.S, s0)
     opti.set_initial(path.V, v0)
     opti.set_initial(path.U, u0)
-    if free:
+    if problem.period_is_free:
         opti.set_initial(T, problem.period)
-    solution, solve_s = _run_ipopt(opti, problem)
+    solution, solve_s = solve_timed(opti, _failure(problem))
     result = _result(
         numeric,
         problem,
@@ -308,7 +304,7 @@ def _solve_from(numeric, problem, start: _Start, warm=None) -> OptimalGait:
         path,
         T,
         terms,
-        displacement,
+        nlp.displacement,
         solve_s,
         start.bound if objective.reports_stokes_bound else None,
     )
@@ -378,13 +374,14 @@ def _transcribe(opti, numeric, problem: GaitProblem, T):
 def _run_ipopt(opti, problem: GaitProblem):
     """(solution, seconds in IPOPT); an unsuccessful solve raises OptimizationError with its
     status."""
-    return run_ipopt(
-        opti,
-        problem.max_iterations,
-        lambda status, iterations: OptimizationError(
-            f"IPOPT did not solve the {problem.objective} problem: {status} after {iterations} "
-            "iterations"
-        ),
+    return run_ipopt(opti, problem.max_iterations, _failure(problem))
+
+
+def _failure(problem: GaitProblem):
+    """The error of an unsuccessful IPOPT solve of ``problem``, from its status and iterations."""
+    return lambda status, iterations: OptimizationError(
+        f"IPOPT did not solve the {problem.objective} problem: {status} after {iterations} "
+        "iterations"
     )
 
 
@@ -417,7 +414,41 @@ def _result(
     )
 
 
+_DIRECTIONS: dict = {}  # layout content hash -> the sign of the paper gait's omega_g (this process)
+
+
 def _paper_direction(numeric) -> int:
+    """The sign of the paper gait's omega_g on the layout (1 where the gait leaves the box),
+    kept per layout content in this process."""
+    key = numeric.layout.content_hash
+    if key and key in _DIRECTIONS:
+        return _DIRECTIONS[key]
+    saved = loops.layout_file(numeric, "paper_direction", _direction_sources())
+    numbers = loops.read_numbers(saved, ("direction",))
+    if numbers is not None and numbers[0] in (1.0, -1.0):
+        direction = int(numbers[0])
+    else:
+        direction = _paper_gait_direction(numeric)
+        loops.write_numbers(saved, {"direction": direction})
+    if key:
+        _DIRECTIONS[key] = direction
+    return direction
+
+
+def _direction_sources() -> str:
+    """The SHA-256 of the code the default direction comes from (the averaged theory, the
+    paper's gait), so that a changed theory never reads a stale direction."""
+    import hashlib
+    from importlib.util import find_spec
+    from pathlib import Path
+
+    digest = hashlib.sha256()
+    for module in ("curvedswim.theory", "curvedswim.gaits.paper"):  # found, not imported
+        digest.update(Path(find_spec(module).origin).read_bytes())
+    return digest.hexdigest()
+
+
+def _paper_gait_direction(numeric) -> int:
     from ..environment import Environment
     from ..gaits import paper_gait
     from ..theory import Theory

@@ -38,6 +38,7 @@ __all__ = [
     "TRANSCRIPTIONS",
     "Transcription",
     "constrain_winding",
+    "limit_pattern",
     "quadratic",
     "transcription_for",
 ]
@@ -124,34 +125,55 @@ class Transcription:
         raise NotImplementedError
 
     def transcribe(
-        self, opti, n: int, h, lower, upper, v_max=math.inf, a_max=math.inf
+        self, opti, n: int, h, lower, upper, v_max=math.inf, a_max=math.inf, bounds=None
     ) -> ShapePath:
         """The variables of an n-variable path on ``intervals`` intervals of length h, the
         interval constraints, the box [lower, upper] and the motor limits ``v_max`` (rad/s)
-        and ``a_max`` (rad/s^2): a number for every motor or n of them (inf: none)."""
+        and ``a_max`` (rad/s^2): a number for every motor or n of them (inf: none).
+
+        ``bounds``: the Opti parameters (n, 1) ``lower``, ``upper``, ``v_max``, ``a_max`` to
+        hold the path to instead of the numbers, which then only decide which constraints
+        exist (the finite limits, one block when all motors share one): the NLP is built
+        once for every box and every limit of that pattern (:mod:`curvedswim.optimal.solve`)."""
         N = self.intervals
         S, V, U = opti.variable(n, N + 1), opti.variable(n, N + 1), opti.variable(n, N)
         path = ShapePath.of(S, V, U, h)
         self.link(opti, S, V, U, h)
         # the whole quadratic stays in the box when its Bernstein control point s_k + h v_k / 2
         # and its ends do (convex hull); along a wall these constraints stay independent
-        lower, upper = (np.repeat(np.reshape(b, (n, 1)), N, axis=1) for b in (lower, upper))
+        if bounds is None:
+            lower, upper = (np.repeat(np.reshape(b, (n, 1)), N, axis=1) for b in (lower, upper))
+            ends = lower[:, :1], upper[:, :1]
+        else:
+            lower, upper = (ca.repmat(bounds[key], 1, N) for key in ("lower", "upper"))
+            ends = (ca.repmat(bounds[key], 1, N + 1) for key in ("lower", "upper"))
         opti.subject_to(opti.bounded(lower, S[:, :N] + h / 2 * V[:, :N], upper))
-        opti.subject_to(opti.bounded(lower[:, :1], S, upper[:, :1]))
-        _limit(opti, V, v_max)
-        _limit(opti, U, a_max)
+        low, high = ends
+        opti.subject_to(opti.bounded(low, S, high))
+        _limit(opti, V, v_max, None if bounds is None else bounds["v_max"])
+        _limit(opti, U, a_max, None if bounds is None else bounds["a_max"])
         return path
 
 
-def _limit(opti, X, limit):
-    """|X_j| <= limit_j on every row j of X with a finite limit (one number: every row)."""
+def limit_pattern(limit, n: int) -> tuple:
+    """Which motor-limit constraints :meth:`Transcription.transcribe` writes for ``limit`` (a
+    number or n): (one block for all?, the rows with a finite limit)."""
+    limits = np.broadcast_to(np.asarray(limit, dtype=float), (n,))
+    shared = bool(np.all(limits == limits[0]))
+    return shared, tuple(bool(finite) for finite in np.isfinite(limits))
+
+
+def _limit(opti, X, limit, parameter=None):
+    """|X_j| <= limit_j on every row j of X with a finite limit (one number: every row); with
+    ``parameter`` (n, 1), the bound is its row j (the numbers decide which rows are held)."""
     limits = np.broadcast_to(np.asarray(limit, dtype=float), (X.shape[0],))
+    bound = limits if parameter is None else parameter
     if np.all(limits == limits[0]):  # one limit for all: one constraint block, as it always was
         if math.isfinite(limits[0]):
-            opti.subject_to(opti.bounded(-limits[0], X, limits[0]))
+            opti.subject_to(opti.bounded(-bound[0], X, bound[0]))
         return
     for j in np.flatnonzero(np.isfinite(limits)):
-        opti.subject_to(opti.bounded(-limits[j], X[int(j), :], limits[j]))
+        opti.subject_to(opti.bounded(-bound[int(j)], X[int(j), :], bound[int(j)]))
 
 
 class Shooting(Transcription):
@@ -206,7 +228,10 @@ def constrain_winding(
     whirls between the nodes counts too.
     """
     points = path.gauss_s.shape[1]
-    a = path.gauss_s - np.repeat(np.reshape(centre, (-1, 1)), points, axis=1)
+    if isinstance(centre, ca.MX):  # an Opti parameter (n, 1): the NLP built once per structure
+        a = path.gauss_s - ca.repmat(centre, 1, points)
+    else:
+        a = path.gauss_s - np.repeat(np.reshape(centre, (-1, 1)), points, axis=1)
     v = path.gauss_v
     if projection is not None:
         a, v = ca.mtimes(ca.DM(projection), a), ca.mtimes(ca.DM(projection), v)
