@@ -52,17 +52,23 @@ __all__ = [
 ]
 
 MOTIONS = ("rotation_z", "so3")
-SURFACES = ("sphere", "cylinder")
+SURFACES = ("sphere", "cylinder", "revolution")
 # The coordinates that place a point mass, per surface kind.  Either the
-# surface's own pair or a Cartesian `position = ["x", "y", "z"]` (body frame, m).
-SURFACE_COORDINATES = {"sphere": ("longitude", "latitude"), "cylinder": ("angle", "height")}
+# surface's own pair or a Cartesian `position = ["x", "y", "z"]` (body frame, m; not on a
+# surface of revolution, whose points cannot be told from the profile alone).
+SURFACE_COORDINATES = {
+    "sphere": ("longitude", "latitude"),
+    "cylinder": ("angle", "height"),
+    "revolution": ("longitude", "profile"),
+}
 
 TOP_KEYS = ("name", "description", "motion", "surface", "parameters", "shape", "mass", "body")
-SURFACE_KEYS = ("kind", "radius")
+SURFACE_KEYS = ("kind", "radius", "coordinate", "rho", "z")
+REVOLUTION_KEYS = ("coordinate", "rho", "z")  # required with kind = "revolution", refused otherwise
 SHAPE_KEYS = ("min", "max")  # required
 MOTOR_KEYS = ("v_max", "a_max", "command_per_rad", "command_offset", "command_min", "command_max")
-MASS_KEYS = ("name", "mass", "longitude", "latitude", "angle", "height", "position")
-BODY_KEYS = ("name", "mass", "inertia_zz", "inertia")
+MASS_KEYS = ("name", "mass", "longitude", "latitude", "angle", "height", "profile", "position")
+BODY_KEYS = ("name", "mass", "inertia_zz", "inertia", "centre")
 
 # The functions an expression may call: the elementary ones a track shape needs;
 # with the constants pi and E, the names a layout may not take for its own.
@@ -119,10 +125,20 @@ class LayoutError(ValueError):
 
 @dataclass(frozen=True)
 class Surface:
-    """The surface the masses are confined to; its symmetry axis is +z."""
+    """The surface the masses are confined to; its symmetry axis is +z.
 
-    kind: str  # "sphere" or "cylinder"
-    radius: float  # m
+    On a surface of revolution (``kind = "revolution"``) the profile is the curve
+    (rho(u), z(u)) of the coordinate named ``coordinate``: ``rho`` the distance from the axis
+    and ``z`` the height, both in m, held as the layout's text (a string or a number) so that a
+    layout read from its checked record needs no SymPy; :attr:`Layout.profile_curve` parses
+    them.  They are None on a sphere or a cylinder.
+    """
+
+    kind: str  # "sphere", "cylinder" or "revolution"
+    radius: float  # m, the length scale R
+    coordinate: str | None = None  # the profile coordinate's name (revolution only)
+    rho: str | float | None = None  # rho(u), m, as written in the layout (revolution only)
+    z: str | float | None = None  # z(u), m, as written in the layout (revolution only)
 
 
 @dataclass(frozen=True)
@@ -176,8 +192,9 @@ class PointMass:
 
     ``coordinates`` maps the coordinate names of the surface (``longitude`` and
     ``latitude`` in rad on a sphere; ``angle`` in rad and ``height`` in m on a
-    cylinder) or ``position`` (a 3-vector, m, body frame) to SymPy expressions
-    in the shape variables and parameters.
+    cylinder; ``longitude`` in rad and ``profile``, the value of the profile coordinate u,
+    on a surface of revolution) or ``position`` (a 3-vector, m, body frame) to SymPy
+    expressions in the shape variables and parameters.
     """
 
     name: str
@@ -193,6 +210,7 @@ class RigidBody:
     inertia_zz: sp.Expr  # kg m^2, about the symmetry axis
     inertia: sp.Matrix | None  # kg m^2, 3x3 about the surface's centre (motion = "so3")
     mass: sp.Expr | None  # kg, used by the gravity well
+    centre: sp.Matrix | None = None  # m, 3x1 body frame: its centre of mass (the gravity well)
 
 
 @dataclass(frozen=True)
@@ -233,6 +251,25 @@ class Layout:
         """Whether the SymPy fields are still unparsed (the layout was read from its checked
         record, and nothing has used them yet)."""
         return "_deferred" in self.__dict__
+
+    @property
+    def profile_curve(self) -> tuple | None:
+        """(u, rho(u), z(u)) of a surface of revolution, SymPy (u the profile coordinate's
+        Symbol, rho and z in m, in u, the parameters and R), parsed from ``surface``; None on a
+        sphere or a cylinder.
+
+        >>> load_layout("cone2022").profile_curve[1]
+        R - u*sin(beta)
+        """
+        if self.surface.kind != "revolution":
+            return None
+        curve = self.__dict__.get("_profile_curve")
+        if curve is None:
+            from .layout_parser import profile_curve
+
+            curve = profile_curve(self.surface, set(self.values), self.source)
+            object.__setattr__(self, "_profile_curve", curve)
+        return curve
 
     @property
     def shipped_name(self) -> str | None:

@@ -47,11 +47,13 @@ def describe_point(layout: Layout, point) -> str:
 
 def check_on_surface(layout: Layout) -> dict:
     """Every coordinate must be real and finite over the shape box, latitudes
-    within [-pi/2, pi/2], and Cartesian positions on the surface (LayoutError if not).
+    within [-pi/2, pi/2], Cartesian positions on the surface, and on a surface of revolution
+    the profile at every mass's profile value real, finite and rho >= 0 (LayoutError if not).
 
     Returns what the check found, JSON-able: for every coordinate (``mass[0] (m_h).latitude``,
-    ``mass[1] (m).position[2]``, ...) and every Cartesian mass's distance from the centre (the
-    axis on a cylinder; ``... .position distance``) its [min, max] over the box.
+    ``mass[1] (m).position[2]``, ...), every Cartesian mass's distance from the centre (the
+    axis on a cylinder; ``... .position distance``) and on a surface of revolution every mass's
+    rho and z (``... .profile rho``, ``... .profile z``, m) its [min, max] over the box.
     """
     samples = shape_samples(layout)
     radius = layout.surface.radius
@@ -100,4 +102,34 @@ def check_on_surface(layout: Layout) -> dict:
                         f"off the surface: {measured} is {distance[worst]:.6g} m, not the "
                         f"radius {radius} m, at {describe_point(layout, samples[:, worst])}",
                     )
+        if layout.surface.kind == "revolution" and "profile" in mass.coordinates:
+            found.update(_check_profile(layout, index, mass, samples))
+    return found
+
+
+def _check_profile(layout: Layout, index: int, mass, samples: np.ndarray) -> dict:
+    """rho(profile(s)) and z(profile(s)) of one mass over the box samples: finite, real and
+    rho >= 0 (LayoutError naming surface.rho or surface.z and the mass if not); their
+    [min, max] (m)."""
+    u, rho, z = layout.profile_curve
+    profile = mass.coordinates["profile"]
+    where = f"mass[{index}] ({mass.name})"
+    found = {}
+    for key, expr in (("rho", rho), ("z", z)):
+        value = evaluate_on_box(layout, expr.subs(u, profile), samples)
+        bad = ~np.isfinite(value) | (np.abs(value.imag) > 1e-12)
+        if bad.any():
+            point = describe_point(layout, samples[:, np.argmax(bad)])
+            raise layout.error(
+                f"surface.{key}",
+                f"is not a finite real number at the profile value of {where} at {point}",
+            )
+        if key == "rho" and value.real.min() < 0:
+            worst = np.argmin(value.real)
+            raise layout.error(
+                "surface.rho",
+                f"is negative ({value.real[worst]:.4g} m) at the profile value of {where} at "
+                f"{describe_point(layout, samples[:, worst])}: rho is a distance from the axis",
+            )
+        found[f"{where}.profile {key}"] = [float(value.real.min()), float(value.real.max())]
     return found

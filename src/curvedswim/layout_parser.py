@@ -25,6 +25,7 @@ from .layout import (
     MOTIONS,
     MOTOR_KEYS,
     RADIUS_NAME,
+    REVOLUTION_KEYS,
     SHAPE_KEYS,
     SURFACE_COORDINATES,
     SURFACE_KEYS,
@@ -41,7 +42,7 @@ from .layout import (
 if TYPE_CHECKING:
     import sympy as sp
 
-__all__ = ["Parser", "callable_functions", "functions"]
+__all__ = ["Parser", "callable_functions", "functions", "profile_curve"]
 
 
 @cache
@@ -58,6 +59,29 @@ def callable_functions() -> dict:
     from .expressions import CONSTANTS
 
     return {name: function for name, function in functions().items() if name not in CONSTANTS}
+
+
+def profile_curve(surface: Surface, parameter_symbols: set, source: str) -> tuple:
+    """(u, rho(u), z(u)) of a surface of revolution, SymPy: the profile coordinate's Symbol and
+    the profile's distance from the axis and height (m), parsed from the layout's text in
+    ``surface`` with only u, ``parameter_symbols`` (which hold R) and the functions allowed.
+    Raises LayoutError (naming ``surface.rho`` or ``surface.z``) on a bad formula, or if neither
+    uses u."""
+    import sympy as sp
+
+    u = sp.Symbol(surface.coordinate)
+    parser = Parser({}, source)
+    allowed = set(parameter_symbols) | {u}
+    hint = f"the profile may use its coordinate {u}, the parameters and R"
+    rho = parser.expression(surface.rho, "surface.rho", allowed, hint)
+    z = parser.expression(surface.z, "surface.z", allowed, hint)
+    if u not in rho.free_symbols | z.free_symbols:
+        parser.fail(
+            "surface.rho",
+            f"neither rho nor z uses the profile coordinate {u}: the profile must be a curve "
+            f"(rho({u}), z({u}))",
+        )
+    return u, rho, z
 
 
 class Parser:
@@ -202,11 +226,20 @@ class Parser:
             self.fail("motion", f"must be one of {', '.join(MOTIONS)}, not {motion!r}")
 
         surface = self.surface(table["surface"])
+        if motion == "so3" and surface.kind == "revolution":
+            self.fail(
+                "motion",
+                '"so3" (free rotation about the centre) is for a sphere; on a surface of '
+                'revolution the body turns about its axis only: use motion = "rotation_z"',
+            )
         radius = sp.Symbol(RADIUS_NAME)
         values = {radius: surface.radius}
         values.update(self.parameters(table.get("parameters", {})))
         shape = self.shape(table["shape"], set(values))
         parameter_symbols = set(values)
+        if surface.kind == "revolution":
+            self.check_coordinate_name(surface, set(values), shape)
+            profile_curve(surface, parameter_symbols, self.source)
         all_symbols = parameter_symbols | {variable.symbol for variable in shape}
 
         masses = self.items(table["mass"], "mass")
@@ -227,6 +260,8 @@ class Parser:
         bodies = []
         for index, entry in enumerate(self.items(table.get("body", []), "body")):
             bodies.append(self.rigid_body(entry, index, motion, parameter_symbols, values))
+        if surface.kind == "revolution":  # masses and bodies given as numbers add parameters
+            self.check_coordinate_name(surface, set(values), shape)
 
         return Layout(
             name=name,
@@ -255,9 +290,38 @@ class Parser:
             self.fail("surface.kind", f"must be one of {', '.join(SURFACES)}, not {kind!r}")
         if "radius" not in table:
             self.fail("surface.radius", "missing (required, in m)")
-        return Surface(
-            kind=kind, radius=self.number(table["radius"], "surface.radius", positive=True)
-        )
+        radius = self.number(table["radius"], "surface.radius", positive=True)
+        if kind != "revolution":
+            for key in REVOLUTION_KEYS:
+                if key in table:
+                    self.fail(f"surface.{key}", 'is only for kind = "revolution"')
+            return Surface(kind=kind, radius=radius)
+        for key in REVOLUTION_KEYS:
+            if key not in table:
+                what = "the profile coordinate's name" if key == "coordinate" else "in m"
+                self.fail(f"surface.{key}", f'missing (required with kind = "revolution", {what})')
+        coordinate = self.identifier(table["coordinate"], "surface.coordinate")
+        profile = {}
+        for key in ("rho", "z"):
+            value = table[key]
+            if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+                self.fail(
+                    f"surface.{key}", f"must be a number or an expression in quotes, not {value!r}"
+                )
+            if not isinstance(value, str):
+                self.number(value, f"surface.{key}")
+            profile[key] = value
+        return Surface(kind=kind, radius=radius, coordinate=coordinate, **profile)
+
+    def check_coordinate_name(self, surface: Surface, parameter_symbols: set, shape: list):
+        """The profile coordinate's name must be neither a parameter nor a shape variable."""
+        name = surface.coordinate
+        if name in {symbol.name for symbol in parameter_symbols}:
+            self.fail("surface.coordinate", f"'{name}' is already a parameter; name it otherwise")
+        if name in {variable.name for variable in shape}:
+            self.fail(
+                "surface.coordinate", f"'{name}' is already a shape variable; name it otherwise"
+            )
 
     def parameters(self, table) -> dict:
         import sympy as sp
@@ -315,15 +379,25 @@ class Parser:
             entry, "mass", where, f"m_{name}", parameter_symbols, values, required=True
         )
         own = SURFACE_COORDINATES[surface.kind]
-        other = [key for pair in SURFACE_COORDINATES.values() if pair != own for key in pair]
-        for key in other:
+        other = {key for pair in SURFACE_COORDINATES.values() for key in pair} - set(own)
+        for key in sorted(other):
             if key in entry:
+                surface_name = (
+                    "surface of revolution" if surface.kind == "revolution" else surface.kind
+                )
+                alternative = "" if surface.kind == "revolution" else " (or position)"
                 self.fail(
                     f"{where}.{key}",
-                    f"is a {_kind_of(key)} coordinate; on a {surface.kind} use "
-                    f"{' and '.join(own)} (or position)",
+                    f"is a {_kind_of(key)} coordinate; on a {surface_name} use "
+                    f"{' and '.join(own)}{alternative}",
                 )
         hint = "a coordinate may use the shape variables, the parameters and R"
+        if "position" in entry and surface.kind == "revolution":
+            self.fail(
+                f"{where}.position",
+                "not on a surface of revolution (a point cannot be checked to lie on its "
+                "profile): give longitude and profile",
+            )
         if "position" in entry:
             for key in own:
                 if key in entry:
@@ -348,7 +422,9 @@ class Parser:
                 if key not in entry:
                     self.fail(
                         f"{where}.{key}",
-                        f"missing (a mass on a {surface.kind} needs {' and '.join(own)})",
+                        f"missing (a mass on a {surface.kind} needs {' and '.join(own)}"
+                        + ("" if surface.kind == "revolution" else ", or position")
+                        + ")",
                     )
                 coordinates[key] = self.expression(entry[key], f"{where}.{key}", all_symbols, hint)
         return PointMass(name=name, mass=mass, coordinates=coordinates)
@@ -432,7 +508,35 @@ class Parser:
             self.fail(
                 f"{where}.inertia_zz", "missing: a body needs inertia_zz (kg m^2) or a 3x3 inertia"
             )
-        return RigidBody(name=name, inertia_zz=inertia_zz, inertia=inertia, mass=mass)
+        centre = None
+        if "centre" in entry:
+            centre = self.centre(entry["centre"], f"{where}.centre", parameter_symbols, values)
+        return RigidBody(
+            name=name, inertia_zz=inertia_zz, inertia=inertia, mass=mass, centre=centre
+        )
+
+    def centre(self, components, key, parameter_symbols, values) -> sp.Matrix:
+        """A body's centre of mass ["x", "y", "z"] (m, body frame), finite numbers."""
+        import sympy as sp
+
+        if not isinstance(components, list) or len(components) != 3:
+            self.fail(key, "must be a list of three expressions [x, y, z] (m)")
+        centre = sp.Matrix(
+            [
+                self.expression(
+                    component,
+                    f"{key}[{axis}]",
+                    parameter_symbols,
+                    "a centre may use only the parameters and R",
+                )
+                for axis, component in enumerate(components)
+            ]
+        )
+        for axis in range(3):
+            value = complex(centre[axis].subs(values).evalf())
+            if not (math.isfinite(value.real) and value.imag == 0):
+                self.fail(f"{key}[{axis}]", f"must be a finite real number, not {value}")
+        return centre
 
     def inertia_matrix(self, rows, key, parameter_symbols, values) -> sp.Matrix:
         import sympy as sp

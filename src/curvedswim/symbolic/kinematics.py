@@ -20,7 +20,9 @@ def mass_position(layout: Layout, point_mass: PointMass) -> sp.Matrix:
 
     On a sphere of radius R, longitude lambda and latitude beta place the mass at
     R (cos beta cos lambda, cos beta sin lambda, sin beta); on a cylinder of
-    radius R, angle theta and height h at (R cos theta, R sin theta, h).
+    radius R, angle theta and height h at (R cos theta, R sin theta, h); on a surface of
+    revolution of profile (rho(u), z(u)), longitude lambda and profile value u(s) at
+    (rho(u) cos lambda, rho(u) sin lambda, z(u)) with u = u(s) substituted.
     """
     coordinates = point_mass.coordinates
     if "position" in coordinates:
@@ -35,6 +37,11 @@ def mass_position(layout: Layout, point_mass: PointMass) -> sp.Matrix:
                 sp.sin(latitude),
             ]
         )
+    if layout.surface.kind == "revolution":
+        u, rho, z = layout.profile_curve
+        longitude, profile = coordinates["longitude"], coordinates["profile"]
+        rho, z = rho.subs(u, profile), z.subs(u, profile)
+        return sp.Matrix([rho * sp.cos(longitude), rho * sp.sin(longitude), z])
     angle, height = coordinates["angle"], coordinates["height"]
     return sp.Matrix([R * sp.cos(angle), R * sp.sin(angle), height])
 
