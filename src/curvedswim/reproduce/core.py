@@ -24,8 +24,9 @@ from ..files import write_atomic
 from ..scenario import PAPER_TAU_C, Scenario
 from ..swimmer import Swimmer
 
-__all__ = ["DT", "PHASES_DEG", "Reproduction", "clipped_texts"]
+__all__ = ["DPI", "DT", "PHASES_DEG", "Reproduction", "clipped_texts"]
 
+DPI = 130  # the PNGs' resolution; figures are laid out and checked at it
 DT = 0.01  # s, RK4
 PHASES_DEG = (-150, -120, -90, -60, -30, 30, 60, 90, 120, 150)
 SOURCES = ("formula", "simulation", "orbit", "fit", "averaged law", "timing")
@@ -110,12 +111,20 @@ class Reproduction:
 
     def save(self, figure, name):
         """Write ``figure`` as NAME.png and NAME.pdf, atomically, and record the texts that
-        reach outside it in ``clipped[name]``."""
-        self.clipped[name] = clipped_texts(figure)
-        for suffix in ("png", "pdf"):
+        reach outside it in ``clipped[name]``.  One raster drawing serves the check and the
+        PNG; the PDF is drawn again as vectors."""
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.image import imsave
+
+        figure.set_dpi(DPI)
+        canvas = FigureCanvasAgg(figure)
+        canvas.draw()
+        self.clipped[name] = clipped_texts(figure, canvas.get_renderer())
+        png, pdf = io.BytesIO(), io.BytesIO()
+        imsave(png, np.asarray(canvas.buffer_rgba()), format="png", dpi=DPI)  # that drawing
+        figure.savefig(pdf, format="pdf", dpi=DPI)
+        for suffix, buffer in (("png", png), ("pdf", pdf)):
             path = self.out / f"{name}.{suffix}"
-            buffer = io.BytesIO()
-            figure.savefig(buffer, format=suffix, dpi=130)
             write_atomic(path, buffer.getvalue())
             self.written.append(path)
 
@@ -152,15 +161,17 @@ def _cell(value) -> str:
     return str(value)
 
 
-def clipped_texts(figure, tolerance: float = 1.0) -> list:
+def clipped_texts(figure, renderer=None, tolerance: float = 1.0) -> list:
     """The parts of ``figure`` (each axes with its title, labels, ticks and legend; the
     figure's own legends and texts) whose tight bounding box reaches outside the figure by
-    more than ``tolerance`` pixels, each named by its title or text."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    more than ``tolerance`` pixels, each named by its title or text.  ``renderer``: that of
+    a drawing just made (default: draw the figure on an Agg canvas now)."""
+    if renderer is None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    canvas = FigureCanvasAgg(figure)  # a figure made outside pyplot has no renderer of its own
-    canvas.draw()
-    renderer = canvas.get_renderer()
+        canvas = FigureCanvasAgg(figure)  # a figure made outside pyplot has no renderer
+        canvas.draw()
+        renderer = canvas.get_renderer()
     width, height = figure.bbox.width, figure.bbox.height
     found = []
     for part in [*figure.axes, *figure.legends, *figure.texts]:

@@ -17,9 +17,9 @@ from ..files import new_figure
 from ..gaits import Blend, Segment, Sequence
 from ..simulate import simulate
 from .claims import REPORTED
-from .core import DT, Reproduction
+from .core import DPI, DT, Reproduction
 
-LAYOUT_DPI = 130  # the dpi Reproduction.save writes PNGs at
+
 # Each figure's margins are fixed (what tight_layout found, which would draw each figure once
 # more); Reproduction.save checks that no text reaches outside.
 
@@ -64,7 +64,7 @@ def fig4a(r: Reproduction):
     figure, (axis, cylinder_axis) = new_figure(
         1, 2, figsize=(10, 4.4), gridspec_kw={"width_ratios": [3, 1]}
     )
-    figure.set_dpi(LAYOUT_DPI)  # lay out and check at the saved dpi: text parsed once
+    figure.set_dpi(DPI)  # lay out and check at the saved dpi: text parsed once
     columns = {name: [] for name in ("robot", "phi_d [deg]", "t [s]", "phi [rad]", "phi_bar [rad]")}
 
     def keep(robot, degrees, run):
@@ -231,7 +231,7 @@ def fig5a(r: Reproduction):
     figure, axes = new_figure(
         2, 2, sharex=True, figsize=(10, 6.6), gridspec_kw={"height_ratios": [1.3, 1]}
     )
-    figure.set_dpi(LAYOUT_DPI)  # lay out and check at the saved dpi: text parsed once
+    figure.set_dpi(DPI)  # lay out and check at the saved dpi: text parsed once
     columns = {
         name: []
         for name in (

@@ -22,9 +22,9 @@ from ..scenario import PAPER_EULER_STEP
 from ..simulate import simulate
 from ..theory import Theory
 from .claims import REPORTED
-from .core import DT, Reproduction
+from .core import DPI, DT, Reproduction
 
-LAYOUT_DPI = 130  # the dpi Reproduction.save writes PNGs at
+
 # Each figure's margins are fixed (what tight_layout found, which would draw each figure once
 # more); Reproduction.save checks that no text reaches outside.
 
@@ -83,7 +83,7 @@ def s5(r: Reproduction):
     figure, (raw, axis) = new_figure(
         2, 1, sharex=True, figsize=(8, 5.6), gridspec_kw={"height_ratios": [1, 2]}
     )
-    figure.set_dpi(LAYOUT_DPI)  # lay out and check at the saved dpi: text parsed once
+    figure.set_dpi(DPI)  # lay out and check at the saved dpi: text parsed once
     raw.plot(run.t, run.phi, lw=0.3, color="0.5", label=r"$\phi$")
     raw.set_ylabel(r"$\phi$ (rad)")
     raw.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
@@ -221,7 +221,7 @@ def s6(r: Reproduction):
     fitted = np.exp(offset) * steps**order
 
     figure, axes = new_figure(2, 2, figsize=(10, 7.5))
-    figure.set_dpi(LAYOUT_DPI)  # lay out and check at the saved dpi: text parsed once
+    figure.set_dpi(DPI)  # lay out and check at the saved dpi: text parsed once
     grid = axes[0, 0].get_gridspec()
     for axis in axes[0]:
         axis.remove()
