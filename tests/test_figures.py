@@ -70,3 +70,21 @@ def test_every_figure_has_its_data_and_no_text_outside_it(tmp_path):
         assert header.startswith(f"# {stem}: ") and "settings:" in header, stem
         assert rows, stem
     assert result.clipped and not any(result.clipped.values()), result.clipped
+
+
+def test_figures_made_in_two_processes_are_those_made_in_one(tmp_path):
+    one = reproduce(tmp_path / "one", ["fig1b", "s5", "table"], progress=False, jobs=1)
+    two = reproduce(tmp_path / "two", ["fig1b", "s5", "table"], progress=False, jobs=2)
+    assert [(row.claim, row.ours, row.note) for row in one.rows] == [
+        (row.claim, row.ours, row.note) for row in two.rows
+    ]
+    assert [path.name for path in one.written] == [path.name for path in two.written]
+    for path in one.written:
+        if path.suffix == ".csv":
+            assert path.read_text() == (tmp_path / "two" / path.name).read_text(), path.name
+    assert (tmp_path / "one" / "summary.csv").read_text() == (tmp_path / "two" / "summary.csv").read_text()
+
+
+def test_jobs_below_one_are_refused(tmp_path, capsys):
+    assert main(["reproduce", "--out", str(tmp_path), "--only", "table", "--jobs", "0"]) == 2
+    assert "--jobs" in capsys.readouterr().err

@@ -72,7 +72,7 @@ def test_the_map_of_the_plateau_over_friction_and_phase(tmp_path, capsys, monkey
 
     monkeypatch.setattr(reproduce_steady, "MAP_TAU_C", (1e-4, 2e-2, 12))
     monkeypatch.setattr(reproduce_steady, "MAP_PHASE_DEG", (5.0, 175.0, 8))
-    assert main(["reproduce", "--out", str(tmp_path), "--only", "map", "--no-progress"]) == 0
+    assert main(["reproduce", "--out", str(tmp_path), "--only", "map", "--no-progress", "--jobs", "1"]) == 0
     assert str(tmp_path / "map_plateau_tau_c_phase.png") in capsys.readouterr().out.split()
     assert (tmp_path / "map_plateau_tau_c_phase.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "map_plateau_tau_c_phase.pdf").read_bytes()[:4] == b"%PDF"

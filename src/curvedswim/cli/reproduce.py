@@ -8,6 +8,7 @@ are not public: these are its simulations and analyses, with its parameters.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from .common import BadInput, verb_parser
@@ -40,6 +41,13 @@ def add_parser(commands):
     parser.add_argument(
         "--only", nargs="+", metavar="NAME", help="some of: " + ", ".join(FIGURE_NAMES)
     )
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="make the figures in N processes at once (default: one per core)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)
 
@@ -50,7 +58,10 @@ def run(options) -> int:
     unknown = [name for name in options.only or () if name not in FIGURES]
     if unknown:
         raise BadInput(f"--only: unknown figure {unknown[0]!r}; choose from {', '.join(FIGURES)}")
-    result = reproduce(options.out, options.only, progress=not options.no_progress)
+    if options.jobs is not None and options.jobs < 1:
+        raise BadInput(f"--jobs: must be at least 1, not {options.jobs}")
+    jobs = options.jobs or len(os.sched_getaffinity(0))
+    result = reproduce(options.out, options.only, progress=not options.no_progress, jobs=jobs)
     for path in result.written:
         print(path)
     return 0

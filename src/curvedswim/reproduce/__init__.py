@@ -49,23 +49,69 @@ FIGURES = {
 }
 
 
-def reproduce(out="reproduction", only=None, progress=True) -> Reproduction:
+# Figures drawn from one study are made by one worker, in this order.
+TOGETHER = (("fig4b", "fig5b", "s7"),)
+# Warm seconds of each figure on one core (a scheduling hint: the longest start first).
+COST = {"fig4b": 4.1, "map": 3.2, "fig2c": 2.6, "s6": 2.4, "fig5a": 1.7, "fig3b": 1.7}
+
+
+def _tasks(names) -> list:
+    """``names`` grouped into what one worker makes (TOGETHER kept together), longest first."""
+    tasks, placed = [], set()
+    for name in names:
+        if name in placed:
+            continue
+        group = next((g for g in TOGETHER if name in g), (name,))
+        task = tuple(member for member in group if member in names)
+        placed.update(task)
+        tasks.append(task)
+    return sorted(tasks, key=lambda task: -sum(COST.get(name, 1.0) for name in task))
+
+
+def _make(out, names) -> Reproduction:
+    """A worker's part: the figures ``names`` made in ``out``, returned with their rows."""
+    r = Reproduction(Path(out))
+    for name in names:
+        FIGURES[name](r)
+    return r.finished()
+
+
+def reproduce(out="reproduction", only=None, progress=True, jobs: int = 1) -> Reproduction:
     """Make the figures named in ``only`` (default: all, in FIGURES' order) and the summary
     table of their rows in ``out``; returns the :class:`Reproduction` (``written``,
-    ``rows``, ``clipped``)."""
+    ``rows``, ``clipped``).  ``jobs`` > 1 makes them in that many processes at once (each
+    builds its own models from the compiled cache); the rows keep FIGURES' order."""
     from tqdm import tqdm
 
     out = Path(out)
-    names = list(FIGURES) if not only else list(dict.fromkeys(only))
-    unknown = [name for name in names if name not in FIGURES]
+    names = [name for name in FIGURES if name in (only or FIGURES)]
+    unknown = [name for name in (only or ()) if name not in FIGURES]
     if unknown:
         raise ValueError(f"unknown figure {unknown[0]!r}: choose from {', '.join(FIGURES)}")
+    if not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs must be a whole number of at least 1, not {jobs!r}")
     out.mkdir(parents=True, exist_ok=True)
-    r = Reproduction(out)
+    tasks = _tasks(names)
     bar = tqdm(total=len(names), desc="reproduce", unit="figure", disable=not progress)
-    for name in names:
-        FIGURES[name](r)
-        bar.update(1)
+    if jobs == 1 or len(tasks) == 1:
+        r = Reproduction(out)
+        for name in names:
+            FIGURES[name](r)
+            bar.update(1)
+    else:
+        r = Reproduction(out)
+        parts = {}
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from multiprocessing import get_context
+
+        # spawn: a fresh interpreter per worker, nothing of CasADi's or tqdm's state forked
+        with ProcessPoolExecutor(min(jobs, len(tasks)), mp_context=get_context("spawn")) as pool:
+            futures = {pool.submit(_make, out, task): task for task in tasks}
+            for future in as_completed(futures):
+                parts[futures[future]] = future.result()
+                bar.update(len(futures[future]))
+        for task in sorted(parts, key=lambda task: names.index(task[0])):
+            r.merge(parts[task])
     bar.close()
     write_table(r)
     return r

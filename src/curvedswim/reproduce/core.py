@@ -15,6 +15,7 @@ import csv
 import io
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -71,13 +72,31 @@ class Reproduction:
     clipped: dict = field(default_factory=dict)
     studies: dict = field(default_factory=dict)
 
-    def __post_init__(self):
-        self.swimmers = {
+    @cached_property
+    def swimmers(self) -> dict:
+        return {
             "sphere": Swimmer.from_layout("paper2022"),
             "cylinder": Swimmer.from_layout("cylinder2022"),
         }
-        self.sphere = self.swimmers["sphere"].numeric
-        self.cylinder = self.swimmers["cylinder"].numeric
+
+    @property
+    def sphere(self):
+        return self.swimmers["sphere"].numeric
+
+    @property
+    def cylinder(self):
+        return self.swimmers["cylinder"].numeric
+
+    def finished(self) -> "Reproduction":
+        """What a worker sends back: the rows, files and clipped texts, without the models
+        and studies (which do not cross processes)."""
+        return Reproduction(self.out, self.rows, self.written, self.scenario, self.clipped)
+
+    def merge(self, other: "Reproduction"):
+        """Take ``other``'s rows, files and clipped texts after this one's."""
+        self.rows += other.rows
+        self.written += other.written
+        self.clipped.update(other.clipped)
 
     def gait(self, degrees: float = 90.0, robot: str = "sphere"):
         """The scenario's sinusoid with phase offset phi_d = ``degrees`` on the sphere or the
