@@ -533,8 +533,8 @@ class Parser:
             ]
         )
         for axis in range(3):
-            value = complex(centre[axis].subs(values).evalf())
-            if not (math.isfinite(value.real) and value.imag == 0):
+            value = centre[axis].subs(values).evalf()
+            if value.is_real is not True or value.is_finite is not True:
                 self.fail(f"{key}[{axis}]", f"must be a finite real number, not {value}")
         return centre
 
