@@ -23,6 +23,7 @@ __all__ = [
     "Environment",
     "EnvironmentError",
     "FrictionSum",
+    "GRAVITY_LAWS",
     "GravityWell",
     "SmoothCoulomb",
     "Tabulated",
@@ -172,15 +173,32 @@ class FrictionSum(FrictionLaw):
         return sum(tau_c for tau_c, _ in parts), smooth
 
 
+GRAVITY_LAWS = ("small_angle", "full", "layout")
+
+
 @dataclass(frozen=True)
 class GravityWell:
-    """The residual gravity of a tilt theta_g (rad): tau_g = m_s g R sin(theta_g) and
-    a torque -tau_g (phi - phi_well) (``small_angle``, the paper's) or
-    -tau_g sin(phi - phi_well) (``full``), phi_well (rad) the well's equilibrium.
+    """The residual gravity of a tilt theta_g (rad) toward the lab's +x.
+
+    ``small_angle`` (the paper's) and ``full`` put all the mass m_s at radius R on the
+    tilt's great circle at all times: tau_g = m_s g R sin(theta_g) and a torque
+    -tau_g (phi - phi_well) or -tau_g sin(phi - phi_well), phi_well (rad) the well's
+    equilibrium.  ``layout`` derives it from the layout's horizontal mass moment
+    (M_x, M_y)(s) in the body frame (kg m, :class:`curvedswim.symbolic.LayoutWell`):
+
+        tau(phi, s) = -g sin(theta_g) (sin(phi - phi_well) M_x + cos(phi - phi_well) M_y),
+
+    the potential U = -g sin(theta_g) (cos(phi - phi_well) M_x - sin(phi - phi_well) M_y):
+    phi_well turns the tilt's direction to the lab angle phi_well (for a mass on the body's
+    +x axis it is again the equilibrium).  That torque needs the shape: ``torque`` takes
+    ``mass_moment`` (M_x, M_y) then, and ``needs_mass_moment`` says so.
 
     >>> well = GravityWell(1e-4, total_mass=1.0, radius=1.0, gravity=10.0, phi_well=0.5)
     >>> round(well.torque(0.7) / well.tau_g, 12)
     -0.2
+    >>> layout = GravityWell(0.1, total_mass=1.0, radius=1.0, law="layout")
+    >>> layout.torque(0.3, (1.0, 0.0)) == GravityWell(0.1, 1.0, 1.0, "full").torque(0.3)
+    True
     """
 
     theta_g: float
@@ -188,13 +206,32 @@ class GravityWell:
     radius: float  # m
     law: str = "small_angle"
     gravity: float = STANDARD_GRAVITY
-    phi_well: float = 0.0  # rad, the equilibrium
+    phi_well: float = 0.0  # rad, the equilibrium (layout: the tilt's direction)
 
     def __post_init__(self):
         _finite(self.theta_g, "theta_g")
         _finite(self.phi_well, "phi_well")
-        if self.law not in ("small_angle", "full"):
-            raise EnvironmentError(f"the gravity law must be small_angle or full, not {self.law!r}")
+        if self.law not in GRAVITY_LAWS:
+            raise EnvironmentError(
+                f"the gravity law must be small_angle or full, or layout, not {self.law!r}"
+            )
+
+    @property
+    def needs_mass_moment(self) -> bool:
+        """True for the law ``layout``: its torque takes the shape's (M_x, M_y)."""
+        return self.law == "layout"
+
+    @property
+    def stiffest_moment(self) -> tuple:
+        """(m_s R, 0) kg m: the mass moment of all the mass at radius R on the tilt's great
+        circle, whose well is ``full``'s; a bound of |M| on a sphere, for the step checks."""
+        return (self.total_mass * self.radius, 0.0)
+
+    @property
+    def gravity_sine(self):
+        """g sin(theta_g), m/s^2 (an SX expression for a sweep's symbolic theta_g)."""
+        symbolic = isinstance(self.theta_g, (ca.SX, ca.MX))  # a sweep's symbol
+        return self.gravity * (ca.sin if symbolic else math.sin)(self.theta_g)
 
     @property
     def tau_g(self) -> float:
@@ -207,11 +244,25 @@ class GravityWell:
             * (ca.sin if symbolic else math.sin)(self.theta_g)
         )
 
-    def torque(self, phi):
+    def torque(self, phi, mass_moment=None):
+        """The torque (kg m^2/s^2) at phi (rad); ``mass_moment`` (M_x, M_y) in kg m, needed by
+        (and only used by) the law ``layout``."""
         centred = (
             isinstance(self.phi_well, (int, float)) and self.phi_well == 0
         )  # the default: phi as it is
         offset = phi if centred else phi - self.phi_well
+        if self.law == "layout":
+            if mass_moment is None:
+                raise EnvironmentError(
+                    "the gravity law layout needs the mass moment (M_x, M_y) of the shape"
+                )
+            M_x, M_y = mass_moment[0], mass_moment[1]
+            sine, cosine = (
+                (math.sin(offset), math.cos(offset))
+                if isinstance(offset, (int, float))
+                else (ca.sin(offset), ca.cos(offset))
+            )
+            return -self.gravity_sine * (sine * M_x + cosine * M_y)
         return -self.tau_g * (offset if self.law == "small_angle" else ca.sin(offset))
 
 
@@ -230,10 +281,21 @@ class Environment:
         tau_c, rest = self.friction.split()
         return tau_c, Environment(rest, self.potential)
 
-    def torque(self, phi, phi_dot):
+    @property
+    def needs_mass_moment(self) -> bool:
+        """True when the well's torque takes the shape's mass moment (the law ``layout``)."""
+        return self.potential is not None and self.potential.needs_mass_moment
+
+    def torque(self, phi, phi_dot, mass_moment=None):
+        """tau_friction(phi_dot) + tau_potential(phi) (kg m^2/s^2); ``mass_moment`` (M_x, M_y),
+        kg m, is passed to a well that needs it (and is not used otherwise)."""
         total = 0.0
         if self.friction is not None:
             total = total + self.friction.torque(phi_dot)
         if self.potential is not None:
-            total = total + self.potential.torque(phi)
+            total = total + (
+                self.potential.torque(phi, mass_moment)
+                if self.potential.needs_mass_moment
+                else self.potential.torque(phi)
+            )
         return total

@@ -62,7 +62,7 @@ __all__ = [
     "store_checks",
 ]
 
-FORMAT = 1  # the layout of an entry; a change of it changes every key
+FORMAT = 2  # the layout of an entry; a change of it changes every key (2: mass_moment)
 ENTRY_KEYS = ("format", "key", "summary", "describe", "latex", "numeric")
 NUMERIC_KEYS = ("functions", "names", "total_mass", "radius")
 _CLASS = b"SXFunction"  # the only kind of function an entry may hold

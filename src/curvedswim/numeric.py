@@ -8,6 +8,10 @@ substituted:
     connection(s) -> A (n x 1)          kg m^2 per unit of s_j;  L = I phi_dot + A . s_dot
     internal_momentum(s, s_dot) -> a    kg m^2/s, A . s_dot (alpha_dot where A is exact)
     phi_dot(s, s_dot, L) -> phi_dot     rad/s, (L - A . s_dot) / I
+    mass_moment(s) -> (M_x, M_y)        kg m, the horizontal mass moment in the body frame
+                                        (sum_i m_i (x_i, y_i) + bodies' m_b (x_b, y_b)), for the
+                                        gravity law "layout"; None when a body with a mass has
+                                        no centre (``mass_moment_problem`` says which)
 """
 
 from __future__ import annotations
@@ -22,7 +26,14 @@ if TYPE_CHECKING:  # the SymPy model is imported only where it is derived
 
 __all__ = ["NumericModel"]
 
-FUNCTIONS = ("inertia_zz", "connection", "internal_momentum", "phi_dot", "internal_momentum_rate")
+FUNCTIONS = (
+    "inertia_zz",
+    "connection",
+    "internal_momentum",
+    "phi_dot",
+    "internal_momentum_rate",
+    "mass_moment",
+)
 
 
 class NumericModel:
@@ -74,8 +85,16 @@ class NumericModel:
             ["s", "s_dot", "s_ddot"],
             ["alpha_ddot"],
         )
+        self.mass_moment, self.mass_moment_problem = _mass_moment(model, s, symbols)
         self.total_mass = float(model.evaluate(model.total_mass))  # kg
         self.radius = self.layout.surface.radius  # m
+
+    def require_mass_moment(self) -> ca.Function:
+        """``mass_moment``, or the LayoutError of the body that has a mass but no centre."""
+        if self.mass_moment is None:
+            key, problem = self.mass_moment_problem
+            raise self.layout.error(key, problem)
+        return self.mass_moment
 
     @cached_property
     def model(self) -> ShapeDynamics:
@@ -84,7 +103,14 @@ class NumericModel:
 
     @classmethod
     def from_functions(
-        cls, layout, functions: dict, names, total_mass: float, radius: float, derive=None
+        cls,
+        layout,
+        functions: dict,
+        names,
+        total_mass: float,
+        radius: float,
+        derive=None,
+        mass_moment_problem=None,
     ) -> "NumericModel":
         """A NumericModel of ``layout`` from its CasADi functions, without SymPy.
 
@@ -100,27 +126,49 @@ class NumericModel:
             kg and m, as the constructor computes them.
         derive : callable, optional
             Returns the ShapeDynamics when ``model`` is first used (default: derive it).
+        mass_moment_problem : (key, problem), optional
+            Why the layout has no ``mass_moment`` (then ``functions`` lacks it).
 
         >>> from curvedswim.layout import load_layout
         >>> from curvedswim.symbolic import ShapeDynamics
         >>> built = NumericModel(ShapeDynamics(load_layout("paper2022")))
-        >>> functions = {n: getattr(built, n) for n in FUNCTIONS}
+        >>> functions = {n: getattr(built, n) for n in FUNCTIONS if getattr(built, n) is not None}
         >>> again = NumericModel.from_functions(built.layout, functions, built.names,
-        ...                                     built.total_mass, built.radius)
+        ...                                     built.total_mass, built.radius,
+        ...                                     mass_moment_problem=built.mass_moment_problem)
         >>> float(again.inertia_zz([0.1, 0.2])) == float(built.inertia_zz([0.1, 0.2]))
         True
         """
         missing = [name for name in FUNCTIONS if name not in functions]
+        if mass_moment_problem is not None and missing == ["mass_moment"]:
+            missing = []  # the layout has none, and says why
         if missing:
             raise ValueError(f"from_functions needs the functions {', '.join(missing)}")
         numeric = cls.__new__(cls)
         numeric.layout = layout
         numeric.names = tuple(names)
         for name in FUNCTIONS:
-            setattr(numeric, name, functions[name])
+            setattr(numeric, name, functions.get(name))
+        numeric.mass_moment_problem = (
+            None if mass_moment_problem is None else tuple(mass_moment_problem)
+        )
         numeric.total_mass, numeric.radius = total_mass, radius
         numeric._derive = derive if derive is not None else (lambda: _derived(layout))
         return numeric
+
+
+def _mass_moment(model, s, symbols) -> tuple:
+    """(mass_moment, None), the CasADi function s -> (M_x, M_y) (kg m) of the model's tilt
+    well, or (None, (key, problem)) when a body with a mass has no centre."""
+    from .codegen import to_casadi
+    from .layout import LayoutError
+
+    try:
+        M_x, M_y = model.well.mass_moment
+    except LayoutError as problem:
+        return None, (problem.key, problem.problem)
+    moment = ca.vertcat(*(to_casadi(model.evaluate(M), symbols) for M in (M_x, M_y)))
+    return ca.Function("mass_moment", [s], [moment], ["s"], ["M"]), None
 
 
 def _derived(layout) -> "ShapeDynamics":

@@ -134,7 +134,7 @@ def period_map(
         return _event_map(numeric, shape_path, environment, float(period), steps, method, compile)
     step = grid_step(
         body_rates(environment, parameters),
-        gait_terms(numeric, shape_path, parameters),
+        gait_terms(numeric, shape_path, parameters, environment),
         period / steps,
         method,
         parameters,

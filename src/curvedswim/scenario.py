@@ -132,8 +132,10 @@ class Scenario:
     gravity_law: str = _setting(
         "small_angle",
         "environment",
-        "the well's torque: -tau_g phi (small_angle) or -tau_g sin(phi) (full) (default {default})",
-        choices=("small_angle", "full"),
+        "the well's torque: -tau_g phi (small_angle) or -tau_g sin(phi) (full), tau_g = m_s g R "
+        "sin(theta_g), or layout: -g sin(theta_g) (sin(phi) M_x(s) + cos(phi) M_y(s)) from the "
+        "layout's mass moment (M_x, M_y) in the body frame (default {default})",
+        choices=("small_angle", "full", "layout"),
     )
     method: str = _setting(
         "rk4",
@@ -330,4 +332,10 @@ class Scenario:
         potential = GravityWell(
             value["theta_g"], numeric.total_mass, numeric.radius, law=self.gravity_law
         )
+        if potential.needs_mass_moment:
+            if not hasattr(numeric, "require_mass_moment"):
+                raise EnvironmentError(
+                    "the gravity law layout is derived for rotation_z layouts only"
+                )
+            numeric.require_mass_moment()  # a body with a mass and no centre: LayoutError
         return Environment(friction, potential)

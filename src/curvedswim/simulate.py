@@ -311,7 +311,7 @@ def fixed_step_integrator(
         grid = Grid(grid.steps, grid.dt, min(grid.steps, END_CHUNK))
     step = grid_step(
         body_rates(environment, parameters),
-        gait_terms(numeric, shape_path, parameters),
+        gait_terms(numeric, shape_path, parameters, environment),
         grid.dt,
         method,
     )
@@ -323,10 +323,15 @@ def fixed_step_integrator(
 def rate_slopes(environment: Environment, parameters=None) -> ca.Function | None:
     """(phi, phi_dot, p) -> (-d tau_friction / d phi_dot, -d tau_potential / d phi) of the
     smooth part of ``environment``, whose laws may hold the MX symbols ``parameters`` (a
-    column; a sweep's); None when it has no friction and no well."""
+    column; a sweep's); None when it has no friction and no well.  The gravity law "layout"
+    is taken at its stiffest_moment (m_s R, 0), the bound of its stiffness on a sphere."""
     _, smooth = environment.split()
     phi, phi_dot = ca.MX.sym("phi"), ca.MX.sym("phi_dot")
-    torque = smooth.torque(phi, phi_dot)
+    torque = (
+        smooth.torque(phi, phi_dot, smooth.potential.stiffest_moment)
+        if smooth.needs_mass_moment
+        else smooth.torque(phi, phi_dot)
+    )
     if not isinstance(torque, ca.MX):
         return None  # no friction and no well
     p = ca.MX(0, 1) if parameters is None else parameters
@@ -425,7 +430,7 @@ def _adaptive_samples(numeric, shape_path, environment, t_end, output_dt, x0, rt
     """CVODES (variable order BDF/Adams with error control) on the output grid.
     Returns (times, samples (M, 4), internal steps)."""
     no_parameters = ca.SX(0, 1)
-    terms = gait_terms(numeric, shape_path, no_parameters)
+    terms = gait_terms(numeric, shape_path, no_parameters, environment)
     dynamics = body_rates(environment, no_parameters)
     t, x = ca.SX.sym("t"), ca.SX.sym("x", 4)
     outputs = max(1, math.ceil(t_end / output_dt - 1e-9))

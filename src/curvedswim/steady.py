@@ -488,7 +488,7 @@ def _theory_start(numeric, gait, environment, well):
         L_ss = -theory.I0 * theory.omega_g
         if not well:
             return np.array([0.0, L_ss]), "the averaged theory's L_ss"
-        potential = environment.potential
+        potential = theory.potential  # the law "layout": its well averaged over a period
         torque = float(theory.averaged_friction(L_ss)[0])
         tau_g = float(potential.tau_g)
         ratio = torque / tau_g

@@ -47,7 +47,8 @@ PERIODIC = 1e-9  # the table against the gait a whole number of periods later (r
 @dataclass
 class SweepMarch:
     """The compiled march of a sweep, ``lanes`` values per column; ``table`` (2, M): I and
-    A . s_dot at j T / M, j < M, read by the steps (None: the gait is evaluated in the step)."""
+    A . s_dot at j T / M, j < M, read by the steps (None: the gait is evaluated in the step);
+    (4, M) with the mass moment M_x, M_y (kg m) for the gravity law "layout"."""
 
     march: March
     lanes: int = 1
@@ -60,7 +61,7 @@ class SweepMarch:
         return self.march.steps
 
     def columns(self, first: int, count: int) -> np.ndarray:
-        """The table's columns of the steps first .. first + count - 1: (2 per stage, count)."""
+        """The table's columns of the steps first .. first + count - 1: (rows per stage, count)."""
         index = (
             self.spacing * (first + np.arange(count))[None, :] + np.array(self.offsets)[:, None]
         ) % self.table.shape[1]
@@ -101,14 +102,16 @@ def _stage_offsets(method: str) -> tuple[int, tuple]:
     return spacing, tuple(round(f * spacing) for f in fractions)
 
 
-def _periodic_table(numeric, gait, dt: float, spacing: int, steps: int):
-    """The gait terms on the grid of dt / spacing over one period, or None when the period is
-    no whole number of spacings (to the last bits) or the gait does not repeat."""
+def _periodic_table(numeric, gait, dt: float, spacing: int, steps: int, environment=None):
+    """The gait terms (:func:`~curvedswim.body.gait_terms` of ``environment``: with the mass
+    moment for the gravity law "layout") on the grid of dt / spacing over one period, or None
+    when the period is no whole number of spacings (to the last bits) or the gait does not
+    repeat."""
     period = gait.period
     count = round(period * spacing / dt)
     if count < 1 or abs(count * dt / spacing - period) > 4 * np.finfo(float).eps * period:
         return None
-    terms = gait_terms(numeric, gait.casadi, ca.SX(0, 1))
+    terms = gait_terms(numeric, gait.casadi, ca.SX(0, 1), environment)
     j = np.arange(count)
     table = np.asarray(terms((j / spacing * dt)[None, :], ca.DM(0, 1)))
     last = (steps * spacing // count - 1) * count  # the run's last whole period
@@ -122,9 +125,11 @@ def _periodic_table(numeric, gait, dt: float, spacing: int, steps: int):
 
 def _lane_step(rates, dt: float, method: str, lanes: int, parameters: int) -> ca.Function:
     """(X, p, g) -> X_next of ``lanes`` runs: X the runs' (k, phi, L, Phi, Lambda) one after
-    the other, p their parameters, g the gait terms (I, a) at each stage time, shared."""
+    the other, p their parameters, g the gait terms (I, a), or (I, a, M_x, M_y) when
+    ``rates`` takes four, at each stage time, shared."""
     X, p = ca.SX.sym("X", 5 * lanes), ca.SX.sym("p", parameters * lanes)
-    g = ca.SX.sym("g", 2 * len(_stage_fractions(method)))
+    width = rates.size1_in(1)  # gait terms per stage time
+    g = ca.SX.sym("g", width * len(_stage_fractions(method)))
     fractions = {f: i for i, f in enumerate(_stage_fractions(method))}  # f -> rows of g
     out = []
     for lane in range(lanes):
@@ -133,7 +138,7 @@ def _lane_step(rates, dt: float, method: str, lanes: int, parameters: int) -> ca
             state[0] + 1,
             fixed_step(
                 lambda y, fraction, values=values: rates(
-                    y, g[2 * fractions[fraction] : 2 * fractions[fraction] + 2], values
+                    y, g[width * fractions[fraction] : width * (fractions[fraction] + 1)], values
                 ),
                 state[1:],
                 dt,
@@ -153,7 +158,9 @@ def sweep_march(numeric, scenario, parameter: str, gaits: dict, output_dt: float
     spacing, offsets = _stage_offsets(scenario.method)
     table = None
     if parameter not in SWEEPABLE_GAIT and gaits:
-        table = _periodic_table(numeric, next(iter(gaits.values())), grid.dt, spacing, grid.steps)
+        table = _periodic_table(
+            numeric, next(iter(gaits.values())), grid.dt, spacing, grid.steps, environment
+        )
     if table is None:
         shape_path = lambda t: scenario.gait_casadi(layout, t, {parameter: symbol})  # noqa: E731
         march = fixed_step_integrator(

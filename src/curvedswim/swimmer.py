@@ -237,6 +237,30 @@ class Swimmer:
         }
 
 
+def _well_strings(model, text) -> dict | None:
+    """The tilt well of the gravity law "layout" (:class:`~curvedswim.symbolic.LayoutWell`) as
+    ``text`` gives each expression: M_x, M_y (kg m) and U (J, in phi, theta_g and g); None when
+    a body with a mass has no centre."""
+    from .layout import LayoutError
+
+    try:
+        M_x, M_y = model.well.mass_moment
+    except LayoutError:
+        return None
+    return {"M_x": text(M_x), "M_y": text(M_y), "U": text(model.well.potential)}
+
+
+def _well_problem(model) -> str:
+    """Why the layout gives no tilt well (the LayoutError's problem)."""
+    from .layout import LayoutError
+
+    try:
+        model.well.mass_moment
+    except LayoutError as problem:
+        return problem.problem
+    return ""
+
+
 class PlanarSwimmer(Swimmer):
     """A body turning by phi about +z (``motion = "rotation_z"``)."""
 
@@ -266,6 +290,7 @@ class PlanarSwimmer(Swimmer):
                     f"{shape[i]},{shape[j]}": text(model.curvature[i, j]) for i, j in pairs
                 },
                 "total_mass": text(model.total_mass),
+                "well": _well_strings(model, text),
             }
 
         summary = self._header()
@@ -300,15 +325,42 @@ class PlanarSwimmer(Swimmer):
                 for i in range(n)
                 for j in range(i + 1, n)
             ]
+        well = _well_strings(model, sp.sstr)
+        if well is None:
+            lines.append(f"  tilt well (gravity law layout): none, {_well_problem(model)}")
+        else:
+            lines.append(
+                f"  tilt well (gravity law layout): M_x = {well['M_x']}, M_y = {well['M_y']}, "
+                f"U = {well['U']}"
+            )
         values = ", ".join(f"{symbol} = {value:g}" for symbol, value in model.parameters.items())
         lines.append(f"  parameters (SI): {values}")
         return "\n".join(lines)
 
     def _derive_latex(self) -> str:
-        """The equations as a LaTeX align fragment."""
+        """The equations as a LaTeX align fragment, then the tilt well of the gravity law
+        "layout" (M_x, M_y and U) as a second one when the layout gives it."""
+        import sympy as sp
+
         from .codegen import latex_equations
 
-        return latex_equations(self.symbolic, "curvedswim derive --latex")
+        text = latex_equations(self.symbolic, "curvedswim derive --latex")
+        well = _well_strings(self.symbolic, sp.latex)
+        if well is None:
+            return (
+                text + f"% tilt well (gravity law layout): none, {_well_problem(self.symbolic)}\n"
+            )
+        rows = [
+            rf"M_x &= {well['M_x']}",
+            rf"M_y &= {well['M_y']}",
+            rf"U(\phi) &= {well['U']}",
+        ]
+        return (
+            text
+            + "% the tilt well of the gravity law layout: the mass moment (kg m) and U (J)\n"
+            + "\n".join([r"\begin{align}", " \\\\\n".join(rows), r"\end{align}"])
+            + "\n"
+        )
 
     def _numeric_entry(self) -> dict:
         from .model_cache import serialized
@@ -316,10 +368,13 @@ class PlanarSwimmer(Swimmer):
 
         numeric = self._derive_numeric()  # not self.numeric, which reads the entry being made
         return {
-            "functions": serialized(getattr(numeric, name) for name in FUNCTIONS),
+            "functions": serialized(
+                getattr(numeric, name) for name in FUNCTIONS if getattr(numeric, name) is not None
+            ),
             "names": list(numeric.names),
             "total_mass": numeric.total_mass,
             "radius": numeric.radius,
+            "mass_moment_problem": numeric.mass_moment_problem,  # why there is none, or None
         }
 
     def _stored_numeric(self):
@@ -337,6 +392,7 @@ class PlanarSwimmer(Swimmer):
             stored["total_mass"],
             stored["radius"],
             derive=lambda: self.symbolic,
+            mass_moment_problem=stored.get("mass_moment_problem"),
         )
 
     def environment(self, scenario):

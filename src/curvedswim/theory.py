@@ -16,7 +16,10 @@ equal zeros.  The paper's closed forms (plateau, L_ss, ratio, cutoff, envelope)
 are derived by :class:`curvedswim.symbolic.RotatingWave` and evaluated from the NumPy module
 ``curvedswim.generated_rotating_wave`` that ``derivations/rotating_wave.py`` generates from
 them (SymPy runs only when deriving); the "general" plateau solves
-F(L_ss) + tau_potential(phi) = 0 with the averaged law itself.
+F(L_ss) + tau_potential(phi) = 0 with the averaged law itself.  The gravity law "layout"
+enters averaged over the period (:mod:`curvedswim.theory_well`): a well of
+tau_g = g sin(theta_g) |<M>| centred at phi = -atan2(<M_y>, <M_x>), the plateaus measured
+from that centre.
 """
 
 from __future__ import annotations
@@ -147,6 +150,10 @@ class Theory:
         )  # the part with stick-slip, and the rest
         self.tau_c = _coulomb_torque(environment.friction)  # sharp or smoothed: the paper's tau_C
         self.potential = environment.potential
+        if self.potential is not None and self.potential.needs_mass_moment:
+            from .theory_well import averaged_well
+
+            self.potential = averaged_well(numeric, gait, self.t, self.potential)
 
     # -- the gait's averages -------------------------------------------------------------
 
@@ -334,7 +341,19 @@ class Theory:
 
     @property
     def tau_g(self) -> float:
-        return self.potential.tau_g if isinstance(self.potential, GravityWell) else 0.0
+        """The well's tau_g (kg m^2/s^2): m_s g R sin(theta_g), or g sin(theta_g) |<M>| for
+        the law "layout"; 0 without a well."""
+        return self.potential.tau_g if self.potential is not None else 0.0
+
+    @property
+    def well_centre(self) -> float:
+        """Where the averaged well is centred (rad): -psi for the law "layout", else 0 (the
+        plateaus phi_ss and phi_ss_general are measured from it)."""
+        return float(self.potential.phi_well) if self._layout_well else 0.0
+
+    @property
+    def _layout_well(self) -> bool:
+        return self.potential is not None and not isinstance(self.potential, GravityWell)
 
     def _formula(self, name: str) -> float:
         """A closed form of the symbolic RotatingWave, evaluated with this gait's numbers: the
@@ -366,7 +385,9 @@ class Theory:
     def phi_ss(self) -> float:
         """The paper's plateau 4 tau_C <I^0> omega_g / (tau_g T |alpha_ddot|) (rad); NaN where
         its linearised law does not reach L_ss (see the assumption "linear law up to L_ss")."""
-        return self._formula("phi_ss") if self._linear_to_plateau[0] else math.nan
+        if not self._linear_to_plateau[0]:
+            return math.nan
+        return self._formula("phi_ss") + self.well_centre
 
     @cached_property
     def phi_ss_general(self) -> float:
@@ -375,7 +396,9 @@ class Theory:
             return math.nan
         torque = float(self.averaged_friction(self.L_ss)[0])
         if self.potential.law == "full":
-            return math.asin(torque / self.tau_g) if abs(torque) <= self.tau_g else math.nan
+            if abs(torque) > self.tau_g:
+                return math.nan
+            return math.asin(torque / self.tau_g) + self.well_centre
         return torque / self.tau_g
 
     @cached_property
@@ -389,7 +412,9 @@ class Theory:
     @property
     def ratio_general(self) -> float:
         """-phi_ss_general / L_ss (rad s / (kg m^2)); NaN without geometric phase (L_ss = 0)."""
-        return -self.phi_ss_general / self.L_ss if self.geometric else math.nan
+        if not self.geometric:
+            return math.nan
+        return -(self.phi_ss_general - self.well_centre) / self.L_ss
 
     @cached_property
     def tau_c_cutoff(self) -> float:
@@ -472,6 +497,19 @@ class Theory:
         )
         holds, detail = self._linear_to_plateau
         notes.append(Assumption("linear law up to L_ss", holds, detail))
+        if self._layout_well:
+            well = self.potential
+            notes.append(
+                Assumption(
+                    "layout well averaged",
+                    True,
+                    "the gravity law layout's well enters averaged over a period: tau_g = "
+                    f"g sin(theta_g) |<M>| = {well.tau_g:.4g} kg m^2/s^2 with <M> = "
+                    f"({well.mean_moment[0]:.4g}, {well.mean_moment[1]:.4g}) kg m, centred at "
+                    f"phi = {well.phi_well:.3g} rad; M swings by {well.swing:.3g} of |<M>| over "
+                    "a cycle, which averages out at first order",
+                )
+            )
         return notes
 
     def summary(self) -> dict:
@@ -487,6 +525,7 @@ class Theory:
             "alpha_ddot_at_zeros": zero_rates,
             "tau_c": self.tau_c,
             "tau_g": self.tau_g,
+            "well_centre": self.well_centre,
             "initial_velocity": self.omega_g,
             "phi_ss": self.phi_ss,
             "phi_ss_general": self.phi_ss_general,

@@ -92,6 +92,11 @@ class RecordingModel:
     ):
         from scipy.interpolate import CubicSpline
 
+        if gravity_law == "layout":
+            raise IdentificationError(
+                "gravity_law layout is not fitted (its well moves with the recorded shape); "
+                "fit with small_angle or full"
+            )
         if gravity_law not in ("small_angle", "full"):
             raise IdentificationError(
                 f"gravity_law must be small_angle or full, not {gravity_law!r}"

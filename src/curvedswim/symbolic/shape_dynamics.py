@@ -35,6 +35,7 @@ import sympy as sp
 from ..layout import Layout
 from ..layout_box import describe_point, evaluate_on_box, shape_samples
 from .kinematics import LayoutModel
+from .potential import LayoutWell
 
 __all__ = ["ShapeDynamics"]
 
@@ -200,6 +201,11 @@ class ShapeDynamics(LayoutModel):
             for omega_j, s_j in zip(self.local_connection, path)
         )
         return sp.Integral(integrand, (t, t_start, t_end))
+
+    @cached_property
+    def well(self):
+        """The tilt well derived from the layout (:class:`~.potential.LayoutWell`)."""
+        return LayoutWell(self)
 
     # -- numbers -------------------------------------------------------------------------
 
