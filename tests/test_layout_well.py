@@ -374,3 +374,12 @@ def test_a_fit_refuses_the_layout_law():
     numeric = NumericModel(ShapeDynamics(load_layout("paper2022")))
     with pytest.raises(IdentificationError, match="layout is not fitted"):
         RecordingModel(numeric, None, gravity_law="layout")
+
+
+def test_the_adaptive_path_takes_the_mass_moment(axis):
+    runs = [
+        _run(axis, gravity_law=law, theta_g=0.01, phi0=0.2, method="adaptive", t_end=20.0)
+        for law in ("layout", "full")
+    ]
+    np.testing.assert_allclose(runs[0].phi, runs[1].phi, rtol=1e-8, atol=1e-11)
+    assert np.max(np.abs(runs[0].phi)) > 0.1  # it swings in the well

@@ -502,12 +502,13 @@ class Theory:
             notes.append(
                 Assumption(
                     "layout well averaged",
-                    True,
+                    well.swing < 1,
                     "the gravity law layout's well enters averaged over a period: tau_g = "
                     f"g sin(theta_g) |<M>| = {well.tau_g:.4g} kg m^2/s^2 with <M> = "
                     f"({well.mean_moment[0]:.4g}, {well.mean_moment[1]:.4g}) kg m, centred at "
                     f"phi = {well.phi_well:.3g} rad; M swings by {well.swing:.3g} of |<M>| over "
-                    "a cycle, which averages out at first order",
+                    "a cycle, which averages out at first order while it is below 1 (else the "
+                    "well's mean does not dominate it)",
                 )
             )
         return notes

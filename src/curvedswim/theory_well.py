@@ -41,7 +41,8 @@ class AveragedWell:
         import casadi as ca
 
         offset = phi - self.phi_well if self.phi_well else phi
-        return -self.tau_g * (math.sin(offset) if isinstance(offset, float) else ca.sin(offset))
+        number = isinstance(offset, (int, float))
+        return -self.tau_g * (math.sin(offset) if number else ca.sin(offset))
 
 
 def averaged_well(numeric, gait, t: np.ndarray, potential) -> AveragedWell:
