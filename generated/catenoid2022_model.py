@@ -55,8 +55,8 @@ def height_function(theta_h, theta_v):
 def positions(theta_h, theta_v):
     """Body-frame position of each point mass, name -> array of shape (3, ...), m."""
     return {
-        'vertical_north': _stack([numpy.sqrt(R**2*theta_v**2 + R**2), 0, R*numpy.log(theta_v + numpy.sqrt(theta_v**2 + 1))], theta_h, theta_v),
-        'vertical_south': _stack([numpy.sqrt(R**2*theta_v**2 + R**2), 0, R*numpy.log(-theta_v + numpy.sqrt(theta_v**2 + 1))], theta_h, theta_v),
+        'vertical_north': _stack([numpy.sqrt(R**2*theta_v**2 + R**2), 0, R*numpy.arcsinh(theta_v)], theta_h, theta_v),
+        'vertical_south': _stack([numpy.sqrt(R**2*theta_v**2 + R**2), 0, -R*numpy.arcsinh(theta_v)], theta_h, theta_v),
         'horizontal_east': _stack([numpy.sqrt(R**2)*numpy.cos(theta_h + 0.35), numpy.sqrt(R**2)*numpy.sin(theta_h + 0.35), 0], theta_h, theta_v),
         'horizontal_west': _stack([numpy.sqrt(R**2)*numpy.cos(theta_h - 0.35), numpy.sqrt(R**2)*numpy.sin(theta_h - 0.35), 0], theta_h, theta_v),
     }
