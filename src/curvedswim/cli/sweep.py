@@ -5,7 +5,11 @@ integrator, batched over threads. The table (CSV) is rewritten after every batch
 sweep keeps its finished runs; --resume runs only the missing values. With --steady each value's
 steady state is its periodic orbit instead (Newton on the period map, followed from value to
 value), for every friction law including sharp Coulomb, and the table adds floquet_max and
-drift_per_cycle (docs/conventions.md, "Sweep tables").
+drift_per_cycle (docs/conventions.md, "Sweep tables"). Give --parameter and --values more than
+once for a grid (their product, or with --zip their values paired): --out DIR keeps one file per
+finished chunk under DIR/chunks/ and the table in DIR/table.csv (a grid with --out F.csv: the
+table in F.csv, the chunks in F.chunks/); --scheduler local or tcp://HOST:PORT runs the chunks
+on dask.distributed (the cluster extra), threads (the default) in this process.
 """
 
 from __future__ import annotations
@@ -28,21 +32,40 @@ def add_parser(commands):
 
     parser = verb_parser(commands, __name__, __doc__)
     parser.add_argument(
-        "--parameter", required=True, metavar="NAME", help="one of: " + ", ".join(SWEEPABLE)
+        "--parameter",
+        required=True,
+        action="append",
+        metavar="NAME",
+        help="one of: " + ", ".join(SWEEPABLE) + "; again (with its --values) for a grid",
     )
     parser.add_argument(
         "--values",
         required=True,
+        action="append",
         metavar="LIST",
-        help="a,b,c or start:stop:count or log:start:stop:count",
+        help="a,b,c or start:stop:count or log:start:stop:count, one per --parameter",
+    )
+    parser.add_argument(
+        "--zip", action="store_true", help="pair the parameters' values (equal lengths)"
+    )
+    parser.add_argument(
+        "--scheduler",
+        default="threads",
+        metavar="S",
+        help="threads (default: CasADi threads here), local (a dask LocalCluster of --workers "
+        "processes) or tcp://HOST:PORT (a dask scheduler)",
+    )
+    parser.add_argument(
+        "--chunk", type=int, default=None, metavar="N", help="points per chunk (default 32)"
     )
     add_scenario_flags(parser, ("gait", "environment", "integrator", "duration", "start"))
     parser.add_argument(
         "--out",
         type=Path,
         metavar="F",
-        default=Path("sweep.csv"),
-        help="the results table (default sweep.csv)",
+        default=None,
+        help="the results table F.csv (default sweep.csv), or a folder DIR for DIR/table.csv "
+        "and DIR/chunks/ (default sweep/ for a grid)",
     )
     parser.add_argument("--resume", action="store_true", help="continue the table in --out")
     parser.add_argument(
@@ -51,9 +74,14 @@ def add_parser(commands):
         help="phi_ss and L_ss from periodic orbits instead of runs to --t-end (which is not "
         "used); any --friction, coulomb too; adds the columns floquet_max and drift_per_cycle",
     )
-    parser.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
     parser.add_argument(
-        "--plot", type=Path, metavar="F", help="plot phi_ss and L_ss against the parameter"
+        "--workers", type=int, default=None, help="threads or dask workers (default: all cores)"
+    )
+    parser.add_argument(
+        "--plot",
+        type=Path,
+        metavar="F",
+        help="plot phi_ss and L_ss against the parameter (a heat map for two)",
     )
     parser.add_argument("--json", action="store_true", help="print the rows as one JSON object")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -61,20 +89,33 @@ def add_parser(commands):
 
 
 def run(options) -> int:
-    from ..swimmer import Swimmer
     from ..sweep import SweepInterrupted, parse_values, plot_sweep, run_sweep
+    from ..swimmer import Swimmer
 
     if options.workers is not None and options.workers < 1:
         raise BadInput(f"--workers must be at least 1, not {options.workers}")
+    if options.chunk is not None and options.chunk < 1:
+        raise BadInput(f"--chunk must be at least 1, not {options.chunk}")
+    if len(options.parameter) != len(options.values):
+        raise BadInput(
+            f"give one --values per --parameter ({len(options.parameter)} --parameter, "
+            f"{len(options.values)} --values)"
+        )
+    single = len(options.parameter) == 1
+    if options.out is None:
+        options.out = Path("sweep.csv" if single else "sweep")
+    chunked = not single or options.scheduler != "threads" or _is_folder(options.out)
+    if chunked:
+        return _run_chunked(options)
     check_outputs(options, files=("out",), figures=("plot",))
     scenario = scenario_from(options)
-    values = parse_values(options.values)
+    values = parse_values(options.values[0])
     swimmer = Swimmer.from_layout(options.layout)
     try:
         result = run_sweep(
             swimmer.turning_model("sweep"),
             scenario,
-            options.parameter,
+            options.parameter[0],
             values,
             out=options.out,
             resume=options.resume,
@@ -144,3 +185,90 @@ def _print_reasons(result):
     for value, kind, sentence in result.notes:
         if kind in ("fold", "stability", "jump"):
             print(f"  note at {result.parameter} = {value:.6g}: {sentence}")
+
+
+def _is_folder(path: Path) -> bool:
+    """--out names a folder: an existing one, or a path without the .csv suffix."""
+    return path.is_dir() or path.suffix.lower() != ".csv"
+
+
+def _run_chunked(options) -> int:
+    """A grid, or a sweep kept as chunks (--out DIR, or a dask --scheduler)."""
+    from ..cluster import GridInterrupted, check_scheduler, run_grid
+    from ..files import check_output, distinct_outputs
+    from ..grid import Grid, plot_grid
+    from ..sweep import parse_values, plot_sweep, SweepResult
+    from ..swimmer import Swimmer
+
+    check_scheduler(options.scheduler)
+    out = options.out
+    if _is_folder(out):
+        table, folder = out / "table.csv", out / "chunks"
+    else:
+        table, folder = out, out.parent / f"{out.stem}.chunks"
+    distinct_outputs({"--out": table, "--plot": options.plot})
+    check_output(table, "--out")
+    if options.plot is not None:
+        check_output(options.plot, "--plot", figure=True)
+        if len(options.parameter) > 2:
+            raise BadInput(
+                f"--plot draws one or two parameters, not {len(options.parameter)}: "
+                "plot two of them from the table"
+            )
+    grid = Grid(
+        tuple(options.parameter), tuple(tuple(parse_values(v)) for v in options.values), options.zip
+    )
+    scenario = scenario_from(options)
+    swimmer = Swimmer.from_layout(options.layout)
+    try:
+        result = run_grid(
+            swimmer.turning_model("sweep"),
+            options.layout,
+            grid,
+            scenario,
+            table=table,
+            folder=folder,
+            resume=options.resume,
+            steady=options.steady,
+            scheduler=options.scheduler,
+            workers=options.workers,
+            chunk_points=options.chunk,
+            progress=not options.no_progress,
+        )
+    except GridInterrupted as interrupted:
+        print(
+            f"curvedswim: {interrupted}; run the same command with --resume to continue",
+            file=sys.stderr,
+        )
+        return 130
+    for problem in result["warnings"]:
+        print(f"curvedswim: warning: {problem}", file=sys.stderr)
+    rows = result["rows"]
+    if options.plot is not None:
+        if len(grid.parameters) == 1:
+            plot_sweep(
+                SweepResult(grid.parameters[0], rows, 0, table, options.steady),
+                options.plot,
+                scenario,
+            )
+        else:
+            plot_grid(grid, rows, options.plot, scenario, options.steady)
+    if options.json:
+        print_json(
+            {
+                "layout": swimmer.name,
+                "parameters": list(grid.parameters),
+                "out": str(table),
+                "chunks": str(folder),
+                "ran": result["ran"],
+                "rows": rows,
+            }
+        )
+        return 0
+    shape = " x ".join(f"{len(v)} {n}" for n, v in zip(grid.parameters, grid.values))
+    shape = f"{shape} paired" if grid.zip else shape
+    print(
+        f"{swimmer.name}: {len(rows)} points ({shape}; {result['ran']} run now) in {table} "
+        f"(chunks in {folder})"
+    )
+    return 0

@@ -1,0 +1,207 @@
+"""The chunk store of a grid sweep: one file per finished chunk, a manifest, the table.
+
+A sweep with ``--out DIR`` keeps ``DIR/chunks/``: each finished chunk (a line of the grid or
+part of one, :mod:`curvedswim.grid`) is one file ``chunk-<hash>.parquet`` (when pyarrow is
+importable) or ``.csv``, with the columns ``point_hash``, the parameters, then the
+one-parameter table's columns after ``value``, every cell a string as the sweep table
+writes it.  ``manifest.json`` holds the table's header, ``points`` (each grid point's hash
+-> the file holding its row) and ``files`` (each file's SHA-256).  Both are written
+atomically (:func:`curvedswim.files.write_atomic`) as each chunk finishes, the chunk
+before the manifest, so a killed process loses only the chunks it had not finished; a
+chunk file written but not yet in the manifest is adopted on resume when every row's hash
+checks.  On resume a chunk file that cannot be used (unreadable, wrong columns, a cell the
+writer cannot have written, a digest or point hash that does not match) is named in a
+warning and its points are run again.  The table is assembled from the rows, atomically.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+import math
+import warnings
+from pathlib import Path
+
+from .files import write_atomic
+from .grid import point_hash, result_columns
+from .sweep import FLOAT_CELL, HEADER_TAG, SweepError, _check_cells, _header_differences
+
+__all__ = ["ChunkStore", "ChunkWarning", "parquet_available"]
+
+MANIFEST = "manifest.json"
+
+
+class ChunkWarning(UserWarning):
+    """A chunk file that cannot be used; its points are run again."""
+
+
+def parquet_available() -> bool:
+    try:
+        import pyarrow  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+class ChunkStore:
+    """The chunks of one grid sweep in ``folder``.
+
+    header: the table's header (grid.grid_header); parameters: the grid's names in order;
+    steady: STEADY_COLUMNS rows; steps, t_end: what every row must have (None: varying).
+    """
+
+    def __init__(self, folder, header: dict, parameters, steady: bool, steps=None, t_end=None):
+        self.folder = Path(folder)
+        self.header, self.parameters, self.steady = header, tuple(parameters), steady
+        self.steps, self.t_end = steps, t_end
+        self.columns = ("point_hash", *self.parameters, *result_columns(steady))
+        self.points: dict = {}  # point hash -> file name
+        self.files: dict = {}  # file name -> SHA-256 of its bytes
+        self.rows: dict = {}  # point hash -> row (dict of strings)
+        self.suffix = ".parquet" if parquet_available() else ".csv"
+
+    @property
+    def manifest_path(self) -> Path:
+        return self.folder / MANIFEST
+
+    def exists(self) -> bool:
+        return self.manifest_path.exists()
+
+    def load(self) -> list[str]:
+        """Read the manifest (SweepError if it records another study, naming what differs)
+        and every usable chunk file; returns the warnings about the files not used."""
+        try:
+            manifest = json.loads(self.manifest_path.read_text(encoding="utf-8"))
+            if not isinstance(manifest, dict) or not isinstance(manifest.get("header"), dict):
+                raise ValueError("no header")
+        except (OSError, UnicodeDecodeError, ValueError) as problem:
+            raise SweepError(f"{self.manifest_path}: not a chunk manifest ({problem})") from None
+        differences = _header_differences(manifest["header"], self.header)
+        if differences:
+            raise SweepError(
+                f"{self.folder} holds another sweep: {'; '.join(differences)}; "
+                "choose another --out or drop --resume"
+            )
+        listed = manifest.get("files") if isinstance(manifest.get("files"), dict) else {}
+        problems = []
+        names = sorted(set(listed) | {p.name for p in self.folder.glob("chunk-*.*")})
+        for name in names:
+            path = self.folder / name
+            try:
+                content = path.read_bytes()
+                digest = hashlib.sha256(content).hexdigest()
+                if name in listed and listed[name] != digest:
+                    raise SweepError("its SHA-256 is not the manifest's")
+                rows = self._checked_rows(path, content)
+            except (OSError, SweepError) as problem:
+                problems.append(f"{path}: {problem}; its points are run again")
+                continue
+            self._add(name, digest, rows)
+        for text in problems:
+            warnings.warn(text, ChunkWarning, stacklevel=2)
+        return problems
+
+    def _checked_rows(self, path: Path, content: bytes) -> list:
+        if path.suffix == ".parquet":
+            rows = _parquet_rows(content)
+            found = tuple(rows[0]) if rows else self.columns
+        else:
+            reader = csv.DictReader(io.StringIO(content.decode("utf-8", "strict")))
+            rows = list(reader)
+            found = tuple(reader.fieldnames or ())
+        if found != self.columns:
+            raise SweepError(f"the columns must be {','.join(self.columns)}")
+        if not rows:
+            raise SweepError("no rows")
+        for number, row in enumerate(rows, start=1):
+            where = f"row {number}"
+            if None in row or any(not isinstance(v, str) for v in row.values()):
+                raise SweepError(f"{where} is not a complete row")
+            for name in self.parameters:
+                cell = row[name]
+                if not FLOAT_CELL.fullmatch(cell) or not math.isfinite(float(cell)):
+                    raise SweepError(f"{where}, column {name}: {cell!r} is not a finite number")
+            single = {"value": row[self.parameters[0]], **row}
+            _check_cells(where, single, self.steps, self.t_end, self.steady)
+            point = [float(row[name]) for name in self.parameters]
+            if row["point_hash"] != point_hash(self.header, self.parameters, point):
+                raise SweepError(f"{where}: point_hash does not match its settings and values")
+        return rows
+
+    def _add(self, name: str, digest: str, rows: list):
+        self.files[name] = digest
+        for row in rows:
+            self.points[row["point_hash"]] = name
+            self.rows[row["point_hash"]] = row
+
+    def write(self, rows: list):
+        """Keep one finished chunk: ``rows`` dicts with the grid's columns but point_hash,
+        which is added; the chunk file first, then the manifest, both atomically."""
+        rows = [
+            {
+                "point_hash": point_hash(
+                    self.header, self.parameters, [float(row[n]) for n in self.parameters]
+                ),
+                **{column: row[column] for column in self.columns[1:]},
+            }
+            for row in rows
+        ]
+        key = hashlib.sha256("".join(row["point_hash"] for row in rows).encode()).hexdigest()
+        name = f"chunk-{key[:24]}{self.suffix}"
+        if self.suffix == ".parquet":
+            content = _parquet_bytes(rows, self.columns)
+        else:
+            buffer = io.StringIO()
+            writer = csv.DictWriter(buffer, fieldnames=self.columns, lineterminator="\n")
+            writer.writeheader()
+            writer.writerows(rows)
+            content = buffer.getvalue().encode("utf-8")
+        write_atomic(self.folder / name, content)
+        self._add(name, hashlib.sha256(content).hexdigest(), rows)
+        manifest = {"header": self.header, "points": self.points, "files": self.files}
+        write_atomic(self.manifest_path, json.dumps(manifest, sort_keys=True) + "\n")
+
+    def write_table(self, path, points) -> list:
+        """The table of ``points`` (value tuples in grid order, every one done) at ``path``,
+        atomically; returns its rows.  One parameter: the one-parameter sweep's table."""
+        rows = [self.rows[point_hash(self.header, self.parameters, p)] for p in points]
+        if len(self.parameters) == 1:
+            from .sweep import _write_table
+
+            single = [{"value": row[self.parameters[0]], **row} for row in rows]
+            columns = ("value", *result_columns(self.steady))
+            single = [{column: row[column] for column in columns} for row in single]
+            _write_table(Path(path), self.header, single)
+            return single
+        buffer = io.StringIO()
+        buffer.write(HEADER_TAG + json.dumps(self.header, sort_keys=True) + "\n")
+        writer = csv.DictWriter(buffer, fieldnames=self.columns[1:], lineterminator="\n")
+        writer.writeheader()
+        shown = [{column: row[column] for column in self.columns[1:]} for row in rows]
+        writer.writerows(shown)
+        write_atomic(Path(path), buffer.getvalue())
+        return shown
+
+
+def _parquet_bytes(rows: list, columns) -> bytes:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.table({column: [row[column] for row in rows] for column in columns})
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink)
+    return sink.getvalue().to_pybytes()
+
+
+def _parquet_rows(content: bytes) -> list:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        table = pq.read_table(pa.BufferReader(content))
+    except Exception as problem:  # pyarrow raises its own kinds for a damaged file
+        raise SweepError(f"not a readable Parquet file ({problem})") from None
+    return table.to_pylist()
