@@ -25,6 +25,7 @@ FIGURE_NAMES = (
     "s6",
     "s7",
     "map",
+    "surfaces",
     "table",
 )
 

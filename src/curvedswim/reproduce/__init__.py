@@ -30,6 +30,7 @@ from .plateau import fig4a, fig5a
 from .steady_figures import fig4b, fig5b, plateau_map, s7
 from .summary import table, write_table
 from .supplement import s5, s6
+from .surfaces import surfaces
 
 __all__ = ["FIGURES", "Reproduction", "reproduce"]
 
@@ -45,6 +46,7 @@ FIGURES = {
     "s6": s6,
     "s7": s7,
     "map": plateau_map,
+    "surfaces": surfaces,
     "table": table,
 }
 
