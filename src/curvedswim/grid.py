@@ -38,6 +38,14 @@ from .sweep import COLUMNS, STEADY_COLUMNS, SweepError, _header
 
 __all__ = ["Chunk", "Grid", "grid_header", "point_hash", "plot_grid", "result_columns"]
 
+UNITS = {  # of the swept parameters, for the axes
+    "tau_c": "kg m$^2$/s$^2$",
+    "v_s": "rad/s",
+    "eta": "kg m$^2$/s",
+    "phase_offset_deg": "deg",
+    "period": "s",
+    "L0": "kg m$^2$/s",
+}
 CHUNK_POINTS = 32  # default points per chunk: see docs/scaling.md (task overhead < 5 %)
 
 
@@ -167,6 +175,8 @@ def plot_grid(grid: Grid, rows: list, path, scenario: Scenario | None = None, st
     their first value), written atomically; a zip grid is drawn as coloured points."""
     import numpy as np
 
+    from matplotlib.ticker import MaxNLocator
+
     from .files import new_figure, save_figure
 
     first, second = grid.parameters[:2]
@@ -188,11 +198,16 @@ def plot_grid(grid: Grid, rows: list, path, scenario: Scenario | None = None, st
                 table[i, x_values.index(float(row[first]))] = float(row[column])
             image = axis.pcolormesh(x_values, y_values, table, shading="nearest", cmap="viridis")
         figure.colorbar(image, ax=axis, label=label)
-        axis.set_xlabel(first)
-        axis.set_ylabel(second)
-        for values, scale in ((x_values, axis.set_xscale), (y_values, axis.set_yscale)):
+        axis.set_xlabel(f"{first} ({UNITS.get(first, 'rad')})")
+        axis.set_ylabel(f"{second} ({UNITS.get(second, 'rad')})")
+        for values, scale, side in (
+            (x_values, axis.set_xscale, axis.xaxis),
+            (y_values, axis.set_yscale, axis.yaxis),
+        ):
             if len(values) > 2 and values[0] > 0 and values[-1] / values[0] > 50:
                 scale("log")
+            else:
+                side.set_major_locator(MaxNLocator(5))
     title = "periodic orbits" if steady else "steady state"
     if scenario is not None and not steady:
         title += f" after {scenario.t_end:g} s"
