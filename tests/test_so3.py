@@ -24,6 +24,7 @@ from curvedswim.symbolic import SO3Dynamics
 
 ROTATION_Z = [name for name in shipped_layouts() if load_layout(name).motion == "rotation_z"]
 SO3_LAYOUTS = [name for name in shipped_layouts() if load_layout(name).motion == "so3"]
+NOT_EQUATOR_SYMMETRIC = ("cone2022",)  # its vertical tracks go up and down a cone: I_xz != 0
 
 
 def hat(u):
@@ -235,7 +236,7 @@ def test_curvature_is_the_exterior_derivative_plus_the_bracket(source, tmp_path)
 # -- the z part is the rotation_z model ----------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", ROTATION_Z)
+@pytest.mark.parametrize("name", [name for name in ROTATION_Z if name not in NOT_EQUATOR_SYMMETRIC])
 def test_equator_symmetric_layouts_reduce_to_the_rotation_z_model(name):
     layout = load_layout(name)
     flat, full = ShapeDynamics(layout), SO3Dynamics(layout)
@@ -249,6 +250,14 @@ def test_equator_symmetric_layouts_reduce_to_the_rotation_z_model(name):
     for (i, j), F in full.curvature.items():
         assert F[0] == 0 and F[1] == 0
         assert sp.simplify(F[2] - flat.curvature[i, j]) == 0, (i, j)
+
+
+@pytest.mark.parametrize("name", NOT_EQUATOR_SYMMETRIC)
+def test_a_layout_without_the_equators_symmetry_does_not_decouple_z(name):
+    """The rotation_z model of the cone is a constrained one: free, its z axis would couple."""
+    full = SO3Dynamics(load_layout(name))
+    assert not full.decoupled_z
+    assert full.locked_inertia[0, 2] != 0 or full.locked_inertia[1, 2] != 0
 
 
 def test_free_paper_robot_has_the_paper_robots_connection_and_curvature(paper_free):
