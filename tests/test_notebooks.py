@@ -14,7 +14,13 @@ import pytest
 
 FOLDER = Path(__file__).resolve().parent.parent / "notebooks"
 NOTEBOOKS = sorted(FOLDER.glob("*.ipynb"))
-EXPECTED = {"01_geometric_phase", "02_friction_plateau", "03_new_layout", "04_optimal_gaits"}
+EXPECTED = {
+    "01_geometric_phase",
+    "02_friction_plateau",
+    "03_new_layout",
+    "04_optimal_gaits",
+    "05_which_curvature",
+}
 CELL_TIMEOUT = 120  # s, per cell
 
 
