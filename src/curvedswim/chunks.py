@@ -21,6 +21,7 @@ import hashlib
 import io
 import json
 import math
+import time
 import warnings
 from pathlib import Path
 
@@ -31,6 +32,11 @@ from .sweep import FLOAT_CELL, HEADER_TAG, SweepError, _check_cells, _header_dif
 __all__ = ["ChunkStore", "ChunkWarning", "parquet_available"]
 
 MANIFEST = "manifest.json"
+# The manifest is rewritten after every chunk while it lists at most EVERY_CHUNK points, then
+# at most every MANIFEST_SECONDS (a 10^6-point manifest is ~110 MB): a chunk file not yet in
+# it is adopted on resume, so the throttle loses nothing.
+EVERY_CHUNK = 20_000
+MANIFEST_SECONDS = 10.0
 
 
 class ChunkWarning(UserWarning):
@@ -62,6 +68,7 @@ class ChunkStore:
         self.files: dict = {}  # file name -> SHA-256 of its bytes
         self.rows: dict = {}  # point hash -> row (dict of strings)
         self.suffix = ".parquet" if parquet_available() else ".csv"
+        self.unsaved, self.saved = False, time.monotonic()
 
     @property
     def manifest_path(self) -> Path:
@@ -161,8 +168,16 @@ class ChunkStore:
             content = buffer.getvalue().encode("utf-8")
         write_atomic(self.folder / name, content)
         self._add(name, hashlib.sha256(content).hexdigest(), rows)
-        manifest = {"header": self.header, "points": self.points, "files": self.files}
-        write_atomic(self.manifest_path, json.dumps(manifest, sort_keys=True) + "\n")
+        self.unsaved = True
+        if len(self.points) <= EVERY_CHUNK or time.monotonic() - self.saved > MANIFEST_SECONDS:
+            self.flush()
+
+    def flush(self):
+        """Write the manifest (atomically) if a chunk came since it was last written."""
+        if self.unsaved:
+            manifest = {"header": self.header, "points": self.points, "files": self.files}
+            write_atomic(self.manifest_path, json.dumps(manifest, sort_keys=True) + "\n")
+            self.unsaved, self.saved = False, time.monotonic()
 
     def write_table(self, path, points) -> list:
         """The table of ``points`` (value tuples in grid order, every one done) at ``path``,

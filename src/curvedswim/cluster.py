@@ -248,6 +248,7 @@ def run_grid(
             reason = "interrupted" if isinstance(problem, KeyboardInterrupt) else str(problem)
             raise GridInterrupted(folder, done, len(points), reason) from None
         finally:
+            store.flush()
             if bar is not None:
                 bar.close()
         rows = store.write_table(table, points)

@@ -46,7 +46,7 @@ UNITS = {  # of the swept parameters, for the axes
     "period": "s",
     "L0": "kg m$^2$/s",
 }
-CHUNK_POINTS = 32  # default points per chunk: see docs/scaling.md (task overhead < 5 %)
+CHUNK_POINTS = 256  # points per chunk at most: a chunk's fixed cost < 5 % (docs/scaling.md)
 
 
 @dataclass(frozen=True)

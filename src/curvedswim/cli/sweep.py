@@ -56,7 +56,11 @@ def add_parser(commands):
         "processes) or tcp://HOST:PORT (a dask scheduler)",
     )
     parser.add_argument(
-        "--chunk", type=int, default=None, metavar="N", help="points per chunk (default 32)"
+        "--chunk",
+        type=int,
+        default=None,
+        metavar="N",
+        help="points per chunk at most (default 256; a chunk is a line of the grid or part of one)",
     )
     add_scenario_flags(parser, ("gait", "environment", "integrator", "duration", "start"))
     parser.add_argument(
