@@ -52,8 +52,11 @@ def values(numeric, seed=7) -> list:
         s = rng.uniform(layout.lower, layout.upper)
         s_dot, s_ddot, L = rng.normal(size=n), rng.normal(size=n), rng.normal()
         arguments = {"inertia_zz": [s], "connection": [s], "internal_momentum": [s, s_dot],
-                     "phi_dot": [s, s_dot, L], "internal_momentum_rate": [s, s_dot, s_ddot]}
-        out += [np.asarray(getattr(numeric, name)(*arguments[name])) for name in FUNCTIONS]
+                     "phi_dot": [s, s_dot, L], "internal_momentum_rate": [s, s_dot, s_ddot],
+                     "mass_moment": [s]}
+        # mass_moment is None for a layout whose bodies have a mass but no centre
+        out += [np.asarray(getattr(numeric, name)(*arguments[name])) for name in FUNCTIONS
+                if getattr(numeric, name) is not None]
     return out
 
 

@@ -143,6 +143,11 @@ class Surface:
     rho: str | float | None = None  # rho(u), m, as written in the layout (revolution only)
     z: str | float | None = None  # z(u), m, as written in the layout (revolution only)
 
+    @property
+    def noun(self) -> str:
+        """The surface in words: "sphere", "cylinder" or "surface of revolution"."""
+        return "surface of revolution" if self.kind == "revolution" else self.kind
+
 
 @dataclass(frozen=True)
 class ShapeVariable:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scene_tracks import TRACK_POINTS, position_function, track_curves  # noqa: F401
+from .scene_tracks import TRACK_POINTS, draw_surface, position_function, track_curves  # noqa: F401
 from .scene_words import TORQUE_UNIT, describe_environment, latex_name, pretty_name, short_number  # noqa: F401
 
 __all__ = [
@@ -102,32 +102,6 @@ def _count(value, what: str, minimum: int = 1) -> int:
 
 
 # -- the figure ----------------------------------------------------------------------------------
-
-
-def _surface(axis, layout, tracks):
-    """A wireframe of the layout's surface; returns the z range drawn (m)."""
-    R = layout.surface.radius
-    if layout.surface.kind == "sphere":
-        longitude, latitude = np.meshgrid(
-            np.linspace(0, 2 * np.pi, 25), np.linspace(-np.pi / 2, np.pi / 2, 13)
-        )
-        x, y, z = (
-            R * np.cos(latitude) * np.cos(longitude),
-            R * np.cos(latitude) * np.sin(longitude),
-            R * np.sin(latitude),
-        )
-        low, high = -R, R
-    else:
-        heights = np.concatenate([curve[2] for curves in tracks.values() for curve in curves])
-        low, high = float(heights.min()), float(heights.max())
-        pad = max(0.25 * (high - low), 0.25 * R)
-        low, high = low - pad, high + pad
-        angle, z = np.meshgrid(np.linspace(0, 2 * np.pi, 25), np.linspace(low, high, 7))
-        x, y = R * np.cos(angle), R * np.sin(angle)
-    axis.plot_wireframe(x, y, z, color="0.78", linewidth=0.4)
-    axis.plot([0, 0], [0, 0], [low, high], color="0.55", lw=0.8, ls=":")  # the symmetry axis +z
-    axis.plot([R * 1.12], [0], [0], marker="x", color="0.45", ms=5)  # phi = 0 in the lab
-    return low, high
 
 
 # The frame, in pixels (the figure is WIDTH x HEIGHT px at any dpi; text sizes are in pixels too)
@@ -222,7 +196,7 @@ class _Scene:
 
         layout = swimmer.layout
         R = layout.surface.radius
-        low, high = _surface(axis, layout, swimmer.tracks)
+        low, high = draw_surface(axis, layout, swimmer.tracks)
         axis.set_xlim(-R, R), axis.set_ylim(-R, R), axis.set_zlim(low, high)
         axis.set_box_aspect(
             (2 * R, 2 * R, high - low), zoom=1.3 if layout.surface.kind == "sphere" else 1.1
@@ -232,7 +206,7 @@ class _Scene:
         self.figure.text(
             (BODY_WIDTH * (index + 0.5)) / self.width,
             1 - 34 / self.height,
-            f"{swimmer.label} on a {layout.surface.kind} (R = {short_number(R)} m)",
+            f"{swimmer.label} on a {layout.surface.noun} (R = {short_number(R)} m)",
             fontsize=self._size("title"),
             ha="center",
             va="top",

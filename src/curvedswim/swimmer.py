@@ -306,8 +306,7 @@ class PlanarSwimmer(Swimmer):
         model, layout = self.symbolic, self.layout
         shape = ", ".join(self.names)
         lines = [
-            f"{layout.name}: {layout.surface.kind} of radius R = {layout.surface.radius} m, shape "
-            f"({shape})",
+            f"{layout.name}: {layout.surface.noun}, R = {layout.surface.radius} m, shape ({shape})",
             f"  I({shape}) = {sp.sstr(model.inertia_zz)}",
         ]
         lines += [f"  A_{s_j} = {A_j}" for s_j, A_j in zip(model.shape, model.connection)]
