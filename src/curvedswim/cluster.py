@@ -20,6 +20,7 @@ must be readable at the same path on the workers.
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import tempfile
 from pathlib import Path
@@ -164,6 +165,7 @@ def _dask_client(scheduler: str, workers):
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
+            silence_logs=logging.ERROR,  # not a warning per worker stopped by Ctrl-C
         )
         return Client(cluster), cluster
     return Client(scheduler), None
@@ -239,7 +241,7 @@ def run_grid(
                 part = Chunk(chunk.inner, tuple(missing), chunk.others)
                 specs.append(chunk_spec(text, str(layout_source), scenario, part, steady))
                 todo_points += len(missing)
-        bar = _progress_bar(todo_points, "x".join(grid.parameters), progress, "point")
+        bar = _progress_bar(todo_points, " x ".join(grid.parameters), progress, "point")
         before = len(store.rows)
         try:
             run_chunks(specs, store, scheduler=scheduler, workers=workers, numeric=numeric, bar=bar)
