@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from curvedswim import chunks as chunks_module
 from curvedswim.chunks import ChunkStore, ChunkWarning
 from curvedswim.cli import main
 from curvedswim.cluster import run_grid
@@ -129,12 +130,14 @@ def test_resume_with_other_settings_is_refused(numeric, tmp_path):
 
 
 @pytest.mark.parametrize("damage", ["unparsable", "columns", "hash"])
-def test_a_damaged_chunk_is_named_and_rerun(numeric, tmp_path, damage):
+def test_a_damaged_chunk_is_named_and_rerun(numeric, tmp_path, damage, monkeypatch):
+    monkeypatch.setattr(chunks_module, "parquet_available", lambda: False)  # text to damage
     first = _grid(numeric, tmp_path, chunk_points=2)
     original = (tmp_path / "table.csv").read_text()
     folder = tmp_path / "chunks"
     victim = sorted(folder.glob("chunk-*"))[1]
     text = victim.read_text()
+    points = len(text.splitlines()) - 1
     if damage == "unparsable":
         victim.write_bytes(b"\xff\xfe\x00 not a table")
     elif damage == "columns":
@@ -152,7 +155,7 @@ def test_a_damaged_chunk_is_named_and_rerun(numeric, tmp_path, damage):
         (folder / "manifest.json").write_text(json.dumps(manifest))
     with pytest.warns(ChunkWarning, match=victim.name):
         resumed = _grid(numeric, tmp_path, chunk_points=2, resume=True)
-    assert resumed["ran"] == 2 and resumed["warnings"]
+    assert resumed["ran"] == points and resumed["warnings"]
     assert (tmp_path / "table.csv").read_text() == original
     assert resumed["rows"] == first["rows"]
 
@@ -376,3 +379,17 @@ def test_a_steady_grid_row_is_the_orbit_of_its_point(numeric, tmp_path):
         point = scenario.replace(tau_c=float(row["tau_c"]), phase_offset_deg=60.0)
         orbit = swimmer.steady(point.build_gait(numeric.layout), point)
         assert float(row["phi_ss"]) == pytest.approx(orbit.phi_ss, rel=1e-6, abs=1e-9)
+
+
+def test_parquet_chunks_when_pyarrow_is_there(numeric, tmp_path):
+    pytest.importorskip("pyarrow.parquet")
+    first = _grid(numeric, tmp_path, chunk_points=2)
+    files = sorted((tmp_path / "chunks").glob("chunk-*"))
+    assert files and all(f.suffix == ".parquet" for f in files)
+    import pyarrow.parquet
+
+    points = pyarrow.parquet.read_table(files[0]).num_rows
+    files[0].write_bytes(files[0].read_bytes()[: len(files[0].read_bytes()) // 2])
+    with pytest.warns(ChunkWarning, match=files[0].name):
+        resumed = _grid(numeric, tmp_path, chunk_points=2, resume=True)
+    assert resumed["ran"] == points and resumed["rows"] == first["rows"]
