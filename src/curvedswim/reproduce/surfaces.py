@@ -143,7 +143,7 @@ def _study(r: Reproduction) -> dict:
         rows["chi"].append(chi(swimmer.layout))
         rows["theory"].append(theory)
         rows["simulation"].append(float(run.phi[-1]))
-    rows["gait"] = r.scenario.build_gait(Swimmer.from_layout("paper2022").layout)
+    rows["gait"] = r.scenario.build_gait(r.swimmers["sphere"].layout)
     return rows
 
 
@@ -152,13 +152,13 @@ def surfaces(r: Reproduction):
     force-free cycle's phi(T); (b) omega_g T against K R^2: no function of K; (c) against
     chi R^2, on the quadratic-order curve."""
     data = r.study("surfaces", _study)
-    R = Swimmer.from_layout("paper2022").layout.values[sp.Symbol("R")]
+    sphere_layout = r.swimmers["sphere"].layout
+    R = sphere_layout.surface.radius  # m
     labels = data["label"]
     K_R2 = np.array(data["K"]) * R**2
     chi_R2 = np.array(data["chi"]) * R**2
     theory = np.array(data["theory"])
     simulated = np.array(data["simulation"])
-    sphere_layout = Swimmer.from_layout("paper2022").layout
     x = np.linspace(-1.2, 1.2, CURVE_POINTS)
     curve = quadratic_phase(sphere_layout, data["gait"], x)
     quadratic = quadratic_phase(sphere_layout, data["gait"], chi_R2)
