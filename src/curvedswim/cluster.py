@@ -45,6 +45,10 @@ class ClusterUnavailable(SweepError):
     """A dask scheduler was asked for but dask.distributed cannot be imported."""
 
 
+class SchedulerLost(ConnectionError):
+    """The dask scheduler went away while chunks were out; the finished ones are kept."""
+
+
 def chunk_spec(layout_text: str, layout_name: str, scenario: Scenario, chunk, steady: bool):
     """What a worker needs for ``chunk`` (grid.Chunk), as plain data."""
     return {
@@ -123,13 +127,18 @@ def run_chunks(specs: list, store, *, scheduler="threads", workers=None, numeric
     client, cluster = _dask_client(scheduler, workers)
     try:
         from distributed import as_completed
+        from distributed.client import FutureCancelledError
+        from distributed.comm.core import CommClosedError
 
         futures = [client.submit(run_chunk, spec, pure=False) for spec in specs]
-        for future in as_completed(futures):
-            rows = future.result()
-            store.write(rows)
-            if bar is not None:
-                bar.update(len(rows))
+        try:
+            for future in as_completed(futures):
+                rows = future.result()
+                store.write(rows)
+                if bar is not None:
+                    bar.update(len(rows))
+        except (FutureCancelledError, CommClosedError) as problem:
+            raise SchedulerLost(f"lost the dask scheduler {scheduler} ({problem})") from None
     finally:
         client.close()
         if cluster is not None:
@@ -176,7 +185,7 @@ class GridInterrupted(KeyboardInterrupt):
     ``folder``, of ``total``."""
 
     def __init__(self, folder, kept: int, total: int, reason: str = "interrupted"):
-        self.folder, self.kept, self.total = folder, kept, total
+        self.folder, self.kept, self.total, self.reason = folder, kept, total, reason
         super().__init__(f"{reason}; {folder} keeps {kept} of {total} point(s)")
 
 

@@ -244,7 +244,7 @@ def _run_chunked(options) -> int:
             f"curvedswim: {interrupted}; run the same command with --resume to continue",
             file=sys.stderr,
         )
-        return 130
+        return 130 if interrupted.reason == "interrupted" else 1  # Ctrl-C, or a lost scheduler
     for problem in result["warnings"]:
         print(f"curvedswim: warning: {problem}", file=sys.stderr)
     rows = result["rows"]
