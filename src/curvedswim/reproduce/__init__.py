@@ -9,15 +9,17 @@ number with its source ("formula", "simulation", "averaged law").
     curvedswim reproduce [--out DIR] [--only NAME ...]
 
 Figures (:data:`FIGURES`): fig1b, fig2c, fig3b, fig4a, fig4b, fig5a, fig5b, s5, s6, s7;
-``map`` (beyond the paper: phi_ss over tau_C and phi_d, with the orbits' stability) and
-``table``.  Simulations use the paper's smoothed Coulomb law (SI S6) with RK4 unless a
+``map`` (beyond the paper: phi_ss over tau_C and phi_d, with the orbits' stability),
+``surfaces`` (beyond the paper: the same robot's geometric phase on seven surfaces of
+revolution against their Gaussian curvature and against what predicts it) and ``table``.
+Simulations use the paper's smoothed Coulomb law (SI S6) with RK4 unless a
 figure says otherwise; fig4b, fig5b, s7 and map are drawn from exact periodic orbits
 (:mod:`curvedswim.reproduce.steady_figures`).  Every figure NAME.png comes with NAME.csv,
 the numbers it draws (:meth:`Reproduction.write_data`).
 
 One module a topic: :mod:`.core` (what figures share), :mod:`.geometric` (Fig. 1b, 2c, 3b),
 :mod:`.plateau` (Fig. 4a, 5a), :mod:`.steady_figures` (Fig. 4b, 5b, S7, the map),
-:mod:`.supplement` (S5, S6) and :mod:`.summary` (the table).
+:mod:`.supplement` (S5, S6), :mod:`.surfaces` and :mod:`.summary` (the table).
 """
 
 from __future__ import annotations
@@ -54,7 +56,15 @@ FIGURES = {
 # Figures drawn from one study are made by one worker, in this order.
 TOGETHER = (("fig4b", "fig5b", "s7"),)
 # Warm seconds of each figure on one core (a scheduling hint: the longest start first).
-COST = {"fig4b": 4.1, "map": 3.2, "fig2c": 2.6, "s6": 2.4, "fig5a": 1.7, "fig3b": 1.7}
+COST = {
+    "surfaces": 5.0,
+    "fig4b": 4.1,
+    "map": 3.2,
+    "fig2c": 2.6,
+    "s6": 2.4,
+    "fig5a": 1.7,
+    "fig3b": 1.7,
+}
 
 
 def _tasks(names) -> list:
