@@ -330,7 +330,19 @@ def test_without_dask_threads_work_and_local_names_the_extra(tmp_path, capsys, m
 
 def test_bad_grid_flags_are_refused(tmp_path, capsys):
     base = ["sweep", "paper2022", *SHORT_FLAGS, "--out", str(tmp_path / "g")]
-    assert main([*base, "--parameter", "tau_c", "--values", "1e-3", "--values", "2"]) == 2
+    two_and_three = [
+        "--parameter",
+        "tau_c",
+        "--values",
+        "1e-3",
+        "--parameter",
+        "eta",
+        "--values",
+        "0",
+        "--values",
+        "1e-5",
+    ]
+    assert main([*base, *two_and_three]) == 2
     assert "one --values per --parameter" in capsys.readouterr().err
     three = [
         "--parameter",

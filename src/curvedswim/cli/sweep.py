@@ -100,6 +100,11 @@ def run(options) -> int:
         raise BadInput(f"--workers must be at least 1, not {options.workers}")
     if options.chunk is not None and options.chunk < 1:
         raise BadInput(f"--chunk must be at least 1, not {options.chunk}")
+    if len(options.parameter) != len(options.values) and 1 in (
+        len(options.parameter),
+        len(options.values),
+    ):  # a one-parameter sweep whose flag is repeated: the last one counts, as for any flag
+        options.parameter, options.values = options.parameter[-1:], options.values[-1:]
     if len(options.parameter) != len(options.values):
         raise BadInput(
             f"give one --values per --parameter ({len(options.parameter)} --parameter, "
