@@ -25,7 +25,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from .scenario import Scenario
+from .scenario import SWEEPABLE_GAIT, Scenario
 from .sweep import SweepError
 
 __all__ = [
@@ -219,9 +219,7 @@ def run_grid(
     check_scheduler(scheduler)
     layout = numeric.layout
     for name in grid.parameters:
-        if name in ("phase_offset_deg", "period", "amplitude_h", "amplitude_v", "centre_v") and (
-            not scenario.is_sinusoid
-        ):
+        if name in SWEEPABLE_GAIT and not scenario.is_sinusoid:
             raise SweepError(
                 f"only the sinusoid's parameters can be swept; {name} of the gait "
                 f"{scenario.gait!r} cannot"
