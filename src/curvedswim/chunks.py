@@ -27,7 +27,7 @@ from pathlib import Path
 
 from .files import write_atomic
 from .grid import point_hash, result_columns
-from .sweep import FLOAT_CELL, HEADER_TAG, SweepError, _check_cells, _header_differences
+from .sweep import FLOAT_CELL, HEADER_TAG, SweepError, check_cells, header_differences
 
 __all__ = ["ChunkStore", "ChunkWarning", "parquet_available"]
 
@@ -86,7 +86,7 @@ class ChunkStore:
                 raise ValueError("no header")
         except (OSError, UnicodeDecodeError, ValueError) as problem:
             raise SweepError(f"{self.manifest_path}: not a chunk manifest ({problem})") from None
-        differences = _header_differences(manifest["header"], self.header)
+        differences = header_differences(manifest["header"], self.header)
         if differences:
             raise SweepError(
                 f"{self.folder} holds another sweep: {'; '.join(differences)}; "
@@ -132,7 +132,7 @@ class ChunkStore:
                 if not FLOAT_CELL.fullmatch(cell) or not math.isfinite(float(cell)):
                     raise SweepError(f"{where}, column {name}: {cell!r} is not a finite number")
             single = {"value": row[self.parameters[0]], **row}
-            _check_cells(where, single, self.steps, self.t_end, self.steady)
+            check_cells(where, single, self.steps, self.t_end, self.steady)
             point = [float(row[name]) for name in self.parameters]
             if row["point_hash"] != point_hash(self.header, self.parameters, point):
                 raise SweepError(f"{where}: point_hash does not match its settings and values")
@@ -184,12 +184,12 @@ class ChunkStore:
         atomically; returns its rows.  One parameter: the one-parameter sweep's table."""
         rows = [self.rows[point_hash(self.header, self.parameters, p)] for p in points]
         if len(self.parameters) == 1:
-            from .sweep import _write_table
+            from .sweep import write_table
 
             single = [{"value": row[self.parameters[0]], **row} for row in rows]
             columns = ("value", *result_columns(self.steady))
             single = [{column: row[column] for column in columns} for row in single]
-            _write_table(Path(path), self.header, single)
+            write_table(Path(path), self.header, single)
             return single
         buffer = io.StringIO()
         buffer.write(HEADER_TAG + json.dumps(self.header, sort_keys=True) + "\n")

@@ -213,8 +213,8 @@ def run_grid(
     """
     from .chunks import ChunkStore
     from .grid import CHUNK_POINTS, Chunk, grid_header, point_hash
-    from .layout import _read
-    from .sweep import _progress_bar, _table_lock
+    from .layout import read_layout_text
+    from .sweep import progress_bar, table_lock
 
     check_scheduler(scheduler)
     layout = numeric.layout
@@ -226,8 +226,8 @@ def run_grid(
             )
     header, steps, t_end = grid_header(layout, grid, scenario, steady)
     table, folder = Path(table), Path(folder)
-    text, _ = _read(layout_source)
-    with _table_lock(table):
+    text, _ = read_layout_text(layout_source)
+    with table_lock(table):
         store = ChunkStore(folder, header, grid.parameters, steady, steps, t_end)
         problems = []
         if store.exists() or table.exists():
@@ -248,7 +248,7 @@ def run_grid(
                 part = Chunk(chunk.inner, tuple(missing), chunk.others)
                 specs.append(chunk_spec(text, str(layout_source), scenario, part, steady))
                 todo_points += len(missing)
-        bar = _progress_bar(todo_points, " x ".join(grid.parameters), progress, "point")
+        bar = progress_bar(todo_points, " x ".join(grid.parameters), progress, "point")
         before = len(store.rows)
         try:
             run_chunks(specs, store, scheduler=scheduler, workers=workers, numeric=numeric, bar=bar)

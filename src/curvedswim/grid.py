@@ -34,7 +34,7 @@ import json
 from dataclasses import dataclass
 
 from .scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
-from .sweep import COLUMNS, STEADY_COLUMNS, SweepError, _header
+from .sweep import COLUMNS, STEADY_COLUMNS, SweepError, table_header
 
 __all__ = ["Chunk", "Grid", "grid_header", "point_hash", "plot_grid", "result_columns"]
 
@@ -137,7 +137,7 @@ def grid_header(layout, grid: Grid, scenario: Scenario, steady: bool) -> tuple:
     ``t_end`` are what every row must have (None: they vary over the grid)."""
     from .simulate import fixed_step_grid
 
-    header = _header(layout, grid.parameters[0], scenario)
+    header = table_header(layout, grid.parameters[0], scenario)
     if len(grid.parameters) > 1:
         fixed = {k: v for k, v in header["scenario"].items() if k not in grid.parameters}
         gait_hash = None if set(grid.parameters) & set(SWEEPABLE_GAIT) else header["gait_hash"]

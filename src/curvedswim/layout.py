@@ -320,7 +320,7 @@ def load_layout(name_or_path: str | Path) -> Layout:
     from . import model_cache
     from .layout_parser import Parser
 
-    text, source = _read(name_or_path)
+    text, source = read_layout_text(name_or_path)
     try:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as problem:
@@ -334,7 +334,7 @@ def load_layout(name_or_path: str | Path) -> Layout:
     return layout
 
 
-def _read(name_or_path) -> tuple[str, str]:
+def read_layout_text(name_or_path) -> tuple[str, str]:
     path = Path(name_or_path)
     looks_like_path = path.suffix == ".toml" or len(path.parts) > 1
     if not looks_like_path:

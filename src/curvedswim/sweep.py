@@ -165,7 +165,7 @@ def _check_count(count: int, text: str):
         )
 
 
-def _header(layout, parameter: str, scenario: Scenario) -> dict:
+def table_header(layout, parameter: str, scenario: Scenario) -> dict:
     """What a table records of its sweep: the keys ``layout``, ``parameter`` and ``scenario``
     (the settings but the swept one) that scripts read, and the contents that decide
     whether a resumed sweep continues the same study: ``layout_hash``, ``gait_hash``
@@ -183,7 +183,7 @@ def _header(layout, parameter: str, scenario: Scenario) -> dict:
     }
 
 
-def _header_differences(table: dict, now: dict) -> list[str]:
+def header_differences(table: dict, now: dict) -> list[str]:
     """What differs between a table's header and this sweep's, in words; [] when it is the same
     study.  The gait's spec string (such as file:g.csv) is not compared when both record the
     gait's content hash: the content decides."""
@@ -259,7 +259,7 @@ def read_table(path, *, steps: int | None = None, t_end: float | None = None) ->
             raise SweepError(
                 f"{path}: line {number} is not a complete row of {len(columns)} columns"
             )
-        _check_cells(f"{path}: line {number}", row, steps, t_end, columns is STEADY_COLUMNS)
+        check_cells(f"{path}: line {number}", row, steps, t_end, columns is STEADY_COLUMNS)
         value = float(row["value"])
         if value in lines_of_values:
             raise SweepError(
@@ -305,7 +305,7 @@ def _parse_header(path: Path, line: str) -> dict:
     return header
 
 
-def _check_cells(where: str, row: dict, steps, t_end, steady: bool = False):
+def check_cells(where: str, row: dict, steps, t_end, steady: bool = False):
     """SweepError naming ``where`` and the column of the first cell of ``row`` that is wrong."""
 
     def refuse(column, problem):
@@ -335,7 +335,7 @@ def _check_cells(where: str, row: dict, steps, t_end, steady: bool = False):
         check_row(row, refuse)
 
 
-def _write_table(path: Path, header: dict, rows: list):
+def write_table(path: Path, header: dict, rows: list):
     buffer = io.StringIO()
     buffer.write(HEADER_TAG + json.dumps(header, sort_keys=True) + "\n")
     columns = STEADY_COLUMNS if header.get("steady") else COLUMNS
@@ -417,14 +417,14 @@ def run_sweep(
         raise SweepError("the sweep values repeat")
     layout = numeric.layout
     path = None if out is None else Path(out)
-    header = _header(layout, parameter, scenario)
+    header = table_header(layout, parameter, scenario)
     if steady:
         from . import sweep_steady
 
         header, steps, t_end = sweep_steady.prepared(header, parameter, scenario, layout)
     else:
         t_end, (steps, _) = scenario.t_end, fixed_step_grid(scenario.t_end, scenario.dt)
-    with _table_lock(path):
+    with table_lock(path):
         kept, ran, todo, notes = 0, 0, [], []
         try:
             rows = _rows_to_keep(path, header, resume, steps, t_end)
@@ -448,14 +448,14 @@ def run_sweep(
                 )
                 next_size = partial(_next_batch_size, workers * integrator.lanes)
                 size = batch or workers  # the first rows soon: one run per thread
-            bar = _progress_bar(len(todo), parameter, progress, "orbit" if steady else "run")
+            bar = progress_bar(len(todo), parameter, progress, "orbit" if steady else "run")
             try:
                 while ran < len(todo):
                     chunk = todo[ran : ran + size]
                     started = time.perf_counter()
                     rows.update(run(chunk))
                     if path is not None:
-                        _write_table(path, header, list(rows.values()))
+                        write_table(path, header, list(rows.values()))
                         kept = len(rows)
                     ran += len(chunk)
                     if bar:
@@ -478,7 +478,7 @@ def _rows_to_keep(path: Path | None, header: dict, resume: bool, steps, t_end) -
         return {}
     if not resume:
         raise SweepError(f"{path} exists: give --resume to continue it, or another --out")
-    differences = _header_differences(read_header(path), header)
+    differences = header_differences(read_header(path), header)
     if differences:
         raise SweepError(
             f"{path} holds another sweep: {'; '.join(differences)}; "
@@ -525,7 +525,7 @@ def _next_batch_size(workers: int, seconds: float, runs: int) -> int:
 
 
 @contextmanager
-def _table_lock(path: Path | None):
+def table_lock(path: Path | None):
     """Hold an exclusive advisory lock (flock) on ``.NAME.lock`` beside the table ``path``
     while the block runs; SweepError naming the holder's pid if another sweep has it.
 
@@ -566,7 +566,7 @@ def _table_lock(path: Path | None):
         os.close(descriptor)
 
 
-def _progress_bar(total: int, parameter: str, enabled: bool, unit: str = "run"):
+def progress_bar(total: int, parameter: str, enabled: bool, unit: str = "run"):
     """A bar of the runs (or orbits) done, with their rate and the time left; None when off or
     nothing to run."""
     if not enabled or total == 0:

@@ -78,7 +78,7 @@ def check_steady_sweep(parameter: str):
 
 def prepared(header: dict, parameter: str, scenario, layout) -> tuple:
     """(header, steps, t_end) of a steady sweep: the header of a steady table (``header``,
-    sweep._header's, without the settings no orbit depends on, with ``steady`` and
+    sweep.table_header's, without the settings no orbit depends on, with ``steady`` and
     ``steady_settings``), and the steps of a period and the period (s) every row must have
     (None for a swept period).  SweepError for phi0 and L0."""
     check_steady_sweep(parameter)
