@@ -33,6 +33,18 @@ def test_only_writes_only_the_figures_it_names(tmp_path, capsys):
     assert all(str(path) in written for path in tmp_path.iterdir())
 
 
+def test_a_partial_run_leaves_the_summary_alone_and_a_bad_out_is_refused(tmp_path, capsys):
+    reproduce(tmp_path, ["table"], progress=False)
+    summary = (tmp_path / "summary.csv").read_text()
+    reproduce(tmp_path, ["fig1b"], progress=False)  # no table: the summary is not rewritten
+    assert (tmp_path / "summary.csv").read_text() == summary
+    (tmp_path / "afile").write_text("")
+    assert main(["reproduce", "--out", str(tmp_path / "afile"), "--only", "table"]) == 2
+    assert main(["reproduce", "--out", str(tmp_path / "afile" / "x"), "--only", "table"]) == 2
+    errors = capsys.readouterr().err.strip().splitlines()
+    assert len(errors) == 2 and all(line.startswith("curvedswim: error: --out") for line in errors)
+
+
 def test_the_progress_bar_counts_every_figure_it_makes(tmp_path, progress_bars):
     reproduce(tmp_path, ["fig1b", "table"], progress=True)
     (bar,) = progress_bars

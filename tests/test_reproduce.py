@@ -51,7 +51,7 @@ def _columns(path):
 
 def test_fig4b_5b_s7_from_exact_orbits(tmp_path):
     """The three figures and their rows (tests/test_figures_steady.py checks their CSVs)."""
-    assert main(["reproduce", "--out", str(tmp_path), "--only", "fig4b", "fig5b", "s7", "--no-progress"]) == 0
+    assert main(["reproduce", "--out", str(tmp_path), "--only", "fig4b", "fig5b", "s7", "table", "--no-progress"]) == 0
     for name in ("fig4b_plateau_vs_friction", "fig5b_ratio", "s7_momentum_vs_friction"):
         assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
         assert (tmp_path / f"{name}.csv").read_text().startswith(f"# {name}: ")
@@ -72,7 +72,7 @@ def test_the_map_of_the_plateau_over_friction_and_phase(tmp_path, capsys, monkey
 
     monkeypatch.setattr(reproduce_steady, "MAP_TAU_C", (1e-4, 2e-2, 12))
     monkeypatch.setattr(reproduce_steady, "MAP_PHASE_DEG", (5.0, 175.0, 8))
-    assert main(["reproduce", "--out", str(tmp_path), "--only", "map", "--no-progress", "--jobs", "1"]) == 0
+    assert main(["reproduce", "--out", str(tmp_path), "--only", "map", "table", "--no-progress", "--jobs", "1"]) == 0
     assert str(tmp_path / "map_plateau_tau_c_phase.png") in capsys.readouterr().out.split()
     assert (tmp_path / "map_plateau_tau_c_phase.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "map_plateau_tau_c_phase.pdf").read_bytes()[:4] == b"%PDF"

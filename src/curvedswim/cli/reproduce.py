@@ -61,6 +61,14 @@ def run(options) -> int:
         raise BadInput(f"--only: unknown figure {unknown[0]!r}; choose from {', '.join(FIGURES)}")
     if options.jobs is not None and options.jobs < 1:
         raise BadInput(f"--jobs: must be at least 1, not {options.jobs}")
+    if options.out.exists() and not options.out.is_dir():
+        raise BadInput(f"--out {options.out}: is a file, not a folder")
+    try:
+        options.out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise BadInput(f"--out {options.out}: cannot make the folder ({error.strerror})") from None
+    if not os.access(options.out, os.W_OK):
+        raise BadInput(f"--out {options.out}: the folder is not writable")
     jobs = options.jobs or len(os.sched_getaffinity(0))
     result = reproduce(options.out, options.only, progress=not options.no_progress, jobs=jobs)
     for path in result.written:

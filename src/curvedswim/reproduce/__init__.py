@@ -89,10 +89,11 @@ def _make(out, names) -> Reproduction:
 
 
 def reproduce(out="reproduction", only=None, progress=True, jobs: int = 1) -> Reproduction:
-    """Make the figures named in ``only`` (default: all, in FIGURES' order) and the summary
-    table of their rows in ``out``; returns the :class:`Reproduction` (``written``,
-    ``rows``, ``clipped``).  ``jobs`` > 1 makes them in that many processes at once (each
-    builds its own models from the compiled cache); the rows keep FIGURES' order."""
+    """Make the figures named in ``only`` (default: all, in FIGURES' order) in ``out``, and,
+    when ``table`` is among them, the summary table of their rows; returns the
+    :class:`Reproduction` (``written``, ``rows``, ``clipped``).  ``jobs`` > 1 makes them in
+    that many processes at once (each builds its own models from the compiled cache); the
+    rows keep FIGURES' order."""
     from tqdm import tqdm
 
     out = Path(out)
@@ -125,5 +126,6 @@ def reproduce(out="reproduction", only=None, progress=True, jobs: int = 1) -> Re
         for task in sorted(parts, key=lambda task: names.index(task[0])):
             r.merge(parts[task])
     bar.close()
-    write_table(r)
+    if "table" in names:  # a partial run leaves a summary of the whole one alone
+        write_table(r)
     return r

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..environment import Environment
 from ..files import write_atomic
-from ..scenario import PAPER_TAU_C, Scenario
+from ..scenario import Scenario
 from ..swimmer import Swimmer
 
 __all__ = ["DPI", "DT", "PHASES_DEG", "Reproduction", "clipped_texts"]
@@ -98,16 +98,20 @@ class Reproduction:
         self.written += other.written
         self.clipped.update(other.clipped)
 
-    def gait(self, degrees: float = 90.0, robot: str = "sphere"):
-        """The scenario's sinusoid with phase offset phi_d = ``degrees`` on the sphere or the
-        cylinder."""
+    def gait(self, degrees: float | None = None, robot: str = "sphere"):
+        """The scenario's sinusoid with phase offset phi_d = ``degrees`` (default the
+        scenario's) on the sphere or the cylinder."""
+        if degrees is None:
+            degrees = self.scenario.phase_offset_deg
         return self.scenario.replace(phase_offset_deg=degrees).build_gait(
             self.swimmers[robot].layout
         )
 
-    def environment(self, tau_c=PAPER_TAU_C, sharp=False):
+    def environment(self, tau_c: float | None = None, sharp=False):
         """The sphere's gravity well with the smoothed (or, ``sharp``, the sharp) Coulomb law of
-        tau_c."""
+        tau_c (kg m^2/s^2; default the scenario's)."""
+        if tau_c is None:
+            tau_c = self.scenario.tau_c
         friction = "coulomb" if sharp else "smooth"
         return self.scenario.replace(friction=friction, tau_c=tau_c).build_environment(self.sphere)
 

@@ -212,7 +212,8 @@ def s6(r: Reproduction):
     }  # fmt: skip
     errors = []
     for h, run in runs.items():
-        kept = slice(1, None, round(S6_ERROR_DT / S6_OUTPUT_DT) if h in drawn else 1)
+        stride = round(S6_ERROR_DT / S6_OUTPUT_DT) if h in drawn else 1
+        kept = slice(stride, None, stride)  # every run at t = S6_ERROR_DT, 2 S6_ERROR_DT, ...
         errors.append(relative_errors(run.phi[kept], exact(run.t[kept])))
     ours, papers = np.array(errors).T
     steps = np.array(S6_STEPS)
