@@ -20,7 +20,7 @@ from curvedswim.cluster import run_grid
 from curvedswim.grid import Grid, grid_header
 from curvedswim.scenario import Scenario
 from curvedswim.simulate import simulate
-from curvedswim.sweep import SweepError, run_sweep
+from curvedswim.sweep import SweepError, parse_values, run_sweep
 from curvedswim.swimmer import Swimmer
 
 SHORT = Scenario(method="rk4", dt=0.02, t_end=40.0)
@@ -196,7 +196,12 @@ def test_a_killed_sweep_keeps_its_chunks_and_resumes_to_the_same_table(numeric, 
     process.wait()
     assert not (out / "table.csv").exists(), "the sweep finished before it was killed"
     store = ChunkStore(
-        out / "chunks", *_store_settings(numeric, Scenario(method="rk4", dt=0.02, t_end=400.0))
+        out / "chunks",
+        *_store_settings(
+            numeric,
+            Scenario(method="rk4", dt=0.02, t_end=400.0),
+            Grid(("tau_c", "phase_offset_deg"), (tuple(parse_values("1e-3:6e-3:6")), (-60.0, 30.0))),
+        ),
     )
     assert store.load() == [] and 1 <= len(store.rows) < 12  # every chunk written is whole
     kept = dict(store.rows)
@@ -228,10 +233,21 @@ def test_a_killed_sweep_keeps_its_chunks_and_resumes_to_the_same_table(numeric, 
     assert all(store.rows[key] == row for key, row in kept.items())
 
 
-def _store_settings(numeric, scenario):
-    grid = Grid(("tau_c", "phase_offset_deg"), ((1e-3,), (30.0,)))
+def _store_settings(numeric, scenario, grid=None):
+    grid = grid or Grid(("tau_c", "phase_offset_deg"), ((1e-3,), (30.0,)))
     header, steps, t_end = grid_header(numeric.layout, grid, scenario, False)
     return header, grid.parameters, False, steps, t_end
+
+
+def test_a_grid_resumed_with_other_values_is_refused(numeric, tmp_path):
+    arguments = ["sweep", "paper2022", *SHORT_FLAGS, "--parameter", "tau_c", "--values", "1e-3,2e-3",
+                 "--parameter", "phase_offset_deg", "--values", "30", "--out", str(tmp_path / "g") + "/",
+                 "--no-progress"]
+    assert main(arguments) == 0
+    table = (tmp_path / "g" / "table.csv").read_text()
+    changed = [value if value != "1e-3,2e-3" else "1e-3,3e-3" for value in arguments]
+    assert main([*changed, "--resume"]) == 2  # refused: the table keeps the grid it holds
+    assert (tmp_path / "g" / "table.csv").read_text() == table
 
 
 def test_the_one_parameter_table_is_unchanged(numeric, tmp_path):

@@ -38,6 +38,7 @@ __all__ = [
 ]
 
 EXTRA = 'pip install -e ".[cluster]"'
+CONNECT_TIMEOUT = "10s"  # to reach an existing scheduler: an address that answers nothing fails
 _MODELS: dict = {}  # layout text hash -> NumericModel, per worker process
 
 
@@ -112,10 +113,16 @@ def run_chunk(spec: dict, workers: int = 1, numeric=None) -> list:
     return rows
 
 
-def run_chunks(specs: list, store, *, scheduler="threads", workers=None, numeric=None, bar=None):
+def run_chunks(
+    specs: list, store, *, scheduler="threads", workers=None, numeric=None, bar=None,
+    connection=None,
+):  # fmt: skip
     """Run every spec, writing each chunk's rows to ``store`` as it finishes (in the order
-    they finish); ``bar`` (tqdm) advances by the chunk's points."""
+    they finish); ``bar`` (tqdm) advances by the chunk's points.  ``connection``: a dask
+    (client, cluster) made beforehand (closed here), else one is made for ``scheduler``."""
     if not specs:
+        if connection is not None:
+            _close(*connection)
         return
     if scheduler == "threads":
         for spec in specs:
@@ -124,7 +131,7 @@ def run_chunks(specs: list, store, *, scheduler="threads", workers=None, numeric
             if bar is not None:
                 bar.update(len(rows))
         return
-    client, cluster = _dask_client(scheduler, workers)
+    client, cluster = connection if connection is not None else _dask_client(scheduler, workers)
     try:
         from distributed import as_completed
         from distributed.client import FutureCancelledError
@@ -140,9 +147,13 @@ def run_chunks(specs: list, store, *, scheduler="threads", workers=None, numeric
         except (FutureCancelledError, CommClosedError) as problem:
             raise SchedulerLost(f"lost the dask scheduler {scheduler} ({problem})") from None
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        _close(client, cluster)
+
+
+def _close(client, cluster):
+    client.close()
+    if cluster is not None:
+        cluster.close()
 
 
 def check_scheduler(scheduler: str):
@@ -177,7 +188,10 @@ def _dask_client(scheduler: str, workers):
             silence_logs=logging.ERROR,  # not a warning per worker stopped by Ctrl-C
         )
         return Client(cluster), cluster
-    return Client(scheduler), None
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT), None
+    except (OSError, TimeoutError) as problem:  # nothing ran: not an interrupted sweep
+        raise SweepError(f"cannot reach the dask scheduler {scheduler}: {problem}") from None
 
 
 class GridInterrupted(KeyboardInterrupt):
@@ -216,7 +230,6 @@ def run_grid(
     from .layout import read_layout_text
     from .sweep import progress_bar, table_lock
 
-    check_scheduler(scheduler)
     layout = numeric.layout
     for name in grid.parameters:
         if name in SWEEPABLE_GAIT and not scenario.is_sinusoid:
@@ -248,10 +261,15 @@ def run_grid(
                 part = Chunk(chunk.inner, tuple(missing), chunk.others)
                 specs.append(chunk_spec(text, str(layout_source), scenario, part, steady))
                 todo_points += len(missing)
+        # reach the scheduler before the bar: an address that answers nothing is bad input
+        connection = _dask_client(scheduler, workers) if specs and scheduler != "threads" else None
         bar = progress_bar(todo_points, " x ".join(grid.parameters), progress, "point")
         before = len(store.rows)
         try:
-            run_chunks(specs, store, scheduler=scheduler, workers=workers, numeric=numeric, bar=bar)
+            run_chunks(
+                specs, store, scheduler=scheduler, workers=workers, numeric=numeric, bar=bar,
+                connection=connection,
+            )  # fmt: skip
         except (KeyboardInterrupt, OSError) as problem:
             done = sum(point_hash(header, grid.parameters, p) in store.rows for p in points)
             reason = "interrupted" if isinstance(problem, KeyboardInterrupt) else str(problem)

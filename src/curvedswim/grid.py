@@ -148,6 +148,8 @@ def grid_header(layout, grid: Grid, scenario: Scenario, steady: bool) -> tuple:
             "gait_hash": gait_hash,
             "grid": "zip" if grid.zip else "product",
         }
+    if len(grid.parameters) > 1:  # the grid itself, so a resume with other values is refused
+        header["values"] = {name: list(v) for name, v in zip(grid.parameters, grid.values)}
     if steady:
         from . import sweep_steady
 
@@ -161,10 +163,10 @@ def grid_header(layout, grid: Grid, scenario: Scenario, steady: bool) -> tuple:
 
 
 def point_hash(header: dict, parameters, point) -> str:
-    """SHA-256 (hex) of the header's settings (all but the grid mode) and the point's values
-    (repr of each float), so a point computed once is recognised in any grid of the same
-    study."""
-    settings = {key: value for key, value in header.items() if key != "grid"}
+    """SHA-256 (hex) of the header's settings (all but the grid's mode and values) and the
+    point's values (repr of each float): the same point of the same settings and parameters
+    has the same hash whatever else the grid holds."""
+    settings = {key: value for key, value in header.items() if key not in ("grid", "values")}
     values = {name: repr(float(value)) for name, value in zip(parameters, point)}
     text = json.dumps({"header": settings, "point": values}, sort_keys=True)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()

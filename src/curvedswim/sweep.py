@@ -203,10 +203,10 @@ def header_differences(table: dict, now: dict) -> list[str]:
                 f"the {what}'s content differs (the table was made from a {what} with hash "
                 f"{_short_hash(table[key])}, this one is {_short_hash(now[key])})"
             )
-    for key in ("layout", "parameter", "version"):
-        if table.get(key) != now[key]:
+    for key in ("layout", "parameter", "version", "grid", "values"):  # the last two: grids'
+        if table.get(key) != now.get(key):
             differences.append(
-                f"{key}: {_shown(table.get(key))} in the table, {_shown(now[key])} now"
+                f"{key}: {_shown(table.get(key))} in the table, {_shown(now.get(key))} now"
             )
     content_decides = table.get("gait_hash") is not None and now["gait_hash"] is not None
     for section in ("scenario", "steady_settings") if steady else ("scenario",):

@@ -15,6 +15,7 @@ on dask.distributed (the cluster extra), threads (the default) in this process.
 from __future__ import annotations
 
 import sys
+import warnings
 from pathlib import Path
 
 from .common import (
@@ -203,6 +204,7 @@ def _is_folder(path: Path) -> bool:
 
 def _run_chunked(options) -> int:
     """A grid, or a sweep kept as chunks (--out DIR, or a dask --scheduler)."""
+    from ..chunks import ChunkWarning
     from ..cluster import GridInterrupted, check_scheduler, run_grid
     from ..files import check_output, distinct_outputs
     from ..grid import Grid, plot_grid
@@ -230,25 +232,25 @@ def _run_chunked(options) -> int:
     scenario = scenario_from(options)
     swimmer = Swimmer.from_layout(options.layout)
     try:
-        result = run_grid(
-            swimmer.turning_model("sweep"),
-            options.layout,
-            grid,
-            scenario,
-            table=table,
-            folder=folder,
-            resume=options.resume,
-            steady=options.steady,
-            scheduler=options.scheduler,
-            workers=options.workers,
-            chunk_points=options.chunk,
-            progress=not options.no_progress,
-        )
+        with warnings.catch_warnings():  # each unusable chunk is said once, below
+            warnings.simplefilter("ignore", ChunkWarning)
+            result = run_grid(
+                swimmer.turning_model("sweep"),
+                options.layout,
+                grid,
+                scenario,
+                table=table,
+                folder=folder,
+                resume=options.resume,
+                steady=options.steady,
+                scheduler=options.scheduler,
+                workers=options.workers,
+                chunk_points=options.chunk,
+                progress=not options.no_progress,
+            )
     except GridInterrupted as interrupted:
-        print(
-            f"curvedswim: {interrupted}; run the same command with --resume to continue",
-            file=sys.stderr,
-        )
+        again = "; run the same command with --resume to continue" if interrupted.kept else ""
+        print(f"curvedswim: {interrupted}{again}", file=sys.stderr)
         return 130 if interrupted.reason == "interrupted" else 1  # Ctrl-C, or a lost scheduler
     for problem in result["warnings"]:
         print(f"curvedswim: warning: {problem}", file=sys.stderr)

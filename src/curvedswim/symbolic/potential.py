@@ -1,7 +1,7 @@
 """The tilt well derived from the layout: the potential of gravity tilted off the axis.
 
 Gravity tilted by theta_g from the surface's axis -z toward the lab's +x has a horizontal
-part g sin(theta_g) along -x, so a body turned by phi about +z has the potential energy
+part g sin(theta_g) along +x, so a body turned by phi about +z has the potential energy
 
     U(phi, s) = -g sin(theta_g) X(phi, s),    X = sum_i m_i x_i^lab
               = -g sin(theta_g) (cos(phi) M_x(s) - sin(phi) M_y(s))          (J)
