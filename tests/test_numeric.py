@@ -114,7 +114,7 @@ def test_gravity_well():
     (lambda: SmoothCoulomb(1e-3, v_s=0.0), "v_s must be positive"),
     (lambda: Viscous(float("nan")), "eta must be a finite number"),
     (lambda: Tabulated((0.0, 0.0, 1.0), (1.0, 2.0, 3.0)), "increase strictly (row 1)"),
-    (lambda: GravityWell(1e-4, 1.0, 1.0, law="cubic"), "small_angle or full"),
+    (lambda: GravityWell(1e-4, 1.0, 1.0, law="cubic"), "one of small_angle, full, layout"),
 ])
 def test_bad_environment_parameters(make, words):
     with pytest.raises(EnvironmentError, match=words.replace("(", r"\(").replace(")", r"\)")):

@@ -65,7 +65,8 @@ def chunk_spec(layout_text: str, layout_name: str, scenario: Scenario, chunk, st
 
 def _numeric(text: str, name: str):
     """The numeric model of the layout ``text`` (a shipped layout's ``name`` when its text is
-    the shipped one, else a file written under the temporary folder), once per process."""
+    the shipped one, else the text written to a temporary folder of this process's own),
+    once per process."""
     from .layout import load_layout
     from .swimmer import Swimmer
 
@@ -76,14 +77,15 @@ def _numeric(text: str, name: str):
             same = layout.content_hash == key
         except (ValueError, OSError):
             same = False
-        if not same:
-            folder = Path(tempfile.gettempdir()) / "curvedswim-layouts" / key[:32]
-            path = folder / f"{Path(name).stem or 'layout'}.toml"
-            if not path.exists():
-                from .files import write_atomic
+        if not same:  # the text in a folder of this process's own, checked after reading
+            from .files import write_atomic
 
-                write_atomic(path, text)
+            folder = Path(tempfile.mkdtemp(prefix="curvedswim-layout-"))
+            path = folder / f"{Path(name).stem or 'layout'}.toml"
+            write_atomic(path, text)
             layout = load_layout(path)
+            if layout.content_hash != key:
+                raise SweepError(f"the layout written to {path} is not the one sent")
         _MODELS[key] = Swimmer.from_layout(layout).turning_model("sweep")
     return _MODELS[key]
 

@@ -213,7 +213,7 @@ class GravityWell:
         _finite(self.phi_well, "phi_well")
         if self.law not in GRAVITY_LAWS:
             raise EnvironmentError(
-                f"the gravity law must be small_angle or full, or layout, not {self.law!r}"
+                f"the gravity law must be one of {', '.join(GRAVITY_LAWS)}, not {self.law!r}"
             )
 
     @property
