@@ -383,3 +383,21 @@ def test_the_adaptive_path_takes_the_mass_moment(axis):
     ]
     np.testing.assert_allclose(runs[0].phi, runs[1].phi, rtol=1e-8, atol=1e-11)
     assert np.max(np.abs(runs[0].phi)) > 0.1  # it swings in the well
+
+
+def test_the_papers_well_on_a_surface_of_revolution_is_warned_about():
+    """small_angle and full take every mass at R; on the outer torus the masses sit near 3R,
+    so a run says so and points to the layout law (which it then does not say)."""
+    from curvedswim import Scenario, Swimmer
+
+    torus, sphere = Swimmer.from_layout("torus2022"), Swimmer.from_layout("paper2022")
+    short = Scenario(method="rk4", t_end=30.0)
+    for law in ("small_angle", "full"):
+        warned = torus.simulate(short.replace(gravity_law=law).build_gait(torus.layout), short.replace(gravity_law=law)).warnings
+        assert any("--gravity-law layout" in text for text in warned), law
+    quiet = [
+        torus.simulate(short.replace(gravity_law="layout").build_gait(torus.layout), short.replace(gravity_law="layout")).warnings,
+        torus.simulate(short.replace(theta_g=0.0).build_gait(torus.layout), short.replace(theta_g=0.0)).warnings,
+        sphere.simulate(short.build_gait(sphere.layout), short).warnings,
+    ]
+    assert not any("--gravity-law layout" in text for warned in quiet for text in warned)

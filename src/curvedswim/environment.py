@@ -29,6 +29,7 @@ __all__ = [
     "Tabulated",
     "Viscous",
     "STANDARD_GRAVITY",
+    "well_warnings",
 ]
 
 STANDARD_GRAVITY = 9.81  # m/s^2, g to three figures
@@ -299,3 +300,20 @@ class Environment:
                 else self.potential.torque(phi)
             )
         return total
+
+
+def well_warnings(numeric, environment: "Environment") -> list:
+    """A warning (str) when the paper's well (small_angle or full: every mass at the length
+    scale R) acts on a surface of revolution, where the masses sit at their own distance
+    from the axis: there the well derived from the layout (gravity law layout) holds."""
+    well = getattr(environment, "potential", None)
+    surface = getattr(getattr(numeric, "layout", None), "surface", None)
+    if well is None or surface is None or surface.kind != "revolution" or well.needs_mass_moment:
+        return []
+    if isinstance(well.theta_g, (int, float)) and well.theta_g == 0:
+        return []
+    return [
+        f"the {well.law} well takes every mass at R = {surface.radius:g} m from the axis; on a "
+        "surface of revolution the masses sit elsewhere: --gravity-law layout derives the well "
+        "from where they are"
+    ]

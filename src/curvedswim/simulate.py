@@ -21,7 +21,7 @@ import numpy as np
 
 from .files import new_figure, save_figure, write_columns_csv, write_npz
 from .body import body_rates, gait_terms
-from .environment import Environment
+from .environment import Environment, well_warnings
 from .march import Grid, March, Samples, compiled_march, uniform_grid
 from .memo import memoized
 from .numeric import NumericModel
@@ -413,7 +413,7 @@ def step_warnings(
             f"dt = {dt:g} s is coarse against the body's fastest rate {rate:.3g} 1/s "
             f"(rate x dt = {rate * dt:.3g}; below {0.25 * limit:.3g} advised for {method})"
         )
-    return warnings
+    return warnings + well_warnings(numeric, environment)
 
 
 def _check_finite(t: np.ndarray, samples: np.ndarray, dt: float):
