@@ -44,17 +44,12 @@ def term_count(environment) -> int:
 def body_rates(environment, parameters) -> ca.Function:
     """(x, terms, p) -> x_dot for x = (phi, L, Phi, Lambda) and terms = (I, a), or
     (I, a, M_x, M_y) when the environment needs the mass moment (:func:`term_count`), an SX
-    Function.  p, a column of SX symbols (possibly empty), holds what the environment's laws
-    leave open."""
+    Function: terms[2:] is what the well takes (empty for the laws that take none).  p, a
+    column of SX symbols (possibly empty), holds what the environment's laws leave open."""
     x, terms = ca.SX.sym("x", 4), ca.SX.sym("terms", term_count(environment))
     phi, L = x[0], x[1]
     phi_dot = (L - terms[1]) / terms[0]
-    torque = (
-        environment.torque(phi, phi_dot, terms[2:4])
-        if environment.needs_mass_moment
-        else environment.torque(phi, phi_dot)
-    )
-    x_dot = ca.vertcat(phi_dot, torque, phi, L)
+    x_dot = ca.vertcat(phi_dot, environment.torque(phi, phi_dot, terms[2:]), phi, L)
     return ca.Function(
         "body_rates", [x, terms, parameters], [x_dot], ["x", "terms", "p"], ["x_dot"]
     )

@@ -229,21 +229,20 @@ class GravityWell:
         return (self.total_mass * self.radius, 0.0)
 
     @property
-    def gravity_sine(self):
-        """g sin(theta_g), m/s^2 (an SX expression for a sweep's symbolic theta_g)."""
+    def _sin_theta_g(self):
+        """sin(theta_g) (an SX expression for a sweep's symbolic theta_g)."""
         symbolic = isinstance(self.theta_g, (ca.SX, ca.MX))  # a sweep's symbol
-        return self.gravity * (ca.sin if symbolic else math.sin)(self.theta_g)
+        return (ca.sin if symbolic else math.sin)(self.theta_g)
+
+    @property
+    def gravity_sine(self):
+        """g sin(theta_g), m/s^2."""
+        return self.gravity * self._sin_theta_g
 
     @property
     def tau_g(self) -> float:
         """m_s g R sin(theta_g), kg m^2/s^2."""
-        symbolic = isinstance(self.theta_g, (ca.SX, ca.MX))  # a sweep's symbol
-        return (
-            self.total_mass
-            * self.gravity
-            * self.radius
-            * (ca.sin if symbolic else math.sin)(self.theta_g)
-        )
+        return self.total_mass * self.gravity * self.radius * self._sin_theta_g
 
     def torque(self, phi, mass_moment=None):
         """The torque (kg m^2/s^2) at phi (rad); ``mass_moment`` (M_x, M_y) in kg m, needed by
@@ -294,11 +293,7 @@ class Environment:
         if self.friction is not None:
             total = total + self.friction.torque(phi_dot)
         if self.potential is not None:
-            total = total + (
-                self.potential.torque(phi, mass_moment)
-                if self.potential.needs_mass_moment
-                else self.potential.torque(phi)
-            )
+            total = total + self.potential.torque(phi, mass_moment)
         return total
 
 

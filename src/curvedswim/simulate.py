@@ -327,11 +327,8 @@ def rate_slopes(environment: Environment, parameters=None) -> ca.Function | None
     is taken at its stiffest_moment (m_s R, 0), the bound of its stiffness on a sphere."""
     _, smooth = environment.split()
     phi, phi_dot = ca.MX.sym("phi"), ca.MX.sym("phi_dot")
-    torque = (
-        smooth.torque(phi, phi_dot, smooth.potential.stiffest_moment)
-        if smooth.needs_mass_moment
-        else smooth.torque(phi, phi_dot)
-    )
+    moment = smooth.potential.stiffest_moment if smooth.needs_mass_moment else None
+    torque = smooth.torque(phi, phi_dot, moment)
     if not isinstance(torque, ca.MX):
         return None  # no friction and no well
     p = ca.MX(0, 1) if parameters is None else parameters
@@ -413,7 +410,7 @@ def step_warnings(
             f"dt = {dt:g} s is coarse against the body's fastest rate {rate:.3g} 1/s "
             f"(rate x dt = {rate * dt:.3g}; below {0.25 * limit:.3g} advised for {method})"
         )
-    return warnings + well_warnings(numeric, environment)
+    return warnings
 
 
 def _check_finite(t: np.ndarray, samples: np.ndarray, dt: float):
@@ -555,6 +552,7 @@ def simulate(
         return _trajectory(numeric, gait, t, samples, method, math.nan, steps, 1, settings)
     fixed_step_grid(t_end, dt)  # the grid's own checks first
     warnings = step_warnings(numeric, gait, environment, dt, method)
+    warnings += well_warnings(numeric, environment)
     if environment.friction is not None and environment.friction.sharp:
         run = _simulate_stick_slip(
             numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile, settings

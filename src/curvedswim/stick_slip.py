@@ -189,8 +189,8 @@ def stick_slip_integrator(
             numeric.internal_momentum_rate(s, s_dot, s_ddot),
         )
 
-    def moment(time):  # (M_x, M_y) at s(time), kg m, for the gravity law "layout"
-        return mass_moment(shape_path(time)[0])
+    def moment(time):  # (M_x, M_y) at s(time), kg m, for the gravity law "layout"; else None
+        return mass_moment(shape_path(time)[0]) if layout_well else None
 
     smooth_rates = body_rates(smooth, ca.SX(0, 1))
 
@@ -198,10 +198,8 @@ def stick_slip_integrator(
         time, state
     ):  # the smooth laws and the well, plus the Coulomb torque in direction m
         inertia, momentum, _ = gait_terms(time)
-        terms = ca.vertcat(inertia, momentum, moment(time)) if layout_well else None
-        return smooth_rates(
-            state, ca.vertcat(inertia, momentum) if terms is None else terms, []
-        ) + ca.vertcat(0, -tau_c * mode, 0, 0)
+        terms = ca.vertcat(inertia, momentum, *([moment(time)] if layout_well else []))
+        return smooth_rates(state, terms, []) + ca.vertcat(0, -tau_c * mode, 0, 0)
 
     def stick_rhs(time, state):
         return ca.vertcat(0, gait_terms(time)[2], state[0], state[1])
@@ -211,9 +209,7 @@ def stick_slip_integrator(
         return ca.vertcat(end[0], gait_terms(time + step)[1], end[2], end[3])  # L = a exactly
 
     def holding(time, state):
-        if layout_well:
-            return gait_terms(time)[2] - smooth.torque(state[0], 0, moment(time))
-        return gait_terms(time)[2] - smooth.torque(state[0], 0)
+        return gait_terms(time)[2] - smooth.torque(state[0], 0, moment(time))
 
     def slip_switching(time, state):
         return mode * (state[1] - gait_terms(time)[1])
