@@ -27,7 +27,7 @@ from pathlib import Path
 
 from .files import write_atomic
 from .grid import point_hash, result_columns
-from .sweep import FLOAT_CELL, HEADER_TAG, SweepError, check_cells, header_differences
+from .sweep import FLOAT_CELL, SweepError, check_cells, header_differences
 
 __all__ = ["ChunkStore", "ChunkWarning", "parquet_available"]
 
@@ -182,22 +182,17 @@ class ChunkStore:
     def write_table(self, path, points) -> list:
         """The table of ``points`` (value tuples in grid order, every one done) at ``path``,
         atomically; returns its rows.  One parameter: the one-parameter sweep's table."""
+        from .sweep import write_table
+
         rows = [self.rows[point_hash(self.header, self.parameters, p)] for p in points]
         if len(self.parameters) == 1:
-            from .sweep import write_table
-
             single = [{"value": row[self.parameters[0]], **row} for row in rows]
             columns = ("value", *result_columns(self.steady))
             single = [{column: row[column] for column in columns} for row in single]
             write_table(Path(path), self.header, single)
             return single
-        buffer = io.StringIO()
-        buffer.write(HEADER_TAG + json.dumps(self.header, sort_keys=True) + "\n")
-        writer = csv.DictWriter(buffer, fieldnames=self.columns[1:], lineterminator="\n")
-        writer.writeheader()
         shown = [{column: row[column] for column in self.columns[1:]} for row in rows]
-        writer.writerows(shown)
-        write_atomic(Path(path), buffer.getvalue())
+        write_table(Path(path), self.header, shown, self.columns[1:])
         return shown
 
 

@@ -335,13 +335,18 @@ def check_cells(where: str, row: dict, steps, t_end, steady: bool = False):
         check_row(row, refuse)
 
 
-def write_table(path: Path, header: dict, rows: list):
+def write_table(path: Path, header: dict, rows: list, columns: tuple | None = None):
+    """The table (header line, column names, rows of strings) at ``path``, atomically: by
+    default the one-parameter sweep's columns, rows sorted by value; a grid's ``columns``
+    (one per parameter, then the results) keep the rows in the order given."""
+    if columns is None:
+        columns = STEADY_COLUMNS if header.get("steady") else COLUMNS
+        rows = sorted(rows, key=lambda row: float(row["value"]))
     buffer = io.StringIO()
     buffer.write(HEADER_TAG + json.dumps(header, sort_keys=True) + "\n")
-    columns = STEADY_COLUMNS if header.get("steady") else COLUMNS
     writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
     writer.writeheader()
-    writer.writerows(sorted(rows, key=lambda row: float(row["value"])))
+    writer.writerows(rows)
     write_atomic(path, buffer.getvalue())
 
 
