@@ -220,6 +220,18 @@ def _stage(sequence, swim, t) -> np.ndarray:
     return stage
 
 
+def _levels(axis, times, levels, labels):
+    """The window's mean (dashed, from the window's start to the swim's end) and the exact
+    orbit's value (dotted, over the whole swim) of one quantity: ``times`` = (window start,
+    swim start, swim end) in s, ``levels`` = (mean, orbit's)."""
+    window_start, swim_start, swim_end = times
+    mean, exact = levels
+    axis.plot([window_start, swim_end], [mean] * 2, color="tab:red", lw=1.2, ls="--",
+              label=labels[0])  # fmt: skip
+    axis.plot([swim_start, swim_end], [exact] * 2, color="tab:green", lw=1.2, ls=":",
+              label=labels[1])  # fmt: skip
+
+
 def fig5a(r: Reproduction):
     """phi and L through null -> swim -> null at tau_C = 2.3e-3 and 8.9e-3: raw phi and L
     thin, the cycle averages bold (within each gait only), L_bar on its own scale with
@@ -268,21 +280,14 @@ def fig5a(r: Reproduction):
             axis.axvspan(swim_start, swim_end, color="0.92", zorder=0, label="swimming gait")
         top.plot(t, phi, lw=0.3, color="0.55", label=r"$\phi$")
         top.plot(t, phi_bar, "k", lw=1.8, label=r"$\bar\phi$")
-        top.plot(
-            [window_start, swim_end],
-            [phi_ss] * 2,
-            color="tab:red",
-            lw=1.2,
-            ls="--",
-            label=r"$\phi_{ss}$: mean of $\bar\phi$ over the last 80 % of the swim",
-        )
-        top.plot(
-            [swim_start, swim_end],
-            [orbit.phi_ss] * 2,
-            color="tab:green",
-            lw=1.2,
-            ls=":",
-            label=r"exact periodic orbit's $\phi_{ss}$",
+        _levels(
+            top,
+            (window_start, swim_start, swim_end),
+            (phi_ss, orbit.phi_ss),
+            (
+                r"$\phi_{ss}$: mean of $\bar\phi$ over the last 80 % of the swim",
+                r"exact periodic orbit's $\phi_{ss}$",
+            ),
         )
         state = (
             "settled"
@@ -297,21 +302,11 @@ def fig5a(r: Reproduction):
         )  # fmt: skip
         bottom.axhline(0.0, color="k", lw=0.6)
         bottom.plot(t, L_bar, color="navy", lw=1.8, label=r"$\bar L$")
-        bottom.plot(
-            [window_start, swim_end],
-            [L_ss] * 2,
-            color="tab:red",
-            lw=1.2,
-            ls="--",
-            label=r"$L_{ss}$ (same window)",
-        )
-        bottom.plot(
-            [swim_start, swim_end],
-            [orbit.L_ss] * 2,
-            color="tab:green",
-            lw=1.2,
-            ls=":",
-            label=r"exact periodic orbit's $L_{ss}$",
+        _levels(
+            bottom,
+            (window_start, swim_start, swim_end),
+            (L_ss, orbit.L_ss),
+            (r"$L_{ss}$ (same window)", r"exact periodic orbit's $L_{ss}$"),
         )
         sign = "<" if phi_ss * L_ss < 0 else ">"
         bottom.set_title(
