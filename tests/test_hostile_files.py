@@ -199,8 +199,9 @@ def _sha256(path):
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _libraries(folder):
-    return sorted(path for path in folder.glob("*.so"))
+def _libraries(cache):
+    """The libraries of the cache root ``cache`` (its store folder ``libraries``)."""
+    return sorted(path for path in (cache / "libraries").glob("*.so"))
 
 
 CHILD = textwrap.dedent("""
@@ -227,13 +228,19 @@ def _child(cache):
     return json.loads(result.stdout.splitlines()[-1])
 
 
-def test_a_library_is_stored_under_the_sha256_of_its_content(tmp_path, monkeypatch):
+def test_a_library_is_stored_under_its_tag(tmp_path, monkeypatch):
     monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path))
     functions = compile_cache.compile_functions("unit", [_square_plus_one()])
     assert float(functions["f"](3.0)) == 10.0
     [library] = _libraries(tmp_path)
-    assert library.name.endswith(f"_{_sha256(library)}.so")
-    assert [path.name for path in tmp_path.iterdir()] == [library.name]  # no build folder left
+    tag = library.stem.rsplit("_", 1)[1]
+    assert len(tag) == 64 and tag != _sha256(library)  # keyed: not a checksum anyone can compute
+    assert stat.S_IMODE(library.stat().st_mode) == 0o600
+    assert sorted(path.name for path in tmp_path.iterdir()) == [".secret", "libraries"]
+    assert [path.name for path in (tmp_path / "libraries").iterdir()] == [library.name]  # no build folder
+
+
+TAG = "does not carry this user's tag"
 
 
 @pytest.mark.parametrize("damage", ["truncate to half", "flip 8 bytes in the middle"])
@@ -251,20 +258,20 @@ def test_a_damaged_library_is_never_loaded_but_rebuilt(tmp_path, damage):
     second = _child(tmp_path)
     assert second["value"] == 10.0
     assert len(second["warnings"]) == 1 and second["warnings"][0].startswith("RuntimeWarning")
-    assert "does not match its SHA-256 checksum" in second["warnings"][0]
+    assert TAG in second["warnings"][0]
     [rebuilt] = _libraries(tmp_path)
-    assert rebuilt.name.endswith(f"_{_sha256(rebuilt)}.so")
+    assert rebuilt.read_bytes() == intact
     assert _child(tmp_path) == {"value": 10.0, "warnings": []}  # the rebuilt library is trusted
 
 
-def test_a_library_without_a_checksum_is_removed_and_rebuilt(tmp_path, monkeypatch):
-    """A library an earlier version cached as <name>_<hash>.so, with no checksum to verify."""
+def test_a_library_named_by_its_sha256_is_removed_and_rebuilt(tmp_path, monkeypatch):
+    """A library cached as <stem>_<SHA-256>.so, as an earlier version named them."""
     monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path))
     compile_cache.compile_functions("unit", [_square_plus_one()])
     [library] = _libraries(tmp_path)
-    unchecked = library.with_name(library.name.rsplit("_", 1)[0] + ".so")
-    library.rename(unchecked)
-    with pytest.warns(RuntimeWarning, match="does not match its SHA-256 checksum"):
+    checksummed = library.with_name(f"{library.name.rsplit('_', 1)[0]}_{_sha256(library)}.so")
+    library.rename(checksummed)
+    with pytest.warns(RuntimeWarning, match=TAG):
         functions = compile_cache.compile_functions("unit", [_square_plus_one()])
     assert float(functions["f"](2.0)) == 5.0
     assert _libraries(tmp_path) == [library]
@@ -272,10 +279,12 @@ def test_a_library_without_a_checksum_is_removed_and_rebuilt(tmp_path, monkeypat
 
 def test_abandoned_build_folders_are_removed(tmp_path, monkeypatch):
     monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path))
+    builds = tmp_path / "libraries"
+    builds.mkdir(mode=0o700)
     finished = subprocess.Popen([sys.executable, "-c", "pass"])
     finished.wait()
-    dead, old, live = (tmp_path / f".build-{finished.pid}-x", tmp_path / f".build-{os.getpid()}-old",
-                       tmp_path / f".build-{os.getpid()}-busy")
+    dead, old, live = (builds / f".build-{finished.pid}-x", builds / f".build-{os.getpid()}-old",
+                       builds / f".build-{os.getpid()}-busy")
     for folder in (dead, old, live):
         folder.mkdir()
         (folder / "unit.c").write_text("/* half a build */")
@@ -288,7 +297,9 @@ def test_abandoned_build_folders_are_removed(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("unusable", ["below a regular file", "permission denied"])
 def test_an_unusable_cache_warns_once_and_still_compiles(tmp_path, monkeypatch, unusable):
-    monkeypatch.setattr(compile_cache, "_PRIVATE_FOLDERS", {})
+    from curvedswim.store import content
+
+    monkeypatch.setattr(content, "_REPLACED", {})
     if unusable == "below a regular file":
         (tmp_path / "plain").write_text("")
         cache = tmp_path / "plain" / "cache"
@@ -303,12 +314,12 @@ def test_an_unusable_cache_warns_once_and_still_compiles(tmp_path, monkeypatch, 
 
         monkeypatch.setattr(compile_cache.tempfile, "mkdtemp", refuse_the_cache)
     monkeypatch.setenv("CURVEDSWIM_CACHE", str(cache))
-    with pytest.warns(RuntimeWarning, match=f"the compile cache {cache} cannot be used") as caught:
+    with pytest.warns(RuntimeWarning, match=f"the cache folder {cache / 'libraries'} cannot be used") as caught:
         functions = compile_cache.compile_functions("unit", [_square_plus_one()])
     assert len(caught) == 1
     assert float(functions["f"](3.0)) == 10.0
-    private = compile_cache._PRIVATE_FOLDERS[cache]
-    assert [library.name for library in _libraries(private)][0].startswith("unit_")
+    private = content._REPLACED[str(cache / "libraries")]
+    assert [library.name for library in private.glob("*.so")][0].startswith("unit_")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         again = compile_cache.compile_functions("unit", [_square_plus_one()])  # from the private folder, no warning

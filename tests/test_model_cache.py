@@ -163,27 +163,34 @@ def _rename_to_its_checksum(path: Path) -> Path:
     return renamed
 
 
+TAG = "does not carry this user's tag"
+
+
 @pytest.mark.parametrize("damage, message", [
-    ("number", "checksum"), ("truncated", "checksum"), ("not json", "not valid JSON"),
-    ("no latex", "lacks one of the keys"), ("no functions", "lacks one of the keys")])
+    ("number", TAG), ("truncated", TAG), ("number, renamed to its SHA-256", TAG),
+    ("not json", "not valid JSON"), ("no latex", "lacks one of the keys"),
+    ("no functions", "lacks one of the keys")])
 def test_a_damaged_entry_is_refused_and_rebuilt(damage, message, cache):
     expected = results(fresh("paper2022"))
     path = _entry_file(cache)
     text = path.read_text()
-    if damage == "number":
+    if damage.startswith("number"):
         assert '"radius": 0.46' in text
         path.write_text(text.replace('"radius": 0.46', '"radius": 0.47'))
+        if damage.endswith("SHA-256"):
+            path = _rename_to_its_checksum(path)  # the name matches the content, as main expected
     elif damage == "truncated":
         path.write_text(text[:len(text) // 2])
     else:
         if damage == "not json":
-            path.write_text(text[:-1])
+            damaged = text[:-1]
         else:
             entry = json.loads(text)
             del (entry if damage == "no latex" else entry["numeric"])[
                 "latex" if damage == "no latex" else "functions"]
-            path.write_text(json.dumps(entry))
-        path = _rename_to_its_checksum(path)  # the damage is in the content, the name matches it
+            damaged = json.dumps(entry)
+        path.unlink()  # tagged by this process: the damage is in the content, the tag matches it
+        path = model_cache.MODELS.put(path.stem.rsplit("_", 1)[0], damaged.encode())
     with pytest.warns(RuntimeWarning, match=message):
         again = fresh("paper2022")
         assert results(again) == expected

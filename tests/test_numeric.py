@@ -65,7 +65,7 @@ def test_compiled_functions_match_and_are_cached(tmp_path, monkeypatch):
     monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path))
     compiled = compile_functions("unit", [_square()])
     assert float(compiled["square_plus_one"](3.0)) == 10.0
-    libraries = list(tmp_path.glob("unit_*.so"))
+    libraries = list(tmp_path.glob("libraries/unit_*.so"))
     assert len(libraries) == 1
     stamp = libraries[0].stat().st_mtime_ns
     compile_functions("unit", [_square()])
@@ -75,7 +75,7 @@ def test_compiled_functions_match_and_are_cached(tmp_path, monkeypatch):
 def test_corrupt_cache_entry_is_rebuilt(tmp_path, monkeypatch):
     monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path))
     compile_functions("unit", [_square()])
-    library = next(tmp_path.glob("unit_*.so"))
+    library = next(tmp_path.glob("libraries/unit_*.so"))
     library.write_bytes(b"not a shared library")
     compiled = compile_functions("unit", [_square()])
     assert float(compiled["square_plus_one"](2.0)) == 5.0

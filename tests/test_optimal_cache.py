@@ -94,16 +94,17 @@ def test_the_saved_stokes_bound_and_centre_are_the_computed_ones(paper_numeric, 
     monkeypatch.setattr(loops, "_STOKES_BOUNDS", {})
     functions = loops.height_functions(paper_numeric)
     computed = loops.stokes_bound(paper_numeric, functions)
-    (saved,) = tmp_path.glob("stokes_bound_*.json")
+    (saved,) = tmp_path.glob("numbers/stokes_bound_*.json")
     assert tuple(json.loads(saved.read_text()).values()) == computed
     monkeypatch.setattr(loops, "_STOKES_BOUNDS", {})
     assert loops.stokes_bound(paper_numeric, functions) == computed  # read back, exactly
-    saved.write_text('{"positive": "broken"}')  # unreadable: computed again and rewritten
+    saved.write_text('{"positive": "broken"}')  # its tag fails: computed again and rewritten
     monkeypatch.setattr(loops, "_STOKES_BOUNDS", {})
-    assert loops.stokes_bound(paper_numeric, functions) == computed
+    with pytest.warns(RuntimeWarning, match="does not carry this user's tag"):
+        assert loops.stokes_bound(paper_numeric, functions) == computed
     assert tuple(json.loads(saved.read_text()).values()) == computed
     sign = 1 if computed[0] >= -computed[1] else -1  # the region optimize starts in
     centre = loops.region_centre(paper_numeric, functions, sign)  # computed, then saved
-    assert len(list(tmp_path.glob("region_centre_*.json"))) == 1
+    assert len(list(tmp_path.glob("numbers/region_centre_*.json"))) == 1
     np.testing.assert_array_equal(loops.region_centre(paper_numeric, functions, sign), centre)
 

@@ -10,10 +10,9 @@ from __future__ import annotations
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
-from .compile_cache import cache_folder, compile_functions, compiled_once  # noqa: F401 (their old home)
+from .compile_cache import compile_functions, compiled_once  # noqa: F401 (their old home)
 
 __all__ = [
-    "cache_folder",
     "compile_functions",
     "compiled_once",
     "latex_equations",

@@ -1,10 +1,14 @@
-"""CasADi functions compiled to C, in a cache keyed and verified by content.
+"""CasADi functions compiled to C, in a cache keyed by content and verified by the store.
 
 A library is named by the hash of its C source, the compiler, the machine and the flags
-(so a changed model never loads stale code) and by the SHA-256 of its own bytes, checked
-over the whole file before the loader maps it (a truncated or altered library is removed
-and rebuilt, never loaded).  Builds happen in folders of their own, named by process, so
-that a killed build is cleaned up by the next one.
+(so a changed model never loads stale code) and by its tag in the content store
+(:class:`curvedswim.store.ContentStore` ``("libraries", ...)``): an HMAC of its bytes under this
+user's secret, checked over the whole file before the loader maps it.  A library no process of
+this user built (planted, even under the SHA-256 name earlier versions used), truncated or
+altered, is removed and rebuilt, never loaded: ``dlopen`` runs a library's constructors before
+anything else could refuse it.  The store also refuses folders and files not owned by the user
+or writable by others.  Builds happen in folders of their own inside the checked folder, named
+by process, so that a killed build is cleaned up by the next one.
 """
 
 from __future__ import annotations
@@ -13,7 +17,9 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["cache_folder", "compile_functions", "compiled_once"]
+from .store import ContentStore
+
+__all__ = ["compile_functions", "compiled_once"]
 
 COMPILE_FLAGS = ("-O3", "-fPIC", "-shared")
 BUILD_PREFIX = ".build-"  # + pid + "-" + random: a build folder whose process is gone is abandoned
@@ -21,16 +27,7 @@ ABANDONED_AFTER = (
     3600.0  # s: a build folder this old is abandoned even if its pid is alive (reused)
 )
 _RESERVED_NAMES = ("null", "jac", "hess")  # names CasADi refuses for a function or generated file
-# unusable cache folder -> the temporary folder this process compiles into
-_PRIVATE_FOLDERS: dict = {}
-
-
-def cache_folder() -> Path:
-    """Where compiled models live: $CURVEDSWIM_CACHE, else the user's cache folder."""
-    if os.environ.get("CURVEDSWIM_CACHE"):
-        return Path(os.environ["CURVEDSWIM_CACHE"])
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return base / "curvedswim"
+LIBRARIES = ContentStore("libraries", "shared library 1")
 
 
 def _c_identifier(name: str) -> str:
@@ -57,47 +54,6 @@ def _c_identifier(name: str) -> str:
     if identifier != name:
         identifier = f"{identifier.rstrip('_')}_{hashlib.sha256(name.encode()).hexdigest()[:8]}"
     return identifier
-
-
-def _sha256(path: Path) -> str:
-    """The SHA-256 of a whole file, hex."""
-    import hashlib
-
-    digest = hashlib.sha256()
-    with open(path, "rb") as stream:
-        for block in iter(lambda: stream.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
-def _verified_library(folder: Path, stem: str) -> Path | None:
-    """The cached library ``<stem>_<sha256>.so`` in ``folder`` whose content has that SHA-256,
-    or None.  A library that does not match its checksum, or has none (``<stem>.so``, as
-    earlier versions wrote), is removed with a RuntimeWarning and never loaded: the loader
-    maps the file, so a truncated one crashes the process and a changed one runs changed code.
-    """
-    import contextlib
-    import warnings
-
-    for candidate in [folder / f"{stem}.so", *sorted(folder.glob(f"{stem}_*.so"))]:
-        if not candidate.is_file():
-            continue
-        expected = candidate.name[len(stem) + 1 : -len(".so")]
-        try:
-            intact = _sha256(candidate) == expected
-        except OSError:
-            intact = False
-        if intact:
-            return candidate
-        warnings.warn(
-            f"the cached library {candidate} does not match its SHA-256 checksum (truncated, "
-            "changed or written without one): removed and rebuilt",
-            RuntimeWarning,
-            stacklevel=3,
-        )
-        with contextlib.suppress(OSError):
-            candidate.unlink()
-    return None
 
 
 def _process_alive(pid: int) -> bool:
@@ -133,17 +89,17 @@ class _CompilerFailed(Exception):
 
 
 def _build_library(folder: Path, stem: str, identifier: str, source: str, compiler: str) -> Path:
-    """Compile ``source`` into ``folder/<stem>_<sha256 of the library>.so`` and return that path.
+    """Compile ``source`` in ``folder`` (the store's checked folder) and place the library in
+    the store as ``<stem>_<tag>.so``; returns its path.
 
     The build happens in a folder of its own (named with this process's id, so that a later
     run can tell it was abandoned) and the library is renamed into place whole, so a reader
     never sees half a library and two processes building at once both succeed.  Raises
-    OSError when ``folder`` cannot be created or written, _CompilerFailed when the compiler fails.
+    OSError when ``folder`` cannot be written, _CompilerFailed when the compiler fails.
     """
     import shutil
     import subprocess
 
-    folder.mkdir(parents=True, exist_ok=True)
     _remove_abandoned_builds(folder)
     work = Path(tempfile.mkdtemp(prefix=f"{BUILD_PREFIX}{os.getpid()}-", dir=folder))
     try:
@@ -157,31 +113,9 @@ def _build_library(folder: Path, stem: str, identifier: str, source: str, compil
         )
         if result.returncode != 0:
             raise _CompilerFailed(result.stderr.strip()[:500])
-        library = folder / f"{stem}_{_sha256(work / 'built.so')}.so"
-        os.replace(work / "built.so", library)
-        return library
+        return LIBRARIES.place(stem, work / "built.so", "so")
     finally:
         shutil.rmtree(work, ignore_errors=True)
-
-
-def _private_folder(cache: Path, problem: OSError) -> Path:
-    """A temporary folder, removed at exit, to compile into instead of the unusable ``cache``;
-    made (and warned about) once per process and cache folder."""
-    import atexit
-    import shutil
-    import warnings
-
-    if cache not in _PRIVATE_FOLDERS:
-        private = Path(tempfile.mkdtemp(prefix="curvedswim-cache-"))
-        atexit.register(shutil.rmtree, private, ignore_errors=True)
-        _PRIVATE_FOLDERS[cache] = private
-        warnings.warn(
-            f"the compile cache {cache} cannot be used ({problem.strerror or problem}): compiling "
-            f"into {private} for this process instead",
-            RuntimeWarning,
-            stacklevel=3,
-        )
-    return _PRIVATE_FOLDERS[cache]
 
 
 def compile_functions(name: str, functions: list):
@@ -190,12 +124,12 @@ def compile_functions(name: str, functions: list):
 
     ``name`` may be any text; it is made a C identifier first.  The library is named by the
     hash of its C source, the compiler, the machine and the flags, so a changed model never
-    loads stale code, and by the SHA-256 of its own content, checked over the whole file
-    before it is loaded: a truncated or altered library is removed and rebuilt (with a
-    RuntimeWarning), never loaded.  A cache folder that cannot be created or written warns
-    once and this process compiles into a temporary folder instead.  Without a C compiler,
-    or when compiling fails, this warns and returns the functions as they are (CasADi's
-    virtual machine).
+    loads stale code, and by its tag in the content store, checked over the whole file before
+    it is loaded: a planted, truncated or altered library is removed and rebuilt (with a
+    RuntimeWarning), never loaded.  A cache folder that is not the user's own, or cannot be
+    created or written, warns once and this process compiles into a private temporary folder
+    instead.  Without a C compiler, or when compiling fails, this warns and returns the
+    functions as they are (CasADi's virtual machine).
     """
     import hashlib
     import platform
@@ -223,18 +157,10 @@ def compile_functions(name: str, functions: list):
     source = generator.dump()
     key = "\n".join([source, ca.__version__, compiler, platform.machine(), *COMPILE_FLAGS])
     stem = f"{identifier}_{hashlib.sha256(key.encode()).hexdigest()[:20]}"
-    cache = cache_folder()
-    folder = _PRIVATE_FOLDERS.get(cache, cache)
-    library = _verified_library(folder, stem)
+    library = LIBRARIES.path(stem, "so")
     try:
         if library is None:
-            try:
-                library = _build_library(folder, stem, identifier, source, compiler)
-            except OSError as problem:
-                if folder != cache:
-                    raise
-                folder = _private_folder(cache, problem)
-                library = _build_library(folder, stem, identifier, source, compiler)
+            library = _build(stem, identifier, source, compiler)
     except (OSError, _CompilerFailed) as problem:
         warnings.warn(
             f"compiling {name} failed ({getattr(problem, 'strerror', None) or problem}): running "
@@ -244,6 +170,21 @@ def compile_functions(name: str, functions: list):
         )
         return interpreted()
     return {function.name(): ca.external(function.name(), str(library)) for function in functions}
+
+
+def _build(stem: str, identifier: str, source: str, compiler: str) -> Path:
+    """:func:`_build_library` in the store's folder; where that folder cannot be created or
+    written, in the private folder the store uses instead from then on (warned once)."""
+    try:
+        folder = LIBRARIES.folder(create=True)
+        if folder is None:
+            raise OSError("it cannot be created")
+        return _build_library(folder, stem, identifier, source, compiler)
+    except OSError as problem:
+        if LIBRARIES.is_private():
+            raise
+        LIBRARIES.use_private(f"cannot be used ({problem.strerror or problem})")
+    return _build_library(LIBRARIES.folder(create=True), stem, identifier, source, compiler)
 
 
 _LOADED: dict = {}  # functions this process compiled or loaded, by their key

@@ -4,27 +4,32 @@ Deriving a layout's equations with SymPy costs a second or more; the results the
 print (``Swimmer.summary()``, ``describe()``, ``latex()``) and the numeric model's CasADi
 functions depend only on the layout's text, where it was read from (the LaTeX header and
 the summary name it), the swimmer's kind and the versions of curvedswim, SymPy and CasADi.
-:func:`key` hashes exactly those; an entry is one JSON file in
-``curvedswim.codegen.cache_folder() / "models"`` named ``<key>_<SHA-256 of the file>.json``.
+:func:`key` hashes exactly those; an entry is one JSON file of the content store
+(:class:`curvedswim.store.ContentStore` ``("models", ...)``), named ``<key>_<tag>.json`` where
+the tag is an HMAC under this user's secret: an entry no process of this user wrote (planted,
+edited, renamed to its own SHA-256, or named by the SHA-256 scheme of earlier versions) is
+refused with a RuntimeWarning (and removed), and the caller derives again; so is one that does
+not parse or lacks a key.  Folders and files not owned by the user, or writable by others, are
+never read (see the store).  A cache folder that cannot be written is not an error: nothing is
+stored.  ``$CURVEDSWIM_NO_MODEL_CACHE=1`` turns the cache off.
 
-What is stored is data, never code: JSON text and numbers, and each CasADi function as
-``casadi.Function.serialize()`` gives it.  Deserialising an SXFunction rebuilds its
-expression graph (operation codes and constants, run by CasADi's virtual machine); CasADi's
-format can also describe an ``External`` function, which names a shared library that would
-be loaded, so :func:`functions` refuses any stream that is not a plain SXFunction before
-CasADi reads it.  An entry whose name does not match its SHA-256, that does not parse or
-that lacks a key is ignored with a RuntimeWarning (and removed); the caller derives again.
-A cache folder that cannot be written is not an error: nothing is stored.
-``$CURVEDSWIM_NO_MODEL_CACHE=1`` turns the cache off.
+What is stored is data: JSON text and numbers, and each CasADi function as
+``casadi.Function.serialize()`` gives it.  Deserialising a plain SXFunction rebuilds its
+expression graph (operation codes and constants, run by CasADi's virtual machine), but CasADi's
+format can also describe an ``External`` function (a shared library to load) or a function
+with ``jit`` on, whose ``jit_options`` name a compiler command that CasADi runs while reading
+it.  Behind the tag, :func:`functions` therefore reads a stream only when it is one SXFunction
+with JIT off, no JIT options and nothing else inside (checked on the bytes, before CasADi
+reads them).
 
 Beside the models it keeps one record per layout text that passed every check of
 :func:`curvedswim.layout.load_layout` (the parse of every key and expression, and
-:func:`~curvedswim.layout_box.check_on_surface` over the shape box),
-``checks/<key>_<SHA-256>.json``, keyed by the text's SHA-256 and the versions of curvedswim,
-SymPy and NumPy (:func:`checks_key`), holding what the box check found.  A text with a record
-is read without SymPy; a text without one (never loaded, changed by a byte, or failing a check,
-which stores nothing) is checked in full.  Reading a key costs no SymPy import: its version is
-read from the installed package.
+:func:`~curvedswim.layout_box.check_on_surface` over the shape box), in the store ``checks``,
+keyed by the text's SHA-256 and the versions of curvedswim, SymPy and NumPy (:func:`checks_key`),
+holding what the box check found; it is tagged as the models are, so a forged record is refused.
+A text with a record is read without SymPy; a text without one (never loaded, changed by a byte,
+or failing a check, which stores nothing) is checked in full.  Reading a key costs no SymPy
+import: its version is read from the installed package.
 
 >>> import os, tempfile
 >>> from curvedswim.layout import load_layout
@@ -41,12 +46,13 @@ True
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import os
-import warnings
+import re
 from pathlib import Path
+
+from .store import ContentStore, cache_folder
 
 __all__ = [
     "ENTRY_KEYS",
@@ -66,6 +72,13 @@ FORMAT = 2  # the layout of an entry; a change of it changes every key (2: mass_
 ENTRY_KEYS = ("format", "key", "summary", "describe", "latex", "numeric")
 NUMERIC_KEYS = ("functions", "names", "total_mass", "radius")
 _CLASS = b"SXFunction"  # the only kind of function an entry may hold
+MODELS = ContentStore("models", f"model entry format {FORMAT}")
+CHECKS = ContentStore("checks", f"checks record format {FORMAT}")
+# a function's JIT fields, as CasADi writes them: jit and jit_cleanup (one byte each), then
+# jit_serialize (a length and one of these words); a nested function has fields of its own
+_JIT_FIELDS = re.compile(
+    rb"(.)(.)(\x06\x00\x00\x00source|\x04\x00\x00\x00link|\x05\x00\x00\x00embed)", re.S
+)
 # the modules whose code decides whether a layout text passes (their source is in checks_key)
 CHECKING_CODE = ("layout.py", "layout_parser.py", "layout_box.py", "expressions.py")
 
@@ -76,10 +89,9 @@ def enabled() -> bool:
 
 
 def folder() -> Path:
-    """Where the entries live: ``cache_folder() / "models"``."""
-    from .compile_cache import cache_folder
-
-    return cache_folder() / "models"
+    """Where the entries live: ``cache_folder() / "models"`` (its real path, or the private
+    folder used instead of one that is not the user's own)."""
+    return MODELS.folder() or cache_folder() / "models"
 
 
 def _version(package: str) -> str:
@@ -132,16 +144,6 @@ def key(layout, kind: str) -> str:
     return hashlib.sha256("\n".join(parts).encode("utf-8")).hexdigest()
 
 
-def _refuse(path: Path, problem: str) -> None:
-    warnings.warn(
-        f"the cached model {path} {problem}: ignored and derived again",
-        RuntimeWarning,
-        stacklevel=3,
-    )
-    with contextlib.suppress(OSError):
-        path.unlink()
-
-
 def _valid(entry, name: str) -> bool:
     if not isinstance(entry, dict) or any(k not in entry for k in ENTRY_KEYS):
         return False
@@ -163,34 +165,25 @@ def load(layout, kind: str) -> dict | None:
     if not layout.content_hash or not enabled():
         return None
     name = key(layout, kind)
-    return _read_entry(folder(), name, lambda entry: _valid(entry, name), ", ".join(ENTRY_KEYS))
+    return _read_entry(MODELS, name, lambda entry: _valid(entry, name), ", ".join(ENTRY_KEYS))
 
 
-def _read_entry(where: Path, prefix: str, valid, keys: str) -> dict | None:
-    """The first file ``where / <prefix>_<SHA-256>.json`` that matches its checksum, parses and
-    is ``valid``; the others are refused (removed with a RuntimeWarning)."""
-    try:
-        candidates = sorted(where.glob(f"{prefix}_*.json"))
-    except OSError:
+def _read_entry(where: ContentStore, name: str, valid, keys: str) -> dict | None:
+    """The entry ``name`` of the store ``where`` when its tag matches (see the store), it
+    parses and is ``valid``; else None, and a file that fails is refused (removed, warned)."""
+    found = where.find(name)
+    if found is None:
         return None
-    for path in candidates:
-        try:
-            data = path.read_bytes()
-        except OSError:
-            continue
-        if hashlib.sha256(data).hexdigest() != path.stem[len(prefix) + 1 :]:
-            _refuse(path, "does not match its SHA-256 checksum (truncated or changed)")
-            continue
-        try:
-            entry = json.loads(data.decode("utf-8"))
-        except ValueError:
-            _refuse(path, "is not valid JSON")
-            continue
-        if not valid(entry):
-            _refuse(path, f"lacks one of the keys {keys} (or is of another format)")
-            continue
-        return entry
-    return None
+    path, data = found
+    try:
+        entry = json.loads(data.decode("utf-8"))
+    except ValueError:
+        where.refuse(path, "is not valid JSON")
+        return None
+    if not valid(entry):
+        where.refuse(path, f"lacks one of the keys {keys} (or is of another format)")
+        return None
+    return entry
 
 
 def store(layout, kind: str, entry: dict) -> Path | None:
@@ -202,18 +195,7 @@ def store(layout, kind: str, entry: dict) -> Path | None:
     text = json.dumps(
         {"format": FORMAT, "key": name, **entry}, allow_nan=True
     )  # order kept: printed as it is
-    return _write_entry(folder(), name, text)
-
-
-def _write_entry(where: Path, prefix: str, text: str) -> Path | None:
-    from .files import OutputError, write_atomic
-
-    path = where / f"{prefix}_{hashlib.sha256(text.encode('utf-8')).hexdigest()}.json"
-    try:
-        write_atomic(path, text)
-    except (OutputError, OSError):
-        return None
-    return path
+    return MODELS.put(name, text.encode("utf-8"))
 
 
 def checks_key(content_hash: str) -> str:
@@ -246,7 +228,7 @@ def checks(content_hash: str) -> dict | None:
         return None
     name = checks_key(content_hash)
     entry = _read_entry(
-        folder() / "checks",
+        CHECKS,
         name,
         lambda entry: (
             isinstance(entry, dict)
@@ -270,11 +252,11 @@ def store_checks(content_hash: str, found: dict) -> Path | None:
         {"format": FORMAT, "key": name, "content_hash": content_hash, "checks": found},
         allow_nan=False,
     )
-    return _write_entry(folder() / "checks", name, text)
+    return CHECKS.put(name, text.encode("utf-8"))
 
 
 def serialized(functions) -> dict:
-    """name -> ``casadi.Function.serialize()`` of each function (SXFunctions only)."""
+    """name -> ``casadi.Function.serialize()`` of each function (SXFunctions without JIT)."""
     texts = {}
     for function in functions:
         if function.class_name() != _CLASS.decode():
@@ -282,6 +264,8 @@ def serialized(functions) -> dict:
                 f"only SXFunctions are cached, not {function.class_name()} {function.name()}"
             )
         texts[function.name()] = function.serialize()
+        if not _plain_sx(texts[function.name()]):
+            raise TypeError(f"only SXFunctions without JIT are cached, not {function.name()}")
     return texts
 
 
@@ -295,27 +279,41 @@ def _decoded(text: str) -> bytes:
 
 
 def _plain_sx(text: str) -> bool:
-    """Whether a serialised stream is one SXFunction that names no other kind of function.
-    CasADi writes each byte as two letters a-p (low nibble first); its header is 18 bytes,
-    then the class name, length first (4 bytes, little-endian)."""
+    """Whether a serialised stream is one SXFunction with JIT off, no JIT options and no other
+    function inside.  CasADi writes each byte as two letters a-p (low nibble first); its header
+    is 18 bytes, then the class name, length first (4 bytes, little-endian); a function's JIT
+    fields follow its input and output names: jit and jit_cleanup (a byte each), jit_serialize
+    (a length and a word), one byte, the JIT base name (a length and a name) and the
+    jit_options (a count, 8 bytes, then the options).  Exactly one such block may appear (a
+    second is a nested function), with jit 0, "source" and no options."""
     if not isinstance(text, str) or len(text) % 2 or any(c < "a" or c > "p" for c in set(text)):
         return False
     data = _decoded(text)
     named = (
         data[18:22] == len(_CLASS).to_bytes(4, "little") and data[22 : 22 + len(_CLASS)] == _CLASS
     )
-    return named and b"External" not in data and b"Importer" not in data
+    if not named or b"External" in data or b"Importer" in data:
+        return False
+    blocks = list(_JIT_FIELDS.finditer(data))
+    if len(blocks) != 1 or blocks[0][1] != b"\x00" or not blocks[0][3].endswith(b"source"):
+        return False
+    at = blocks[0].end() + 1  # past the byte after jit_serialize
+    length = int.from_bytes(data[at : at + 4], "little")
+    options = at + 4 + length
+    return length <= 256 and data[options : options + 8] == bytes(8)
 
 
 def functions(texts: dict) -> dict:
     """The CasADi functions of :func:`serialized`'s dict, name -> Function; ValueError when a
-    stream is not a plain SXFunction (checked before CasADi reads it)."""
+    stream is not a plain SXFunction without JIT (checked before CasADi reads it)."""
     import casadi as ca
 
     loaded = {}
     for name, text in texts.items():
         if not _plain_sx(text):
-            raise ValueError(f"the cached function {name} is not a plain SXFunction")
+            raise ValueError(
+                f"the cached function {name} is not a plain SXFunction (JIT off, no options)"
+            )
         loaded[name] = ca.Function.deserialize(text)
         if loaded[name].class_name() != _CLASS.decode() or loaded[name].name() != name:
             raise ValueError(

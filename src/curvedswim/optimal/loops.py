@@ -44,6 +44,7 @@ import numpy as np
 
 from ..compile_cache import compiled_once
 from ..geometry import curvature_functions, pair_name
+from ..store import ContentStore
 from .transcriptions import ShapePath, quadratic
 
 __all__ = [
@@ -351,6 +352,7 @@ _STOKES_BOUNDS: dict = {}  # layout content hash -> (positive, negative), in thi
 _HEIGHT_DIGESTS: dict = {}  # layout content hash -> SHA-256 of F_12's CasADi serialization
 STOKES_RESOLUTION = 1200  # of the Stokes bound's grid (each way)
 NUMBERS_FILE_VERSION = "1"  # of the saved numbers' files: raise it when their computation changes
+NUMBERS = ContentStore("numbers", f"saved numbers {NUMBERS_FILE_VERSION}")
 GRID_BLOCK = 1 << 15  # points of the curvature grid evaluated at once
 ROUNDING = 1e-13  # relative to the grid's largest |F|: below it, F is taken as 0
 FLAT = 1e-12  # rad: a box whose |F| integrates below this is left to SymPy (exact zeros)
@@ -433,10 +435,10 @@ def curvature_grid(layout, function, resolution: int) -> tuple:
 def stokes_bound(numeric, functions) -> tuple[float, float]:
     """:func:`curvedswim.geometry.stokes_bound` of a two-variable layout from ``functions``
     (:func:`height_functions`), with geometry's grid and sums; kept per layout content in this
-    process and, beside the compiled models (:func:`curvedswim.compile_cache.cache_folder`), in
-    a small file named by the SHA-256 of everything the two numbers depend on (the layout's
-    content, F_12's CasADi function, the grid, CasADi's version): the grid of 1.44 million
-    points costs ~0.3 s, reading the file a millisecond."""
+    process and in the content store ``numbers`` (:data:`NUMBERS`, tagged: a planted or edited
+    file is refused), keyed by the SHA-256 of everything the two numbers depend on (the
+    layout's content, F_12's CasADi function, the grid, CasADi's version): the grid of 1.44
+    million points costs ~0.3 s, reading the file a millisecond."""
     key = numeric.layout.content_hash
     if key not in _STOKES_BOUNDS:
         saved = _stokes_file(key)
@@ -453,14 +455,15 @@ def stokes_bound(numeric, functions) -> tuple[float, float]:
 
 
 def _stokes_file(content_hash: str):
-    """The file of a layout's Stokes bound (None: F_12's digest unknown, nothing saved)."""
+    """The store key of a layout's Stokes bound (None: F_12's digest unknown, nothing saved)."""
     return _numbers_file("stokes_bound", content_hash, [str(STOKES_RESOLUTION), repr(ROUNDING)])
 
 
 def layout_file(numeric, kind: str, *parts: str):
-    """The file (beside the compiled models) of numbers of ``kind`` that depend on the layout's
-    content, its CasADi model (F_12's function) and ``parts``; None where these are unknown
-    (more than two shape variables, no content hash): then nothing is saved."""
+    """The key, in the content store ``numbers``, of numbers of ``kind`` that depend on the
+    layout's content, its CasADi model (F_12's function) and ``parts`` (a SHA-256 of them all);
+    None where these are unknown (more than two shape variables, no content hash): then
+    nothing is saved."""
     if len(numeric.names) != 2 or not numeric.layout.content_hash:
         return None
     height_functions(numeric)  # F_12's digest
@@ -468,18 +471,17 @@ def layout_file(numeric, kind: str, *parts: str):
 
 
 def _numbers_file(kind: str, content_hash: str, parts: list):
-    from ..compile_cache import cache_folder
-
+    """The content-store key of the numbers of ``kind`` (see :func:`layout_file`), or None."""
     digest = _HEIGHT_DIGESTS.get(content_hash)
     if digest is None:
         return None
     key = "|".join([NUMBERS_FILE_VERSION, kind, content_hash, digest, *parts, ca.__version__])
-    return cache_folder() / f"{kind}_{hashlib.sha256(key.encode()).hexdigest()}.json"
+    return f"{kind}_{hashlib.sha256(key.encode()).hexdigest()}"
 
 
 def _read_bounds(path):
-    """(positive, negative) from ``path``, or None (absent, unreadable or not two finite
-    numbers of the right signs: then it is computed again and the file rewritten)."""
+    """(positive, negative) from the saved numbers ``path``, or None (absent, refused or not
+    two finite numbers of the right signs: then it is computed again and saved again)."""
     numbers = read_numbers(path, ("positive", "negative"))
     if numbers is None or not numbers[0] >= 0 >= numbers[1]:
         return None
@@ -491,42 +493,25 @@ def _write_bounds(path, bounds) -> None:
 
 
 def read_numbers(path, keys) -> tuple | None:
-    """The finite numbers ``keys`` of the JSON file ``path``, or None (no file, unreadable,
-    a key missing or not a finite number)."""
-    import json
-
+    """The finite numbers ``keys`` saved under the key ``path`` (:func:`layout_file`) in the
+    content store ``numbers`` (:data:`NUMBERS`), or None: none saved, a file that this user's
+    process did not write (refused by its tag, see :mod:`curvedswim.store.content`), a key
+    missing or not a finite number."""
     if path is None:
         return None
+    content = NUMBERS.get_json(path)
     try:
-        content = json.loads(path.read_text())
         numbers = tuple(float(content[key]) for key in keys)
-    except (OSError, ValueError, TypeError, KeyError):
+    except (ValueError, TypeError, KeyError):
         return None
     return numbers if all(math.isfinite(number) for number in numbers) else None
 
 
 def write_numbers(path, numbers: dict) -> None:
-    """Save ``numbers`` to ``path`` whole (a temporary file renamed into place); a cache folder
-    that cannot be written is no error (the numbers are computed again next time)."""
-    import contextlib
-    import json
-    import os
-    import tempfile
-
-    if path is None:
-        return
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(prefix=".numbers-", dir=path.parent)
-    except OSError:
-        return
-    try:
-        with os.fdopen(handle, "w") as stream:
-            json.dump(numbers, stream)
-        os.replace(temporary, path)
-    except OSError:
-        with contextlib.suppress(OSError):
-            os.unlink(temporary)
+    """Save ``numbers`` under the key ``path`` in the content store (whole, tagged); a cache
+    folder that cannot be written is no error (the numbers are computed again next time)."""
+    if path is not None:
+        NUMBERS.put_json(path, numbers)
 
 
 CENTRE_RESOLUTION = 200  # of the region centre's grid (each way)
