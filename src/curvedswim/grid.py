@@ -17,7 +17,13 @@ value of the outer one (each library is kept in the content-keyed compile cache)
 Every grid point has a hash (:func:`point_hash`): the SHA-256 of the table's header
 (the settings, layout and gait hashes, version; not the grid mode) and the point's
 parameter values as repr writes them; the chunk store (:mod:`curvedswim.chunks`) keys
-its manifest by it.
+its manifest by it.  :class:`PointHasher` gives the same hashes for many points of one
+header, ~5x faster.
+
+A grid's point count (the product of its lists' lengths, or the zip's length) is capped
+by the limit ``grid_points`` (curvedswim.limits; CURVEDSWIM_MAX_GRID_POINTS lifts it),
+checked from the lengths before any point is made; a product's points and chunks are
+made as they are iterated, never held as one list.
 
 The grid table (two or more parameters) has one column per parameter, in the order given,
 then the one-parameter table's columns after ``value`` (COLUMNS or STEADY_COLUMNS), rows
@@ -31,12 +37,23 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import dataclass
+
+from .limits import check_size
 
 from .scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
 from .sweep import COLUMNS, STEADY_COLUMNS, SweepError, table_header
 
-__all__ = ["Chunk", "Grid", "grid_header", "point_hash", "plot_grid", "result_columns"]
+__all__ = [
+    "Chunk",
+    "Grid",
+    "PointHasher",
+    "grid_header",
+    "point_hash",
+    "plot_grid",
+    "result_columns",
+]
 
 UNITS = {  # of the swept parameters, for the axes
     "tau_c": "kg m$^2$/s$^2$",
@@ -90,8 +107,17 @@ class Grid:
             if len(counts) != 1:
                 shown = ", ".join(f"{n}: {len(v)}" for n, v in zip(self.parameters, self.values))
                 raise SweepError(f"--zip pairs lists of equal length, not {shown}")
-            if len(set(self.points())) != len(self.points()):
-                raise SweepError("--zip: a pair of values repeats")
+        shown = " x ".join(f"{len(v)} {n}" for n, v in zip(self.parameters, self.values))
+        check_size("grid_points", self.size, f"a grid of {shown} ({self.size} points)")
+        if self.zip and len(set(self.points())) != self.size:
+            raise SweepError("--zip: a pair of values repeats")
+
+    @property
+    def size(self) -> int:
+        """The number of points, from the lists' lengths alone."""
+        if self.zip:
+            return len(self.values[0]) if self.values else 0
+        return math.prod(len(values) for values in self.values)
 
     @property
     def inner(self) -> str:
@@ -102,27 +128,36 @@ class Grid:
                 return name
         return self.parameters[0]
 
-    def points(self) -> list[tuple]:
-        """Every point (one value per parameter, in order), in grid order."""
+    def points(self):
+        """Every point (one value per parameter, in order), in grid order, made as iterated."""
         if self.zip:
-            return list(zip(*self.values))
-        return list(itertools.product(*self.values))
+            return zip(*self.values)
+        return itertools.product(*self.values)
 
     def chunks(self, size: int = CHUNK_POINTS) -> list[Chunk]:
-        """The lines of the grid cut into chunks of at most ``size`` points; the points of all
+        """The lines of the grid cut into chunks of at most ``size`` points (a product's made
+        without its points: a chunk holds the grid's own value objects); the points of all
         chunks are the grid's, each once."""
+        return list(self._chunks(size))
+
+    def _chunks(self, size: int):
         inner = self.parameters.index(self.inner)
-        lines: dict = {}
-        for point in self.points():
-            others = tuple(
-                (n, v) for i, (n, v) in enumerate(zip(self.parameters, point)) if i != inner
+        names = [n for i, n in enumerate(self.parameters) if i != inner]
+        if self.zip:  # a line is the points that share the other values (at most 10^5)
+            lines: dict = {}
+            for point in self.points():
+                others = tuple((n, point[self.parameters.index(n)]) for n in names)
+                lines.setdefault(others, []).append(point[inner])
+            lines = lines.items()
+        else:  # the product of the others' values in grid order, each with every inner value
+            held = [v for i, v in enumerate(self.values) if i != inner]
+            lines = (
+                (tuple(zip(names, others)), self.values[inner])
+                for others in itertools.product(*held)
             )
-            lines.setdefault(others, []).append(point[inner])
-        chunks = []
-        for others, values in lines.items():
+        for others, values in lines:
             for start in range(0, len(values), size):
-                chunks.append(Chunk(self.inner, tuple(values[start : start + size]), others))
-        return chunks
+                yield Chunk(self.inner, tuple(values[start : start + size]), others)
 
 
 def result_columns(steady: bool) -> tuple:
@@ -170,6 +205,28 @@ def point_hash(header: dict, parameters, point) -> str:
     values = {name: repr(float(value)) for name, value in zip(parameters, point)}
     text = json.dumps({"header": settings, "point": values}, sort_keys=True)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+class PointHasher:
+    """``point_hash(header, parameters, point)`` for many points: the header's JSON and its
+    part of the SHA-256 made once (the text hashed is the same, byte for byte)."""
+
+    def __init__(self, header: dict, parameters):
+        settings = {key: value for key, value in header.items() if key not in ("grid", "values")}
+        # json.dumps of {"header": .., "point": ..} with sorted keys: "header" comes first
+        prefix = '{"header": ' + json.dumps(settings, sort_keys=True) + ', "point": '
+        self.start = hashlib.sha256(prefix.encode("utf-8"))
+        self.order = sorted(range(len(parameters)), key=lambda i: parameters[i])
+        self.names = [json.dumps(parameters[i]) for i in self.order]
+
+    def __call__(self, point) -> str:
+        cells = ", ".join(
+            f"{name}: {json.dumps(repr(float(point[i])))}"
+            for name, i in zip(self.names, self.order)
+        )
+        digest = self.start.copy()
+        digest.update(("{" + cells + "}}").encode("utf-8"))
+        return digest.hexdigest()
 
 
 def plot_grid(grid: Grid, rows: list, path, scenario: Scenario | None = None, steady=False):

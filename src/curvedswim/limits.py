@@ -26,6 +26,10 @@ DEFAULT_LIMITS = {
     # cycles of an animation: at most 400 frames are drawn by default, so more cycles than
     # that show less than a frame each, after a long simulation
     "cycles": 400,
+    # points of one grid (the product of its lists, or the zip): the client holds every row
+    # (measured 0.84 kB a row held) and a point is 26 ms of one core, so 2e6 points are
+    # ~1.7 GB in the client and ~14 core-hours; 10^5 x 10^5 died with MemoryError
+    "grid_points": 2e6,
 }
 
 

@@ -9,7 +9,8 @@ drift_per_cycle (docs/conventions.md, "Sweep tables"). Give --parameter and --va
 once for a grid (their product, or with --zip their values paired): --out DIR keeps one file per
 finished chunk under DIR/chunks/ and the table in DIR/table.csv (a grid with --out F.csv: the
 table in F.csv, the chunks in F.chunks/); --scheduler local or tcp://HOST:PORT runs the chunks
-on dask.distributed (the cluster extra), threads (the default) in this process.
+on dask.distributed (the cluster extra), threads (the default) in this process. A grid has at
+most 2e6 points (CURVEDSWIM_MAX_GRID_POINTS lifts it).
 """
 
 from __future__ import annotations
@@ -54,7 +55,10 @@ def add_parser(commands):
         default="threads",
         metavar="S",
         help="threads (default: CasADi threads here), local (a dask LocalCluster of --workers "
-        "processes) or tcp://HOST:PORT (a dask scheduler)",
+        "processes of your own: safe) or tcp://HOST:PORT or tls://HOST:PORT (a dask scheduler; "
+        "it and all its workers must be fully trusted: dask sends tasks and results with "
+        "pickle, so a worker can run any code here; tls:// takes its certificates from "
+        "dask's config distributed.comm.tls.*, see docs/scaling.md)",
     )
     parser.add_argument(
         "--chunk",
