@@ -12,19 +12,34 @@ substituted:
                                         (sum_i m_i (x_i, y_i) + bodies' m_b (x_b, y_b)), for the
                                         gravity law "layout"; None when a body with a mass has
                                         no centre (``mass_moment_problem`` says which)
+
+Every verb that integrates or averages a gait first asks :meth:`NumericModel.check_path`
+whether I and A are finite along the gait's own path (a pole the box check could not see: the
+layout's box is checked at load, a gait is checked here, in or out of the box).
 """
 
 from __future__ import annotations
 
+import math
 from functools import cached_property
 from typing import TYPE_CHECKING
 
 import casadi as ca
+import numpy as np
 
 if TYPE_CHECKING:  # the SymPy model is imported only where it is derived
     from .symbolic import ShapeDynamics
 
 __all__ = ["NumericModel"]
+
+PATH_SAMPLES = 4097  # evenly spaced times of one period at which check_path evaluates I and A
+PEAKS = 8  # the highest local peaks of each of |I|, |A_j| that check_path zooms into
+SHARP = 1.5  # a peak this many times above the samples two steps either side is zoomed into
+ZOOM_STEPS = 64  # golden-section steps of the zoom: a bracket shrinks by 0.618**64 ~ 4e-14
+# A peak that the zoom finds this many times above the samples beside it (and above the
+# path's median) grows without bound: a pole between the samples (a smooth peak cannot grow
+# by more than a few per cent between neighbouring samples of 4097)
+POLE_GROWTH = 1e6
 
 FUNCTIONS = (
     "inertia_zz",
@@ -95,6 +110,105 @@ class NumericModel:
             key, problem = self.mass_moment_problem
             raise self.layout.error(key, problem)
         return self.mass_moment
+
+    def check_path(self, gait) -> None:
+        """LayoutError naming the time (s) and the shape where I or A stops being finite (or I
+        positive) along one period of ``gait`` (a Sequence: its whole duration), before a run.
+
+        I and A are evaluated at PATH_SAMPLES evenly spaced times and at the gait's own times
+        (its samples, corners and extremes, as ``check_limits`` looks at them); then each of the
+        PEAKS highest sharp local peaks of |I| and |A_j| (SHARP times the samples two steps
+        away) is zoomed into by golden section between its neighbouring samples, so that a
+        pole crossed between two samples is found too.  A gait
+        of CasADi symbols (a sweep's) is checked per value where it is built, not here.  Checked
+        once per gait content.
+        """
+        if getattr(gait, "symbolic", False):
+            return
+        checked = self.__dict__.setdefault("_checked_paths", set())
+        if gait.content_hash in checked:
+            return
+        times = np.unique(gait._check_times(PATH_SAMPLES))
+        labels = ["inertia_zz (I)"] + [f"connection (A[{name}])" for name in self.names]
+        values = self._path_values(gait, times)
+        bad = ~np.isfinite(values)
+        bad[0] |= values[0] <= 0
+        if bad.any():
+            row, column = np.unravel_index(np.argmax(bad), bad.shape)
+            what = "is not positive" if np.isfinite(values[row, column]) else "is not finite"
+            raise self._path_error(gait, labels[row], times[column], what)
+        self._zoom_peaks(gait, times, values, labels)
+        checked.add(gait.content_hash)
+
+    def _path_values(self, gait, times: np.ndarray) -> np.ndarray:
+        """I and A (rows, (1 + n, N)) at ``times`` (N,) of the gait."""
+        shape = np.atleast_2d(gait(times)[0])
+        with np.errstate(all="ignore"):
+            inertia = np.asarray(self.inertia_zz(shape), dtype=float).reshape(1, -1)
+            coupling = np.asarray(self.connection(shape), dtype=float).reshape(len(self.names), -1)
+        return np.vstack([inertia, coupling])
+
+    def _zoom_peaks(self, gait, times, values, labels) -> None:
+        """Golden section on each row of |values| (I, A_j at ``times``) between the neighbours of
+        its highest local peaks, all at once; LayoutError where one grows by POLE_GROWTH over the
+        samples beside it and over the path's median."""
+        size = np.abs(values)
+        if size.shape[1] < 3:
+            return
+        rows, peaks = [], []
+        for row in range(size.shape[0]):
+            line = size[row]
+            interior = np.flatnonzero((line[1:-1] >= line[:-2]) & (line[1:-1] >= line[2:])) + 1
+            interior = interior[(interior >= 2) & (interior < line.size - 2)]
+            # a pole of order p a fraction d <= 1/2 of a step from its nearest sample k makes
+            # |v_k| / |v_(k+-2)| >= ((2 - d) / d)^p >= 3; a smooth peak gives ~1: not zoomed
+            sharp = line[interior] > SHARP * np.maximum(line[interior - 2], line[interior + 2])
+            interior = interior[sharp]
+            highest = interior[np.argsort(line[interior])[::-1][:PEAKS]]
+            rows += [row] * highest.size
+            peaks += highest.tolist()
+        if not peaks:
+            return
+        rows, peaks = np.array(rows), np.array(peaks)
+        count = peaks.size
+        low, high = times[peaks - 1].copy(), times[peaks + 1].copy()
+        beside = np.maximum(size[rows, peaks - 1], size[rows, peaks + 1])
+        level = np.maximum(beside, np.median(size, axis=1)[rows])
+        ratio = (math.sqrt(5.0) - 1.0) / 2.0
+        for _ in range(ZOOM_STEPS):
+            left, right = high - ratio * (high - low), low + ratio * (high - low)
+            found = np.abs(self._path_values(gait, np.concatenate([left, right])))
+            size_left = found[rows, np.arange(count)]
+            size_right = found[rows, count + np.arange(count)]
+            for sizes, where in ((size_left, left), (size_right, right)):
+                if not np.isfinite(sizes).all():
+                    k = int(np.argmax(~np.isfinite(sizes)))
+                    raise self._path_error(gait, labels[rows[k]], where[k], "is not finite")
+            toward_left = size_left >= size_right
+            high = np.where(toward_left, right, high)
+            low = np.where(toward_left, low, left)
+        middle = 0.5 * (low + high)
+        peak = np.abs(self._path_values(gait, middle))[rows, np.arange(count)]
+        grown = ~np.isfinite(peak) | (peak > POLE_GROWTH * level) & (peak > 0)
+        if grown.any():
+            k = int(np.argmax(grown))
+            raise self._path_error(
+                gait,
+                labels[rows[k]],
+                middle[k],
+                f"grows without bound (a pole: {peak[k]:.3g} here, {level[k]:.3g} beside it)",
+            )
+
+    def _path_error(self, gait, label: str, time: float, what: str):
+        from .layout_box import describe_point
+
+        shape = np.atleast_1d(np.asarray(gait(float(time))[0], dtype=float))
+        return self.layout.error(
+            label,
+            f"{what} on the gait's path at t = {time:.6g} s "
+            f"({describe_point(self.layout, shape)}): the layout's expressions have a pole or "
+            "leave their domain there",
+        )
 
     @cached_property
     def model(self) -> ShapeDynamics:

@@ -364,6 +364,7 @@ def fastest_rates(numeric: NumericModel, gaits: list, slopes, values) -> np.ndar
     inertia = {}  # by gait: the smallest I(s) over a period
     for gait in gaits:
         if id(gait) not in inertia:
+            numeric.check_path(gait)  # a sweep's gaits meet the model here
             shape = np.atleast_2d(gait(np.linspace(0.0, gait.cycle_period, 257))[0])
             inertia[id(gait)] = float(np.min(np.asarray(numeric.inertia_zz(shape))))
     inertia = np.array([inertia[id(gait)] for gait in gaits])
@@ -518,6 +519,7 @@ def simulate(
         )
     if samples not in SAMPLES:
         raise SimulationError(f"samples must be one of {', '.join(SAMPLES)}, not {samples!r}")
+    numeric.check_path(gait)  # LayoutError: I or A not finite somewhere on the gait's path
     output_dt = gait.cycle_period / 64 if output_dt is None else output_dt
     end_only = samples == "end"
     if end_only:

@@ -289,6 +289,7 @@ def solve_orbit(
     numeric = turning_model(swimmer)
     if isinstance(gait, Sequence):
         raise SteadyStateError("a steady state needs a periodic gait, not a Sequence")
+    numeric.check_path(gait)  # LayoutError: I or A not finite somewhere on the gait's path
     well = has_well(environment)
     problem = dissipation_problem(environment, well)
     if problem:  # before building anything

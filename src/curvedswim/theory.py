@@ -139,6 +139,7 @@ class Theory:
     def __init__(self, numeric, gait, environment: Environment, samples: int = SAMPLES):
         if isinstance(gait, Sequence):
             raise TheoryError("the averaged theory needs a periodic gait, not a Sequence")
+        numeric.check_path(gait)  # LayoutError: I or A not finite somewhere on the gait's path
         self.numeric, self.gait, self.environment = numeric, gait, environment
         self.period = float(gait.period)
         self.samples = int(samples)
