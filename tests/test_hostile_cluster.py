@@ -285,6 +285,51 @@ def test_tls_addresses_are_taken_and_the_help_says_whom_to_trust(capsys):
     assert "before curvedswim sees it" in text
 
 
+def test_a_tls_scheduler_is_reached_with_dasks_own_config(monkeypatch, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    import dask
+    import shutil
+    import subprocess
+
+    if shutil.which("openssl") is None:
+        pytest.skip("no openssl to make a certificate")
+    cert, key = tmp_path / "cert.pem", tmp_path / "key.pem"
+    subprocess.run(
+        ["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", str(key),
+         "-out", str(cert), "-days", "1", "-subj", "/CN=127.0.0.1",
+         "-addext", "subjectAltName=IP:127.0.0.1"],
+        check=True, capture_output=True,
+    )  # fmt: skip
+    roles = ("scheduler", "worker", "client")
+    security = distributed.security.Security(
+        tls_ca_file=str(cert),
+        **{f"tls_{role}_cert": str(cert) for role in roles},
+        **{f"tls_{role}_key": str(key) for role in roles},
+        require_encryption=True,
+    )
+    monkeypatch.setattr(cluster_module, "CONNECT_TIMEOUT", "3s")
+    with distributed.LocalCluster(
+        n_workers=1, processes=False, protocol="tls://", host="127.0.0.1", security=security,
+        dashboard_address=None,
+    ) as tls:  # fmt: skip
+        address = tls.scheduler_address
+        with pytest.raises(cluster_module.SweepError, match="needs dask's TLS configuration"):
+            cluster_module._dask_client(address, None)
+        monkeypatch.setenv("DASK_DISTRIBUTED__COMM__TLS__CA_FILE", str(cert))
+        monkeypatch.setenv("DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT", str(cert))
+        monkeypatch.setenv("DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY", str(key))
+        dask.config.refresh()
+        try:
+            client, _ = cluster_module._dask_client(address, None)
+            try:
+                assert client.submit(sum, [1, 2]).result() == 3
+            finally:
+                client.close()
+        finally:
+            monkeypatch.undo()
+            dask.config.refresh()
+
+
 # --- the grid's size -----------------------------------------------------------------
 
 

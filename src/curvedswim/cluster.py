@@ -364,6 +364,11 @@ def _dask_client(scheduler: str, workers):
         client = Client(scheduler, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as problem:  # nothing ran: not interrupted
         raise SweepError(f"cannot reach the dask scheduler {scheduler}: {problem}") from None
+    except TypeError:  # dask's way of saying that tls:// has no certificates configured
+        raise SweepError(
+            f"--scheduler {scheduler}: tls:// needs dask's TLS configuration "
+            "(distributed.comm.tls.ca-file, .client.cert, .client.key; docs/scaling.md)"
+        ) from None
     try:  # tasks would wait for a worker forever, without a word
         client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError):
