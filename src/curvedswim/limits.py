@@ -26,6 +26,9 @@ DEFAULT_LIMITS = {
     # cycles of an animation: at most 400 frames are drawn by default, so more cycles than
     # that show less than a frame each, after a long simulation
     "cycles": 400,
+    # bytes of a layout file read: the shipped ones are 1.2-2.3 kB; 64 masses with three
+    # coordinates of the longest expression allowed (10 000 characters) are ~2 MB
+    "layout_bytes": 4 * 2**20,
     # points of one grid (the product of its lists, or the zip): the client holds every row
     # (measured 0.84 kB a row held) and a point is 26 ms of one core, so 2e6 points are
     # ~1.7 GB in the client and ~14 core-hours; 10^5 x 10^5 died with MemoryError
