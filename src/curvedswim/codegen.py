@@ -7,16 +7,24 @@ CasADi functions to C is :mod:`curvedswim.compile_cache` (re-exported here).
 
 from __future__ import annotations
 
+import builtins
+import collections
+import keyword
+import unicodedata
+
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
+from . import real_functions
 from .compile_cache import compile_functions, compiled_once  # noqa: F401 (their old home)
 
 __all__ = [
     "compile_functions",
     "compiled_once",
     "latex_equations",
+    "plain_text",
     "python_module",
+    "python_names",
     "to_casadi",
 ]
 
@@ -51,9 +59,26 @@ def regenerate_command(layout) -> str:
     )
 
 
+def plain_text(text: str) -> str:
+    r"""``text`` as one line that no generated file can read as anything but text: as it is when
+    every character is printable and none is a quote or a backslash, else with those written as
+    Python escapes (``\n``, ``\x22``, ...).  It goes inside a Python docstring or after a LaTeX
+    ``%``, so neither a closing quote nor a line break can end the comment early.
+
+    >>> plain_text("paper2022")
+    'paper2022'
+    >>> print(plain_text('x"\nimport os'))
+    x\x22\nimport os
+    """
+    if text.isprintable() and '"' not in text and "\\" not in text:
+        return text
+    return text.encode("unicode_escape").decode("ascii").replace('"', "\\x22")
+
+
 def _header_lines(model, derivation: str) -> list[str]:
     """The first lines of a generated file: what it is, where it came from, and a command
-    that regenerates it (:func:`regenerate_command`)."""
+    that regenerates it (:func:`regenerate_command`); as text, to be written as
+    :func:`plain_text`."""
     layout = model.layout
     return [
         f"{layout.name}: shape dynamics about +z on a {_where(layout.surface)}.",
@@ -62,15 +87,93 @@ def _header_lines(model, derivation: str) -> list[str]:
     ]
 
 
+# The names a generated module defines or uses itself, which a layout's name must not shadow.
+_FUNCTION_NAMES = (
+    "inertia_zz",
+    "connection",
+    "local_connection",
+    "alpha",
+    "curvature",
+    "height_function",
+    "positions",
+)
+_MODULE_NAMES = frozenset(
+    {"numpy", "functools", "_stack", "SHAPE", "LOWER", "UPPER", "MASSES", *_FUNCTION_NAMES}
+)
+
+
+def _taken(name: str) -> bool:
+    """Whether ``name`` cannot be a parameter or an argument of a generated module: a keyword,
+    a builtin, a dunder or one of the module's own names (compared as Python reads an
+    identifier, NFKC-normalised)."""
+    return (
+        keyword.iskeyword(name)
+        or name in _MODULE_NAMES
+        or hasattr(builtins, name)
+        or (name.startswith("__") and name.endswith("__"))
+    )
+
+
+def python_names(model) -> dict:
+    """Symbol -> its name in the generated module: the layout's own, or (when that is taken, see
+    :func:`_taken`, or two names read alike to Python) its NFKC form with ``_`` appended until it
+    is free.  The shape variables and the parameters, in that order.
+
+    >>> from curvedswim.symbolic import ShapeDynamics
+    >>> from curvedswim.layout import load_layout
+    >>> sorted(python_names(ShapeDynamics(load_layout("paper2022"))).values())
+    ['R', 'm_h', 'm_track', 'm_v', 'theta_h', 'theta_v']
+    """
+    symbols = [*model.shape, *sorted(model.parameters, key=lambda s: s.name)]
+    python = {symbol: unicodedata.normalize("NFKC", symbol.name) for symbol in symbols}
+    counts = collections.Counter(python.values())
+    kept = {
+        symbol: symbol.name
+        for symbol in symbols
+        if python[symbol] == symbol.name and counts[symbol.name] == 1 and not _taken(symbol.name)
+    }
+    used = set(kept.values())
+    names = {}
+    for symbol in symbols:
+        if symbol in kept:
+            names[symbol] = kept[symbol]
+            continue
+        name = python[symbol] + "_"
+        while name in used or _taken(name):
+            name += "_"
+        used.add(name)
+        names[symbol] = name
+    return names
+
+
+class _ModulePrinter(NumPyPrinter):
+    """NumPy code with each symbol under its name in the generated module (:func:`python_names`)."""
+
+    def __init__(self, names: dict):
+        super().__init__({"fully_qualified_modules": True})
+        self.names = names
+
+    def _print_Symbol(self, expr):
+        if expr not in self.names:
+            raise ValueError(f"the generated module has no name for the symbol {expr.name!r}")
+        return self.names[expr]
+
+
 def python_module(model, derivation: str) -> str:
     """A NumPy module of the model: parameters as constants, one function per result.
 
     Each function takes the shape variables in the layout's order (floats or
-    NumPy arrays, broadcast together).
+    NumPy arrays, broadcast together).  Nothing of the layout's text is written as code: its
+    name and the files' paths go in the docstring as :func:`plain_text`, the shape's and the
+    masses' names as Python literals (``repr``), and a parameter or shape variable whose name
+    the module itself uses (``numpy``, ``_stack``, a keyword, a builtin, ...) under another
+    name (:func:`python_names`), which the docstrings give.  The module is checked to be only
+    what this function writes (:func:`_check_module`).
     """
-    printer = NumPyPrinter({"fully_qualified_modules": True})
-    names = [symbol.name for symbol in model.shape]
-    arguments = ", ".join(names)
+    names = python_names(model)
+    printer = _ModulePrinter(names)
+    arguments = ", ".join(names[symbol] for symbol in model.shape)
+    layout_names = [symbol.name for symbol in model.shape]
 
     def code(expr) -> str:
         return printer.doprint(sp.sympify(expr))
@@ -81,35 +184,36 @@ def python_module(model, derivation: str) -> str:
     def scalar(expr) -> str:
         return f"_stack([{code(expr)}], {arguments})[0]"
 
-    lines = [
-        '"""' + "\n".join(_header_lines(model, derivation)) + '\n"""',
-        "",
-        "import numpy",
-        "",
-        "# Parameters (SI units)",
-    ]
-    for symbol in sorted(model.parameters, key=lambda s: s.name):
-        lines.append(
-            f"{symbol.name} = {model.parameters[symbol]!r}  # {_parameter_unit(model, symbol)}"
+    renamed = [symbol for symbol in names if names[symbol] != symbol.name]
+    renamed_shape = [symbol for symbol in model.shape if symbol in renamed]
+    arguments_note = "".join(
+        f" The argument {names[symbol]} is the shape variable {symbol.name!r}."
+        for symbol in renamed_shape
+    )
+
+    header = _header_lines(model, derivation)
+    if renamed:
+        header.append(
+            "Renamed here (the module uses these names itself): "
+            + "; ".join(
+                f"{names[symbol]} is the layout's "
+                f"{'shape variable' if symbol in model.shape else 'parameter'} {symbol.name!r}"
+                for symbol in renamed
+            )
+            + "."
         )
-    lines += [
-        "",
-        f"SHAPE = {tuple(names)!r}",
-        f"LOWER = {tuple(model.layout.lower.tolist())!r}",
-        f"UPPER = {tuple(model.layout.upper.tolist())!r}",
-        f"MASSES = {tuple(model.positions)!r}",
-        "",
-        "",
-        "def _stack(components, *shape):",
-        '    """Components broadcast to the shape of the inputs, stacked: float array (k, ...)."""',
-        "    return numpy.stack(numpy.broadcast_arrays(*components, "
-        "*shape)[:len(components)]).astype(float)",
-        "",
-    ]
+
+    functions = []
 
     def function(name, doc, body):
-        lines.extend(
-            ["", f"def {name}({arguments}):", f'    """{doc}"""', f"    return {body}", ""]
+        functions.append(
+            [
+                "",
+                f"def {name}({arguments}):",
+                f'    """{plain_text(doc + arguments_note)}"""',
+                f"    return {body}",
+                "",
+            ]
         )
 
     function(
@@ -134,15 +238,15 @@ def python_module(model, derivation: str) -> str:
     function(
         "curvature",
         "F_ij(s) for i < j in the order "
-        + ", ".join(f"({names[i]}, {names[j]})" for i, j in pairs)
+        + ", ".join(f"({layout_names[i]}, {layout_names[j]})" for i, j in pairs)
         + ", shape (n(n-1)/2, ...): curvature 2-form of -A/I.",
         vector([model.curvature[i, j] for i, j in pairs]),
     )
     if n == 2:
         function(
             "height_function",
-            f"F(s) = d(-A_2/I)/d{names[0]} - d(-A_1/I)/d{names[1]}, rad per unit area: "
-            "Delta phi = iint F ds1 ds2 for a counter-clockwise loop.",
+            f"F(s) = d(-A_2/I)/d{layout_names[0]} - d(-A_1/I)/d{layout_names[1]}, rad per unit "
+            "area: Delta phi = iint F ds1 ds2 for a counter-clockwise loop.",
             scalar(model.height_function),
         )
     positions = "".join(
@@ -154,7 +258,89 @@ def python_module(model, derivation: str) -> str:
         "Body-frame position of each point mass, name -> array of shape (3, ...), m.",
         "{" + positions + "\n    }",
     )
-    return "\n".join(lines).rstrip() + "\n"
+
+    lines = [
+        '"""' + "\n".join(plain_text(line) for line in header) + '\n"""',
+        "",
+        # the modules the printed code calls (numpy; functools for Min and Max), in order
+        *(f"import {module}" for module in sorted(printer.module_imports)),
+        "",
+        "# Parameters (SI units)",
+    ]
+    for symbol in sorted(model.parameters, key=lambda s: s.name):
+        note = f" (the layout's parameter {symbol.name!r})" if symbol in renamed else ""
+        lines.append(
+            f"{names[symbol]} = {float(model.parameters[symbol])!r}  "
+            f"# {_parameter_unit(model, symbol)}{plain_text(note)}"
+        )
+    lines += [
+        "",
+        f"SHAPE = {tuple(layout_names)!r}",
+        f"LOWER = {tuple(model.layout.lower.tolist())!r}",
+        f"UPPER = {tuple(model.layout.upper.tolist())!r}",
+        f"MASSES = {tuple(model.positions)!r}",
+        "",
+        "",
+        "def _stack(components, *shape):",
+        '    """Components broadcast to the shape of the inputs, stacked: float array (k, ...)."""',
+        "    return numpy.stack(numpy.broadcast_arrays(*components, "
+        "*shape)[:len(components)]).astype(float)",
+        "",
+    ]
+    for function_lines in functions:
+        lines.extend(function_lines)
+    source = "\n".join(lines).rstrip() + "\n"
+    _check_module(source, "\n".join(header) + "\n", set(printer.module_imports))
+    return source
+
+
+def _check_module(source: str, docstring: str, modules: set):
+    """Raise RuntimeError unless ``source`` is what :func:`python_module` means to write: its
+    docstring, imports of ``modules``, constants (literals) each assigned once, and the result
+    functions, whose every name is an argument, a constant, an imported module or ``_stack``.
+    A layout's text that got into the code would show here as another statement or name."""
+    import ast
+
+    def refuse(problem):
+        raise RuntimeError(f"the generated module is not what was meant: {problem}")
+
+    tree = ast.parse(source)
+    body = list(tree.body)
+    if ast.get_docstring(tree, clean=False) != docstring:
+        refuse("its docstring differs")
+    constants, functions = set(), {}
+    for node in body[1:]:
+        if isinstance(node, ast.Import):
+            if {alias.name for alias in node.names} - modules or any(a.asname for a in node.names):
+                refuse(f"line {node.lineno} imports another module")
+        elif isinstance(node, ast.Assign):
+            target = node.targets[0]
+            if len(node.targets) != 1 or not isinstance(target, ast.Name):
+                refuse(f"line {node.lineno} is not one constant")
+            if target.id in constants:
+                refuse(f"{target.id} is assigned twice")
+            ast.literal_eval(node.value)  # ValueError if not a literal
+            constants.add(target.id)
+        elif isinstance(node, ast.FunctionDef):
+            functions[node.name] = node
+        else:
+            refuse(f"line {node.lineno} is a statement of another kind")
+    if set(functions) - {"_stack", *_FUNCTION_NAMES} or constants & set(functions):
+        refuse("it defines other names")
+    known = constants | modules | set(functions)
+    if any(hasattr(builtins, name) for name in constants):
+        refuse("a constant shadows a builtin")
+    for name, node in functions.items():
+        if name == "_stack":
+            continue
+        own = {argument.arg for argument in node.args.args}
+        if own & known or any(hasattr(builtins, argument) for argument in own):
+            refuse(f"an argument of {name} shadows a name of the module or a builtin")
+        for inner in ast.walk(node):  # a builtin, such as abs() for Abs, is not shadowed
+            if isinstance(inner, ast.Name) and not (
+                inner.id in own | known or hasattr(builtins, inner.id)
+            ):
+                refuse(f"{name} uses the unknown name {inner.id}")
 
 
 def latex_equations(model, derivation: str) -> str:
@@ -175,7 +361,7 @@ def latex_equations(model, derivation: str) -> str:
                     rf"F_{{{sp.latex(model.shape[i])} {sp.latex(model.shape[j])}}} &= "
                     f"{sp.latex(model.curvature[i, j])}"
                 )
-    lines = [f"% {line}" for line in _header_lines(model, derivation)]
+    lines = [f"% {plain_text(line)}" for line in _header_lines(model, derivation)]
     return "\n".join([*lines, *latex_align(rows, model)]) + "\n"
 
 
@@ -205,6 +391,9 @@ def _casadi_functions():
         sp.sinh: ca.sinh,
         sp.cosh: ca.cosh,
         sp.tanh: ca.tanh,
+        sp.asinh: ca.asinh,
+        sp.acosh: ca.acosh,
+        sp.atanh: ca.atanh,
         sp.exp: ca.exp,
         sp.log: ca.log,
         sp.Abs: ca.fabs,
@@ -212,6 +401,8 @@ def _casadi_functions():
         sp.atan2: ca.atan2,
         sp.Min: lambda *a: _fold(ca.fmin, a),
         sp.Max: lambda *a: _fold(ca.fmax, a),
+        real_functions.Min: lambda *a: _fold(ca.fmin, a),
+        real_functions.Max: lambda *a: _fold(ca.fmax, a),
     }
 
 
@@ -269,10 +460,11 @@ def to_casadi(expr, symbols: dict):
                     )
                 )
             return result
-        head = type(node)
-        if head in functions:
+        # by class, then its bases: curvedswim.real_functions' Abs is SymPy's Abs to CasADi
+        head = next((base for base in type(node).__mro__ if base in functions), None)
+        if head is not None:
             return functions[head](*[walk(a) for a in node.args])
-        raise ValueError(f"cannot translate {head.__name__} ({node}) to CasADi")
+        raise ValueError(f"cannot translate {type(node).__name__} ({node}) to CasADi")
 
     def walk_condition(condition):
         if condition == sp.true:

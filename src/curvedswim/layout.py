@@ -249,6 +249,7 @@ class Layout:
         if name not in SYMPY_FIELDS or parser is None:
             raise AttributeError(f"'{type(self).__name__}' object has no attribute {name!r}")
         parsed = parser.parsed()
+        check_continuous(parsed)
         for field in SYMPY_FIELDS:
             object.__setattr__(self, field, getattr(parsed, field))
         object.__delattr__(self, "_deferred")
@@ -286,8 +287,12 @@ class Layout:
 
         >>> load_layout("paper2022").shipped_name
         'paper2022'
+
+        A file's source never has this form (:func:`read_layout_text`), whatever the file's name.
         """
-        return self.source[: -len(SHIPPED)] if self.source.endswith(SHIPPED) else None
+        name = self.source[: -len(SHIPPED)]
+        shipped = self.source.endswith(SHIPPED) and "/" not in name and name in shipped_layouts()
+        return name if shipped else None
 
     @property
     def shape_symbols(self) -> tuple:
@@ -311,6 +316,10 @@ class Layout:
 def load_layout(name_or_path: str | Path) -> Layout:
     """Load a shipped layout by NAME, or any layout file by path.
 
+    A str that is exactly a shipped layout's name (``shipped_layouts()``) is that layout, even
+    where a file of that name exists; anything else, and every Path, is a file's path
+    (:func:`read_layout_text`).
+
     A text never loaded before is parsed and checked in full (every key, every expression, and
     :func:`~curvedswim.layout_box.check_on_surface` over the shape box); when all of that
     passes, the checks' results are kept in the model cache under the text's SHA-256
@@ -324,33 +333,131 @@ def load_layout(name_or_path: str | Path) -> Layout:
     try:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as problem:
-        raise LayoutError(source, "", f"not a valid TOML file ({problem})") from None
+        # tomllib's message is the problem and where; it can quote a key or a character, so it
+        # is cut short, never the file's text
+        what, at, where = str(problem).rpartition(" (at ")
+        what, where = (what, f" at {where[:-1]}") if at else (where, "")
+        what = what if len(what) <= 80 else what[:77] + "..."
+        raise LayoutError(source, "", f"not a valid TOML file ({what}{where})") from None
+    except RecursionError:
+        raise LayoutError(source, "", "not a valid TOML file (nested too deeply)") from None
     content_hash = hashlib.sha256(text.encode("utf-8")).hexdigest()
     parser = Parser(table, source)
     if model_cache.checks(content_hash) is not None:
         return parser.outline(content_hash)
     layout = dataclasses.replace(parser.parsed(), content_hash=content_hash)
+    check_continuous(layout)
     model_cache.store_checks(content_hash, check_on_surface(layout))
     return layout
 
 
 def read_layout_text(name_or_path) -> tuple[str, str]:
-    path = Path(name_or_path)
-    looks_like_path = path.suffix == ".toml" or len(path.parts) > 1
-    if not looks_like_path:
+    """(text, source) of a layout: the shipped one when ``name_or_path`` is a str that is
+    exactly a shipped layout's name (source ``NAME (shipped layout)``), else the file at that
+    path (source: the path as given; ``./`` in front when it would end like a shipped layout's
+    source, so that no file passes for one).
+
+    Only a regular file is read (not a FIFO, a device or a folder), and at most
+    ``limit("layout_bytes")`` of it; it must be UTF-8 (a byte-order mark is dropped).  A
+    message names the path and the problem, never the file's contents.
+    """
+    if isinstance(name_or_path, str) and name_or_path in shipped_layouts():
         shipped = resources.files("curvedswim") / "layouts" / f"{name_or_path}.toml"
-        if shipped.is_file():
-            return shipped.read_text(encoding="utf-8"), f"{name_or_path}{SHIPPED}"
+        return shipped.read_text(encoding="utf-8"), f"{name_or_path}{SHIPPED}"
+    path = Path(name_or_path)
+    source = str(path)
+    if source.endswith(SHIPPED) and "/" not in source:
+        source = f"./{source}"
+    if isinstance(name_or_path, str) and path.suffix != ".toml" and "/" not in name_or_path:
         if not path.exists():
             raise LayoutError(
-                str(name_or_path),
+                source,
                 "",
                 f"no such layout; shipped layouts are {', '.join(shipped_layouts())}, "
                 "or give a path to a .toml file",
             )
+    return _read_regular_file(path, source), source
+
+
+def _read_regular_file(path: Path, source: str) -> str:
+    """The text of the regular file ``path``, UTF-8, at most limit("layout_bytes") bytes;
+    LayoutError (naming ``source``) otherwise.  A FIFO, a device or a folder is refused before it
+    is read (and opened without blocking, in case it changed after the stat)."""
+    import os
+    import stat
+
+    from .limits import limit
+
+    cap = int(limit("layout_bytes"))
+
+    def refuse(problem):
+        raise LayoutError(source, "", problem) from None
+
+    def check(status):
+        if stat.S_ISDIR(status.st_mode):
+            refuse("is a folder, not a layout file")
+        if not stat.S_ISREG(status.st_mode):
+            refuse("is not a regular file (a FIFO, a device or a socket cannot be a layout)")
+        if status.st_size > cap:
+            refuse(
+                f"is {status.st_size} bytes; a layout file may be at most {cap} bytes "
+                "(set CURVEDSWIM_MAX_LAYOUT_BYTES to allow more)"
+            )
+
     try:
-        return path.read_text(encoding="utf-8"), str(path)
+        check(os.stat(path))
+        descriptor = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except FileNotFoundError:
-        raise LayoutError(str(path), "", "no such file") from None
-    except (OSError, UnicodeDecodeError) as problem:
-        raise LayoutError(str(path), "", f"cannot be read ({problem})") from None
+        refuse("no such file")
+    except OSError as problem:
+        refuse(f"cannot be read ({problem.strerror})")
+    with os.fdopen(descriptor, "rb") as file:
+        check(os.fstat(file.fileno()))
+        data = file.read(cap + 1)
+    if len(data) > cap:  # it grew after the stat
+        refuse(f"is more than {cap} bytes; a layout file may be at most {cap} bytes")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as problem:
+        refuse(f"is not UTF-8 text (byte {problem.start + 1} is not valid)")
+
+
+def check_continuous(layout: Layout):
+    """Refuse a point mass whose position jumps as the shape changes: ``sign`` of an expression in
+    the shape variables in its coordinates, or of the profile coordinate in a surface of
+    revolution's profile.  A jump has no velocity, so no momentum coupling A(s) exists across
+    it; Abs, Min and Max are continuous and are allowed (their kinks are a set of measure zero,
+    see :mod:`curvedswim.real_functions`).  LayoutError names the mass and the key."""
+    import sympy as sp
+
+    from .expressions import shorten
+
+    def first_jump(expr, variables):
+        for node in sp.preorder_traversal(expr):
+            if isinstance(node, sp.sign) and node.args[0].free_symbols & variables:
+                return node
+        return None
+
+    def refuse(key, node, what):
+        raise layout.error(
+            key,
+            f"sign({shorten(str(node.args[0]))}) jumps where its argument changes sign, so "
+            f"{what} would jump and could have no velocity there: a position must be "
+            "continuous in the shape; write it with Abs, Min, Max or a smooth function",
+        )
+
+    shape = set(layout.shape_symbols)
+    for index, mass in enumerate(layout.masses):
+        for key, expr in mass.coordinates.items():
+            components = list(expr) if key == "position" else [expr]
+            for axis, component in enumerate(components):
+                node = first_jump(component, shape)
+                if node is not None:
+                    where = f"{key}[{axis}]" if key == "position" else key
+                    refuse(f"mass[{index}] ({mass.name}).{where}", node, "the mass")
+    if layout.surface.kind == "revolution":
+        u, rho, z = layout.profile_curve
+        for key, expr in (("rho", rho), ("z", z)):
+            node = first_jump(expr, {u})
+            if node is not None:
+                refuse(f"surface.{key}", node, "the profile, and a mass moving along it,")

@@ -47,10 +47,13 @@ __all__ = ["Parser", "callable_functions", "functions", "profile_curve"]
 
 @cache
 def functions() -> dict:
-    """name -> the SymPy function (or constant) of FUNCTION_NAMES (SymPy imported here)."""
+    """name -> the SymPy function (or constant) of FUNCTION_NAMES (SymPy imported here); Abs,
+    sign, Min and Max differentiate as real functions (:mod:`curvedswim.real_functions`)."""
     import sympy as sp
 
-    return {name: getattr(sp, name) for name in FUNCTION_NAMES}
+    from .real_functions import REAL_FUNCTIONS
+
+    return {name: REAL_FUNCTIONS.get(name) or getattr(sp, name) for name in FUNCTION_NAMES}
 
 
 @cache

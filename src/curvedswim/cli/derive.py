@@ -21,13 +21,14 @@ def add_parser(commands):
         "--write",
         action="store_true",
         help="write the layout's generated files (a NumPy module and LaTeX) into --out DIR, or for "
-        "a shipped layout in a source checkout into its generated/",
+        "a shipped layout (given by its name) in a source checkout into its generated/",
     )
     parser.add_argument(
         "--out",
         metavar="DIR",
         type=Path,
-        help="with --write: the folder to write into (default: the checkout's generated/)",
+        help="with --write: the folder to write into (default, for a shipped layout only: the "
+        "checkout's generated/)",
     )
     parser.set_defaults(run=run)
 
@@ -38,6 +39,12 @@ def run(options) -> int:
     if options.out is not None and not options.write:
         raise BadInput("--out is used with --write")
     swimmer = Swimmer.from_layout(options.layout)
+    if options.write and options.out is None and swimmer.layout.shipped_name is None:
+        # only a shipped layout, chosen by its name, writes into the checkout's generated/
+        raise BadInput(
+            f"--write of the layout file {options.layout}: give --out DIR to choose where its "
+            "files go (without --out, --write is for a shipped layout, given by its name)"
+        )
     if options.json:
         print_json(swimmer.summary())
     elif options.latex:

@@ -11,7 +11,7 @@ NAME the derivation gives
 
 import sympy as sp
 
-from ..codegen import latex_align, regenerate_command
+from ..codegen import latex_align, plain_text, regenerate_command
 from ..files import safe_file_name
 from ..layout import Layout, load_layout, shipped_layouts
 from ..symbolic import SO3Dynamics
@@ -85,5 +85,5 @@ def derive(name_or_path) -> dict:
             "The z axis does not decouple: A and F are long; evaluate them with "
             "curvedswim.so3.SO3Model."
         )
-    lines = [f"% {line}" for line in header] + latex_align(rows, model)
+    lines = [f"% {plain_text(line)}" for line in header] + latex_align(rows, model)
     return {f"{safe_file_name(layout.name)}_so3.tex": "\n".join(lines) + "\n"}
