@@ -235,6 +235,14 @@ def singular_point(layout: Layout, expr: sp.Expr, samples: np.ndarray):
     real over the whole box.  See the module docstring for how the box is searched."""
     import sympy as sp
 
+    guarded = (sp.log, sp.tan, sp.asin, sp.acos, sp.acosh, sp.atanh, sp.atan2)
+    shape = set(layout.shape_symbols)
+    if not any(
+        node.free_symbols & shape
+        and (not isinstance(node, sp.Pow) or not (node.exp.is_integer and node.exp.is_nonnegative))
+        for node in expr.atoms(sp.Pow, *guarded)
+    ):
+        return None  # no denominator, root or guarded function of the shape: nothing to search
     expr = expr.subs(layout.values)
     symbols = layout.shape_symbols
     real = {symbol: sp.Dummy(symbol.name, real=True) for symbol in symbols}
