@@ -9,9 +9,16 @@ writes it.  ``manifest.json`` holds the table's header, ``points`` (each grid po
 atomically (:func:`curvedswim.files.write_atomic`) as each chunk finishes, the chunk
 before the manifest, so a killed process loses only the chunks it had not finished; a
 chunk file written but not yet in the manifest is adopted on resume when every row's hash
-checks.  On resume a chunk file that cannot be used (unreadable, wrong columns, a cell the
-writer cannot have written, a digest or point hash that does not match) is named in a
-warning and its points are run again.  The table is assembled from the rows, atomically.
+checks.  On resume a chunk file that cannot be used (unreadable, not UTF-8, a CSV field over
+csv.field_size_limit, wrong columns, a cell the writer cannot have written, a digest or point
+hash that does not match) is named in a warning and its points are run again.  The table is
+assembled from the rows, atomically.
+
+A manifest is confined to its folder: only names of the form the store writes
+(:data:`CHUNK_NAME`, no separator, no ``..``) are read; any other name is one warning and is
+left out of the rewritten manifest.  A chunk file (and the manifest) is read only if it is a
+regular file, not a symbolic link, of bounded size (the limits chunk_bytes and
+manifest_bytes): a FIFO or a link to /dev/zero is warned about and rerun, never waited on.
 """
 
 from __future__ import annotations
@@ -21,17 +28,24 @@ import hashlib
 import io
 import json
 import math
+import os
+import re
+import stat
 import time
 import warnings
 from pathlib import Path
 
-from .files import write_atomic
+from .files import NotRegularFile, read_regular, write_atomic
 from .grid import point_hash, result_columns
+from .limits import limit
 from .sweep import FLOAT_CELL, SweepError, check_cells, header_differences
 
 __all__ = ["ChunkStore", "ChunkWarning", "parquet_available"]
 
 MANIFEST = "manifest.json"
+# The names ChunkStore.write gives chunk files, and the only ones a resume reads: a plain
+# name in the store's folder, never a path (a manifest naming ../x or /x is not followed).
+CHUNK_NAME = re.compile(r"chunk-[0-9a-f]{24}\.(csv|parquet)")
 # The manifest is rewritten after every chunk while it lists at most EVERY_CHUNK points, then
 # at most every MANIFEST_SECONDS (a 10^6-point manifest is ~110 MB): a chunk file not yet in
 # it is adopted on resume, so the throttle loses nothing.
@@ -81,11 +95,24 @@ class ChunkStore:
         """Read the manifest (SweepError if it records another study, naming what differs)
         and every usable chunk file; returns the warnings about the files not used."""
         try:
-            manifest = json.loads(self.manifest_path.read_text(encoding="utf-8"))
+            text = read_regular(
+                self.manifest_path, int(limit("manifest_bytes")), follow_links=False
+            ).decode("utf-8")
+            manifest = json.loads(text)
             if not isinstance(manifest, dict) or not isinstance(manifest.get("header"), dict):
                 raise ValueError("no header")
-        except (OSError, UnicodeDecodeError, ValueError) as problem:
-            raise SweepError(f"{self.manifest_path}: not a chunk manifest ({problem})") from None
+        except NotRegularFile as problem:
+            raise SweepError(f"{self.manifest_path}: {problem}; remove it") from None
+        except OSError as problem:
+            raise SweepError(f"{self.manifest_path}: cannot be read ({problem.strerror})") from None
+        except UnicodeDecodeError as problem:
+            raise SweepError(
+                f"{self.manifest_path}: not a chunk manifest (byte {problem.start + 1} is not "
+                "UTF-8)"
+            ) from None
+        except (ValueError, RecursionError) as problem:
+            reason = problem.msg if isinstance(problem, json.JSONDecodeError) else problem
+            raise SweepError(f"{self.manifest_path}: not a chunk manifest ({reason})") from None
         differences = header_differences(manifest["header"], self.header)
         if differences:
             raise SweepError(
@@ -93,18 +120,28 @@ class ChunkStore:
                 "choose another --out or drop --resume"
             )
         listed = manifest.get("files") if isinstance(manifest.get("files"), dict) else {}
-        problems = []
-        names = sorted(set(listed) | {p.name for p in self.folder.glob("chunk-*.*")})
-        for name in names:
+        problems = [
+            f"{self.manifest_path}: names {_shown_name(name)}, which is not a chunk file of "
+            f"{self.folder} (chunk-<hash>.csv or .parquet); it is not read, its points are run "
+            "again"
+            for name in sorted(map(str, listed))
+            if not CHUNK_NAME.fullmatch(name)
+        ]
+        found = {p.name for p in self.folder.glob("chunk-*.*") if CHUNK_NAME.fullmatch(p.name)}
+        for name in sorted({name for name in listed if CHUNK_NAME.fullmatch(name)} | found):
             path = self.folder / name
             try:
-                content = path.read_bytes()
+                content = read_regular(path, int(limit("chunk_bytes")), follow_links=False)
                 digest = hashlib.sha256(content).hexdigest()
                 if name in listed and listed[name] != digest:
                     raise SweepError("its SHA-256 is not the manifest's")
                 rows = self._checked_rows(path, content)
+            except FileNotFoundError:
+                problems.append(f"{path}: is in the manifest but missing; its points are run again")
+                continue
             except (OSError, SweepError) as problem:
-                problems.append(f"{path}: {problem}; its points are run again")
+                reason = getattr(problem, "strerror", None) or problem  # no "[Errno 13] path"
+                problems.append(f"{path}: {reason}; its points are run again")
                 continue
             self._add(name, digest, rows)
         for text in problems:
@@ -116,8 +153,15 @@ class ChunkStore:
             rows = _parquet_rows(content)
             found = tuple(rows[0]) if rows else self.columns
         else:
-            reader = csv.DictReader(io.StringIO(content.decode("utf-8", "strict")))
-            rows = list(reader)
+            try:
+                reader = csv.DictReader(io.StringIO(content.decode("utf-8", "strict")))
+                rows = list(reader)
+            except UnicodeDecodeError as problem:
+                raise SweepError(f"byte {problem.start + 1} is not UTF-8 text") from None
+            except csv.Error as problem:  # a field over csv.field_size_limit, a NUL byte, ...
+                raise SweepError(
+                    f"line {reader.line_num} is not CSV a chunk holds ({problem})"
+                ) from None
             found = tuple(reader.fieldnames or ())
         if found != self.columns:
             raise SweepError(f"the columns must be {','.join(self.columns)}")
@@ -166,6 +210,7 @@ class ChunkStore:
             writer.writeheader()
             writer.writerows(rows)
             content = buffer.getvalue().encode("utf-8")
+        _unlink_unless_regular(self.folder / name)
         write_atomic(self.folder / name, content)
         self._add(name, hashlib.sha256(content).hexdigest(), rows)
         self.unsaved = True
@@ -194,6 +239,22 @@ class ChunkStore:
         shown = [{column: row[column] for column in self.columns[1:]} for row in rows]
         write_table(Path(path), self.header, shown, self.columns[1:])
         return shown
+
+
+def _unlink_unless_regular(path: Path):
+    """Remove a symbolic link, FIFO, socket or device node found where a chunk file goes (a
+    resume refused to read it): the new chunk replaces the name, not what it points to."""
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        return
+    if not stat.S_ISREG(mode) and not stat.S_ISDIR(mode):
+        path.unlink(missing_ok=True)
+
+
+def _shown_name(name: str) -> str:
+    """A file name from a manifest, quoted (control characters escaped) and cut to 60 chars."""
+    return repr(name if len(name) <= 60 else name[:57] + "...")
 
 
 def _parquet_bytes(rows: list, columns) -> bytes:

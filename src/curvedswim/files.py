@@ -5,25 +5,34 @@ sees a half-written file and an interrupted run leaves the previous file intact.
 An output path that cannot be written -- a folder, a device, a pipe, a full disk,
 an unwritable folder -- is an :class:`OutputError` naming the path and the problem;
 :func:`check_output` and :func:`distinct_outputs` find most of them before a long
-computation starts instead of after it.
+computation starts instead of after it.  A temporary file carries the writing process's
+pid and host in its name, so the next write to the same path removes the ones a killed
+process left (:func:`write_atomic`).  :func:`read_regular` reads a file whole only when it
+is a regular file of bounded size (never a FIFO or a device, optionally never a link).
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import re
 import stat
 import tempfile
+import time
 from pathlib import Path
 
 __all__ = [
+    "NotRegularFile",
     "OutputError",
     "check_output",
+    "columns_csv_text",
     "csv_lines",
     "csv_table",
     "distinct_outputs",
     "figure_formats",
     "new_figure",
+    "read_regular",
+    "remove_stale_temporaries",
     "safe_file_name",
     "save_figure",
     "stale_generated",
@@ -38,6 +47,16 @@ class OutputError(ValueError):
     """An output path that cannot be written; the message, one line, names the path (and the
     command-line flag that gave it, when known) and the problem."""
 
+
+class NotRegularFile(OSError):
+    """A file :func:`read_regular` will not read: not a regular file (a FIFO, a device, a
+    folder, a symbolic link when links are not followed) or larger than allowed.  The
+    message, one line, says which."""
+
+
+# A temporary file of write_atomic left this long untouched is stale whoever made it: its
+# writer is gone or its pid was reused (a write of even a GB-sized table takes seconds).
+STALE_SECONDS = 3600.0
 
 _FILE_KINDS = (
     (stat.S_ISDIR, "a folder"),
@@ -98,15 +117,74 @@ def _existing_ancestor(folder: Path, label: str) -> Path:
     return folder
 
 
+def _host_tag() -> str:
+    """This machine's name as it goes into a temporary file's name: letters, digits and -."""
+    return re.sub(r"[^A-Za-z0-9-]", "-", os.uname().nodename)[:40]
+
+
+def _process_gone(pid: int) -> bool:
+    """Whether no process ``pid`` runs on this machine (one of another user's still runs)."""
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except OSError:  # PermissionError: it exists, and is not ours
+        return False
+    return False
+
+
+def remove_stale_temporaries(target: Path) -> list:
+    """Remove the temporary files that writes to ``target`` left behind: those named
+    ``.NAME.PID@HOST.XXXXXXXX.tmp`` whose process (on this host) is gone, and any of
+    ``.NAME.[PID@HOST.]XXXXXXXX.tmp`` untouched for :data:`STALE_SECONDS` (a pid may be
+    reused; older versions put no pid in the name).  Returns the paths removed; a file that
+    cannot be examined or removed is left alone (cleaning is a courtesy, not the write)."""
+    pattern = re.compile(
+        rf"\.{re.escape(target.name)}\.(?:(?P<pid>[0-9]+)@(?P<host>[A-Za-z0-9-]*)\.)?"
+        r"[a-z0-9_]{8}\.tmp"
+    )
+    host, removed = _host_tag(), []
+    try:
+        entries = list(os.scandir(target.parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        found = pattern.fullmatch(entry.name)
+        if found is None:
+            continue
+        try:
+            status = entry.stat(follow_symlinks=False)
+            if not stat.S_ISREG(status.st_mode):
+                continue
+            pid = int(found["pid"]) if found["pid"] else None
+            gone = (
+                pid is not None
+                and pid != os.getpid()
+                and found["host"] == host
+                and _process_gone(pid)
+            )
+            if gone or time.time() - status.st_mtime > STALE_SECONDS:
+                os.unlink(entry.path)
+                removed.append(Path(entry.path))
+        except OSError:
+            continue
+    return removed
+
+
 def write_atomic(path: Path, content):
     """Write ``content`` (str, or bytes) to ``path`` so a reader never sees a half-written file.
 
-    The content goes to a temporary file in the same folder, which then replaces ``path``
-    in one rename.  A symbolic link at ``path`` stays a link: its target is replaced.  An
-    existing file keeps its permission bits; a new one gets 0666 less the umask, as open()
-    would.  A missing parent folder is created.  Anything that is not a regular file at
-    ``path`` is refused, and every failure (a full disk, a read-only or unwritable folder, ...)
-    is an :class:`OutputError` naming ``path``, with the temporary file removed.
+    The content goes to a temporary file ``.NAME.PID@HOST.XXXXXXXX.tmp`` in the same
+    folder, which then replaces ``path`` in one rename; the temporary files of earlier
+    writes to ``path`` whose process was killed are removed first
+    (:func:`remove_stale_temporaries`).  A symbolic link at ``path`` stays a link: its
+    target is replaced.  An existing file keeps its permission bits; a new one gets 0666
+    less the umask, as open() would.  A missing parent folder is created.  Anything that is
+    not a regular file at ``path`` is refused, and every failure (a full disk, a read-only
+    or unwritable folder, ...) is an :class:`OutputError` naming ``path``, with the
+    temporary file removed.
     """
     path = Path(path)
     target, existing = _write_target(path, str(path))
@@ -125,10 +203,11 @@ def write_atomic(path: Path, content):
         umask = os.umask(0)
         os.umask(umask)
         mode = 0o666 & ~umask
+    remove_stale_temporaries(target)
     temporary = None
     try:
         handle, temporary = tempfile.mkstemp(
-            dir=target.parent, prefix=f".{target.name}.", suffix=".tmp"
+            dir=target.parent, prefix=f".{target.name}.{os.getpid()}@{_host_tag()}.", suffix=".tmp"
         )
         stream = (
             os.fdopen(handle, "wb")
@@ -149,6 +228,28 @@ def write_atomic(path: Path, content):
         if isinstance(error, OSError):
             raise OutputError(f"{path}: cannot be written ({error.strerror or error})") from None
         raise
+
+
+def read_regular(path, most: int, *, follow_links: bool = True) -> bytes:
+    """The bytes of the file ``path``, read only if it is a regular file of at most ``most``
+    bytes; else :class:`NotRegularFile` (a FIFO would block the read, a device such as
+    /dev/zero would fill the memory).  With ``follow_links`` False a symbolic link is
+    refused too, not followed.  Other failures are the OSError of the system call."""
+    flags = os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC | (0 if follow_links else os.O_NOFOLLOW)
+    try:
+        descriptor = os.open(path, flags)  # O_NONBLOCK: opening a FIFO does not wait
+    except OSError as error:
+        if error.errno == errno.ELOOP and not follow_links:
+            raise NotRegularFile("is a symbolic link, which is not followed") from None
+        raise
+    with os.fdopen(descriptor, "rb") as stream:
+        status = os.fstat(descriptor)
+        if not stat.S_ISREG(status.st_mode):
+            raise NotRegularFile(f"is {_kind(status.st_mode)}, not a regular file")
+        content = stream.read(most + 1)  # st_size may lie (a file that grows)
+    if max(status.st_size, len(content)) > most:
+        raise NotRegularFile(f"is larger than the {most} bytes allowed")
+    return content
 
 
 def figure_formats() -> dict:
@@ -175,7 +276,9 @@ def check_output(path, flag: str | None = None, *, figure: bool = False) -> None
     :func:`save_figure`) would certainly fail on ``path`` later, so that a bad output path
     stops a command before its computation rather than after it.
 
-    The path must be absent or a regular file (or a symbolic link to one), its nearest
+    ``-`` (standard output to Unix tools) is refused rather than taken for a file named
+    ``-``; a verb that can print an output handles ``-`` before calling this.  The path
+    must be absent or a regular file (or a symbolic link to one), its nearest
     existing ancestor a folder this process may write in, and a figure's suffix a format
     Matplotlib writes.  ``flag`` (e.g. ``"--csv"``) is named in the message.
 
@@ -188,6 +291,8 @@ def check_output(path, flag: str | None = None, *, figure: bool = False) -> None
     """
     path = Path(path)
     label = _label(path, flag)
+    if str(path) == "-":
+        raise OutputError(f"{label}: this output cannot go to standard output ('-'); name a file")
     target, _ = _write_target(path, label)
     folder = _existing_ancestor(target.parent, label)
     if not os.access(folder, os.W_OK | os.X_OK):
@@ -219,14 +324,20 @@ def distinct_outputs(named_paths: dict) -> None:
         seen[resolved] = (flag, path)
 
 
-def write_columns_csv(path, columns: dict):
-    """Write named columns (name -> array (N,)) as a CSV with a header line, every number
-    to full precision (17 significant digits), atomically."""
+def columns_csv_text(columns: dict) -> str:
+    """Named columns (name -> array (N,)) as CSV text with a header line, every number to
+    full precision (17 significant digits)."""
     import numpy as np
 
     rows = np.column_stack([np.asarray(values, dtype=float) for values in columns.values()])
     lines = [",".join(columns)] + [",".join(f"{value:.17g}" for value in row) for row in rows]
-    write_atomic(path, "\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"
+
+
+def write_columns_csv(path, columns: dict):
+    """Write named columns (name -> array (N,)) as a CSV with a header line
+    (:func:`columns_csv_text`), atomically."""
+    write_atomic(path, columns_csv_text(columns))
 
 
 def write_npz(path, arrays: dict, settings: dict):

@@ -26,6 +26,15 @@ DEFAULT_LIMITS = {
     # cycles of an animation: at most 400 frames are drawn by default, so more cycles than
     # that show less than a frame each, after a long simulation
     "cycles": 400,
+    # bytes of a sweep table read on resume: 100 000 values (the most a sweep takes) at
+    # 107-112 bytes a row (measured, paper2022; <= ~190 if every cell has 17 digits): <= 19 MB
+    "table_bytes": 2**28,
+    # bytes of one grid chunk file read on resume: a chunk is at most one grid line
+    # (100 000 points) at 176-179 bytes a row (measured, two parameters): ~18 MB
+    "chunk_bytes": 2**28,
+    # bytes of a grid's chunk manifest read on resume: ~147 bytes a point (measured), so
+    # ~7e6 points, above grid_points
+    "manifest_bytes": 2**30,
     # bytes of a layout file read: the shipped ones are 1.2-2.3 kB; 64 masses with three
     # coordinates of the longest expression allowed (10 000 characters) are ~2 MB
     "layout_bytes": 4 * 2**20,

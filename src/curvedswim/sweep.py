@@ -14,8 +14,9 @@ after a first comment line ``# curvedswim sweep {JSON}`` that holds the layout
 gait's content hash), the parameter, the fixed settings and the package
 ``version``, so a resumed sweep can check that it continues the same study:
 the same model, not merely the same names.  While a sweep writes a table it
-holds an advisory lock on ``.NAME.lock`` beside it, so a second sweep of the
-same table is refused instead of overwriting the first one's rows.
+holds an advisory lock on ``.NAME.lock`` beside the real file (symbolic links
+resolved), so a second sweep of the same table -- also when named through a link --
+is refused instead of overwriting the first one's rows.
 
 ``steady=True`` (``sweep --steady``): rows from periodic orbits, any friction law, with
 STEADY_COLUMNS (:mod:`curvedswim.sweep_steady`); steady and transient never resume each other.
@@ -24,12 +25,14 @@ STEADY_COLUMNS (:mod:`curvedswim.sweep_steady`); steady and transient never resu
 from __future__ import annotations
 
 import csv
+import errno
 import fcntl
 import io
 import json
 import math
 import os
 import re
+import stat
 import time
 from contextlib import contextmanager
 from functools import partial
@@ -39,7 +42,8 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .files import new_figure, save_figure, write_atomic
+from .files import new_figure, read_regular, save_figure, write_atomic
+from .limits import limit
 from .scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
 from .simulate import fixed_step_grid, steady_state
 from .sweep_march import checked_runs, sweep_march
@@ -250,6 +254,16 @@ def read_table(path, *, steps: int | None = None, t_end: float | None = None) ->
     header = _parse_header(path, lines[0] if lines else "")
     columns = STEADY_COLUMNS if header.get("steady") is True else COLUMNS
     reader = csv.DictReader(lines[1:])
+    try:
+        return header, _checked_rows(path, reader, columns, steps, t_end)
+    except csv.Error as problem:  # a field over csv.field_size_limit, a NUL byte, ...
+        raise SweepError(
+            f"{path}: line {reader.line_num + 1} is not CSV a sweep writes ({problem})"
+        ) from None
+
+
+def _checked_rows(path: Path, reader: csv.DictReader, columns, steps, t_end) -> list:
+    """The rows of ``reader`` (the table after its header line), every cell checked."""
     if reader.fieldnames is None or tuple(reader.fieldnames) != columns:
         raise SweepError(f"{path}: line 2: the columns must be {','.join(columns)}")
     rows, lines_of_values = [], {}
@@ -268,25 +282,35 @@ def read_table(path, *, steps: int | None = None, t_end: float | None = None) ->
             )
         lines_of_values[value] = number
         rows.append(row)
-    return header, rows
+    return rows
 
 
 def read_header(path) -> dict:
     """The header of a sweep table (its first line), without reading the rows."""
     path = Path(path)
-    try:
-        with path.open(encoding="utf-8") as stream:
-            first_line = stream.readline().rstrip("\r\n")
-    except (OSError, UnicodeDecodeError) as problem:
-        raise SweepError(f"cannot read the sweep table {path}: {problem}") from None
-    return _parse_header(path, first_line)
+    return _parse_header(path, _table_text(path).partition("\n")[0].rstrip("\r"))
 
 
 def _table_text(path: Path) -> str:
+    """The text of a sweep table: a regular file (a FIFO or a device is refused, not read) of
+    at most the limit table_bytes, in UTF-8."""
     try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as problem:
-        raise SweepError(f"cannot read the sweep table {path}: {problem}") from None
+        return _decoded(path, read_regular(path, int(limit("table_bytes"))))
+    except OSError as problem:
+        raise SweepError(f"cannot read the sweep table {path}: {_reason(problem)}") from None
+
+
+def _decoded(path: Path, content: bytes) -> str:
+    try:
+        return content.decode("utf-8")
+    except UnicodeDecodeError as problem:
+        raise SweepError(
+            f"{path}: byte {problem.start + 1} is not UTF-8 text, so not a table a sweep wrote"
+        ) from None
+
+
+def _reason(problem: OSError) -> str:
+    return problem.strerror or str(problem)
 
 
 def _parse_header(path: Path, line: str) -> dict:
@@ -534,40 +558,65 @@ def table_lock(path: Path | None):
     """Hold an exclusive advisory lock (flock) on ``.NAME.lock`` beside the table ``path``
     while the block runs; SweepError naming the holder's pid if another sweep has it.
 
-    The table is replaced by rename at every write, so it cannot carry the lock
-    itself.  The lock file is removed on release, while still locked; a sweep that
-    locked a file just removed notices (its inode is no longer the path's) and
-    locks the new one, so two sweeps never both hold a lock.
+    The lock belongs to the real file (``os.path.realpath``): a table named through a
+    symbolic link, or in a folder reached through one, takes the same lock as the table
+    named directly.  The table is replaced by rename at every write, so it cannot carry
+    the lock itself.  The lock file is removed on release, while still locked; a sweep
+    that locked a file just removed notices (its device and inode are no longer the
+    path's) and locks the new one, so two sweeps never both hold a lock.  A lock file
+    left by a killed sweep holds no lock (the kernel drops it with the process): the
+    next sweep takes it and removes it on release.  A lock path that is a symbolic link
+    or not a regular file is refused rather than followed.
     """
     if path is None:
         yield
         return
-    lock_path = path.parent / f".{path.name}.lock"
-    lock_path.parent.mkdir(parents=True, exist_ok=True)
+    real = Path(os.path.realpath(path))
+    lock_path = real.parent / f".{real.name}.lock"
+    try:
+        lock_path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise SweepError(
+            f"{path}: cannot create the folder {lock_path.parent} ({error.strerror})"
+        ) from None
     while True:
-        descriptor = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            descriptor = os.open(
+                lock_path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o644
+            )
+        except OSError as error:
+            reason = "it is a symbolic link" if error.errno == errno.ELOOP else error.strerror
+            raise SweepError(
+                f"{path}: cannot open its lock file {lock_path} ({reason}); remove it"
+            ) from None
+        locked = os.fstat(descriptor)
+        if not stat.S_ISREG(locked.st_mode):
+            os.close(descriptor)
+            raise SweepError(f"{path}: its lock file {lock_path} is not a regular file; remove it")
         try:
             fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            holder = os.read(descriptor, 32).decode("ascii", "replace").strip() or "unknown"
+            holder = os.read(descriptor, 32).decode("ascii", "replace").strip()
             os.close(descriptor)
+            holder = holder if holder.isdigit() else "unknown"
             raise SweepError(
                 f"{path} is being written by another sweep (pid {holder}); wait for it or "
                 "choose another --out"
             ) from None
         try:
-            current = os.stat(lock_path).st_ino == os.fstat(descriptor).st_ino
+            now = os.stat(lock_path, follow_symlinks=False)
+            current = (now.st_dev, now.st_ino) == (locked.st_dev, locked.st_ino)
         except FileNotFoundError:
             current = False
         if current:
             break
-        os.close(descriptor)
+        os.close(descriptor)  # the file was removed (and maybe made anew) meanwhile
     try:
         os.ftruncate(descriptor, 0)
         os.write(descriptor, f"{os.getpid()}\n".encode("ascii"))
         yield
     finally:
-        lock_path.unlink(missing_ok=True)
+        lock_path.unlink(missing_ok=True)  # before unlocking: a waiter then sees a new inode
         os.close(descriptor)
 
 

@@ -22,6 +22,7 @@ __all__ = [
     "layout_argument",
     "print_json",
     "scenario_from",
+    "to_stdout",
     "verb_parser",
 ]
 
@@ -111,12 +112,28 @@ def scenario_from(options):
     )
 
 
-def check_outputs(options, files=(), figures=()):
+def to_stdout(path) -> bool:
+    """Whether an output flag's value is ``-``: standard output, as Unix tools take it."""
+    return path is not None and str(path) == "-"
+
+
+def check_outputs(options, files=(), figures=(), printable=()):
     """Before any work: the output flags (attribute names of ``options``) name distinct paths
-    that can be written, and figures have a suffix Matplotlib writes (OutputError if not)."""
-    from ..files import check_output, distinct_outputs
+    that can be written, and figures have a suffix Matplotlib writes (OutputError if not).
+
+    ``-`` is standard output for the flags in ``printable`` (text outputs the verb can
+    print), refused with one line for the others (binary ones, say) and when ``--json``
+    prints to standard output too."""
+    from ..files import OutputError, check_output, distinct_outputs
 
     flags = {name: getattr(options, name) for name in (*files, *figures)}
+    printed = [name for name in printable if to_stdout(flags.get(name))]
+    if printed and getattr(options, "json", False):
+        flag = f"--{printed[0].replace('_', '-')}"
+        raise OutputError(
+            f"{flag} - and --json both print to standard output; name a file for {flag}"
+        )
+    flags = {name: path for name, path in flags.items() if name not in printed}
     distinct_outputs({f"--{name.replace('_', '-')}": path for name, path in flags.items()})
     for name, path in flags.items():
         if path is not None:

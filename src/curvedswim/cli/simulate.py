@@ -7,9 +7,18 @@ Coulomb friction and tilt; RK4 with dt = 0.01 s (--method euler alone is the pap
 
 from __future__ import annotations
 
+import os
+import sys
 from pathlib import Path
 
-from .common import add_scenario_flags, check_outputs, print_json, scenario_from, verb_parser
+from .common import (
+    add_scenario_flags,
+    check_outputs,
+    print_json,
+    scenario_from,
+    to_stdout,
+    verb_parser,
+)
 
 
 def add_parser(commands):
@@ -18,7 +27,12 @@ def add_parser(commands):
         parser, ("gait", "environment", "integrator", "tolerances", "duration", "start")
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--csv", type=Path, metavar="F", help="write the trajectory as CSV")
+    parser.add_argument(
+        "--csv",
+        type=Path,
+        metavar="F",
+        help="write the trajectory as CSV (- prints it, and the summary goes to stderr)",
+    )
     parser.add_argument("--npz", type=Path, metavar="F", help="write the trajectory as NPZ")
     parser.add_argument("--plot", type=Path, metavar="F", help="plot phi, phi_bar and L against t")
     parser.add_argument(
@@ -32,7 +46,7 @@ def add_parser(commands):
 def run(options) -> int:
     from ..swimmer import Swimmer
 
-    check_outputs(options, files=("csv", "npz"), figures=("plot",))
+    check_outputs(options, files=("csv", "npz"), figures=("plot",), printable=("csv",))
     scenario = scenario_from(options)
     swimmer = Swimmer.from_layout(options.layout)
     gait = scenario.build_gait(swimmer.layout)
@@ -56,13 +70,23 @@ def run(options) -> int:
             "phi_bar_end_averaged_model": float(averaged.phi_bar[-1]),
         }
         plot_lines = theory.comparison_lines(averaged)
-    for path, write in ((options.csv, trajectory.to_csv), (options.npz, trajectory.to_npz)):
-        if path is not None:
-            write(path)
+    printed = to_stdout(options.csv)
+    if options.csv is not None and not printed:
+        trajectory.to_csv(options.csv)
+    if options.npz is not None:
+        trajectory.to_npz(options.npz)
     if options.plot is not None:
         trajectory.plot(options.plot, **plot_lines)
     if options.json:
         print_json(result)
-    else:
-        print(trajectory.describe(swimmer.name))
+    else:  # with --csv - standard output is the table's alone
+        print(trajectory.describe(swimmer.name), file=sys.stderr if printed else sys.stdout)
+    if printed:
+        from ..files import columns_csv_text
+
+        try:
+            sys.stdout.write(columns_csv_text(trajectory.columns()))
+            sys.stdout.flush()
+        except BrokenPipeError:  # the reader (head, say) stopped early: quietly, as Unix tools
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return 0
