@@ -2,6 +2,7 @@
 when the layout is loaded, and one that only a gait outside the box reaches is refused before
 the run, both as one line naming where."""
 
+import hashlib
 import math
 import re
 from importlib import resources
@@ -61,7 +62,7 @@ def test_the_issues_layout_is_refused_at_load(tmp_path):
     found = float(re.search(r"theta_v=([-0-9.e]+)", message).group(1))
     assert found == pytest.approx(POLE, abs=1e-4)  # the point is named, rounded to 4 digits
     # a failed check stores no record, so a second load checks (and refuses) again
-    digest = __import__("hashlib").sha256(path.read_bytes()).hexdigest()
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
     assert model_cache.checks(digest) is None
     with pytest.raises(LayoutError, match="vanishes"):
         load_layout(path)
