@@ -45,7 +45,6 @@ import hmac
 import os
 import re
 import stat
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -90,6 +89,7 @@ def _private(folder: Path, problem: str, fix: str, where: str | None = None) -> 
     made and warned about once per process and folder."""
     import atexit
     import shutil
+    import tempfile
 
     named = str(folder)
     if named not in _REPLACED:
@@ -355,6 +355,8 @@ class ContentStore:
         secret = _secret(root)
         if secret is None:
             return None
+        import tempfile
+
         path = folder / f"{key}_{self._tag(secret, key, data)}.{ext}"
         temporary = None
         try:
