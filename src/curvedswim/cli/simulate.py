@@ -7,7 +7,6 @@ Coulomb friction and tilt; RK4 with dt = 0.01 s (--method euler alone is the pap
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -84,9 +83,5 @@ def run(options) -> int:
     if printed:
         from ..files import columns_csv_text
 
-        try:
-            sys.stdout.write(columns_csv_text(trajectory.columns()))
-            sys.stdout.flush()
-        except BrokenPipeError:  # the reader (head, say) stopped early: quietly, as Unix tools
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        sys.stdout.write(columns_csv_text(trajectory.columns()))  # a closed pipe: main's 141
     return 0
