@@ -30,7 +30,7 @@ def cache(tmp_path, monkeypatch):
     monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path / "cache"))
     monkeypatch.delenv("CURVEDSWIM_NO_MODEL_CACHE", raising=False)
     monkeypatch.setattr(swimmer_module, "_SWIMMERS", {})
-    return tmp_path / "cache" / "models" / "checks"
+    return tmp_path / "cache" / "checks"  # the content store of checks records
 
 
 def full_check(path_or_name):
@@ -114,7 +114,7 @@ def test_a_damaged_record_is_refused_and_the_layout_checked_in_full(cache):
         warnings.simplefilter("always")
         layout = load_layout("paper2022")
     assert not layout.deferred
-    assert any("checksum" in str(w.message) for w in caught)
+    assert any("does not carry this user's tag" in str(w.message) for w in caught)
     assert load_layout("paper2022").deferred  # recorded afresh
 
 
