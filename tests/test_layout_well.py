@@ -356,12 +356,10 @@ def test_a_cached_model_without_the_mass_moment_is_derived_again(tmp_path, monke
     entry = json.loads(path.read_text())
     del entry["numeric"]["functions"]["mass_moment"]  # an entry written before the layout law
     del entry["numeric"]["mass_moment_problem"]
-    import hashlib
+    from curvedswim import model_cache
 
-    text = json.dumps(entry)
-    stem = path.stem.rsplit("_", 1)[0]
-    path.unlink()
-    (path.parent / f"{stem}_{hashlib.sha256(text.encode()).hexdigest()}.json").write_text(text)
+    path.unlink()  # written again by this user's process: its tag is good, the entry is old
+    model_cache.MODELS.put(path.stem.rsplit("_", 1)[0], json.dumps(entry).encode())
     swimmer_module._SWIMMERS.clear()
     with pytest.warns(RuntimeWarning, match="mass_moment"):
         again = Swimmer.from_layout(str(layout_path)).numeric
