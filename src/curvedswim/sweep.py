@@ -585,9 +585,13 @@ def table_lock(path: Path | None):
                 lock_path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o644
             )
         except OSError as error:
-            reason = "it is a symbolic link" if error.errno == errno.ELOOP else error.strerror
+            if error.errno == errno.ELOOP:
+                raise SweepError(
+                    f"{path}: its lock file {lock_path} is a symbolic link, which is not "
+                    "followed; remove it"
+                ) from None
             raise SweepError(
-                f"{path}: cannot open its lock file {lock_path} ({reason}); remove it"
+                f"{path}: cannot open its lock file {lock_path} ({error.strerror})"
             ) from None
         locked = os.fstat(descriptor)
         if not stat.S_ISREG(locked.st_mode):
