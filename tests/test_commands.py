@@ -255,11 +255,11 @@ def replace_cell(lines, number, column, text):
     [
         (
             lambda lines: replace_cell(lines, 7, 1, "abc"),
-            "line 7, column 'theta_h_command': 'abc' is not a number",
+            "line 7, column 'theta_h_command': not a number",
         ),
         (
             lambda lines: replace_cell(lines, 9, 2, "inf"),
-            "line 9, column 'theta_v_command': 'inf' is not a finite number",
+            "line 9, column 'theta_v_command': not a finite number",
         ),
         (
             lambda lines: replace_cell(lines, 12, 0, "0.1"),
@@ -287,11 +287,11 @@ def replace_cell(lines, number, column, text):
         ),
         (
             lambda lines: lines.__setitem__(1, "t,theta_h_command,theta_x_command"),
-            "line 2: column 'theta_x_command' is not the command of a motor of the gait (did you mean 'theta_v_command'?)",
+            "line 2: column 3 of the header is not the command of a motor of the gait (did you mean 'theta_v_command'?)",
         ),
         (
             lambda lines: lines.__setitem__(1, "t,theta_h_command,theta_v"),
-            "line 2: column 'theta_h_command' is not a shape variable of the gait",
+            "line 2: column 2 of the header is not a shape variable of the gait",
         ),
         (
             lambda lines: lines.__setitem__(8, lines[8] + ",1"),

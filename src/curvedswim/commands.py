@@ -35,6 +35,7 @@ from .gaits.base import LIMIT_TOLERANCE, Gait
 from .gaits.files import COMMAND_SUFFIX
 from .gaits.sampled import MINIMUM_SAMPLES, Sampled
 from .layout import Layout, ShapeVariable
+from .limits import limit as size_limit
 
 __all__ = [
     "COMMAND_SUFFIX",
@@ -220,6 +221,13 @@ def servo_commands(gait, layout: Layout, rate: float, cycles: int = 1) -> ServoC
         raise CommandError(
             f"{cycles} cycle(s) of {period:g} s at {rate:g} Hz are {exact:.4g} ticks; at most "
             f"{MAX_TICKS} are written: lower the rate or the cycles"
+        )
+    readable = size_limit("gait_samples")  # what --gait file: (and the replay) reads back
+    if exact > readable:
+        raise CommandError(
+            f"{cycles} cycle(s) of {period:g} s at {rate:g} Hz are {exact:.4g} ticks; a sampled "
+            f"gait (the replay, --gait file:) takes at most {readable:.6g}: lower the rate or "
+            "the cycles, or set CURVEDSWIM_MAX_GAIT_SAMPLES to allow more"
         )
     count = round(exact)
     if count < MINIMUM_SAMPLES:

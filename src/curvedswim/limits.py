@@ -26,6 +26,12 @@ DEFAULT_LIMITS = {
     # cycles of an animation: at most 400 frames are drawn by default, so more cycles than
     # that show less than a frame each, after a long simulation
     "cycles": 400,
+    # samples of a sampled gait (its spline is compiled into the march as constants): a run of
+    # 100k samples compiled in 11.5 s at 0.34 GB, 300k in 45 s at 0.97 GB (simulate --t-end 20)
+    "gait_samples": 100_000,
+    # bytes of a gait file read (TOML or CSV): 100k rows of 8 shape variables at full precision
+    # are ~20 MB
+    "gait_file_bytes": 64 * 2**20,
     # bytes of a sweep table read on resume: 100 000 values (the most a sweep takes) at
     # 107-112 bytes a row (measured, paper2022; <= ~190 if every cell has 17 digits): <= 19 MB
     "table_bytes": 2**28,

@@ -1,22 +1,39 @@
 """Gait files: :func:`load_gait` (TOML, or a CSV of samples), the keys of the TOML schema,
 and the reader of the CSV of sampled shape values or of servo commands (the file of
 :meth:`curvedswim.commands.ServoCommands.to_csv`, turned into shape values through the
-layout's command map)."""
+layout's command map).
+
+A gait file is untrusted text: :func:`read_gait_file` reads only a regular file (never a
+device, a FIFO or a folder, and without blocking on one), at most the limit
+``gait_file_bytes``, as UTF-8 (a leading BOM is dropped); a TOML's ``csv`` must stay inside
+the TOML's folder; and no message quotes the file's text -- a problem is named by its line and
+column (and a column by its position unless it is one the gait expects).
+"""
 
 from __future__ import annotations
 
+import csv
+import io
 import math
+import os
+import stat
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
-from ..files import csv_table
 from ..layout import Layout, load_layout
+from ..limits import check_size, limit
 from .base import Gait, GaitError, _resolve_names, _suggest
 from .periodic import FOURIER_KEYS, Fourier, Sinusoid
-from .sampled import MINIMUM_SAMPLES, Sampled
+from .sampled import (
+    MAX_SAMPLE_TIME,
+    MAX_SAMPLE_VALUE,
+    MINIMUM_SAMPLES,
+    Sampled,
+    check_sample_count,
+)
 from .strokes import Strokes
 
 TOP_KEYS = {
@@ -32,6 +49,59 @@ VARIABLE_KEYS = {
     "sampled": (),
 }
 COMMAND_SUFFIX = "_command"  # the column of a servo command of shape variable NAME: NAME_command
+_NOT_REGULAR = (
+    (stat.S_ISDIR, "a folder"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a named pipe (FIFO)"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def read_gait_file(path, source: str | None = None) -> str:
+    """The text of the gait file ``path`` (TOML or CSV), read as untrusted input.
+
+    Only a regular file is read: it is opened without blocking (a FIFO without a writer
+    does not hang) and checked with fstat on the open descriptor (no race with a rename), so a
+    device (/dev/zero), a FIFO, a socket or a folder is refused.  At most the limit
+    ``gait_file_bytes`` is read (CURVEDSWIM_MAX_GAIT_FILE_BYTES lifts it; a file that reports
+    size 0, as /proc files do, is still cut there).  The bytes must be UTF-8; a leading UTF-8
+    BOM is dropped.  ``source`` names the file in messages (default: the path); every problem
+    is one line (GaitError, or LimitError for the size) that never quotes the file's bytes.
+    """
+    label = str(path) if source is None else source
+    flags = os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        descriptor = os.open(path, flags)
+    except FileNotFoundError:
+        raise GaitError(f"{label}: no such file") from None
+    except OSError as problem:
+        raise GaitError(f"{label}: cannot be opened ({problem.strerror or problem})") from None
+    cap = int(limit("gait_file_bytes"))
+    try:
+        mode = os.fstat(descriptor)
+        if not stat.S_ISREG(mode.st_mode):
+            kind = next((kind for test, kind in _NOT_REGULAR if test(mode.st_mode)), "not a file")
+            raise GaitError(f"{label}: is {kind}, not a regular file; a gait file must be a file")
+        check_size("gait_file_bytes", mode.st_size, f"{label}: {mode.st_size} bytes")
+        pieces, total = [], 0
+        while total <= cap:
+            piece = os.read(descriptor, min(1 << 20, cap + 1 - total))
+            if not piece:
+                break
+            pieces.append(piece)
+            total += len(piece)
+    except OSError as problem:
+        raise GaitError(f"{label}: cannot be read ({problem.strerror or problem})") from None
+    finally:
+        os.close(descriptor)
+    check_size("gait_file_bytes", total, f"{label}: more than {cap} bytes")
+    try:
+        return b"".join(pieces).decode("utf-8-sig")
+    except UnicodeDecodeError as problem:
+        raise GaitError(
+            f"{label}: is not UTF-8 text (byte {problem.start} cannot be decoded)"
+        ) from None
 
 
 def load_gait(spec, layout, *, check: bool = True) -> Gait:
@@ -50,8 +120,12 @@ def load_gait(spec, layout, *, check: bool = True) -> Gait:
     * fourier: ``period``; per variable ``mean``, ``cos = [...]``, ``sin = [...]``;
     * strokes: ``durations = [...]`` (or one number), ``profile`` ("cycloidal");
       per variable ``corners = [...]``;
-    * sampled: ``csv = "PATH"`` (relative to the TOML file), ``period`` (optional);
-      no variable tables.
+    * sampled: ``csv = "PATH"`` (relative to the TOML file's folder, and inside it: a path
+      that leaves the folder, by ``..``, an absolute path or a symbolic link, is refused),
+      ``period`` (optional); no variable tables.
+
+    Files are read by :func:`read_gait_file` (regular files only, a size limit, a BOM
+    allowed); no message quotes their text.
 
     With ``check`` (default) the gait is checked against the layout's limits.
     Unknown keys or variables raise GaitError naming the file and the key.
@@ -73,20 +147,21 @@ def load_gait(spec, layout, *, check: bool = True) -> Gait:
         if path.suffix.lower() == ".csv":
             gait = Sampled.from_csv(path, names=layout)
         else:
-            try:
-                content = path.read_text(encoding="utf-8")
-            except FileNotFoundError:
-                raise GaitError(f"{source}: no such file") from None
-            except (OSError, UnicodeDecodeError) as problem:
-                raise GaitError(f"{source}: cannot be read ({problem})") from None
+            content = read_gait_file(path, source)
             try:
                 table = tomllib.loads(content)
             except tomllib.TOMLDecodeError as problem:
+                # tomllib's message is a position (line, column), never the file's text
                 raise GaitError(
                     f"{source}: not a valid TOML file ({problem}); a gait file is TOML "
                     "(or a .csv of sampled commands)"
                 ) from None
-            gait = _gait_from_table(table, layout, source, path.parent)
+            except RecursionError:
+                raise GaitError(
+                    f"{source}: not a valid gait file (its tables or arrays are nested too "
+                    "deeply to read); a gait file is TOML (or a .csv of sampled commands)"
+                ) from None
+            gait = _gait_from_table(table, layout, source, path.parent, confined=True)
     else:
         raise GaitError(
             f"a gait spec must be a path to a .toml or .csv file, a table or a Gait, not {spec!r}"
@@ -99,7 +174,11 @@ def load_gait(spec, layout, *, check: bool = True) -> Gait:
     return gait
 
 
-def _gait_from_table(table: Mapping, layout: Layout, source: str, folder: Path) -> Gait:
+def _gait_from_table(
+    table: Mapping, layout: Layout, source: str, folder: Path, confined: bool = False
+) -> Gait:
+    """The gait of a parsed TOML table; ``folder`` is where its csv is found, and with
+    ``confined`` (a TOML file) the csv must resolve inside it."""
     names = tuple(variable.name for variable in layout.shape)
 
     def fail(key, problem):
@@ -188,11 +267,50 @@ def _gait_from_table(table: Mapping, layout: Layout, source: str, folder: Path) 
             fail("csv", "missing: the path of the CSV of commands (relative to this file)")
         if not isinstance(table["csv"], str):
             fail("csv", f"must be a path in quotes, not {table['csv']!r}")
-        return Sampled.from_csv(folder / table["csv"], names=layout, period=table.get("period"))
+        csv_path = folder / table["csv"]
+        if confined:
+            csv_path = _inside(folder, table["csv"], fail)
+        return Sampled.from_csv(csv_path, names=layout, period=table.get("period"))
     except GaitError as problem:
         if str(problem).startswith(source):
             raise
         raise GaitError(f"{source}: {problem}") from None
+
+
+def _inside(folder: Path, name: str, fail) -> Path:
+    """The real path of ``name`` (a TOML's csv) below ``folder``, or ``fail("csv", ...)`` when
+    it resolves (through .., an absolute path or symbolic links) outside the folder."""
+    root = os.path.realpath(folder)
+    target = os.path.realpath(os.path.join(root, name))
+    if "\0" in name or os.path.commonpath([root, target]) != root:
+        fail(
+            "csv",
+            f"the path leaves the folder of this file ({folder}); a gait's csv must be inside "
+            'it: copy the CSV beside the TOML and give its name, csv = "NAME.csv"',
+        )
+    return Path(target)
+
+
+def _csv_records(text: str, source: str, fail) -> list:
+    """[(line number, stripped cells)] of the lines of ``text`` (CSV) that are neither blank nor
+    comments (#), stopping with LimitError past the limit ``gait_samples`` of data rows (one
+    header line besides), before a large file's rows are all held."""
+    allowed = limit("gait_samples")
+    records = []
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        for row in reader:
+            cells = [cell.strip() for cell in row]
+            if not any(cells) or cells[0].startswith("#"):
+                continue
+            records.append((reader.line_num, cells))
+            if len(records) > allowed + 1:
+                check_size(
+                    "gait_samples", len(records) - 1, f"{source}: more than {allowed:g} rows"
+                )
+    except csv.Error as problem:  # its messages name the problem, not the text
+        fail(f"line {reader.line_num}: cannot be read as CSV ({problem})")
+    return records
 
 
 def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
@@ -205,7 +323,8 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
     commands") is read too: each command is checked against the servo's range
     [command_min, command_max] and turned into its shape value through the layout's command map
     (``ShapeVariable.shape_of``).  Every problem raises GaitError naming the file and the line
-    or column.
+    or column, never quoting the file's text; more rows than the limit ``gait_samples`` raise
+    LimitError before any is converted.
     """
     source = str(path)
     layout = names if isinstance(names, Layout) else None
@@ -215,34 +334,57 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
         raise GaitError(f"{source}: {problem}")
 
     # a provenance line such as '# written by ...' may stand above the header
-    header_line, header, rows = csv_table(path, fail, "t,theta_h,theta_v")
-    if "t" not in header:
+    lines = _csv_records(read_gait_file(path, source), source, fail)
+    if not lines:
         fail(
-            f"line {header_line}: no column 't' (time, s) in the header; the columns are "
-            f"{', '.join(header)}"
+            "the file is empty; expected a header line such as 't,theta_h,theta_v' and one row "
+            "per sample"
         )
+    (header_line, header), rows = lines[0], lines[1:]
+    for position, column in enumerate(header):
+        if not column:
+            fail(f"line {header_line}: column {position + 1} of the header has no name")
+        if header.index(column) != position:
+            fail(
+                f"line {header_line}: columns {header.index(column) + 1} and {position + 1} of the "
+                "header have the same name"
+            )
     shape_columns = [column for column in header if column != "t"]
     commands = _is_commands_header(shape_columns, expected)
+    wanted = None
+    if expected is not None:
+        wanted = [name + (COMMAND_SUFFIX if commands else "") for name in expected]
+    # the header's text is quoted only where it is a column the gait expects: the file may be
+    # anything, and its line is never printed
+    known = {"t", *(wanted or [])}
+
+    def column_label(position: int) -> str:
+        column = header[position]
+        return f"column '{column}'" if column in known else f"column {position + 1}"
+
+    listed = (
+        f"expected t and {', '.join(wanted)}"
+        if wanted
+        else "expected t and one column per shape variable"
+    )
+    if "t" not in header:
+        fail(f"line {header_line}: no column 't' (time, s) in the header; {listed}")
     if commands and layout is None:
         fail(
-            f"line {header_line}: the columns {', '.join(shape_columns)} are servo commands, "
-            "which are read through a layout's command map: load_gait(path, layout), or "
+            f"line {header_line}: the columns besides t are servo commands, which are read "
+            f"through a layout's command map (NAME{COMMAND_SUFFIX}): load_gait(path, layout), or "
             "--gait file:PATH with the layout"
         )
-    suffix, what = (
-        (COMMAND_SUFFIX, "the command of a motor") if commands else ("", "a shape variable")
-    )
-    if expected is not None:
-        wanted = [name + suffix for name in expected]
-        listed = f"expected t and {', '.join(wanted)}"
-        for column in shape_columns:
-            if column not in wanted:
-                hint = _suggest(column, wanted)
+    what = "the command of a motor" if commands else "a shape variable"
+    if wanted is not None:
+        for position, column in enumerate(header):
+            if column != "t" and column not in wanted:
+                hint = _suggest(column, wanted)  # quotes only the expected name
                 if not hint and layout is not None and column.endswith(COMMAND_SUFFIX):
                     hint = f" (servo commands are a column NAME{COMMAND_SUFFIX} for every motor)"
                 fail(
-                    f"line {header_line}: column '{column}' is not {what} of the gait{hint}; "
-                    f"{listed}"
+                    f"line {header_line}: column {position + 1} of the header is not {what} of "
+                    f"the gait{hint}; {listed}"
                 )
         for column in wanted:
             if column not in shape_columns:
@@ -252,20 +394,25 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
         fail(f"line {header_line}: no shape variable columns besides 't'")
     if len(rows) < MINIMUM_SAMPLES:
         fail(f"{len(rows)} data row(s); a periodic cubic spline needs at least {MINIMUM_SAMPLES}")
+    check_sample_count(len(rows), source)
     table = np.empty((len(rows), len(header)))
+    time_column = header.index("t")
     for row_index, (number, cells) in enumerate(rows):
         if len(cells) != len(header):
             fail(f"line {number}: {len(cells)} cells, but the header has {len(header)} columns")
         for column_index, cell in enumerate(cells):
-            column = header[column_index]
+            where = f"line {number}, {column_label(column_index)}"
             try:
                 value = float(cell)
             except ValueError:
-                fail(f"line {number}, column '{column}': {cell!r} is not a number")
+                fail(f"{where}: not a number")
             if not math.isfinite(value):
-                fail(f"line {number}, column '{column}': {cell!r} is not a finite number")
+                fail(f"{where}: not a finite number")
+            bound = MAX_SAMPLE_TIME if column_index == time_column else MAX_SAMPLE_VALUE
+            if abs(value) > bound:
+                fail(f"{where}: {value:g} is beyond +-{bound:g}")
             table[row_index, column_index] = value
-    times = table[:, header.index("t")]
+    times = table[:, time_column]
     if times[0] != 0.0:
         fail(
             f"line {rows[0][0]}, column 't': the first time must be 0 (one period of commands from "

@@ -7,9 +7,22 @@ from collections.abc import Mapping
 import casadi
 import numpy as np
 
+from ..limits import check_size
 from .base import Gait, GaitError, _check_period, _reduce, _resolve_names, _known_names, _select
 
 MINIMUM_SAMPLES = 4  # of a Sampled gait (periodic cubic spline)
+# The largest magnitudes a sample may have: far beyond any joint or track (rad or m) and any
+# period (s, 30 years), and far below where the spline's coefficients (differences over
+# spacings cubed) overflow a double.
+MAX_SAMPLE_VALUE = 1e6
+MAX_SAMPLE_TIME = 1e9
+
+
+def check_sample_count(count: int, where: str) -> None:
+    """Raise LimitError when ``count`` samples are more than the limit ``gait_samples``: the
+    compiled march holds the spline's coefficients as constants, whose compile time and memory
+    grow with the samples (docs/gaits.md).  ``where`` names the file or the gait."""
+    check_size("gait_samples", count, f"{where}: {count} samples")
 
 
 class Sampled(Gait):
@@ -19,7 +32,10 @@ class Sampled(Gait):
     values: a dict name -> N values or an array of shape (n, N) (rad), the
     commands at those times; period (s): by default the last spacing once more,
     t_{N-1} + (t_{N-1} - t_{N-2}); otherwise any value above the last time.
-    The value at t = period is the value at t = 0 (do not repeat it).
+    The value at t = period is the value at t = 0 (do not repeat it).  N is at most the
+    limit ``gait_samples`` (CURVEDSWIM_MAX_GAIT_SAMPLES lifts it), times are within
+    [0, MAX_SAMPLE_TIME] s and values within +-MAX_SAMPLE_VALUE, each checked before the
+    spline is built.
 
     The interpolant is scipy's CubicSpline with bc_type="periodic" through the
     samples and the wrap point: it passes through every sample and s, s_dot
@@ -43,12 +59,19 @@ class Sampled(Gait):
                     f"period ({period} s) must be after the last sample time ({last} s); the value "
                     "at t = period is the value at t = 0, so do not repeat the first sample"
                 )
+            if period > 2 * MAX_SAMPLE_TIME:
+                raise GaitError(f"period ({period:g} s) is beyond {2 * MAX_SAMPLE_TIME:g} s")
         self.period = float(period)
         breakpoints = np.append(self.times, self.period)
         closed = np.concatenate([self.values, self.values[:, :1]], axis=1)
         from scipy.interpolate import CubicSpline  # here: scipy.interpolate takes ~0.5 s to import
 
         self.spline = CubicSpline(breakpoints, closed.T, bc_type="periodic", axis=0)
+        if not np.all(np.isfinite(self.spline.c)):
+            raise GaitError(
+                "the spline through the samples is not finite (samples too close in time for "
+                "their values); space the times further apart"
+            )
         self.breakpoints = self.spline.x  # (N + 1,)
         c = self.spline.c  # (4, N, n): piece i is sum_k c[k, i] (t - x_i)^(3 - k)
         self._c3, self._c2, self._c1, self._c0 = c[0].T, c[1].T, c[2].T, c[3].T  # each (n, N)
@@ -66,9 +89,13 @@ class Sampled(Gait):
             raise GaitError(
                 f"{array.size} samples; a periodic cubic spline needs at least {MINIMUM_SAMPLES}"
             )
+        check_sample_count(array.size, "times")
         bad = np.flatnonzero(~np.isfinite(array))
         if bad.size:
             raise GaitError(f"times[{bad[0]}] is {array[bad[0]]}, not a finite number")
+        bad = np.flatnonzero(np.abs(array) > MAX_SAMPLE_TIME)
+        if bad.size:
+            raise GaitError(f"times[{bad[0]}] is {array[bad[0]]:g} s, beyond {MAX_SAMPLE_TIME:g} s")
         if array[0] != 0.0:
             raise GaitError(f"times must start at 0 (one period of commands), not at {array[0]}")
         steps = np.diff(array)
@@ -110,6 +137,13 @@ class Sampled(Gait):
             raise GaitError(
                 f"the value of {self.names[row]} at sample {column} is {array[row, column]}, "
                 "not a finite number"
+            )
+        bad = np.argwhere(np.abs(array) > MAX_SAMPLE_VALUE)
+        if bad.size:
+            row, column = bad[0]
+            raise GaitError(
+                f"the value of {self.names[row]} at sample {column} is {array[row, column]:g}, "
+                f"beyond +-{MAX_SAMPLE_VALUE:g}"
             )
         return array
 
