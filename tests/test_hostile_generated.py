@@ -76,6 +76,7 @@ numpy = 0.116                  # kg, each vertical motor, under a name the modul
 _stack = 0.116                 # kg, each horizontal motor, under the module's helper's name
 m_track = 0.388
 len = 0.01                     # kg m^2, a builtin's name
+__builtins__ = 1.0             # a dunder, which no suffix makes plain
 
 [shape.alpha]                  # a result function's name
 min = -0.35
@@ -111,7 +112,7 @@ latitude = "0"
 
 [[body]]
 name = "track"
-inertia_zz = "m_track * R**2 + len"
+inertia_zz = "m_track * R**2 + len*__builtins__"
 mass = "m_track"
 centre = ["R", "0", "0"]
 """
@@ -142,6 +143,7 @@ def test_a_module_generated_from_a_hostile_layout_runs_nothing_and_works(tmp_pat
             for alias in node.names} == {"numpy"}
     # the clashing names are renamed, and the docstrings say which is which
     assert module.numpy_ == 0.116 and module._stack_ == 0.116 and module.len_ == 0.01
+    assert module.name__builtins___ == 1.0
     assert "The argument alpha_ is the shape variable 'alpha'" in module.inertia_zz.__doc__
     assert "connection_ is the layout's shape variable 'connection'" in module.__doc__
     assert module.SHAPE == ("alpha", "connection")

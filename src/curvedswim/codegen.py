@@ -117,7 +117,8 @@ def _taken(name: str) -> bool:
 def python_names(model) -> dict:
     """Symbol -> its name in the generated module: the layout's own, or (when that is taken, see
     :func:`_taken`, or two names read alike to Python) its NFKC form with ``_`` appended until it
-    is free.  The shape variables and the parameters, in that order.
+    is free (``name`` in front of a dunder).  The shape variables and the parameters, in that
+    order.
 
     >>> from curvedswim.symbolic import ShapeDynamics
     >>> from curvedswim.layout import load_layout
@@ -138,7 +139,8 @@ def python_names(model) -> dict:
         if symbol in kept:
             names[symbol] = kept[symbol]
             continue
-        name = python[symbol] + "_"
+        # a dunder stays one whatever is appended: it gets a prefix instead
+        name = ("name" if python[symbol].startswith("__") else "") + python[symbol] + "_"
         while name in used or _taken(name):
             name += "_"
         used.add(name)
