@@ -528,3 +528,11 @@ def test_a_kinked_layout_runs_through_the_cli(kinked, capsys):
     assert "phi" in capsys.readouterr().out
     assert main(["simulate", str(path), *flags, "--t-end", "2"]) == 0
     assert math.isfinite(float(capsys.readouterr().out.split("phi_end = ")[1].split()[0]))
+
+
+def test_a_layout_nested_too_deeply_is_one_line(tmp_path, capsys):
+    path = tmp_path / "deep.toml"
+    path.write_text("x = " + "[" * 3000 + "]" * 3000 + "\n", encoding="utf-8")
+    assert main(["derive", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "nested too deeply" in err
