@@ -29,6 +29,7 @@ __all__ = [
     "Tabulated",
     "Viscous",
     "STANDARD_GRAVITY",
+    "THETA_G_RANGE",
     "well_warnings",
 ]
 
@@ -175,6 +176,7 @@ class FrictionSum(FrictionLaw):
 
 
 GRAVITY_LAWS = ("small_angle", "full", "layout")
+THETA_G_RANGE = (0.0, math.pi / 2)  # rad: the tilt of the axis from the vertical (GravityWell)
 
 
 @dataclass(frozen=True)
@@ -200,6 +202,16 @@ class GravityWell:
     >>> layout = GravityWell(0.1, total_mass=1.0, radius=1.0, law="layout")
     >>> layout.torque(0.3, (1.0, 0.0)) == GravityWell(0.1, 1.0, 1.0, "full").torque(0.3)
     True
+
+    theta_g is the angle between the sphere's axis and the vertical, a magnitude in
+    [0, pi/2] (THETA_G_RANGE): 0 is no well; pi/2, the axis horizontal, is the strongest well,
+    tau_g = m_s g R.  The direction of the tilt is phi_well, not the sign of theta_g: outside
+    the range sin(theta_g) either turns negative (theta_g < 0 or > pi), which makes
+    small_angle's -tau_g phi a hill, not a well (and full's a well at phi_well + pi), or
+    repeats a tilt inside it (sin(pi - x) = sin x: the same well, the sphere upside down).  So
+    a number outside the range is refused (EnvironmentError), naming the tilt to give
+    instead; a sweep's symbol is checked value by value where each value's environment is
+    built.
     """
 
     theta_g: float
@@ -212,6 +224,18 @@ class GravityWell:
     def __post_init__(self):
         _finite(self.theta_g, "theta_g")
         _finite(self.phi_well, "phi_well")
+        low, high = THETA_G_RANGE
+        if isinstance(self.theta_g, (int, float)) and not low <= self.theta_g <= high:
+            why = (
+                f"pi - theta_g = {math.pi - self.theta_g:.6g} rad is the same well"
+                if math.pi / 2 < self.theta_g <= math.pi
+                else "sin(theta_g) < 0 turns the well into a hill; the tilt's direction is "
+                "phi_well (phi_well + pi tilts the other way), not the sign of theta_g"
+            )
+            raise EnvironmentError(
+                f"theta_g = {self.theta_g:g} rad is outside [0, pi/2], the tilt of the sphere's "
+                f"axis from the vertical: {why}"
+            )
         if self.law not in GRAVITY_LAWS:
             raise EnvironmentError(
                 f"the gravity law must be one of {', '.join(GRAVITY_LAWS)}, not {self.law!r}"
