@@ -91,6 +91,15 @@ def test_a_csv_inside_the_toml_folder_still_loads(tmp_path, layout):
     np.testing.assert_array_equal(gait.times, [0, 1, 2, 3])
 
 
+def test_a_nul_in_a_gait_path_is_one_error(tmp_path, layout):
+    toml = tmp_path / "nul.toml"
+    toml.write_text('kind = "sampled"\ncsv = "a\\u0000b.csv"\n')
+    with pytest.raises(GaitError, match="csv: the path holds a NUL character"):
+        load_gait(toml, layout)
+    with pytest.raises(GaitError, match="NUL character"):
+        load_gait(str(tmp_path / "a\0b.toml"), layout)
+
+
 def test_proc_self_environ_is_refused_from_a_toml_and_never_echoed(tmp_path):
     toml = sampled_toml(tmp_path, "/proc/self/environ")
     marker = "envmarker-91c2e6b0"

@@ -77,6 +77,8 @@ def read_gait_file(path, source: str | None = None) -> str:
         raise GaitError(f"{label}: no such file") from None
     except OSError as problem:
         raise GaitError(f"{label}: cannot be opened ({problem.strerror or problem})") from None
+    except ValueError:  # a NUL in the path
+        raise GaitError(f"{label!r}: not a file name (it holds a NUL character)") from None
     cap = int(limit("gait_file_bytes"))
     try:
         mode = os.fstat(descriptor)
@@ -280,9 +282,11 @@ def _gait_from_table(
 def _inside(folder: Path, name: str, fail) -> Path:
     """The real path of ``name`` (a TOML's csv) below ``folder``, or ``fail("csv", ...)`` when
     it resolves (through .., an absolute path or symbolic links) outside the folder."""
+    if "\0" in name:  # no file name holds one (and realpath would raise)
+        fail("csv", "the path holds a NUL character; give the CSV's file name")
     root = os.path.realpath(folder)
     target = os.path.realpath(os.path.join(root, name))
-    if "\0" in name or os.path.commonpath([root, target]) != root:
+    if os.path.commonpath([root, target]) != root:
         fail(
             "csv",
             f"the path leaves the folder of this file ({folder}); a gait's csv must be inside "
