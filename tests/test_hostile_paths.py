@@ -450,3 +450,21 @@ def test_the_temporary_file_names_carry_the_pid(tmp_path, monkeypatch):
     write_atomic(tmp_path / "a.b.csv", "x")
     assert re.fullmatch(rf"\.a\.b\.csv\.{os.getpid()}@[A-Za-z0-9-]*\.[a-z0-9_]{{8}}\.tmp", seen[0])
     assert os.listdir(tmp_path) == ["a.b.csv"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["sweep", "paper2022", "--parameter", "tau_c", "--values", "1e-3,2e-3", "--out", "-"],
+        ["reproduce", "--only", "table", "--out", "-"],
+        ["derive", "paper2022", "--write", "--out", "-"],
+        ["animate", "paper2022", "--out", "-"],
+    ],
+    ids=["sweep", "reproduce", "derive", "animate"],
+)
+def test_dash_is_refused_where_out_is_a_file_or_folder(argv, tmp_path, capsys, monkeypatch):
+    """On main, sweep and reproduce took '-' for a folder and wrote -/table.csv, -/summary.csv."""
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    assert "argument --out: '-' (standard output) cannot take this output" in capsys.readouterr().err
+    assert os.listdir(tmp_path) == []

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .common import add_scenario_flags, finite_float, scenario_from, verb_parser
+from .common import add_scenario_flags, finite_float, output_path, scenario_from, verb_parser
 
 DEFAULT_CYCLES = 4  # curvedswim.animate.DEFAULT_CYCLES (not imported: --help stays quick)
 
@@ -18,7 +18,7 @@ def add_parser(commands):
     parser = verb_parser(commands, __name__, __doc__)
     add_scenario_flags(parser, ("gait", "environment", "integrator", "start"))
     parser.add_argument(
-        "--out", type=Path, default=Path("swim.gif"), metavar="F", help=".gif or .mp4"
+        "--out", type=output_path, default=Path("swim.gif"), metavar="F", help=".gif or .mp4"
     )
     parser.add_argument(
         "--cycles",

@@ -11,6 +11,7 @@ import dataclasses
 import json
 import math
 import sys
+from pathlib import Path
 
 __all__ = [
     "BadInput",
@@ -20,6 +21,7 @@ __all__ = [
     "finite_float",
     "json_ready",
     "layout_argument",
+    "output_path",
     "print_json",
     "scenario_from",
     "to_stdout",
@@ -48,6 +50,16 @@ def finite_float(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be finite, not {text!r}")
     return value
+
+
+def output_path(text: str) -> Path:
+    """argparse type: a file or folder to write; ``-`` (standard output to Unix tools) is refused
+    here, since this output is a file or a folder of files, not a stream."""
+    if text.strip() == "-":
+        raise argparse.ArgumentTypeError(
+            "'-' (standard output) cannot take this output: name a file or folder"
+        )
+    return Path(text)
 
 
 def verb_parser(commands, module: str, doc: str, layout: bool = True):

@@ -7,9 +7,8 @@ the locked inertia tensor and the momentum map).
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
-from .common import BadInput, print_json, verb_parser
+from .common import BadInput, output_path, print_json, verb_parser
 
 
 def add_parser(commands):
@@ -26,7 +25,7 @@ def add_parser(commands):
     parser.add_argument(
         "--out",
         metavar="DIR",
-        type=Path,
+        type=output_path,
         help="with --write: the folder to write into (default, for a shipped layout only: the "
         "checkout's generated/)",
     )

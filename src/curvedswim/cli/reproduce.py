@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .common import BadInput, verb_parser
+from .common import BadInput, output_path, verb_parser
 
 FIGURE_NAMES = (
     "fig1b",
@@ -34,7 +34,7 @@ def add_parser(commands):
     parser = verb_parser(commands, __name__, __doc__, layout=False)
     parser.add_argument(
         "--out",
-        type=Path,
+        type=output_path,
         default=Path("reproduction"),
         metavar="DIR",
         help="the folder to write into (default ./reproduction)",

@@ -23,6 +23,7 @@ from .common import (
     BadInput,
     add_scenario_flags,
     check_outputs,
+    output_path,
     print_json,
     scenario_from,
     verb_parser,
@@ -70,7 +71,7 @@ def add_parser(commands):
     add_scenario_flags(parser, ("gait", "environment", "integrator", "duration", "start"))
     parser.add_argument(
         "--out",
-        type=Path,
+        type=output_path,
         metavar="F",
         default=None,
         help="the results table F.csv (default sweep.csv), or a folder DIR for DIR/table.csv "
