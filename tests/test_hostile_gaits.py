@@ -134,6 +134,14 @@ def test_a_header_that_is_not_ours_is_not_printed(tmp_path, layout):
     assert "expected t and theta_h, theta_v" in message
 
 
+def test_a_header_read_without_names_is_not_printed(tmp_path):
+    path = tmp_path / "g.csv"
+    path.write_text("t,root:x:0:0,b\n0,0,0\n1,1,1\n2,0,0\n3,1,1\n")
+    with pytest.raises(GaitError, match="column 2 of the header is not a shape variable name") as caught:
+        Sampled.from_csv(path)
+    assert "root" not in str(caught.value).replace(str(tmp_path), "")
+
+
 def test_a_bad_cell_is_named_by_line_and_column_not_quoted(tmp_path, layout):
     path = tmp_path / "g.csv"
     path.write_text(GOOD_CSV.replace("0.2,0.5", f"0.2,{SECRET}"))

@@ -396,6 +396,12 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
         shape_columns = wanted
     if not shape_columns:
         fail(f"line {header_line}: no shape variable columns besides 't'")
+    for position, column in enumerate(header):
+        if column not in known and not column.isidentifier():  # names=None: unchecked text
+            fail(
+                f"line {header_line}: column {position + 1} of the header is not a shape "
+                "variable name (an identifier such as theta_h)"
+            )
     if len(rows) < MINIMUM_SAMPLES:
         fail(f"{len(rows)} data row(s); a periodic cubic spline needs at least {MINIMUM_SAMPLES}")
     check_sample_count(len(rows), source)
