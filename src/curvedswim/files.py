@@ -352,23 +352,38 @@ def write_npz(path, arrays: dict, settings: dict):
     write_atomic(path, buffer.getvalue())
 
 
-def csv_lines(path, fail, comments: bool = False) -> list:
-    """[(line number, stripped cells)] of the non-blank lines of a CSV file; with ``comments``
-    lines starting with # are skipped too.  ``fail(problem)`` raises the caller's error."""
+def csv_lines(path, fail, comments: bool = False):
+    """(line number, stripped cells) of each non-blank line of a CSV file, in order (an
+    iterator: a caller can check the header before the rows are split); with ``comments``
+    lines starting with # are skipped too.  ``fail(problem)`` raises the caller's error.
+
+    The file is read only if it is a regular file of at most ``limit("csv_bytes")`` bytes
+    (:func:`read_regular`: a FIFO would block, /dev/zero fill the memory); a UTF-8 byte-order
+    mark is dropped.  A message never quotes the file's content."""
     import csv
+    import io
+
+    from .limits import limit
 
     try:
-        with open(path, newline="", encoding="utf-8") as handle:
-            lines = list(enumerate(csv.reader(handle), start=1))
+        text = read_regular(path, int(limit("csv_bytes"))).decode("utf-8-sig")
     except FileNotFoundError:
         fail("no such file")
-    except (OSError, UnicodeDecodeError, csv.Error) as problem:
-        fail(f"cannot be read as CSV ({problem})")
-    return [
-        (number, [cell.strip() for cell in row])
-        for number, row in lines
-        if any(cell.strip() for cell in row) and not (comments and row[0].lstrip().startswith("#"))
-    ]
+    except NotRegularFile as problem:
+        fail(f"{problem} (set CURVEDSWIM_MAX_CSV_BYTES to allow more)")
+    except UnicodeDecodeError as problem:
+        fail(f"is not UTF-8 text (byte {problem.start} cannot be decoded)")
+    except OSError as problem:
+        fail(f"cannot be read ({problem.strerror or problem})")
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        for number, row in enumerate(reader, start=1):
+            if any(cell.strip() for cell in row) and not (
+                comments and row[0].lstrip().startswith("#")
+            ):
+                yield number, [cell.strip() for cell in row]
+    except csv.Error as problem:
+        fail(f"line {reader.line_num}: cannot be read as CSV ({str(problem)[:80]})")
 
 
 def safe_file_name(text: str) -> str:
@@ -410,23 +425,32 @@ def stale_generated(derive, names, folder) -> list:
     ]
 
 
-def csv_table(path, fail, example_header: str) -> tuple:
+def csv_table(path, fail, example_header: str, required=()) -> tuple:
     """(header line number, header cells, [(line number, cells)] of the rows) of a CSV file with
-    a header line, # comments allowed: the header must name every column once.  ``fail(problem)``
-    raises the caller's error; ``example_header`` shows what an empty file should have held."""
+    a header line, # comments allowed: the header must name every column once, and every name
+    of ``required``, which is checked before the rows are read.  ``fail(problem)`` raises the
+    caller's error; ``example_header`` shows what an empty file should have held."""
     lines = csv_lines(path, fail, comments=True)
-    if not lines:
+    first = next(lines, None)
+    if first is None:
         fail(
             f"the file is empty; expected a header line such as '{example_header}' and one row per "
             "sample"
         )
-    header_line, header = lines[0]
+    header_line, header = first
     for position, column in enumerate(header):
         if not column:
             fail(f"line {header_line}: column {position + 1} of the header has no name")
         if header.count(column) > 1:
-            fail(f"line {header_line}: column '{column}' appears more than once in the header")
-    return header_line, header, lines[1:]
+            named = f"'{column}'" if column in required else f"{position + 1} (by position)"
+            fail(f"line {header_line}: column {named} appears more than once in the header")
+    missing = [name for name in required if name not in header]
+    if missing:  # the header is not quoted: the file may be anything (/etc/passwd)
+        fail(
+            f"line {header_line}: missing column(s) {', '.join(repr(name) for name in missing)} "
+            f"among the header's {len(header)}; expected a header such as '{example_header}'"
+        )
+    return header_line, header, list(lines)
 
 
 def new_figure(rows: int = 1, columns: int = 1, *, figsize=(7, 4.5), **subplots):

@@ -180,13 +180,7 @@ def read_recording(
 
     if "t" not in required:
         required = ("t", *required)
-    header_line, header, rows = csv_table(path, fail, ",".join(required))
-    missing = [name for name in required if name not in header]
-    if missing:
-        fail(
-            f"line {header_line}: missing column(s) {', '.join(repr(name) for name in missing)}; "
-            f"the header has {', '.join(header)} (required: {', '.join(required)})"
-        )
+    header_line, header, rows = csv_table(path, fail, ",".join(required), required)
     if len(rows) < minimum_rows:
         fail(f"{len(rows)} data row(s); identification needs at least {minimum_rows}")
     table = np.full((len(rows), len(header)), np.nan)
@@ -203,14 +197,13 @@ def read_recording(
             except ValueError:
                 if column in required:
                     fail(
-                        f"line {number} (data row {index + 1}), column '{column}': {cell!r} is not "
-                        "a number"
+                        f"line {number} (data row {index + 1}), column '{column}': not a number"
                     )
                 continue
             if column in required and not math.isfinite(value):
                 fail(
-                    f"line {number} (data row {index + 1}), column '{column}': {cell!r} is not a "
-                    "finite number"
+                    f"line {number} (data row {index + 1}), column '{column}': not a finite "
+                    "number"
                 )
             table[index, position] = value
     t = table[:, header.index("t")]
