@@ -24,6 +24,14 @@ power (``9**9**9`` is refused before anything is computed), of any number
 that arises, and the arguments of Min and Max (SymPy compares every pair).
 Each refusal gives the number and the limit.
 
+The derivation expands every expression (``sympy.expand``, inside function
+arguments too) and multiplies the results, so the built expression's size as a
+polynomial is bounded as well (:func:`polynomial_size`): its total degree after
+nesting (``((a+1)**1000)**1000`` is ``(a+1)**1000000``, of degree 10**6), and
+the number of terms its expansion would make (``(a+b+c+d+1)**200`` would make
+C(204, 4), about 7e7).  A layout checks them against the limits
+``polynomial_degree`` and ``expansion_terms`` of :mod:`curvedswim.limits`.
+
 Numbers and operations are built exactly as SymPy's ``parse_expr`` built them
 (evaluation on): ``1/2`` is ``Rational(1, 2)``, ``0.35`` is ``Float('0.35')``
 and ``-x`` is ``Mul(-1, x)``, so a layout means what it meant before.
@@ -67,6 +75,7 @@ __all__ = [
     "ExpressionTooLarge",
     "UnknownNameError",
     "parse_expression",
+    "polynomial_size",
     "shorten",
 ]
 
@@ -176,6 +185,8 @@ def parse_expression(
     max_exponent: int = MAX_EXPONENT,
     max_number_digits: int = MAX_NUMBER_DIGITS,
     max_min_max_arguments: int = MAX_MIN_MAX_ARGUMENTS,
+    max_degree: int | None = None,
+    max_terms: int | None = None,
 ) -> sp.Expr:
     """The SymPy expression that TEXT writes, or an ExpressionError saying why not.
 
@@ -185,7 +196,9 @@ def parse_expression(
     with SymPy's ``nargs`` takes that many arguments; a plain Python function
     takes exactly its parameters without defaults (``sqrt(x)``, never
     ``sqrt(x, evaluate)``).  The keyword limits are described in the module's
-    docstring.
+    docstring; ``max_degree`` and ``max_terms``, the bounds of :func:`polynomial_size`, are
+    checked when given (a layout gives the limits ``polynomial_degree`` and
+    ``expansion_terms``, as its expressions are expanded in the derivation).
     """
     if len(text) > max_length:
         raise ExpressionTooLarge(
@@ -226,7 +239,98 @@ def parse_expression(
         raise ExpressionError(
             text, f"its value {shorten(str(expr))} is not a number-valued expression"
         )
+    if max_degree is not None or max_terms is not None:
+        _check_polynomial_size(text, expr, max_degree, max_terms)
     return expr
+
+
+def polynomial_size(expr: sp.Expr) -> tuple[int, float]:
+    """(degree, terms): bounds on the total degree of EXPR as a polynomial and on the number of
+    terms ``sympy.expand`` would make of it, the largest over EXPR and every function argument
+    in it (each argument is expanded as its own polynomial).
+
+    Symbols and function values (``cos(theta)``, ``x**y``) count as variables of degree 1;
+    sums take the largest degree and add their terms; products add degrees and multiply terms;
+    a power of a number n multiplies the degree by |n| (rounded up) and makes, of a sum of k
+    terms, C(|n| + k - 1, k - 1) terms (the multinomial expansion).  A quotient counts as a
+    product (the denominator is expanded too).  ``terms`` is a float (exact below 10**15),
+    so that an astronomic count costs nothing to tell.
+
+    >>> a, b, c, d = sp.symbols("a b c d")
+    >>> polynomial_size((a + b + c + d + 1)**200)
+    (200, 70058751.0)
+    >>> polynomial_size(sp.cos((a + 1)**3) * a**2)
+    (3, 4.0)
+    """
+    sizes: dict = {}  # node -> (degree, terms), shared subexpressions measured once
+    largest = [0, 0.0]
+
+    def measure(node) -> tuple[int, float]:
+        known = sizes.get(node)
+        if known is not None:
+            return known
+        if not node.free_symbols:
+            size = (0, 1.0)
+        elif node.is_Symbol:
+            size = (1, 1.0)
+        elif node.is_Add:
+            parts = [measure(arg) for arg in node.args]
+            size = (max(p[0] for p in parts), math.fsum(p[1] for p in parts))
+        elif node.is_Mul:
+            parts = [measure(arg) for arg in node.args]
+            size = (sum(p[0] for p in parts), math.prod(p[1] for p in parts))
+        elif node.is_Pow and node.exp.is_Number and node.exp.is_finite:
+            base_degree, base_terms = measure(node.base)
+            whole = int(sp.ceiling(abs(node.exp)))
+            size = (whole * base_degree, _multinomial_terms(whole, base_terms))
+        else:  # a function of its arguments, or a power with a symbolic exponent: a variable
+            for arg in node.args:
+                measure(arg)
+            size = (1, 1.0)
+        sizes[node] = size
+        largest[0], largest[1] = max(largest[0], size[0]), max(largest[1], size[1])
+        return size
+
+    measure(expr)
+    return largest[0], largest[1]
+
+
+def _multinomial_terms(power: int, terms: float) -> float:
+    """C(power + terms - 1, terms - 1): the terms of a sum of TERMS terms to the POWER,
+    expanded; exact while it is below 10**15, else from log-gamma (inf beyond floats)."""
+    if terms <= 1 or power == 0:
+        return 1.0
+    if math.isinf(terms):
+        return math.inf
+    logarithm = math.lgamma(power + terms) - math.lgamma(terms) - math.lgamma(power + 1)
+    if logarithm < math.log(1e15):
+        return float(math.comb(power + int(terms) - 1, power))
+    return math.exp(logarithm) if logarithm < 700 else math.inf
+
+
+def _written_count(count: float) -> str:
+    """COUNT as an integer, or as 'about 10**N' when it is too large to write out."""
+    if count < 1e15:
+        return str(int(count))
+    return "about 10**" + ("300+" if math.isinf(count) else f"{math.log10(count):.0f}")
+
+
+def _check_polynomial_size(text: str, expr: sp.Expr, max_degree, max_terms):
+    """Refuse EXPR when its polynomial degree or expansion is beyond the limits given (see
+    polynomial_size), with the number, the limit and the variable that lifts it."""
+    degree, terms = polynomial_size(expr)
+    if max_degree is not None and degree > max_degree:
+        raise ExpressionTooLarge(
+            text,
+            f"its polynomial degree is {degree} (the exponents of nested powers multiply); at "
+            f"most {max_degree} is allowed (set CURVEDSWIM_MAX_POLYNOMIAL_DEGREE to allow more)",
+        )
+    if max_terms is not None and terms > max_terms:
+        raise ExpressionTooLarge(
+            text,
+            f"expanded, it would make {_written_count(terms)} terms; at most {max_terms} are "
+            "allowed (set CURVEDSWIM_MAX_EXPANSION_TERMS to allow more)",
+        )
 
 
 def _measure(tree: ast.AST) -> tuple[int, int, set]:

@@ -5,12 +5,19 @@ a :class:`~curvedswim.layout.LayoutError` on the first problem (see docs/layouts
 and expression (load_layout then runs :func:`~curvedswim.layout_box.check_on_surface`), and
 ``outline()`` builds the layout of a text checked before without SymPy, whose SymPy fields
 ``parsed()`` gives when first used.  SymPy is imported where an expression is parsed.
+
+Names are compared as Python's parser sees them: it reads the identifiers of an expression in
+NFKC form (a fullwidth ``ｍ_h`` is ``m_h``), so every declared name is kept in that form, and two
+declared names that read alike are refused, naming both.  Names, the description and every key
+quoted in a message are free of control and format characters: a name that holds one is
+refused, showing it as an escape, and a message shows such characters escaped, never raw.
 """
 
 from __future__ import annotations
 
 import difflib
 import math
+import unicodedata
 from functools import cache
 from typing import TYPE_CHECKING
 
@@ -42,7 +49,36 @@ from .layout import (
 if TYPE_CHECKING:
     import sympy as sp
 
-__all__ = ["Parser", "callable_functions", "functions", "profile_curve"]
+__all__ = ["Parser", "callable_functions", "functions", "printable", "profile_curve"]
+
+# Characters a description may hold that are control characters (Unicode category Cc).
+DESCRIPTION_CONTROLS = "\n\t"
+
+
+def printable(text: str) -> str:
+    """TEXT with every character that is not printable (control and format characters, line
+    breaks) written as its escape, so that a message about a file shows it and cannot drive the
+    terminal."""
+    return "".join(c if c.isprintable() else ascii(c)[1:-1] for c in text)
+
+
+def _shown(value, limit: int = 60) -> str:
+    """repr(VALUE) for a message, cut short (a TOML value can be a long or deep array)."""
+    from .expressions import shorten
+
+    try:
+        return shorten(repr(value), limit)
+    except RecursionError:
+        return f"a {type(value).__name__} nested too deeply"
+
+
+def _unprintable(text: str, allowed: str = "") -> str | None:
+    """The first control or format character of TEXT (Unicode category Cc or Cf) that is not in
+    ALLOWED, or None."""
+    for character in text:
+        if unicodedata.category(character) in ("Cc", "Cf") and character not in allowed:
+            return character
+    return None
 
 
 @cache
@@ -92,10 +128,11 @@ class Parser:
 
     def __init__(self, table: dict, source: str):
         self.table, self.source = table, source
-        self.item_names = set()  # of masses and bodies, which must be unique
+        self.item_names = {}  # NFKC name -> key, of masses and bodies, which must be unique
+        self.symbol_names = {}  # NFKC name -> key, of parameters, shape variables, coordinate
 
     def fail(self, key: str, problem: str):
-        raise LayoutError(self.source, key, problem)
+        raise LayoutError(self.source, printable(key), printable(problem))
 
     # -- small checks --------------------------------------------------------
 
@@ -108,7 +145,7 @@ class Parser:
 
     def number(self, value, key: str, positive=False) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(key, f"must be a number, not {value!r}")
+            self.fail(key, f"must be a number, not {_shown(value)}")
         if not math.isfinite(value):
             self.fail(key, f"must be finite, not {value!r}")
         if positive and value <= 0:
@@ -138,17 +175,47 @@ class Parser:
         return motor
 
     def identifier(self, value, key: str) -> str:
+        """VALUE checked as a name, in NFKC form: the name Python's parser reads in an
+        expression (``ｍ_h`` is ``m_h``)."""
+        if isinstance(value, str) and _unprintable(value) is not None:
+            self.fail(
+                key,
+                f"the name {value!r} holds the control or format character "
+                f"{_unprintable(value)!r}; a name is made of letters, digits and _",
+            )
         if not isinstance(value, str) or not value.isidentifier():
-            self.fail(key, f"must be a name made of letters, digits and _, not {value!r}")
-        if value in FUNCTION_NAMES or value == RADIUS_NAME:
+            self.fail(key, f"must be a name made of letters, digits and _, not {_shown(value)}")
+        name = unicodedata.normalize("NFKC", value)
+        if name in FUNCTION_NAMES or name == RADIUS_NAME:
             self.fail(key, f"'{value}' is reserved (a function, a constant or the radius R)")
-        return value
+        return name
+
+    def declare(self, names: dict, value: str, name: str, key: str, what: str):
+        """Record NAME (the NFKC form of VALUE) as declared at KEY in NAMES; refuse a name that
+        another declaration reads alike."""
+        if name in names:
+            other_value, other_key = names[name]
+            if other_value == value:
+                self.fail(key, f"the name '{name}' is used twice (at {other_key}); {what}")
+            self.fail(
+                key,
+                f"{ascii(value)} and {ascii(other_value)} (at {other_key}) both read as "
+                f"'{name}' in an expression; {what}",
+            )
+        names[name] = (value, key)
 
     def item_name(self, value, key: str) -> str:
         name = self.identifier(value, key)
-        if name in self.item_names:
-            self.fail(key, f"the name '{name}' is used twice; masses and bodies need unique names")
-        self.item_names.add(name)
+        self.declare(self.item_names, value, name, key, "masses and bodies need unique names")
+        return name
+
+    def symbol_name(self, value, key: str) -> str:
+        """A parameter, shape variable or profile coordinate's name, in NFKC form, unique among
+        them as Python reads them."""
+        name = self.identifier(value, key)
+        self.declare(
+            self.symbol_names, value, name, key, "parameters and shape variables need unique names"
+        )
         return name
 
     def expression(self, value, key: str, allowed: set, what: str) -> sp.Expr:
@@ -156,15 +223,20 @@ class Parser:
         import sympy as sp
 
         from .expressions import ExpressionError, UnknownNameError, parse_expression, shorten
+        from .limits import limit
 
         if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-            self.fail(key, f"must be a number or an expression in quotes, not {value!r}")
+            self.fail(key, f"must be a number or an expression in quotes, not {_shown(value)}")
         if not isinstance(value, str):
             self.number(value, key)
             return sp.Float(value) if isinstance(value, float) else sp.Integer(value)
         try:
             return parse_expression(
-                value, {symbol.name: symbol for symbol in allowed}, callable_functions()
+                value,
+                {symbol.name: symbol for symbol in allowed},
+                callable_functions(),
+                max_degree=int(limit("polynomial_degree")),
+                max_terms=int(limit("expansion_terms")),
             )
         except UnknownNameError as problem:
             self.fail(
@@ -183,6 +255,8 @@ class Parser:
         made when first used), source and hash now; SYMPY_FIELDS parsed when first used
         (Layout.__getattr__)."""
         table = self.table
+        self.check_text(table["name"], "name")
+        self.check_text(table.get("description", ""), "description", DESCRIPTION_CONTROLS)
         fields = {
             "name": table["name"],
             "description": table.get("description", ""),
@@ -190,7 +264,7 @@ class Parser:
             "surface": self.surface(table["surface"]),
             "shape": tuple(
                 ShapeVariable(
-                    name,
+                    unicodedata.normalize("NFKC", name),
                     None,
                     self.number(limits["min"], f"shape.{name}.min"),
                     self.number(limits["max"], f"shape.{name}.max"),
@@ -207,12 +281,29 @@ class Parser:
             object.__setattr__(layout, name, value)
         return layout
 
+    def check_text(self, value, key: str, allowed: str = ""):
+        """Refuse a name or description holding a control or format character (one that could
+        drive a terminal or reorder what is shown) other than those in ALLOWED."""
+        character = _unprintable(value, allowed) if isinstance(value, str) else None
+        if character is not None:
+            self.fail(
+                key,
+                f"holds the control or format character {character!r} (at character "
+                f"{value.index(character) + 1}); remove it",
+            )
+
     def parsed(self) -> Layout:
         """The layout with every key and expression parsed and checked, but not yet the box
         (check_on_surface).  Each call parses afresh (copies of a deferred layout share it)."""
+        try:
+            return self._parsed()
+        except RecursionError:  # a value nested deeper than anything a layout holds
+            raise LayoutError(self.source, "", "a value is nested too deeply") from None
+
+    def _parsed(self) -> Layout:
         import sympy as sp
 
-        self.item_names = set()
+        self.item_names, self.symbol_names = {}, {}
         table = self.table
         self.check_keys(table, TOP_KEYS, "")
         for key in ("name", "surface", "shape", "mass"):
@@ -220,13 +311,15 @@ class Parser:
                 self.fail(key, "missing (required)")
         name = table["name"]
         if not isinstance(name, str) or not name:
-            self.fail("name", f"must be a non-empty string, not {name!r}")
+            self.fail("name", f"must be a non-empty string, not {_shown(name)}")
+        self.check_text(name, "name")
         description = table.get("description", "")
         if not isinstance(description, str):
             self.fail("description", "must be a string")
+        self.check_text(description, "description", DESCRIPTION_CONTROLS)
         motion = table.get("motion", "rotation_z")
         if motion not in MOTIONS:
-            self.fail("motion", f"must be one of {', '.join(MOTIONS)}, not {motion!r}")
+            self.fail("motion", f"must be one of {', '.join(MOTIONS)}, not {_shown(motion)}")
 
         surface = self.surface(table["surface"])
         if motion == "so3" and surface.kind == "revolution":
@@ -260,6 +353,7 @@ class Parser:
             point_masses.append(
                 self.point_mass(entry, index, surface, parameter_symbols, all_symbols, values)
             )
+        self.check_derivation_size(point_masses)
         bodies = []
         for index, entry in enumerate(self.items(table.get("body", []), "body")):
             bodies.append(self.rigid_body(entry, index, motion, parameter_symbols, values))
@@ -279,6 +373,24 @@ class Parser:
             source=self.source,
         )
 
+    def check_derivation_size(self, point_masses):
+        """Refuse masses whose coordinates, each within the limits of one expression, would
+        together make the derivation too large (derivation_terms against the limit
+        ``derivation_terms``)."""
+        from .expressions import _written_count
+        from .limits import limit
+
+        allowed = limit("derivation_terms")
+        total, largest = derivation_terms(point_masses, lambda mass: mass.coordinates)
+        if total > allowed:
+            self.fail(
+                "mass",
+                f"the masses' coordinates would make the derivation multiply out about "
+                f"{_written_count(total)} products of terms (the most from {largest!r}); at most "
+                f"{allowed:.0f} are allowed: write the coordinates with fewer terms (set "
+                "CURVEDSWIM_MAX_DERIVATION_TERMS to allow more)",
+            )
+
     def items(self, value, key) -> list:
         if not isinstance(value, list) or not all(isinstance(entry, dict) for entry in value):
             self.fail(key, f"must be an array of tables, written [[{key}]]")
@@ -290,7 +402,7 @@ class Parser:
         self.check_keys(table, SURFACE_KEYS, "surface.")
         kind = table.get("kind")
         if kind not in SURFACES:
-            self.fail("surface.kind", f"must be one of {', '.join(SURFACES)}, not {kind!r}")
+            self.fail("surface.kind", f"must be one of {', '.join(SURFACES)}, not {_shown(kind)}")
         if "radius" not in table:
             self.fail("surface.radius", "missing (required, in m)")
         radius = self.number(table["radius"], "surface.radius", positive=True)
@@ -309,7 +421,8 @@ class Parser:
             value = table[key]
             if isinstance(value, bool) or not isinstance(value, (int, float, str)):
                 self.fail(
-                    f"surface.{key}", f"must be a number or an expression in quotes, not {value!r}"
+                    f"surface.{key}",
+                    f"must be a number or an expression in quotes, not {_shown(value)}",
                 )
             if not isinstance(value, str):
                 self.number(value, f"surface.{key}")
@@ -333,7 +446,7 @@ class Parser:
             self.fail("parameters", "must be a table of name = number")
         values = {}
         for key, value in table.items():
-            name = self.identifier(key, f"parameters.{key}")
+            name = self.symbol_name(key, f"parameters.{key}")
             values[sp.Symbol(name)] = self.number(value, f"parameters.{key}")
         return values
 
@@ -352,8 +465,9 @@ class Parser:
         for key, limits in table.items():
             where = f"shape.{key}"
             name = self.identifier(key, where)
-            if name in taken:
+            if name in taken and name == key:
                 self.fail(where, f"'{name}' is already a parameter")
+            self.symbol_name(key, where)  # and refuse one that reads like a parameter
             if not isinstance(limits, dict):
                 self.fail(where, "must be a table with min and max")
             self.check_keys(limits, SHAPE_KEYS + MOTOR_KEYS, where + ".")
@@ -374,7 +488,7 @@ class Parser:
     ) -> PointMass:
         import sympy as sp
 
-        label = entry.get("name", f"#{index + 1}")
+        label = _label(entry.get("name"))
         where = f"mass[{index}] ({label})" if "name" in entry else f"mass[{index}]"
         self.check_keys(entry, MASS_KEYS, where + ".")
         name = self.item_name(entry.get("name", f"mass_{index + 1}"), f"{where}.name")
@@ -470,7 +584,7 @@ class Parser:
         return expr
 
     def rigid_body(self, entry, index, motion, parameter_symbols, values) -> RigidBody:
-        label = entry.get("name")
+        label = _label(entry.get("name"))
         where = f"body[{index}] ({label})" if label else f"body[{index}]"
         self.check_keys(entry, BODY_KEYS, where + ".")
         name = self.item_name(entry.get("name", f"body_{index + 1}"), f"{where}.name")
@@ -572,6 +686,34 @@ class Parser:
         if np.linalg.eigvalsh(numbers).min() < -1e-12 * max(1.0, np.abs(numbers).max()):
             self.fail(key, "must be positive semi-definite")
         return matrix
+
+
+def _label(name) -> str:
+    """A mass's or body's NAME as a message shows it in the key (the name itself is checked
+    where it is parsed): a string with its unprintable characters escaped, else its repr."""
+    if name is None or name == "":
+        return ""
+    return printable(name) if isinstance(name, str) else _shown(name, 30)
+
+
+def derivation_terms(masses, coordinates_of) -> tuple[float, str]:
+    """An estimate of how many products the derivation multiplies out, and the mass that
+    contributes most: the sum over point masses of t**2, t the terms of the mass's position
+    expanded (the product of its two surface coordinates' terms, or the sum of its position's
+    components'), as I(s) holds x**2 + y**2 and the curvature multiplies I by dA."""
+    from .expressions import polynomial_size
+
+    total, worst, worst_name = 0.0, -1.0, ""
+    for mass in masses:
+        expressions = coordinates_of(mass)
+        if "position" in expressions:
+            terms = math.fsum(polynomial_size(c)[1] for c in expressions["position"])
+        else:
+            terms = math.prod(polynomial_size(e)[1] for e in expressions.values())
+        total += terms**2
+        if terms > worst:
+            worst, worst_name = terms, mass.name
+    return total, worst_name
 
 
 def _kind_of(coordinate: str) -> str:
