@@ -35,15 +35,6 @@ DEFAULT_LIMITS = {
     # a layout's sum over masses of (terms of its position expanded)**2 (layout_parser.py):
     # three masses of 18 terms (972) derived in 10.2 s CPU at 133 MB, one of 32 (1028) 4.3 s
     "derivation_terms": 800,
-    # total polynomial degree of one layout expression, nested powers multiplied (expressions.py):
-    # (a+theta_v)**40 in a profile derived in 12 s; shipped layouts reach degree 4
-    "polynomial_degree": 32,
-    # terms one layout expression makes expanded (multinomial count, expressions.py): one of
-    # 29 terms in a profile derived in 6.2 s CPU at 137 MB; (a+b+theta_v)**10 (66) took 56 s
-    "expansion_terms": 32,
-    # a layout's sum over masses of (terms of its position expanded)**2 (layout_parser.py):
-    # three masses of 18 terms (972) derived in 10.2 s CPU at 133 MB, one of 32 (1028) 4.3 s
-    "derivation_terms": 800,
     # bytes of a layout file read: the shipped ones are 1.2-2.3 kB; 64 masses with three
     # coordinates of the longest expression allowed (10 000 characters) are ~2 MB
     "layout_bytes": 4 * 2**20,
