@@ -194,7 +194,7 @@ def test_a_gait_file_over_the_size_limit_is_refused_before_it_is_read(tmp_path, 
     monkeypatch.setenv("CURVEDSWIM_MAX_GAIT_FILE_BYTES", "100")
     path = tmp_path / "g.csv"
     path.write_text(GOOD_CSV + "# " + "x" * 200 + "\n")
-    with pytest.raises(LimitError, match="gait_file_bytes; set CURVEDSWIM_MAX_GAIT_FILE_BYTES"):
+    with pytest.raises(GaitError, match="larger than the 100 bytes allowed .set CURVEDSWIM_MAX_GAIT_FILE_BYTES"):
         load_gait(path, layout)
 
 

@@ -39,11 +39,16 @@ PAPER_FREE = (resources.files("curvedswim") / "layouts" / "paper2022_free.toml")
 GENERATED = Path(__file__).resolve().parent.parent / "generated"
 
 
-def _hostile_name(marker: Path) -> str:
+def _hostile_name(marker: Path, lines: bool = False) -> str:
     """A TOML string that, pasted into a docstring or after a %, would run or typeset: quotes,
-    line breaks of every kind, a statement, TeX commands."""
+    a statement, TeX commands; with ``lines`` line breaks too (a description may hold them; a
+    name with a control character is refused by the parser, tests/test_hostile_layout_text.py).
+    On one line, ``x\"\"\"; import os; ...`` closes a docstring and runs on its own line."""
     payload = f'import os; open({str(marker)!r}, "w").write("ran")'
-    text = 'x"""\n' + payload + '\n"""\r\\input{/etc/passwd}\x0c\u2028\\end{align}\x1b[2J'
+    if lines:
+        text = 'x"""\n' + payload + '\n"""\\input{/etc/passwd}\t\\end{align}'
+    else:
+        text = 'x"""; ' + payload + '; """ \\input{/etc/passwd} \\end{align} %'
     return json.dumps(text)  # a TOML basic string: the same escapes
 
 
@@ -53,7 +58,7 @@ def _hostile_layout(tmp_path: Path, text: str = PAPER) -> tuple[Path, Path]:
     hostile = hostile.replace('name = "paper2022_free"', f"name = {_hostile_name(marker)}", 1)
     start = hostile.index('description = """')
     end = hostile.index('"""', start + len('description = """')) + 3
-    hostile = hostile[:start] + f"description = {_hostile_name(marker)}" + hostile[end:]
+    hostile = hostile[:start] + f"description = {_hostile_name(marker, lines=True)}" + hostile[end:]
     assert hostile != text
     path = tmp_path / "hostile.toml"
     path.write_text(hostile, encoding="utf-8")
@@ -198,6 +203,27 @@ def test_free_layout_latex_from_a_hostile_name_holds_it_only_inside_comments(tmp
     assert len(hostile.splitlines()) == len(plain.splitlines())
 
 
+def test_the_writers_escape_line_breaks_the_parser_would_refuse(tmp_path):
+    """Behind the parser (which refuses a name with a control character), the writers alone:
+    a name with every kind of line break, set on the layout directly, stays on its line of the
+    .tex comment and inside the module's docstring."""
+    import dataclasses
+
+    marker = tmp_path / "MARKER"
+    payload = f'import os; open({str(marker)!r}, "w").write("ran")'
+    name = 'x"""\n' + payload + '\n"""\r\\input{/etc/passwd}\x0c\u2028\\end{align}\x1b[2J'
+    layout = dataclasses.replace(load_layout("paper2022"), name=name)
+    tex = latex_equations(ShapeDynamics(layout), "derivations/shape_dynamics.py")
+    plain = latex_equations(ShapeDynamics(load_layout("paper2022")), "derivations/shape_dynamics.py")
+    assert _non_comment_lines(tex) == _non_comment_lines(plain)
+    assert all(line.isprintable() for line in tex.splitlines())
+    module = tmp_path / "hostile_model.py"
+    module.write_text(python_module(ShapeDynamics(layout), "derivations/shape_dynamics.py"))
+    spec = importlib.util.spec_from_file_location("hostile_model", module)
+    spec.loader.exec_module(importlib.util.module_from_spec(spec))
+    assert not marker.exists(), "the name ran as code"
+
+
 def test_the_shipped_generated_modules_are_written_as_before():
     # names that clash with nothing are kept as they are (byte-identical generated/ files are
     # checked in full by test_agreement.py); here: one module, line by line
@@ -304,7 +330,7 @@ def test_an_oversized_layout_is_refused_with_its_size_and_the_limit(tmp_path, ca
     err = capsys.readouterr().err
     assert time.monotonic() - start < 5
     assert len(err.strip().splitlines()) == 1
-    assert f"{size} bytes" in err and f"at most {cap} bytes" in err
+    assert f"{size} bytes or more, larger than the {cap} bytes allowed" in err
 
 
 def test_a_layout_that_fails_to_parse_is_not_echoed(tmp_path, capsys):

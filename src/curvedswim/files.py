@@ -32,6 +32,7 @@ __all__ = [
     "figure_formats",
     "new_figure",
     "read_regular",
+    "read_text",
     "remove_stale_temporaries",
     "safe_file_name",
     "save_figure",
@@ -242,13 +243,15 @@ def read_regular(path, most: int, *, follow_links: bool = True) -> bytes:
         if error.errno == errno.ELOOP and not follow_links:
             raise NotRegularFile("is a symbolic link, which is not followed") from None
         raise
+    status = os.fstat(descriptor)  # before fdopen, which refuses a folder with its own error
+    if not stat.S_ISREG(status.st_mode):
+        os.close(descriptor)
+        raise NotRegularFile(f"is {_kind(status.st_mode)}, not a regular file")
     with os.fdopen(descriptor, "rb") as stream:
-        status = os.fstat(descriptor)
-        if not stat.S_ISREG(status.st_mode):
-            raise NotRegularFile(f"is {_kind(status.st_mode)}, not a regular file")
-        content = stream.read(most + 1)  # st_size may lie (a file that grows)
-    if max(status.st_size, len(content)) > most:
-        raise NotRegularFile(f"is larger than the {most} bytes allowed")
+        content = stream.read(most + 1)  # st_size may lie (a file that grows, /proc)
+    size = max(status.st_size, len(content))
+    if size > most:
+        raise NotRegularFile(f"is {size} bytes or more, larger than the {most} bytes allowed")
     return content
 
 
@@ -352,29 +355,42 @@ def write_npz(path, arrays: dict, settings: dict):
     write_atomic(path, buffer.getvalue())
 
 
+def read_text(path, size_limit: str, fail) -> str:
+    """The UTF-8 text of the untrusted file ``path`` (a layout, a gait, a recording), a leading
+    byte-order mark dropped.
+
+    It is read only if it is a regular file of at most ``limit(size_limit)`` bytes
+    (:func:`read_regular`: a FIFO would block, /dev/zero fill the memory); otherwise
+    ``fail(problem)`` raises the caller's error, with a one-line problem that never quotes the
+    file's content (the limit's variable named when the size is the problem)."""
+    from .limits import limit
+
+    try:
+        return read_regular(path, int(limit(size_limit))).decode("utf-8-sig")
+    except FileNotFoundError:
+        fail("no such file")
+    except NotRegularFile as problem:
+        lift = f" (set CURVEDSWIM_MAX_{size_limit.upper()} to allow more)"
+        fail(f"{problem}{lift if 'larger' in str(problem) else ''}")
+    except UnicodeDecodeError as problem:
+        fail(f"is not UTF-8 text (byte {problem.start} cannot be decoded)")
+    except ValueError:  # a NUL in the path
+        fail("is not a file name (it holds a NUL character)")
+    except OSError as problem:
+        fail(f"cannot be read ({problem.strerror or problem})")
+
+
 def csv_lines(path, fail, comments: bool = False):
     """(line number, stripped cells) of each non-blank line of a CSV file, in order (an
     iterator: a caller can check the header before the rows are split); with ``comments``
     lines starting with # are skipped too.  ``fail(problem)`` raises the caller's error.
 
-    The file is read only if it is a regular file of at most ``limit("csv_bytes")`` bytes
-    (:func:`read_regular`: a FIFO would block, /dev/zero fill the memory); a UTF-8 byte-order
-    mark is dropped.  A message never quotes the file's content."""
+    The file is read by :func:`read_text` (a regular file of at most ``limit("csv_bytes")``
+    bytes, a byte-order mark dropped).  A message never quotes the file's content."""
     import csv
     import io
 
-    from .limits import limit
-
-    try:
-        text = read_regular(path, int(limit("csv_bytes"))).decode("utf-8-sig")
-    except FileNotFoundError:
-        fail("no such file")
-    except NotRegularFile as problem:
-        fail(f"{problem} (set CURVEDSWIM_MAX_CSV_BYTES to allow more)")
-    except UnicodeDecodeError as problem:
-        fail(f"is not UTF-8 text (byte {problem.start} cannot be decoded)")
-    except OSError as problem:
-        fail(f"cannot be read ({problem.strerror or problem})")
+    text = read_text(path, "csv_bytes", fail)
     reader = csv.reader(io.StringIO(text, newline=""))
     try:
         for number, row in enumerate(reader, start=1):

@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .files import read_text
 from .layout_box import check_on_surface, describe_point, evaluate_on_box, shape_samples  # noqa: F401
 from .shipped import shipped_layouts
 
@@ -376,50 +377,11 @@ def read_layout_text(name_or_path) -> tuple[str, str]:
                 f"no such layout; shipped layouts are {', '.join(shipped_layouts())}, "
                 "or give a path to a .toml file",
             )
-    return _read_regular_file(path, source), source
-
-
-def _read_regular_file(path: Path, source: str) -> str:
-    """The text of the regular file ``path``, UTF-8, at most limit("layout_bytes") bytes;
-    LayoutError (naming ``source``) otherwise.  A FIFO, a device or a folder is refused before it
-    is read (and opened without blocking, in case it changed after the stat)."""
-    import os
-    import stat
-
-    from .limits import limit
-
-    cap = int(limit("layout_bytes"))
 
     def refuse(problem):
         raise LayoutError(source, "", problem) from None
 
-    def check(status):
-        if stat.S_ISDIR(status.st_mode):
-            refuse("is a folder, not a layout file")
-        if not stat.S_ISREG(status.st_mode):
-            refuse("is not a regular file (a FIFO, a device or a socket cannot be a layout)")
-        if status.st_size > cap:
-            refuse(
-                f"is {status.st_size} bytes; a layout file may be at most {cap} bytes "
-                "(set CURVEDSWIM_MAX_LAYOUT_BYTES to allow more)"
-            )
-
-    try:
-        check(os.stat(path))
-        descriptor = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-    except FileNotFoundError:
-        refuse("no such file")
-    except OSError as problem:
-        refuse(f"cannot be read ({problem.strerror})")
-    with os.fdopen(descriptor, "rb") as file:
-        check(os.fstat(file.fileno()))
-        data = file.read(cap + 1)
-    if len(data) > cap:  # it grew after the stat
-        refuse(f"is more than {cap} bytes; a layout file may be at most {cap} bytes")
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as problem:
-        refuse(f"is not UTF-8 text (byte {problem.start + 1} is not valid)")
+    return read_text(path, "layout_bytes", refuse), source
 
 
 def check_continuous(layout: Layout):

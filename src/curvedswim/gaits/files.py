@@ -16,13 +16,13 @@ import csv
 import io
 import math
 import os
-import stat
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
+from ..files import read_text
 from ..layout import Layout, load_layout
 from ..limits import check_size, limit
 from .base import Gait, GaitError, _resolve_names, _suggest
@@ -49,61 +49,21 @@ VARIABLE_KEYS = {
     "sampled": (),
 }
 COMMAND_SUFFIX = "_command"  # the column of a servo command of shape variable NAME: NAME_command
-_NOT_REGULAR = (
-    (stat.S_ISDIR, "a folder"),
-    (stat.S_ISCHR, "a character device"),
-    (stat.S_ISBLK, "a block device"),
-    (stat.S_ISFIFO, "a named pipe (FIFO)"),
-    (stat.S_ISSOCK, "a socket"),
-)
 
 
 def read_gait_file(path, source: str | None = None) -> str:
-    """The text of the gait file ``path`` (TOML or CSV), read as untrusted input.
-
-    Only a regular file is read: it is opened without blocking (a FIFO without a writer
-    does not hang) and checked with fstat on the open descriptor (no race with a rename), so a
-    device (/dev/zero), a FIFO, a socket or a folder is refused.  At most the limit
-    ``gait_file_bytes`` is read (CURVEDSWIM_MAX_GAIT_FILE_BYTES lifts it; a file that reports
-    size 0, as /proc files do, is still cut there).  The bytes must be UTF-8; a leading UTF-8
-    BOM is dropped.  ``source`` names the file in messages (default: the path); every problem
-    is one line (GaitError, or LimitError for the size) that never quotes the file's bytes.
-    """
+    """The text of the gait file ``path`` (TOML or CSV), read as untrusted input by
+    :func:`curvedswim.files.read_text`: only a regular file (a device, a FIFO, a socket or a
+    folder is refused before it blocks or fills the memory), at most the limit
+    ``gait_file_bytes`` (CURVEDSWIM_MAX_GAIT_FILE_BYTES lifts it), UTF-8 with a leading BOM
+    dropped.  ``source`` names the file in messages (default: the path); every problem is one
+    GaitError line that never quotes the file's bytes."""
     label = str(path) if source is None else source
-    flags = os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0)
-    try:
-        descriptor = os.open(path, flags)
-    except FileNotFoundError:
-        raise GaitError(f"{label}: no such file") from None
-    except OSError as problem:
-        raise GaitError(f"{label}: cannot be opened ({problem.strerror or problem})") from None
-    except ValueError:  # a NUL in the path
-        raise GaitError(f"{label!r}: not a file name (it holds a NUL character)") from None
-    cap = int(limit("gait_file_bytes"))
-    try:
-        mode = os.fstat(descriptor)
-        if not stat.S_ISREG(mode.st_mode):
-            kind = next((kind for test, kind in _NOT_REGULAR if test(mode.st_mode)), "not a file")
-            raise GaitError(f"{label}: is {kind}, not a regular file; a gait file must be a file")
-        check_size("gait_file_bytes", mode.st_size, f"{label}: {mode.st_size} bytes")
-        pieces, total = [], 0
-        while total <= cap:
-            piece = os.read(descriptor, min(1 << 20, cap + 1 - total))
-            if not piece:
-                break
-            pieces.append(piece)
-            total += len(piece)
-    except OSError as problem:
-        raise GaitError(f"{label}: cannot be read ({problem.strerror or problem})") from None
-    finally:
-        os.close(descriptor)
-    check_size("gait_file_bytes", total, f"{label}: more than {cap} bytes")
-    try:
-        return b"".join(pieces).decode("utf-8-sig")
-    except UnicodeDecodeError as problem:
-        raise GaitError(
-            f"{label}: is not UTF-8 text (byte {problem.start} cannot be decoded)"
-        ) from None
+
+    def fail(problem):
+        raise GaitError(f"{label}: {problem}") from None
+
+    return read_text(path, "gait_file_bytes", fail)
 
 
 def load_gait(spec, layout, *, check: bool = True) -> Gait:
