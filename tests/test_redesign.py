@@ -26,9 +26,17 @@ def source_files():
     return sorted(SOURCE.rglob("*.py"))
 
 
-def test_no_module_holds_much_more_than_600_lines():
-    sizes = {path.relative_to(SOURCE): len(path.read_text().splitlines()) for path in source_files()}
-    assert not {path: size for path, size in sizes.items() if size > 650}  # "about 600", formatted to 100 columns
+def test_every_module_names_its_one_concept_in_its_docstrings_first_line():
+    """A module is one concept, split by concept and never by length (the 650-line cap this
+    replaces split files by length): its docstring's first line says which, as a phrase or a
+    sentence, not a list of unrelated things."""
+    unnamed = []
+    for path in source_files():
+        docstring = ast.get_docstring(ast.parse(path.read_text()))
+        first = docstring.strip().splitlines()[0] if docstring and docstring.strip() else ""
+        if len(first.split()) < 2:
+            unnamed.append(str(path.relative_to(SOURCE)))
+    assert not unnamed, f"modules whose docstring does not open by naming their concept: {unnamed}"
 
 
 def test_the_papers_numbers_are_written_only_in_the_defaults_home():

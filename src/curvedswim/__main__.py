@@ -1,3 +1,5 @@
+"""The ``python -m curvedswim`` entry point: the command line of :mod:`curvedswim.cli`."""
+
 import sys
 
 from .cli import main

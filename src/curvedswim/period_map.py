@@ -17,6 +17,7 @@ import numpy as np
 
 from .body import body_rates, gait_terms
 from .compile_cache import compiled_once
+from .limits import check_size
 from .simulate import grid_step
 
 __all__ = [
@@ -128,6 +129,9 @@ def period_map(
         if not numbers:
             raise ValueError("a symbolic period needs the steps per period given")
         steps = steps_per_period(float(period), dt)
+    # one evaluation marches a whole period: a period of 1e12 s, or dt = 1e-9 s, is refused
+    # here, as a run's steps are (march.check_steps), rather than left to run for days
+    check_size("steps", steps, f"one period of {steps:.3g} steps (T / dt)")
     if environment.friction is not None and environment.friction.sharp:
         if parameters.numel():
             raise ValueError("a sharp Coulomb law's period map takes numbers, not symbols")

@@ -51,7 +51,12 @@ def build_parser() -> Parser:
 
 
 def main(argv=None) -> int:
-    """Run the command line ``argv`` (default: the process's); returns the exit status."""
+    """Run the command line ``argv`` (default: the process's); returns the exit status.
+    Warnings are printed as one line each, ``curvedswim: warning: ...``, without the source
+    line Python would show."""
+    import warnings
+
+    warnings.formatwarning = _one_line_warning
     try:
         options = build_parser().parse_args(
             _negative_values(sys.argv[1:] if argv is None else list(argv))
@@ -70,6 +75,11 @@ def main(argv=None) -> int:
             raise
         print(f"curvedswim: error: {_one_line(problem)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    """A warning as the command prints it: its first line, no file name or source line."""
+    return f"curvedswim: warning: {_one_line(message)}\n"
 
 
 def _negative_values(argv: list) -> list:

@@ -329,5 +329,17 @@ class Gait(abc.ABC):
         return f"<{self._describe()} of {', '.join(self.names)}>"
 
 
+# The periods a gait may have (s): beyond them 2 pi / T under- or overflows a double (a TOML's
+# period = 1e-300 or 1e300 was an OverflowError traceback); no motor cycles faster than a
+# microsecond, and twice 1e9 s (a sampled gait's latest time) is sixty years.
+PERIOD_RANGE = (1e-6, 2e9)
+
+
 def _check_period(period, *, symbolic: bool = False):
-    return _number(period, "period (s)", positive=True, symbolic=symbolic)
+    """A gait's period T (s): finite, within PERIOD_RANGE (a symbol passes, as for _number)."""
+    period = _number(period, "period (s)", positive=True, symbolic=symbolic)
+    if isinstance(period, (int, float)) and not PERIOD_RANGE[0] <= period <= PERIOD_RANGE[1]:
+        raise GaitError(
+            f"period ({period:g} s) is outside {PERIOD_RANGE[0]:g} s to {PERIOD_RANGE[1]:g} s"
+        )
+    return period

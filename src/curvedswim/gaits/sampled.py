@@ -59,8 +59,6 @@ class Sampled(Gait):
                     f"period ({period} s) must be after the last sample time ({last} s); the value "
                     "at t = period is the value at t = 0, so do not repeat the first sample"
                 )
-            if period > 2 * MAX_SAMPLE_TIME:
-                raise GaitError(f"period ({period:g} s) is beyond {2 * MAX_SAMPLE_TIME:g} s")
         self.period = float(period)
         breakpoints = np.append(self.times, self.period)
         closed = np.concatenate([self.values, self.values[:, :1]], axis=1)

@@ -124,7 +124,10 @@ def _checked(folder: Path, create: bool) -> Path | None:
     if problem is None:
         return Path(real)
     where = str(folder) if real == os.path.abspath(folder) else f"{folder} (a symlink to {real})"
-    fix = problem[1] or f"chmod go-w {real}, or set CURVEDSWIM_CACHE to a folder of your own"
+    own = "set CURVEDSWIM_CACHE to a folder of your own"
+    # a sticky world-writable folder (/tmp) is shared by design: never advise chmod on it
+    shared = status.st_mode & stat.S_ISVTX
+    fix = problem[1] or (own if shared else f"chmod go-w {real} if it is yours alone, or {own}")
     return _private(folder, problem[0], fix, where)
 
 
