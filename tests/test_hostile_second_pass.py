@@ -101,7 +101,7 @@ def test_a_gait_period_outside_its_range_is_one_line(tmp_path, period):
     )
     run = curvedswim("simulate", "paper2022", "--gait", f"file:{gait}", "--t-end", "20", "--json")
     assert run.returncode == 2, run.stderr
-    assert "is outside 1e-06 s to 2e+09 s" in run.stderr and "Traceback" not in run.stderr
+    assert "is outside 1e-12 s to 2e+09 s" in run.stderr and "Traceback" not in run.stderr
 
 
 def test_a_shared_cache_folder_is_one_warning_line_without_chmod(tmp_path):

@@ -330,9 +330,10 @@ class Gait(abc.ABC):
 
 
 # The periods a gait may have (s): beyond them 2 pi / T under- or overflows a double (a TOML's
-# period = 1e-300 or 1e300 was an OverflowError traceback); no motor cycles faster than a
-# microsecond, and twice 1e9 s (a sampled gait's latest time) is sixty years.
-PERIOD_RANGE = (1e-6, 2e9)
+# period = 1e-300 or 1e300 was an OverflowError traceback).  Far inside them: a period too short
+# for the step is refused by the step check, which says so; twice 1e9 s (a sampled gait's latest
+# time) is sixty years.
+PERIOD_RANGE = (1e-12, 2e9)
 
 
 def _check_period(period, *, symbolic: bool = False):
