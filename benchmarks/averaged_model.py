@@ -39,11 +39,11 @@ from pathlib import Path
 import numpy as np
 
 from curvedswim import Scenario, Swimmer
-from curvedswim.environment import Environment
+from curvedswim.dynamics.environment import Environment
 from curvedswim.files import write_atomic
 from curvedswim.scenario import PAPER_EULER_STEP
-from curvedswim.simulate import simulate
-from curvedswim.theory import Theory
+from curvedswim.dynamics.simulate import simulate
+from curvedswim.theory.averaged import Theory
 
 RATIOS = (0.05, 0.2, 0.58)
 T_END = 2000.0

@@ -59,7 +59,7 @@ A last section (``--plateau-only`` runs it alone, ``--no-plateau`` skips it) tim
 exact plateau optimisation, ``optimize`` with ``objective="plateau"`` (the body's periodic
 orbit in the gravity well as NLP states) at N = 100 (``--plateau-intervals``) under the
 paper gait's own motor limits, with the ratchet allowed and forbidden, and checks each
-optimum's plateau against ``curvedswim.steady.periodic_orbit`` on the saved gait and
+optimum's plateau against ``curvedswim.orbits.steady.periodic_orbit`` on the saved gait and
 against the paper gait's; the target is under 5 s for the ``optimize`` call at N = 100
 (MISS otherwise).
 
@@ -438,11 +438,11 @@ def run_plateau(numeric, intervals, repeats) -> tuple[list, float]:
     each N: best-of-``repeats`` wall time of ``optimize(..., resimulate=False)`` (warm: one solve
     beforehand) and its ``solve_s``, CPU time, the NLP's plateau against periodic_orbit's on the
     saved gait; and the paper gait's periodic orbit (its plateau, rad)."""
-    from curvedswim.environment import Environment, GravityWell, SmoothCoulomb
+    from curvedswim.dynamics.environment import Environment, GravityWell, SmoothCoulomb
     from curvedswim.gaits import paper_gait
     from curvedswim.optimal import GaitProblem, OptimizationError, optimize
     from curvedswim.scenario import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
-    from curvedswim.steady import periodic_orbit
+    from curvedswim.orbits.steady import periodic_orbit
 
     environment = Environment(SmoothCoulomb(PAPER_TAU_C, PAPER_V_S),
                               GravityWell(PAPER_THETA_G, numeric.total_mass, numeric.radius))

@@ -15,17 +15,17 @@ from rest to t = 1000 s.  The equations of motion, written out by hand here,
 are checked against curvedswim's own I(s), A(s), gait and torques before anything
 is timed, so the competitors below solve the same problem (the script stops with an
 error if they do not).  Every competitor integrates the same four states as
-curvedswim.simulate: (phi, L) and the quadratures int phi dt and int L dt.
+curvedswim.dynamics.simulate: (phi, L) and the quadratures int phi dt and int L dt.
 
 Competitors, each timed warm (compiled code built once beforehand), best of several
 repeats interleaved round-robin so that a noisy machine hurts all of them alike:
 
-    curvedswim.simulate(method="rk4")   the public call, with its default output sampling
+    curvedswim.dynamics.simulate(method="rk4")   the public call, with its default output sampling
     ... samples="end", rk4 and rk6       the end state only (one compiled fold per chunk of steps)
     C RK4                               a hand-written loop, cc -O3, called through ctypes
     scipy solve_ivp                     RK45, DOP853, LSODA with a scalar math right-hand side
     pure-Python RK4                     the math module in a Python loop
-    curvedswim.simulate(method="euler") the paper's forward Euler at h = 3.1e-4 s
+    curvedswim.dynamics.simulate(method="euler") the paper's forward Euler at h = 3.1e-4 s
 
 Errors are |phi(1000 s) - phi_ref| with phi_ref from curvedswim RK4 at dt = 1e-3 s,
 which is checked against RK4 at dt = 5e-4 s, the C RK4 at 1e-3 s and DOP853 at
@@ -244,8 +244,8 @@ def fixed_grid(t_end: float, dt: float) -> tuple[int, float]:
 
 def curvedswim_run(setup: Setup, dt: float, method: str = "rk4", t_end: float = T_END,
                    samples: str = "all") -> Run:
-    """curvedswim.simulate as a user calls it (default output sampling, or samples="end")."""
-    from curvedswim.simulate import simulate
+    """curvedswim.dynamics.simulate as a user calls it (default output sampling, or samples="end")."""
+    from curvedswim.dynamics.simulate import simulate
 
     run = simulate(setup.numeric, setup.gait, setup.environment, t_end=t_end, dt=dt, method=method,
                    samples=samples)

@@ -27,11 +27,11 @@ from pathlib import Path
 import numpy as np
 
 from curvedswim import Scenario, Swimmer
-from curvedswim.environment import Coulomb, Environment
+from curvedswim.dynamics.environment import Coulomb, Environment
 from curvedswim.files import write_atomic
 from curvedswim.gaits import Blend, Segment, Sequence
-from curvedswim.simulate import simulate
-from curvedswim.theory import Theory
+from curvedswim.dynamics.simulate import simulate
+from curvedswim.theory.averaged import Theory
 
 SCENARIO = Scenario(friction="coulomb")  # the paper's gait, tau_C and theta_g; sharp Coulomb
 PERIOD = SCENARIO.period  # s

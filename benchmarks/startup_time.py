@@ -45,7 +45,7 @@ FLOOR = {  # what no curvedswim code can save: the interpreter and the libraries
 }
 # the old path of `curvedswim theory paper2022`: its SymPy derivation and scipy imports, then the command
 OLD_THEORY = (
-    "from curvedswim.symbolic import RotatingWave\n"
+    "from curvedswim.model.symbolic import RotatingWave\n"
     "rw = RotatingWave()\n"
     "for name in ('L_ss', 'phi_ss', 'L_ss_over_phi_ss', 'cutoff_friction', 'envelope_period'):\n"
     "    getattr(rw, name)\n"

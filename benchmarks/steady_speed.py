@@ -8,7 +8,7 @@ The scenario is the paper's (Scenario() defaults: paper2022, the default gait of
 T = 10.73 s, smoothed Coulomb tau_C = 3.4e-3 kg m^2/s^2, v_s = 0.01 rad/s, theta_g = 1.2e-4
 rad, RK4 at dt = 0.01 s).  The question is phi_ss to 1e-6 rad.
 
-    orbit       Swimmer.steady (curvedswim.steady.periodic_orbit): Newton on the period map,
+    orbit       Swimmer.steady (curvedswim.orbits.steady.periodic_orbit): Newton on the period map,
                 from the averaged theory's start; timed as it is called by default (the map
                 run by CasADi's virtual machine, compile=False) and compiled (compile=True,
                 warm: the library built once beforehand), and with its compiled period map
@@ -16,7 +16,7 @@ rad, RK4 at dt = 0.01 s).  The question is phi_ss to 1e-6 rad.
                 is checked against the orbit at dt = 0.0025 s (the RK4 error at 0.01 s is
                 ~2e-11 rad).  One evaluation of the compiled map, without and with its
                 Jacobian, is timed too: Newton's cost in periods of simulation.
-    transient   curvedswim.simulate from rest on the orbit's grid (dt = T / m, m steps per
+    transient   curvedswim.dynamics.simulate from rest on the orbit's grid (dt = T / m, m steps per
                 period), t_end = K T with K the fewest whole periods whose last-period
                 average (exact, from the running integrals) is within 1e-6 rad of the
                 orbit's phi_ss and stays there; compiled, warm (run once first to fill the
@@ -43,8 +43,8 @@ import numpy as np
 
 from curvedswim import Scenario, Swimmer
 from curvedswim.files import write_atomic
-from curvedswim.simulate import simulate
-from curvedswim.steady import period_map
+from curvedswim.dynamics.simulate import simulate
+from curvedswim.orbits.steady import period_map
 
 ACCURACY = 1e-6  # rad: phi_ss wanted to this
 TARGET = 50.0  # the orbit at least this many times faster than the transient
@@ -215,10 +215,10 @@ def timed_rows(setup: Setup, repeats: int) -> tuple[object, list, str]:
 
 
 def continuation_curve(setup: Setup, orbit, repeats: int) -> list:
-    """3. A 200-point tau_C curve (curvedswim.continuation.steady_curve), compiled and warm,
+    """3. A 200-point tau_C curve (curvedswim.orbits.continuation.steady_curve), compiled and warm,
     on every core; target: under CURVE_TARGET s.  Its value at the paper's tau_C is checked
     against the single orbit."""
-    from curvedswim.continuation import steady_curve
+    from curvedswim.orbits.continuation import steady_curve
 
     values = np.linspace(CURVE_RANGE[0], CURVE_RANGE[1], CURVE_POINTS)
     values[np.argmin(abs(values - setup.scenario.tau_c))] = setup.scenario.tau_c

@@ -2,7 +2,7 @@
 
 The paper's scenario (paper2022, default gait, smoothed Coulomb) over 16 tau_C values
 (log 1e-4 .. 1e-2 kg m^2/s^2) x 16 phase offsets (-150 .. 150 deg), RK4 at dt = 0.01 s to
-t_end = 1500 s, through ``curvedswim.cluster.run_grid``: the threads backend (CasADi's map
+t_end = 1500 s, through ``curvedswim.sweeps.cluster.run_grid``: the threads backend (CasADi's map
 on all cores in this process) and ``scheduler="local"`` (a dask LocalCluster of one-thread
 worker processes, one per core), side by side in one run, each warm (the compiled library
 in the cache, the cluster started before the clock) and fresh chunk stores.  Then:
@@ -31,9 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from curvedswim import Scenario, Swimmer
-from curvedswim.cluster import chunk_spec, run_chunk, run_grid
+from curvedswim.sweeps.cluster import chunk_spec, run_chunk, run_grid
 from curvedswim.files import write_atomic
-from curvedswim.grid import Chunk, Grid
+from curvedswim.sweeps.grid import Chunk, Grid
 
 TAU_C = tuple(float(v) for v in np.geomspace(1e-4, 1e-2, 16))
 PHASE = tuple(float(v) for v in np.linspace(-150, 150, 16))

@@ -23,7 +23,7 @@ import numpy as np
 
 from curvedswim import Scenario, Swimmer
 from curvedswim.files import write_atomic
-from curvedswim.sweep import run_sweep
+from curvedswim.sweeps.sweep import run_sweep
 
 RUNS = 64
 T_END = 1500.0

@@ -7,12 +7,12 @@ of the paper (Li, Wang, …, Goldman, Rocklin; see the README).
     python derivations/rotating_wave.py            # write generated/rotating_wave.{tex,py}
     python derivations/rotating_wave.py --check    # compare with generated/, write nothing
 
-Every step is derived by curvedswim.symbolic.RotatingWave (integrate, solve,
-dsolve, series); the package module curvedswim.derivations.rotating_wave
+Every step is derived by curvedswim.model.symbolic.RotatingWave (integrate, solve,
+dsolve, series); the package module curvedswim.model.derivations.rotating_wave
 (src/curvedswim/derivations/rotating_wave.py) walks through them in the paper's
 order, checks each against what it should be, and gives the results in LaTeX and
 the closed forms as a NumPy module, which this script writes into generated/.  The
-module is written a second time into the package, src/curvedswim/generated_rotating_wave.py,
+module is written a second time into the package, src/curvedswim/theory/generated_rotating_wave.py,
 the copy curvedswim.theory imports (an installed wheel has no generated/); --check compares
 that copy too.
 """
@@ -21,8 +21,8 @@ import sys
 from pathlib import Path
 from types import SimpleNamespace
 
-from curvedswim.derivations import rotating_wave, script
-from curvedswim.derivations.rotating_wave import MODULE_NAME, PACKAGE_MODULE, derive
+from curvedswim.model.derivations import rotating_wave, script
+from curvedswim.model.derivations.rotating_wave import MODULE_NAME, PACKAGE_MODULE, derive
 from curvedswim.files import stale_generated, write_atomic, write_generated
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -12,14 +12,14 @@ writes, for each layout NAME, into generated/:
     NAME.tex        the equations in LaTeX
 
 The derivation, step by step with the paper's symbols, is the package module
-curvedswim.derivations.shape_dynamics (src/curvedswim/derivations/shape_dynamics.py).
+curvedswim.model.derivations.shape_dynamics (src/curvedswim/derivations/shape_dynamics.py).
 """
 
 import sys
 from pathlib import Path
 
-from curvedswim.derivations import script, shape_dynamics
-from curvedswim.derivations.shape_dynamics import default_names, derive  # noqa: F401 (the drift test's)
+from curvedswim.model.derivations import script, shape_dynamics
+from curvedswim.model.derivations.shape_dynamics import default_names, derive  # noqa: F401 (the drift test's)
 from curvedswim.files import write_generated
 
 GENERATED = Path(__file__).resolve().parent.parent / "generated"

@@ -12,15 +12,15 @@ writes, for each layout NAME, into generated/:
     NAME_so3.tex    the locked inertia tensor and the momentum map in LaTeX (and, where
                     the z axis decouples, the local connection and curvature about z)
 
-The derivation, step by step, is the package module curvedswim.derivations.so3_dynamics
+The derivation, step by step, is the package module curvedswim.model.derivations.so3_dynamics
 (src/curvedswim/derivations/so3_dynamics.py).
 """
 
 import sys
 from pathlib import Path
 
-from curvedswim.derivations import script, so3_dynamics
-from curvedswim.derivations.so3_dynamics import derive  # noqa: F401 (the drift test's)
+from curvedswim.model.derivations import script, so3_dynamics
+from curvedswim.model.derivations.so3_dynamics import derive  # noqa: F401 (the drift test's)
 
 GENERATED = Path(__file__).resolve().parent.parent / "generated"
 so3_layouts = so3_dynamics.default_names  # the shipped layouts with motion = "so3"

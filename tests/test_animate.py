@@ -11,8 +11,8 @@ from PIL import Image
 
 from conftest import RandomLayout
 from curvedswim import ShapeDynamics, Swimmer, load_layout
-from curvedswim import animate as animation_module
-from curvedswim.animate import (AnimatedRun, AnimationError, animate, animate_scenario, prepare, snapshot,
+from curvedswim.viz import animate as animation_module
+from curvedswim.viz.animate import (AnimatedRun, AnimationError, animate, animate_scenario, prepare, snapshot,
                                 track_curves)
 from curvedswim.gaits import GaitError, paper_gait
 from curvedswim.scenario import Scenario
@@ -241,7 +241,7 @@ def test_no_text_is_clipped_and_the_legends_keep_off_the_data(monkeypatch, tmp_p
 def test_the_net_rotation_readout_is_that_of_an_independent_run(monkeypatch, tmp_path):
     import re
 
-    from curvedswim.simulate import simulate
+    from curvedswim.dynamics.simulate import simulate
 
     scenario = Scenario()
     scene = scene_of(monkeypatch, tmp_path, scenario, cycles=2)

@@ -223,10 +223,10 @@ def test_so3_layouts_derive_and_simulate(capsys):
 
 def test_identify_fits_a_recorded_run_and_names_bad_files(tmp_path, capsys):
     from curvedswim import ShapeDynamics, load_layout
-    from curvedswim.environment import Environment, GravityWell, SmoothCoulomb
+    from curvedswim.dynamics.environment import Environment, GravityWell, SmoothCoulomb
     from curvedswim.gaits import paper_gait
-    from curvedswim.numeric import NumericModel
-    from curvedswim.simulate import simulate
+    from curvedswim.model.numeric import NumericModel
+    from curvedswim.dynamics.simulate import simulate
 
     numeric = NumericModel(ShapeDynamics(load_layout("paper2022")))
     truth = Environment(SmoothCoulomb(2.5e-3, 0.01), GravityWell(2e-4, numeric.total_mass, numeric.radius))

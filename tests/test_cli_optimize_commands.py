@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from curvedswim import Swimmer
-from curvedswim.environment import Environment
+from curvedswim.dynamics.environment import Environment
 from curvedswim.gaits import load_gait
-from curvedswim.simulate import simulate
+from curvedswim.dynamics.simulate import simulate
 
 SERVO = "command_per_rad = 651.9\ncommand_offset = 2048\ncommand_min = 0\ncommand_max = {top}\n"
 

@@ -1,4 +1,4 @@
-"""Servo commands (curvedswim.commands): the gait at the servo rate through the layout's command
+"""Servo commands (curvedswim.dynamics.commands): the gait at the servo rate through the layout's command
 map, checked against the servo's range, the shape box and the motor limits; the CSV written and
 replayed by --gait file:PATH; the shape path recovered for re-simulation."""
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from curvedswim import Scenario, Swimmer, load_layout
-from curvedswim.commands import CommandError, CommandWarning, ServoCommands, servo_commands
+from curvedswim.dynamics.commands import CommandError, CommandWarning, ServoCommands, servo_commands
 from curvedswim.gaits import GaitError, Sampled, load_gait, paper_gait
 
 PAPER_TEXT = (resources.files("curvedswim") / "layouts" / "paper2022.toml").read_text()

@@ -1,4 +1,4 @@
-"""Continuation of the periodic orbit along a parameter (curvedswim.continuation), against
+"""Continuation of the periodic orbit along a parameter (curvedswim.orbits.continuation), against
 orbits solved alone and against simulation."""
 
 import math
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from curvedswim import Scenario, Swimmer
-from curvedswim.continuation import ContinuationError, steady_curve, steady_map
-from curvedswim.steady import periodic_orbit
+from curvedswim.orbits.continuation import ContinuationError, steady_curve, steady_map
+from curvedswim.orbits.steady import periodic_orbit
 
 
 @pytest.fixture(scope="module")

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from matplotlib.path import Path as Polygon
 
-from curvedswim.environment import Environment
+from curvedswim.dynamics.environment import Environment
 from curvedswim.reproduce import Reproduction, reproduce
 from curvedswim.reproduce.core import PHASES_DEG
 from curvedswim.reproduce.geometric import _half_period_later
 from curvedswim.scenario import PAPER_AMPLITUDE, PAPER_PERIOD
-from curvedswim.theory import Theory
+from curvedswim.theory.averaged import Theory
 
 NAMES = {
     "fig1b": "fig1b_one_cycle",

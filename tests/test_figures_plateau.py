@@ -11,7 +11,7 @@ import pytest
 from curvedswim import Scenario, Swimmer
 from curvedswim.reproduce import reproduce
 from curvedswim.reproduce.claims import REPORTED
-from curvedswim.steady import periodic_orbit
+from curvedswim.orbits.steady import periodic_orbit
 
 NAMES = {
     "fig4a": "fig4a_plateau",

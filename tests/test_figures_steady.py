@@ -10,8 +10,8 @@ from curvedswim import Scenario, Swimmer
 from curvedswim.reproduce import core, reproduce
 from curvedswim.reproduce import steady_figures as steady
 from curvedswim.scenario import PAPER_TAU_C
-from curvedswim.steady import periodic_orbit
-from curvedswim.theory import Theory
+from curvedswim.orbits.steady import periodic_orbit
+from curvedswim.theory.averaged import Theory
 
 TAU_C, PHI_SS, L_SS = "tau_C [kg m^2/s^2]", "phi_ss [rad]", "L_ss [kg m^2/s]"
 RATIO = "-phi_ss/L_ss [rad s/(kg m^2)]"

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from curvedswim import Swimmer
-from curvedswim.environment import Environment
+from curvedswim.dynamics.environment import Environment
 from curvedswim.reproduce import reproduce
 from curvedswim.scenario import Scenario
-from curvedswim.simulate import simulate
+from curvedswim.dynamics.simulate import simulate
 
 R, a, c, beta = 0.46, 0.46, 0.92, math.pi / 6  # m, m, m, rad: the layouts' parameters
 # K at the robot's circle: sphere 1/R^2, torus 1/(a (c +- a)) on its outer (inner) equator,

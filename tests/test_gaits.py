@@ -11,7 +11,7 @@ import pytest
 from curvedswim.gaits import (
     Blend, Fourier, Gait, GaitError, Sampled, Segment, Sequence, Sinusoid, Strokes, horizontal_null_gait,
     load_gait, paper_gait, square_strokes)
-from curvedswim.layout import load_layout
+from curvedswim.model.layout import load_layout
 
 PAPER = load_layout("paper2022")
 NAMES = ("theta_h", "theta_v")

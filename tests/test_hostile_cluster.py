@@ -19,10 +19,10 @@ from pathlib import Path
 
 import pytest
 
-from curvedswim import cluster as cluster_module
-from curvedswim.chunks import ChunkStore
+from curvedswim.sweeps import cluster as cluster_module
+from curvedswim.sweeps.chunks import ChunkStore
 from curvedswim.cli import main
-from curvedswim.cluster import (
+from curvedswim.sweeps.cluster import (
     BadChunk,
     WorkerMismatch,
     checked_rows,
@@ -31,8 +31,8 @@ from curvedswim.cluster import (
     run_chunk,
     run_chunks,
 )
-from curvedswim.grid import Chunk, Grid, grid_header, point_hash
-from curvedswim.layout import read_layout_text
+from curvedswim.sweeps.grid import Chunk, Grid, grid_header, point_hash
+from curvedswim.model.layout import read_layout_text
 from curvedswim.limits import LimitError
 from curvedswim.scenario import Scenario
 from curvedswim.swimmer import Swimmer

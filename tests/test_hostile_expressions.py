@@ -1,5 +1,5 @@
 """Layout files are data: their expressions are parsed by a whitelist
-(curvedswim.expressions) and can never run code, exhaust memory or hang.
+(curvedswim.model.expressions) and can never run code, exhaust memory or hang.
 
 Also: the shipped layouts parse to exactly what SymPy's parse_expr gave them,
 ordinary expressions keep their values, and layouts too large to derive are
@@ -16,14 +16,14 @@ from sympy.parsing.sympy_parser import parse_expr, standard_transformations
 
 from curvedswim import LayoutError, load_layout
 from curvedswim.cli import main
-from curvedswim.expressions import (
+from curvedswim.model.expressions import (
     ExpressionError,
     ExpressionSyntaxError,
     ExpressionTooLarge,
     UnknownNameError,
     parse_expression,
 )
-from curvedswim.layout import (
+from curvedswim.model.layout import (
     FUNCTIONS,
     MAX_POINT_MASSES,
     MAX_SHAPE_VARIABLES,

@@ -13,7 +13,7 @@ import warnings
 import casadi as ca
 import pytest
 
-from curvedswim import compile_cache
+from curvedswim.store import compile_cache
 from curvedswim.files import OutputError, check_output, distinct_outputs, new_figure, save_figure, write_atomic
 
 
@@ -207,7 +207,7 @@ def _libraries(cache):
 CHILD = textwrap.dedent("""
     import json, warnings
     import casadi as ca
-    from curvedswim.compile_cache import compile_functions
+    from curvedswim.store.compile_cache import compile_functions
     x = ca.SX.sym("x")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
 
-from curvedswim.commands import CommandError, servo_commands
-from curvedswim.environment import EnvironmentError, GravityWell
+from curvedswim.dynamics.commands import CommandError, servo_commands
+from curvedswim.dynamics.environment import EnvironmentError, GravityWell
 from curvedswim.gaits import GaitError, Sampled, Sinusoid, load_gait
-from curvedswim.layout import load_layout
+from curvedswim.model.layout import load_layout
 from curvedswim.limits import DEFAULT_LIMITS, LimitError
 
 SECRET = "secretline:topsecret-7f3a9"

@@ -26,11 +26,11 @@ import pytest
 import sympy as sp
 
 from curvedswim.cli import main
-from curvedswim.codegen import latex_equations, python_module, to_casadi
-from curvedswim.layout import LayoutError, load_layout
+from curvedswim.model.codegen import latex_equations, python_module, to_casadi
+from curvedswim.model.layout import LayoutError, load_layout
 from curvedswim.limits import limit
-from curvedswim.numeric import NumericModel
-from curvedswim.symbolic import ShapeDynamics
+from curvedswim.model.numeric import NumericModel
+from curvedswim.model.symbolic import ShapeDynamics
 
 PAPER = (resources.files("curvedswim") / "layouts" / "paper2022.toml").read_text(encoding="utf-8")
 PAPER_FREE = (resources.files("curvedswim") / "layouts" / "paper2022_free.toml").read_text(
@@ -194,7 +194,7 @@ def test_latex_from_a_hostile_name_holds_it_only_inside_comments(tmp_path):
 
 
 def test_free_layout_latex_from_a_hostile_name_holds_it_only_inside_comments(tmp_path):
-    from curvedswim.derivations import so3_dynamics
+    from curvedswim.model.derivations import so3_dynamics
 
     path, _ = _hostile_layout(tmp_path, PAPER_FREE)
     [hostile] = so3_dynamics.derive(path).values()

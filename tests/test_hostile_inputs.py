@@ -19,9 +19,9 @@ import pytest
 
 from curvedswim import ShapeDynamics, load_layout
 from curvedswim.cli import main
-from curvedswim.numeric import NumericModel
+from curvedswim.model.numeric import NumericModel
 from curvedswim.scenario import Scenario
-from curvedswim.simulate import SimulationError, fastest_rate, simulate
+from curvedswim.dynamics.simulate import SimulationError, fastest_rate, simulate
 
 QUICK = ["--method", "rk4", "--dt", "0.01", "--t-end", "30"]
 
@@ -104,23 +104,23 @@ def test_an_output_that_is_a_folder_is_refused_before_the_run(tmp_path, capsys):
 
 
 def test_a_plot_suffix_matplotlib_cannot_write_is_refused_before_the_run(tmp_path, capsys, monkeypatch):
-    import curvedswim.simulate
+    import curvedswim.dynamics.simulate
 
     def must_not_run(*arguments, **options):
         raise AssertionError("the run started before the bad --plot was noticed")
 
-    monkeypatch.setattr(curvedswim.simulate, "simulate", must_not_run)
+    monkeypatch.setattr(curvedswim.dynamics.simulate, "simulate", must_not_run)
     refused(capsys, ["simulate", "paper2022", *QUICK, "--plot", str(tmp_path / "a.xyz")], "--plot", ".xyz")
     refused(capsys, ["optimize", "paper2022", "--plot", str(tmp_path / "a.xyz")], "--plot", ".xyz")
 
 
 def test_ctrl_c_outside_a_sweep_exits_130(capsys, monkeypatch):
-    import curvedswim.simulate
+    import curvedswim.dynamics.simulate
 
     def interrupted(*arguments, **options):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(curvedswim.simulate, "simulate", interrupted)
+    monkeypatch.setattr(curvedswim.dynamics.simulate, "simulate", interrupted)
     assert main(["simulate", "paper2022", *QUICK]) == 130
     captured = capsys.readouterr()
     assert "interrupted" in captured.err and "Traceback" not in captured.err
@@ -152,7 +152,7 @@ def test_the_stability_limit_is_where_rk4_really_fails(paper_numeric, monkeypatc
     """Against a second computation: below the limit a step of 0.01 s agrees with one of
     0.001 s; just above it the sign of phi flips.  (tau_C is raised to move the body's
     fastest rate, (2/pi) tau_C / (v_s I_min), across 2.785 / dt.)"""
-    import curvedswim.simulate as module
+    import curvedswim.dynamics.simulate as module
 
     monkeypatch.setattr(module, "step_warnings", lambda *arguments: [])  # run past the guard
     results = {}

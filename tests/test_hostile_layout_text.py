@@ -10,11 +10,11 @@ import sympy as sp
 
 from curvedswim import LayoutError, load_layout
 from curvedswim.cli import main
-from curvedswim.expressions import polynomial_size
-from curvedswim.layout_parser import derivation_terms
+from curvedswim.model.expressions import polynomial_size
+from curvedswim.model.layout_parser import derivation_terms
 from curvedswim.limits import limit
-from curvedswim.shipped import shipped_layouts
-from curvedswim.symbolic import ShapeDynamics
+from curvedswim.model.shipped import shipped_layouts
+from curvedswim.model.symbolic import ShapeDynamics
 
 
 def sphere(

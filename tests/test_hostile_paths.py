@@ -17,14 +17,14 @@ from pathlib import Path
 
 import pytest
 
-from curvedswim import chunks as chunks_module
-from curvedswim.chunks import CHUNK_NAME, ChunkWarning
+from curvedswim.sweeps import chunks as chunks_module
+from curvedswim.sweeps.chunks import CHUNK_NAME, ChunkWarning
 from curvedswim.cli import main
-from curvedswim.cluster import run_grid
+from curvedswim.sweeps.cluster import run_grid
 from curvedswim.files import read_regular, NotRegularFile, write_atomic
-from curvedswim.grid import Grid
+from curvedswim.sweeps.grid import Grid
 from curvedswim.scenario import Scenario
-from curvedswim.sweep import SweepError, table_lock
+from curvedswim.sweeps.sweep import SweepError, table_lock
 from curvedswim.swimmer import Swimmer
 
 SHORT = Scenario(method="rk4", dt=0.02, t_end=40.0)
@@ -181,10 +181,10 @@ RESUME = """
 import resource, sys, warnings
 resource.setrlimit(resource.RLIMIT_AS, ({limit}, {limit}))  # /dev/zero must not eat the machine
 from pathlib import Path
-from curvedswim import chunks
+from curvedswim.sweeps import chunks
 chunks.parquet_available = lambda: False
-from curvedswim.cluster import run_grid
-from curvedswim.grid import Grid
+from curvedswim.sweeps.cluster import run_grid
+from curvedswim.sweeps.grid import Grid
 from curvedswim.scenario import Scenario
 from curvedswim.swimmer import Swimmer
 numeric = Swimmer.from_layout("paper2022").turning_model("test")
@@ -288,7 +288,7 @@ def test_a_table_to_resume_that_is_not_text_or_has_a_huge_field_is_one_line(tmp_
     if damage == "not-utf8":
         table.write_bytes(text.encode().replace(b"True", b"Tr\xffe").replace(b"False", b"F\xfflse"))
     else:
-        from curvedswim.sweep import COLUMNS
+        from curvedswim.sweeps.sweep import COLUMNS
 
         table.write_text(_big_field(text, COLUMNS))
     capsys.readouterr()
@@ -373,7 +373,7 @@ def test_old_temporary_files_go_and_other_files_stay(tmp_path):
 HELD_LOCK = """
 import sys, time
 from pathlib import Path
-from curvedswim.sweep import table_lock
+from curvedswim.sweeps.sweep import table_lock
 with table_lock(Path(sys.argv[1])):
     print("locked", flush=True)
     time.sleep(600)

@@ -10,14 +10,15 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from curvedswim import LayoutError, Scenario, Swimmer, load_layout, model_cache
+from curvedswim import LayoutError, Scenario, Swimmer, load_layout
+from curvedswim.store import model_cache
 from curvedswim.cli import main
-from curvedswim.environment import Environment, SmoothCoulomb
+from curvedswim.dynamics.environment import Environment, SmoothCoulomb
 from curvedswim.gaits import paper_gait
-from curvedswim.layout_box import shape_samples
-from curvedswim.simulate import simulate
-from curvedswim.steady import periodic_orbit
-from curvedswim.theory import Theory
+from curvedswim.model.layout_box import shape_samples
+from curvedswim.dynamics.simulate import simulate
+from curvedswim.orbits.steady import periodic_orbit
+from curvedswim.theory.averaged import Theory
 
 PAPER = (resources.files("curvedswim") / "layouts" / "paper2022.toml").read_text(encoding="utf-8")
 EAST = 'longitude = "theta_h + 0.35"'  # mass[2] (horizontal_east)

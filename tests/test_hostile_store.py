@@ -19,9 +19,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from curvedswim import LayoutError, load_layout, model_cache
+from curvedswim import LayoutError, load_layout
+from curvedswim.store import model_cache
 from curvedswim import swimmer as swimmer_module
-from curvedswim.numeric import FUNCTIONS
+from curvedswim.model.numeric import FUNCTIONS
 from curvedswim.optimal import loops, solve
 from curvedswim.store import content
 from curvedswim.swimmer import Swimmer
@@ -80,7 +81,7 @@ def same(swimmer, reference):
 
 def count_derivations(monkeypatch) -> list:
     """A list that grows by one each time SymPy derives a model."""
-    from curvedswim.symbolic import ShapeDynamics
+    from curvedswim.model.symbolic import ShapeDynamics
 
     calls, original = [], ShapeDynamics.__init__
 
@@ -179,7 +180,7 @@ FOREIGN = textwrap.dedent("""
 CHILD = textwrap.dedent("""
     import json, warnings
     import casadi as ca
-    from curvedswim.compile_cache import compile_functions
+    from curvedswim.store.compile_cache import compile_functions
     x = ca.SX.sym("x")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -15,12 +15,12 @@ import pytest
 
 import curvedswim
 from curvedswim import ShapeDynamics, load_layout
-from curvedswim import sweep as sweep_module
+from curvedswim.sweeps import sweep as sweep_module
 from curvedswim.cli import main
 from curvedswim.gaits import Fourier, GaitError, Sampled, Sinusoid, Strokes, load_gait, paper_gait
-from curvedswim.numeric import NumericModel
+from curvedswim.model.numeric import NumericModel
 from curvedswim.scenario import Scenario
-from curvedswim.sweep import (MAXIMUM_VALUES, SweepError, SweepInterrupted, _next_batch_size, parse_values,
+from curvedswim.sweeps.sweep import (MAXIMUM_VALUES, SweepError, SweepInterrupted, _next_batch_size, parse_values,
                               read_header, read_table, run_sweep)
 
 SHORT = Scenario(method="rk4", dt=0.02, t_end=40.0)

@@ -13,12 +13,12 @@ from scipy.integrate import quad
 
 from curvedswim import ShapeDynamics, load_layout
 from curvedswim.cli import main
-from curvedswim.environment import Coulomb, Environment, GravityWell, SmoothCoulomb
+from curvedswim.dynamics.environment import Coulomb, Environment, GravityWell, SmoothCoulomb
 from curvedswim.gaits import Fourier, horizontal_null_gait, paper_gait
-from curvedswim.numeric import NumericModel
+from curvedswim.model.numeric import NumericModel
 from curvedswim.optimal import MAX_INTERVALS, GaitProblem, OptimizationError, optimize
-from curvedswim.simulate import simulate
-from curvedswim.theory import Theory
+from curvedswim.dynamics.simulate import simulate
+from curvedswim.theory.averaged import Theory
 
 PERIOD = 10.73
 MOTORS = {"v_max": 0.3, "a_max": 0.3}

@@ -10,14 +10,14 @@ import pytest
 
 import curvedswim
 from curvedswim import ShapeDynamics, load_layout
-from curvedswim.environment import Coulomb, Environment, GravityWell, SmoothCoulomb, Tabulated
+from curvedswim.dynamics.environment import Coulomb, Environment, GravityWell, SmoothCoulomb, Tabulated
 from curvedswim.gaits import Sequence, Sinusoid, horizontal_null_gait, paper_gait
 from curvedswim.identify import (IdentificationError, Recording, RecordingModel, coulomb_from_decay,
                                  decay_from_recording, fit_trajectory, held_inertia, read_recording,
                                  tilt_from_envelope)
-from curvedswim.numeric import NumericModel
-from curvedswim.simulate import simulate
-from curvedswim.theory import Theory
+from curvedswim.model.numeric import NumericModel
+from curvedswim.dynamics.simulate import simulate
+from curvedswim.theory.averaged import Theory
 
 HELD = [0.0, 0.35]  # theta_h, theta_v of the free decays
 TAU_C, THETA_G = 3.4e-3, 1.2e-4  # the paper's

@@ -14,15 +14,15 @@ import sympy as sp
 
 from curvedswim import Swimmer
 from curvedswim import swimmer as swimmer_module
-from curvedswim.body import body_rates, gait_terms
-from curvedswim.environment import STANDARD_GRAVITY, GravityWell
-from curvedswim.layout import LayoutError, load_layout
-from curvedswim.numeric import NumericModel
+from curvedswim.dynamics.body import body_rates, gait_terms
+from curvedswim.dynamics.environment import STANDARD_GRAVITY, GravityWell
+from curvedswim.model.layout import LayoutError, load_layout
+from curvedswim.model.numeric import NumericModel
 from curvedswim.scenario import Scenario
-from curvedswim.simulate import grid_step, simulate
-from curvedswim.symbolic import ShapeDynamics
-from curvedswim.symbolic.potential import g, phi, theta_g
-from curvedswim.sweep import run_sweep
+from curvedswim.dynamics.simulate import grid_step, simulate
+from curvedswim.model.symbolic import ShapeDynamics
+from curvedswim.model.symbolic.potential import g, phi, theta_g
+from curvedswim.sweeps.sweep import run_sweep
 
 R_AXIS = 0.5  # m
 MASSES_AXIS = (0.2, 0.3)  # kg
@@ -356,7 +356,7 @@ def test_a_cached_model_without_the_mass_moment_is_derived_again(tmp_path, monke
     entry = json.loads(path.read_text())
     del entry["numeric"]["functions"]["mass_moment"]  # an entry written before the layout law
     del entry["numeric"]["mass_moment_problem"]
-    from curvedswim import model_cache
+    from curvedswim.store import model_cache
 
     path.unlink()  # written again by this user's process: its tag is good, the entry is old
     model_cache.MODELS.put(path.stem.rsplit("_", 1)[0], json.dumps(entry).encode())

@@ -1,4 +1,4 @@
-"""The model cache (curvedswim.model_cache): results identical with and without it, a second
+"""The model cache (curvedswim.store.model_cache): results identical with and without it, a second
 process skips the SymPy derivation, a changed layout misses, a damaged entry is refused and
 rebuilt.  Every test keeps its cache in tmp_path (CURVEDSWIM_CACHE)."""
 
@@ -15,9 +15,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from curvedswim import model_cache
+from curvedswim.store import model_cache
 from curvedswim import swimmer as swimmer_module
-from curvedswim.numeric import FUNCTIONS
+from curvedswim.model.numeric import FUNCTIONS
 from curvedswim.swimmer import Swimmer
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -61,7 +61,7 @@ def values(numeric, seed=7) -> list:
 
 
 def refuse_derivation(monkeypatch):
-    from curvedswim.symbolic import ShapeDynamics, SO3Dynamics
+    from curvedswim.model.symbolic import ShapeDynamics, SO3Dynamics
 
     def derive(self, *args, **kwargs):
         raise AssertionError("derived with SymPy although the model cache holds the layout")
@@ -102,7 +102,7 @@ def test_numeric_model_derives_its_sympy_model_when_first_asked(monkeypatch):
 
 CHILD = """
 import json, sys
-from curvedswim.symbolic import ShapeDynamics, SO3Dynamics
+from curvedswim.model.symbolic import ShapeDynamics, SO3Dynamics
 def refuse(self, *args, **kwargs):
     raise SystemExit("SymPy derivation called: " + type(self).__name__)
 ShapeDynamics.__init__ = SO3Dynamics.__init__ = refuse
@@ -216,7 +216,7 @@ def test_an_unwritable_cache_folder_is_not_an_error(tmp_path, monkeypatch):
 
 
 def test_the_key_names_content_versions_and_kind(tmp_path):
-    from curvedswim.layout import load_layout
+    from curvedswim.model.layout import load_layout
 
     layout = load_layout("paper2022")
     assert model_cache.key(layout, "rotation_z") == model_cache.key(load_layout("paper2022"), "rotation_z")

@@ -10,10 +10,10 @@ import sympy as sp
 
 from conftest import generated_module
 from curvedswim import ShapeDynamics, load_layout, shipped_layouts
-from curvedswim.codegen import compile_functions, to_casadi
-from curvedswim.environment import (Coulomb, EnvironmentError, Environment, GravityWell, SmoothCoulomb,
+from curvedswim.model.codegen import compile_functions, to_casadi
+from curvedswim.dynamics.environment import (Coulomb, EnvironmentError, Environment, GravityWell, SmoothCoulomb,
                                     Tabulated, Viscous)
-from curvedswim.numeric import NumericModel
+from curvedswim.model.numeric import NumericModel
 
 
 

@@ -10,14 +10,15 @@ import pytest
 from scipy.integrate import dblquad
 
 from conftest import generated_module
-from curvedswim import ShapeDynamics, geometry, load_layout
-from curvedswim.environment import Environment, GravityWell, SmoothCoulomb
+from curvedswim import ShapeDynamics, load_layout
+from curvedswim.model import geometry
+from curvedswim.dynamics.environment import Environment, GravityWell, SmoothCoulomb
 from curvedswim.gaits import load_gait, paper_gait
-from curvedswim.numeric import NumericModel
+from curvedswim.model.numeric import NumericModel
 from curvedswim.optimal import GaitProblem, OptimalGait, OptimizationError, loops, optimize, stokes_bound
 from curvedswim.scenario import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
-from curvedswim.simulate import simulate
-from curvedswim.steady import periodic_orbit
+from curvedswim.dynamics.simulate import simulate
+from curvedswim.orbits.steady import periodic_orbit
 
 PERIOD = 10.73
 PAPER_MOTORS = {"v_max": 0.3, "a_max": 0.3}
@@ -351,7 +352,7 @@ def test_two_layouts_of_one_structure_keep_their_own_bounds(tmp_path):
     """The Stokes bound and the region's centre come from the CasADi model (no SymPy), kept per
     layout content: two files both named paper2022, with different motor masses, each get
     SymPy's numbers (geometry's), in either order, and their own optimum."""
-    text = (Path(geometry.__file__).parent / "layouts" / "paper2022.toml").read_text()
+    text = (Path(geometry.__file__).parent.parent / "layouts" / "paper2022.toml").read_text()
     heavier = tmp_path / "heavier.toml"
     heavier.write_text(text.replace("m_v = 0.116", "m_v = 0.2"))
     numerics = [NumericModel(ShapeDynamics(load_layout(name))) for name in ("paper2022", heavier)]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from curvedswim import ShapeDynamics, load_layout
-from curvedswim.numeric import NumericModel
+from curvedswim.model.numeric import NumericModel
 from curvedswim.optimal import GaitProblem, loops, optimize
 from curvedswim.optimal import nlp as nlp_module
 

@@ -17,7 +17,7 @@ from scipy.integrate import quad
 from curvedswim import ShapeDynamics, load_layout
 from curvedswim.cli import main
 from curvedswim.gaits import load_gait
-from curvedswim.numeric import NumericModel
+from curvedswim.model.numeric import NumericModel
 from curvedswim.optimal import GaitProblem, OptimizationError, optimize
 
 PAPER_MOTORS = {"v_max": 0.3, "a_max": 0.3}

@@ -12,7 +12,7 @@ import sympy as sp
 from scipy import integrate
 
 from curvedswim import ShapeDynamics, load_layout
-from curvedswim.layout import LayoutError
+from curvedswim.model.layout import LayoutError
 
 LAYOUTS = resources.files("curvedswim") / "layouts"
 PAPER = (LAYOUTS / "paper2022.toml").read_text(encoding="utf-8")
@@ -352,7 +352,7 @@ def test_revolution_keys_on_a_sphere_are_refused(key, value, message, tmp_path):
 
 
 def test_a_checked_revolution_layout_is_read_back_from_its_record(tmp_path, monkeypatch):
-    from curvedswim import model_cache
+    from curvedswim.store import model_cache
 
     monkeypatch.setenv("CURVEDSWIM_CACHE", str(tmp_path / "cache"))
     monkeypatch.delenv("CURVEDSWIM_NO_MODEL_CACHE", raising=False)

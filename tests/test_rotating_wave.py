@@ -11,8 +11,8 @@ import sympy as sp
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from curvedswim.symbolic import RotatingWave
-from curvedswim.symbolic.rotating_wave import (
+from curvedswim.model.symbolic import RotatingWave
+from curvedswim.model.symbolic.rotating_wave import (
     A, I0, I2, I4, L, L_ddot, L_dot, L_of, R, T, T_env, alpha_ddot, eta, g, m_h, m_s, omega_g, phi_bar,
     phi_bar0, phi_bar_dot, phi_bar_of, t, tau_C, tau_g, theta_g, theta_h_ddot,
 )
@@ -322,7 +322,7 @@ def test_derivation_script_writes_atomically_and_checks(tmp_path):
 
 # -- the closed forms the theory evaluates, generated from the derivation ---------------------------
 
-PACKAGE_COPY = ROOT / "src" / "curvedswim" / "generated_rotating_wave.py"
+PACKAGE_COPY = ROOT / "src" / "curvedswim" / "theory" / "generated_rotating_wave.py"
 
 
 @pytest.fixture(scope="module")
@@ -331,11 +331,11 @@ def derived():
 
 
 def test_package_closed_forms_match_a_fresh_derivation(derived):
-    """curvedswim/generated_rotating_wave.py (what the theory imports, in a wheel too) and
+    """curvedswim/theory/generated_rotating_wave.py (what the theory imports, in a wheel too) and
     generated/rotating_wave.py are the derivation's module, character for character."""
     text = derived["derive"]()["rotating_wave.py"]
     assert PACKAGE_COPY.read_text(encoding="utf-8") == text, (
-        "src/curvedswim/generated_rotating_wave.py differs from a fresh derivation: run "
+        "src/curvedswim/theory/generated_rotating_wave.py differs from a fresh derivation: run "
         "`python derivations/rotating_wave.py`, never edit it by hand")
     assert (ROOT / "generated" / "rotating_wave.py").read_text(encoding="utf-8") == text
     assert not derived["package_copy_is_stale"]({"rotating_wave.py": text})
@@ -343,8 +343,8 @@ def test_package_closed_forms_match_a_fresh_derivation(derived):
 
 
 def test_generated_closed_forms_evaluate_the_symbolic_ones(rw):
-    from curvedswim import generated_rotating_wave as closed_forms
-    from curvedswim.derivations.rotating_wave import CLOSED_FORMS
+    from curvedswim.theory import generated_rotating_wave as closed_forms
+    from curvedswim.model.derivations.rotating_wave import CLOSED_FORMS
 
     assert list(closed_forms.ARGUMENTS) == list(CLOSED_FORMS)
     values = {"T": 10.73, "tau_C": 3.4e-3, "tau_g": 4.6e-4, "I0": 0.18, "omega_g": -1.8e-3,
@@ -368,6 +368,6 @@ def test_the_theory_runs_without_the_symbolic_derivation():
     program = ("import sys\nfrom curvedswim import Scenario, Swimmer\n"
                "swimmer, scenario = Swimmer.from_layout('paper2022'), Scenario()\n"
                "swimmer.theory(scenario.build_gait(swimmer.layout), scenario).summary()\n"
-               "print(sorted(m for m in sys.modules if m.startswith('curvedswim.symbolic')))")
+               "print(sorted(m for m in sys.modules if m.startswith('curvedswim.model.symbolic')))")
     done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]", done.stdout + done.stderr

@@ -10,10 +10,10 @@ from scipy.interpolate import CubicHermiteSpline
 
 from conftest import generated_module
 from curvedswim import ShapeDynamics, load_layout
-from curvedswim.environment import Environment, GravityWell, SmoothCoulomb
+from curvedswim.dynamics.environment import Environment, GravityWell, SmoothCoulomb
 from curvedswim.gaits import paper_gait
-from curvedswim.numeric import NumericModel
-from curvedswim.simulate import SimulationError, simulate
+from curvedswim.model.numeric import NumericModel
+from curvedswim.dynamics.simulate import SimulationError, simulate
 
 PERIOD = 10.73
 
@@ -137,7 +137,7 @@ def test_rk4_and_adaptive_agree_on_the_paper_scenario(paper_numeric, paper_envir
 
 
 def test_adaptive_refuses_sharp_coulomb(paper_numeric):
-    from curvedswim.environment import Coulomb
+    from curvedswim.dynamics.environment import Coulomb
 
     with pytest.raises(SimulationError, match="smooth friction laws"):
         simulate(paper_numeric, paper_gait(paper_numeric.layout), Environment(Coulomb(3.4e-3)), 10.0, 0.01,
@@ -167,8 +167,8 @@ def test_rk6_agrees_with_rk4_at_a_fine_step(paper_numeric, paper_environment):
 
 
 def test_rk6_stability_limit_is_its_polynomial_s():
-    from curvedswim.schemes import STABILITY_LIMIT, TABLEAUS
-    from curvedswim.simulate import STABILITY_LIMIT as USED
+    from curvedswim.dynamics.schemes import STABILITY_LIMIT, TABLEAUS
+    from curvedswim.dynamics.simulate import STABILITY_LIMIT as USED
 
     c, a, b = TABLEAUS["rk6"]
     matrix = np.array([[*row, *[0.0] * (len(c) - len(row))] for row in a])
@@ -198,7 +198,7 @@ def test_end_state_only_is_the_full_run_s_end_to_the_bit(paper_numeric, paper_en
 
 
 def test_sharp_coulomb_takes_rk6_and_its_end_state(paper_numeric):
-    from curvedswim.environment import Coulomb
+    from curvedswim.dynamics.environment import Coulomb
 
     gait, environment = paper_gait(paper_numeric.layout), Environment(Coulomb(3.4e-3))
     rk4 = simulate(paper_numeric, gait, environment, 3 * PERIOD, 0.005, "rk4")

@@ -14,13 +14,13 @@ from scipy.linalg import expm
 
 from conftest import RandomLayout
 from curvedswim import LayoutError, ShapeDynamics, load_layout, shipped_layouts
-from curvedswim.environment import Environment
+from curvedswim.dynamics.environment import Environment
 from curvedswim.gaits import Fourier, Sinusoid, Strokes, paper_gait
-from curvedswim.numeric import NumericModel
-from curvedswim.simulate import SimulationError, simulate
-from curvedswim.so3 import (SO3Model, matrix_to_quaternion, quaternion_to_matrix, rotation_matrix,
+from curvedswim.model.numeric import NumericModel
+from curvedswim.dynamics.simulate import SimulationError, simulate
+from curvedswim.dynamics.so3 import (SO3Model, matrix_to_quaternion, quaternion_to_matrix, rotation_matrix,
                             rotation_vector, simulate_so3, so3_grid)
-from curvedswim.symbolic import SO3Dynamics
+from curvedswim.model.symbolic import SO3Dynamics
 
 ROTATION_Z = [name for name in shipped_layouts() if load_layout(name).motion == "rotation_z"]
 SO3_LAYOUTS = [name for name in shipped_layouts() if load_layout(name).motion == "so3"]

@@ -1,4 +1,4 @@
-"""The steady state as a periodic orbit of the period map (curvedswim.steady), against
+"""The steady state as a periodic orbit of the period map (curvedswim.orbits.steady), against
 independent computations: long transient simulations on the same time grid, the decay of a
 simulated transient near the plateau, the viscous law's exact balance, the averaged theory
 at small tau_C, and the same orbit at four times finer steps.  SI units throughout: rad,
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from curvedswim import Scenario, Swimmer
-from curvedswim.simulate import simulate
-from curvedswim.steady import SteadyStateError
+from curvedswim.dynamics.simulate import simulate
+from curvedswim.orbits.steady import SteadyStateError
 from curvedswim.swimmer import SwimmerError
 
 PHI_AGREEMENT = 1e-6  # rad: the orbit's phi_ss against a converged long simulation

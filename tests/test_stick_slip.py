@@ -9,10 +9,10 @@ import pytest
 
 from conftest import generated_module
 from curvedswim import ShapeDynamics, load_layout
-from curvedswim.environment import Coulomb, Environment, GravityWell, Viscous
+from curvedswim.dynamics.environment import Coulomb, Environment, GravityWell, Viscous
 from curvedswim.gaits import Sinusoid, paper_gait, square_strokes
-from curvedswim.numeric import NumericModel
-from curvedswim.simulate import simulate
+from curvedswim.model.numeric import NumericModel
+from curvedswim.dynamics.simulate import simulate
 
 STICK = 0
 SHAPE = [0.0, 0.35]  # a shape held still (theta_h, theta_v)

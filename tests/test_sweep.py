@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from curvedswim import ShapeDynamics, load_layout
-from curvedswim import sweep as sweep_module
-from curvedswim.numeric import NumericModel
+from curvedswim.sweeps import sweep as sweep_module
+from curvedswim.model.numeric import NumericModel
 from curvedswim.scenario import Scenario
-from curvedswim.simulate import simulate
-from curvedswim.sweep import SweepError, parse_values, read_table, run_sweep
+from curvedswim.dynamics.simulate import simulate
+from curvedswim.sweeps.sweep import SweepError, parse_values, read_table, run_sweep
 
 SHORT = Scenario(method="rk4", dt=0.02, t_end=40.0)
 
@@ -129,7 +129,7 @@ def test_tabulated_rows_equal_simulate_with_the_same_samples(paper_numeric, meth
     """A sweep of an environment number runs its values four to a step with the gait's terms
     tabulated once per period (sweep_march); phi_end, L_end and phi_ss, L_ss (from samples
     every period / 16, as the sweep takes them) equal simulate's to round-off."""
-    from curvedswim.sweep_march import LANES, sweep_march
+    from curvedswim.sweeps.march import LANES, sweep_march
 
     scenario = Scenario(method=method, dt=dt, t_end=60.0)
     values = [1e-3, 2.5e-3, 4e-3, 7e-3, 1.1e-2]  # not a whole number of lanes: one is padded
@@ -150,7 +150,7 @@ def test_tabulated_rows_equal_simulate_with_the_same_samples(paper_numeric, meth
 
 
 def test_a_period_off_the_grid_or_a_gait_parameter_runs_the_direct_march(paper_numeric):
-    from curvedswim.sweep_march import sweep_march
+    from curvedswim.sweeps.march import sweep_march
 
     gait = SHORT.replace(period=10.7301).build_gait(paper_numeric.layout)
     off_grid = sweep_march(paper_numeric, SHORT.replace(period=10.7301), "tau_c", {1e-3: gait}, 1.0, True)

@@ -13,14 +13,14 @@ from pathlib import Path
 
 import pytest
 
-from curvedswim import chunks as chunks_module
-from curvedswim.chunks import ChunkStore, ChunkWarning
+from curvedswim.sweeps import chunks as chunks_module
+from curvedswim.sweeps.chunks import ChunkStore, ChunkWarning
 from curvedswim.cli import main
-from curvedswim.cluster import run_grid
-from curvedswim.grid import Grid, grid_header
+from curvedswim.sweeps.cluster import run_grid
+from curvedswim.sweeps.grid import Grid, grid_header
 from curvedswim.scenario import Scenario
-from curvedswim.simulate import simulate
-from curvedswim.sweep import SweepError, parse_values, run_sweep
+from curvedswim.dynamics.simulate import simulate
+from curvedswim.sweeps.sweep import SweepError, parse_values, run_sweep
 from curvedswim.swimmer import Swimmer
 
 SHORT = Scenario(method="rk4", dt=0.02, t_end=40.0)
@@ -189,7 +189,15 @@ def test_a_killed_sweep_keeps_its_chunks_and_resumes_to_the_same_table(numeric, 
     out = tmp_path / "killed"
     process = subprocess.Popen([*command, "--out", str(out)], cwd=tmp_path)
     deadline = time.monotonic() + 120
-    while not list((out / "chunks").glob("chunk-*")) and time.monotonic() < deadline:
+    manifest = out / "chunks" / "manifest.json"
+
+    def a_chunk_is_listed():  # the chunk file is written before the manifest names it
+        try:
+            return "chunk-" in manifest.read_text()
+        except OSError:
+            return False
+
+    while not a_chunk_is_listed() and time.monotonic() < deadline:
         assert process.poll() is None, "the sweep ended before writing a chunk"
         time.sleep(0.01)
     os.kill(process.pid, signal.SIGKILL)

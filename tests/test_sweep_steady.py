@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from curvedswim import ShapeDynamics, load_layout
-from curvedswim import sweep_steady
+from curvedswim.sweeps import steady as sweep_steady
 from curvedswim.cli import main
-from curvedswim.numeric import NumericModel
+from curvedswim.model.numeric import NumericModel
 from curvedswim.scenario import Scenario
-from curvedswim.steady import SteadyStateError, periodic_orbit
-from curvedswim.sweep import (
+from curvedswim.orbits.steady import SteadyStateError, periodic_orbit
+from curvedswim.sweeps.sweep import (
     COLUMNS,
     STEADY_COLUMNS,
     SweepError,

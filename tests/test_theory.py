@@ -9,11 +9,11 @@ from scipy.integrate import quad
 
 from conftest import generated_module
 from curvedswim import ShapeDynamics, load_layout
-from curvedswim.environment import Coulomb, Environment, GravityWell, SmoothCoulomb, Viscous
+from curvedswim.dynamics.environment import Coulomb, Environment, GravityWell, SmoothCoulomb, Viscous
 from curvedswim.gaits import Fourier, paper_gait
-from curvedswim.numeric import NumericModel
-from curvedswim.simulate import simulate
-from curvedswim.theory import Theory
+from curvedswim.model.numeric import NumericModel
+from curvedswim.dynamics.simulate import simulate
+from curvedswim.theory.averaged import Theory
 
 PERIOD = 10.73
 AMPLITUDE = 0.35

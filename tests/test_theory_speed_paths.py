@@ -14,12 +14,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from curvedswim import model_cache
+from curvedswim.store import model_cache
 from curvedswim import swimmer as swimmer_module
-from curvedswim.environment import Coulomb, SmoothCoulomb, Viscous
-from curvedswim.layout import LayoutError, load_layout
-from curvedswim.layout_parser import Parser
-from curvedswim.layout_box import check_on_surface
+from curvedswim.dynamics.environment import Coulomb, SmoothCoulomb, Viscous
+from curvedswim.model.layout import LayoutError, load_layout
+from curvedswim.model.layout_parser import Parser
+from curvedswim.model.layout_box import check_on_surface
 
 PAPER = resources.files("curvedswim") / "layouts" / "paper2022.toml"
 
@@ -129,7 +129,7 @@ def test_the_warm_theory_command_imports_no_sympy(tmp_path):
         "import sys, contextlib, io\nfrom curvedswim.cli import main\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n"
         "    assert main(['theory', 'paper2022', '--json']) == 0\n"
-        "print(sorted(m for m in ('sympy', 'curvedswim.symbolic', 'curvedswim.codegen')"
+        "print(sorted(m for m in ('sympy', 'curvedswim.model.symbolic', 'curvedswim.model.codegen')"
         " if m in sys.modules))"
     )
     env = {**__import__("os").environ, "CURVEDSWIM_CACHE": str(tmp_path / "cache")}
@@ -145,7 +145,7 @@ def test_the_warm_theory_command_imports_no_sympy(tmp_path):
 
 def test_the_theory_gait_terms_are_the_models_functions():
     from curvedswim import Scenario, Swimmer
-    from curvedswim.theory import _gait_terms
+    from curvedswim.theory.averaged import _gait_terms
 
     swimmer, scenario = Swimmer.from_layout("paper2022"), Scenario()
     numeric, gait = swimmer.numeric, scenario.build_gait(swimmer.layout)

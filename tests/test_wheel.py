@@ -156,7 +156,7 @@ def test_the_import_is_the_installed_wheel_not_the_checkout(installed):
     for name, file in found["files"].items():
         path = Path(file).resolve()
         assert path.is_relative_to(venv) and not path.is_relative_to(ROOT), f"{name} from {path}"
-    for name in ("curvedswim.derivations", "curvedswim.symbolic", "curvedswim.cli"):
+    for name in ("curvedswim.model.derivations", "curvedswim.model.symbolic", "curvedswim.cli"):
         assert name in found["files"], f"{name} is not importable from the wheel: {sorted(found['files'])}"
     direct = json.loads(found["direct_url"] or "{}")
     assert not direct.get("dir_info", {}).get("editable", False), f"an editable install: {direct}"

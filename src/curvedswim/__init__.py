@@ -15,12 +15,12 @@ import importlib
 __version__ = "0.1.0"
 
 _HOMES = {  # name -> the module that defines it
-    "Layout": "layout",
-    "LayoutError": "layout",
-    "load_layout": "layout",
-    "shipped_layouts": "layout",
-    "ShapeDynamics": "symbolic",
-    "SO3Dynamics": "symbolic",
+    "Layout": "model.layout",
+    "LayoutError": "model.layout",
+    "load_layout": "model.layout",
+    "shipped_layouts": "model.layout",
+    "ShapeDynamics": "model.symbolic",
+    "SO3Dynamics": "model.symbolic",
     "Swimmer": "swimmer",
     "Scenario": "scenario",
 }

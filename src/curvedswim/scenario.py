@@ -304,7 +304,7 @@ class Scenario:
     def build_environment(self, numeric, symbols: dict | None = None):
         """The Environment (friction and the gravity well) for the model ``numeric`` (its mass
         and radius); ``symbols`` replaces fields by CasADi symbols (a sweep)."""
-        from .environment import (
+        from .dynamics.environment import (
             Coulomb,
             Environment,
             EnvironmentError,

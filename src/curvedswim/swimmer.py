@@ -4,18 +4,18 @@
 ``motion`` decides which of two implementations of one protocol it is:
 
 * :class:`PlanarSwimmer` (``motion = "rotation_z"``): the body turns by phi about the
-  surface's symmetry axis; :class:`~curvedswim.symbolic.ShapeDynamics` and
-  :class:`~curvedswim.numeric.NumericModel`; friction and a gravity well act on it.
+  surface's symmetry axis; :class:`~curvedswim.model.symbolic.ShapeDynamics` and
+  :class:`~curvedswim.model.numeric.NumericModel`; friction and a gravity well act on it.
 * :class:`FreeSwimmer` (``motion = "so3"``): a free body turning in SO(3) with no
-  external torque; :class:`~curvedswim.symbolic.SO3Dynamics` and
-  :class:`~curvedswim.so3.SO3Model`.
+  external torque; :class:`~curvedswim.model.symbolic.SO3Dynamics` and
+  :class:`~curvedswim.dynamics.so3.SO3Model`.
 
 Both answer ``symbolic``, ``numeric``, ``summary()`` (what ``derive --json`` prints),
 ``describe()`` (its plain text), ``latex()`` and ``simulate(gait, scenario)``, so
 nothing outside a swimmer asks which motion it has.  The models are built when first
 asked for (SymPy work only for what needs it), and a swimmer is kept per layout
 content, so building the same layout twice derives it once.  Across processes,
-:mod:`curvedswim.model_cache` keeps what ``summary()``, ``describe()`` and ``latex()`` return
+:mod:`curvedswim.store.model_cache` keeps what ``summary()``, ``describe()`` and ``latex()`` return
 and the CasADi functions of a rotation_z layout's numeric model, keyed by the layout's
 content: a second command on the same layout does not derive it with SymPy.
 
@@ -37,7 +37,7 @@ import math
 from functools import cached_property
 from pathlib import Path
 
-from .layout import Layout, load_layout
+from .model.layout import Layout, load_layout
 
 __all__ = ["FreeSwimmer", "PlanarSwimmer", "Swimmer", "SwimmerError"]
 
@@ -62,7 +62,7 @@ class Swimmer:
     motion = ""
     symbolic_model = ("", "")  # (module, class) of the SymPy model, imported when first needed
     numeric_model = ("", "")  # (module, class) of the CasADi model built from it
-    derivation = ""  # the module of curvedswim.derivations that writes its generated files
+    derivation = ""  # the module of curvedswim.model.derivations that writes its generated files
 
     def __init__(self, layout: Layout):
         self.layout = layout
@@ -106,9 +106,9 @@ class Swimmer:
 
     @cached_property
     def _cached(self):
-        """The model cache's entry of this layout (curvedswim.model_cache), filled here when
+        """The model cache's entry of this layout (curvedswim.store.model_cache), filled here when
         missing; None when the cache is off."""
-        from . import model_cache
+        from .store import model_cache
 
         if not model_cache.enabled() or not self.layout.content_hash:
             return None
@@ -176,8 +176,9 @@ class Swimmer:
         return f"{type(self).__name__}({self.layout.name!r}, source={self.layout.source!r})"
 
     def write_generated(self, out=None) -> list:
-        """Write the layout's generated files (see :mod:`curvedswim.derivations`) into ``out``, or
-        for a shipped layout in a source checkout into its generated/ folder; returns the paths.
+        """Write the layout's generated files (see :mod:`curvedswim.model.derivations`) into
+        ``out``, or for a shipped layout in a source checkout into its generated/ folder; returns
+        the paths.
 
         Parameters
         ----------
@@ -188,7 +189,7 @@ class Swimmer:
         -------
         list of Path
         """
-        from .derivations import checkout_generated
+        from .model.derivations import checkout_generated
         from .files import write_generated
 
         shipped = self.layout.shipped_name is not None
@@ -202,7 +203,7 @@ class Swimmer:
                     else ""
                 )
             )
-        module = importlib.import_module(f"curvedswim.derivations.{self.derivation}")
+        module = importlib.import_module(f"curvedswim.model.derivations.{self.derivation}")
         return write_generated(module.derive, [self.layout], out)
 
     def turning_model(self, what: str):
@@ -238,10 +239,10 @@ class Swimmer:
 
 
 def _well_strings(model, text) -> dict | None:
-    """The tilt well of the gravity law "layout" (:class:`~curvedswim.symbolic.LayoutWell`) as
+    """The tilt well of the gravity law "layout" (:class:`~curvedswim.model.symbolic.LayoutWell`) as
     ``text`` gives each expression: M_x, M_y (kg m) and U (J, in phi, theta_g and g); None when
     a body with a mass has no centre."""
-    from .layout import LayoutError
+    from .model.layout import LayoutError
 
     try:
         M_x, M_y = model.well.mass_moment
@@ -252,7 +253,7 @@ def _well_strings(model, text) -> dict | None:
 
 def _well_problem(model) -> str:
     """Why the layout gives no tilt well (the LayoutError's problem)."""
-    from .layout import LayoutError
+    from .model.layout import LayoutError
 
     try:
         model.well.mass_moment
@@ -265,8 +266,8 @@ class PlanarSwimmer(Swimmer):
     """A body turning by phi about +z (``motion = "rotation_z"``)."""
 
     motion = "rotation_z"
-    symbolic_model = ("curvedswim.symbolic", "ShapeDynamics")
-    numeric_model = ("curvedswim.numeric", "NumericModel")
+    symbolic_model = ("curvedswim.model.symbolic", "ShapeDynamics")
+    numeric_model = ("curvedswim.model.numeric", "NumericModel")
     derivation = "shape_dynamics"
 
     def _derive_summary(self) -> dict:
@@ -341,7 +342,7 @@ class PlanarSwimmer(Swimmer):
         "layout" (M_x, M_y and U) as a second one when the layout gives it."""
         import sympy as sp
 
-        from .codegen import latex_equations
+        from .model.codegen import latex_equations
 
         text = latex_equations(self.symbolic, "curvedswim derive --latex")
         well = _well_strings(self.symbolic, sp.latex)
@@ -362,8 +363,8 @@ class PlanarSwimmer(Swimmer):
         )
 
     def _numeric_entry(self) -> dict:
-        from .model_cache import serialized
-        from .numeric import FUNCTIONS
+        from .store.model_cache import serialized
+        from .model.numeric import FUNCTIONS
 
         numeric = self._derive_numeric()  # not self.numeric, which reads the entry being made
         return {
@@ -381,8 +382,8 @@ class PlanarSwimmer(Swimmer):
         return None if entry is None else entry["numeric"]
 
     def _numeric_from(self, stored: dict):
-        from .model_cache import functions
-        from .numeric import NumericModel
+        from .store.model_cache import functions
+        from .model.numeric import NumericModel
 
         return NumericModel.from_functions(
             self.layout,
@@ -404,13 +405,13 @@ class PlanarSwimmer(Swimmer):
     def theory(self, gait, scenario):
         """The averaged (rotating-wave) :class:`~curvedswim.theory.Theory` of ``gait`` in the
         scenario's environment."""
-        from .theory import Theory
+        from .theory.averaged import Theory
 
         return Theory(self.numeric, gait, self.environment(scenario))
 
     def steady(self, gait, scenario, **options):
         """The steady state of ``gait`` as a periodic orbit
-        (:func:`curvedswim.steady.periodic_orbit`), in the scenario's environment with its
+        (:func:`curvedswim.orbits.steady.periodic_orbit`), in the scenario's environment with its
         fixed-step method (rk4 unless euler) and dt; ``options`` go to periodic_orbit.
 
         Returns
@@ -418,7 +419,7 @@ class PlanarSwimmer(Swimmer):
         PeriodicOrbit
             phi_ss, L_ss, the drift per cycle without a well, the Floquet multipliers.
         """
-        from .steady import periodic_orbit
+        from .orbits.steady import periodic_orbit
 
         method = "rk4" if scenario.method == "adaptive" else scenario.method  # fixed steps
         return periodic_orbit(
@@ -440,7 +441,7 @@ class PlanarSwimmer(Swimmer):
         Trajectory
             The samples; ``steady_state()`` gives phi_ss and L_ss.
         """
-        from .simulate import simulate
+        from .dynamics.simulate import simulate
 
         return simulate(
             self.numeric,
@@ -460,8 +461,8 @@ class FreeSwimmer(Swimmer):
     """A free body turning in SO(3) with no external torque (``motion = "so3"``)."""
 
     motion = "so3"
-    symbolic_model = ("curvedswim.symbolic", "SO3Dynamics")
-    numeric_model = ("curvedswim.so3", "SO3Model")
+    symbolic_model = ("curvedswim.model.symbolic", "SO3Dynamics")
+    numeric_model = ("curvedswim.dynamics.so3", "SO3Model")
     derivation = "so3_dynamics"
 
     def _derive_summary(self) -> dict:
@@ -526,7 +527,7 @@ class FreeSwimmer(Swimmer):
     def _derive_latex(self) -> str:
         """The SO(3) model's LaTeX fragment (the locked inertia, the momentum map, the
         connection)."""
-        from .derivations.so3_dynamics import derive
+        from .model.derivations.so3_dynamics import derive
 
         return "".join(derive(self.layout).values())
 
@@ -546,7 +547,7 @@ class FreeSwimmer(Swimmer):
         SO3Trajectory
             With ``warnings``: what of the scenario was not used or was rounded.
         """
-        from .so3 import simulate_so3
+        from .dynamics.so3 import simulate_so3
 
         if scenario.method not in ("euler", "rk4"):
             raise SwimmerError(

@@ -107,22 +107,22 @@ def _one_line(problem) -> str:
 
 def _bad_input_errors() -> tuple:
     """The exceptions that mean bad input (imported only when something was raised)."""
-    from ..animate import AnimationError
-    from ..commands import CommandError
-    from ..continuation import ContinuationError
-    from ..environment import EnvironmentError
+    from ..viz.animate import AnimationError
+    from ..dynamics.commands import CommandError
+    from ..orbits.continuation import ContinuationError
+    from ..dynamics.environment import EnvironmentError
     from ..files import OutputError
     from ..gaits import GaitError
-    from ..geometry import GeometryError
+    from ..model.geometry import GeometryError
     from ..identify import IdentificationError
-    from ..layout import LayoutError
+    from ..model.layout import LayoutError
     from ..limits import LimitError
     from ..optimal import OptimizationError
-    from ..simulate import SimulationError
-    from ..steady import SteadyStateError
-    from ..sweep import SweepError
+    from ..dynamics.simulate import SimulationError
+    from ..orbits.steady import SteadyStateError
+    from ..sweeps.sweep import SweepError
     from ..swimmer import SwimmerError
-    from ..theory import TheoryError
+    from ..theory.averaged import TheoryError
 
     return (
         BadInput,

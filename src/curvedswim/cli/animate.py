@@ -11,7 +11,7 @@ from pathlib import Path
 
 from .common import add_scenario_flags, finite_float, output_path, scenario_from, verb_parser
 
-DEFAULT_CYCLES = 4  # curvedswim.animate.DEFAULT_CYCLES (not imported: --help stays quick)
+DEFAULT_CYCLES = 4  # curvedswim.viz.animate.DEFAULT_CYCLES (not imported: --help stays quick)
 
 
 def add_parser(commands):
@@ -37,7 +37,7 @@ def add_parser(commands):
 
 
 def run(options) -> int:
-    from ..animate import animate_scenario
+    from ..viz.animate import animate_scenario
 
     scenario = scenario_from(options)
     path = animate_scenario(

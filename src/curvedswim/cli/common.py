@@ -79,7 +79,7 @@ def verb_parser(commands, module: str, doc: str, layout: bool = True):
 
 def layout_argument(parser):
     """The LAYOUT positional argument: a shipped name or a path to a layout file."""
-    from ..shipped import shipped_layouts
+    from ..model.shipped import shipped_layouts
 
     parser.add_argument(
         "layout",

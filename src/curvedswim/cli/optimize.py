@@ -231,7 +231,7 @@ def _save_commands(options, swimmer, result) -> dict:
     optimum's.  CommandError (exit 2) where a command breaks a servo's limits."""
     import warnings
 
-    from ..commands import CommandWarning, replayed, servo_commands
+    from ..dynamics.commands import CommandWarning, replayed, servo_commands
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", CommandWarning)

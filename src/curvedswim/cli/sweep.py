@@ -99,7 +99,7 @@ def add_parser(commands):
 
 
 def run(options) -> int:
-    from ..sweep import SweepInterrupted, parse_values, plot_sweep, run_sweep
+    from ..sweeps.sweep import SweepInterrupted, parse_values, plot_sweep, run_sweep
     from ..swimmer import Swimmer
 
     if options.workers is not None and options.workers < 1:
@@ -186,7 +186,7 @@ def run(options) -> int:
 def _print_reasons(result):
     """Why values have no attracting orbit (counted by reason), and the folds, changes of
     stability and jumps that the continuation noted."""
-    from ..sweep_steady import reasons
+    from ..sweeps.steady import reasons
 
     missing = sum(row["steady_converged"] != "True" for row in result.rows)
     if missing:
@@ -209,11 +209,11 @@ def _is_folder(path: Path) -> bool:
 
 def _run_chunked(options) -> int:
     """A grid, or a sweep kept as chunks (--out DIR, or a dask --scheduler)."""
-    from ..chunks import ChunkWarning
-    from ..cluster import GridInterrupted, check_scheduler, run_grid
+    from ..sweeps.chunks import ChunkWarning
+    from ..sweeps.cluster import GridInterrupted, check_scheduler, run_grid
     from ..files import check_output, distinct_outputs
-    from ..grid import Grid, plot_grid
-    from ..sweep import parse_values, plot_sweep, SweepResult
+    from ..sweeps.grid import Grid, plot_grid
+    from ..sweeps.sweep import parse_values, plot_sweep, SweepResult
     from ..swimmer import Swimmer
 
     check_scheduler(options.scheduler)

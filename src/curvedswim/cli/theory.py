@@ -64,8 +64,8 @@ def exact_plateau(swimmer, gait, scenario) -> dict:
     is no orbit, or no plateau (without a well phi drifts), and then ``exact_note`` says why."""
     import math
 
-    from ..simulate import SimulationError
-    from ..steady import SteadyStateError
+    from ..dynamics.simulate import SimulationError
+    from ..orbits.steady import SteadyStateError
 
     try:
         orbit = swimmer.steady(gait, scenario)

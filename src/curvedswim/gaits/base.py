@@ -15,7 +15,7 @@ import numpy as np
 
 from ..checks import is_symbolic, real_number
 
-from ..layout import Layout
+from ..model.layout import Layout
 
 LIMIT_TOLERANCE = 1e-9  # rad: how far s may pass a layout limit (rounding)
 TWO_PI = 2.0 * math.pi

@@ -1,6 +1,6 @@
 """Gait files: :func:`load_gait` (TOML, or a CSV of samples), the keys of the TOML schema,
 and the reader of the CSV of sampled shape values or of servo commands (the file of
-:meth:`curvedswim.commands.ServoCommands.to_csv`, turned into shape values through the
+:meth:`curvedswim.dynamics.commands.ServoCommands.to_csv`, turned into shape values through the
 layout's command map).
 
 A gait file is untrusted text: :func:`read_gait_file` reads only a regular file (never a
@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..files import read_text
-from ..layout import Layout, load_layout
+from ..model.layout import Layout, load_layout
 from ..limits import check_size, limit
 from .base import Gait, GaitError, _resolve_names, _suggest
 from .periodic import FOURIER_KEYS, Fourier, Sinusoid
@@ -413,7 +413,7 @@ def _is_commands_header(columns: list, expected) -> bool:
 def _shape_of_commands(layout: Layout, commands: np.ndarray, lines: list, fail) -> np.ndarray:
     """The shape values (n, N) of the commands (n, N) of a commands CSV, each command checked
     against its servo's range; ``lines`` are the rows' line numbers in the file."""
-    from ..commands import command_tolerance  # commands.py imports the gaits
+    from ..dynamics.commands import command_tolerance  # commands.py imports the gaits
 
     for variable, row in zip(layout.shape, commands):
         tolerance = command_tolerance(variable, row)

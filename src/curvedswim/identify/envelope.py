@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..environment import STANDARD_GRAVITY
+from ..dynamics.environment import STANDARD_GRAVITY
 from .recording import IdentificationError, Recording, as_runs, read_recording
 from .recording import recorded_shape, reported
 

@@ -17,10 +17,10 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..body import body_rates
-from ..environment import STANDARD_GRAVITY, Environment, GravityWell, SmoothCoulomb
+from ..dynamics.body import body_rates
+from ..dynamics.environment import STANDARD_GRAVITY, Environment, GravityWell, SmoothCoulomb
 from ..scenario import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
-from ..schemes import fixed_step
+from ..dynamics.schemes import fixed_step
 from .recording import IdentificationError, Recording, as_recording, recorded_shape, reported
 
 __all__ = [
@@ -70,7 +70,7 @@ class RecordingModel:
     and I(s(t)), a(t) = A(s) . s_dot are evaluated at the RK4 stage times.  Each
     recorded interval [t_i, t_i+1] takes ``substeps`` RK4 steps, the fewest with
     h <= max_dt (s).  State (phi, L), the body's right-hand side
-    (:func:`curvedswim.body.body_rates`) in the environment
+    (:func:`curvedswim.dynamics.body.body_rates`) in the environment
     ``Environment(SmoothCoulomb(tau_c, v_s), GravityWell(theta_g, m_s, R, gravity_law,
     phi_well=phi_well))`` with the parameters as CasADi symbols:
 

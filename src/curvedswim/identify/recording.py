@@ -107,7 +107,7 @@ class Recording:
 
     @classmethod
     def from_trajectory(cls, run, source="simulation") -> "Recording":
-        """The t, phi and shape of a :class:`curvedswim.simulate.Trajectory`."""
+        """The t, phi and shape of a :class:`curvedswim.dynamics.simulate.Trajectory`."""
         return cls.from_arrays(run.t, run.phi, run.shape, run.names, source)
 
 

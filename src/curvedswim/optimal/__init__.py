@@ -8,7 +8,7 @@ plane that carries curvature).  Every optimum is re-simulated by the simulation
 engine and refused if the two disagree.  The ``plateau`` objective is exact: the
 body's periodic orbit in the gravity well (phi, L and the quadrature of phi at the
 nodes) is part of the NLP, and its average of phi is checked against
-:func:`curvedswim.steady.periodic_orbit` on the saved gait.
+:func:`curvedswim.orbits.steady.periodic_orbit` on the saved gait.
 
 The modules, one concern each:
 
@@ -38,13 +38,13 @@ The modules, one concern each:
     :func:`plot_on_curvature_map` (and the projections, with more than two).
 
 The geometry of the shape space (the curvature map, the Stokes bound) lives in
-:mod:`curvedswim.geometry` and is re-exported here.
+:mod:`curvedswim.model.geometry` and is re-exported here.
 """
 
 # The noqa'd names are not in __all__ (nor were they before optimal became a package) but stay
 # importable from curvedswim.optimal, as the module's constants and its agreement check were: the
 # tests import MAX_INTERVALS and _check_agreement from here.
-from ..geometry import curvature_map, stokes_bound
+from ..model.geometry import curvature_map, stokes_bound
 from .objectives import DYNAMIC_SUBSTEPS  # noqa: F401
 from .plot import plot_on_curvature_map
 from .problem import (

@@ -42,8 +42,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..compile_cache import compiled_once
-from ..geometry import curvature_functions, pair_name
+from ..store.compile_cache import compiled_once
+from ..model.geometry import curvature_functions, pair_name
 from ..store import ContentStore
 from .transcriptions import ShapePath, quadratic
 
@@ -277,10 +277,10 @@ def projection_report(numeric, box: dict, path: ShapePath, apex=None, functions=
     the loop's part in the plane (s_i, s_j) (``loop``).  Where the loop's projection onto that
     plane turns about (c_i, c_j) one way only, by at most a turn (``star_shaped``), the cone's
     projection covers each point of the loop's projection once, so D_ij lies between the
-    plane's ``negative`` and ``positive`` bounds (:func:`curvedswim.geometry.projection_bounds`,
-    given as ``box``); so it does where F_ij is identically zero (D_ij = 0): ``bounded``.  Hence,
-    when every plane is bounded (``holds``), |displacement| <= ``bound`` = the sum over the
-    planes of max(positive, -negative).
+    plane's ``negative`` and ``positive`` bounds
+    (:func:`curvedswim.model.geometry.projection_bounds`, given as ``box``); so it does where F_ij
+    is identically zero (D_ij = 0): ``bounded``.  Hence, when every plane is bounded (``holds``),
+    |displacement| <= ``bound`` = the sum over the planes of max(positive, -negative).
     ``loop_sum`` is sum D_ij (it equals the displacement up to the quadrature)."""
     functions = curvature_functions(numeric) if functions is None else functions
     names = numeric.names
@@ -390,7 +390,7 @@ def _on_arrays(function: ca.Function):
 
 
 def height_functions(numeric):
-    """{(0, 1): F_12(s1, s2)} of a two-variable layout, as :func:`curvedswim.geometry.
+    """{(0, 1): F_12(s1, s2)} of a two-variable layout, as :func:`curvedswim.model.geometry.
     curvature_functions` gives it, from the CasADi model (F_12 = d_1(-A_2/I) - d_2(-A_1/I) by
     automatic differentiation, compiled: no SymPy derivation); None where that cannot stand in
     for SymPy's (more variables, no content hash, or a box so flat that rounding could
@@ -417,7 +417,7 @@ def height_functions(numeric):
 
 
 def curvature_grid(layout, function, resolution: int) -> tuple:
-    """(s1, s2, F) of :func:`curvedswim.geometry.curvature_map`, from ``function`` (F_12)."""
+    """(s1, s2, F) of :func:`curvedswim.model.geometry.curvature_map`, from ``function`` (F_12)."""
     (low1, low2), (high1, high2) = layout.lower, layout.upper
     s1 = low1 + (np.arange(resolution) + 0.5) * (high1 - low1) / resolution
     s2 = low2 + (np.arange(resolution) + 0.5) * (high2 - low2) / resolution
@@ -433,7 +433,7 @@ def curvature_grid(layout, function, resolution: int) -> tuple:
 
 
 def stokes_bound(numeric, functions) -> tuple[float, float]:
-    """:func:`curvedswim.geometry.stokes_bound` of a two-variable layout from ``functions``
+    """:func:`curvedswim.model.geometry.stokes_bound` of a two-variable layout from ``functions``
     (:func:`height_functions`), with geometry's grid and sums; kept per layout content in this
     process and in the content store ``numbers`` (:data:`NUMBERS`, tagged: a planted or edited
     file is refused), keyed by the SHA-256 of everything the two numbers depend on (the
@@ -518,8 +518,9 @@ CENTRE_RESOLUTION = 200  # of the region centre's grid (each way)
 
 
 def region_centre(numeric, functions, sign_of_region: int) -> np.ndarray:
-    """:func:`curvedswim.geometry.region_centre` from ``functions`` (:func:`height_functions`),
-    kept beside the compiled models as the Stokes bound is (:func:`stokes_bound`)."""
+    """:func:`curvedswim.model.geometry.region_centre` from ``functions``
+    (:func:`height_functions`), kept beside the compiled models as the Stokes bound is
+    (:func:`stokes_bound`)."""
     saved = _numbers_file(
         "region_centre",
         numeric.layout.content_hash,

@@ -25,7 +25,7 @@ def motor_limits(layout, key: str, value) -> np.ndarray:
     else, a name that is not a shape variable of the layout, or a limit that is not positive,
     raises :class:`OptimizationError` naming it.
 
-    >>> from curvedswim.layout import load_layout
+    >>> from curvedswim.model.layout import load_layout
     >>> motor_limits(load_layout("paper2022"), "v_max", {"theta_v": 0.2}).tolist()
     [inf, 0.2]
     """

@@ -34,8 +34,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..body import body_rates, gait_terms
-from ..schemes import fixed_step
+from ..dynamics.body import body_rates, gait_terms
+from ..dynamics.schemes import fixed_step
 from .problem import OBJECTIVES, SAMPLES_PER_INTERVAL, OptimizationError
 from .transcriptions import ShapePath, quadratic
 
@@ -69,7 +69,7 @@ def force_free_displacement(numeric, path: ShapePath):
 
 def friction_environment(problem):
     """The smoothed Coulomb law of the dynamic objective, as an Environment (no well)."""
-    from ..environment import Environment, SmoothCoulomb
+    from ..dynamics.environment import Environment, SmoothCoulomb
 
     return Environment(SmoothCoulomb(problem.tau_c, problem.v_s))
 
@@ -170,7 +170,7 @@ def averaged_friction(numeric, problem, path: ShapePath, T, L):
     """F(L) / tau_g (rad): the smoothed Coulomb law averaged over the period by the path's
     Gauss points on phi_dot = (L - A.s_dot) / I for one constant L (kg m^2/s), over the
     well's tau_g; an expression of the path's variables, or a number for a path of numbers."""
-    from ..environment import GravityWell
+    from ..dynamics.environment import GravityWell
 
     law = friction_environment(problem).friction
     tau_g = GravityWell(problem.theta_g, numeric.total_mass, numeric.radius).tau_g
@@ -196,7 +196,7 @@ class Plateau(Objective):
 
     The orbit's states phi (rad), L (kg m^2/s) and the quadrature Phi = int phi dt (rad s)
     are NLP variables at the N + 1 nodes; the body's right-hand side
-    (:func:`curvedswim.body.body_rates`, friction and well) is stepped by RK4
+    (:func:`curvedswim.dynamics.body.body_rates`, friction and well) is stepped by RK4
     (:data:`PLATEAU_SUBSTEPS` steps per interval) along each interval's exact quadratic path
     from node k to node k + 1, with Phi(0) = 0 and the periodicity phi(T) = phi(0),
     L(T) = L(0).  In a well with friction the orbit is a fixed point of the period map, so
@@ -230,7 +230,7 @@ class Plateau(Objective):
     def environment(self, which="well"):
         """The smoothed Coulomb law and the small-angle gravity well of the problem (``well``)
         or the law alone (``free``), as an Environment."""
-        from ..environment import Environment, GravityWell
+        from ..dynamics.environment import Environment, GravityWell
 
         if which == "free":
             return friction_environment(self.problem)
@@ -299,10 +299,10 @@ class Plateau(Objective):
 
     def initial_states(self, opti, terms, s, s_dot, s_ddot, period):
         """Start the states on the periodic orbits of the initial path (s, s_dot (n, N + 1),
-        s_ddot (n, N)): each orbit's start from :func:`curvedswim.steady.periodic_orbit` on
+        s_ddot (n, N)): each orbit's start from :func:`curvedswim.orbits.steady.periodic_orbit` on
         the path as a gait, carried from node to node by the NLP's own interval map (so the
         start is nearly feasible).  A v_s the steps cannot resolve is refused first."""
-        from ..steady import SteadyStateError, periodic_orbit
+        from ..orbits.steady import SteadyStateError, periodic_orbit
         from .problem import path_gait
 
         gait = path_gait(self.numeric.names, period, s, s_dot, s_ddot)
@@ -331,8 +331,8 @@ class Plateau(Objective):
 
 class Dynamic(Objective):
     """phi's advance per cycle on a periodic orbit of L with the smoothed Coulomb law: the
-    body's right-hand side (:func:`curvedswim.body.body_rates`) stepped by RK4
-    (:func:`curvedswim.schemes.fixed_step`) along each interval's exact quadratic path."""
+    body's right-hand side (:func:`curvedswim.dynamics.body.body_rates`) stepped by RK4
+    (:func:`curvedswim.dynamics.schemes.fixed_step`) along each interval's exact quadratic path."""
 
     name = "dynamic"
     warm_started = True
@@ -386,7 +386,7 @@ class Dynamic(Objective):
 
     def warm_start(self, opti, terms, warm):
         """L at the nodes once the warm start has run long enough with the friction (simulation)."""
-        from ..simulate import simulate
+        from ..dynamics.simulate import simulate
 
         gait = warm.gait()
         cycles = 40

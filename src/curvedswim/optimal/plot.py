@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from ..geometry import curvature_functions, curvature_map, pair_name
+from ..model.geometry import curvature_functions, curvature_map, pair_name
 from .problem import OptimalGait
 
 __all__ = ["plot_on_curvature_map", "plot_projections"]

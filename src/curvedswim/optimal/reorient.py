@@ -12,7 +12,7 @@ the group's other problems are:
   N + 1 nodes, s_ddot constant per interval: s is exactly quadratic between nodes) in the box,
   with |s_dot_j| <= v_max_j at the nodes and |s_ddot_j| <= a_max_j, per shape variable;
 * the orientation is a unit quaternion at every node (multiple shooting), carried over each
-  interval by :data:`SUBSTEPS` steps of :func:`curvedswim.so3.munthe_kaas_step`, the RKMK4
+  interval by :data:`SUBSTEPS` steps of :func:`curvedswim.dynamics.so3.munthe_kaas_step`, the RKMK4
   step simulate_so3 takes (|q| divided out after each), along the interval's quadratic;
 * the end condition is the log map: q_err = q_target^* q(T) has zero vector part and
   w >= 0, i.e. log(R_target^T R(T)) = 0 (or |log| <= tolerance: |v(q_err)| <= sin(tol/2)).
@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .. import so3
+from ..dynamics import so3
 from ..scenario import PAPER_PERIOD
 from .problem import MAX_INTERVALS, OptimizationError, path_samples, run_ipopt
 from .transcriptions import Shooting, quadratic
@@ -296,7 +296,7 @@ def check_reachable(model, target):
     * Zero curvature F_ij = d_i A_j - d_j A_i + A_i x A_j everywhere (or fewer than two shape
       variables): the connection is flat and every closed path's holonomy is the identity.
     """
-    from ..layout import shape_samples
+    from ..model.layout import shape_samples
 
     layout, n = model.layout, model.n
     samples = shape_samples(layout)
@@ -412,7 +412,7 @@ def _solve(problem: _Problem, margin: float, initial) -> Reorientation:
 def _resimulate(model, result: Reorientation, agreement: float):
     """simulate_so3 on the saved spline from R = 1, L_s = 0 over T; refuse a final orientation
     more than ``agreement`` rad from the target."""
-    from ..so3 import simulate_so3
+    from ..dynamics.so3 import simulate_so3
 
     dt = result.period / (result.intervals * SAMPLES_PER_INTERVAL * RESIMULATION_STEPS_PER_SAMPLE)
     # uncompiled and sampled every few steps: compiling a new spline's steps to C takes longer

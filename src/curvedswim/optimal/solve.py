@@ -2,7 +2,7 @@
 the re-simulation of the optimum and the agreement check.
 
 Every result is re-simulated by the simulation engine (``simulate``; the plateau
-by :func:`curvedswim.steady.periodic_orbit`, the exact steady state of the saved
+by :func:`curvedswim.orbits.steady.periodic_orbit`, the exact steady state of the saved
 gait) and both numbers are reported with their relative gap; an optimum whose
 re-simulation disagrees with the optimiser's number by more than :data:`AGREEMENT`
 (:data:`PLATEAU_AGREEMENT` for the plateau) is refused.  An IPOPT failure raises
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .. import geometry
-from ..geometry import pair_name
+from ..model import geometry
+from ..model.geometry import pair_name
 from . import loops
 from .loops import (
     WindingPlane,
@@ -60,7 +60,7 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
 
     Parameters
     ----------
-    numeric : curvedswim.numeric.NumericModel
+    numeric : curvedswim.model.numeric.NumericModel
         The numeric model of a layout with two shape variables.
     problem : GaitProblem
         The objective, the transcription (``problem.method``) and the limits.
@@ -443,15 +443,15 @@ def _direction_sources() -> str:
     from pathlib import Path
 
     digest = hashlib.sha256()
-    for module in ("curvedswim.theory", "curvedswim.gaits.paper"):  # found, not imported
+    for module in ("curvedswim.theory.averaged", "curvedswim.gaits.paper"):  # found, not imported
         digest.update(Path(find_spec(module).origin).read_bytes())
     return digest.hexdigest()
 
 
 def _paper_gait_direction(numeric) -> int:
-    from ..environment import Environment
+    from ..dynamics.environment import Environment
     from ..gaits import paper_gait
-    from ..theory import Theory
+    from ..theory.averaged import Theory
 
     try:
         omega_g = Theory(numeric, paper_gait(numeric.layout), Environment(), samples=1024).omega_g
@@ -503,7 +503,7 @@ def _check_agreement(result: OptimalGait):
     Compared: displacement and speed, the force-free phi per cycle of the NLP's quadrature
     with that of the simulated spline; dynamic, phi per cycle on the NLP's periodic orbit of L
     with the last cycles of a simulation from rest; plateau, phi_bar = Phi(T) / T on the NLP's
-    periodic orbit in the well with the plateau of :func:`curvedswim.steady.periodic_orbit`
+    periodic orbit in the well with the plateau of :func:`curvedswim.orbits.steady.periodic_orbit`
     on the saved spline; reach, phi at the end (the target) with the simulated phi there.
     """
     problem, simulated_numbers = result.problem, result.resimulated
@@ -538,8 +538,8 @@ def _check_agreement(result: OptimalGait):
 
 def _resimulate(numeric, result: OptimalGait) -> dict:
     """Run the optimum (as the Sampled gait a CSV would give) through the simulation engine."""
-    from ..environment import Environment
-    from ..simulate import simulate
+    from ..dynamics.environment import Environment
+    from ..dynamics.simulate import simulate
 
     gait = result.gait()
     cycles = 3
@@ -574,7 +574,7 @@ def _resimulate(numeric, result: OptimalGait) -> dict:
 
 
 def _resimulate_plateau(numeric, result: OptimalGait, gait) -> dict:
-    """The plateau of the saved gait from :func:`curvedswim.steady.periodic_orbit` (its own
+    """The plateau of the saved gait from :func:`curvedswim.orbits.steady.periodic_orbit` (its own
     period map: RK4 at dt = 0.01 s on the Sampled spline, Newton, the Floquet multipliers),
     which shares nothing with the NLP but the body's model and the environment, and the
     averaged theory's plateau of the same gait beside it.  An orbit that does not attract (a
@@ -585,8 +585,8 @@ def _resimulate_plateau(numeric, result: OptimalGait, gait) -> dict:
     (rad, :class:`~curvedswim.theory.Theory`'s averaged plateau of the saved gait),
     ``floquet_max`` (the largest Floquet modulus, < 1), ``orbit_phi0`` (rad), ``orbit_L0``
     (kg m^2/s), the orbit's state at t = 0, and ``orbit_residual`` (rad, Newton's)."""
-    from ..steady import SteadyStateError, periodic_orbit
-    from ..theory import Theory
+    from ..orbits.steady import SteadyStateError, periodic_orbit
+    from ..theory.averaged import Theory
     from .objectives import objective_for
 
     environment = objective_for(numeric, result.problem).environment()
@@ -611,9 +611,9 @@ def _resimulate_plateau(numeric, result: OptimalGait, gait) -> dict:
 def _resimulate_reach(numeric, result: OptimalGait) -> dict:
     """Run the manoeuvre through the simulation engine: the path, then a hold at its end, a
     smooth return and a hold at its start, as one periodic Sampled gait simulated to T."""
-    from ..environment import Environment
+    from ..dynamics.environment import Environment
     from ..gaits import Sampled
-    from ..simulate import simulate
+    from ..dynamics.simulate import simulate
 
     times, shape = result.samples()
     T, first, last = result.period, result.s[:, :1], result.s[:, -1:]

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..environment import Environment
+from ..dynamics.environment import Environment
 from ..files import write_atomic
 from ..scenario import Scenario
 from ..swimmer import Swimmer

@@ -24,13 +24,13 @@ import math
 
 import numpy as np
 
-from ..environment import Environment
+from ..dynamics.environment import Environment
 from ..files import new_figure
 from ..gaits import Blend, Segment, Sequence
 from ..gaits.periodic import Sinusoid
 from ..scenario import PAPER_TAU_C
-from ..simulate import simulate
-from ..theory import Theory
+from ..dynamics.simulate import simulate
+from ..theory.averaged import Theory
 from .core import PHASES_DEG, Reproduction
 
 __all__ = ["FIG2C_PHASES_DEG", "NULL_CYCLES", "AVERAGED_CYCLES", "fig1b", "fig2c", "fig3b"]
@@ -124,7 +124,7 @@ def _signed_area(theta_h, theta_v) -> float:
 def fig2c(r: Reproduction):
     """The curvature map F(theta_h, theta_v) with the loops of several phi_d, each with its
     direction and omega_g T = the integral of F over what it encloses (counter-clockwise)."""
-    from ..geometry import curvature_map
+    from ..model.geometry import curvature_map
 
     T = r.scenario.period  # s, the gait's period
     s1, s2, F = curvature_map(r.sphere, CURVATURE_RESOLUTION)

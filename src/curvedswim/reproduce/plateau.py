@@ -5,7 +5,7 @@ offsets, with the cylinder beside it (Fig. 4a), and null -> swim -> null at two 
 Cycle averages phi_bar, L_bar (rad, kg m^2/s) are over the gait period T ending at each t,
 kept only where that window lies inside one gait segment (a window that straddles a switch
 mixes two gaits and spikes).  Each simulated plateau is set beside the exact periodic orbit
-of the same gait (:func:`curvedswim.steady.periodic_orbit`), an independent computation.
+of the same gait (:func:`curvedswim.orbits.steady.periodic_orbit`), an independent computation.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from matplotlib.ticker import MaxNLocator
 
 from ..files import new_figure
 from ..gaits import Blend, Segment, Sequence
-from ..simulate import simulate
+from ..dynamics.simulate import simulate
 from .claims import REPORTED
 from .core import DPI, DT, Reproduction
 

@@ -2,8 +2,9 @@
 
 Fig. 4b (phi_ss against tau_C), Fig. 5b (-phi_ss / L_ss), SI S7 (L_ss) and a map beyond the
 paper (phi_ss over tau_C and phi_d with the orbits' stability) are drawn from the periodic
-orbits of :mod:`curvedswim.steady`, followed along tau_C by :mod:`curvedswim.continuation`,
-not from long simulations: each point is the plateau itself, to about 1e-8 rad.
+orbits of :mod:`curvedswim.orbits.steady`, followed along tau_C by
+:mod:`curvedswim.orbits.continuation`, not from long simulations: each point is the plateau itself,
+to about 1e-8 rad.
 
 * The paper's smoothed law -tau_C (2/pi) atan(phi_dot / v_s) is followed at
   :data:`SMOOTH_VALUES` values of tau_C on the same compiled period map as the map's (tau_C
@@ -30,10 +31,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..continuation import SteadyCurve, steady_curve, steady_map
+from ..orbits.continuation import SteadyCurve, steady_curve, steady_map
 from ..files import new_figure
 from ..scenario import PAPER_TAU_C, PAPER_V_S
-from ..theory import Theory
+from ..theory.averaged import Theory
 from .claims import REPORTED
 
 __all__ = ["FrictionCurve", "fig4b", "fig5b", "masked_ratio", "plateau_map", "s7"]

@@ -7,7 +7,7 @@ import csv
 import io
 
 from ..files import write_atomic
-from ..theory import Theory
+from ..theory.averaged import Theory
 from .claims import REPORTED
 from .core import Reproduction
 

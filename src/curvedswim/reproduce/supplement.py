@@ -19,8 +19,8 @@ import numpy as np
 from ..files import new_figure
 from ..gaits import horizontal_null_gait
 from ..scenario import PAPER_EULER_STEP
-from ..simulate import simulate
-from ..theory import Theory
+from ..dynamics.simulate import simulate
+from ..theory.averaged import Theory
 from .claims import REPORTED
 from .core import DPI, DT, Reproduction
 

@@ -35,11 +35,11 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from ..environment import Environment
+from ..dynamics.environment import Environment
 from ..files import new_figure
-from ..simulate import simulate
+from ..dynamics.simulate import simulate
 from ..swimmer import Swimmer
-from ..theory import Theory
+from ..theory.averaged import Theory
 from .core import Reproduction
 
 __all__ = ["SURFACES", "chi", "gaussian_curvature", "profile", "quadratic_phase", "surfaces"]

@@ -1,0 +1,1 @@
+"""Sweeps: one-parameter sweeps, grids of parameters, their chunk store and the dask cluster."""
