@@ -15,6 +15,7 @@ import importlib
 __version__ = "0.1.0"
 
 _HOMES = {  # name -> the module that defines it
+    "CurvedswimError": "errors",
     "Layout": "model.layout",
     "LayoutError": "model.layout",
     "load_layout": "model.layout",

@@ -20,6 +20,7 @@ import stat
 import tempfile
 import time
 from pathlib import Path
+from .errors import CurvedswimError
 
 __all__ = [
     "NotRegularFile",
@@ -44,7 +45,7 @@ __all__ = [
 ]
 
 
-class OutputError(ValueError):
+class OutputError(CurvedswimError):
     """An output path that cannot be written; the message, one line, names the path (and the
     command-line flag that gave it, when known) and the problem."""
 

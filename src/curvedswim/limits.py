@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+from .errors import CurvedswimError
 
 __all__ = ["DEFAULT_LIMITS", "LimitError", "check_size", "limit"]
 
@@ -63,7 +64,7 @@ DEFAULT_LIMITS = {
 }
 
 
-class LimitError(ValueError):
+class LimitError(CurvedswimError):
     """A request larger than a limit, with the number, the limit and how to lift it."""
 
 

@@ -18,8 +18,9 @@
 
 The gait, environment and integrator flags are made from the fields of
 :class:`curvedswim.scenario.Scenario` (its defaults are the paper's, with RK4 and
-dt = 0.01 s).  Bad input (a layout file, a flag, a CSV) prints one line to stderr and
-exits with status 2; Ctrl-C exits with 130.  Each verb's module imports the science
+dt = 0.01 s).  Bad input (a layout file, a flag, a CSV: any
+:class:`curvedswim.CurvedswimError`) prints one line to stderr and exits with status 2;
+Ctrl-C exits with 130.  Each verb's module imports the science
 only when it runs, so ``curvedswim --help`` starts fast.
 """
 
@@ -29,7 +30,8 @@ import os
 import sys
 
 from . import animate, derive, identify, optimize, reproduce, simulate, steady, sweep, theory
-from .common import BadInput, Parser
+from ..errors import CurvedswimError
+from .common import Parser
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "build_parser", "main"]
 
@@ -70,9 +72,7 @@ def main(argv=None) -> int:
             os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno()
         )  # no second error at exit's flush
         return EXIT_BROKEN_PIPE
-    except Exception as problem:  # noqa: BLE001 - bad input is told apart below, anything else re-raised
-        if not isinstance(problem, _bad_input_errors()):
-            raise
+    except CurvedswimError as problem:  # bad input; anything else keeps its traceback
         print(f"curvedswim: error: {_one_line(problem)}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
@@ -103,43 +103,3 @@ def _one_line(problem) -> str:
     """The first line of an error, cut to a readable length (a message may quote an expression)."""
     text = str(problem).strip().splitlines()[0] if str(problem).strip() else type(problem).__name__
     return text if len(text) <= 600 else text[:597] + "..."
-
-
-def _bad_input_errors() -> tuple:
-    """The exceptions that mean bad input (imported only when something was raised)."""
-    from ..viz.animate import AnimationError
-    from ..dynamics.commands import CommandError
-    from ..orbits.continuation import ContinuationError
-    from ..dynamics.environment import EnvironmentError
-    from ..files import OutputError
-    from ..gaits import GaitError
-    from ..model.geometry import GeometryError
-    from ..identify import IdentificationError
-    from ..model.layout import LayoutError
-    from ..limits import LimitError
-    from ..optimal import OptimizationError
-    from ..dynamics.simulate import SimulationError
-    from ..orbits.steady import SteadyStateError
-    from ..sweeps.sweep import SweepError
-    from ..swimmer import SwimmerError
-    from ..theory.averaged import TheoryError
-
-    return (
-        BadInput,
-        LimitError,
-        OutputError,
-        LayoutError,
-        GaitError,
-        EnvironmentError,
-        SimulationError,
-        SteadyStateError,
-        CommandError,
-        ContinuationError,
-        SweepError,
-        TheoryError,
-        OptimizationError,
-        GeometryError,
-        IdentificationError,
-        AnimationError,
-        SwimmerError,
-    )

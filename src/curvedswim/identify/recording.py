@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..files import csv_table
+from ..errors import CurvedswimError
 
 __all__ = [
     "IdentificationError",
@@ -31,7 +32,7 @@ __all__ = [
 MINIMUM_ROWS = 10  # of a recording
 
 
-class IdentificationError(ValueError):
+class IdentificationError(CurvedswimError):
     """A recording or a setting that cannot be used; the message says where and what."""
 
 

@@ -67,6 +67,7 @@ from decimal import Decimal
 
 import mpmath
 import sympy as sp
+from ..errors import CurvedswimError
 
 __all__ = [
     "CONSTANTS",
@@ -130,7 +131,7 @@ _REFUSED_CONSTRUCTS = {
 }
 
 
-class ExpressionError(ValueError):
+class ExpressionError(CurvedswimError):
     """An expression that is refused; ``problem`` says why in plain words.
 
     ``verdict`` is what a caller may write after the expression ("is not

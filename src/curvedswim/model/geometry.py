@@ -22,6 +22,7 @@ a loop's displacement.
 from __future__ import annotations
 
 import numpy as np
+from ..errors import CurvedswimError
 
 __all__ = [
     "GeometryError",
@@ -38,7 +39,7 @@ __all__ = [
 PROJECTION_EVALUATIONS = 2_000_000
 
 
-class GeometryError(ValueError):
+class GeometryError(CurvedswimError):
     """A shape space these maps are not defined on (not two shape variables)."""
 
 

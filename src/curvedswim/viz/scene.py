@@ -16,6 +16,7 @@ import numpy as np
 
 from .scene_tracks import TRACK_POINTS, draw_surface, position_function, track_curves  # noqa: F401
 from .scene_words import TORQUE_UNIT, describe_environment, latex_name, pretty_name, short_number  # noqa: F401
+from ..errors import CurvedswimError
 
 __all__ = [
     "AnimatedRun",
@@ -43,7 +44,7 @@ MASS_COLOURS = (
 SWIMMER_COLOURS = ("k", "tab:orange", "tab:purple", "tab:green")
 
 
-class AnimationError(ValueError):
+class AnimationError(CurvedswimError):
     """An animation that cannot be made (bad output name or settings, no ffmpeg for .mp4)."""
 
 
