@@ -41,7 +41,7 @@ import numpy as np
 from curvedswim import Scenario, Swimmer
 from curvedswim.dynamics.environment import Environment
 from curvedswim.files import write_atomic
-from curvedswim.scenario import PAPER_EULER_STEP
+from curvedswim.paper import PAPER_EULER_STEP
 from curvedswim.dynamics.simulate import simulate
 from curvedswim.theory.averaged import Theory
 

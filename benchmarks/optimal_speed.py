@@ -441,7 +441,7 @@ def run_plateau(numeric, intervals, repeats) -> tuple[list, float]:
     from curvedswim.dynamics.environment import Environment, GravityWell, SmoothCoulomb
     from curvedswim.gaits import paper_gait
     from curvedswim.optimal import GaitProblem, OptimizationError, optimize
-    from curvedswim.scenario import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
+    from curvedswim.paper import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
     from curvedswim.orbits.steady import periodic_orbit
 
     environment = Environment(SmoothCoulomb(PAPER_TAU_C, PAPER_V_S),

@@ -53,7 +53,7 @@ from typing import Callable
 
 import numpy as np
 
-from curvedswim.scenario import PAPER_EULER_STEP, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
+from curvedswim.paper import PAPER_EULER_STEP, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 
 # -- the scenario ------------------------------------------------------------------------
 

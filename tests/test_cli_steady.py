@@ -11,7 +11,7 @@ import pytest
 
 from curvedswim import Scenario
 from curvedswim.cli import main
-from curvedswim.scenario import PAPER_PERIOD
+from curvedswim.paper import PAPER_PERIOD
 
 CONTRACT = {
     "phi_ss": (float, type(None)),

@@ -14,7 +14,7 @@ from curvedswim.dynamics.environment import Environment
 from curvedswim.reproduce import Reproduction, reproduce
 from curvedswim.reproduce.core import PHASES_DEG
 from curvedswim.reproduce.geometric import _half_period_later
-from curvedswim.scenario import PAPER_AMPLITUDE, PAPER_PERIOD
+from curvedswim.paper import PAPER_AMPLITUDE, PAPER_PERIOD
 from curvedswim.theory.averaged import Theory
 
 NAMES = {

@@ -9,7 +9,7 @@ import pytest
 from curvedswim import Scenario, Swimmer
 from curvedswim.reproduce import core, reproduce
 from curvedswim.reproduce import steady_figures as steady
-from curvedswim.scenario import PAPER_TAU_C
+from curvedswim.paper import PAPER_TAU_C
 from curvedswim.orbits.steady import periodic_orbit
 from curvedswim.theory.averaged import Theory
 

@@ -16,7 +16,7 @@ from curvedswim.dynamics.environment import Environment, GravityWell, SmoothCoul
 from curvedswim.gaits import load_gait, paper_gait
 from curvedswim.model.numeric import NumericModel
 from curvedswim.optimal import GaitProblem, OptimalGait, OptimizationError, loops, optimize, stokes_bound
-from curvedswim.scenario import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
+from curvedswim.paper import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 from curvedswim.dynamics.simulate import simulate
 from curvedswim.orbits.steady import periodic_orbit
 

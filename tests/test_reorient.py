@@ -13,7 +13,7 @@ from curvedswim.optimal import GaitProblem, OptimizationError, optimize
 from curvedswim.optimal.objectives import force_free_displacement
 from curvedswim.optimal.reorient import ReorientationError, reorient
 from curvedswim.optimal.transcriptions import ShapePath
-from curvedswim.scenario import PAPER_PERIOD
+from curvedswim.paper import PAPER_PERIOD
 from curvedswim.swimmer import Swimmer
 
 MOTORS = {"v_max": 0.3, "a_max": 0.3}  # rad/s, rad/s^2: the limits of test_optimal's reach

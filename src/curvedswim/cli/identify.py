@@ -14,7 +14,7 @@ from .common import finite_float, print_json, verb_parser
 
 
 def add_parser(commands):
-    from ..scenario import PAPER_PERIOD, PAPER_V_S
+    from ..paper import PAPER_PERIOD, PAPER_V_S
 
     parser = verb_parser(commands, __name__, __doc__)
     mode = parser.add_mutually_exclusive_group(required=True)

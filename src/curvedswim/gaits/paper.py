@@ -21,10 +21,7 @@ import numbers
 
 import numpy as np
 
-from ..scenario import (
-    PAPER_AMPLITUDE,
-    PAPER_PERIOD,
-)  # the defaults' one home (both are assumptions)
+from ..paper import PAPER_AMPLITUDE, PAPER_PERIOD  # both are assumptions
 from .base import GaitError, _number, _per_name, _resolve_names
 from .periodic import Sinusoid
 from .strokes import Strokes

@@ -21,8 +21,6 @@ intervals (SI units: s, rad, kg m^2, kg m^2/s^2), one module each:
 """
 
 from .decay import (
-    PAPER_SPEED_RANGE,
-    PAPER_SYMMETRY_TOLERANCE,
     DecayBin,
     DecayFit,
     coulomb_from_decay,
@@ -53,8 +51,6 @@ __all__ = [
     "DecayFit",
     "IdentificationError",
     "MINIMUM_ROWS",
-    "PAPER_SPEED_RANGE",
-    "PAPER_SYMMETRY_TOLERANCE",
     "PARAMETERS",
     "Recording",
     "RecordingModel",

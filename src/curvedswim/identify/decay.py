@@ -16,24 +16,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..paper import PAPER_SPEED_RANGE, PAPER_SYMMETRY_TOLERANCE
 from .recording import IdentificationError, Recording, as_runs, read_recording
 from .recording import recorded_shape, reported
 
 __all__ = [
     "DecayBin",
     "DecayFit",
-    "PAPER_SPEED_RANGE",
-    "PAPER_SYMMETRY_TOLERANCE",
     "coulomb_from_decay",
     "decay_from_recording",
     "held_inertia",
     "smooth_derivatives",
 ]
-
-PAPER_SPEED_RANGE = (0.035, 0.175)  # rad/s: SI S4, the speeds of the swimmer's experiments
-PAPER_SYMMETRY_TOLERANCE = (
-    0.10  # SI S4: swimmer runs only when cw and ccw friction differ by less than 10 %
-)
 
 
 @dataclass(frozen=True)

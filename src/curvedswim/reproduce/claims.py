@@ -9,7 +9,7 @@ swim; phi_ss and L_ss have opposite signs) are rows without a ``paper`` value.
 
 from __future__ import annotations
 
-from ..scenario import PAPER_EULER_STEP, PAPER_THETA_G
+from ..paper import PAPER_EULER_STEP, PAPER_THETA_G
 
 __all__ = ["REPORTED"]
 

@@ -28,7 +28,7 @@ from ..dynamics.environment import Environment
 from ..files import new_figure
 from ..gaits import Blend, Segment, Sequence
 from ..gaits.periodic import Sinusoid
-from ..scenario import PAPER_TAU_C
+from ..paper import PAPER_TAU_C
 from ..dynamics.simulate import simulate
 from ..theory.averaged import Theory
 from .core import PHASES_DEG, Reproduction

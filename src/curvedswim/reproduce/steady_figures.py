@@ -33,7 +33,7 @@ import numpy as np
 
 from ..orbits.continuation import SteadyCurve, steady_curve, steady_map
 from ..files import new_figure
-from ..scenario import PAPER_TAU_C, PAPER_V_S
+from ..paper import PAPER_TAU_C, PAPER_V_S
 from ..theory.averaged import Theory
 from .claims import REPORTED
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..files import new_figure
 from ..gaits import horizontal_null_gait
-from ..scenario import PAPER_EULER_STEP
+from ..paper import PAPER_EULER_STEP
 from ..dynamics.simulate import simulate
 from ..theory.averaged import Theory
 from .claims import REPORTED
