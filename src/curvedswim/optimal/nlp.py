@@ -1,7 +1,8 @@
 """The NLP of a periodic gait problem, built once per problem structure and kept in this
 process: :func:`periodic_nlp` gives the :class:`PeriodicNLP` of a problem's structure
-(:func:`structure_key`: the layout's content and model, the objective and its environment,
-the transcription, N and which constraints exist), whose Opti parameters take the numbers
+(:func:`structure_key`: the layout's content and model, the objective and its environment
+(friction, gravity law, scheme), the transcription, N and which constraints exist), whose
+Opti parameters take the numbers
 that vary (the box less the margin, the motor limits, the period or its bounds, the winding
 constraint's centre, orientation and keep-out, the direction, the regularisation) and whose
 IPOPT solver, built by its first solve, is kept for the next.  A new limit, period or start
@@ -99,9 +100,10 @@ def structure_key(numeric, problem: GaitProblem, start) -> tuple | None:
         tuple(sorted(IPOPT_OPTIONS.items())),
     ]
     if problem.objective in ("plateau", "dynamic"):
-        key += [problem.tau_c, problem.v_s, problem.allow_ratchet]
+        key += [problem.friction, problem.tau_c, problem.v_s, problem.eta, problem.allow_ratchet]
+        key += [problem.scheme]
     if problem.objective == "plateau":
-        key += [problem.theta_g]
+        key += [problem.theta_g, problem.gravity_law]
     if problem.winding and start.planes is not None:
         key += [
             (

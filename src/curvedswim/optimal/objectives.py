@@ -4,14 +4,17 @@
   int -A(s).s_dot / I(s) dt (L = 0);
 * ``speed`` (:class:`Speed`): displacement / T with T free;
 * ``plateau`` (:class:`Plateau`): the exact plateau in the gravity well with the
-  smoothed Coulomb law, phi_bar = Phi(T) / T on the body's periodic orbit, whose
-  states phi, L and Phi = int phi dt are NLP variables at the nodes (RK4 between them,
-  phi(T) = phi(0), L(T) = L(0)).  ``allow_ratchet=False`` holds the averaged theory's
-  ratchet F(0) at 0 and keeps the friction-driven part of the same gait's motion
-  without the well from helping (as ``dynamic``).  The averaged theory's plateau
-  F(L_ss) / tau_g and its split into F(0) / tau_g (the ratchet) and the rest
-  (:func:`averaged_plateau`) are reported beside it (they are not exact);
-* ``dynamic`` (:class:`Dynamic`): the full dynamics with the smoothed Coulomb law (no
+  problem's friction (the Environment ``simulate`` builds from the same settings, a sharp
+  Coulomb law smoothed), under its gravity law (small_angle, full or layout),
+  phi_bar = Phi(T) / T on the body's periodic orbit, whose states phi, L and
+  Phi = int phi dt are NLP variables at the nodes (RK4 between them, phi(T) = phi(0),
+  L(T) = L(0); under full and layout held to the well's own branch and made to
+  attract).  ``allow_ratchet=False`` holds the averaged theory's ratchet F(0) at 0 and
+  keeps the friction-driven part of the same gait's motion without the well from helping
+  (as ``dynamic``).  The averaged theory's plateau F(L_ss) / tau_g and its split into
+  F(0) / tau_g (the ratchet) and the rest (:func:`averaged_plateau`) are reported beside
+  it (they are not exact);
+* ``dynamic`` (:class:`Dynamic`): the full dynamics with the problem's friction (no
   well): a periodic orbit of L (L(T) = L(0)) on which phi advances each cycle by the
   geometric part int -A.s_dot / I dt plus the friction-driven part int L / I dt (both
   reported); ``allow_ratchet=False`` keeps the friction-driven part from helping.
@@ -58,8 +61,12 @@ __all__ = [
     "objective_for",
 ]
 
-DYNAMIC_SUBSTEPS = 2  # RK4 steps per interval of the dynamic objective's periodic orbit of L
-PLATEAU_SUBSTEPS = 2  # RK4 steps per interval of the plateau objective's periodic orbit
+DYNAMIC_SUBSTEPS = 2  # scheme steps per interval of the dynamic objective's periodic orbit of L
+PLATEAU_SUBSTEPS = 2  # scheme steps per interval of the plateau objective's periodic orbit
+# the largest Floquet modulus the plateau's orbit may have under the full and layout wells: a
+# transient shrinks by at least 5 % per cycle (the supremum of the plateau sits on the fold,
+# modulus 1, where the orbit neither attracts nor can be found by Newton)
+FLOQUET_LIMIT = 0.95
 
 
 def force_free_displacement(numeric, path: ShapePath):
@@ -67,15 +74,15 @@ def force_free_displacement(numeric, path: ShapePath):
     return path.integral(lambda s, v: -numeric.internal_momentum(s, v) / numeric.inertia_zz(s))
 
 
-def friction_environment(problem):
-    """The smoothed Coulomb law of the dynamic objective, as an Environment (no well)."""
-    from ..dynamics.environment import Environment, SmoothCoulomb
-
-    return Environment(SmoothCoulomb(problem.tau_c, problem.v_s))
+def friction_environment(problem, numeric):
+    """The friction of the problem as the NLP solves it (a sharp Coulomb law smoothed), as an
+    Environment without the well (:meth:`GaitProblem.nlp_environment`)."""
+    return problem.nlp_environment(numeric, well=False)
 
 
 def check_smoothing(numeric, problem, gait, substeps):
-    """Refuse a smoothing speed v_s that the RK4 steps cannot resolve.
+    """Refuse a smoothing speed v_s that the RK4 steps cannot resolve (a law with a Coulomb
+    part, smooth or sharp: the NLP solves the smoothed law; viscous friction has no v_s).
 
     The law -tau_C (2/pi) atan(phi_dot / v_s) turns over within |phi_dot| ~ v_s, and phi_dot =
     (L - a) / I passes 0 at a rate ~ |a_dot| / I.  One RK4 step of h / ``substeps`` moves
@@ -89,6 +96,8 @@ def check_smoothing(numeric, problem, gait, substeps):
     s, s_dot, s_ddot = gait(np.arange(samples) * gait.period / samples)
     rate = np.asarray(numeric.internal_momentum_rate(s, s_dot, s_ddot)).ravel()
     inertia = np.asarray(numeric.inertia_zz(s)).ravel()
+    if problem.friction not in ("smooth", "coulomb"):
+        return
     step = gait.period / (problem.intervals * substeps)
     floor = float(np.max(np.abs(rate) / inertia)) * step
     if problem.v_s < floor:
@@ -118,6 +127,9 @@ class Objective:
     """The base of the objectives: what :func:`optimize` asks of each."""
 
     name = ""  # the GaitProblem.objective that picks it
+    # the GaitProblem's environment settings the objective solves with (the CLI refuses the
+    # others' flags set away from their defaults): () is force-free
+    environment_settings: tuple = ()
     periodic = True  # the path closes on itself (s and s_dot) and keeps to one turn (winding)
     maximise = True  # False: the value is minimised
     reports_stokes_bound = False  # the result carries the Stokes bound for comparison
@@ -167,12 +179,13 @@ class Speed(Objective):
 
 
 def averaged_friction(numeric, problem, path: ShapePath, T, L):
-    """F(L) / tau_g (rad): the smoothed Coulomb law averaged over the period by the path's
+    """F(L) / tau_g (rad): the NLP's friction law averaged over the period by the path's
     Gauss points on phi_dot = (L - A.s_dot) / I for one constant L (kg m^2/s), over the
-    well's tau_g; an expression of the path's variables, or a number for a path of numbers."""
+    well's tau_g = m_s g R sin(theta_g) (the small-angle well's stiffness, whatever the law);
+    an expression of the path's variables, or a number for a path of numbers."""
     from ..dynamics.environment import GravityWell
 
-    law = friction_environment(problem).friction
+    law = friction_environment(problem, numeric).friction
     tau_g = GravityWell(problem.theta_g, numeric.total_mass, numeric.radius).tau_g
     value = path.integral(lambda s, v: law.torque(numeric.phi_dot(s, v, L))) / T / tau_g
     return float(value) if isinstance(value, ca.DM) else value
@@ -192,7 +205,21 @@ def averaged_plateau(numeric, problem, path: ShapePath, T, displacement) -> dict
 
 class Plateau(Objective):
     """phi_bar = Phi(T) / T (rad), the exact average of phi over a period on the periodic
-    orbit of the body in the gravity well (small-angle) with the smoothed Coulomb law.
+    orbit of the body in the gravity well, in the problem's Environment as the NLP solves it
+    (:meth:`GaitProblem.nlp_environment`: the one ``simulate`` and ``steady`` build from the
+    same settings, a sharp Coulomb law smoothed with v_s), under its gravity law.
+
+    Under ``full`` and ``layout`` the well's torque is bounded (by tau_g) and repeats every
+    2 pi: phi and phi + 2 pi are the same orientation, the hill between two wells has
+    periodic orbits too (they repel), and past the fold where friction's push exceeds the
+    well's largest torque there is no orbit at all.  Left alone, the NLP climbs to the hill's
+    top (measured: phi_bar = -pi on paper2022, an orbit no simulation stays on).  So the orbit
+    is held to the well's own branch, |phi - phi_well| < pi at the nodes, and made to attract:
+    every Floquet multiplier of the NLP's own period map (the product of its interval maps'
+    Jacobians in (phi, L)) lies within :data:`FLOQUET_LIMIT` (Jury's conditions on the
+    monodromy matrix M: |det M| <= rho^2, |tr M| <= rho + det M / rho).  The plateau is then
+    the largest whose orbit attracts at that rate; it lies on that limit when the fold is
+    what bounds it.  (The small-angle well has neither fold nor hill: no such constraint.)
 
     The orbit's states phi (rad), L (kg m^2/s) and the quadrature Phi = int phi dt (rad s)
     are NLP variables at the N + 1 nodes; the body's right-hand side
@@ -219,6 +246,7 @@ class Plateau(Objective):
     """
 
     name = "plateau"
+    environment_settings = ("friction", "gravity_law")
 
     @property
     def scale(self) -> float:
@@ -228,20 +256,18 @@ class Plateau(Objective):
         return float(self.numeric.inertia_zz((layout.lower + layout.upper) / 2))
 
     def environment(self, which="well"):
-        """The smoothed Coulomb law and the small-angle gravity well of the problem (``well``)
-        or the law alone (``free``), as an Environment."""
-        from ..dynamics.environment import Environment, GravityWell
-
-        if which == "free":
-            return friction_environment(self.problem)
-        problem, numeric = self.problem, self.numeric
-        well = GravityWell(problem.theta_g, numeric.total_mass, numeric.radius)
-        return Environment(friction_environment(problem).friction, well)
+        """The NLP's friction and the problem's gravity well (``well``), or the friction alone
+        (``free``), as an Environment (:meth:`GaitProblem.nlp_environment`)."""
+        return self.problem.nlp_environment(self.numeric, well=which == "well")
 
     def terms(self, opti, path, T, displacement, direction):
-        self.orbits = {}
+        self.orbits, self.monodromy = {}, None
         well = self._orbit(opti, path, "well")
         opti.subject_to(well[:2, -1] == well[:2, 0])  # phi(T) = phi(0), L(T) = L(0)
+        if self.problem.gravity_law != "small_angle":  # the well's own branch (class docstring)
+            phi_well = self.environment().potential.phi_well
+            opti.subject_to(opti.bounded(phi_well - math.pi, well[0, :], phi_well + math.pi))
+            self._attract(opti, path, well)
         plateau = well[2, -1] / T
         parts = {"plateau": plateau, "phi0": well[0, 0], "L0": well[1, 0] * self.scale}
         states = {"phi": well[0, :], "L": well[1, :] * self.scale, "Phi": well[2, :]}
@@ -255,6 +281,35 @@ class Plateau(Objective):
             parts["friction_driven_per_cycle"] = friction_part
             states.update(phi_free=free[0, :], L_free=free[1, :] * self.scale)
         return Terms(direction * plateau, parts, states=states)
+
+    def _attract(self, opti, path, states, limit=FLOQUET_LIMIT):
+        """Hold the Floquet multipliers of the orbit ``states`` (3, N + 1) within ``limit``:
+        the monodromy matrix M (2, 2) is the product of the interval maps' Jacobians in
+        (phi, L / scale) at the nodes (a similarity of (phi, L)'s: the same multipliers),
+        carried node to node by NLP variables M_k (M_0 = 1, M_{k+1} = J_k M_k: each
+        constraint local, as the orbit's own, so IPOPT's Hessian stays sparse)."""
+        N = path.intervals
+        interval = self.interval_map("well")
+        x, c, h = ca.SX.sym("x", 3), ca.SX.sym("c", interval.size1_in(1)), ca.SX.sym("h")
+        carried = ca.SX.sym("M", 4)  # M_k, column by column
+        jacobian = ca.jacobian(interval(x, c, h), x)[:2, :2]
+        step = ca.Function(
+            "plateau_monodromy_step",
+            [x, c, h, carried],
+            [ca.reshape(jacobian @ ca.reshape(carried, 2, 2), 4, 1)],
+        )
+        monodromy = opti.variable(4, N + 1)
+        coefficients = ca.vertcat(path.S[:, :N], path.V[:, :N], path.U)
+        opti.subject_to(monodromy[:, 0] == ca.DM([1, 0, 0, 1]))
+        opti.subject_to(
+            monodromy[:, 1:] == step.map(N)(states[:, :N], coefficients, path.h, monodromy[:, :N])
+        )
+        self.monodromy = (monodromy, step)
+        end = ca.reshape(monodromy[:, N], 2, 2)
+        det, trace = ca.det(end), ca.trace(end)
+        opti.subject_to(opti.bounded(-(limit**2), det, limit**2))
+        opti.subject_to(trace <= limit + det / limit)
+        opti.subject_to(-trace <= limit + det / limit)
 
     def _orbit(self, opti, path, which):
         """The node states (3, N + 1) of the orbit in the well (``well``) or with the friction
@@ -272,11 +327,13 @@ class Plateau(Objective):
         return states
 
     def interval_map(self, which="well", substeps=PLATEAU_SUBSTEPS):
-        """(x_k (3,), coefficients (3 n,), h) -> x_{k+1}: RK4 over one interval of the exact
-        quadratic path (coefficients: s, s_dot, s_ddot at its start), an SX Function;
-        x = (phi, L / scale, Phi), in :meth:`environment` ``which``."""
+        """(x_k (3,), coefficients (3 n,), h) -> x_{k+1}: the problem's scheme (RK4) over one
+        interval of the exact quadratic path (coefficients: s, s_dot, s_ddot at its start), an
+        SX Function; x = (phi, L / scale, Phi), in :meth:`environment` ``which`` (the gait
+        terms carry the mass moment where its well takes it)."""
         n = len(self.numeric.names)
-        rates = body_rates(self.environment(which), ca.SX(0, 1))
+        environment = self.environment(which)
+        rates = body_rates(environment, ca.SX(0, 1))
         interval = ca.SX.sym("interval", 3 * n)
         h = ca.SX.sym("h")
 
@@ -284,7 +341,7 @@ class Plateau(Objective):
             s, s_dot = quadratic(interval[:n], interval[n : 2 * n], interval[2 * n :], tau)
             return s, s_dot, interval[2 * n :]
 
-        terms = gait_terms(self.numeric, shape_path, interval)
+        terms = gait_terms(self.numeric, shape_path, interval, environment)
         scale = np.array([1.0, self.scale, 1.0])
         x = ca.SX.sym("x", 3)
         state, step = x * scale, h / substeps
@@ -294,7 +351,7 @@ class Plateau(Objective):
                 at = terms(start + fraction * step, interval)
                 return rates(ca.vertcat(y, 0), at, ca.DM(0, 1))[:3]
 
-            state = fixed_step(rhs, state, step, "rk4")
+            state = fixed_step(rhs, state, step, self.problem.scheme)
         return ca.Function(f"plateau_interval_{which}", [x, interval, h], [state / scale])
 
     def initial_states(self, opti, terms, s, s_dot, s_ddot, period):
@@ -318,7 +375,18 @@ class Plateau(Objective):
             nodes = self.interval_map(which).mapaccum(N)(
                 start, coefficients, np.full((1, N), period / N)
             )
-            opti.set_initial(states, np.hstack([np.c_[start], np.asarray(nodes)]))
+            nodes = np.hstack([np.c_[start], np.asarray(nodes)])
+            opti.set_initial(states, nodes)
+            if which == "well" and self.monodromy is not None:
+                monodromy, step = self.monodromy
+                carried = [np.array([1.0, 0.0, 0.0, 1.0])]
+                for k in range(N):
+                    carried.append(
+                        step(nodes[:, k], coefficients[:, k], period / N, carried[-1])
+                        .full()
+                        .ravel()
+                    )
+                opti.set_initial(monodromy, np.column_stack(carried))
 
     def report(self, result) -> dict:
         """The averaged theory's parts on the optimum (:func:`averaged_plateau`)."""
@@ -330,11 +398,13 @@ class Plateau(Objective):
 
 
 class Dynamic(Objective):
-    """phi's advance per cycle on a periodic orbit of L with the smoothed Coulomb law: the
-    body's right-hand side (:func:`curvedswim.dynamics.body.body_rates`) stepped by RK4
-    (:func:`curvedswim.dynamics.schemes.fixed_step`) along each interval's exact quadratic path."""
+    """phi's advance per cycle on a periodic orbit of L with the problem's friction as the NLP
+    solves it (a sharp Coulomb law smoothed; no well): the body's right-hand side
+    (:func:`curvedswim.dynamics.body.body_rates`) stepped by the problem's scheme (RK4,
+    :func:`curvedswim.dynamics.schemes.fixed_step`) along each interval's exact quadratic path."""
 
     name = "dynamic"
+    environment_settings = ("friction",)
     warm_started = True
 
     def terms(self, opti, path, T, displacement, direction):
@@ -355,7 +425,7 @@ class Dynamic(Objective):
     def _orbit(self, opti, path, substeps=DYNAMIC_SUBSTEPS):
         """(phi's advance per cycle, the L node variables (1, N + 1)), with L(T) = L(0)."""
         n, N = len(self.numeric.names), path.intervals
-        rates = body_rates(friction_environment(self.problem), ca.SX(0, 1))
+        rates = body_rates(friction_environment(self.problem, self.numeric), ca.SX(0, 1))
         interval = ca.SX.sym("interval", 3 * n)  # s, s_dot and s_ddot of one interval
 
         def shape_path(tau):  # tau: the time into the interval
@@ -376,7 +446,7 @@ class Dynamic(Objective):
                     at = terms(start + fraction * step, coefficients)
                     return rates(ca.vertcat(x, 0, 0), at, ca.DM(0, 1))[:2]
 
-                state = fixed_step(rhs, state, step, "rk4")
+                state = fixed_step(rhs, state, step, self.problem.scheme)
             opti.subject_to(L_nodes[0, k + 1] == state[1])
             total += state[0]
         return total, L_nodes
@@ -394,10 +464,10 @@ class Dynamic(Objective):
         run = simulate(
             self.numeric,
             gait,
-            friction_environment(self.problem),
+            friction_environment(self.problem, self.numeric),
             cycles * gait.period,
             gait.period / (4 * N),
-            "rk4",
+            self.problem.scheme,
             output_dt=gait.period / N,
         )
         opti.set_initial(terms.momentum, run.L[-(N + 1) :])

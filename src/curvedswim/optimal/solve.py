@@ -3,10 +3,14 @@ the re-simulation of the optimum and the agreement check.
 
 Every result is re-simulated by the simulation engine (``simulate``; the plateau
 by :func:`curvedswim.orbits.steady.periodic_orbit`, the exact steady state of the saved
-gait) and both numbers are reported with their relative gap; an optimum whose
+gait), in the Environment the NLP solved (the problem's, as ``simulate`` builds it, a sharp
+Coulomb law smoothed), and both numbers are reported with their relative gap; an optimum whose
 re-simulation disagrees with the optimiser's number by more than :data:`AGREEMENT`
-(:data:`PLATEAU_AGREEMENT` for the plateau) is refused.  An IPOPT failure raises
-:class:`OptimizationError` with its status and is never returned as a result.
+(:data:`PLATEAU_AGREEMENT` for the plateau) is refused.  With sharp Coulomb friction the
+optimum of the smoothed law is re-evaluated on the sharp law too (reported, ``*_sharp``), and
+a small-angle plateau is checked against the law's own range (:func:`law_range_warnings`).
+An IPOPT failure raises :class:`OptimizationError` with its status and is never returned as a
+result.
 """
 
 from __future__ import annotations
@@ -42,13 +46,23 @@ from .problem import (
 )
 from .transcriptions import ShapePath, transcription_for
 
-__all__ = ["AGREEMENT", "PLATEAU_AGREEMENT", "optimize"]
+__all__ = ["AGREEMENT", "PLATEAU_AGREEMENT", "SMALL_ANGLE_ERROR", "law_range_warnings", "optimize"]
 
 # relative gap between the optimiser's number and its re-simulation above which it is refused
 AGREEMENT = 0.02
 # the plateau's, held to 1 %: the NLP's orbit and periodic_orbit share only the model (measured
 # gaps ~1e-6 at N = 100, from the Sampled spline through the path and the steps)
 PLATEAU_AGREEMENT = 0.01
+# the small-angle well's relative error, 1 - sin(x) / x at the orbit's largest |phi - phi_well|,
+# above which the optimum is warned to lie outside that law's range (1 % at x = 0.245 rad)
+SMALL_ANGLE_ERROR = 0.01
+# why an orbit's optimum is most often refused: its steps (PLATEAU_SUBSTEPS per interval) do not
+# resolve the path, which without motor limits sharpens as N grows (paper2022, full well: 33 rad/s^2
+# at N = 100, 97 at N = 300, a gap of 14 % and 3 %)
+UNRESOLVED = (
+    "; the NLP's steps do not resolve a path this fast: set motor limits (--v-max, --a-max) or "
+    "more --intervals"
+)
 
 
 def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalGait:
@@ -107,6 +121,7 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
         positive, negative = loops.stokes_bound(numeric, functions)
         box = {pair_name(numeric.names, 0, 1): {"positive": positive, "negative": negative}}
     result.projection_bounds = projection_report(numeric, box, path, apex, functions)
+    result.warnings.extend(law_range_warnings(result))
     if resimulate:
         _timed_resimulation(result, _resimulate, numeric)
         _check_agreement(result)
@@ -533,6 +548,7 @@ def _check_agreement(result: OptimalGait):
             f"the {problem.objective} optimum is refused: the optimiser gives {what} = "
             f"{claimed:.6g} rad but its re-simulation {simulated:.6g} rad, a relative gap of "
             f"{gap:.3g} (above {tolerance:g}); IPOPT said {result.ipopt_status}"
+            + (UNRESOLVED if problem.objective in ("plateau", "dynamic") else "")
         )
 
 
@@ -558,16 +574,30 @@ def _resimulate(numeric, result: OptimalGait) -> dict:
     }
     if result.problem.objective == "dynamic":
         cycles = 60
+        problem = result.problem
         run = simulate(
             numeric,
             gait,
-            friction_environment(result.problem),
+            friction_environment(problem, numeric),
             cycles * gait.period,
             gait.period / 1000,
-            "rk4",
+            problem.scheme,
             output_dt=gait.period,
         )
         resimulated["friction_displacement_per_cycle"] = float(np.mean(np.diff(run.phi)[-10:]))
+        if problem.sharp:  # the optimum of the smoothed law on the sharp one (stick-slip events)
+            sharp = simulate(
+                numeric,
+                gait,
+                problem.environment(numeric, well=False),
+                cycles * gait.period,
+                gait.period / 1000,
+                problem.scheme,
+                output_dt=gait.period,
+            )
+            resimulated["friction_displacement_per_cycle_sharp"] = float(
+                np.mean(np.diff(sharp.phi)[-10:])
+            )
     if result.problem.objective == "plateau":
         resimulated.update(_resimulate_plateau(numeric, result, gait))
     return resimulated
@@ -587,17 +617,17 @@ def _resimulate_plateau(numeric, result: OptimalGait, gait) -> dict:
     (kg m^2/s), the orbit's state at t = 0, and ``orbit_residual`` (rad, Newton's)."""
     from ..orbits.steady import SteadyStateError, periodic_orbit
     from ..theory.averaged import Theory
-    from .objectives import objective_for
 
-    environment = objective_for(numeric, result.problem).environment()
+    problem = result.problem
+    environment = problem.nlp_environment(numeric)  # the NLP's own law and well
     try:
-        orbit = periodic_orbit(numeric, gait, environment, method="rk4", dt=0.01)
-    except SteadyStateError as problem:
+        orbit = periodic_orbit(numeric, gait, environment, method=problem.scheme, dt=0.01)
+    except SteadyStateError as why:
         raise OptimizationError(
-            f"the plateau optimum is refused: its re-simulation finds no attracting periodic "
-            f"orbit ({problem}); IPOPT said {result.ipopt_status}"
+            f"the plateau optimum is refused: its re-simulation under the {problem.gravity_law} "
+            f"well finds no attracting periodic orbit ({why}); IPOPT said {result.ipopt_status}"
         ) from None
-    return {
+    resimulated = {
         "phi_ss": orbit.phi_ss,
         "steady_converged": True,  # periodic_orbit raises where Newton does not converge
         "phi_ss_general": Theory(numeric, gait, environment).phi_ss_general,
@@ -605,7 +635,57 @@ def _resimulate_plateau(numeric, result: OptimalGait, gait) -> dict:
         "orbit_phi0": orbit.phi0,
         "orbit_L0": orbit.L0,
         "orbit_residual": orbit.residual,
+        "gravity_law": problem.gravity_law,
     }
+    if problem.sharp:
+        resimulated.update(_sharp_plateau(numeric, result, gait))
+    return resimulated
+
+
+def _sharp_plateau(numeric, result: OptimalGait, gait) -> dict:
+    """The smoothed law's optimum re-evaluated on the sharp Coulomb law's periodic orbit (the
+    stick-slip period map): ``phi_ss_sharp`` (rad) and its gap to the NLP's plateau, reported,
+    not held to the agreement (the two laws differ by the smoothing); an orbit the sharp law
+    does not have is a warning (NaN), never a number."""
+    from ..orbits.steady import SteadyStateError, periodic_orbit
+
+    problem = result.problem
+    try:
+        orbit = periodic_orbit(numeric, gait, problem.environment(numeric), method=problem.scheme)
+    except SteadyStateError as why:
+        result.warnings.append(
+            f"the sharp Coulomb law has no attracting orbit for the optimum of the smoothed law "
+            f"(v_s = {problem.v_s:g} rad/s): {why}"
+        )
+        return {"phi_ss_sharp": math.nan, "floquet_max_sharp": math.nan}
+    gap = _relative_gap(result.parts["plateau"], orbit.phi_ss)
+    return {
+        "phi_ss_sharp": orbit.phi_ss,
+        "floquet_max_sharp": orbit.floquet_max,
+        "relative_gap_sharp": gap,
+    }
+
+
+def law_range_warnings(result: OptimalGait) -> list:
+    """Why the optimum lies outside its gravity law's own range (str each): the small-angle
+    well -tau_g (phi - phi_well) stands for the full one -tau_g sin(phi - phi_well) only while
+    1 - sin(x) / x, x the orbit's largest |phi - phi_well| at the NLP's nodes, stays below
+    :data:`SMALL_ANGLE_ERROR`.  (Under ``full`` and ``layout`` the NLP holds the orbit to
+    the well's branch, and the re-simulation checks that it attracts.)"""
+    problem = result.problem
+    phi = result.states.get("phi")
+    if problem.objective != "plateau" or problem.gravity_law != "small_angle" or phi is None:
+        return []
+    reach = float(np.max(np.abs(np.asarray(phi))))  # phi_well = 0: the Scenario's well
+    error = 1 - math.sin(reach) / reach if reach > 0 else 0.0
+    if error <= SMALL_ANGLE_ERROR:
+        return []
+    return [
+        f"the orbit reaches |phi| = {reach:.3g} rad, where the well's torque -tau_g sin(phi) is "
+        f"{100 * error:.3g} % weaker than the small-angle law's -tau_g phi (more than "
+        f"{100 * SMALL_ANGLE_ERROR:g} %): this plateau lies outside the small-angle law's range; "
+        "--gravity-law full or layout solves the well itself"
+    ]
 
 
 def _resimulate_reach(numeric, result: OptimalGait) -> dict:
