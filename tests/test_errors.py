@@ -66,7 +66,7 @@ def test_every_error_the_package_defines_is_a_curvedswim_error():
         if not issubclass(cls, (CurvedswimError, Warning)) and name not in NOT_DOMAIN_ERRORS
     )
     assert not outside, f"not CurvedswimError subclasses: {outside}"
-    for name in ("curvedswim.model.layout.LayoutError", "curvedswim.cli.common.BadInput",
+    for name in ("curvedswim.model.layout_schema.LayoutError", "curvedswim.cli.common.BadInput",
                  "curvedswim.sweeps.cluster.BadChunk", "curvedswim.sweeps.cluster.WorkerMismatch",
                  "curvedswim.model.expressions.UnknownNameError"):
         assert issubclass(classes[name], CurvedswimError), name

@@ -23,15 +23,13 @@ from curvedswim.model.expressions import (
     UnknownNameError,
     parse_expression,
 )
-from curvedswim.model.layout import (
-    FUNCTIONS,
-    MAX_POINT_MASSES,
-    MAX_SHAPE_VARIABLES,
-    shipped_layouts,
-)
+from curvedswim.model.layout import shipped_layouts
+from curvedswim.model.layout_parser import functions
+from curvedswim.model.layout_schema import MAX_POINT_MASSES, MAX_SHAPE_VARIABLES
 
 EXPLOIT = "theta_v + 0*Symbol.__new__.__globals__['__builtins__']['__import__']('os').system('touch pwned')"
 
+FUNCTIONS = functions()
 CALLABLE = {name: function for name, function in FUNCTIONS.items() if callable(function)}
 x, y, R, theta_v = sp.symbols("x y R theta_v")
 SYMBOLS = {"x": x, "y": y, "R": R, "theta_v": theta_v}

@@ -14,7 +14,7 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from curvedswim.dynamics.commands import CommandError, servo_commands
-from curvedswim.dynamics.environment import EnvironmentError, GravityWell
+from curvedswim.dynamics.environment import EnvironmentSettingError, GravityWell
 from curvedswim.gaits import GaitError, Sampled, Sinusoid, load_gait
 from curvedswim.model.layout import load_layout
 from curvedswim.limits import DEFAULT_LIMITS, LimitError
@@ -348,7 +348,7 @@ def test_a_tilt_outside_0_to_half_pi_is_refused(theta_g):
 
 def test_the_tilt_range_in_code():
     for bad in (-1e-9, math.pi / 2 + 1e-9, 3.2, -math.pi):
-        with pytest.raises(EnvironmentError, match="outside \\[0, pi/2\\]"):
+        with pytest.raises(EnvironmentSettingError, match="outside \\[0, pi/2\\]"):
             GravityWell(bad, total_mass=1.0, radius=1.0)
     for good in (0.0, 1.2e-4, math.pi / 2):
         well = GravityWell(good, total_mass=1.0, radius=1.0, gravity=10.0)

@@ -27,7 +27,8 @@ import sympy as sp
 
 from curvedswim.cli import main
 from curvedswim.model.codegen import latex_equations, python_module, to_casadi
-from curvedswim.model.layout import LayoutError, load_layout
+from curvedswim.model.layout import load_layout
+from curvedswim.model.layout_schema import LayoutError
 from curvedswim.limits import limit
 from curvedswim.model.numeric import NumericModel
 from curvedswim.model.symbolic import ShapeDynamics

@@ -153,6 +153,7 @@ def test_the_stability_limit_is_where_rk4_really_fails(paper_numeric, monkeypatc
     0.001 s; just above it the sign of phi flips.  (tau_C is raised to move the body's
     fastest rate, (2/pi) tau_C / (v_s I_min), across 2.785 / dt.)"""
     import curvedswim.dynamics.simulate as module
+    from curvedswim.dynamics.schemes import scheme
 
     monkeypatch.setattr(module, "step_warnings", lambda *arguments: [])  # run past the guard
     results = {}
@@ -166,7 +167,7 @@ def test_the_stability_limit_is_where_rk4_really_fails(paper_numeric, monkeypatc
         coarse, fine = (simulate(paper_numeric, gait, environment, 100.0, dt, "rk4").phi[-1] for dt in (0.01, 0.001))
         results[tau_c] = (rate * 0.01, coarse, fine)
     below, above = results[0.5], results[0.8]
-    assert below[0] < module.STABILITY_LIMIT["rk4"] < above[0]
+    assert below[0] < scheme("rk4").stability_limit < above[0]
     assert below[1] == pytest.approx(below[2], rel=0.03)
     assert np.sign(above[1]) != np.sign(above[2])
 

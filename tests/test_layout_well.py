@@ -16,7 +16,8 @@ from curvedswim import Swimmer
 from curvedswim import swimmer as swimmer_module
 from curvedswim.dynamics.body import body_rates, gait_terms
 from curvedswim.dynamics.environment import STANDARD_GRAVITY, GravityWell
-from curvedswim.model.layout import LayoutError, load_layout
+from curvedswim.model.layout import load_layout
+from curvedswim.model.layout_schema import LayoutError
 from curvedswim.model.numeric import NumericModel
 from curvedswim.scenario import Scenario
 from curvedswim.dynamics.simulate import grid_step, simulate

@@ -11,7 +11,7 @@ import sympy as sp
 from conftest import generated_module
 from curvedswim import ShapeDynamics, load_layout, shipped_layouts
 from curvedswim.model.codegen import compile_functions, to_casadi
-from curvedswim.dynamics.environment import (Coulomb, EnvironmentError, Environment, GravityWell, SmoothCoulomb,
+from curvedswim.dynamics.environment import (Coulomb, EnvironmentSettingError, Environment, GravityWell, SmoothCoulomb,
                                     Tabulated, Viscous)
 from curvedswim.model.numeric import NumericModel
 
@@ -117,5 +117,5 @@ def test_gravity_well():
     (lambda: GravityWell(1e-4, 1.0, 1.0, law="cubic"), "one of small_angle, full, layout"),
 ])
 def test_bad_environment_parameters(make, words):
-    with pytest.raises(EnvironmentError, match=words.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(EnvironmentSettingError, match=words.replace("(", r"\(").replace(")", r"\)")):
         make()

@@ -46,7 +46,7 @@ def test_the_papers_numbers_are_written_only_in_the_defaults_home():
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Constant) and isinstance(node.value, float) and node.value in PAPER_NUMBERS:
                 found.append(f"{path.relative_to(SOURCE)}:{node.lineno} {node.value}")
-    assert found and all(entry.startswith("scenario.py:") for entry in found), found
+    assert found and all(entry.startswith("paper.py:") for entry in found), found
 
 
 def test_nothing_outside_the_models_asks_which_motion_a_layout_has():
@@ -103,6 +103,8 @@ def test_every_verb_defaults_to_rk4_and_euler_alone_is_the_papers_step():
 def test_the_flags_are_the_scenarios_fields_and_theory_takes_only_what_it_uses(capsys):
     simulate_flags = _flags("simulate")
     for setting in dataclasses.fields(Scenario):
+        if setting.name == "law_parameters":  # a later law's parameters: a flag each (--eta2)
+            continue
         assert f"--{setting.name.replace('_', '-')}" in simulate_flags, setting.name
     theory_flags = _flags("theory")
     for unused in ("--t-end", "--method", "--dt", "--rtol", "--atol"):

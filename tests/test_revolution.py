@@ -12,7 +12,7 @@ import sympy as sp
 from scipy import integrate
 
 from curvedswim import ShapeDynamics, load_layout
-from curvedswim.model.layout import LayoutError
+from curvedswim.model.layout_schema import LayoutError
 
 LAYOUTS = resources.files("curvedswim") / "layouts"
 PAPER = (LAYOUTS / "paper2022.toml").read_text(encoding="utf-8")

@@ -167,18 +167,16 @@ def test_rk6_agrees_with_rk4_at_a_fine_step(paper_numeric, paper_environment):
 
 
 def test_rk6_stability_limit_is_its_polynomial_s():
-    from curvedswim.dynamics.schemes import STABILITY_LIMIT, TABLEAUS
-    from curvedswim.dynamics.simulate import STABILITY_LIMIT as USED
+    from curvedswim.dynamics.schemes import scheme
 
-    c, a, b = TABLEAUS["rk6"]
+    c, a, b = scheme("rk6").tableau
     matrix = np.array([[*row, *[0.0] * (len(c) - len(row))] for row in a])
     # R(z) = 1 + sum_j z^j b . A^(j-1) . 1
     coefficients = [1.0] + [np.array(b) @ np.linalg.matrix_power(matrix, j - 1) @ np.ones(len(c))
                             for j in range(1, len(c) + 1)]
     z = -np.linspace(0.0, 4.0, 400001)
     first_unstable = z[np.argmax(np.abs(np.polyval(coefficients[::-1], z)) > 1 + 1e-12)]
-    assert -first_unstable == pytest.approx(STABILITY_LIMIT["rk6"], abs=2e-4)
-    assert USED is STABILITY_LIMIT
+    assert -first_unstable == pytest.approx(scheme("rk6").stability_limit, abs=2e-4)
     assert sum(b) == pytest.approx(1.0, abs=1e-15)
     assert all(sum(row) == pytest.approx(fraction, abs=1e-15) for row, fraction in zip(a, c))
 

@@ -17,7 +17,8 @@ import pytest
 from curvedswim.store import model_cache
 from curvedswim import swimmer as swimmer_module
 from curvedswim.dynamics.environment import Coulomb, SmoothCoulomb, Viscous
-from curvedswim.model.layout import LayoutError, load_layout
+from curvedswim.model.layout import load_layout
+from curvedswim.model.layout_schema import LayoutError
 from curvedswim.model.layout_parser import Parser
 from curvedswim.model.layout_box import check_on_surface
 

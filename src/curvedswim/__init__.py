@@ -16,8 +16,8 @@ __version__ = "0.1.0"
 
 _HOMES = {  # name -> the module that defines it
     "CurvedswimError": "errors",
-    "Layout": "model.layout",
-    "LayoutError": "model.layout",
+    "Layout": "model.layout_schema",
+    "LayoutError": "model.layout_schema",
     "load_layout": "model.layout",
     "shipped_layouts": "model.layout",
     "ShapeDynamics": "model.symbolic",

@@ -1,7 +1,7 @@
 """The settings of one run, the one home of the defaults, and the gait and environment they
 describe.
 
-The paper's parameters are written here once (PAPER_*); every verb of the command line
+The defaults are the paper's parameters (:mod:`curvedswim.paper`); every verb of the command line
 reads its flags into a :class:`Scenario`, whose fields the flags are made from
 (``--tau-c`` is ``tau_c``; each field's metadata holds its help, its unit and the group
 of flags it belongs to), and a sweep varies one of its numbers.  Every verb integrates
@@ -20,44 +20,39 @@ forward Euler with h = 3.1e-4 s.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+
+from .dynamics.schemes import DEFAULT_SCHEME, SCHEMES, fixed_step_schemes, scheme
+from .dynamics.environment import (
+    ETA,
+    FRICTION_LAWS,
+    GRAVITY_LAWS,
+    EnvironmentSettingError,
+    environment_parameters,
+)
+from .paper import (
+    PAPER_AMPLITUDE,
+    PAPER_PERIOD,
+)
 
 __all__ = [
     "FLAG_GROUPS",
     "FRICTIONS",
     "GAITS",
-    "PAPER_AMPLITUDE",
-    "PAPER_EULER_STEP",
-    "PAPER_PERIOD",
-    "PAPER_TAU_C",
-    "PAPER_THETA_G",
-    "PAPER_V_S",
     "Scenario",
     "SWEEPABLE",
     "SWEEPABLE_GAIT",
+    "later_law_parameters",
+    "parameter_help",
 ]
 
-# The paper's parameters (SI units).  The gait's period and amplitudes are assumptions: the
-# paper does not state them (docs/conventions.md, "The paper's parameters and the defaults").
-PAPER_PERIOD = 10.73  # s, T of the sinusoidal gait
-PAPER_AMPLITUDE = 0.35  # rad, amplitudes of theta_h and theta_v and the centre of theta_v
-PAPER_TAU_C = 3.4e-3  # kg m^2/s^2, the Coulomb torque of Fig. 4a
-PAPER_V_S = 0.01  # rad/s, the smoothing speed of the atan law
-PAPER_THETA_G = 1.2e-4  # rad, the tilt of the equator
-PAPER_EULER_STEP = 3.1e-4  # s, the paper's forward-Euler step
-DEFAULT_STEP = {
-    "rk4": 0.01,
-    "euler": PAPER_EULER_STEP,
-    "rk6": 0.1,  # ~7e-10 rad at 1000 s of the paper's run (benchmarks/simulation_speed.py)
-    "adaptive": 0.01,
-}  # s; adaptive: the output grid
 
 GAITS = ("sinusoid", "null", "strokes")  # and file:PATH
-FRICTIONS = ("smooth", "coulomb", "viscous", "none")
-METHODS = ("euler", "rk4", "rk6", "adaptive")
+FRICTIONS = FRICTION_LAWS  # the --friction choices: a live view of the registered laws
 SWEEPABLE_GAIT = ("phase_offset_deg", "period", "amplitude_h", "amplitude_v", "centre_v")
-SWEEPABLE = ("tau_c", "v_s", "eta", "theta_g", "phi0", "L0") + SWEEPABLE_GAIT
 # The groups of flags a verb can take: a verb takes only the groups it uses.
 FLAG_GROUPS = ("gait", "environment", "integrator", "tolerances", "duration", "start")
 
@@ -69,12 +64,110 @@ def _setting(default, group: str, help: str, **flag):
     return field(default=default, metadata={"group": group, "help": help, **flag})
 
 
+class _Names(Sequence):
+    """A tuple of names read afresh at each use (``in``, ``join``, ``+``), so that a law
+    registered after this module was imported is among them."""
+
+    def __init__(self, read):
+        self._read = read
+
+    def __getitem__(self, index):
+        return self._read()[index]
+
+    def __len__(self) -> int:
+        return len(self._read())
+
+    def __add__(self, other) -> tuple:
+        return self._read() + tuple(other)
+
+    def __radd__(self, other) -> tuple:
+        return tuple(other) + self._read()
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, (tuple, _Names)) and self._read() == tuple(other)
+
+    __hash__ = None
+
+    def __repr__(self) -> str:
+        return repr(self._read())
+
+
+# What a sweep may vary: the laws' sweepable parameters (tau_c, v_s, eta, theta_g, and those of
+# any law registered later), the start, and the sinusoid's numbers.
+SWEEPABLE = _Names(
+    lambda: (
+        tuple(name for name, p in environment_parameters().items() if p.sweepable)
+        + ("phi0", "L0")
+        + SWEEPABLE_GAIT
+    )
+)
+
+
+def _friction_help(default) -> str:
+    """--friction's help, from the registered laws."""
+    laws = "; ".join(f"{name}: {law.formula_text}" for name, law in FRICTION_LAWS.items())
+    return f"the friction torque of phi_dot (rad/s): {laws} (default {default})"
+
+
+def _gravity_help(default) -> str:
+    """--gravity-law's help, from the registered laws."""
+    laws = "; ".join(f"{name}: {law.formula_text}" for name, law in GRAVITY_LAWS.items())
+    return f"the well's torque, tau_g = m_s g R sin(theta_g): {laws} (default {default})"
+
+
+def _parameter_help(parameter):
+    """The help of an environment parameter's flag: its words, unit, laws and default."""
+
+    def text(default=parameter.default) -> str:
+        laws = [name for name, law in FRICTION_LAWS.items() if parameter in law.parameters]
+        added = [name for name, law in FRICTION_LAWS.items() if law.takes_viscous]
+        parts = [f"of {', '.join(laws)}"] if laws else []
+        if parameter is ETA and added:
+            parts.append(f"added to {', '.join(added)}")
+        which = f" ({'; '.join(parts)})" if parts else ""
+        return f"{parameter.help}, {parameter.unit}{which}, default {default:g}"
+
+    return text
+
+
+def parameter_help(parameter) -> str:
+    """The help of an environment parameter's flag (``--tau-c``), from the registry."""
+    return _parameter_help(parameter)()
+
+
+def _environment_setting(parameter):
+    """The Scenario field of an environment parameter (the registry's default, unit, help)."""
+    return _setting(
+        parameter.default, "environment", _parameter_help(parameter), unit=parameter.unit
+    )
+
+
+def _with_environment_parameters(cls):
+    """Give ``cls`` (before it is made a dataclass) a field per registered environment
+    parameter (:func:`curvedswim.dynamics.environment.environment_parameters`: the friction
+    laws' and the well's), after ``friction`` and in the order registered."""
+    annotations = {}
+    for name, kind in cls.__dict__.get("__annotations__", {}).items():
+        annotations[name] = kind
+        if name == "friction":
+            for parameter in environment_parameters().values():
+                annotations[parameter.name] = "float"
+                setattr(cls, parameter.name, _environment_setting(parameter))
+    cls.__annotations__ = annotations
+    return cls
+
+
 @dataclass(frozen=True)
+@_with_environment_parameters
 class Scenario:
     """One run: the gait, the environment, the integrator and the initial state.
 
     Units: degrees for phase_offset_deg, rad for amplitudes and angles, s for
-    times, kg m^2/s^2 for tau_c, rad/s for v_s, kg m^2/s for eta and L0.
+    times, kg m^2/s for L0; the environment's numbers (tau_c, v_s, eta, theta_g, one field
+    each) are made from the registered laws, whose parameters hold their units
+    (``environment_parameters()``).  A law registered after this class was made keeps its
+    parameters in ``law_parameters`` ((name, value) pairs, sorted), read and replaced by name
+    as the fields are: ``scenario.replace(eta2=0.1).eta2``.
     The gaits and their flags are described in docs/gaits.md.
 
     Parameters
@@ -110,42 +203,22 @@ class Scenario:
     centre_v: float = _setting(
         PAPER_AMPLITUDE, "gait", "centre of theta_v, rad (default {default})"
     )
-    friction: str = _setting(
-        "smooth",
-        "environment",
-        "smooth: -tau_C (2/pi) atan(phi_dot/v_s); coulomb: "
-        "sharp, with stick-slip events (default {default})",
-        choices=FRICTIONS,
-    )
-    tau_c: float = _setting(
-        PAPER_TAU_C, "environment", "Coulomb torque, kg m^2/s^2 (default {default})"
-    )
-    v_s: float = _setting(
-        PAPER_V_S, "environment", "smoothing speed of the atan law, rad/s (default {default})"
-    )
-    eta: float = _setting(
-        0.0, "environment", "viscous coefficient, kg m^2/s (added to Coulomb laws)"
-    )
-    theta_g: float = _setting(
-        PAPER_THETA_G, "environment", "tilt of the equator, rad (default {default})"
-    )
-    gravity_law: str = _setting(
-        "small_angle",
-        "environment",
-        "the well's torque: -tau_g phi (small_angle) or -tau_g sin(phi) (full), tau_g = m_s g R "
-        "sin(theta_g), or layout: -g sin(theta_g) (sin(phi) M_x(s) + cos(phi) M_y(s)) from the "
-        "layout's mass moment (M_x, M_y) in the body frame (default {default})",
-        choices=("small_angle", "full", "layout"),
-    )
+    # the registered laws' parameters (tau_c, v_s, eta, theta_g) follow friction as fields
+    friction: str = _setting("smooth", "environment", _friction_help, choices=FRICTION_LAWS)
+    gravity_law: str = _setting("small_angle", "environment", _gravity_help, choices=GRAVITY_LAWS)
     method: str = _setting(
-        "rk4",
+        DEFAULT_SCHEME,
         "integrator",
-        "integrator (default {default}); euler without --dt is the "
-        "paper's h = 3.1e-4 s; adaptive is CVODES with --rtol/--atol",
-        choices=METHODS,
+        "integrator (default {default}): "
+        + "; ".join(f"{name}: {known.description}" for name, known in SCHEMES.items()),
+        choices=SCHEMES.keys(),  # a live view: a scheme registered later is a choice too
     )
     dt: float | None = _setting(
-        None, "integrator", "fixed step, s (default 0.01 for rk4, 0.1 for rk6, 3.1e-4 for euler)"
+        None,
+        "integrator",
+        "fixed step, s (default "
+        + ", ".join(f"{scheme(name).default_dt:g} for {name}" for name in fixed_step_schemes())
+        + ")",
     )
     t_end: float = _setting(1000.0, "duration", "s (default {default})")
     rtol: float = _setting(
@@ -156,21 +229,26 @@ class Scenario:
     )
     phi0: float = _setting(0.0, "start", "phi(0), rad")
     L0: float = _setting(0.0, "start", "L(0), kg m^2/s")
+    law_parameters: tuple = field(default=(), metadata={"group": None})
 
     def __post_init__(self):
+        FRICTION_LAWS[self.friction]  # an unknown law: EnvironmentSettingError naming the laws
+        GRAVITY_LAWS[self.gravity_law]
+        beyond = later_law_parameters()
+        for name, _ in self.law_parameters:
+            if name not in beyond:
+                raise EnvironmentSettingError(
+                    f"{name!r} is not a parameter of a registered friction law"
+                )
         if self.dt is None:  # the method's own default step
-            object.__setattr__(self, "dt", DEFAULT_STEP.get(self.method, DEFAULT_STEP["rk4"]))
+            object.__setattr__(self, "dt", scheme(self.method).default_dt)
 
     @classmethod
     def from_options(cls, options) -> "Scenario":
-        """The fields found on an argparse namespace (flags of the same names)."""
-        return cls(
-            **{
-                field.name: getattr(options, field.name)
-                for field in dataclasses.fields(cls)
-                if hasattr(options, field.name)
-            }
-        )
+        """The fields found on an argparse namespace (flags of the same names), and the
+        parameters of laws registered after this class was made."""
+        names = [setting.name for setting in dataclasses.fields(cls)] + list(later_law_parameters())
+        return cls(**{name: getattr(options, name) for name in names if hasattr(options, name)})
 
     def run(self, swimmer):
         """Simulate this scenario on ``swimmer`` (a Swimmer, or a layout name, path or Layout).
@@ -195,7 +273,29 @@ class Scenario:
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        """The fields by name; a later law's parameters (``law_parameters``) as fields too, so
+        that ``Scenario(**scenario.as_dict())`` is the same scenario."""
+        values = dataclasses.asdict(self)
+        values.update(values.pop("law_parameters"))
+        return values
+
+    def __getattr__(self, name):
+        """A parameter of a law registered after this class was made: its value, or its
+        default (only called for names that are not fields)."""
+        beyond = later_law_parameters()
+        if name in beyond:
+            return dict(self.__dict__.get("law_parameters", ())).get(name, beyond[name].default)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    @property
+    def friction_law(self):
+        """The class of the friction law (of FRICTION_LAWS) this scenario names."""
+        return FRICTION_LAWS[self.friction]
+
+    @property
+    def sharp_friction(self) -> bool:
+        """True if the friction law has a sharp Coulomb part (stick-slip events)."""
+        return self.friction_law.sharp
 
     @property
     def is_sinusoid(self) -> bool:
@@ -304,38 +404,47 @@ class Scenario:
     def build_environment(self, numeric, symbols: dict | None = None):
         """The Environment (friction and the gravity well) for the model ``numeric`` (its mass
         and radius); ``symbols`` replaces fields by CasADi symbols (a sweep)."""
-        from .dynamics.environment import (
-            Coulomb,
-            Environment,
-            EnvironmentError,
-            GravityWell,
-            SmoothCoulomb,
-            Viscous,
-        )
+        from .dynamics.environment import Environment, GravityWell, friction_from
 
-        value = {
-            name: (symbols or {}).get(name, getattr(self, name))
-            for name in ("tau_c", "v_s", "eta", "theta_g")
-        }
-        if self.friction not in FRICTIONS:
-            raise EnvironmentError(
-                f"the friction must be one of {', '.join(FRICTIONS)}, not {self.friction!r}"
-            )
-        friction = {
-            "smooth": lambda: SmoothCoulomb(value["tau_c"], value["v_s"]),
-            "coulomb": lambda: Coulomb(value["tau_c"]),
-            "viscous": lambda: Viscous(value["eta"]),
-            "none": lambda: None,
-        }[self.friction]()
-        if self.friction in ("smooth", "coulomb") and (symbols and "eta" in symbols or self.eta):
-            friction = friction + Viscous(value["eta"])
+        symbols = symbols or {}
+        value = {name: symbols.get(name, getattr(self, name)) for name in environment_parameters()}
+        friction = friction_from(self.friction, value, viscous="eta" in symbols or self.eta != 0)
         potential = GravityWell(
             value["theta_g"], numeric.total_mass, numeric.radius, law=self.gravity_law
         )
         if potential.needs_mass_moment:
             if not hasattr(numeric, "require_mass_moment"):
-                raise EnvironmentError(
-                    "the gravity law layout is derived for rotation_z layouts only"
+                raise EnvironmentSettingError(
+                    f"the gravity law {self.gravity_law} is derived for rotation_z layouts only"
                 )
             numeric.require_mass_moment()  # a body with a mass and no centre: LayoutError
         return Environment(friction, potential)
+
+
+_FIELD_NAMES = frozenset(setting.name for setting in dataclasses.fields(Scenario))
+
+
+def later_law_parameters() -> dict:
+    """name -> Parameter of the laws registered after Scenario was made (not its fields)."""
+    return {
+        name: parameter
+        for name, parameter in environment_parameters().items()
+        if name not in _FIELD_NAMES
+    }
+
+
+def _taking_law_parameters(init):
+    """Scenario's __init__, which also takes a later law's parameters by name (``eta2=``)
+    into ``law_parameters``; any other unknown name is still a TypeError."""
+
+    @functools.wraps(init)
+    def __init__(self, *args, law_parameters=(), **values):
+        beyond = later_law_parameters()
+        extra = dict(law_parameters)
+        extra.update({name: values.pop(name) for name in list(values) if name in beyond})
+        init(self, *args, law_parameters=tuple(sorted(extra.items())), **values)
+
+    return __init__
+
+
+Scenario.__init__ = _taking_law_parameters(Scenario.__init__)

@@ -37,14 +37,16 @@ import math
 from functools import cached_property
 from pathlib import Path
 
-from .model.layout import Layout, load_layout
+from .model.layout import load_layout
+from .model.layout_schema import Layout
+from .errors import CurvedswimError
 
 __all__ = ["FreeSwimmer", "PlanarSwimmer", "Swimmer", "SwimmerError"]
 
 _SWIMMERS: dict = {}  # (class, layout content hash, source) -> Swimmer: one derivation per layout
 
 
-class SwimmerError(ValueError):
+class SwimmerError(CurvedswimError):
     """A request a swimmer of this kind cannot carry out (e.g. friction on a free swimmer)."""
 
 
@@ -242,7 +244,7 @@ def _well_strings(model, text) -> dict | None:
     """The tilt well of the gravity law "layout" (:class:`~curvedswim.model.symbolic.LayoutWell`) as
     ``text`` gives each expression: M_x, M_y (kg m) and U (J, in phi, theta_g and g); None when
     a body with a mass has no centre."""
-    from .model.layout import LayoutError
+    from .model.layout_schema import LayoutError
 
     try:
         M_x, M_y = model.well.mass_moment
@@ -253,7 +255,7 @@ def _well_strings(model, text) -> dict | None:
 
 def _well_problem(model) -> str:
     """Why the layout gives no tilt well (the LayoutError's problem)."""
-    from .model.layout import LayoutError
+    from .model.layout_schema import LayoutError
 
     try:
         model.well.mass_moment

@@ -12,6 +12,7 @@ import json
 import math
 import sys
 from pathlib import Path
+from ..errors import CurvedswimError
 
 __all__ = [
     "BadInput",
@@ -29,7 +30,7 @@ __all__ = [
 ]
 
 
-class BadInput(Exception):
+class BadInput(CurvedswimError):
     """A flag or an argument that cannot be used; main prints it as one line and exits 2."""
 
 
@@ -91,8 +92,10 @@ def layout_argument(parser):
 
 def add_scenario_flags(parser, groups):
     """The flags of the Scenario fields in ``groups`` (of scenario.FLAG_GROUPS), one per field:
-    ``--tau-c`` for ``tau_c``, with the field's default, help and choices."""
-    from ..scenario import FLAG_GROUPS, Scenario
+    ``--tau-c`` for ``tau_c``, with the field's default, help and choices; with the
+    environment group, a flag per parameter of a friction law registered after Scenario was
+    made (``--eta2``)."""
+    from ..scenario import FLAG_GROUPS, Scenario, later_law_parameters, parameter_help
 
     unknown = set(groups) - set(FLAG_GROUPS)
     assert not unknown, unknown
@@ -100,7 +103,13 @@ def add_scenario_flags(parser, groups):
         metadata = dict(setting.metadata)
         if metadata.pop("group") not in groups:
             continue
-        help_text = metadata.pop("help").format(default=setting.default)
+        metadata.pop("unit", None)  # in the help already
+        help_text = metadata.pop("help")
+        help_text = (  # a callable: made from the registries when the parser is built
+            help_text(setting.default).replace("%", "%%")
+            if callable(help_text)
+            else help_text.format(default=setting.default)
+        )
         kind = {} if "choices" in metadata or setting.name == "gait" else {"type": finite_float}
         parser.add_argument(
             f"--{setting.name.replace('_', '-')}",
@@ -109,19 +118,21 @@ def add_scenario_flags(parser, groups):
             **kind,
             **metadata,
         )
+    if "environment" in groups:
+        for name, parameter in later_law_parameters().items():
+            parser.add_argument(
+                f"--{name.replace('_', '-')}",
+                default=parameter.default,
+                type=finite_float,
+                help=parameter_help(parameter).replace("%", "%%"),
+            )
 
 
 def scenario_from(options):
     """The Scenario of the flags on ``options`` (fields it has no flag for keep their defaults)."""
     from ..scenario import Scenario
 
-    return Scenario(
-        **{
-            setting.name: getattr(options, setting.name)
-            for setting in dataclasses.fields(Scenario)
-            if hasattr(options, setting.name)
-        }
-    )
+    return Scenario.from_options(options)
 
 
 def to_stdout(path) -> bool:

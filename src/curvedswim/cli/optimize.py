@@ -2,12 +2,14 @@
 
 Find the gait that maximises an objective under the layout's limits and the motor limits.
 displacement: force-free phi per cycle; speed: per second, with T free; plateau: the exact plateau
-in the gravity well with smoothed Coulomb friction, the average of phi over a period on the body's
-periodic orbit (its states are variables of the optimisation; the averaged theory's plateau and its
-ratchet and geometric parts are reported beside it); dynamic: a periodic orbit with friction
-(geometric and friction-driven parts reported apart); reach: from rest to --target and back to rest
+in the gravity well (--gravity-law) with the friction (--friction; coulomb is optimised smoothed
+and re-evaluated sharp), the average of phi over a period on the body's periodic orbit (its states
+are variables of the optimisation; the averaged theory's plateau and its ratchet and geometric parts
+are reported beside it); dynamic: a periodic orbit with friction (geometric and friction-driven
+parts reported apart); reach: from rest to --target and back to rest
 in the same shape, in minimum time. Every optimum is re-simulated (plateau: by the periodic orbit
-of the saved gait) and refused if the two disagree. Any number of shape variables; motor limits per
+of the saved gait) in the same environment as simulate and steady build from these flags, and
+refused if the two disagree. Any number of shape variables; motor limits per
 motor (--v-max theta_h=0.3,theta_v=0.2), by default the layout's own v_max and a_max keys.
 """
 
@@ -16,11 +18,18 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .common import BadInput, check_outputs, finite_float, print_json, verb_parser
+from .common import (
+    BadInput,
+    add_scenario_flags,
+    check_outputs,
+    finite_float,
+    print_json,
+    verb_parser,
+)
 
 
 def add_parser(commands):
-    from ..scenario import PAPER_PERIOD, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
+    from ..paper import PAPER_PERIOD
 
     parser = verb_parser(commands, __name__, __doc__)
     add = parser.add_argument
@@ -84,9 +93,9 @@ def add_parser(commands):
         action="store_true",
         help="plateau, dynamic: forbid friction-driven propulsion",
     )
-    add("--tau-c", type=finite_float, default=PAPER_TAU_C, help="plateau, dynamic: kg m^2/s^2")
-    add("--v-s", type=finite_float, default=PAPER_V_S, help="plateau, dynamic: rad/s")
-    add("--theta-g", type=finite_float, default=PAPER_THETA_G, help="for plateau, rad")
+    # the environment's flags are simulate's and steady's (--friction, --tau-c, --v-s, --eta,
+    # --theta-g, --gravity-law): the plateau and dynamic objectives solve the same world
+    add_scenario_flags(parser, ("environment",))
     add("--json", action="store_true", help="print one JSON object")
     add("--plot", type=Path, metavar="F", help="draw the optimum on the curvature map")
     add("--save", type=Path, metavar="GAIT.csv", help="save the gait (for --gait file:GAIT.csv)")
@@ -147,9 +156,7 @@ def run(options) -> int:
         saved_limits=options.saved_limits,
         allow_ratchet=not options.no_ratchet,
         target=options.target,
-        tau_c=options.tau_c,
-        v_s=options.v_s,
-        theta_g=options.theta_g,
+        **_environment_settings(options),
     )
     result = optimize(numeric, problem)
     if options.save is not None:
@@ -183,9 +190,51 @@ def run(options) -> int:
             f"  motor limits: v_max {_per_motor(summary['v_max_per_motor'])} rad/s, "
             f"a_max {_per_motor(summary['a_max_per_motor'])} rad/s^2"
         )
+        if summary["environment"] is not None:
+            print(f"  environment: {_environment_text(summary['environment'])}")
         print(f"  re-simulated: {result.resimulated}")
+        for warning in result.warnings:
+            print(f"  warning: {warning}")
         _print_commands(summary)
     return 0
+
+
+ENVIRONMENT_FLAGS = {"friction": "--friction", "gravity_law": "--gravity-law"}
+
+
+def _environment_settings(options) -> dict:
+    """The GaitProblem's environment fields from the Scenario's flags; BadInput for
+    --friction or --gravity-law set away from its default where the objective does not use
+    it (displacement, speed and reach are force-free; dynamic has no well)."""
+    from ..optimal.objectives import OBJECTIVE_CLASSES
+    from ..scenario import Scenario
+
+    used = OBJECTIVE_CLASSES[options.objective].environment_settings
+    default = Scenario()
+    for name, flag in ENVIRONMENT_FLAGS.items():
+        if name not in used and getattr(options, name) != getattr(default, name):
+            users = [c.name for c in OBJECTIVE_CLASSES.values() if name in c.environment_settings]
+            raise BadInput(
+                f"{flag} {getattr(options, name)} does not apply to the {options.objective} "
+                f"objective: it is for {' and '.join(users)}"
+            )
+    names = ("friction", "tau_c", "v_s", "eta", "theta_g", "gravity_law")
+    return {name: getattr(options, name) for name in names}
+
+
+def _environment_text(environment: dict) -> str:
+    """The summary's environment in words, for the text output."""
+    solved = (
+        f" (optimised smoothed, v_s = {environment['v_s']:g} rad/s; re-evaluated sharp)"
+        if environment["solved_with"] != environment["friction"]
+        else ""
+    )
+    well = (
+        f", {environment['gravity_law']} well, theta_g = {environment['theta_g']:g} rad"
+        if "gravity_law" in environment
+        else ""
+    )
+    return f"{environment['friction']} friction{solved}{well}, {environment['scheme']} steps"
 
 
 def _reorient(options, swimmer, limits) -> int:

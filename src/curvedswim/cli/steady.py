@@ -10,9 +10,8 @@ rk6 or euler; --method adaptive is refused. Rotation_z layouts only (docs/steady
 
 from __future__ import annotations
 
+from ..dynamics.schemes import fixed_step_schemes
 from .common import BadInput, add_scenario_flags, print_json, scenario_from, verb_parser
-
-FIXED_STEP = ("rk4", "rk6", "euler")  # the schemes a period map is a fold of
 
 
 def add_parser(commands):
@@ -26,10 +25,11 @@ def run(options) -> int:
     from ..swimmer import Swimmer
 
     scenario = scenario_from(options)
-    if scenario.method not in FIXED_STEP:
+    fixed_step = fixed_step_schemes()  # the schemes a period map is a fold of
+    if scenario.method not in fixed_step:
         raise BadInput(
             f"--method {scenario.method}: the periodic orbit is found on a fixed-step scheme "
-            f"(the period map is a fold of its steps); use --method {' or '.join(FIXED_STEP)}"
+            f"(the period map is a fold of its steps); use --method {' or '.join(fixed_step)}"
         )
     swimmer = Swimmer.from_layout(options.layout)
     orbit = swimmer.steady(scenario.build_gait(swimmer.layout), scenario)

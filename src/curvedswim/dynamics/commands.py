@@ -32,19 +32,17 @@ import numpy as np
 
 from ..checks import real_number
 from ..gaits.base import LIMIT_TOLERANCE, Gait
-from ..gaits.files import COMMAND_SUFFIX
-from ..gaits.sampled import MINIMUM_SAMPLES, Sampled
-from ..model.layout import Layout, ShapeVariable
+from ..gaits.sampled import COMMAND_SUFFIX, MINIMUM_SAMPLES, Sampled, command_tolerance
+from ..model.layout_schema import Layout
 from ..limits import limit as size_limit
+from ..errors import CurvedswimError
 
 __all__ = [
-    "COMMAND_SUFFIX",
     "CommandError",
     "CommandWarning",
     "MAX_TICKS",
     "MOTOR_TOLERANCE",
     "ServoCommands",
-    "command_tolerance",
     "replayed",
     "servo_commands",
 ]
@@ -62,20 +60,13 @@ MAX_TICKS = 2_000_000  # samples per motor: 128 MB of commands for 8 motors, a C
 EPSILON = sys.float_info.epsilon
 
 
-class CommandError(ValueError):
+class CommandError(CurvedswimError):
     """Servo commands that cannot be made or sent; the message names the motor, the time and
     the value."""
 
 
 class CommandWarning(UserWarning):
     """The servo ticks do not fit the gait's period exactly, so the loop is stretched."""
-
-
-def command_tolerance(variable: ShapeVariable, command) -> float:
-    """How far a command may pass command_min or command_max (in commands): the shape box's
-    LIMIT_TOLERANCE (rad) mapped to commands, plus the rounding of the map at ``command``."""
-    size = float(np.max(np.abs(command), initial=abs(variable.command_offset)))
-    return LIMIT_TOLERANCE * abs(variable.command_per_rad) + 4.0 * EPSILON * max(size, 1.0)
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,124 +1,423 @@
-"""Torques from the environment: friction laws in phi_dot and potentials in phi.
+"""Torques from the environment: the friction laws in phi_dot and the gravity laws in phi,
+each kind a registered class that describes itself.
 
     dL/dt = tau_friction(phi_dot) + tau_potential(phi)        (kg m^2 / s^2)
 
-Each law's ``torque`` works on CasADi expressions (SX, MX, DM) and on floats,
-so the same law is compiled into an integrator and evaluated by the theory;
-``numpy`` evaluates it on an array.  A parameter may be a CasADi symbol, so that
-a sweep compiles one integrator for all its values.
+A friction law is one class (:class:`FrictionLaw`): its ``name`` (the ``--friction``
+choice), its ``parameters`` (each a :class:`Parameter`: the name of its Scenario field and
+flag, unit, default, help, whether a sweep may vary it), its torque written once as
+``formula(phi_dot, ops)``, its words for figures and whether it has a sharp Coulomb part.
+:func:`register_friction_law` puts it in :data:`FRICTION_LAWS`, from which the Scenario's
+fields, the ``--friction`` choices and help, the sweepable parameters and the unit tables
+are made.  The gravity laws (:class:`GravityLaw`, :data:`GRAVITY_LAWS`: small_angle, full,
+layout) are registered the same way, and an unknown name is an EnvironmentSettingError
+naming the choices.
+
+``formula`` is written against an ops namespace: ``torque`` evaluates it with
+:data:`CASADI` (CasADi's functions, which take SX, MX, DM and floats, so the same law is
+compiled into an integrator and evaluated by the theory), ``numpy`` with :data:`NUMPY` on
+an array.  A parameter may be a CasADi symbol, so that a sweep compiles one integrator for
+all its values.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import re
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import ClassVar
 
-import casadi as ca
-import numpy as np
-
-from ..checks import real_number
+from ..checks import is_symbolic, real_number
+from ..errors import CurvedswimError
+from ..paper import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 
 __all__ = [
+    "CASADI",
     "Coulomb",
     "Environment",
-    "EnvironmentError",
+    "EnvironmentSettingError",
+    "FRICTION_LAWS",
+    "FrictionLaw",
     "FrictionSum",
     "GRAVITY_LAWS",
+    "GravityLaw",
     "GravityWell",
+    "NUMPY",
+    "NoFriction",
+    "Parameter",
+    "Registry",
     "SmoothCoulomb",
     "Tabulated",
     "Viscous",
     "STANDARD_GRAVITY",
     "THETA_G_RANGE",
+    "environment_parameters",
+    "friction_from",
+    "register_friction_law",
+    "register_gravity_law",
     "well_warnings",
 ]
 
 STANDARD_GRAVITY = 9.81  # m/s^2, g to three figures
 
 
-class EnvironmentError(ValueError):
+class EnvironmentSettingError(CurvedswimError):
     """A friction law or potential with unusable parameters."""
 
 
 def _finite(value, name, positive=False, non_negative=False) -> float:
     """A finite number, or a sweep's CasADi symbol (each of its values is checked on its own)."""
     return real_number(
-        value, name, EnvironmentError, positive=positive, non_negative=non_negative, symbolic=True
+        value,
+        name,
+        EnvironmentSettingError,
+        positive=positive,
+        non_negative=non_negative,
+        symbolic=True,
     )
 
 
-class FrictionLaw:
-    """A torque law tau(phi_dot); laws add with ``+``."""
+def _casadi_functions():
+    import casadi as ca
 
-    sharp = False  # True where the torque jumps at phi_dot = 0 (stick-slip)
+    def interpolate(x, xs, ys):  # linear, the end values held beyond the table
+        table = ca.interpolant("friction_table", "linear", [list(xs)], list(ys))
+        return table(ca.fmin(ca.fmax(x, xs[0]), xs[-1]))
+
+    return dict(
+        pi=math.pi,
+        atan=ca.atan,
+        atan2=ca.atan2,
+        tanh=ca.tanh,
+        exp=ca.exp,
+        log=ca.log,
+        sqrt=ca.sqrt,
+        sin=ca.sin,
+        cos=ca.cos,
+        sign=ca.sign,
+        fabs=ca.fabs,
+        fmin=ca.fmin,
+        fmax=ca.fmax,
+        interpolate=interpolate,
+    )
+
+
+def _numpy_functions():
+    import numpy as np
+
+    return dict(
+        pi=math.pi,
+        atan=np.arctan,
+        atan2=np.arctan2,
+        tanh=np.tanh,
+        exp=np.exp,
+        log=np.log,
+        sqrt=np.sqrt,
+        sin=np.sin,
+        cos=np.cos,
+        sign=np.sign,
+        fabs=np.abs,
+        fmin=np.minimum,
+        fmax=np.maximum,
+        interpolate=np.interp,  # linear, the end values held beyond the table, as CASADI's
+    )
+
+
+class _Functions:
+    """The functions a law's formula may call (pi, atan, atan2, tanh, exp, log, sqrt, sin,
+    cos, sign, fabs, fmin, fmax, interpolate(x, xs, ys)), by the same names in both
+    namespaces, their module imported at the first use: so the registries, which the
+    command line's flags are made from, import neither CasADi nor NumPy."""
+
+    def __init__(self, functions):
+        self._functions = functions
+
+    def __getattr__(self, name):  # the first use only: then the names are attributes
+        if name.startswith("_"):
+            raise AttributeError(name)
+        self.__dict__.update(self._functions())
+        return self.__dict__[name]
+
+
+CASADI = _Functions(_casadi_functions)  # SX, MX, DM and floats: integrators, the theory at a point
+NUMPY = _Functions(_numpy_functions)  # arrays: the theory's means over a period
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One number of a law: its Scenario field and flag (``tau_c`` is ``--tau-c``), its SI
+    unit in plain text (``kg m^2/s^2``), its default, a few words of help, its symbol in
+    mathtext for figures, whether a sweep may vary it, and the sign it must have."""
+
+    name: str
+    unit: str
+    default: float
+    help: str
+    symbol: str
+    sweepable: bool = True
+    positive: bool = False
+    non_negative: bool = False
+
+    @property
+    def unit_mathtext(self) -> str:
+        """The unit for a figure: powers as mathtext superscripts (``kg m$^2$/s$^2$``)."""
+        return re.sub(r"\^(-?\d+)", r"$^\1$", self.unit)
+
+    def checked(self, value):
+        """``value`` as a finite float of the right sign (or a sweep's CasADi symbol), else
+        EnvironmentSettingError naming the parameter."""
+        return _finite(value, self.name, positive=self.positive, non_negative=self.non_negative)
+
+
+class Registry(Mapping):
+    """The kinds of one axis by name, filled by registration: a read-only mapping name ->
+    class, in the order registered.  An unknown name is an EnvironmentSettingError naming
+    the choices; ``check(kind, registry)`` refuses a malformed kind at registration."""
+
+    def __init__(self, noun: str, check):
+        self.noun, self._check, self._kinds = noun, check, {}
+
+    def register(self, kind):
+        """Add ``kind`` under ``kind.name`` (a class decorator: returns ``kind``); TypeError
+        if the name is taken or the class does not describe itself fully."""
+        name = getattr(kind, "name", None)
+        if not isinstance(name, str) or not re.fullmatch(r"[a-z][a-z0-9_]*", name):
+            raise TypeError(f"a {self.noun} needs a name of lower-case letters, digits and _")
+        if name in self._kinds:
+            raise TypeError(f"the {self.noun} {name!r} is registered already")
+        self._check(kind, self)
+        self._kinds[name] = kind
+        return kind
+
+    def unregister(self, name: str):
+        """Remove the kind ``name`` (one a test or a plugin registered)."""
+        self[name]  # an unknown name: the one-line error
+        del self._kinds[name]
+
+    def __getitem__(self, name):
+        try:
+            return self._kinds[name]
+        except (KeyError, TypeError):  # TypeError: an unhashable value given as a name
+            raise EnvironmentSettingError(
+                f"the {self.noun} must be one of {', '.join(self._kinds)}, not {name!r}"
+            ) from None
+
+    def __contains__(self, name) -> bool:
+        return isinstance(name, str) and name in self._kinds
+
+    def get(self, name, default=None):
+        return self._kinds.get(name, default) if name in self else default
+
+    def __iter__(self):
+        return iter(tuple(self._kinds))
+
+    def __len__(self) -> int:
+        return len(self._kinds)
+
+    def __repr__(self) -> str:
+        return f"Registry({self.noun!r}: {', '.join(self._kinds)})"
+
+
+THETA_G = Parameter("theta_g", "rad", PAPER_THETA_G, "tilt of the equator", r"$\theta_g$")
+GRAVITY_PARAMETERS = (THETA_G,)  # the Scenario's numbers of the well, whatever its law
+_GRAVITY_PARAMETER_NAMES = frozenset(p.name for p in GRAVITY_PARAMETERS)
+THETA_G_RANGE = (0.0, math.pi / 2)  # rad: the tilt of the axis from the vertical (GravityWell)
+
+
+def environment_parameters() -> dict:
+    """name -> :class:`Parameter` of every registered friction law's parameters (in the
+    order registered, each once) and of the gravity well (theta_g): the Scenario's
+    environment numbers, their flags, units and whether a sweep may vary them."""
+    found = {p.name: p for law in FRICTION_LAWS.values() for p in law.parameters}
+    return {**found, **{p.name: p for p in GRAVITY_PARAMETERS}}
+
+
+class FrictionLaw:
+    """A torque law tau(phi_dot) (kg m^2/s^2, phi_dot in rad/s); laws add with ``+``.
+
+    A law is a frozen dataclass whose fields are its parameters.  A registered one
+    (:func:`register_friction_law`) also says, as class attributes:
+
+    - ``name``: the ``--friction`` choice (lower case);
+    - ``parameters``: a :class:`Parameter` per field, same names in the same order (a name
+      two laws share, such as tau_c, is one Parameter: one unit, one default);
+    - ``formula_text``: the torque in plain text, for ``--help``;
+    - ``words``: the law for a figure, ``{tau_c}`` standing for "tau_C = value unit";
+    - ``sharp``: True where the torque jumps at phi_dot = 0 (stick-slip); ``split`` then
+      gives its Coulomb torque (the default: its ``tau_c``, nothing left);
+    - ``takes_viscous``: True if a nonzero ``eta`` adds -eta phi_dot to it;
+
+    and writes its torque once, ``formula(phi_dot, ops)``, with the functions of ``ops``
+    (:data:`CASADI` or :data:`NUMPY`: ``ops.atan``, ``ops.sign``, ``ops.fabs``, ...).
+    """
+
+    name: ClassVar[str | None] = None  # not a --friction choice (a table, a sum)
+    parameters: ClassVar[tuple] = ()
+    formula_text: ClassVar[str] = ""
+    words: ClassVar[str] = ""
+    sharp: ClassVar[bool] = False
+    takes_viscous: ClassVar[bool] = False
+
+    def __post_init__(self):
+        for parameter in self.parameters:
+            value = parameter.checked(getattr(self, parameter.name))
+            object.__setattr__(self, parameter.name, value)
+
+    def formula(self, phi_dot, ops):
+        """The torque (kg m^2/s^2) at phi_dot (rad/s), with the functions of ``ops``."""
+        raise NotImplementedError
 
     def torque(self, phi_dot):
-        raise NotImplementedError
+        """The torque on a CasADi expression (SX, MX, DM) or a float, kg m^2/s^2."""
+        return self.formula(phi_dot, CASADI)
+
+    def numpy(self, phi_dot) -> "numpy.ndarray":
+        """The torque on an array of phi_dot (rad/s), same shape, kg m^2/s^2."""
+        import numpy as np
+
+        phi_dot = np.asarray(phi_dot, dtype=float)
+        torque = self.formula(phi_dot, NUMPY)
+        if not isinstance(torque, np.ndarray) or torque.shape != phi_dot.shape:
+            torque = np.broadcast_to(np.asarray(torque, dtype=float), phi_dot.shape).copy()
+        return torque
 
     def split(self) -> tuple:
         """(tau_c, rest): the total torque of the sharp Coulomb parts (kg m^2/s^2) and the
         smooth rest of the law (None if nothing is left)."""
         return (self.tau_c, None) if self.sharp else (0.0, self)
 
-    def numpy(self, phi_dot) -> np.ndarray:
-        """The torque on an array of phi_dot (rad/s), same shape, kg m^2/s^2."""
-        phi_dot = np.asarray(phi_dot, dtype=float)
-        torque = self.torque(ca.DM(phi_dot.ravel()))  # element by element on numbers
-        return ca.DM(torque).full().reshape(phi_dot.shape)
+    def figure_words(self, number) -> list:
+        """The law for a figure, one entry per part of a sum; ``number`` writes a value."""
+        if not self.words:
+            return [f"friction {type(self).__name__}"]
+        return [
+            self.words.format(
+                **{
+                    p.name: f"{p.symbol} = {number(getattr(self, p.name))} {p.unit_mathtext}"
+                    for p in self.parameters
+                }
+            )
+        ]
+
+    @classmethod
+    def from_values(cls, values: dict):
+        """The law with its parameters taken from ``values`` (name -> number or CasADi
+        symbol; a missing one takes its default)."""
+        return cls(**{p.name: values.get(p.name, p.default) for p in cls.parameters})
 
     def __add__(self, other):
         return FrictionSum((self, other))
 
 
-@dataclass(frozen=True)
-class Coulomb(FrictionLaw):
-    """Sharp Coulomb friction -tau_c sgn(phi_dot) (tau_c in kg m^2/s^2)."""
+def _check_friction_law(law, registry):
+    """Refuse (TypeError) a friction law that does not describe itself fully."""
+    what = f"the friction law {law.name!r}"
+    if not (isinstance(law, type) and issubclass(law, FrictionLaw)):
+        raise TypeError(f"{what} must subclass FrictionLaw")
+    if not dataclasses.is_dataclass(law):
+        raise TypeError(f"{what} must be a frozen dataclass whose fields are its parameters")
+    fields = tuple(field.name for field in dataclasses.fields(law))
+    if not all(isinstance(p, Parameter) for p in law.parameters):
+        raise TypeError(f"{what}: every entry of parameters must be a Parameter")
+    if fields != tuple(p.name for p in law.parameters):
+        raise TypeError(f"{what}: its fields {fields} must be its parameters' names, in order")
+    if law.formula is FrictionLaw.formula:
+        raise TypeError(f"{what} must write its torque in formula(phi_dot, ops)")
+    if not (law.formula_text and law.words):
+        raise TypeError(f"{what} needs formula_text (for --help) and words (for figures)")
+    known = environment_parameters()
+    for parameter in law.parameters:
+        if not parameter.name.isidentifier() or parameter.name in _GRAVITY_PARAMETER_NAMES:
+            raise TypeError(f"{what}: {parameter.name!r} cannot name a friction parameter")
+        if known.get(parameter.name, parameter) != parameter:
+            raise TypeError(
+                f"{what}: {parameter.name} differs from the registered laws' {parameter.name} "
+                "(one name, one unit and default: use the same Parameter)"
+            )
+        parameter.checked(parameter.default)
 
-    tau_c: float
-    sharp = True
 
-    def __post_init__(self):
-        object.__setattr__(self, "tau_c", _finite(self.tau_c, "tau_c", non_negative=True))
+FRICTION_LAWS = Registry("friction", _check_friction_law)
+register_friction_law = FRICTION_LAWS.register
 
-    def torque(self, phi_dot):
-        return -self.tau_c * ca.sign(phi_dot)
+TAU_C = Parameter(
+    "tau_c", "kg m^2/s^2", PAPER_TAU_C, "Coulomb torque", r"$\tau_C$", non_negative=True
+)
+V_S = Parameter(
+    "v_s", "rad/s", PAPER_V_S, "smoothing speed of the atan law", r"$v_s$", positive=True
+)
+ETA = Parameter("eta", "kg m^2/s", 0.0, "viscous coefficient", r"$\eta$", non_negative=True)
 
-    def numpy(self, phi_dot) -> np.ndarray:  # the same law in NumPy: DM is slow on big arrays
-        return -self.tau_c * np.sign(np.asarray(phi_dot, dtype=float))
 
-
+@register_friction_law
 @dataclass(frozen=True)
 class SmoothCoulomb(FrictionLaw):
     """The paper's smoothed Coulomb law -tau_c (2/pi) atan(phi_dot / v_s); v_s in rad/s."""
 
     tau_c: float
-    v_s: float = 0.01
+    v_s: float = PAPER_V_S
 
-    def __post_init__(self):
-        object.__setattr__(self, "tau_c", _finite(self.tau_c, "tau_c", non_negative=True))
-        object.__setattr__(self, "v_s", _finite(self.v_s, "v_s", positive=True))
+    name = "smooth"
+    parameters = (TAU_C, V_S)
+    formula_text = "-tau_C (2/pi) atan(phi_dot/v_s)"
+    words = "smoothed Coulomb friction {tau_c} ({v_s})"
+    takes_viscous = True
 
-    def torque(self, phi_dot):
-        return -self.tau_c * (2 / math.pi) * ca.atan(phi_dot / self.v_s)
-
-    def numpy(self, phi_dot) -> np.ndarray:  # the same law in NumPy: DM is slow on big arrays
-        return -self.tau_c * (2 / math.pi) * np.arctan(np.asarray(phi_dot, dtype=float) / self.v_s)
+    def formula(self, phi_dot, ops):
+        return -self.tau_c * (2 / ops.pi) * ops.atan(phi_dot / self.v_s)
 
 
+@register_friction_law
+@dataclass(frozen=True)
+class Coulomb(FrictionLaw):
+    """Sharp Coulomb friction -tau_c sgn(phi_dot) (tau_c in kg m^2/s^2)."""
+
+    tau_c: float
+
+    name = "coulomb"
+    parameters = (TAU_C,)
+    formula_text = "-tau_C sgn(phi_dot), sharp, with stick-slip events"
+    words = "Coulomb friction (stick-slip) {tau_c}"
+    sharp = True
+    takes_viscous = True
+
+    def formula(self, phi_dot, ops):
+        return -self.tau_c * ops.sign(phi_dot)
+
+
+@register_friction_law
 @dataclass(frozen=True)
 class Viscous(FrictionLaw):
     """Viscous friction -eta phi_dot; eta in kg m^2/s."""
 
     eta: float
 
-    def __post_init__(self):
-        object.__setattr__(self, "eta", _finite(self.eta, "eta", non_negative=True))
+    name = "viscous"
+    parameters = (ETA,)
+    formula_text = "-eta phi_dot"
+    words = "viscous friction {eta}"
 
-    def torque(self, phi_dot):
+    def formula(self, phi_dot, ops):
         return -self.eta * phi_dot
 
-    def numpy(self, phi_dot) -> np.ndarray:  # the same law in NumPy: DM is slow on big arrays
-        return -self.eta * np.asarray(phi_dot, dtype=float)
+
+@register_friction_law
+@dataclass(frozen=True)
+class NoFriction(FrictionLaw):
+    """No friction: the environment of ``--friction none`` has no friction law at all."""
+
+    name = "none"
+    formula_text = "no friction"
+    words = "no friction"
+
+    def formula(self, phi_dot, ops):
+        return 0.0 * phi_dot
+
+    @classmethod
+    def from_values(cls, values: dict):
+        return None  # Environment(None, ...): no friction term in the compiled steps
 
 
 @dataclass(frozen=True)
@@ -130,26 +429,29 @@ class Tabulated(FrictionLaw):
     torques: tuple
 
     def __post_init__(self):
+        import numpy as np
+
         velocities = np.asarray(self.velocities, dtype=float)
         torques = np.asarray(self.torques, dtype=float)
         if velocities.ndim != 1 or velocities.shape != torques.shape or len(velocities) < 2:
-            raise EnvironmentError(
+            raise EnvironmentSettingError(
                 "a friction table needs two equal-length columns of at least 2 rows"
             )
         if not (np.all(np.isfinite(velocities)) and np.all(np.isfinite(torques))):
-            raise EnvironmentError("a friction table must hold finite numbers")
+            raise EnvironmentSettingError("a friction table must hold finite numbers")
         if np.any(np.diff(velocities) <= 0):
             row = int(np.argmax(np.diff(velocities) <= 0)) + 1
-            raise EnvironmentError(f"friction table velocities must increase strictly (row {row})")
+            raise EnvironmentSettingError(
+                f"friction table velocities must increase strictly (row {row})"
+            )
         object.__setattr__(self, "velocities", tuple(velocities))
         object.__setattr__(self, "torques", tuple(torques))
 
-    def torque(self, phi_dot):
-        table = ca.interpolant(
-            "friction_table", "linear", [list(self.velocities)], list(self.torques)
-        )
-        clamped = ca.fmin(ca.fmax(phi_dot, self.velocities[0]), self.velocities[-1])
-        return table(clamped)
+    def formula(self, phi_dot, ops):
+        return ops.interpolate(phi_dot, self.velocities, self.torques)
+
+    def figure_words(self, number) -> list:
+        return [f"tabulated friction ({len(self.velocities)} rows)"]
 
 
 @dataclass(frozen=True)
@@ -162,11 +464,9 @@ class FrictionSum(FrictionLaw):
     def sharp(self):
         return any(law.sharp for law in self.laws)
 
-    def torque(self, phi_dot):
-        return sum((law.torque(phi_dot) for law in self.laws[1:]), self.laws[0].torque(phi_dot))
-
-    def numpy(self, phi_dot) -> np.ndarray:
-        return sum((law.numpy(phi_dot) for law in self.laws[1:]), self.laws[0].numpy(phi_dot))
+    def formula(self, phi_dot, ops):
+        first, *rest = self.laws
+        return sum((law.formula(phi_dot, ops) for law in rest), first.formula(phi_dot, ops))
 
     def split(self):
         parts = [law.split() for law in self.laws]
@@ -174,9 +474,102 @@ class FrictionSum(FrictionLaw):
         smooth = None if not rest else rest[0] if len(rest) == 1 else FrictionSum(tuple(rest))
         return sum(tau_c for tau_c, _ in parts), smooth
 
+    def figure_words(self, number) -> list:
+        return [words for law in self.laws for words in law.figure_words(number)]
 
-GRAVITY_LAWS = ("small_angle", "full", "layout")
-THETA_G_RANGE = (0.0, math.pi / 2)  # rad: the tilt of the axis from the vertical (GravityWell)
+
+def friction_from(name: str, values: dict, viscous: bool = False):
+    """The friction law ``name`` (of FRICTION_LAWS; EnvironmentSettingError naming the
+    choices if unknown) with its parameters from ``values`` (name -> number or CasADi
+    symbol, a missing one at its default), None for ``none``; ``viscous`` adds
+    -eta phi_dot (``values["eta"]``) to a law that takes it."""
+    law = FRICTION_LAWS[name]
+    friction = law.from_values(values)
+    if viscous and law.takes_viscous:
+        friction = friction + Viscous(values.get("eta", ETA.default))
+    return friction
+
+
+class GravityLaw:
+    """A gravity law: the well's torque tau(phi) (kg m^2/s^2) of a tilt, one registered class
+    (:func:`register_gravity_law`) saying, as class attributes:
+
+    - ``name``: the ``--gravity-law`` choice;
+    - ``formula_text``: the torque in plain text, for ``--help``;
+    - ``words``: the well for a figure (``gravity well, full sine law``);
+    - ``needs_mass_moment``: True if the torque takes the shape's mass moment (M_x, M_y);
+
+    and writing the torque once, ``formula(well, offset, mass_moment, ops)``: ``well`` the
+    :class:`GravityWell` (``tau_g``, ``gravity_sine``), ``offset`` = phi - phi_well (rad),
+    ``ops`` :data:`CASADI` or :data:`NUMPY`.
+    """
+
+    name: ClassVar[str | None] = None
+    formula_text: ClassVar[str] = ""
+    words: ClassVar[str] = ""
+    needs_mass_moment: ClassVar[bool] = False
+
+    @classmethod
+    def formula(cls, well, offset, mass_moment, ops):
+        raise NotImplementedError
+
+
+def _check_gravity_law(law, registry):
+    """Refuse (TypeError) a gravity law that does not describe itself fully."""
+    if not (isinstance(law, type) and issubclass(law, GravityLaw)):
+        raise TypeError(f"the gravity law {law.name!r} must subclass GravityLaw")
+    if law.formula.__func__ is GravityLaw.formula.__func__:
+        raise TypeError(f"the gravity law {law.name!r} must write formula(well, offset, ...)")
+    if not (law.formula_text and law.words):
+        raise TypeError(f"the gravity law {law.name!r} needs formula_text and words")
+
+
+GRAVITY_LAWS = Registry("gravity law", _check_gravity_law)
+register_gravity_law = GRAVITY_LAWS.register
+
+
+@register_gravity_law
+class SmallAngleWell(GravityLaw):
+    """The paper's well, linear in phi."""
+
+    name = "small_angle"
+    formula_text = "-tau_g phi"
+    words = "gravity well"
+
+    @classmethod
+    def formula(cls, well, offset, mass_moment, ops):
+        return -well.tau_g * offset
+
+
+@register_gravity_law
+class FullSineWell(GravityLaw):
+    """All the mass at radius R on the tilt's great circle."""
+
+    name = "full"
+    formula_text = "-tau_g sin(phi)"
+    words = "gravity well, full sine law"
+
+    @classmethod
+    def formula(cls, well, offset, mass_moment, ops):
+        return -well.tau_g * ops.sin(offset)
+
+
+@register_gravity_law
+class MassMomentWell(GravityLaw):
+    """The well of every mass where it is, from the layout's mass moment (M_x, M_y)(s)."""
+
+    name = "layout"
+    formula_text = (
+        "-g sin(theta_g) (sin(phi) M_x(s) + cos(phi) M_y(s)) from the layout's mass moment "
+        "(M_x, M_y) in the body frame"
+    )
+    words = "gravity well of the layout's mass moment"
+    needs_mass_moment = True
+
+    @classmethod
+    def formula(cls, well, offset, mass_moment, ops):
+        M_x, M_y = mass_moment[0], mass_moment[1]
+        return -well.gravity_sine * (ops.sin(offset) * M_x + ops.cos(offset) * M_y)
 
 
 @dataclass(frozen=True)
@@ -209,7 +602,7 @@ class GravityWell:
     the range sin(theta_g) either turns negative (theta_g < 0 or > pi), which makes
     small_angle's -tau_g phi a hill, not a well (and full's a well at phi_well + pi), or
     repeats a tilt inside it (sin(pi - x) = sin x: the same well, the sphere upside down).  So
-    a number outside the range is refused (EnvironmentError), naming the tilt to give
+    a number outside the range is refused (EnvironmentSettingError), naming the tilt to give
     instead; a sweep's symbol is checked value by value where each value's environment is
     built.
     """
@@ -232,19 +625,16 @@ class GravityWell:
                 else "sin(theta_g) < 0 turns the well into a hill; the tilt's direction is "
                 "phi_well (phi_well + pi tilts the other way), not the sign of theta_g"
             )
-            raise EnvironmentError(
+            raise EnvironmentSettingError(
                 f"theta_g = {self.theta_g:g} rad is outside [0, pi/2], the tilt of the sphere's "
                 f"axis from the vertical: {why}"
             )
-        if self.law not in GRAVITY_LAWS:
-            raise EnvironmentError(
-                f"the gravity law must be one of {', '.join(GRAVITY_LAWS)}, not {self.law!r}"
-            )
+        GRAVITY_LAWS[self.law]  # an unknown law: EnvironmentSettingError naming the laws
 
     @property
     def needs_mass_moment(self) -> bool:
         """True for the law ``layout``: its torque takes the shape's (M_x, M_y)."""
-        return self.law == "layout"
+        return GRAVITY_LAWS[self.law].needs_mass_moment
 
     @property
     def stiffest_moment(self) -> tuple:
@@ -255,8 +645,7 @@ class GravityWell:
     @property
     def _sin_theta_g(self):
         """sin(theta_g) (an SX expression for a sweep's symbolic theta_g)."""
-        symbolic = isinstance(self.theta_g, (ca.SX, ca.MX))  # a sweep's symbol
-        return (ca.sin if symbolic else math.sin)(self.theta_g)
+        return (CASADI.sin if is_symbolic(self.theta_g) else math.sin)(self.theta_g)
 
     @property
     def gravity_sine(self):
@@ -270,24 +659,31 @@ class GravityWell:
 
     def torque(self, phi, mass_moment=None):
         """The torque (kg m^2/s^2) at phi (rad); ``mass_moment`` (M_x, M_y) in kg m, needed by
-        (and only used by) the law ``layout``."""
+        (and only used by) a law that ``needs_mass_moment`` (layout)."""
+        return self._formula(phi, mass_moment, CASADI)
+
+    def numpy(self, phi, mass_moment=None) -> "numpy.ndarray":
+        """The torque on an array of phi (rad), kg m^2/s^2; ``mass_moment`` as in ``torque``
+        (arrays of the same shape as phi, or numbers)."""
+        import numpy as np
+
+        phi = np.asarray(phi, dtype=float)
+        torque = self._formula(phi, mass_moment, NUMPY)
+        if not isinstance(torque, np.ndarray) or torque.shape != phi.shape:
+            torque = np.broadcast_to(np.asarray(torque, dtype=float), phi.shape).copy()
+        return torque
+
+    def _formula(self, phi, mass_moment, ops):
+        law = GRAVITY_LAWS[self.law]
         centred = (
             isinstance(self.phi_well, (int, float)) and self.phi_well == 0
         )  # the default: phi as it is
         offset = phi if centred else phi - self.phi_well
-        if self.law == "layout":
-            if mass_moment is None:
-                raise EnvironmentError(
-                    "the gravity law layout needs the mass moment (M_x, M_y) of the shape"
-                )
-            M_x, M_y = mass_moment[0], mass_moment[1]
-            sine, cosine = (
-                (math.sin(offset), math.cos(offset))
-                if isinstance(offset, (int, float))
-                else (ca.sin(offset), ca.cos(offset))
+        if law.needs_mass_moment and mass_moment is None:
+            raise EnvironmentSettingError(
+                f"the gravity law {self.law} needs the mass moment (M_x, M_y) of the shape"
             )
-            return -self.gravity_sine * (sine * M_x + cosine * M_y)
-        return -self.tau_g * (offset if self.law == "small_angle" else ca.sin(offset))
+        return law.formula(self, offset, mass_moment, ops)
 
 
 @dataclass(frozen=True)

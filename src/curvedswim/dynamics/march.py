@@ -25,13 +25,14 @@ import numpy as np
 
 from ..store.compile_cache import compiled_once
 from ..limits import check_size
+from ..errors import CurvedswimError
 
 __all__ = ["BLOCKS", "Grid", "March", "Samples", "compiled_march", "cycle_grid", "uniform_grid"]
 
 BLOCKS = (256, 16)  # samples per call of the compiled blocks (bounded memory, few Python calls)
 
 
-class GridError(ValueError):
+class GridError(CurvedswimError):
     """Times that make no grid (not finite, not positive, longer steps than the run)."""
 
 

@@ -25,13 +25,12 @@ from .environment import Environment, well_warnings
 from .march import Grid, March, Samples, compiled_march, uniform_grid
 from ..store.memo import memoized
 from ..model.numeric import NumericModel
-from .schemes import STABILITY_LIMIT, fixed_step
+from .schemes import SCHEMES, fixed_step, scheme
+from ..errors import CurvedswimError
 
 __all__ = [
     "FixedStepIntegrator",
-    "METHODS",
     "SAMPLES",
-    "STABILITY_LIMIT",
     "SimulationError",
     "SteadyState",
     "Trajectory",
@@ -47,17 +46,14 @@ __all__ = [
     "step_warnings",
 ]
 
-METHODS = ("euler", "rk4", "rk6", "adaptive")
 SAMPLES = ("all", "end")  # samples every output_dt, or only the initial and the end state
-# STABILITY_LIMIT (from schemes): |lambda h| at which the explicit schemes stop being stable
-# for a decaying mode exp(-lambda t)
 STEPS_PER_PERIOD_MINIMUM = 8  # fewer cannot follow the gait at all
 STEPS_PER_PERIOD_ADVISED = 100
 END_CHUNK = 1024  # steps per compiled fold of an end-state run (a longer fold runs slower)
 PHI0_LIMIT = 1e6  # rad: beyond this a double resolves phi to worse than 1e-10 rad
 
 
-class SimulationError(ValueError):
+class SimulationError(CurvedswimError):
     """Unusable simulation settings."""
 
 
@@ -398,7 +394,8 @@ def step_warnings(
         rate = memoized(
             "rate", numeric, gait, environment, lambda: fastest_rate(numeric, gait, environment)
         )
-    limit = STABILITY_LIMIT[method]
+    # |lambda h| at which the scheme stops being stable for a decaying mode exp(-lambda t)
+    limit = scheme(method, SimulationError).stability_limit
     if rate * dt > limit:
         raise SimulationError(
             f"dt = {dt:g} s is beyond the stability limit of {method} for this body: its "
@@ -471,7 +468,8 @@ def simulate(
 ) -> Trajectory:
     """Integrate phi and L from t = 0 to t_end (s) for a gait in an environment.
 
-    ``euler``, ``rk4`` and ``rk6`` take fixed steps of at most dt, shortened to
+    The fixed-step schemes (``euler``, ``rk4``, ``rk6`` and any other registered in
+    :mod:`curvedswim.dynamics.schemes`) take steps of at most dt, shortened to
     t_end / ceil(t_end / dt) so the run ends at t_end exactly; a step that cannot follow
     the gait (fewer than 8 per period) or is beyond the scheme's stability limit for the
     body's fastest rate is refused, and a coarse one is warned about.  With sharp Coulomb
@@ -487,7 +485,9 @@ def simulate(
         Friction and the gravity well (``Scenario.build_environment``).
     t_end, dt : float
         The run's length and the fixed step, s.
-    method : {"rk4", "euler", "rk6", "adaptive"}
+    method : str
+        A scheme of :data:`curvedswim.dynamics.schemes.SCHEMES` ("rk4", "euler", "rk6",
+        "adaptive", ...); SimulationError naming them for any other.
     phi0, L0 : float
         The initial phi (rad, |phi0| <= 1e6) and L (kg m^2/s).
     output_dt : float, optional
@@ -507,8 +507,7 @@ def simulate(
     Trajectory
         The samples, with ``warnings`` about the settings and ``steady_state()``.
     """
-    if method not in METHODS:
-        raise SimulationError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
+    chosen = scheme(method, SimulationError)
     for name, value in (("phi0", phi0), ("L0", L0), ("rtol", rtol), ("atol", atol)):
         if not math.isfinite(value):
             raise SimulationError(f"{name} must be finite, not {value}")
@@ -535,12 +534,14 @@ def simulate(
         "layout_hash": numeric.layout.content_hash,
         "gait_hash": gait.content_hash,
     }
-    if method == "adaptive":
-        if environment.friction is not None and environment.friction.sharp:
-            raise SimulationError(
-                "the adaptive integrator is for smooth friction laws; "
-                "use rk4 for sharp Coulomb friction"
-            )
+    sharp = environment.friction is not None and environment.friction.sharp
+    if sharp and not chosen.events:
+        raise SimulationError(
+            f"the {method} integrator is for smooth friction laws; use "
+            f"{' or '.join(name for name, known in SCHEMES.items() if known.events)} "
+            "for sharp Coulomb friction"
+        )
+    if chosen.adaptive:
         if not (0 < rtol < 1 and atol > 0):
             raise SimulationError(
                 f"tolerances must satisfy 0 < rtol < 1 and atol > 0 (rtol = {rtol}, atol = {atol})"
@@ -555,7 +556,7 @@ def simulate(
     fixed_step_grid(t_end, dt)  # the grid's own checks first
     warnings = step_warnings(numeric, gait, environment, dt, method)
     warnings += well_warnings(numeric, environment)
-    if environment.friction is not None and environment.friction.sharp:
+    if sharp:
         run = _simulate_stick_slip(
             numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile, settings
         )

@@ -15,7 +15,7 @@ when |c| reaches tau_C.  At a slip end the body sticks if |c| <= tau_C and
 otherwise slips on in the direction m = -sgn(c); a stick always ends in slip
 m = -sgn(c).
 
-The fixed-step scheme (Euler or RK4) runs in compiled folds that stop at the
+The fixed-step scheme (any of dynamics.schemes) runs in compiled folds that stop at the
 first step whose end leaves the current mode.  That step is redone in Python:
 the event time is found by bisection (compiled) on the scheme's own step of
 variable length, the mode is switched, and the rest of the step is taken in the new mode,
@@ -37,6 +37,7 @@ import numpy as np
 from .body import body_rates
 from ..store.compile_cache import compiled_once
 from .schemes import fixed_step
+from ..errors import CurvedswimError
 
 __all__ = ["STICK", "StickSlipError", "StickSlipIntegrator", "stick_slip_integrator"]
 
@@ -154,7 +155,7 @@ class StickSlipIntegrator:
         return np.array(samples), np.array(ks), np.array(modes), events
 
 
-class StickSlipError(RuntimeError):
+class StickSlipError(CurvedswimError, RuntimeError):
     """Events that cannot be resolved (chattering between modes)."""
 
 

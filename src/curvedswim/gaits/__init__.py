@@ -21,22 +21,23 @@ Every problem is raised as one :class:`GaitError` saying what is wrong.  The mod
 * ``strokes``: :class:`Strokes`, the smoothed piecewise strokes of the paper's
   SI S2, a loop through corner points, and their ``PROFILES``.
 * ``sampled``: :class:`Sampled`, commanded samples over one period,
-  interpolated by a periodic cubic spline (C2); :meth:`Sampled.from_csv`.
+  interpolated by a periodic cubic spline (C2); :meth:`Sampled.from_csv` and the reader of
+  its CSV (of shape values or of servo commands).
 * ``sequence``: :class:`Sequence`, gaits played one after the other
   (null -> swim -> null, the paper's Fig. 5a), continuous in s and s_dot, with
   :class:`Segment` and optional C2 :class:`Blend` transitions where two gaits
   do not meet.
 * ``paper``: the paper's gaits, :func:`paper_gait`, :func:`horizontal_null_gait`
-  and :func:`square_strokes`, and ``PAPER_PERIOD``, ``PAPER_AMPLITUDE``.
+  and :func:`square_strokes` (their defaults: :mod:`curvedswim.paper`).
 * ``files``: :func:`load_gait`, which reads the gait files of docs/gaits.md (TOML,
-  or a CSV of samples), the keys of its TOML schema, and the reader of the CSV.
+  or a CSV of samples), and the keys of its TOML schema.
 
 All kinds but :class:`Sequence` are periodic with period ``T`` (s).
 """
 
 from .base import LIMIT_TOLERANCE, Gait, GaitError
 from .files import load_gait
-from .paper import PAPER_AMPLITUDE, PAPER_PERIOD, horizontal_null_gait, paper_gait, square_strokes
+from .paper import horizontal_null_gait, paper_gait, square_strokes
 from .periodic import MAXIMUM_HARMONICS, Fourier, Sinusoid
 from .sampled import MINIMUM_SAMPLES, Sampled
 from .sequence import CONTINUITY_TOLERANCE, Blend, Segment, Sequence
@@ -62,6 +63,4 @@ __all__ = [
     "LIMIT_TOLERANCE",
     "MAXIMUM_HARMONICS",
     "MINIMUM_SAMPLES",
-    "PAPER_AMPLITUDE",
-    "PAPER_PERIOD",
 ]

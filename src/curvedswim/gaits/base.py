@@ -1,5 +1,6 @@
 """The Gait base class, GaitError, and the small helpers every kind of gait shares:
-number and name checks, time arrays, CasADi scalars, limit checks, content hashes."""
+number and name checks, time arrays, CasADi scalars, limit checks, content hashes, and the
+reading of a gait file as untrusted text."""
 
 from __future__ import annotations
 
@@ -14,14 +15,16 @@ import casadi
 import numpy as np
 
 from ..checks import is_symbolic, real_number
+from ..files import read_text
 
-from ..model.layout import Layout
+from ..model.layout_schema import Layout
+from ..errors import CurvedswimError
 
 LIMIT_TOLERANCE = 1e-9  # rad: how far s may pass a layout limit (rounding)
 TWO_PI = 2.0 * math.pi
 
 
-class GaitError(ValueError):
+class GaitError(CurvedswimError):
     """A gait that cannot be built or used; the message says where and what is wrong."""
 
 
@@ -344,3 +347,18 @@ def _check_period(period, *, symbolic: bool = False):
             f"period ({period:g} s) is outside {PERIOD_RANGE[0]:g} s to {PERIOD_RANGE[1]:g} s"
         )
     return period
+
+
+def read_gait_file(path, source: str | None = None) -> str:
+    """The text of the gait file ``path`` (TOML or CSV), read as untrusted input by
+    :func:`curvedswim.files.read_text`: only a regular file (a device, a FIFO, a socket or a
+    folder is refused before it blocks or fills the memory), at most the limit
+    ``gait_file_bytes`` (CURVEDSWIM_MAX_GAIT_FILE_BYTES lifts it), UTF-8 with a leading BOM
+    dropped.  ``source`` names the file in messages (default: the path); every problem is one
+    GaitError line that never quotes the file's bytes."""
+    label = str(path) if source is None else source
+
+    def fail(problem):
+        raise GaitError(f"{label}: {problem}") from None
+
+    return read_text(path, "gait_file_bytes", fail)

@@ -1,10 +1,9 @@
-"""Gait files: :func:`load_gait` (TOML, or a CSV of samples), the keys of the TOML schema,
-and the reader of the CSV of sampled shape values or of servo commands (the file of
-:meth:`curvedswim.dynamics.commands.ServoCommands.to_csv`, turned into shape values through the
-layout's command map).
+"""Gait files: :func:`load_gait` (TOML, or a CSV of samples), and the keys of the TOML schema.
+The CSV of sampled shape values or of servo commands is read by
+:func:`curvedswim.gaits.sampled.read_samples_csv`.
 
-A gait file is untrusted text: :func:`read_gait_file` reads only a regular file (never a
-device, a FIFO or a folder, and without blocking on one), at most the limit
+A gait file is untrusted text: :func:`~curvedswim.gaits.base.read_gait_file` reads only a
+regular file (never a device, a FIFO or a folder, and without blocking on one), at most the limit
 ``gait_file_bytes``, as UTF-8 (a leading BOM is dropped); a TOML's ``csv`` must stay inside
 the TOML's folder; and no message quotes the file's text -- a problem is named by its line and
 column (and a column by its position unless it is one the gait expects).
@@ -12,28 +11,16 @@ column (and a column by its position unless it is one the gait expects).
 
 from __future__ import annotations
 
-import csv
-import io
-import math
 import os
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 
-import numpy as np
-
-from ..files import read_text
-from ..model.layout import Layout, load_layout
-from ..limits import check_size, limit
-from .base import Gait, GaitError, _resolve_names, _suggest
+from ..model.layout import load_layout
+from ..model.layout_schema import Layout
+from .base import Gait, GaitError, _suggest, read_gait_file
 from .periodic import FOURIER_KEYS, Fourier, Sinusoid
-from .sampled import (
-    MAX_SAMPLE_TIME,
-    MAX_SAMPLE_VALUE,
-    MINIMUM_SAMPLES,
-    Sampled,
-    check_sample_count,
-)
+from .sampled import Sampled
 from .strokes import Strokes
 
 TOP_KEYS = {
@@ -48,22 +35,6 @@ VARIABLE_KEYS = {
     "strokes": ("corners",),
     "sampled": (),
 }
-COMMAND_SUFFIX = "_command"  # the column of a servo command of shape variable NAME: NAME_command
-
-
-def read_gait_file(path, source: str | None = None) -> str:
-    """The text of the gait file ``path`` (TOML or CSV), read as untrusted input by
-    :func:`curvedswim.files.read_text`: only a regular file (a device, a FIFO, a socket or a
-    folder is refused before it blocks or fills the memory), at most the limit
-    ``gait_file_bytes`` (CURVEDSWIM_MAX_GAIT_FILE_BYTES lifts it), UTF-8 with a leading BOM
-    dropped.  ``source`` names the file in messages (default: the path); every problem is one
-    GaitError line that never quotes the file's bytes."""
-    label = str(path) if source is None else source
-
-    def fail(problem):
-        raise GaitError(f"{label}: {problem}") from None
-
-    return read_text(path, "gait_file_bytes", fail)
 
 
 def load_gait(spec, layout, *, check: bool = True) -> Gait:
@@ -253,183 +224,3 @@ def _inside(folder: Path, name: str, fail) -> Path:
             'it: copy the CSV beside the TOML and give its name, csv = "NAME.csv"',
         )
     return Path(target)
-
-
-def _csv_records(text: str, source: str, fail) -> list:
-    """[(line number, stripped cells)] of the lines of ``text`` (CSV) that are neither blank nor
-    comments (#), stopping with LimitError past the limit ``gait_samples`` of data rows (one
-    header line besides), before a large file's rows are all held."""
-    allowed = limit("gait_samples")
-    records = []
-    reader = csv.reader(io.StringIO(text, newline=""))
-    try:
-        for row in reader:
-            cells = [cell.strip() for cell in row]
-            if not any(cells) or cells[0].startswith("#"):
-                continue
-            records.append((reader.line_num, cells))
-            if len(records) > allowed + 1:
-                check_size(
-                    "gait_samples", len(records) - 1, f"{source}: more than {allowed:g} rows"
-                )
-    except csv.Error as problem:  # its messages name the problem, not the text
-        fail(f"line {reader.line_num}: cannot be read as CSV ({problem})")
-    return records
-
-
-def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
-    """The columns, times (N,) and values (n, N) of one period of shape samples in the CSV file
-    ``path`` (the format of :meth:`Sampled.from_csv`, which reads it so).
-
-    names: a Layout or the expected variable names (then the columns must be exactly t and
-    these); None takes every column but t, in file order.  With a Layout, a CSV of servo
-    commands (columns t and NAME_command for every shape variable, docs/gaits.md "Servo
-    commands") is read too: each command is checked against the servo's range
-    [command_min, command_max] and turned into its shape value through the layout's command map
-    (``ShapeVariable.shape_of``).  Every problem raises GaitError naming the file and the line
-    or column, never quoting the file's text; more rows than the limit ``gait_samples`` raise
-    LimitError before any is converted.
-    """
-    source = str(path)
-    layout = names if isinstance(names, Layout) else None
-    expected = None if names is None else _resolve_names(names)
-
-    def fail(problem):
-        raise GaitError(f"{source}: {problem}")
-
-    # a provenance line such as '# written by ...' may stand above the header
-    lines = _csv_records(read_gait_file(path, source), source, fail)
-    if not lines:
-        fail(
-            "the file is empty; expected a header line such as 't,theta_h,theta_v' and one row "
-            "per sample"
-        )
-    (header_line, header), rows = lines[0], lines[1:]
-    for position, column in enumerate(header):
-        if not column:
-            fail(f"line {header_line}: column {position + 1} of the header has no name")
-        if header.index(column) != position:
-            fail(
-                f"line {header_line}: columns {header.index(column) + 1} and {position + 1} of the "
-                "header have the same name"
-            )
-    shape_columns = [column for column in header if column != "t"]
-    commands = _is_commands_header(shape_columns, expected)
-    wanted = None
-    if expected is not None:
-        wanted = [name + (COMMAND_SUFFIX if commands else "") for name in expected]
-    # the header's text is quoted only where it is a column the gait expects: the file may be
-    # anything, and its line is never printed
-    known = {"t", *(wanted or [])}
-
-    def column_label(position: int) -> str:
-        column = header[position]
-        return f"column '{column}'" if column in known else f"column {position + 1}"
-
-    listed = (
-        f"expected t and {', '.join(wanted)}"
-        if wanted
-        else "expected t and one column per shape variable"
-    )
-    if "t" not in header:
-        fail(f"line {header_line}: no column 't' (time, s) in the header; {listed}")
-    if commands and layout is None:
-        fail(
-            f"line {header_line}: the columns besides t are servo commands, which are read "
-            f"through a layout's command map (NAME{COMMAND_SUFFIX}): load_gait(path, layout), or "
-            "--gait file:PATH with the layout"
-        )
-    what = "the command of a motor" if commands else "a shape variable"
-    if wanted is not None:
-        for position, column in enumerate(header):
-            if column != "t" and column not in wanted:
-                hint = _suggest(column, wanted)  # quotes only the expected name
-                if not hint and layout is not None and column.endswith(COMMAND_SUFFIX):
-                    hint = f" (servo commands are a column NAME{COMMAND_SUFFIX} for every motor)"
-                fail(
-                    f"line {header_line}: column {position + 1} of the header is not {what} of "
-                    f"the gait{hint}; {listed}"
-                )
-        for column in wanted:
-            if column not in shape_columns:
-                fail(f"line {header_line}: no column '{column}' ({what} of the gait); {listed}")
-        shape_columns = wanted
-    if not shape_columns:
-        fail(f"line {header_line}: no shape variable columns besides 't'")
-    for position, column in enumerate(header):
-        if column not in known and not column.isidentifier():  # names=None: unchecked text
-            fail(
-                f"line {header_line}: column {position + 1} of the header is not a shape "
-                "variable name (an identifier such as theta_h)"
-            )
-    if len(rows) < MINIMUM_SAMPLES:
-        fail(f"{len(rows)} data row(s); a periodic cubic spline needs at least {MINIMUM_SAMPLES}")
-    check_sample_count(len(rows), source)
-    table = np.empty((len(rows), len(header)))
-    time_column = header.index("t")
-    for row_index, (number, cells) in enumerate(rows):
-        if len(cells) != len(header):
-            fail(f"line {number}: {len(cells)} cells, but the header has {len(header)} columns")
-        for column_index, cell in enumerate(cells):
-            where = f"line {number}, {column_label(column_index)}"
-            try:
-                value = float(cell)
-            except ValueError:
-                fail(f"{where}: not a number")
-            if not math.isfinite(value):
-                fail(f"{where}: not a finite number")
-            bound = MAX_SAMPLE_TIME if column_index == time_column else MAX_SAMPLE_VALUE
-            if abs(value) > bound:
-                fail(f"{where}: {value:g} is beyond +-{bound:g}")
-            table[row_index, column_index] = value
-    times = table[:, time_column]
-    if times[0] != 0.0:
-        fail(
-            f"line {rows[0][0]}, column 't': the first time must be 0 (one period of commands from "
-            f"t = 0), not {times[0]:g}"
-        )
-    for row_index in range(1, len(rows)):
-        if times[row_index] <= times[row_index - 1]:
-            fail(
-                f"line {rows[row_index][0]}, column 't': time {times[row_index]:g} s is not after "
-                f"the previous time {times[row_index - 1]:g} s (line {rows[row_index - 1][0]}); "
-                "times must be strictly increasing"
-            )
-    values = np.array([table[:, header.index(name)] for name in shape_columns])
-    if commands:
-        values = _shape_of_commands(layout, values, [number for number, _ in rows], fail)
-        shape_columns = list(expected)
-    return shape_columns, times, values
-
-
-def _is_commands_header(columns: list, expected) -> bool:
-    """Whether the columns but t are servo commands (each NAME_command) rather than shape
-    values: they all end in the suffix and are not simply the shape variables' names."""
-    if not columns or not all(column.endswith(COMMAND_SUFFIX) for column in columns):
-        return False
-    return expected is None or set(columns) != set(expected)
-
-
-def _shape_of_commands(layout: Layout, commands: np.ndarray, lines: list, fail) -> np.ndarray:
-    """The shape values (n, N) of the commands (n, N) of a commands CSV, each command checked
-    against its servo's range; ``lines`` are the rows' line numbers in the file."""
-    from ..dynamics.commands import command_tolerance  # commands.py imports the gaits
-
-    for variable, row in zip(layout.shape, commands):
-        tolerance = command_tolerance(variable, row)
-        column = variable.name + COMMAND_SUFFIX
-        for bound, sign, key in (
-            (variable.command_min, -1.0, "min"),
-            (variable.command_max, 1.0, "max"),
-        ):
-            if bound is None:
-                continue
-            beyond = sign * (row - bound)
-            index = int(np.argmax(beyond))
-            if beyond[index] > tolerance:
-                fail(
-                    f"line {lines[index]}, column '{column}': the command {row[index]:g} is "
-                    f"{'below' if sign < 0 else 'above'} the servo's command_{key} = {bound:g} "
-                    f"of motor {variable.name} in layout {layout.name}"
-                )
-    return np.array([variable.shape_of(row) for variable, row in zip(layout.shape, commands)])

@@ -1,14 +1,38 @@
-"""Sampled: commanded samples over one period, interpolated by a periodic cubic spline."""
+"""Sampled: commanded samples over one period, interpolated by a periodic cubic spline, and the
+CSV file they are read from.
+
+:func:`read_samples_csv` reads the CSV of one period of shape values, or of servo commands (the
+file of :meth:`curvedswim.dynamics.commands.ServoCommands.to_csv`, columns NAME_command, turned
+into shape values through the layout's command map, each command within its servo's range to
+:func:`command_tolerance`), as untrusted text: a problem is named by its line and column (and a
+column by its position unless it is one the gait expects), never quoting the file.
+"""
 
 from __future__ import annotations
 
+import csv
+import io
+import math
+import sys
 from collections.abc import Mapping
 
 import casadi
 import numpy as np
 
-from ..limits import check_size
-from .base import Gait, GaitError, _check_period, _reduce, _resolve_names, _known_names, _select
+from ..limits import check_size, limit
+from ..model.layout_schema import Layout, ShapeVariable
+from .base import (
+    LIMIT_TOLERANCE,
+    Gait,
+    GaitError,
+    _check_period,
+    _known_names,
+    _reduce,
+    _resolve_names,
+    _select,
+    _suggest,
+    read_gait_file,
+)
 
 MINIMUM_SAMPLES = 4  # of a Sampled gait (periodic cubic spline)
 # The largest magnitudes a sample may have: far beyond any joint or track (rad or m) and any
@@ -156,8 +180,6 @@ class Sampled(Gait):
         a provenance line above the header) are skipped.  Every problem
         raises GaitError naming the file and the line or column.
         """
-        from .files import read_samples_csv  # files.py imports this module
-
         columns, times, values = read_samples_csv(path, names)
         try:
             return cls(columns, times, values, period=period)
@@ -230,3 +252,192 @@ class Sampled(Gait):
             slope = PPoly(self.spline.c[:, :, j], self.breakpoints).derivative()
             extremes.append(slope.roots(discontinuity=False, extrapolate=False))
         return np.concatenate(extremes)
+
+
+COMMAND_SUFFIX = "_command"  # the column of a servo command of shape variable NAME: NAME_command
+EPSILON = sys.float_info.epsilon
+
+
+def command_tolerance(variable: ShapeVariable, command) -> float:
+    """How far a command may pass command_min or command_max (in commands): the shape box's
+    LIMIT_TOLERANCE (rad) mapped to commands, plus the rounding of the map at ``command``."""
+    size = float(np.max(np.abs(command), initial=abs(variable.command_offset)))
+    return LIMIT_TOLERANCE * abs(variable.command_per_rad) + 4.0 * EPSILON * max(size, 1.0)
+
+
+def _csv_records(text: str, source: str, fail) -> list:
+    """[(line number, stripped cells)] of the lines of ``text`` (CSV) that are neither blank nor
+    comments (#), stopping with LimitError past the limit ``gait_samples`` of data rows (one
+    header line besides), before a large file's rows are all held."""
+    allowed = limit("gait_samples")
+    records = []
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        for row in reader:
+            cells = [cell.strip() for cell in row]
+            if not any(cells) or cells[0].startswith("#"):
+                continue
+            records.append((reader.line_num, cells))
+            if len(records) > allowed + 1:
+                check_size(
+                    "gait_samples", len(records) - 1, f"{source}: more than {allowed:g} rows"
+                )
+    except csv.Error as problem:  # its messages name the problem, not the text
+        fail(f"line {reader.line_num}: cannot be read as CSV ({problem})")
+    return records
+
+
+def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
+    """The columns, times (N,) and values (n, N) of one period of shape samples in the CSV file
+    ``path`` (the format of :meth:`Sampled.from_csv`, which reads it so).
+
+    names: a Layout or the expected variable names (then the columns must be exactly t and
+    these); None takes every column but t, in file order.  With a Layout, a CSV of servo
+    commands (columns t and NAME_command for every shape variable, docs/gaits.md "Servo
+    commands") is read too: each command is checked against the servo's range
+    [command_min, command_max] and turned into its shape value through the layout's command map
+    (``ShapeVariable.shape_of``).  Every problem raises GaitError naming the file and the line
+    or column, never quoting the file's text; more rows than the limit ``gait_samples`` raise
+    LimitError before any is converted.
+    """
+    source = str(path)
+    layout = names if isinstance(names, Layout) else None
+    expected = None if names is None else _resolve_names(names)
+
+    def fail(problem):
+        raise GaitError(f"{source}: {problem}")
+
+    # a provenance line such as '# written by ...' may stand above the header
+    lines = _csv_records(read_gait_file(path, source), source, fail)
+    if not lines:
+        fail(
+            "the file is empty; expected a header line such as 't,theta_h,theta_v' and one row "
+            "per sample"
+        )
+    (header_line, header), rows = lines[0], lines[1:]
+    for position, column in enumerate(header):
+        if not column:
+            fail(f"line {header_line}: column {position + 1} of the header has no name")
+        if header.index(column) != position:
+            fail(
+                f"line {header_line}: columns {header.index(column) + 1} and {position + 1} of the "
+                "header have the same name"
+            )
+    shape_columns = [column for column in header if column != "t"]
+    commands = _is_commands_header(shape_columns, expected)
+    wanted = None
+    if expected is not None:
+        wanted = [name + (COMMAND_SUFFIX if commands else "") for name in expected]
+    # the header's text is quoted only where it is a column the gait expects: the file may be
+    # anything, and its line is never printed
+    known = {"t", *(wanted or [])}
+
+    def column_label(position: int) -> str:
+        column = header[position]
+        return f"column '{column}'" if column in known else f"column {position + 1}"
+
+    listed = (
+        f"expected t and {', '.join(wanted)}"
+        if wanted
+        else "expected t and one column per shape variable"
+    )
+    if "t" not in header:
+        fail(f"line {header_line}: no column 't' (time, s) in the header; {listed}")
+    if commands and layout is None:
+        fail(
+            f"line {header_line}: the columns besides t are servo commands, which are read "
+            f"through a layout's command map (NAME{COMMAND_SUFFIX}): load_gait(path, layout), or "
+            "--gait file:PATH with the layout"
+        )
+    what = "the command of a motor" if commands else "a shape variable"
+    if wanted is not None:
+        for position, column in enumerate(header):
+            if column != "t" and column not in wanted:
+                hint = _suggest(column, wanted)  # quotes only the expected name
+                if not hint and layout is not None and column.endswith(COMMAND_SUFFIX):
+                    hint = f" (servo commands are a column NAME{COMMAND_SUFFIX} for every motor)"
+                fail(
+                    f"line {header_line}: column {position + 1} of the header is not {what} of "
+                    f"the gait{hint}; {listed}"
+                )
+        for column in wanted:
+            if column not in shape_columns:
+                fail(f"line {header_line}: no column '{column}' ({what} of the gait); {listed}")
+        shape_columns = wanted
+    if not shape_columns:
+        fail(f"line {header_line}: no shape variable columns besides 't'")
+    for position, column in enumerate(header):
+        if column not in known and not column.isidentifier():  # names=None: unchecked text
+            fail(
+                f"line {header_line}: column {position + 1} of the header is not a shape "
+                "variable name (an identifier such as theta_h)"
+            )
+    if len(rows) < MINIMUM_SAMPLES:
+        fail(f"{len(rows)} data row(s); a periodic cubic spline needs at least {MINIMUM_SAMPLES}")
+    check_sample_count(len(rows), source)
+    table = np.empty((len(rows), len(header)))
+    time_column = header.index("t")
+    for row_index, (number, cells) in enumerate(rows):
+        if len(cells) != len(header):
+            fail(f"line {number}: {len(cells)} cells, but the header has {len(header)} columns")
+        for column_index, cell in enumerate(cells):
+            where = f"line {number}, {column_label(column_index)}"
+            try:
+                value = float(cell)
+            except ValueError:
+                fail(f"{where}: not a number")
+            if not math.isfinite(value):
+                fail(f"{where}: not a finite number")
+            bound = MAX_SAMPLE_TIME if column_index == time_column else MAX_SAMPLE_VALUE
+            if abs(value) > bound:
+                fail(f"{where}: {value:g} is beyond +-{bound:g}")
+            table[row_index, column_index] = value
+    times = table[:, time_column]
+    if times[0] != 0.0:
+        fail(
+            f"line {rows[0][0]}, column 't': the first time must be 0 (one period of commands from "
+            f"t = 0), not {times[0]:g}"
+        )
+    for row_index in range(1, len(rows)):
+        if times[row_index] <= times[row_index - 1]:
+            fail(
+                f"line {rows[row_index][0]}, column 't': time {times[row_index]:g} s is not after "
+                f"the previous time {times[row_index - 1]:g} s (line {rows[row_index - 1][0]}); "
+                "times must be strictly increasing"
+            )
+    values = np.array([table[:, header.index(name)] for name in shape_columns])
+    if commands:
+        values = _shape_of_commands(layout, values, [number for number, _ in rows], fail)
+        shape_columns = list(expected)
+    return shape_columns, times, values
+
+
+def _is_commands_header(columns: list, expected) -> bool:
+    """Whether the columns but t are servo commands (each NAME_command) rather than shape
+    values: they all end in the suffix and are not simply the shape variables' names."""
+    if not columns or not all(column.endswith(COMMAND_SUFFIX) for column in columns):
+        return False
+    return expected is None or set(columns) != set(expected)
+
+
+def _shape_of_commands(layout: Layout, commands: np.ndarray, lines: list, fail) -> np.ndarray:
+    """The shape values (n, N) of the commands (n, N) of a commands CSV, each command checked
+    against its servo's range; ``lines`` are the rows' line numbers in the file."""
+    for variable, row in zip(layout.shape, commands):
+        tolerance = command_tolerance(variable, row)
+        column = variable.name + COMMAND_SUFFIX
+        for bound, sign, key in (
+            (variable.command_min, -1.0, "min"),
+            (variable.command_max, 1.0, "max"),
+        ):
+            if bound is None:
+                continue
+            beyond = sign * (row - bound)
+            index = int(np.argmax(beyond))
+            if beyond[index] > tolerance:
+                fail(
+                    f"line {lines[index]}, column '{column}': the command {row[index]:g} is "
+                    f"{'below' if sign < 0 else 'above'} the servo's command_{key} = {bound:g} "
+                    f"of motor {variable.name} in layout {layout.name}"
+                )
+    return np.array([variable.shape_of(row) for variable, row in zip(layout.shape, commands)])

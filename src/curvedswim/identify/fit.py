@@ -3,24 +3,31 @@
 :func:`fit_trajectory` fits smoothed Coulomb friction and the gravity well, optionally
 v_s, an extra track inertia, the well's equilibrium and the initial state
 (:data:`PARAMETERS`), with the recorded shape as the input.  :class:`RecordingModel`
-integrates the model by RK4 as one CasADi expression (``mapaccum`` over the
-recording's intervals), its exact Jacobian by CasADi's forward derivatives, minimised
-by a hand-written Levenberg-Marquardt (damped Gauss-Newton) iteration; intervals come
-from sigma^2 (J^T J)^-1.
+integrates the model by RK4 (or another fixed-step scheme) as one CasADi expression
+(``mapaccum`` over the recording's intervals), its exact Jacobian by CasADi's forward
+derivatives, minimised by a hand-written Levenberg-Marquardt (damped Gauss-Newton)
+iteration; intervals come from sigma^2 (J^T J)^-1.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from fractions import Fraction
 
 import casadi as ca
 import numpy as np
 
 from ..dynamics.body import body_rates
-from ..dynamics.environment import STANDARD_GRAVITY, Environment, GravityWell, SmoothCoulomb
-from ..scenario import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
-from ..dynamics.schemes import fixed_step
+from ..dynamics.environment import (
+    STANDARD_GRAVITY,
+    Environment,
+    GravityWell,
+    SmoothCoulomb,
+    environment_parameters,
+)
+from ..paper import PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
+from ..dynamics.schemes import DEFAULT_SCHEME, scheme
 from .recording import IdentificationError, Recording, as_recording, recorded_shape, reported
 
 __all__ = [
@@ -34,10 +41,8 @@ __all__ = [
 ]
 
 PARAMETERS = ("tau_c", "theta_g", "v_s", "I_track", "phi0", "L0", "phi_well")
-UNITS = {
-    "tau_c": "kg m^2/s^2",
-    "theta_g": "rad",
-    "v_s": "rad/s",
+UNITS = {  # the laws' parameters' units from their registry, the others the fit's own
+    **{name: environment_parameters()[name].unit for name in ("tau_c", "theta_g", "v_s")},
     "I_track": "kg m^2",
     "phi0": "rad",
     "L0": "kg m^2/s",
@@ -67,9 +72,10 @@ class RecordingModel:
 
     The recorded shape s(t) (n, N) is interpolated by a not-a-knot cubic spline
     over the recorded span only (no periodicity assumed; s_dot from the spline),
-    and I(s(t)), a(t) = A(s) . s_dot are evaluated at the RK4 stage times.  Each
-    recorded interval [t_i, t_i+1] takes ``substeps`` RK4 steps, the fewest with
-    h <= max_dt (s).  State (phi, L), the body's right-hand side
+    and I(s(t)), a(t) = A(s) . s_dot are evaluated at the stage times of the fixed-step
+    scheme ``method`` (RK4 by default: t, t + h/2, t + h).  Each recorded interval
+    [t_i, t_i+1] takes ``substeps`` steps, the fewest with h <= max_dt (s).  State
+    (phi, L), the body's right-hand side
     (:func:`curvedswim.dynamics.body.body_rates`) in the environment
     ``Environment(SmoothCoulomb(tau_c, v_s), GravityWell(theta_g, m_s, R, gravity_law,
     phi_well=phi_well))`` with the parameters as CasADi symbols:
@@ -89,8 +95,17 @@ class RecordingModel:
         max_dt: float = 0.02,
         gravity_law: str = "small_angle",
         gravity: float = STANDARD_GRAVITY,
+        method: str = DEFAULT_SCHEME,
     ):
         from scipy.interpolate import CubicSpline
+
+        self.scheme = scheme(method, IdentificationError)
+        if self.scheme.adaptive:
+            raise IdentificationError(f"the fit takes a fixed-step method, not {method}")
+        # the stage times as multiples of h / spacing (2 for RK4: t, t + h/2, t + h)
+        self.spacing = math.lcm(
+            *(Fraction(f).limit_denominator(1000).denominator for f in self.scheme.fractions)
+        )
 
         if gravity_law == "layout":
             raise IdentificationError(
@@ -117,25 +132,26 @@ class RecordingModel:
             )
         steps = np.diff(self.t)
         self.substeps = max(1, math.ceil(steps.max() / max_dt - 1e-9))
-        m = self.substeps
-        fractions = np.arange(2 * m + 1) / (2 * m)  # stage times within an interval
+        m, q = self.substeps, self.spacing
+        fractions = np.arange(q * m + 1) / (q * m)  # stage times within an interval
         stage_times = (self.t[:-1, None] + steps[:, None] * fractions[None, :]).ravel()
         spline = CubicSpline(self.t, shape, axis=1)
         s, s_dot = spline(stage_times), spline(stage_times, 1)
-        inertia = np.asarray(numeric.inertia_zz(s)).reshape(-1, 2 * m + 1)
-        momentum = np.asarray(numeric.internal_momentum(s, s_dot)).reshape(-1, 2 * m + 1)
+        inertia = np.asarray(numeric.inertia_zz(s)).reshape(-1, q * m + 1)
+        momentum = np.asarray(numeric.internal_momentum(s, s_dot)).reshape(-1, q * m + 1)
         self.inputs = ca.DM(
             np.column_stack([steps, inertia, momentum]).T
-        )  # (1 + 2 (2m + 1), N - 1)
+        )  # (1 + 2 (q m + 1), N - 1)
         self.minimum_inertia = float(inertia.min())
         self.gravity_law, self.gravity = gravity_law, gravity
         self._trajectory = self._build()
 
     def _build(self) -> ca.Function:
-        """p (7) -> phi at t_1 .. t_{N-1} (1 x N-1): RK4 over each interval, mapaccum over them."""
-        m = self.substeps
+        """p (7) -> phi at t_1 .. t_{N-1} (1 x N-1): the scheme over each interval, mapaccum
+        over them."""
+        m, q = self.substeps, self.spacing
         x = ca.SX.sym("x", 2)
-        row = ca.SX.sym("row", 1 + 2 * (2 * m + 1))
+        row = ca.SX.sym("row", 1 + 2 * (q * m + 1))
         p = ca.SX.sym("p", len(PARAMETERS))
         tau_c, theta_g, v_s, I_track, _, _, phi_well = (p[k] for k in range(len(PARAMETERS)))
         well = GravityWell(
@@ -148,14 +164,14 @@ class RecordingModel:
         )
         rates = body_rates(Environment(SmoothCoulomb(tau_c, v_s), well), p)
         h = row[0] / m
-        inertia, momentum = row[1 : 2 * m + 2], row[2 * m + 2 :]
+        inertia, momentum = row[1 : q * m + 2], row[q * m + 2 :]
 
         def substep(first):
-            """The rhs of substep k, whose stages at fractions 0, 1/2, 1 are the recorded stages
-            first, first + 1, first + 2; (phi, L) only, the quadratures Phi, Lambda left out."""
+            """The rhs of substep k, whose stage at fraction f is the tabulated stage
+            first + q f; (phi, L) only, the quadratures Phi, Lambda left out."""
 
             def rhs(state, fraction):
-                stage = first + round(2 * fraction)
+                stage = first + round(q * fraction)
                 terms = ca.vertcat(inertia[stage] + I_track, momentum[stage])
                 return rates(ca.vertcat(state, 0, 0), terms, p)[:2]
 
@@ -163,7 +179,7 @@ class RecordingModel:
 
         state = x
         for k in range(m):
-            state = fixed_step(substep(2 * k), state, h, "rk4")
+            state = self.scheme.step(substep(q * k), state, h)
         interval = ca.Function("interval", [x, row, p], [state], {"cse": True})
         intervals = self.t.size - 1
         march = interval.mapaccum("record", intervals)
@@ -329,6 +345,7 @@ def fit_trajectory(
     confidence: float = 0.95,
     max_iterations: int = 50,
     tolerance: float = 1e-8,
+    method: str = DEFAULT_SCHEME,
 ) -> TrajectoryFit:
     """Fit ``fit`` (names from :data:`PARAMETERS`) to a recorded phi(t) by least squares.
 
@@ -362,6 +379,8 @@ def fit_trajectory(
         Starting values of the fitted parameters and values of the held ones.
     v_s : float
         The smoothing speed, rad/s, held unless fitted.
+    method : str
+        The fixed-step scheme of the model's integration (:mod:`curvedswim.dynamics.schemes`).
 
     Returns
     -------
@@ -378,7 +397,7 @@ def fit_trajectory(
         raise IdentificationError(
             f"fit must name distinct parameters from {', '.join(PARAMETERS)}, not {fit}"
         )
-    model = RecordingModel(numeric, recording, max_dt, gravity_law, gravity)
+    model = RecordingModel(numeric, recording, max_dt, gravity_law, gravity, method)
     start = {"v_s": v_s, **(initial or {})}
     values = dict(zip(PARAMETERS, model.vector(start)))
     problem = model.feasible(values)

@@ -25,7 +25,7 @@ import numpy as np
 if TYPE_CHECKING:
     import sympy as sp
 
-    from .layout import Layout
+    from .layout_schema import Layout
 
 __all__ = [
     "check_on_surface",

@@ -1,5 +1,6 @@
-"""The parser of layout files: one TOML table into a :class:`~curvedswim.model.layout.Layout`,
-raising a :class:`~curvedswim.model.layout.LayoutError` on the first problem (see docs/layouts.md).
+"""The parser of layout files: one TOML table into a
+:class:`~curvedswim.model.layout_schema.Layout`, raising a
+:class:`~curvedswim.model.layout_schema.LayoutError` on the first problem (see docs/layouts.md).
 
 :func:`curvedswim.model.layout.load_layout` uses it: ``Parser.parsed()`` parses and checks every key
 and expression (load_layout then runs :func:`~curvedswim.model.layout_box.check_on_surface`), and
@@ -23,7 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .layout import (
+from .layout_schema import (
     BODY_KEYS,
     FUNCTION_NAMES,
     MASS_KEYS,
@@ -335,7 +336,7 @@ class Parser:
         parameter_symbols = set(values)
         if surface.kind == "revolution":
             self.check_coordinate_name(surface, set(values), shape)
-            profile_curve(surface, parameter_symbols, self.source)
+            curve = profile_curve(surface, parameter_symbols, self.source)
         all_symbols = parameter_symbols | {variable.symbol for variable in shape}
 
         masses = self.items(table["mass"], "mass")
@@ -360,7 +361,7 @@ class Parser:
         if surface.kind == "revolution":  # masses and bodies given as numbers add parameters
             self.check_coordinate_name(surface, set(values), shape)
 
-        return Layout(
+        layout = Layout(
             name=name,
             description=description,
             motion=motion,
@@ -371,7 +372,10 @@ class Parser:
             bodies=tuple(bodies),
             values=values,
             source=self.source,
+            profile_curve=curve if surface.kind == "revolution" else None,
         )
+        check_continuous(layout)
+        return layout
 
     def check_derivation_size(self, point_masses):
         """Refuse masses whose coordinates, each within the limits of one expression, would
@@ -718,3 +722,44 @@ def derivation_terms(masses, coordinates_of) -> tuple[float, str]:
 
 def _kind_of(coordinate: str) -> str:
     return next(kind for kind, pair in SURFACE_COORDINATES.items() if coordinate in pair)
+
+
+def check_continuous(layout: Layout):
+    """Refuse a point mass whose position jumps as the shape changes: ``sign`` of an expression in
+    the shape variables in its coordinates, or of the profile coordinate in a surface of
+    revolution's profile.  A jump has no velocity, so no momentum coupling A(s) exists across
+    it; Abs, Min and Max are continuous and are allowed (their kinks are a set of measure zero,
+    see :mod:`curvedswim.model.real_functions`).  LayoutError names the mass and the key."""
+    import sympy as sp
+
+    from .expressions import shorten
+
+    def first_jump(expr, variables):
+        for node in sp.preorder_traversal(expr):
+            if isinstance(node, sp.sign) and node.args[0].free_symbols & variables:
+                return node
+        return None
+
+    def refuse(key, node, what):
+        raise layout.error(
+            key,
+            f"sign({shorten(str(node.args[0]))}) jumps where its argument changes sign, so "
+            f"{what} would jump and could have no velocity there: a position must be "
+            "continuous in the shape; write it with Abs, Min, Max or a smooth function",
+        )
+
+    shape = set(layout.shape_symbols)
+    for index, mass in enumerate(layout.masses):
+        for key, expr in mass.coordinates.items():
+            components = list(expr) if key == "position" else [expr]
+            for axis, component in enumerate(components):
+                node = first_jump(component, shape)
+                if node is not None:
+                    where = f"{key}[{axis}]" if key == "position" else key
+                    refuse(f"mass[{index}] ({mass.name}).{where}", node, "the mass")
+    if layout.surface.kind == "revolution":
+        u, rho, z = layout.profile_curve
+        for key, expr in (("rho", rho), ("z", z)):
+            node = first_jump(expr, {u})
+            if node is not None:
+                refuse(f"surface.{key}", node, "the profile, and a mass moving along it,")

@@ -275,7 +275,7 @@ def _mass_moment(model, s, symbols) -> tuple:
     """(mass_moment, None), the CasADi function s -> (M_x, M_y) (kg m) of the model's tilt
     well, or (None, (key, problem)) when a body with a mass has no centre."""
     from .codegen import to_casadi
-    from .layout import LayoutError
+    from .layout_schema import LayoutError
 
     try:
         M_x, M_y = model.well.mass_moment

@@ -15,7 +15,7 @@ A continuous function with kinks (Abs, Min, Max of the shape) is a valid positio
 exists almost everywhere, and the curvature of -A/I has no part concentrated on a kink (the
 jump of A_j across a kink g(s) = 0 is proportional to dg/ds_j, so the delta terms of
 d_i A_j - d_j A_i cancel).  ``sign`` of the shape makes a position jump; the layout loader
-refuses that (:func:`curvedswim.model.layout.check_continuous`).
+refuses that (:func:`curvedswim.model.layout_parser.check_continuous`).
 
 >>> import sympy as sp
 >>> b = sp.Symbol("b")

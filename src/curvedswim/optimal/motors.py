@@ -9,11 +9,15 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .problem import OptimizationError
+from ..errors import CurvedswimError
 
-__all__ = ["KEYS", "limits_summary", "motor_limits", "parse_limits"]
+__all__ = ["KEYS", "MotorLimitError", "limits_summary", "motor_limits", "parse_limits"]
 
 KEYS = ("v_max", "a_max")
+
+
+class MotorLimitError(CurvedswimError):
+    """A motor limit that cannot be used (GaitProblem raises it as its OptimizationError)."""
 
 
 def motor_limits(layout, key: str, value) -> np.ndarray:
@@ -23,7 +27,7 @@ def motor_limits(layout, key: str, value) -> np.ndarray:
     one number (every motor), a mapping name -> number (the named motors; the others keep the
     layout's own) or a sequence of n numbers in the layout's order; inf: no limit.  Anything
     else, a name that is not a shape variable of the layout, or a limit that is not positive,
-    raises :class:`OptimizationError` naming it.
+    raises :class:`MotorLimitError` naming it.
 
     >>> from curvedswim.model.layout import load_layout
     >>> motor_limits(load_layout("paper2022"), "v_max", {"theta_v": 0.2}).tolist()
@@ -36,7 +40,7 @@ def motor_limits(layout, key: str, value) -> np.ndarray:
     if isinstance(value, Mapping):
         unknown = [name for name in value if name not in names]
         if unknown:
-            raise OptimizationError(
+            raise MotorLimitError(
                 f"{key} names {', '.join(map(str, unknown))}, not a shape variable of "
                 f"{layout.name} (its variables: {', '.join(names)})"
             )
@@ -46,7 +50,7 @@ def motor_limits(layout, key: str, value) -> np.ndarray:
     if isinstance(value, (int, float, np.number)) and not isinstance(value, bool):
         return np.full(len(names), _positive(key, value, ""))
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != len(names):
-        raise OptimizationError(
+        raise MotorLimitError(
             f"{key} must be a number, a mapping of shape variables to numbers or {len(names)} "
             f"numbers ({', '.join(names)}), not {value!r}"
         )
@@ -59,9 +63,9 @@ def _positive(key: str, value, where: str) -> float:
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise OptimizationError(f"{key}{where} must be a positive number, not {value!r}") from None
+        raise MotorLimitError(f"{key}{where} must be a positive number, not {value!r}") from None
     if not number > 0:  # NaN too
-        raise OptimizationError(f"{key}{where} must be positive, not {value}")
+        raise MotorLimitError(f"{key}{where} must be positive, not {value}")
     return number
 
 

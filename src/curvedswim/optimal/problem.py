@@ -10,8 +10,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..scenario import PAPER_PERIOD, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
+from ..paper import PAPER_PERIOD, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
+from .motors import MotorLimitError, limits_summary, motor_limits
 from .transcriptions import METHODS, quadratic
+from ..errors import CurvedswimError
 
 __all__ = [
     "IPOPT_OPTIONS",
@@ -25,6 +27,8 @@ __all__ = [
 ]
 
 OBJECTIVES = ("displacement", "speed", "plateau", "dynamic", "reach")
+# the frictions the plateau and dynamic objectives solve (coulomb: smoothed, re-evaluated sharp)
+NLP_FRICTIONS = ("smooth", "coulomb", "viscous")
 SMALLEST_LOOP = 1e-3  # of the shape box: a loop that the motor limits keep smaller is refused
 SAMPLES_PER_INTERVAL = 4  # of the saved gait: a spline through these stays on the optimum's path
 MAX_INTERVALS = (
@@ -32,7 +36,7 @@ MAX_INTERVALS = (
 )
 
 
-class OptimizationError(ValueError):
+class OptimizationError(CurvedswimError):
     """A request that cannot be solved, or a solve that failed (with IPOPT's status)."""
 
 
@@ -99,10 +103,16 @@ class GaitProblem:
         Hold the loop to a single turn about the centre of the wanted curvature (two shape
         variables), or, with more, its projection onto one plane to a single turn about the
         loop's centre (:mod:`curvedswim.optimal.loops`).
-    tau_c, v_s, theta_g : float
-        The environment of the ``dynamic`` and ``plateau`` objectives: smoothed Coulomb
-        friction tau_c (kg m^2/s^2) with smoothing speed v_s (rad/s), and (``plateau``)
-        the gravity well's tilt theta_g (rad; the small-angle well -tau_g phi).
+    friction, tau_c, v_s, eta, theta_g, gravity_law : str, float
+        The environment of the ``dynamic`` and ``plateau`` objectives, the Scenario's fields of
+        the same names (:meth:`scenario`; what ``simulate`` and ``steady`` are given):
+        ``friction`` smooth (the atan law of tau_c (kg m^2/s^2) and v_s (rad/s)), coulomb (the
+        sharp law: the NLP solves the smoothed one, and the optimum is re-evaluated on the
+        sharp law's orbit) or viscous (eta, kg m^2/s; added to a Coulomb law when non-zero);
+        and (``plateau``) the well of tilt theta_g (rad) under ``gravity_law``
+        (``small_angle``, ``full`` or ``layout``; :mod:`curvedswim.dynamics.environment`).
+    scheme : str
+        The fixed-step scheme of the objectives' orbits and of the re-simulation (``rk4``).
     max_iterations : int
         IPOPT's iteration limit.
     regularization : float
@@ -148,6 +158,10 @@ class GaitProblem:
     tau_c: float = PAPER_TAU_C
     v_s: float = PAPER_V_S
     theta_g: float = PAPER_THETA_G
+    friction: str = "smooth"
+    eta: float = 0.0
+    gravity_law: str = "small_angle"
+    scheme: str = "rk4"
     max_iterations: int = 3000
     regularization: float = 1e-8
     margin: float = 1e-4
@@ -155,6 +169,65 @@ class GaitProblem:
     target: float = 0.05
     initial_turns: int = 1
     saved_limits: bool = False
+
+    def scenario(self):
+        """The Scenario of this problem's environment (friction, tau_c, v_s, eta, theta_g,
+        gravity_law), from which :meth:`environment` is built as ``simulate`` builds it."""
+        from ..scenario import Scenario
+
+        return Scenario(
+            friction=self.friction,
+            tau_c=self.tau_c,
+            v_s=self.v_s,
+            eta=self.eta,
+            theta_g=self.theta_g,
+            gravity_law=self.gravity_law,
+            method=self.scheme,
+        )
+
+    def environment(self, numeric, well: bool = True):
+        """The Environment ``simulate`` and ``steady`` use for this problem on ``numeric``
+        (:meth:`curvedswim.scenario.Scenario.build_environment`); without the well if not
+        ``well`` (the dynamic objective's, and the plateau's criterion of the ratchet)."""
+        from ..dynamics.environment import Environment
+
+        environment = self.scenario().build_environment(numeric)
+        return environment if well else Environment(environment.friction)
+
+    def nlp_environment(self, numeric, well: bool = True):
+        """:meth:`environment` as the NLP solves it: a sharp Coulomb part replaced by the
+        smoothed law of the same tau_c and v_s (an NLP needs a differentiable law)."""
+        from ..dynamics.environment import Environment, SmoothCoulomb
+
+        environment = self.environment(numeric, well)
+        tau_c, smooth = environment.split()
+        if not tau_c:
+            return environment
+        friction = SmoothCoulomb(tau_c, self.v_s)
+        if smooth.friction is not None:
+            friction = friction + smooth.friction
+        return Environment(friction, environment.potential)
+
+    @property
+    def sharp(self) -> bool:
+        """Does the problem's friction have a sharp Coulomb part (solved smoothed)?"""
+        return self.friction == "coulomb"
+
+    def environment_summary(self) -> dict | None:
+        """The world the optimum was solved in, for the summary (None: force-free)."""
+        if self.objective not in ("plateau", "dynamic"):
+            return None
+        summary = {
+            "friction": self.friction,
+            "solved_with": "smooth" if self.sharp else self.friction,
+            "tau_c": self.tau_c,
+            "v_s": self.v_s,
+            "eta": self.eta,
+            "scheme": self.scheme,
+        }
+        if self.objective == "plateau":
+            summary.update(gravity_law=self.gravity_law, theta_g=self.theta_g)
+        return summary
 
     @property
     def period_is_free(self) -> bool:
@@ -164,9 +237,13 @@ class GaitProblem:
     def motor_limits(self, layout) -> tuple[np.ndarray, np.ndarray]:
         """(v_max (n,) in rad/s, a_max (n,) in rad/s^2): the limit of each of ``layout``'s
         motors, inf where none (OptimizationError for a limit that cannot be used)."""
-        from .motors import motor_limits
-
-        return motor_limits(layout, "v_max", self.v_max), motor_limits(layout, "a_max", self.a_max)
+        try:
+            return (
+                motor_limits(layout, "v_max", self.v_max),
+                motor_limits(layout, "a_max", self.a_max),
+            )
+        except MotorLimitError as problem:
+            raise OptimizationError(str(problem)) from None
 
     def validate(self, layout):
         """Refuse (:class:`OptimizationError`) what cannot be solved on ``layout``, before any
@@ -253,14 +330,30 @@ class GaitProblem:
         return low, high
 
     def _validate_environment(self):
+        from ..dynamics.environment import GRAVITY_LAWS
+
         if self.objective in ("plateau", "dynamic"):
-            for name in ("tau_c", "v_s"):
+            if self.friction not in NLP_FRICTIONS:
+                raise OptimizationError(
+                    f"the {self.objective} objective needs a friction that dissipates, one of "
+                    f"{', '.join(NLP_FRICTIONS)}, not {self.friction!r} (without friction no "
+                    "periodic orbit attracts)"
+                )
+            names = ("eta",) if self.friction == "viscous" else ("tau_c", "v_s")
+            for name in names:
                 value = getattr(self, name)
                 if not 0 < value < math.inf:
                     raise OptimizationError(
                         f"the {self.objective} objective needs a positive, finite {name}, "
                         f"not {value}"
                     )
+            if not 0 <= self.eta < math.inf:
+                raise OptimizationError(f"eta must be finite and not negative, not {self.eta}")
+        if self.gravity_law not in GRAVITY_LAWS:
+            raise OptimizationError(
+                f"the gravity law must be one of {', '.join(GRAVITY_LAWS)}, not "
+                f"{self.gravity_law!r}"
+            )
         if self.objective == "reach" and not (math.isfinite(self.target) and self.target != 0):
             raise OptimizationError(
                 f"the reach objective needs a finite, non-zero target, not {self.target}"
@@ -328,6 +421,9 @@ class OptimalGait:
     # report) and resimulate_s (the re-simulation; None: not re-simulated)
     setup_s: float | None = None
     resimulate_s: float | None = None
+    # why the optimum may not mean what it says (str each): outside its gravity law's range, no
+    # orbit of the sharp law (solve.law_range_warnings, the re-simulation)
+    warnings: list = field(default_factory=list)
 
     @property
     def times(self) -> np.ndarray:
@@ -370,6 +466,8 @@ class OptimalGait:
             "projection_bounds": self.projection_bounds,
             "winding": self.winding,
             "saved_limits": self._saved_summary(),
+            "environment": self.problem.environment_summary(),
+            "warnings": list(self.warnings),
         }
 
     def _saved_summary(self) -> dict | None:
@@ -384,8 +482,6 @@ class OptimalGait:
         return summary
 
     def _limits_summary(self) -> dict:
-        from .motors import limits_summary
-
         if self.v_max is None or self.a_max is None:  # a result built by hand: the problem's
             n = len(self.names)
             v_max, a_max = (

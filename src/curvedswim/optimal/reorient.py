@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 from ..dynamics import so3
-from ..scenario import PAPER_PERIOD
+from ..paper import PAPER_PERIOD
 from .problem import MAX_INTERVALS, OptimizationError, path_samples, run_ipopt
 from .transcriptions import Shooting, quadratic
 
@@ -296,7 +296,7 @@ def check_reachable(model, target):
     * Zero curvature F_ij = d_i A_j - d_j A_i + A_i x A_j everywhere (or fewer than two shape
       variables): the connection is flat and every closed path's holonomy is the identity.
     """
-    from ..model.layout import shape_samples
+    from ..model.layout_box import shape_samples
 
     layout, n = model.layout, model.n
     samples = shape_samples(layout)

@@ -34,6 +34,7 @@ import numpy as np
 from ..scenario import SWEEPABLE_GAIT, Scenario
 from .period_map import period_map, steps_per_period
 from .steady import SteadyStateError, has_well, solve_orbit, turning_model
+from ..errors import CurvedswimError
 
 __all__ = [
     "CONTINUABLE",
@@ -52,7 +53,7 @@ JUMP_FACTOR = 10.0  # a correction this many times the last step's move is a jum
 JUMP_FLOOR = 1e-6  # rad: corrections below this are never jumps (the predictor's own error)
 
 
-class ContinuationError(ValueError):
+class ContinuationError(CurvedswimError):
     """A parameter an orbit cannot be followed along, or values that cannot be used."""
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from ..dynamics.body import body_rates, gait_terms
 from ..store.compile_cache import compiled_once
 from ..limits import check_size
+from ..dynamics.schemes import DEFAULT_DT, DEFAULT_SCHEME
 from ..dynamics.simulate import grid_step
 
 __all__ = [
@@ -92,8 +93,8 @@ def period_map(
     shape_path,
     environment,
     period,
-    dt: float = 0.01,
-    method: str = "rk4",
+    dt: float = DEFAULT_DT,
+    method: str = DEFAULT_SCHEME,
     parameters=None,
     compile: bool = False,
     steps: int | None = None,
@@ -114,7 +115,9 @@ def period_map(
         largest T sets the steps.
     dt : float
         The largest step (s): a period is ``steps_per_period(T, dt)`` steps.
-    method : {"rk4", "euler"}
+    method : str
+        A fixed-step scheme of :data:`curvedswim.dynamics.schemes.SCHEMES` (SchemeError for
+        another name, or ``adaptive``).
     parameters : SX column, optional
         The symbols left open, set by ``p`` at every call.
     compile : bool

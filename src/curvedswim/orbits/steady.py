@@ -47,8 +47,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..gaits import Sequence
+from ..dynamics.schemes import DEFAULT_DT, DEFAULT_SCHEME
 from ..store.memo import memoized
 from .period_map import MULTIPLIER_ACCURACY, PeriodMap, answer, period_map, steps_per_period
+from ..errors import CurvedswimError
 
 __all__ = [
     "PeriodicOrbit",
@@ -70,7 +72,7 @@ FAMILY_STEP = 1e-4  # rad: a neighbour that repeats too makes the orbit one of a
 NEAR = 1e-7  # rad: within this of the orbit dP is evaluated once more, for Newton's last steps
 
 
-class SteadyStateError(ValueError):
+class SteadyStateError(CurvedswimError):
     """No attracting periodic orbit: a well without dissipation, no friction and no well, a
     gait that is not periodic, an orbit that repels, or Newton that does not converge."""
 
@@ -201,8 +203,8 @@ def periodic_orbit(
     gait,
     environment,
     *,
-    method: str = "rk4",
-    dt: float = 0.01,
+    method: str = DEFAULT_SCHEME,
+    dt: float = DEFAULT_DT,
     start=None,
     compile: bool = False,
     require_stable: bool = True,
@@ -268,8 +270,8 @@ def solve_orbit(
     gait,
     environment,
     *,
-    method="rk4",
-    dt=0.01,
+    method=DEFAULT_SCHEME,
+    dt=DEFAULT_DT,
     start=None,
     compile=False,
     require_stable=True,

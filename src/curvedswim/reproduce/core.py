@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..dynamics.environment import Environment
+from ..dynamics.schemes import DEFAULT_DT
 from ..files import write_atomic
 from ..scenario import Scenario
 from ..swimmer import Swimmer
@@ -28,7 +29,7 @@ from ..swimmer import Swimmer
 __all__ = ["DPI", "DT", "PHASES_DEG", "Reproduction", "clipped_texts"]
 
 DPI = 130  # the PNGs' resolution; figures are laid out and checked at it
-DT = 0.01  # s, RK4
+DT = DEFAULT_DT  # s, RK4's default step
 PHASES_DEG = (-150, -120, -90, -60, -30, 30, 60, 90, 120, 150)
 SOURCES = ("formula", "simulation", "orbit", "fit", "averaged law", "timing")
 

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 from ..limits import check_size
 
 from ..scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
-from .sweep import COLUMNS, STEADY_COLUMNS, SweepError, table_header
+from .sweep import COLUMNS, STEADY_COLUMNS, SweepError, parameter_unit, table_header
 
 __all__ = [
     "Chunk",
@@ -55,14 +55,6 @@ __all__ = [
     "result_columns",
 ]
 
-UNITS = {  # of the swept parameters, for the axes
-    "tau_c": "kg m$^2$/s$^2$",
-    "v_s": "rad/s",
-    "eta": "kg m$^2$/s",
-    "phase_offset_deg": "deg",
-    "period": "s",
-    "L0": "kg m$^2$/s",
-}
 CHUNK_POINTS = 256  # points per chunk at most: a chunk's fixed cost < 5 % (docs/scaling.md)
 
 
@@ -257,8 +249,8 @@ def plot_grid(grid: Grid, rows: list, path, scenario: Scenario | None = None, st
                 table[i, x_values.index(float(row[first]))] = float(row[column])
             image = axis.pcolormesh(x_values, y_values, table, shading="nearest", cmap="viridis")
         figure.colorbar(image, ax=axis, label=label)
-        axis.set_xlabel(f"{first} ({UNITS.get(first, 'rad')})")
-        axis.set_ylabel(f"{second} ({UNITS.get(second, 'rad')})")
+        axis.set_xlabel(f"{first} ({parameter_unit(first)})")
+        axis.set_ylabel(f"{second} ({parameter_unit(second)})")
         for values, scale, side in (
             (x_values, axis.set_xscale, axis.xaxis),
             (y_values, axis.set_yscale, axis.yaxis),

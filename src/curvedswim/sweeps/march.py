@@ -29,7 +29,7 @@ import numpy as np
 from ..dynamics.body import body_rates, gait_terms
 from ..dynamics.march import March, compiled_march, uniform_grid
 from ..scenario import SWEEPABLE_GAIT
-from ..dynamics.schemes import fixed_step
+from ..dynamics.schemes import fixed_step, scheme
 from ..dynamics.simulate import (
     SimulationError,
     fastest_rates,
@@ -87,17 +87,10 @@ class SweepMarch:
         return samples.reshape(count, 5, groups * lanes)[:, :, :runs]
 
 
-def _stage_fractions(method: str) -> list:
-    """The scheme's stage times t + f dt as the fractions f, in the order it first asks."""
-    fractions = []
-    fixed_step(lambda state, f: fractions.append(f) or state, ca.SX.sym("x"), 1.0, method)
-    return list(dict.fromkeys(fractions))
-
-
 def _stage_offsets(method: str) -> tuple[int, tuple]:
     """(spacing, offsets): the stage times as whole multiples of dt / spacing after the step's
-    start, in the order of :func:`_stage_fractions`."""
-    fractions = _stage_fractions(method)
+    start, in the order of the scheme's :attr:`~curvedswim.dynamics.schemes.Scheme.fractions`."""
+    fractions = scheme(method).fractions
     spacing = math.lcm(*(Fraction(f).limit_denominator(1000).denominator for f in fractions))
     return spacing, tuple(round(f * spacing) for f in fractions)
 
@@ -129,8 +122,9 @@ def _lane_step(rates, dt: float, method: str, lanes: int, parameters: int) -> ca
     ``rates`` takes four, at each stage time, shared."""
     X, p = ca.SX.sym("X", 5 * lanes), ca.SX.sym("p", parameters * lanes)
     width = rates.size1_in(1)  # gait terms per stage time
-    g = ca.SX.sym("g", width * len(_stage_fractions(method)))
-    fractions = {f: i for i, f in enumerate(_stage_fractions(method))}  # f -> rows of g
+    stages = scheme(method).fractions
+    g = ca.SX.sym("g", width * len(stages))
+    fractions = {f: i for i, f in enumerate(stages)}  # f -> rows of g
     out = []
     for lane in range(lanes):
         state, values = X[5 * lane : 5 * lane + 5], p[parameters * lane : parameters * (lane + 1)]
@@ -183,7 +177,7 @@ def sweep_march(numeric, scenario, parameter: str, gaits: dict, output_dt: float
 
 
 def checked_runs(scenario, parameter: str, values, layout, numeric) -> list:
-    """The numeric gait of every value (GaitError, EnvironmentError or SimulationError for a
+    """The numeric gait of every value (GaitError, EnvironmentSettingError or SimulationError for a
     value that cannot run, naming the value); the gait is built once when it does not depend
     on the parameter, and every value's fastest rate comes from one symbolic slope function."""
     symbol = ca.MX.sym(parameter)

@@ -55,7 +55,6 @@ from .sweep import BATCH_SECONDS, MAXIMUM_BATCH, STEADY_COLUMNS, SweepError
 __all__ = [
     "STEADY_COLUMNS",
     "SteadyBatches",
-    "check_row",
     "check_steady_sweep",
     "prepared",
     "reasons",
@@ -89,21 +88,6 @@ def prepared(header: dict, parameter: str, scenario, layout) -> tuple:
         return header, None, None
     period = float(scenario.build_gait(layout).period)
     return header, steps_per_period(period, scenario.dt), period
-
-
-def check_row(row: dict, refuse):
-    """``refuse(column, problem)`` (it raises) where the cells of a steady row, numbers already
-    checked, contradict each other: an attracting orbit has floquet_max < 1 and a finite L_ss;
-    without one phi_ss and L_ss are nan."""
-    if row["steady_converged"] == "True":
-        if not float(row["floquet_max"]) < 1:
-            refuse("floquet_max", "is not below 1, but steady_converged says the orbit attracts")
-        if not math.isfinite(float(row["L_ss"])):
-            refuse("L_ss", "is not finite, but steady_converged says an orbit attracts")
-        return
-    for column in ("phi_ss", "L_ss"):
-        if not math.isnan(float(row[column])):
-            refuse(column, "is a number, but steady_converged says no orbit attracts (nan)")
 
 
 class SteadyBatches:

@@ -45,8 +45,11 @@ from .. import __version__
 from ..files import new_figure, read_regular, save_figure, write_atomic
 from ..limits import limit
 from ..scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
+from ..dynamics.schemes import fixed_step_schemes
+from ..dynamics.environment import environment_parameters
 from ..dynamics.simulate import fixed_step_grid, steady_state
 from .march import checked_runs, sweep_march
+from ..errors import CurvedswimError
 
 __all__ = [
     "COLUMNS",
@@ -81,7 +84,7 @@ BATCH_SECONDS = 5.0  # aim of one batch: what Ctrl-C may lose, and how often the
 MAXIMUM_BATCH = 1000  # runs: bounds the samples held in memory (~60 kB a run at t_end = 1000 s)
 
 
-class SweepError(ValueError):
+class SweepError(CurvedswimError):
     """A sweep that cannot run: a parameter that cannot be swept, bad values, a table
     that belongs to another sweep or that another sweep is writing."""
 
@@ -354,9 +357,22 @@ def check_cells(where: str, row: dict, steps, t_end, steady: bool = False):
     if t_end is not None and float(row["t_end"]) != t_end:
         refuse("t_end", f"s, but this sweep{end} {t_end!r} s")
     if steady:
-        from .steady import check_row
+        check_steady_row(row, refuse)
 
-        check_row(row, refuse)
+
+def check_steady_row(row: dict, refuse):
+    """``refuse(column, problem)`` (it raises) where the cells of a steady row, numbers already
+    checked, contradict each other: an attracting orbit has floquet_max < 1 and a finite L_ss;
+    without one phi_ss and L_ss are nan."""
+    if row["steady_converged"] == "True":
+        if not float(row["floquet_max"]) < 1:
+            refuse("floquet_max", "is not below 1, but steady_converged says the orbit attracts")
+        if not math.isfinite(float(row["L_ss"])):
+            refuse("L_ss", "is not finite, but steady_converged says an orbit attracts")
+        return
+    for column in ("phi_ss", "L_ss"):
+        if not math.isnan(float(row[column])):
+            refuse(column, "is a number, but steady_converged says no orbit attracts (nan)")
 
 
 def write_table(path: Path, header: dict, rows: list, columns: tuple | None = None):
@@ -435,9 +451,10 @@ def run_sweep(
             f"only the sinusoid's parameters can be swept; {parameter} of the gait "
             f"{scenario.gait!r} cannot"
         )
-    if scenario.method not in ("euler", "rk4"):
+    if scenario.method not in fixed_step_schemes():
         raise SweepError(
-            f"a sweep runs a fixed-step method (euler or rk4), not {scenario.method!r}"
+            f"a sweep runs a fixed-step method ({', '.join(fixed_step_schemes())}), "
+            f"not {scenario.method!r}"
         )
     if scenario.friction == "coulomb" and not steady:
         raise SweepError("a transient sweep runs smooth laws; for sharp Coulomb give --steady")
@@ -634,6 +651,18 @@ def progress_bar(total: int, parameter: str, enabled: bool, unit: str = "run"):
     return tqdm(total=total, desc=f"sweep {parameter}", unit=unit, leave=False)
 
 
+# The units of the swept numbers that are not a law's (those come from the law registries).
+OTHER_UNITS = {"phase_offset_deg": "deg", "period": "s", "phi0": "rad", "L0": "kg m$^2$/s"}
+
+
+def parameter_unit(name: str) -> str:
+    """The unit of a swept parameter for a figure's axis, in mathtext: an environment
+    number's from its law's registry (``Parameter.unit_mathtext``), else OTHER_UNITS (rad
+    for the amplitudes and the centre)."""
+    parameter = environment_parameters().get(name)
+    return parameter.unit_mathtext if parameter else OTHER_UNITS.get(name, "rad")
+
+
 def plot_sweep(result: SweepResult, path, scenario: Scenario | None = None):
     """phi_ss and L_ss against the swept parameter, written atomically."""
     values = result.column("value")
@@ -653,17 +682,7 @@ def plot_sweep(result: SweepResult, path, scenario: Scenario | None = None):
         axis.set_ylabel(label)
         axis.axhline(0, color="0.85", lw=0.8)
         axis.legend(loc="best")
-    unit = {
-        "tau_c": "kg m$^2$/s$^2$",
-        "v_s": "rad/s",
-        "eta": "kg m$^2$/s",
-        "theta_g": "rad",
-        "phase_offset_deg": "deg",
-        "period": "s",
-        "phi0": "rad",
-        "L0": "kg m$^2$/s",
-    }.get(result.parameter, "rad")
-    lower.set_xlabel(f"{result.parameter} ({unit})")
+    lower.set_xlabel(f"{result.parameter} ({parameter_unit(result.parameter)})")
     if len(values) > 2 and values.min() > 0 and values.max() / values.min() > 50:
         lower.set_xscale("log")
     if scenario is not None:

@@ -32,6 +32,7 @@ import numpy as np
 
 from ..dynamics.environment import Coulomb, Environment, FrictionSum, GravityWell, SmoothCoulomb
 from ..gaits import Sequence
+from ..errors import CurvedswimError
 
 __all__ = ["Assumption", "Theory", "TheoryError", "AveragedTrajectory"]
 
@@ -86,7 +87,7 @@ def _gait_terms(numeric, gait, t: np.ndarray) -> tuple:
     return values[0].copy(), values[1].copy(), values[2].copy()
 
 
-class TheoryError(ValueError):
+class TheoryError(CurvedswimError):
     """A gait or environment the averaged theory cannot describe."""
 
 

@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from ..limits import check_size
+from ..dynamics.schemes import DEFAULT_DT, DEFAULT_SCHEME
 from .scene import (  # the figure, re-exported: the public names of animations
     DPI,
     AnimatedRun,
@@ -89,7 +90,7 @@ MAX_DEFAULT_FRAMES = 400  # a long run (a Sequence) is shown coarser rather than
 def _numeric(model):
     """The NumericModel of a Swimmer (its ``numeric``), a NumericModel (itself), a ShapeDynamics
     (the model of that object), or a Layout, a layout name or path (``Swimmer.from_layout``)."""
-    from ..model.layout import Layout
+    from ..model.layout_schema import Layout
     from ..model.numeric import NumericModel
     from ..swimmer import Swimmer as Robot
     from ..swimmer import SwimmerError
@@ -116,8 +117,8 @@ def prepare(
     environment=None,
     t_end: float | None = None,
     *,
-    method: str = "rk4",
-    dt: float = 0.01,
+    method: str = DEFAULT_SCHEME,
+    dt: float = DEFAULT_DT,
     phi0: float = 0.0,
     L0: float = 0.0,
     label: str | None = None,
@@ -269,8 +270,8 @@ def animate(
     *,
     compare=None,
     frames_per_cycle: int = FRAMES_PER_CYCLE,
-    method: str = "rk4",
-    dt: float = 0.01,
+    method: str = DEFAULT_SCHEME,
+    dt: float = DEFAULT_DT,
     phi0: float = 0.0,
     L0: float = 0.0,
     dpi: int = DPI,
@@ -315,8 +316,8 @@ def animate_scenario(
     *,
     frames_per_cycle: int = FRAMES_PER_CYCLE,
     cylinder: str = "cylinder2022",
-    method: str = "rk4",
-    dt: float = 0.01,
+    method: str = DEFAULT_SCHEME,
+    dt: float = DEFAULT_DT,
     dpi: int = DPI,
     curvature: bool = True,
 ) -> Path:

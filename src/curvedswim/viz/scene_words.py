@@ -1,5 +1,6 @@
-"""The words of an animation's frame: the environment in one line of mathtext, parameters
-as numbers with mathtext powers of ten, shape-variable names as symbols."""
+"""The words of an animation's frame: the environment in one line of mathtext (each law's
+own words, from its registry), parameters as numbers with mathtext powers of ten,
+shape-variable names as symbols."""
 
 from __future__ import annotations
 
@@ -35,27 +36,9 @@ TORQUE_UNIT = r"kg m$^2$/s$^2$"
 
 
 def _friction_words(law) -> list:
-    """The friction law ``law`` in words and mathtext, one entry per part of a sum."""
-    from ..dynamics.environment import Coulomb, FrictionSum, SmoothCoulomb, Tabulated, Viscous
-
-    if law is None:
-        return []
-    if isinstance(law, FrictionSum):
-        return [words for part in law.laws for words in _friction_words(part)]
-    if isinstance(law, SmoothCoulomb):
-        return [
-            rf"smoothed Coulomb friction $\tau_C$ = {short_number(law.tau_c)} {TORQUE_UNIT} "
-            rf"($v_s$ = {short_number(law.v_s)} rad/s)"
-        ]
-    if isinstance(law, Coulomb):
-        return [
-            rf"Coulomb friction (stick-slip) $\tau_C$ = {short_number(law.tau_c)} {TORQUE_UNIT}"
-        ]
-    if isinstance(law, Viscous):
-        return [rf"viscous friction $\eta$ = {short_number(law.eta)} kg m$^2$/s"]
-    if isinstance(law, Tabulated):
-        return [f"tabulated friction ({len(law.velocities)} rows)"]
-    return [f"friction {type(law).__name__}"]
+    """The friction law ``law`` in words and mathtext, one entry per part of a sum: each law
+    says its own words (``FrictionLaw.figure_words``), with its parameters' symbols and units."""
+    return [] if law is None else law.figure_words(short_number)
 
 
 def describe_environment(environment) -> str:
@@ -73,8 +56,10 @@ def describe_environment(environment) -> str:
         return "no friction, no tilt (force-free)"
     parts = [" + ".join(friction) if friction else "no friction"]
     if tilted:
-        law = "" if getattr(well, "law", "small_angle") == "small_angle" else ", full sine law"
-        parts.append(rf"tilt $\theta_g$ = {short_number(theta_g)} rad (gravity well{law})")
+        from ..dynamics.environment import GRAVITY_LAWS
+
+        words = GRAVITY_LAWS[getattr(well, "law", "small_angle")].words
+        parts.append(rf"tilt $\theta_g$ = {short_number(theta_g)} rad ({words})")
     else:
         parts.append("no tilt")
     return ";  ".join(parts)

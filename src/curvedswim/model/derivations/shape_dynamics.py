@@ -13,7 +13,8 @@ import sympy as sp
 
 from ..codegen import latex_equations, python_module
 from ...files import safe_file_name
-from ..layout import Layout, load_layout, shipped_layouts
+from ..layout import load_layout, shipped_layouts
+from ..layout_schema import Layout
 from ..symbolic import ShapeDynamics
 
 DERIVATION = "derivations/shape_dynamics.py"

@@ -10,7 +10,7 @@ from functools import cached_property
 
 import sympy as sp
 
-from ..layout import Layout, PointMass
+from ..layout_schema import Layout, PointMass
 
 __all__ = ["LayoutModel", "mass_position", "rotation_z"]
 

@@ -32,7 +32,7 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
-from ..layout import Layout
+from ..layout_schema import Layout
 from ..layout_box import describe_point, evaluate_on_box, shape_samples
 from .kinematics import LayoutModel
 from .potential import LayoutWell

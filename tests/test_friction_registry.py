@@ -1,0 +1,231 @@
+"""A friction law is one class: a Stribeck-like law defined in this module, registered, runs
+through simulate (against scipy's solve_ivp of the formula written again here), steady (its
+orbit against a long simulation) and sweep (its new parameter sweepable), reaches the flags,
+the figures' words and the unit tables, and is unregistered afterwards.
+
+optimize is not covered here: its objectives build their own environment (another part of
+the redesign gives them the Scenario's), so a registered law does not reach them yet.
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from curvedswim.cli import main
+from curvedswim.cli.common import add_scenario_flags, scenario_from
+from curvedswim.dynamics.environment import (
+    FRICTION_LAWS,
+    STANDARD_GRAVITY,
+    TAU_C,
+    V_S,
+    EnvironmentSettingError,
+    FrictionLaw,
+    Parameter,
+    environment_parameters,
+    register_friction_law,
+)
+from curvedswim.scenario import FRICTIONS, SWEEPABLE, Scenario
+from curvedswim.swimmer import Swimmer
+
+TAU_S = Parameter(
+    "tau_s", "kg m^2/s^2", 0.0, "static (breakaway) torque", r"$\tau_S$", non_negative=True
+)
+V_ST = Parameter(
+    "v_st", "rad/s", 0.02, "Stribeck speed", r"$v_{St}$", sweepable=False, positive=True
+)
+
+
+@dataclass(frozen=True)
+class Stribeck(FrictionLaw):
+    """A smoothed Stribeck law: the torque falls from tau_s near rest to tau_c in motion."""
+
+    tau_c: float
+    tau_s: float
+    v_s: float
+    v_st: float
+
+    name = "stribeck"
+    parameters = (TAU_C, TAU_S, V_S, V_ST)  # tau_c and v_s shared with smooth: one unit each
+    formula_text = "-(tau_C + (tau_S - tau_C) exp(-(phi_dot/v_st)^2)) (2/pi) atan(phi_dot/v_s)"
+    words = "Stribeck friction {tau_c}, {tau_s}"
+
+    def formula(self, phi_dot, ops):
+        level = self.tau_c + (self.tau_s - self.tau_c) * ops.exp(-((phi_dot / self.v_st) ** 2))
+        return -level * (2 / ops.pi) * ops.atan(phi_dot / self.v_s)
+
+
+def stribeck_torque(phi_dot, tau_c, tau_s, v_s, v_st):
+    """The same law written again for the independent integration (kg m^2/s^2)."""
+    level = tau_c + (tau_s - tau_c) * math.exp(-((phi_dot / v_st) ** 2))
+    return -level * (2 / math.pi) * math.atan(phi_dot / v_s)
+
+
+TAU_S_VALUE = 6e-3  # kg m^2/s^2: breakaway 1.8 x the paper's tau_C
+
+
+@pytest.fixture
+def stribeck():
+    register_friction_law(Stribeck)
+    try:
+        yield Stribeck
+    finally:
+        FRICTION_LAWS.unregister("stribeck")
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return Swimmer.from_layout("paper2022")
+
+
+def test_the_law_is_a_choice_its_parameters_are_settings_and_it_leaves_no_trace(stribeck):
+    assert "stribeck" in FRICTIONS and "tau_s" in SWEEPABLE
+    assert "v_st" not in SWEEPABLE  # declared not sweepable
+    scenario = Scenario(friction="stribeck", tau_s=TAU_S_VALUE)
+    assert (scenario.tau_s, scenario.v_st, scenario.tau_c) == (TAU_S_VALUE, 0.02, 3.4e-3)
+    assert scenario.replace(tau_s=1e-3).tau_s == 1e-3
+    assert Scenario(**scenario.as_dict()) == scenario  # as a cluster worker rebuilds it
+    assert scenario != Scenario(friction="stribeck")
+    with pytest.raises(TypeError):
+        Scenario(tau_z=1.0)  # not a parameter of any law
+    FRICTION_LAWS.unregister("stribeck")
+    try:
+        assert "stribeck" not in FRICTIONS and "tau_s" not in SWEEPABLE
+        with pytest.raises(EnvironmentSettingError, match="smooth, coulomb, viscous, none"):
+            Scenario(friction="stribeck")
+    finally:
+        register_friction_law(Stribeck)
+
+
+def test_the_flags_are_made_from_the_registry(stribeck, capsys):
+    from curvedswim.cli.common import Parser
+
+    parser = Parser()
+    add_scenario_flags(parser, ("environment",))
+    options = parser.parse_args(["--friction", "stribeck", "--tau-s", "0.006", "--v-st", "0.05"])
+    assert scenario_from(options) == Scenario(friction="stribeck", tau_s=0.006, v_st=0.05)
+    text = " ".join(parser.format_help().split())  # as one line, not wrapped
+    assert "stribeck: -(tau_C + (tau_S - tau_C)" in text
+    assert "static (breakaway) torque, kg m^2/s^2 (of stribeck)" in text
+    assert "Coulomb torque, kg m^2/s^2 (of smooth, coulomb, stribeck)" in text
+    assert main(["simulate", "paper2022", "--friction", "bogus"]) == 2
+    assert "invalid choice: 'bogus'" in capsys.readouterr().err
+
+
+def independent_run(numeric, gait, scenario, t_end):
+    """phi(t), L(t) of the paper's model in the Stribeck law and the small-angle well, by
+    solve_ivp: phi_dot = (L - A(s).s_dot) / I(s), L_dot = tau_f(phi_dot) - tau_g phi."""
+    tau_g = numeric.total_mass * STANDARD_GRAVITY * numeric.radius * math.sin(scenario.theta_g)
+    law = (scenario.tau_c, scenario.tau_s, scenario.v_s, scenario.v_st)
+
+    def rates(t, x):
+        s, s_dot, _ = gait(t)
+        inertia = float(numeric.inertia_zz(s))
+        phi_dot = (x[1] - float(numeric.internal_momentum(s, s_dot))) / inertia
+        return [phi_dot, stribeck_torque(phi_dot, *law) - tau_g * x[0]]
+
+    return solve_ivp(rates, (0.0, t_end), [0.0, 0.0], method="DOP853", rtol=1e-11, atol=1e-14,
+                     dense_output=True)
+
+
+def test_simulate_runs_the_law_as_an_independent_integration_of_its_formula(stribeck, paper):
+    scenario = Scenario(friction="stribeck", tau_s=TAU_S_VALUE, t_end=40.0)
+    run = scenario.run(paper)
+    gait = scenario.build_gait(paper.layout)
+    reference = independent_run(paper.numeric, gait, scenario, 40.0).sol(run.t)
+    assert np.max(np.abs(run.phi - reference[0])) < 1e-7  # RK4 at dt = 0.01 s
+    assert np.max(np.abs(run.L - reference[1])) < 1e-9
+    smooth = scenario.replace(friction="smooth").run(paper)  # the law matters at this tolerance
+    assert np.max(np.abs(smooth.phi - run.phi)) > 1e-3
+
+
+def test_steady_finds_the_orbit_a_long_simulation_settles_on(stribeck, paper):
+    scenario = Scenario(friction="stribeck", tau_s=TAU_S_VALUE, t_end=1500.0)
+    orbit = paper.steady(scenario.build_gait(paper.layout), scenario)
+    settled = scenario.run(paper).steady_state()
+    assert settled.converged and orbit.floquet_max < 1
+    assert orbit.phi_ss == pytest.approx(settled.phi_ss, rel=1e-5)
+    smooth = paper.steady(scenario.build_gait(paper.layout), scenario.replace(friction="smooth"))
+    assert abs(smooth.phi_ss - orbit.phi_ss) > 0.01  # the breakaway torque moves the plateau
+
+
+def test_its_new_parameter_sweeps_as_single_runs_give_it(stribeck, paper, tmp_path):
+    from curvedswim.sweeps.sweep import plot_sweep, run_sweep
+
+    scenario = Scenario(friction="stribeck", t_end=30.0)
+    values = [3e-3, 6e-3]
+    result = run_sweep(paper.numeric, scenario, "tau_s", values, workers=1, compile=False)
+    for row, value in zip(result.rows, values):
+        single = scenario.replace(tau_s=value).run(paper)
+        assert float(row["phi_end"]) == pytest.approx(single.phi[-1], abs=1e-10)
+    assert float(result.rows[0]["phi_end"]) != pytest.approx(float(result.rows[1]["phi_end"]))
+    figure = tmp_path / "sweep.png"
+    plot_sweep(result, figure, scenario)
+    assert figure.stat().st_size > 0
+
+
+def test_the_words_and_the_unit_tables_come_from_the_registry(stribeck, paper):
+    from curvedswim.identify.fit import UNITS as FIT_UNITS
+    from curvedswim.sweeps import grid
+    from curvedswim.sweeps.sweep import parameter_unit
+    from curvedswim.viz.scene_words import describe_environment
+
+    environment = Scenario(friction="stribeck", tau_s=TAU_S_VALUE).build_environment(
+        paper.numeric
+    )
+    words = describe_environment(environment)
+    assert r"Stribeck friction $\tau_C$ = 3.4$\times$10$^{-3}$ kg m$^2$/s$^2$" in words
+    assert r"$\tau_S$ = 6$\times$10$^{-3}$ kg m$^2$/s$^2$" in words
+    expected = {"tau_c": "kg m^2/s^2", "v_s": "rad/s", "eta": "kg m^2/s", "theta_g": "rad",
+                "tau_s": "kg m^2/s^2", "v_st": "rad/s"}  # as the physics says, written here
+    for name, unit in expected.items():
+        parameter = environment_parameters()[name]
+        assert parameter.unit == unit
+        assert grid.parameter_unit(name) == parameter_unit(name) == parameter.unit_mathtext
+    for name in ("tau_c", "v_s", "theta_g"):
+        assert FIT_UNITS[name] == expected[name]
+    assert parameter_unit("tau_s") == "kg m$^2$/s$^2$"  # not the tables' fallback, rad
+
+
+def test_a_law_that_does_not_describe_itself_is_refused():
+    @dataclass(frozen=True)
+    class Unnamed(FrictionLaw):
+        k: float
+
+        def formula(self, phi_dot, ops):
+            return -self.k * phi_dot
+
+    with pytest.raises(TypeError, match="name"):
+        register_friction_law(Unnamed)
+
+    @dataclass(frozen=True)
+    class OtherTauC(Unnamed):
+        name = "other"
+        parameters = (Parameter("tau_c", "N m", 1.0, "a torque", "$T$"),)
+        formula_text, words = "-tau_c", "other {tau_c}"
+        tau_c: float = 1.0
+
+    with pytest.raises(TypeError):  # fields (k, tau_c) are not its parameters
+        register_friction_law(OtherTauC)
+
+    @dataclass(frozen=True)
+    class Conflicting(FrictionLaw):
+        tau_c: float
+        name = "conflicting"
+        parameters = (Parameter("tau_c", "N m", 1.0, "a torque", "$T$"),)
+        formula_text, words = "-tau_c", "conflicting {tau_c}"
+
+        def formula(self, phi_dot, ops):
+            return -self.tau_c * ops.sign(phi_dot)
+
+    with pytest.raises(TypeError, match="differs from the registered laws' tau_c"):
+        register_friction_law(Conflicting)
+    with pytest.raises(TypeError, match="registered already"):
+        register_friction_law(FRICTION_LAWS["smooth"])
+    assert "conflicting" not in FRICTION_LAWS and "other" not in FRICTION_LAWS
+    assert [f.name for f in dataclasses.fields(Scenario)][6:11] == [
+        "friction", "tau_c", "v_s", "eta", "theta_g"
+    ]
