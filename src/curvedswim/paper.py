@@ -16,6 +16,7 @@ __all__ = [
     "PAPER_TAU_C",
     "PAPER_THETA_G",
     "PAPER_V_S",
+    "SWEEPABLE_GAIT",
 ]
 
 PAPER_PERIOD = 10.73  # s, T of the sinusoidal gait (assumed)
@@ -26,3 +27,7 @@ PAPER_THETA_G = 1.2e-4  # rad, the tilt of the equator
 PAPER_EULER_STEP = 3.1e-4  # s, the paper's forward-Euler step
 PAPER_SPEED_RANGE = (0.035, 0.175)  # rad/s: SI S4, the speeds of the swimmer's experiments
 PAPER_SYMMETRY_TOLERANCE = 0.10  # SI S4: runs only when cw and ccw friction differ by < 10 %
+
+# The settings of the paper's sinusoidal gait that a run can vary (a sweep's or a continuation's
+# parameter): the phase offset (deg), the period (s), the amplitudes and the vertical centre (rad).
+SWEEPABLE_GAIT = ("phase_offset_deg", "period", "amplitude_h", "amplitude_v", "centre_v")

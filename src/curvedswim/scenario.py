@@ -36,6 +36,7 @@ from .dynamics.environment import (
 from .paper import (
     PAPER_AMPLITUDE,
     PAPER_PERIOD,
+    SWEEPABLE_GAIT,
 )
 
 __all__ = [
@@ -44,7 +45,6 @@ __all__ = [
     "GAITS",
     "Scenario",
     "SWEEPABLE",
-    "SWEEPABLE_GAIT",
     "later_law_parameters",
     "parameter_help",
 ]
@@ -52,7 +52,6 @@ __all__ = [
 
 GAITS = ("sinusoid", "null", "strokes")  # and file:PATH
 FRICTIONS = FRICTION_LAWS  # the --friction choices: a live view of the registered laws
-SWEEPABLE_GAIT = ("phase_offset_deg", "period", "amplitude_h", "amplitude_v", "centre_v")
 # The groups of flags a verb can take: a verb takes only the groups it uses.
 FLAG_GROUPS = ("gait", "environment", "integrator", "tolerances", "duration", "start")
 

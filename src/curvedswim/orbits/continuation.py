@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..scenario import SWEEPABLE_GAIT, Scenario
+from ..paper import SWEEPABLE_GAIT
 from .period_map import period_map, steps_per_period
 from .steady import SteadyStateError, has_well, solve_orbit, turning_model
 from ..errors import CurvedswimError
@@ -110,7 +110,7 @@ class SteadyCurve:
         return [value for value, flagged, _ in self.notes if flagged == kind]
 
 
-def _symbolic_map(numeric, scenario: Scenario, names: tuple, periods, compile: bool):
+def _symbolic_map(numeric, scenario, names: tuple, periods, compile: bool):
     """One period map with the parameters ``names`` as its input p, in that order (smooth
     laws); ``periods``: every period (s) it will be used for."""
     layout = numeric.layout
@@ -131,11 +131,11 @@ def _symbolic_map(numeric, scenario: Scenario, names: tuple, periods, compile: b
     )
 
 
-def _method(scenario: Scenario) -> str:
+def _method(scenario) -> str:
     return "rk4" if scenario.method == "adaptive" else scenario.method  # fixed steps
 
 
-def _check_parameter(parameter: str, scenario: Scenario):
+def _check_parameter(parameter: str, scenario):
     if parameter not in CONTINUABLE:
         raise ContinuationError(
             f"cannot follow an orbit along {parameter!r}: the parameters are "
@@ -155,7 +155,7 @@ def _checked_values(values) -> np.ndarray:
     return values
 
 
-def _runs(numeric, scenario: Scenario, changes: list) -> tuple[list, list]:
+def _runs(numeric, scenario, changes: list) -> tuple[list, list]:
     """The gait and environment of each scenario change ({name: value}), checked."""
     gaits, environments, fixed_gait = [], [], None
     for change in changes:
@@ -173,7 +173,7 @@ def _runs(numeric, scenario: Scenario, changes: list) -> tuple[list, list]:
 
 def steady_curve(
     swimmer,
-    scenario: Scenario,
+    scenario,
     parameter: str,
     values,
     *,
@@ -427,7 +427,7 @@ class SteadyGrid:
 
 def steady_map(
     swimmer,
-    scenario: Scenario,
+    scenario,
     parameter: str,
     values,
     across: str,

@@ -36,7 +36,8 @@ import tempfile
 from pathlib import Path
 
 from .. import __version__
-from ..scenario import SWEEPABLE_GAIT, Scenario
+from ..paper import SWEEPABLE_GAIT
+from ..scenario import Scenario
 from .sweep import FLOAT_CELL, SweepError, check_cells
 
 __all__ = [

@@ -42,7 +42,8 @@ from dataclasses import dataclass
 
 from ..limits import check_size
 
-from ..scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
+from ..paper import SWEEPABLE_GAIT
+from ..scenario import SWEEPABLE, Scenario
 from .sweep import COLUMNS, STEADY_COLUMNS, SweepError, parameter_unit, table_header
 
 __all__ = [

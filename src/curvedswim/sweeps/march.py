@@ -28,7 +28,7 @@ import numpy as np
 
 from ..dynamics.body import body_rates, gait_terms
 from ..dynamics.march import March, compiled_march, uniform_grid
-from ..scenario import SWEEPABLE_GAIT
+from ..paper import SWEEPABLE_GAIT
 from ..dynamics.schemes import fixed_step, scheme
 from ..dynamics.simulate import (
     SimulationError,

@@ -50,7 +50,7 @@ from collections import Counter
 from ..orbits.continuation import steady_curve
 from ..orbits.period_map import steps_per_period
 from ..orbits.steady import TOLERANCE
-from .sweep import BATCH_SECONDS, MAXIMUM_BATCH, STEADY_COLUMNS, SweepError
+from .table import BATCH_SECONDS, MAXIMUM_BATCH, STEADY_COLUMNS, SweepError
 
 __all__ = [
     "STEADY_COLUMNS",

@@ -44,12 +44,13 @@ import numpy as np
 from .. import __version__
 from ..files import new_figure, read_regular, save_figure, write_atomic
 from ..limits import limit
-from ..scenario import SWEEPABLE, SWEEPABLE_GAIT, Scenario
+from ..paper import SWEEPABLE_GAIT
+from ..scenario import SWEEPABLE, Scenario
 from ..dynamics.schemes import fixed_step_schemes
 from ..dynamics.environment import environment_parameters
 from ..dynamics.simulate import fixed_step_grid, steady_state
 from .march import checked_runs, sweep_march
-from ..errors import CurvedswimError
+from .table import BATCH_SECONDS, COLUMNS, MAXIMUM_BATCH, STEADY_COLUMNS, SweepError
 
 __all__ = [
     "COLUMNS",
@@ -64,8 +65,6 @@ __all__ = [
     "run_sweep",
 ]
 
-COLUMNS = ("value", "phi_end", "L_end", "phi_ss", "L_ss", "steady_converged", "t_end", "steps")
-STEADY_COLUMNS = COLUMNS + ("floquet_max", "drift_per_cycle")  # steady=True: see sweep_steady
 FLOAT_COLUMNS = ("value", "phi_end", "L_end", "phi_ss", "L_ss", "t_end")
 FINITE_COLUMNS = (
     "value",
@@ -80,13 +79,6 @@ SAMPLES_PER_PERIOD = (
 MAXIMUM_VALUES = (
     100_000  # per sweep: a bigger one is a typing mistake (a 3e8-value range took 8.9 GB)
 )
-BATCH_SECONDS = 5.0  # aim of one batch: what Ctrl-C may lose, and how often the table is rewritten
-MAXIMUM_BATCH = 1000  # runs: bounds the samples held in memory (~60 kB a run at t_end = 1000 s)
-
-
-class SweepError(CurvedswimError):
-    """A sweep that cannot run: a parameter that cannot be swept, bad values, a table
-    that belongs to another sweep or that another sweep is writing."""
 
 
 class SweepInterrupted(KeyboardInterrupt):
