@@ -100,21 +100,7 @@ def _per_name(
             raise GaitError(f"{what} is missing")
         return np.full(len(names), float(default))
     if isinstance(value, Mapping):
-        for key in value:
-            if key not in names:
-                raise GaitError(
-                    f"{what}: unknown shape variable {key!r}{_suggest(str(key), names)}; "
-                    f"the gait's variables are {', '.join(names)}"
-                )
-        result = []
-        for name in names:
-            if name in value:
-                result.append(number(value[name], f"{what} of {name}"))
-            elif default is None:
-                raise GaitError(f"{what} has no value for {name}")
-            else:
-                result.append(float(default))
-        return _column(result)
+        return _column(_from_mapping(value, names, what, default, number))
     if (
         isinstance(value, (numbers.Real, np.ndarray))
         and np.ndim(value) == 0
@@ -133,6 +119,21 @@ def _per_name(
             f"({', '.join(names)})"
         )
     return _column([number(entry, f"{what} of {name}") for entry, name in zip(value, names)])
+
+
+def _from_mapping(value: Mapping, names: tuple, what: str, default, number) -> list:
+    """The entries of a dict name -> number in the order of ``names``, each checked by
+    ``number(entry, label)``; a name the dict lacks takes ``default`` (GaitError if None)."""
+    _known_names(value, names, what)
+    result = []
+    for name in names:
+        if name in value:
+            result.append(number(value[name], f"{what} of {name}"))
+        elif default is None:
+            raise GaitError(f"{what} has no value for {name}")
+        else:
+            result.append(float(default))
+    return result
 
 
 def _column(entries: list):

@@ -117,97 +117,122 @@ def _gait_from_table(
     def fail(key, problem):
         raise GaitError(f"{source}: {key}: {problem}" if key else f"{source}: {problem}")
 
-    def require(key, hint, in_each_variable=False):
-        """Fail unless ``key`` is in the table (or in every shape variable's table)."""
-        for container, label in (
-            [(table[name], f"{name}.{key}") for name in names]
-            if in_each_variable
-            else [(table, key)]
-        ):
-            if key not in container:
-                fail(label, f"missing ({hint})")
+    kind = _table_kind(table, fail)
+    for key, value in table.items():
+        _check_key(key, value, kind, names, fail)
+    _check_variable_tables(table, kind, names, fail)
+    try:
+        if kind == "sampled":
+            return _sampled_from_table(table, layout, folder, confined, fail)
+        return _periodic_from_table(table, kind, names, fail)
+    except GaitError as problem:
+        if str(problem).startswith(source):
+            raise
+        raise GaitError(f"{source}: {problem}") from None
 
+
+def _table_kind(table: Mapping, fail) -> str:
+    """The table's ``kind``, one of TOP_KEYS, or ``fail("kind", ...)``."""
     kind = table.get("kind")
     if kind is None:
         fail("kind", f"missing; one of {', '.join(TOP_KEYS)}")
     if kind not in TOP_KEYS:
         fail("kind", f"must be one of {', '.join(TOP_KEYS)}, not {kind!r}")
+    return kind
+
+
+def _check_key(key: str, value, kind: str, names: tuple, fail) -> None:
+    """``fail`` unless ``key`` is a top-level key of a ``kind`` gait or the table of one of the
+    shape variables ``names`` holding only that kind's per-variable keys."""
     top, per_variable = TOP_KEYS[kind], VARIABLE_KEYS[kind]
-    for key, value in table.items():
-        if key in top:
-            continue
-        if key in names:
-            if not per_variable:
+    if key in top:
+        return
+    if key in names:
+        if not per_variable:
+            fail(key, f"a {kind} gait takes no shape variable tables (its commands are in the csv)")
+        if not isinstance(value, Mapping):
+            fail(key, f"must be a table, written [{key}]")
+        for inner in value:
+            if inner not in per_variable:
                 fail(
-                    key,
-                    f"a {kind} gait takes no shape variable tables (its commands are in the csv)",
+                    f"{key}.{inner}",
+                    f"unknown key{_suggest(inner, per_variable)}; a {kind} gait takes "
+                    f"{', '.join(per_variable)}",
                 )
-            if not isinstance(value, Mapping):
-                fail(key, f"must be a table, written [{key}]")
-            for inner in value:
-                if inner not in per_variable:
-                    fail(
-                        f"{key}.{inner}",
-                        f"unknown key{_suggest(inner, per_variable)}; a {kind} gait takes "
-                        f"{', '.join(per_variable)}",
-                    )
-        elif isinstance(value, Mapping):
-            fail(
-                key,
-                f"unknown shape variable{_suggest(key, names)}; the layout has {', '.join(names)}",
-            )
-        else:
-            other = sorted({k for keys in TOP_KEYS.values() for k in keys} - set(top))
-            hint = " (it belongs to another kind of gait)" if key in other else _suggest(key, top)
-            fail(
-                key,
-                f"unknown key{hint}; a {kind} gait takes {', '.join(top)} and a table per shape "
-                "variable",
-            )
-    if per_variable:
-        missing = [name for name in names if name not in table]
-        if missing:
-            fail(
-                missing[0],
-                f"missing: a {kind} gait needs a table [{missing[0]}] for every shape variable "
-                f"of the layout ({', '.join(names)})",
-            )
-    try:
-        if kind == "sinusoid":
-            require("period", "s")
-            require("amplitude", "rad; 0 holds the variable at its centre", in_each_variable=True)
-            return Sinusoid(
-                names,
-                table["period"],
-                {name: table[name]["amplitude"] for name in names},
-                {name: table[name].get("centre", 0.0) for name in names},
-                {name: table[name].get("phase", 0.0) for name in names},
-            )
-        if kind == "fourier":
-            require("period", "s")
-            return Fourier(names, table["period"], {name: dict(table[name]) for name in names})
-        if kind == "strokes":
-            require("durations", "s, one per stroke, or one number for all")
-            require("corners", "rad, one value per corner", in_each_variable=True)
-            return Strokes(
-                names,
-                {name: table[name]["corners"] for name in names},
-                table["durations"],
-                profile=table.get("profile", "cycloidal"),
-            )
-        # sampled
-        if "csv" not in table:
-            fail("csv", "missing: the path of the CSV of commands (relative to this file)")
-        if not isinstance(table["csv"], str):
-            fail("csv", f"must be a path in quotes, not {table['csv']!r}")
-        csv_path = folder / table["csv"]
-        if confined:
-            csv_path = _inside(folder, table["csv"], fail)
-        return Sampled.from_csv(csv_path, names=layout, period=table.get("period"))
-    except GaitError as problem:
-        if str(problem).startswith(source):
-            raise
-        raise GaitError(f"{source}: {problem}") from None
+    elif isinstance(value, Mapping):
+        fail(
+            key,
+            f"unknown shape variable{_suggest(key, names)}; the layout has {', '.join(names)}",
+        )
+    else:
+        other = sorted({k for keys in TOP_KEYS.values() for k in keys} - set(top))
+        hint = " (it belongs to another kind of gait)" if key in other else _suggest(key, top)
+        fail(
+            key,
+            f"unknown key{hint}; a {kind} gait takes {', '.join(top)} and a table per shape "
+            "variable",
+        )
+
+
+def _check_variable_tables(table: Mapping, kind: str, names: tuple, fail) -> None:
+    """``fail`` unless a kind with per-variable keys has a table for every shape variable."""
+    if not VARIABLE_KEYS[kind]:
+        return
+    missing = [name for name in names if name not in table]
+    if missing:
+        fail(
+            missing[0],
+            f"missing: a {kind} gait needs a table [{missing[0]}] for every shape variable "
+            f"of the layout ({', '.join(names)})",
+        )
+
+
+def _require(table: Mapping, names: tuple, key: str, hint: str, fail, in_each_variable=False):
+    """Fail unless ``key`` is in the table (or in every shape variable's table)."""
+    for container, label in (
+        [(table[name], f"{name}.{key}") for name in names] if in_each_variable else [(table, key)]
+    ):
+        if key not in container:
+            fail(label, f"missing ({hint})")
+
+
+def _periodic_from_table(table: Mapping, kind: str, names: tuple, fail) -> Gait:
+    """The sinusoid, fourier or strokes gait of a checked table (period and durations in s,
+    amplitudes, centres, phases and corners in rad)."""
+    if kind == "sinusoid":
+        _require(table, names, "period", "s", fail)
+        _require(table, names, "amplitude", "rad; 0 holds the variable at its centre", fail, True)
+        return Sinusoid(
+            names,
+            table["period"],
+            {name: table[name]["amplitude"] for name in names},
+            {name: table[name].get("centre", 0.0) for name in names},
+            {name: table[name].get("phase", 0.0) for name in names},
+        )
+    if kind == "fourier":
+        _require(table, names, "period", "s", fail)
+        return Fourier(names, table["period"], {name: dict(table[name]) for name in names})
+    _require(table, names, "durations", "s, one per stroke, or one number for all", fail)
+    _require(table, names, "corners", "rad, one value per corner", fail, True)
+    return Strokes(
+        names,
+        {name: table[name]["corners"] for name in names},
+        table["durations"],
+        profile=table.get("profile", "cycloidal"),
+    )
+
+
+def _sampled_from_table(table: Mapping, layout: Layout, folder: Path, confined: bool, fail) -> Gait:
+    """The sampled gait of the CSV the table's ``csv`` names, relative to ``folder`` (and, when
+    ``confined``, inside it)."""
+    if "csv" not in table:
+        fail("csv", "missing: the path of the CSV of commands (relative to this file)")
+    if not isinstance(table["csv"], str):
+        fail("csv", f"must be a path in quotes, not {table['csv']!r}")
+    csv_path = folder / table["csv"]
+    if confined:
+        csv_path = _inside(folder, table["csv"], fail)
+    return Sampled.from_csv(csv_path, names=layout, period=table.get("period"))
 
 
 def _inside(folder: Path, name: str, fail) -> Path:

@@ -315,6 +315,23 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
             "per sample"
         )
     (header_line, header), rows = lines[0], lines[1:]
+    _check_header_names(header, header_line, fail)
+    shape_columns, commands, known = _header_columns(header, header_line, expected, layout, fail)
+    if len(rows) < MINIMUM_SAMPLES:
+        fail(f"{len(rows)} data row(s); a periodic cubic spline needs at least {MINIMUM_SAMPLES}")
+    check_sample_count(len(rows), source)
+    table = _sample_table(rows, header, known, fail)
+    times = table[:, header.index("t")]
+    _check_times(times, [number for number, _ in rows], fail)
+    values = np.array([table[:, header.index(name)] for name in shape_columns])
+    if commands:
+        values = _shape_of_commands(layout, values, [number for number, _ in rows], fail)
+        shape_columns = list(expected)
+    return shape_columns, times, values
+
+
+def _check_header_names(header: list, header_line: int, fail) -> None:
+    """``fail`` unless every column of the header has a name, and a name of its own."""
     for position, column in enumerate(header):
         if not column:
             fail(f"line {header_line}: column {position + 1} of the header has no name")
@@ -323,6 +340,12 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
                 f"line {header_line}: columns {header.index(column) + 1} and {position + 1} of the "
                 "header have the same name"
             )
+
+
+def _header_columns(header: list, header_line: int, expected, layout, fail) -> tuple:
+    """(the columns of the samples in the order they are returned, whether they are servo
+    commands, the set of column names a message may quote) of a checked header: t and, when
+    ``expected`` names are given, exactly those (or NAME_command for each, with ``layout``)."""
     shape_columns = [column for column in header if column != "t"]
     commands = _is_commands_header(shape_columns, expected)
     wanted = None
@@ -331,11 +354,6 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
     # the header's text is quoted only where it is a column the gait expects: the file may be
     # anything, and its line is never printed
     known = {"t", *(wanted or [])}
-
-    def column_label(position: int) -> str:
-        column = header[position]
-        return f"column '{column}'" if column in known else f"column {position + 1}"
-
     listed = (
         f"expected t and {', '.join(wanted)}"
         if wanted
@@ -349,20 +367,9 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
             f"through a layout's command map (NAME{COMMAND_SUFFIX}): load_gait(path, layout), or "
             "--gait file:PATH with the layout"
         )
-    what = "the command of a motor" if commands else "a shape variable"
     if wanted is not None:
-        for position, column in enumerate(header):
-            if column != "t" and column not in wanted:
-                hint = _suggest(column, wanted)  # quotes only the expected name
-                if not hint and layout is not None and column.endswith(COMMAND_SUFFIX):
-                    hint = f" (servo commands are a column NAME{COMMAND_SUFFIX} for every motor)"
-                fail(
-                    f"line {header_line}: column {position + 1} of the header is not {what} of "
-                    f"the gait{hint}; {listed}"
-                )
-        for column in wanted:
-            if column not in shape_columns:
-                fail(f"line {header_line}: no column '{column}' ({what} of the gait); {listed}")
+        what = "the command of a motor" if commands else "a shape variable"
+        _check_wanted_columns(header, header_line, wanted, what, listed, layout, fail)
         shape_columns = wanted
     if not shape_columns:
         fail(f"line {header_line}: no shape variable columns besides 't'")
@@ -372,44 +379,77 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
                 f"line {header_line}: column {position + 1} of the header is not a shape "
                 "variable name (an identifier such as theta_h)"
             )
-    if len(rows) < MINIMUM_SAMPLES:
-        fail(f"{len(rows)} data row(s); a periodic cubic spline needs at least {MINIMUM_SAMPLES}")
-    check_sample_count(len(rows), source)
+    return shape_columns, commands, known
+
+
+def _check_wanted_columns(
+    header: list, header_line: int, wanted: list, what: str, listed: str, layout, fail
+) -> None:
+    """``fail`` unless the header's columns besides t are exactly ``wanted``; ``what`` says what
+    a column holds and ``listed`` which columns are expected, for the message."""
+    for position, column in enumerate(header):
+        if column != "t" and column not in wanted:
+            hint = _suggest(column, wanted)  # quotes only the expected name
+            if not hint and layout is not None and column.endswith(COMMAND_SUFFIX):
+                hint = f" (servo commands are a column NAME{COMMAND_SUFFIX} for every motor)"
+            fail(
+                f"line {header_line}: column {position + 1} of the header is not {what} of "
+                f"the gait{hint}; {listed}"
+            )
+    present = [column for column in header if column != "t"]
+    for column in wanted:
+        if column not in present:
+            fail(f"line {header_line}: no column '{column}' ({what} of the gait); {listed}")
+
+
+def _sample_table(rows: list, header: list, known: set, fail) -> np.ndarray:
+    """The numbers (N, columns) of the data ``rows`` [(line number, cells)], each finite and
+    within MAX_SAMPLE_TIME (s, column t) or MAX_SAMPLE_VALUE; a column is named in a message
+    by its name only when it is in ``known``."""
     table = np.empty((len(rows), len(header)))
     time_column = header.index("t")
     for row_index, (number, cells) in enumerate(rows):
         if len(cells) != len(header):
             fail(f"line {number}: {len(cells)} cells, but the header has {len(header)} columns")
         for column_index, cell in enumerate(cells):
-            where = f"line {number}, {column_label(column_index)}"
-            try:
-                value = float(cell)
-            except ValueError:
-                fail(f"{where}: not a number")
-            if not math.isfinite(value):
-                fail(f"{where}: not a finite number")
+            column = header[column_index]
+            label = f"column '{column}'" if column in known else f"column {column_index + 1}"
             bound = MAX_SAMPLE_TIME if column_index == time_column else MAX_SAMPLE_VALUE
-            if abs(value) > bound:
-                fail(f"{where}: {value:g} is beyond +-{bound:g}")
-            table[row_index, column_index] = value
-    times = table[:, time_column]
+            table[row_index, column_index] = _sample_value(
+                cell, bound, f"line {number}, {label}", fail
+            )
+    return table
+
+
+def _sample_value(cell: str, bound: float, where: str, fail) -> float:
+    """The finite number in ``cell``, at most ``bound`` in magnitude; ``where`` is its line and
+    column for the message."""
+    try:
+        value = float(cell)
+    except ValueError:
+        fail(f"{where}: not a number")
+    if not math.isfinite(value):
+        fail(f"{where}: not a finite number")
+    if abs(value) > bound:
+        fail(f"{where}: {value:g} is beyond +-{bound:g}")
+    return value
+
+
+def _check_times(times: np.ndarray, lines: list, fail) -> None:
+    """``fail`` unless the times (N,) in s start at 0 and strictly increase; ``lines`` are the
+    rows' line numbers in the file."""
     if times[0] != 0.0:
         fail(
-            f"line {rows[0][0]}, column 't': the first time must be 0 (one period of commands from "
+            f"line {lines[0]}, column 't': the first time must be 0 (one period of commands from "
             f"t = 0), not {times[0]:g}"
         )
-    for row_index in range(1, len(rows)):
-        if times[row_index] <= times[row_index - 1]:
+    for index in range(1, len(times)):
+        if times[index] <= times[index - 1]:
             fail(
-                f"line {rows[row_index][0]}, column 't': time {times[row_index]:g} s is not after "
-                f"the previous time {times[row_index - 1]:g} s (line {rows[row_index - 1][0]}); "
+                f"line {lines[index]}, column 't': time {times[index]:g} s is not after "
+                f"the previous time {times[index - 1]:g} s (line {lines[index - 1]}); "
                 "times must be strictly increasing"
             )
-    values = np.array([table[:, header.index(name)] for name in shape_columns])
-    if commands:
-        values = _shape_of_commands(layout, values, [number for number, _ in rows], fail)
-        shape_columns = list(expected)
-    return shape_columns, times, values
 
 
 def _is_commands_header(columns: list, expected) -> bool:

@@ -74,6 +74,16 @@ class Sequence(Gait):
             )
         self.tolerance = _number(tolerance, "tolerance", nonnegative=True)
         blend = None if blend is None else _number(blend, "blend (s)", positive=True)
+        pieces = self._checked_pieces(segments)
+        self.names = pieces[0][0].names
+        self.timeline, self.period = self._timeline(pieces, blend)
+        self._ends = np.array(
+            [entry[-1] if entry[0] == "gait" else entry[2] for entry in self.timeline]
+        )
+
+    def _checked_pieces(self, segments) -> list:
+        """The segments as Blend or (gait, duration in s), Blends only between two gaits and
+        never two in a row, all gaits with the first one's shape variables in its order."""
         pieces = [self._piece(entry, index) for index, entry in enumerate(segments)]
         if not pieces:
             raise GaitError("a Sequence needs at least one segment")
@@ -84,46 +94,57 @@ class Sequence(Gait):
         for first, second in zip(pieces, pieces[1:]):
             if isinstance(first, Blend) and isinstance(second, Blend):
                 raise GaitError("two Blends in a row; a Blend must sit between two gaits")
-        self.names = pieces[0][0].names
+        names = pieces[0][0].names
         for index, piece in enumerate(pieces):
-            if not isinstance(piece, Blend) and piece[0].names != self.names:
+            if not isinstance(piece, Blend) and piece[0].names != names:
                 raise GaitError(
                     f"segment {index} has shape variables ({', '.join(piece[0].names)}), but the "
-                    f"first has ({', '.join(self.names)}); all must match, in order"
+                    f"first has ({', '.join(names)}); all must match, in order"
                 )
-        # The timeline (s, sequence time): ("gait", gait, start, end) and
-        # ("blend", start, end, gait_before, its_start, gait_after, its_start).
-        self.timeline, time, previous = [], 0.0, None
+        return pieces
+
+    def _timeline(self, pieces: list, blend: float | None) -> tuple[list, float]:
+        """(the timeline, the total duration in s) of the checked pieces: ("gait", gait, start,
+        end) and ("blend", start, end, gait_before, its_start, gait_after, its_start), times in
+        s of sequence time, with a Blend of ``blend`` s at every switch that is not continuous
+        (GaitError there when ``blend`` is None)."""
+        timeline, time, previous = [], 0.0, None
         for index, piece in enumerate(pieces):
             if isinstance(piece, Blend):
-                self.timeline.append(["blend", time, time + piece.duration])
+                timeline.append(["blend", time, time + piece.duration])
                 time += piece.duration
                 continue
             gait, duration = piece
-            if previous is not None and self.timeline[-1][0] == "gait":
-                jump = self._jump(previous, gait, time)
-                if jump:
-                    if blend is None:
-                        raise GaitError(
-                            f"Sequence: the switch at t = {time:.6g} s from segment {previous[2]} "
-                            f"({previous[0]._describe()}) to segment {index} ({gait._describe()}) "
-                            f"is not continuous: {jump}; put a Blend(duration) between them, or "
-                            "give Sequence(..., blend=duration)"
-                        )
-                    self.timeline.append(["blend", time, time + blend])
-                    time += blend
-            self.timeline.append(["gait", gait, time, time + duration])
+            if previous is not None and timeline[-1][0] == "gait":
+                added = self._switch_blend(previous, gait, time, index, blend)
+                if added:
+                    timeline.append(["blend", time, time + added])
+                    time += added
+            timeline.append(["gait", gait, time, time + duration])
             previous = (gait, time, index, duration)
             time += duration
-        for position, entry in enumerate(self.timeline):
+        for position, entry in enumerate(timeline):
             if entry[0] == "blend":  # the gaits either side, with their clock origins
-                before, after = self.timeline[position - 1], self.timeline[position + 1]
+                before, after = timeline[position - 1], timeline[position + 1]
                 entry.extend([before[1], before[2], after[1], after[2]])
-        self.timeline = [tuple(entry) for entry in self.timeline]
-        self.period = time
-        self._ends = np.array(
-            [entry[-1] if entry[0] == "gait" else entry[2] for entry in self.timeline]
-        )
+        return [tuple(entry) for entry in timeline], time
+
+    def _switch_blend(self, previous: tuple, gait, time: float, index: int, blend) -> float:
+        """The duration (s) of the Blend needed at the switch at ``time`` from ``previous``
+        (gait, start, segment index, duration) to segment ``index``'s ``gait``: 0 when s and
+        s_dot match there, ``blend`` when they do not, GaitError when they do not and ``blend``
+        is None."""
+        jump = self._jump(previous, gait, time)
+        if not jump:
+            return 0.0
+        if blend is None:
+            raise GaitError(
+                f"Sequence: the switch at t = {time:.6g} s from segment {previous[2]} "
+                f"({previous[0]._describe()}) to segment {index} ({gait._describe()}) "
+                f"is not continuous: {jump}; put a Blend(duration) between them, or "
+                "give Sequence(..., blend=duration)"
+            )
+        return blend
 
     @staticmethod
     def _piece(entry, index):
