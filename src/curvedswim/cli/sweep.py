@@ -102,20 +102,7 @@ def run(options) -> int:
     from ..sweeps.sweep import SweepInterrupted, parse_values, plot_sweep, run_sweep
     from ..swimmer import Swimmer
 
-    if options.workers is not None and options.workers < 1:
-        raise BadInput(f"--workers must be at least 1, not {options.workers}")
-    if options.chunk is not None and options.chunk < 1:
-        raise BadInput(f"--chunk must be at least 1, not {options.chunk}")
-    if len(options.parameter) != len(options.values) and 1 in (
-        len(options.parameter),
-        len(options.values),
-    ):  # a one-parameter sweep whose flag is repeated: the last one counts, as for any flag
-        options.parameter, options.values = options.parameter[-1:], options.values[-1:]
-    if len(options.parameter) != len(options.values):
-        raise BadInput(
-            f"give one --values per --parameter ({len(options.parameter)} --parameter, "
-            f"{len(options.values)} --values)"
-        )
+    _check_counts(options)
     single = len(options.parameter) == 1
     if options.out is None:
         options.out = Path("sweep.csv" if single else "sweep")
@@ -163,9 +150,36 @@ def run(options) -> int:
             }
         )
         return 0
+    _print_rows(swimmer.name, result, options)
+    return 0
+
+
+def _check_counts(options) -> None:
+    """Refuse non-positive --workers or --chunk and a --values count that does not match the
+    --parameter count; a one-parameter sweep whose flags are repeated keeps the last of each,
+    as for any flag."""
+    if options.workers is not None and options.workers < 1:
+        raise BadInput(f"--workers must be at least 1, not {options.workers}")
+    if options.chunk is not None and options.chunk < 1:
+        raise BadInput(f"--chunk must be at least 1, not {options.chunk}")
+    if len(options.parameter) != len(options.values) and 1 in (
+        len(options.parameter),
+        len(options.values),
+    ):
+        options.parameter, options.values = options.parameter[-1:], options.values[-1:]
+    if len(options.parameter) != len(options.values):
+        raise BadInput(
+            f"give one --values per --parameter ({len(options.parameter)} --parameter, "
+            f"{len(options.values)} --values)"
+        )
+
+
+def _print_rows(name: str, result, options) -> None:
+    """The one-parameter sweep as text: a summary line, then phi_ss (rad), L_ss (kg m^2/s) and,
+    with --steady, floquet_max per value, and why values have no attracting orbit."""
     what = "orbits solved" if options.steady else "run"
     print(
-        f"{swimmer.name}: {len(result.rows)} values of {result.parameter} "
+        f"{name}: {len(result.rows)} values of {result.parameter} "
         f"({result.ran} {what} now) in {options.out}"
     )
     for row in result.rows:
@@ -180,7 +194,6 @@ def run(options) -> int:
         )
     if options.steady:
         _print_reasons(result)
-    return 0
 
 
 def _print_reasons(result):
