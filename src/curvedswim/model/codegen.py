@@ -307,11 +307,27 @@ def _check_module(source: str, docstring: str, modules: set):
         raise RuntimeError(f"the generated module is not what was meant: {problem}")
 
     tree = ast.parse(source)
-    body = list(tree.body)
     if ast.get_docstring(tree, clean=False) != docstring:
         refuse("its docstring differs")
+    constants, functions = _module_statements(tree.body[1:], modules, refuse)
+    if set(functions) - {"_stack", *_FUNCTION_NAMES} or constants & set(functions):
+        refuse("it defines other names")
+    known = constants | modules | set(functions)
+    if any(hasattr(builtins, name) for name in constants):
+        refuse("a constant shadows a builtin")
+    for name, node in functions.items():
+        if name != "_stack":
+            _check_function_names(name, node, known, refuse)
+
+
+def _module_statements(body: list, modules: set, refuse) -> tuple[set, dict]:
+    """(the constants' names, name -> FunctionDef) of the statements after a generated
+    module's docstring; ``refuse`` any import but of ``modules``, any assignment but of one
+    literal to one new name, and any statement of another kind."""
+    import ast
+
     constants, functions = set(), {}
-    for node in body[1:]:
+    for node in body:
         if isinstance(node, ast.Import):
             if {alias.name for alias in node.names} - modules or any(a.asname for a in node.names):
                 refuse(f"line {node.lineno} imports another module")
@@ -327,22 +343,22 @@ def _check_module(source: str, docstring: str, modules: set):
             functions[node.name] = node
         else:
             refuse(f"line {node.lineno} is a statement of another kind")
-    if set(functions) - {"_stack", *_FUNCTION_NAMES} or constants & set(functions):
-        refuse("it defines other names")
-    known = constants | modules | set(functions)
-    if any(hasattr(builtins, name) for name in constants):
-        refuse("a constant shadows a builtin")
-    for name, node in functions.items():
-        if name == "_stack":
-            continue
-        own = {argument.arg for argument in node.args.args}
-        if own & known or any(hasattr(builtins, argument) for argument in own):
-            refuse(f"an argument of {name} shadows a name of the module or a builtin")
-        for inner in ast.walk(node):  # a builtin, such as abs() for Abs, is not shadowed
-            if isinstance(inner, ast.Name) and not (
-                inner.id in own | known or hasattr(builtins, inner.id)
-            ):
-                refuse(f"{name} uses the unknown name {inner.id}")
+    return constants, functions
+
+
+def _check_function_names(name: str, node, known: set, refuse) -> None:
+    """``refuse`` unless every name the generated function ``name`` uses is an argument, one of
+    the module's ``known`` names or a builtin, and no argument shadows either of those."""
+    import ast
+
+    own = {argument.arg for argument in node.args.args}
+    if own & known or any(hasattr(builtins, argument) for argument in own):
+        refuse(f"an argument of {name} shadows a name of the module or a builtin")
+    for inner in ast.walk(node):  # a builtin, such as abs() for Abs, is not shadowed
+        if isinstance(inner, ast.Name) and not (
+            inner.id in own | known or hasattr(builtins, inner.id)
+        ):
+            refuse(f"{name} uses the unknown name {inner.id}")
 
 
 def latex_equations(model, derivation: str) -> str:
@@ -422,53 +438,75 @@ def to_casadi(expr, symbols: dict):
     numbers become floats.  Piecewise becomes nested if_else (both branches are
     evaluated, so each must be finite wherever the expression is used).
     """
-    import casadi as ca
+    return _CasadiTranslation(symbols).value(sp.sympify(expr))
 
-    functions = _casadi_functions()
 
-    def walk(node):
-        if node in symbols:
-            return symbols[node]
+class _CasadiTranslation:
+    """One SymPy -> CasADi translation: the CasADi value of each free symbol, and of each
+    SymPy function its CasADi counterpart."""
+
+    def __init__(self, symbols: dict):
+        import casadi
+
+        self.casadi = casadi
+        self.symbols = symbols
+        self.functions = _casadi_functions()
+
+    def value(self, node):
+        """The CasADi expression (or float) of the SymPy expression ``node``."""
+        if node in self.symbols:
+            return self.symbols[node]
         if node.is_Symbol:
             raise ValueError(f"no CasADi value given for the symbol {node}")
         if node.is_Number or node in (sp.pi, sp.E):
             return float(node)
         if node.is_Add:
-            return _fold(lambda a, b: a + b, [walk(a) for a in node.args])
+            return _fold(lambda a, b: a + b, [self.value(a) for a in node.args])
         if node.is_Mul:
-            return _fold(lambda a, b: a * b, [walk(a) for a in node.args])
+            return _fold(lambda a, b: a * b, [self.value(a) for a in node.args])
         if node.is_Pow:
-            base, exponent = node.args
-            if exponent == sp.Rational(1, 2):
-                return ca.sqrt(walk(base))
-            if exponent.is_Integer:
-                return (
-                    ca.constpow(walk(base), int(exponent))
-                    if exponent > 0
-                    else 1 / ca.constpow(walk(base), int(-exponent))
-                )
-            return walk(base) ** walk(exponent)
+            return self.power(*node.args)
         if isinstance(node, sp.Piecewise):
-            result = None
-            for value, condition in reversed(node.args):
-                branch = walk(value)
-                result = (
-                    branch
-                    if condition == sp.true and result is None
-                    else ca.if_else(
-                        walk_condition(condition),
-                        branch,
-                        result if result is not None else float("nan"),
-                    )
-                )
-            return result
+            return self.piecewise(node)
         # by class, then its bases: curvedswim.model.real_functions' Abs is SymPy's Abs to CasADi
-        head = next((base for base in type(node).__mro__ if base in functions), None)
+        head = next((base for base in type(node).__mro__ if base in self.functions), None)
         if head is not None:
-            return functions[head](*[walk(a) for a in node.args])
+            return self.functions[head](*[self.value(a) for a in node.args])
         raise ValueError(f"cannot translate {type(node).__name__} ({node}) to CasADi")
 
-    def walk_condition(condition):
+    def power(self, base, exponent):
+        """base ** exponent: sqrt for 1/2, constpow for a whole exponent (1 / constpow when
+        negative)."""
+        ca = self.casadi
+        if exponent == sp.Rational(1, 2):
+            return ca.sqrt(self.value(base))
+        if exponent.is_Integer:
+            return (
+                ca.constpow(self.value(base), int(exponent))
+                if exponent > 0
+                else 1 / ca.constpow(self.value(base), int(-exponent))
+            )
+        return self.value(base) ** self.value(exponent)
+
+    def piecewise(self, node):
+        """Nested if_else of the pieces, the last first; nan where no condition holds."""
+        result = None
+        for value, condition in reversed(node.args):
+            branch = self.value(value)
+            result = (
+                branch
+                if condition == sp.true and result is None
+                else self.casadi.if_else(
+                    self.condition(condition),
+                    branch,
+                    result if result is not None else float("nan"),
+                )
+            )
+        return result
+
+    def condition(self, condition):
+        """The CasADi truth value (1 or 0) of a relation, And or Or of relations, or true."""
+        ca = self.casadi
         if condition == sp.true:
             return 1.0
         relations = {
@@ -478,14 +516,13 @@ def to_casadi(expr, symbols: dict):
             sp.GreaterThan: lambda a, b: a >= b,
         }
         if type(condition) in relations:
-            return relations[type(condition)](walk(condition.args[0]), walk(condition.args[1]))
+            left, right = condition.args
+            return relations[type(condition)](self.value(left), self.value(right))
         if isinstance(condition, sp.And):
-            return _fold(ca.logic_and, [walk_condition(c) for c in condition.args])
+            return _fold(ca.logic_and, [self.condition(c) for c in condition.args])
         if isinstance(condition, sp.Or):
-            return _fold(ca.logic_or, [walk_condition(c) for c in condition.args])
+            return _fold(ca.logic_or, [self.condition(c) for c in condition.args])
         raise ValueError(f"cannot translate the condition {condition} to CasADi")
-
-    return walk(sp.sympify(expr))
 
 
 def _where(surface) -> str:
