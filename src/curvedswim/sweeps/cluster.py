@@ -227,8 +227,6 @@ def checked_rows(spec: dict, result, store) -> list:
     order, exactly the grid's columns, string cells the writer can have written (finite
     parameters, t_end and values), and each row's point hash the one computed here for
     that point.  BadChunk naming the chunk and the first problem; no row is kept then."""
-    from .grid import point_hash
-
     others = ", ".join(f"{n} = {v!r}" for n, v in spec["others"].items())
     values = spec["values"]
     chunk = f"chunk of {len(values)} {spec['inner']} from {values[0]!r}" if values else "chunk"
@@ -237,6 +235,17 @@ def checked_rows(spec: dict, result, store) -> list:
     def refuse(problem):
         raise BadChunk(f"the {chunk} came back wrong ({problem}); none of its rows is kept")
 
+    rows = _checked_envelope(result, len(values), refuse)
+    for number, (row, value) in enumerate(zip(rows, values), start=1):
+        point = [value if n == spec["inner"] else spec["others"][n] for n in store.parameters]
+        _check_row(f"row {number}", row, point, store, refuse)
+    return rows
+
+
+def _checked_envelope(result, points: int, refuse) -> list:
+    """The rows of a chunk ``result`` once it is plain data, a dict {version, code_hash, rows}
+    made by this curvedswim (its code identity), and holds a list of ``points`` rows;
+    ``refuse`` names the first problem."""
     problem = _plain(result)
     if problem:
         refuse(problem)
@@ -250,34 +259,39 @@ def checked_rows(spec: dict, result, store) -> list:
             f"(code {own['code_hash'][:12]})"
         )
     rows = result["rows"]
-    if type(rows) is not list or len(rows) != len(values):
-        refuse(f"{len(rows) if type(rows) is list else 'no'} rows for {len(values)} points")
-    columns = set(store.columns)  # point_hash, the parameters, the results
-    for number, (row, value) in enumerate(zip(rows, values), start=1):
-        where = f"row {number}"
-        if type(row) is not dict or set(row) != columns:
-            refuse(f"{where}: the columns must be {', '.join(store.columns)}")
-        bad = [column for column, cell in row.items() if type(cell) is not str]
-        if bad:
-            refuse(f"{where}, column {bad[0]}: not a string cell")
-        long = [c for c, cell in row.items() if len(cell) > MAXIMUM_CELL and c != "point_hash"]
-        if long:
-            refuse(f"{where}, column {long[0]}: {len(row[long[0]])} characters, not a number")
-        for name in store.parameters:
-            cell = row[name]
-            if not FLOAT_CELL.fullmatch(cell) or not math.isfinite(float(cell)):
-                refuse(f"{where}, column {name}: not a finite number")
-        try:
-            single = {"value": row[store.parameters[0]], **row}
-            check_cells(where, single, store.steps, store.t_end, store.steady)
-        except SweepError as problem:
-            refuse(str(problem))  # it quotes a cell: at most MAXIMUM_CELL characters
-        point = [value if n == spec["inner"] else spec["others"][n] for n in store.parameters]
-        if [float(row[n]) for n in store.parameters] != point:
-            refuse(f"{where}: its values are not the point asked for")
-        if row["point_hash"] != point_hash(store.header, store.parameters, point):
-            refuse(f"{where}: its point hash is not this study's (other settings or code)")
+    if type(rows) is not list or len(rows) != points:
+        refuse(f"{len(rows) if type(rows) is list else 'no'} rows for {points} points")
     return rows
+
+
+def _check_row(where: str, row, point: list, store, refuse) -> None:
+    """``refuse`` unless ``row`` has exactly the store's columns, all string cells of at most
+    MAXIMUM_CELL characters (the hash aside), finite parameters equal to ``point`` (the
+    parameters' values, in the store's order), cells the writer can have written, and the
+    point hash of that point."""
+    from .grid import point_hash
+
+    if type(row) is not dict or set(row) != set(store.columns):
+        refuse(f"{where}: the columns must be {', '.join(store.columns)}")
+    bad = [column for column, cell in row.items() if type(cell) is not str]
+    if bad:
+        refuse(f"{where}, column {bad[0]}: not a string cell")
+    long = [c for c, cell in row.items() if len(cell) > MAXIMUM_CELL and c != "point_hash"]
+    if long:
+        refuse(f"{where}, column {long[0]}: {len(row[long[0]])} characters, not a number")
+    for name in store.parameters:
+        cell = row[name]
+        if not FLOAT_CELL.fullmatch(cell) or not math.isfinite(float(cell)):
+            refuse(f"{where}, column {name}: not a finite number")
+    try:
+        single = {"value": row[store.parameters[0]], **row}
+        check_cells(where, single, store.steps, store.t_end, store.steady)
+    except SweepError as problem:
+        refuse(str(problem))  # it quotes a cell: at most MAXIMUM_CELL characters
+    if [float(row[n]) for n in store.parameters] != point:
+        refuse(f"{where}: its values are not the point asked for")
+    if row["point_hash"] != point_hash(store.header, store.parameters, point):
+        refuse(f"{where}: its point hash is not this study's (other settings or code)")
 
 
 def run_chunks(
