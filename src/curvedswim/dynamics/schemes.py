@@ -155,6 +155,13 @@ def _checked(cls) -> Scheme:
         raise SchemeError(f"{where}: order must be a whole number >= 1")
     if not (cls.stability_limit > 0):
         raise SchemeError(f"{where}: stability_limit must be positive")
+    _check_steps(cls, where)
+    return cls()
+
+
+def _check_steps(cls, where: str) -> None:
+    """SchemeError unless the fixed-step class ``cls`` has an explicit tableau (c, A, b) of one
+    length, A's row i of length i, stage times c in [0, 1], or writes out step()."""
     if cls.tableau is not None:
         c, a, b = cls.tableau
         if not (len(a) == len(b) == len(c) and all(len(row) == i for i, row in enumerate(a))):
@@ -165,7 +172,6 @@ def _checked(cls) -> Scheme:
             raise SchemeError(f"{where}: the stage times c must lie in [0, 1]")
     elif cls.step is Scheme.step:
         raise SchemeError(f"{where}: give a tableau or write out step()")
-    return cls()
 
 
 def register(cls):
