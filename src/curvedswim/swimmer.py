@@ -78,7 +78,8 @@ class Swimmer:
     @cached_property
     def numeric(self):
         """The CasADi functions of the symbolic model, parameters substituted (from the model
-        cache where it holds them)."""
+        cache where it holds them).
+        """
         stored = self._stored_numeric()
         if stored is not None:
             try:
@@ -109,7 +110,8 @@ class Swimmer:
     @cached_property
     def _cached(self):
         """The model cache's entry of this layout (curvedswim.store.model_cache), filled here when
-        missing; None when the cache is off."""
+        missing; None when the cache is off.
+        """
         from .store import model_cache
 
         if not model_cache.enabled() or not self.layout.content_hash:
@@ -127,17 +129,36 @@ class Swimmer:
         return entry
 
     def summary(self) -> dict:
-        """What ``derive --json`` prints (see the subclass's ``_derive_summary``)."""
+        """What ``derive --json`` prints (see the subclass's ``_derive_summary``).
+
+        Returns
+        -------
+        dict
+            JSON-able: the layout's name, motion and shape variables, then the derived
+            quantities as SymPy-parsable strings and the parameters (SI); a fresh copy.
+        """
         entry = self._cached
         return copy.deepcopy(entry["summary"]) if entry is not None else self._derive_summary()
 
     def describe(self) -> str:
-        """The derived model as plain text (see the subclass's ``_derive_describe``)."""
+        """The derived model as plain text (see the subclass's ``_derive_describe``).
+
+        Returns
+        -------
+        str
+            The equations and the parameter values (SI), one per line.
+        """
         entry = self._cached
         return entry["describe"] if entry is not None else self._derive_describe()
 
     def latex(self) -> str:
-        """The equations as a LaTeX fragment (see the subclass's ``_derive_latex``)."""
+        """The equations as a LaTeX fragment (see the subclass's ``_derive_latex``).
+
+        Returns
+        -------
+        str
+            An align environment, with the parameter values (SI) as a closing comment.
+        """
         entry = self._cached
         return entry["latex"] if entry is not None else self._derive_latex()
 
@@ -167,6 +188,7 @@ class Swimmer:
 
     @property
     def name(self) -> str:
+        """The layout's name."""
         return self.layout.name
 
     @property
@@ -175,6 +197,7 @@ class Swimmer:
         return tuple(variable.name for variable in self.layout.shape)
 
     def __repr__(self) -> str:
+        """The class, the layout's name and where it was read from."""
         return f"{type(self).__name__}({self.layout.name!r}, source={self.layout.source!r})"
 
     def write_generated(self, out=None) -> list:
@@ -210,19 +233,58 @@ class Swimmer:
 
     def turning_model(self, what: str):
         """The numeric model of a body turning about z, for ``what`` (e.g. "optimize"), which
-        only such a body has; SwimmerError for a free swimmer."""
+        only such a body has; SwimmerError for a free swimmer.
+
+        Parameters
+        ----------
+        what : str
+            The command or study that needs it, named in the error.
+
+        Returns
+        -------
+        NumericModel
+            The CasADi model (inertia_zz(s), connection(s), phi_dot(s, s_dot, L)).
+        """
         raise SwimmerError(
             f"{what} works on rotation_z layouts; {self.name} is a free (so3) layout"
         )
 
     def theory(self, gait, scenario):
-        """The averaged theory of ``gait`` in the scenario's environment (rotation_z layouts)."""
+        """The averaged theory of ``gait`` in the scenario's environment (rotation_z layouts).
+
+        Parameters
+        ----------
+        gait : Gait
+            A gait of this layout's shape variables.
+        scenario : Scenario
+            Its friction and gravity settings.
+
+        Returns
+        -------
+        Theory
+            SwimmerError instead for a free (so3) swimmer.
+        """
         raise SwimmerError(
             f"the averaged theory is for rotation_z layouts; {self.name} is a free (so3) layout"
         )
 
     def steady(self, gait, scenario, **options):
-        """The periodic orbit of ``gait`` in the scenario's environment (rotation_z layouts)."""
+        """The periodic orbit of ``gait`` in the scenario's environment (rotation_z layouts).
+
+        Parameters
+        ----------
+        gait : Gait
+            A gait of this layout's shape variables.
+        scenario : Scenario
+            Its friction, gravity and integrator settings.
+        **options
+            Passed to :func:`curvedswim.orbits.steady.periodic_orbit`.
+
+        Returns
+        -------
+        PeriodicOrbit
+            SwimmerError instead for a free (so3) swimmer.
+        """
         raise SwimmerError(
             f"steady states are for rotation_z layouts; {self.name} is a free (so3) layout"
         )
@@ -243,7 +305,8 @@ class Swimmer:
 def _well_strings(model, text) -> dict | None:
     """The tilt well of the gravity law "layout" (:class:`~curvedswim.model.symbolic.LayoutWell`) as
     ``text`` gives each expression: M_x, M_y (kg m) and U (J, in phi, theta_g and g); None when
-    a body with a mass has no centre."""
+    a body with a mass has no centre.
+    """
     from .model.layout_schema import LayoutError
 
     try:
@@ -274,7 +337,8 @@ class PlanarSwimmer(Swimmer):
 
     def _derive_summary(self) -> dict:
         """What ``derive --json`` prints: symbolic results as SymPy-parsable strings, with the
-        parameters substituted at the top level and kept under ``symbolic``."""
+        parameters substituted at the top level and kept under ``symbolic``.
+        """
         model = self.symbolic
         shape = list(self.names)
         n = len(shape)
@@ -341,7 +405,8 @@ class PlanarSwimmer(Swimmer):
 
     def _derive_latex(self) -> str:
         """The equations as a LaTeX align fragment, then the tilt well of the gravity law
-        "layout" (M_x, M_y and U) as a second one when the layout gives it."""
+        "layout" (M_x, M_y and U) as a second one when the layout gives it.
+        """
         import sympy as sp
 
         from .model.codegen import latex_equations
@@ -398,15 +463,51 @@ class PlanarSwimmer(Swimmer):
         )
 
     def environment(self, scenario):
-        """The scenario's friction and gravity well on this body."""
+        """The scenario's friction and gravity well on this body.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            Its friction law, gravity law and their parameters (SI).
+
+        Returns
+        -------
+        Environment
+            The friction and gravity torques about z of this body's numeric model.
+        """
         return scenario.build_environment(self.numeric)
 
     def turning_model(self, what: str):
+        """The numeric model of this body, which turns about z.
+
+        Parameters
+        ----------
+        what : str
+            The command or study that needs it (unused: every rotation_z body has one).
+
+        Returns
+        -------
+        NumericModel
+            The CasADi model (inertia_zz(s), connection(s), phi_dot(s, s_dot, L)).
+        """
         return self.numeric
 
     def theory(self, gait, scenario):
         """The averaged (rotating-wave) :class:`~curvedswim.theory.Theory` of ``gait`` in the
-        scenario's environment."""
+        scenario's environment.
+
+        Parameters
+        ----------
+        gait : Gait
+            A gait of this layout's shape variables.
+        scenario : Scenario
+            Its friction and gravity settings.
+
+        Returns
+        -------
+        Theory
+            phi_ss (rad), the geometric phase and the assumptions they rest on.
+        """
         from .theory.averaged import Theory
 
         return Theory(self.numeric, gait, self.environment(scenario))
@@ -415,6 +516,15 @@ class PlanarSwimmer(Swimmer):
         """The steady state of ``gait`` as a periodic orbit
         (:func:`curvedswim.orbits.steady.periodic_orbit`), in the scenario's environment with its
         fixed-step method (rk4 unless euler) and dt; ``options`` go to periodic_orbit.
+
+        Parameters
+        ----------
+        gait : Gait
+            A gait of this layout's shape variables.
+        scenario : Scenario
+            Its friction, gravity, method and dt (s).
+        **options
+            Passed to :func:`curvedswim.orbits.steady.periodic_orbit`.
 
         Returns
         -------
@@ -470,7 +580,8 @@ class FreeSwimmer(Swimmer):
     def _derive_summary(self) -> dict:
         """What ``derive --json`` prints for a free layout: the locked inertia tensor, the
         momentum map and, where the z axis decouples, the local connection about z; the full
-        curvature (with its bracket term) as numbers at the centre of the shape box."""
+        curvature (with its bracket term) as numbers at the centre of the shape box.
+        """
         import numpy as np
 
         model, numeric, layout = self.symbolic, self.numeric, self.layout
@@ -528,7 +639,8 @@ class FreeSwimmer(Swimmer):
 
     def _derive_latex(self) -> str:
         """The SO(3) model's LaTeX fragment (the locked inertia, the momentum map, the
-        connection)."""
+        connection).
+        """
         from .model.derivations.so3_dynamics import derive
 
         return "".join(derive(self.layout).values())

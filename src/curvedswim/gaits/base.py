@@ -1,6 +1,7 @@
 """The Gait base class, GaitError, and the small helpers every kind of gait shares:
 number and name checks, time arrays, CasADi scalars, limit checks, content hashes, and the
-reading of a gait file as untrusted text."""
+reading of a gait file as untrusted text.
+"""
 
 from __future__ import annotations
 
@@ -41,7 +42,8 @@ def _number(
 ):
     """A finite real number (not a bool), optionally positive or non-negative.  With
     ``symbolic``, a CasADi scalar (SX or MX) passes unchecked: whoever gives it values
-    checks them (a sweep builds the numeric gait of every value it runs)."""
+    checks them (a sweep builds the numeric gait of every value it runs).
+    """
     return real_number(
         value, what, GaitError, positive=positive, non_negative=nonnegative, symbolic=symbolic
     )
@@ -54,7 +56,8 @@ def _suggest(name: str, known) -> str:
 
 def _known_names(table, names, what: str):
     """GaitError for the first key of ``table`` (a mapping name -> values) that is not one of
-    the gait's shape variables ``names``; ``what`` names the argument (e.g. "values")."""
+    the gait's shape variables ``names``; ``what`` names the argument (e.g. "values").
+    """
     for key in table:
         if key not in names:
             raise GaitError(
@@ -90,7 +93,8 @@ def _per_name(
     """One finite number per name, shape (n,), from a dict name -> number, a
     sequence in the order of ``names``, or a single number for all of them.  With
     ``symbolic`` any of them may be a CasADi scalar (see :func:`_number`); then the
-    result is an n x 1 CasADi column of the numbers and symbols."""
+    result is an n x 1 CasADi column of the numbers and symbols.
+    """
 
     def number(entry, label):
         return _number(entry, label, symbolic=symbolic)
@@ -123,7 +127,8 @@ def _per_name(
 
 def _from_mapping(value: Mapping, names: tuple, what: str, default, number) -> list:
     """The entries of a dict name -> number in the order of ``names``, each checked by
-    ``number(entry, label)``; a name the dict lacks takes ``default`` (GaitError if None)."""
+    ``number(entry, label)``; a name the dict lacks takes ``default`` (GaitError if None).
+    """
     _known_names(value, names, what)
     result = []
     for name in names:
@@ -138,7 +143,8 @@ def _from_mapping(value: Mapping, names: tuple, what: str, default, number) -> l
 
 def _column(entries: list):
     """The numbers as an array of shape (n,), or, where one is a CasADi symbol, all as an
-    n x 1 CasADi column."""
+    n x 1 CasADi column.
+    """
     return casadi.vertcat(*entries) if any(map(_is_symbolic, entries)) else np.array(entries)
 
 
@@ -170,13 +176,14 @@ def _like(t, values):
 
 
 def _reduce(t, period: float, floor):
-    """t modulo the period, in [0, period] (the same operations in NumPy and CasADi)."""
+    """T modulo the period, in [0, period] (the same operations in NumPy and CasADi)."""
     return t - period * floor(t / period)
 
 
 def _select(t, starts: np.ndarray, rows: np.ndarray):
     """CasADi: the row ``rows[i]`` (a column vector) with starts[i] <= t < starts[i + 1]
-    (the first row also below starts[1], the last one beyond its start)."""
+    (the first row also below starts[1], the last one beyond its start).
+    """
     expression = casadi.DM(rows[-1])
     for index in range(len(rows) - 2, -1, -1):
         expression = casadi.if_else(t < starts[index + 1], casadi.DM(rows[index]), expression)
@@ -201,8 +208,16 @@ class Gait(abc.ABC):
     def __call__(self, t):
         """s(t), ds/dt, d2s/dt2 for t in s (a number or an array of shape (N,)).
 
-        Returns three arrays in rad, rad/s, rad/s^2, each of shape (n,) for a
-        scalar t or (n, N) for an array.
+        Parameters
+        ----------
+        t : float or array of shape (N,)
+            Time (s).
+
+        Returns
+        -------
+        s, s_dot, s_ddot : ndarray
+            The shape (rad), its rate (rad/s) and acceleration (rad/s^2), each of shape (n,)
+            for a scalar t or (n, N) for an array.
         """
         self._needs_numbers("evaluating it in NumPy")
         times, scalar = _times(t)
@@ -212,12 +227,33 @@ class Gait(abc.ABC):
         return s, s_dot, s_ddot
 
     def casadi(self, t) -> tuple:
-        """The same as ``__call__`` as CasADi expressions of a scalar t (SX or MX;
-        a number gives DM): three n x 1 columns (s, s_dot, s_ddot)."""
+        """The same as ``__call__`` as CasADi expressions of a scalar t (SX or MX).
+
+        Parameters
+        ----------
+        t : casadi.SX, casadi.MX or float
+            Time (s); a number gives DM.
+
+        Returns
+        -------
+        s, s_dot, s_ddot : CasADi n x 1 columns
+            The shape (rad), its rate (rad/s) and acceleration (rad/s^2).
+        """
         return self._casadi(_casadi_time(t))
 
     def casadi_function(self, name: str = "gait") -> casadi.Function:
-        """A CasADi Function t -> (s, s_dot, s_ddot) built from SX expressions."""
+        """A CasADi Function t -> (s, s_dot, s_ddot) built from SX expressions.
+
+        Parameters
+        ----------
+        name : str
+            The Function's name.
+
+        Returns
+        -------
+        casadi.Function
+            Input ``t`` (s), outputs ``s``, ``s_dot``, ``s_ddot`` (n x 1: rad, rad/s, rad/s^2).
+        """
         t = casadi.SX.sym("t")
         return casadi.Function(name, [t], list(self.casadi(t)), ["t"], ["s", "s_dot", "s_ddot"])
 
@@ -240,6 +276,20 @@ class Gait(abc.ABC):
         s is checked at ``samples`` evenly spaced times and at the times of the
         extremes each kind knows (sinusoid peaks, stroke corners, spline extremes).
         The message names the variable, the time and the value.
+
+        Parameters
+        ----------
+        layout : Layout
+            The layout whose limits (rad) s must stay within; same shape variables, same order.
+        samples : int
+            Evenly spaced times checked over one period (at least 2).
+        tolerance : float
+            How far s may pass a limit (rad).
+
+        Returns
+        -------
+        None
+            It raises GaitError instead of returning when a limit is left.
         """
         self._needs_numbers("check_limits")
         if not isinstance(layout, Layout):
@@ -297,7 +347,8 @@ class Gait(abc.ABC):
     def content_hash(self) -> str:
         """SHA-256 (hex) of what the gait is: its kind, its shape variables and every number
         that defines s(t).  The same gait built from a TOML file, a CSV or code has the same
-        hash, and changing any of its numbers changes it, so results can be keyed by it."""
+        hash, and changing any of its numbers changes it, so results can be keyed by it.
+        """
         self._needs_numbers("content_hash")
         digest = hashlib.sha256(type(self).__name__.encode())
         digest.update(repr(self.names).encode())
@@ -330,6 +381,7 @@ class Gait(abc.ABC):
         return f"{type(self).__name__}(period={period} s)"
 
     def __repr__(self) -> str:
+        """The kind, its period (s) and the shape variables, such as <Sinusoid(...) of a, b>."""
         return f"<{self._describe()} of {', '.join(self.names)}>"
 
 
@@ -356,7 +408,8 @@ def read_gait_file(path, source: str | None = None) -> str:
     folder is refused before it blocks or fills the memory), at most the limit
     ``gait_file_bytes`` (CURVEDSWIM_MAX_GAIT_FILE_BYTES lifts it), UTF-8 with a leading BOM
     dropped.  ``source`` names the file in messages (default: the path); every problem is one
-    GaitError line that never quotes the file's bytes."""
+    GaitError line that never quotes the file's bytes.
+    """
     label = str(path) if source is None else source
 
     def fail(problem):

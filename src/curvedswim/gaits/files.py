@@ -62,6 +62,20 @@ def load_gait(spec, layout, *, check: bool = True) -> Gait:
 
     With ``check`` (default) the gait is checked against the layout's limits.
     Unknown keys or variables raise GaitError naming the file and the key.
+
+    Parameters
+    ----------
+    spec : str, Path, dict or Gait
+        The gait file, ``file:PATH``, a parsed TOML table or a gait.
+    layout : Layout, str or Path
+        The layout the gait drives (a name or path is read by load_layout).
+    check : bool
+        Whether to check the gait against the layout's limits.
+
+    Returns
+    -------
+    Gait
+        The gait, of the layout's shape variables in its order.
     """
     if not isinstance(layout, Layout):
         layout = load_layout(layout)
@@ -111,7 +125,8 @@ def _gait_from_table(
     table: Mapping, layout: Layout, source: str, folder: Path, confined: bool = False
 ) -> Gait:
     """The gait of a parsed TOML table; ``folder`` is where its csv is found, and with
-    ``confined`` (a TOML file) the csv must resolve inside it."""
+    ``confined`` (a TOML file) the csv must resolve inside it.
+    """
     names = tuple(variable.name for variable in layout.shape)
 
     def fail(key, problem):
@@ -143,7 +158,8 @@ def _table_kind(table: Mapping, fail) -> str:
 
 def _check_key(key: str, value, kind: str, names: tuple, fail) -> None:
     """``fail`` unless ``key`` is a top-level key of a ``kind`` gait or the table of one of the
-    shape variables ``names`` holding only that kind's per-variable keys."""
+    shape variables ``names`` holding only that kind's per-variable keys.
+    """
     top, per_variable = TOP_KEYS[kind], VARIABLE_KEYS[kind]
     if key in top:
         return
@@ -198,7 +214,8 @@ def _require(table: Mapping, names: tuple, key: str, hint: str, fail, in_each_va
 
 def _periodic_from_table(table: Mapping, kind: str, names: tuple, fail) -> Gait:
     """The sinusoid, fourier or strokes gait of a checked table (period and durations in s,
-    amplitudes, centres, phases and corners in rad)."""
+    amplitudes, centres, phases and corners in rad).
+    """
     if kind == "sinusoid":
         _require(table, names, "period", "s", fail)
         _require(table, names, "amplitude", "rad; 0 holds the variable at its centre", fail, True)
@@ -224,7 +241,8 @@ def _periodic_from_table(table: Mapping, kind: str, names: tuple, fail) -> Gait:
 
 def _sampled_from_table(table: Mapping, layout: Layout, folder: Path, confined: bool, fail) -> Gait:
     """The sampled gait of the CSV the table's ``csv`` names, relative to ``folder`` (and, when
-    ``confined``, inside it)."""
+    ``confined``, inside it).
+    """
     if "csv" not in table:
         fail("csv", "missing: the path of the CSV of commands (relative to this file)")
     if not isinstance(table["csv"], str):
@@ -237,7 +255,8 @@ def _sampled_from_table(table: Mapping, layout: Layout, folder: Path, confined: 
 
 def _inside(folder: Path, name: str, fail) -> Path:
     """The real path of ``name`` (a TOML's csv) below ``folder``, or ``fail("csv", ...)`` when
-    it resolves (through .., an absolute path or symbolic links) outside the folder."""
+    it resolves (through .., an absolute path or symbolic links) outside the folder.
+    """
     if "\0" in name:  # no file name holds one (and realpath would raise)
         fail("csv", "the path holds a NUL character; give the CSV's file name")
     root = os.path.realpath(folder)

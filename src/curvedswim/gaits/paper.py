@@ -29,7 +29,8 @@ from .strokes import Strokes
 
 def _paper_roles(layout_or_names) -> tuple[tuple, int, int]:
     """Names and the indices of the horizontal and vertical variables: by name
-    theta_h and theta_v if both are there, otherwise the first and the second."""
+    theta_h and theta_v if both are there, otherwise the first and the second.
+    """
     names = _resolve_names(layout_or_names)
     if len(names) != 2:
         raise GaitError(
@@ -50,7 +51,9 @@ def paper_gait(
     vertical_amplitude: float = PAPER_AMPLITUDE,
     vertical_centre: float = PAPER_AMPLITUDE,
 ) -> Sinusoid:
-    """The paper's sinusoidal gait (the default of docs/gaits.md; T and amplitudes are assumptions):
+    """The paper's sinusoidal gait (the default of docs/gaits.md).
+
+    T and the amplitudes are assumptions:
 
     theta_h = 0.35 sin(w t), theta_v = 0.35 + 0.35 sin(w t + phase_offset), w = 2 pi / period,
 
@@ -60,6 +63,22 @@ def paper_gait(
     name, otherwise the first variable is the horizontal one.  Any of the numbers
     may be a CasADi scalar symbol (see :class:`Sinusoid`): a sweep builds its gait
     so, and the numeric gait of each value to check it.
+
+    Parameters
+    ----------
+    layout_or_names : Layout or sequence of two str
+        The two shape variables.
+    phase_offset : float
+        The phase of theta_v after theta_h (rad).
+    period : float
+        T (s).
+    horizontal_amplitude, vertical_amplitude, vertical_centre : float
+        The 0.35, 0.35 and 0.35 rad above (the paper's values by default).
+
+    Returns
+    -------
+    Sinusoid
+        The gait, of the layout's two shape variables in its order.
     """
     names, horizontal, vertical = _paper_roles(layout_or_names)
     phase_offset = _number(phase_offset, "phase_offset (rad)", symbolic=True)
@@ -83,6 +102,20 @@ def horizontal_null_gait(
 
     It encloses no area in shape space (no geometric phase) and keeps the
     horizontal masses moving, so static friction never holds the robot.
+
+    Parameters
+    ----------
+    period : float
+        T (s).
+    layout_or_names : Layout or sequence of two str
+        The two shape variables (theta_h by name, otherwise the first is horizontal).
+    amplitude : float
+        The amplitude of theta_h (rad).
+
+    Returns
+    -------
+    Sinusoid
+        The null gait.
     """
     names, horizontal, _ = _paper_roles(layout_or_names)
     amplitudes = [0.0, 0.0]
@@ -118,6 +151,26 @@ def square_strokes(
     four); hold: seconds of rest at each corner after arriving (0: none).  The
     defaults give the paper robot's square, theta_h in [-0.35, 0.35] and
     theta_v in [0, 0.7], with period 10.73 s.
+
+    Parameters
+    ----------
+    centre, half_width : pair of floats or dict name -> float
+        (c_1, c_2) and (a_1, a_2) (rad); the half widths positive.
+    durations : float or sequence of four floats
+        The time of each moving stroke (s).
+    names : Layout or sequence of two str
+        The two shape variables, horizontal first.
+    hold : float
+        Rest at each corner after arriving (s).
+    direction : {"clockwise", "counterclockwise"}
+        Which way the square is gone round.
+    profile : {"cycloidal", "cosine"}
+        The smoothing of every stroke (see :class:`Strokes`).
+
+    Returns
+    -------
+    Strokes
+        The square gait; its period (s) is the sum of the four durations and four holds.
     """
     names = _resolve_names(names)
     if len(names) != 2:

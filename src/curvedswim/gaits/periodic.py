@@ -33,9 +33,15 @@ FOURIER_KEYS = ("mean", "cos", "sin")
 class Sinusoid(Gait):
     """s_j(t) = centre_j + amplitude_j sin(2 pi t / period + phase_j).
 
-    names: a Layout or a sequence of n shape variable names; period: T in s;
-    amplitude, centre (rad) and phase (rad): each a dict name -> number, a
-    sequence of n numbers, or one number for all (centre and phase default to 0).
+    Parameters
+    ----------
+    names : Layout or sequence of str
+        The n shape variables, in the layout's order.
+    period : float
+        T (s).
+    amplitude, centre, phase : float, sequence of n floats or dict name -> float
+        amplitude_j, centre_j and phase_j (rad): one number for all, one per variable in the
+        order of ``names``, or one per name (centre and phase default to 0).
 
     Any of these numbers may be a CasADi scalar symbol (SX or MX): then
     ``casadi(t)`` gives s, s_dot and s_ddot in those symbols (a sweep over the
@@ -101,9 +107,15 @@ class Sinusoid(Gait):
 class Fourier(Gait):
     """s_j(t) = a_j0 + sum_k (a_jk cos(2 pi k t / T) + b_jk sin(2 pi k t / T)), k = 1..K.
 
-    coefficients: a dict name -> {"mean": a_j0, "cos": [a_j1, a_j2, ...],
-    "sin": [b_j1, b_j2, ...]} (rad; each key optional, missing ones are 0;
-    the lists may have different lengths), one entry for every name.
+    Parameters
+    ----------
+    names : Layout or sequence of str
+        The n shape variables, in the layout's order.
+    period : float
+        T (s).
+    coefficients : dict name -> dict
+        For every name {"mean": a_j0, "cos": [a_j1, a_j2, ...], "sin": [b_j1, b_j2, ...]}
+        (rad; each key optional, missing ones are 0; the lists may have different lengths).
     """
 
     def __init__(self, names, period, coefficients: Mapping):
@@ -175,7 +187,8 @@ class Fourier(Gait):
 
     def _content(self):
         """The coefficients without trailing harmonics that are zero for every variable
-        (they do not change s(t), so [0.1] and [0.1, 0.0] are the same gait)."""
+        (they do not change s(t), so [0.1] and [0.1, 0.0] are the same gait).
+        """
         nonzero = np.flatnonzero(np.any(self.cosine != 0, axis=0) | np.any(self.sine != 0, axis=0))
         harmonics = int(nonzero[-1]) + 1 if nonzero.size else 0
         return [
@@ -187,7 +200,8 @@ class Fourier(Gait):
 
     def _terms(self):
         """Per harmonic k: k w (rad/s), a_k, b_k, k w a_k, k w b_k, (k w)^2 a_k, (k w)^2 b_k,
-        the same numbers for both back ends."""
+        the same numbers for both back ends.
+        """
         for index in range(self.harmonics):
             frequency = (index + 1) * self.angular_frequency
             a, b = self.cosine[:, index], self.sine[:, index]

@@ -45,7 +45,8 @@ MAX_SAMPLE_TIME = 1e9
 def check_sample_count(count: int, where: str) -> None:
     """Raise LimitError when ``count`` samples are more than the limit ``gait_samples``: the
     compiled march holds the spline's coefficients as constants, whose compile time and memory
-    grow with the samples (docs/gaits.md).  ``where`` names the file or the gait."""
+    grow with the samples (docs/gaits.md).  ``where`` names the file or the gait.
+    """
     check_size("gait_samples", count, f"{where}: {count} samples")
 
 
@@ -67,6 +68,17 @@ class Sampled(Gait):
     The CasADi expression is the same piecewise cubic (t reduced modulo the
     period; the piece found by comparisons for N <= 8, otherwise looked up by
     interpolants in O(log N), so long sampled commands compile quickly).
+
+    Parameters
+    ----------
+    names : Layout or sequence of str
+        The n shape variables, in the layout's order.
+    times : array of shape (N,)
+        The sample times (s).
+    values : dict name -> N floats, or array of shape (n, N)
+        The commanded shape at those times (rad).
+    period : float, optional
+        T (s); by default the last spacing once more.
     """
 
     def __init__(self, names, times, values, period=None):
@@ -179,6 +191,20 @@ class Sampled(Gait):
         column but t, in file order.  Blank lines and lines starting with # (such as
         a provenance line above the header) are skipped.  Every problem
         raises GaitError naming the file and the line or column.
+
+        Parameters
+        ----------
+        path : str or Path
+            The CSV file (of shape values, or with a Layout of servo commands).
+        names : Layout, sequence of str or None
+            The expected shape variables; None takes every column but t.
+        period : float, optional
+            T (s); by default the last spacing once more.
+
+        Returns
+        -------
+        Sampled
+            The gait through the file's samples.
         """
         columns, times, values = read_samples_csv(path, names)
         try:
@@ -222,7 +248,8 @@ class Sampled(Gait):
     def _lookup(self, tau, rows: np.ndarray):
         """CasADi: rows[i] for the piece i holding tau, in O(log N) by two linear interpolants
         (the piece number over the breakpoints, floored; then the rows over integer nodes,
-        exact there), so the expression does not grow with the number of samples."""
+        exact there), so the expression does not grow with the number of samples.
+        """
         pieces = len(rows)
         if pieces <= 8:
             return _select(tau, self.breakpoints[:-1], rows)
@@ -260,7 +287,8 @@ EPSILON = sys.float_info.epsilon
 
 def command_tolerance(variable: ShapeVariable, command) -> float:
     """How far a command may pass command_min or command_max (in commands): the shape box's
-    LIMIT_TOLERANCE (rad) mapped to commands, plus the rounding of the map at ``command``."""
+    LIMIT_TOLERANCE (rad) mapped to commands, plus the rounding of the map at ``command``.
+    """
     size = float(np.max(np.abs(command), initial=abs(variable.command_offset)))
     return LIMIT_TOLERANCE * abs(variable.command_per_rad) + 4.0 * EPSILON * max(size, 1.0)
 
@@ -268,7 +296,8 @@ def command_tolerance(variable: ShapeVariable, command) -> float:
 def _csv_records(text: str, source: str, fail) -> list:
     """[(line number, stripped cells)] of the lines of ``text`` (CSV) that are neither blank nor
     comments (#), stopping with LimitError past the limit ``gait_samples`` of data rows (one
-    header line besides), before a large file's rows are all held."""
+    header line besides), before a large file's rows are all held.
+    """
     allowed = limit("gait_samples")
     records = []
     reader = csv.reader(io.StringIO(text, newline=""))
@@ -299,6 +328,23 @@ def read_samples_csv(path, names=None) -> tuple[list, np.ndarray, np.ndarray]:
     (``ShapeVariable.shape_of``).  Every problem raises GaitError naming the file and the line
     or column, never quoting the file's text; more rows than the limit ``gait_samples`` raise
     LimitError before any is converted.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+    names : Layout, sequence of str or None
+        The expected shape variables (a Layout also reads servo commands); None takes every
+        column but t.
+
+    Returns
+    -------
+    columns : list of str
+        The n shape variable names, in the order of ``values``.
+    times : ndarray of shape (N,)
+        The sample times (s).
+    values : ndarray of shape (n, N)
+        The shape values at those times (rad; commands turned into shape values).
     """
     source = str(path)
     layout = names if isinstance(names, Layout) else None
@@ -345,7 +391,8 @@ def _check_header_names(header: list, header_line: int, fail) -> None:
 def _header_columns(header: list, header_line: int, expected, layout, fail) -> tuple:
     """(the columns of the samples in the order they are returned, whether they are servo
     commands, the set of column names a message may quote) of a checked header: t and, when
-    ``expected`` names are given, exactly those (or NAME_command for each, with ``layout``)."""
+    ``expected`` names are given, exactly those (or NAME_command for each, with ``layout``).
+    """
     shape_columns = [column for column in header if column != "t"]
     commands = _is_commands_header(shape_columns, expected)
     wanted = None
@@ -386,7 +433,8 @@ def _check_wanted_columns(
     header: list, header_line: int, wanted: list, what: str, listed: str, layout, fail
 ) -> None:
     """``fail`` unless the header's columns besides t are exactly ``wanted``; ``what`` says what
-    a column holds and ``listed`` which columns are expected, for the message."""
+    a column holds and ``listed`` which columns are expected, for the message.
+    """
     for position, column in enumerate(header):
         if column != "t" and column not in wanted:
             hint = _suggest(column, wanted)  # quotes only the expected name
@@ -405,7 +453,8 @@ def _check_wanted_columns(
 def _sample_table(rows: list, header: list, known: set, fail) -> np.ndarray:
     """The numbers (N, columns) of the data ``rows`` [(line number, cells)], each finite and
     within MAX_SAMPLE_TIME (s, column t) or MAX_SAMPLE_VALUE; a column is named in a message
-    by its name only when it is in ``known``."""
+    by its name only when it is in ``known``.
+    """
     table = np.empty((len(rows), len(header)))
     time_column = header.index("t")
     for row_index, (number, cells) in enumerate(rows):
@@ -423,7 +472,8 @@ def _sample_table(rows: list, header: list, known: set, fail) -> np.ndarray:
 
 def _sample_value(cell: str, bound: float, where: str, fail) -> float:
     """The finite number in ``cell``, at most ``bound`` in magnitude; ``where`` is its line and
-    column for the message."""
+    column for the message.
+    """
     try:
         value = float(cell)
     except ValueError:
@@ -437,7 +487,8 @@ def _sample_value(cell: str, bound: float, where: str, fail) -> float:
 
 def _check_times(times: np.ndarray, lines: list, fail) -> None:
     """``fail`` unless the times (N,) in s start at 0 and strictly increase; ``lines`` are the
-    rows' line numbers in the file."""
+    rows' line numbers in the file.
+    """
     if times[0] != 0.0:
         fail(
             f"line {lines[0]}, column 't': the first time must be 0 (one period of commands from "
@@ -454,7 +505,8 @@ def _check_times(times: np.ndarray, lines: list, fail) -> None:
 
 def _is_commands_header(columns: list, expected) -> bool:
     """Whether the columns but t are servo commands (each NAME_command) rather than shape
-    values: they all end in the suffix and are not simply the shape variables' names."""
+    values: they all end in the suffix and are not simply the shape variables' names.
+    """
     if not columns or not all(column.endswith(COMMAND_SUFFIX) for column in columns):
         return False
     return expected is None or set(columns) != set(expected)
@@ -462,7 +514,8 @@ def _is_commands_header(columns: list, expected) -> bool:
 
 def _shape_of_commands(layout: Layout, commands: np.ndarray, lines: list, fail) -> np.ndarray:
     """The shape values (n, N) of the commands (n, N) of a commands CSV, each command checked
-    against its servo's range; ``lines`` are the rows' line numbers in the file."""
+    against its servo's range; ``lines`` are the rows' line numbers in the file.
+    """
     for variable, row in zip(layout.shape, commands):
         tolerance = command_tolerance(variable, row)
         column = variable.name + COMMAND_SUFFIX

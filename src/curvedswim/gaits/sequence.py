@@ -1,5 +1,6 @@
 """Sequence: gaits played one after the other (null -> swim -> null, the paper's Fig. 5a),
-with Segment and the C2 Blend between gaits that do not meet."""
+with Segment and the C2 Blend between gaits that do not meet.
+"""
 
 from __future__ import annotations
 
@@ -17,7 +18,17 @@ CONTINUITY_TOLERANCE = 1e-9  # rad and rad/s: the jump a Sequence accepts at a s
 
 @dataclass(frozen=True)
 class Segment:
-    """One gait in a Sequence, played for ``cycles`` periods or ``duration`` s (give one)."""
+    """One gait in a Sequence, played for ``cycles`` periods or ``duration`` s (give one).
+
+    Parameters
+    ----------
+    gait : Gait
+        The gait played.
+    cycles : float, optional
+        How many of the gait's periods it plays (positive).
+    duration : float, optional
+        How long it plays (s, positive), instead of ``cycles``.
+    """
 
     gait: Gait
     cycles: float | None = None
@@ -35,6 +46,11 @@ class Blend:
     -duration (so its own t = 0 falls at the end of the blend, and its cycles
     are counted from there).  s, s_dot and s_ddot are continuous, and s stays
     in any box (such as the layout limits) that both gaits stay in.
+
+    Parameters
+    ----------
+    duration : float
+        The blend's duration (s, positive).
     """
 
     duration: float
@@ -63,6 +79,16 @@ class Sequence(Gait):
     its clock.  All gaits need the same shape variables in the same order.
     ``timeline`` lists the pieces as ("gait", gait, start, end) and ("blend",
     start, end, gait_before, its_start, gait_after, its_start), times in s.
+
+    Parameters
+    ----------
+    segments : sequence of (Gait, float), Segment or Blend
+        The pieces in the order they play.
+    blend : float, optional
+        The duration (s) of a Blend put at every switch that is not continuous; None (the
+        default) raises GaitError there instead.
+    tolerance : float
+        How far s (rad) and s_dot (rad/s) may jump at a switch with no Blend.
     """
 
     def __init__(
@@ -83,7 +109,8 @@ class Sequence(Gait):
 
     def _checked_pieces(self, segments) -> list:
         """The segments as Blend or (gait, duration in s), Blends only between two gaits and
-        never two in a row, all gaits with the first one's shape variables in its order."""
+        never two in a row, all gaits with the first one's shape variables in its order.
+        """
         pieces = [self._piece(entry, index) for index, entry in enumerate(segments)]
         if not pieces:
             raise GaitError("a Sequence needs at least one segment")
@@ -107,7 +134,8 @@ class Sequence(Gait):
         """(the timeline, the total duration in s) of the checked pieces: ("gait", gait, start,
         end) and ("blend", start, end, gait_before, its_start, gait_after, its_start), times in
         s of sequence time, with a Blend of ``blend`` s at every switch that is not continuous
-        (GaitError there when ``blend`` is None)."""
+        (GaitError there when ``blend`` is None).
+        """
         timeline, time, previous = [], 0.0, None
         for index, piece in enumerate(pieces):
             if isinstance(piece, Blend):
@@ -133,7 +161,8 @@ class Sequence(Gait):
         """The duration (s) of the Blend needed at the switch at ``time`` from ``previous``
         (gait, start, segment index, duration) to segment ``index``'s ``gait``: 0 when s and
         s_dot match there, ``blend`` when they do not, GaitError when they do not and ``blend``
-        is None."""
+        is None.
+        """
         jump = self._jump(previous, gait, time)
         if not jump:
             return 0.0
@@ -190,7 +219,8 @@ class Sequence(Gait):
     @property
     def cycle_period(self) -> float:
         """The shortest period of the gaits played (s): cycle averages of a sequence average
-        over a stroke, not over the whole sequence."""
+        over a stroke, not over the whole sequence.
+        """
         return min(entry[1].period for entry in self.timeline if entry[0] == "gait")
 
     @property

@@ -1,5 +1,6 @@
 """Strokes: a loop through corner points, one smoothed stroke per edge (the paper's SI S2),
-and the stroke profiles f(u) it (and a Sequence's Blend) moves by."""
+and the stroke profiles f(u) it (and a Sequence's Blend) moves by.
+"""
 
 from __future__ import annotations
 
@@ -18,7 +19,8 @@ PROFILES = ("cycloidal", "cosine")
 
 def _profile(kind: str, u, ops):
     """Stroke profile f(u), f'(u), f''(u) (derivatives with respect to u), with
-    ``ops`` the module of sin and cos (numpy or casadi)."""
+    ``ops`` the module of sin and cos (numpy or casadi).
+    """
     if kind == "cycloidal":  # C2: f' and f'' vanish at both ends
         angle = TWO_PI * u
         return u - ops.sin(angle) / TWO_PI, 1.0 - ops.cos(angle), TWO_PI * ops.sin(angle)
@@ -62,6 +64,17 @@ class Strokes(Gait):
 
     s_dot and s_ddot are the exact derivatives of the chosen f.  Both profiles
     are monotone, so s stays within the box of the corners.
+
+    Parameters
+    ----------
+    names : Layout or sequence of str
+        The n shape variables, in the layout's order.
+    corners : dict name -> sequence of K floats, or array of shape (n, K)
+        The corner points (rad).
+    durations : float or sequence of K floats
+        Each stroke's duration (s); one number for all strokes.
+    profile : {"cycloidal", "cosine"}
+        The smoothing f of every stroke.
     """
 
     def __init__(self, names, corners, durations, profile: str = "cycloidal"):
