@@ -64,65 +64,80 @@ def describe_point(layout: Layout, point) -> str:
 
 
 def check_on_surface(layout: Layout) -> dict:
-    """Every coordinate must be real and finite over the shape box, latitudes
-    within [-pi/2, pi/2], Cartesian positions on the surface, and on a surface of revolution
-    the profile at every mass's profile value real, finite and rho >= 0 (LayoutError if not).
+    """Every coordinate must be real and finite over the shape box and within its surface's
+    ``ranges`` (latitudes within [-pi/2, pi/2]), Cartesian positions on the surface, and, on a
+    kind that ``checks_profile`` (a surface of revolution), the profile at every mass's profile
+    value real, finite and rho >= 0 (LayoutError if not).
 
     Returns what the check found, JSON-able: for every coordinate (``mass[0] (m_h).latitude``,
     ``mass[1] (m).position[2]``, ...), every Cartesian mass's distance from the centre (the
-    axis on a cylinder; ``... .position distance``) and on a surface of revolution every mass's
-    rho and z (``... .profile rho``, ``... .profile z``, m) its [min, max] over the box.
+    axis on a cylinder; ``... .position distance``) and on a kind that checks its profile every
+    mass's rho and z (``... .profile rho``, ``... .profile z``, m) its [min, max] over the box.
     """
     samples = shape_samples(layout)
-    radius = layout.surface.radius
+    surface = layout.surface
     found = {}
     for index, mass in enumerate(layout.masses):
         where = f"mass[{index}] ({mass.name})"
         for key, expr in mass.coordinates.items():
-            components = list(expr) if key == "position" else [expr]
-            values = []
-            for axis, component in enumerate(components):
-                label = f"{where}.{key}" + (f"[{axis}]" if key == "position" else "")
-                value = evaluate_on_box(layout, component, samples)
-                bad = ~np.isfinite(value) | (np.abs(value.imag) > 1e-12)
-                if bad.any():
-                    point = samples[:, np.argmax(bad)]
-                    raise layout.error(
-                        label, f"is not a finite real number at {describe_point(layout, point)}"
-                    )
-                _refuse_singular(layout, label, component, samples)
-                values.append(value.real)
-                found[label] = [float(value.real.min()), float(value.real.max())]
-            if key == "latitude":
-                worst = np.argmax(np.abs(values[0]))
-                if abs(values[0][worst]) > math.pi / 2 + 1e-12:
-                    raise layout.error(
-                        f"{where}.latitude",
-                        f"off the surface: latitude {values[0][worst]:.4g} rad is beyond "
-                        f"+-pi/2 at {describe_point(layout, samples[:, worst])}",
-                    )
+            values = _coordinate_values(layout, f"{where}.{key}", key, expr, samples, found)
+            if key in surface.ranges:
+                _check_range(layout, f"{where}.{key}", surface.ranges[key], values[0], samples)
             if key == "position":
-                x, y, z = values
-                distance = (
-                    np.hypot(x, y)
-                    if layout.surface.kind == "cylinder"
-                    else np.sqrt(x * x + y * y + z * z)
-                )
-                found[f"{where}.position distance"] = [float(distance.min()), float(distance.max())]
-                worst = np.argmax(np.abs(distance - radius))
-                if abs(distance[worst] - radius) > 1e-9 * radius:
-                    measured = (
-                        "distance from the axis"
-                        if layout.surface.kind == "cylinder"
-                        else "distance from the centre"
-                    )
-                    raise layout.error(
-                        f"{where}.position",
-                        f"off the surface: {measured} is {distance[worst]:.6g} m, not the "
-                        f"radius {radius} m, at {describe_point(layout, samples[:, worst])}",
-                    )
-        if layout.surface.kind == "revolution" and "profile" in mass.coordinates:
+                found.update(_check_distance(layout, where, values, samples))
+        if surface.checks_profile and surface.coordinates[1] in mass.coordinates:
             found.update(_check_profile(layout, index, mass, samples))
+    return found
+
+
+def _coordinate_values(layout: Layout, label: str, key: str, expr, samples, found) -> list:
+    """The values over the box samples (N,) of one coordinate, or of each component of a
+    position; LayoutError naming ``label`` where one is not finite and real; their
+    [min, max] recorded in ``found``."""
+    components = list(expr) if key == "position" else [expr]
+    values = []
+    for axis, component in enumerate(components):
+        name = label + (f"[{axis}]" if key == "position" else "")
+        value = evaluate_on_box(layout, component, samples)
+        bad = ~np.isfinite(value) | (np.abs(value.imag) > 1e-12)
+        if bad.any():
+            point = samples[:, np.argmax(bad)]
+            raise layout.error(
+                name, f"is not a finite real number at {describe_point(layout, point)}"
+            )
+        _refuse_singular(layout, name, component, samples)
+        values.append(value.real)
+        found[name] = [float(value.real.min()), float(value.real.max())]
+    return values
+
+
+def _check_range(layout: Layout, label: str, allowed, values: np.ndarray, samples) -> None:
+    """LayoutError naming ``label`` where ``values`` leave the Range ``allowed``."""
+    centre = 0.5 * (allowed.low + allowed.high)
+    worst = np.argmax(np.abs(values - centre))
+    if not allowed.low - 1e-12 <= values[worst] <= allowed.high + 1e-12:
+        coordinate = label.rpartition(".")[2]
+        raise layout.error(
+            label,
+            f"off the surface: {coordinate} {values[worst]:.4g} {allowed.unit} is beyond "
+            f"{allowed.words} at {describe_point(layout, samples[:, worst])}",
+        )
+
+
+def _check_distance(layout: Layout, where: str, values: list, samples) -> dict:
+    """A Cartesian position's distance (its surface's ``measured``) must be the radius, to
+    1e-9 R; its [min, max] (m)."""
+    surface = layout.surface
+    radius = surface.radius
+    distance = surface.distance(*values)
+    found = {f"{where}.position distance": [float(distance.min()), float(distance.max())]}
+    worst = np.argmax(np.abs(distance - radius))
+    if abs(distance[worst] - radius) > 1e-9 * radius:
+        raise layout.error(
+            f"{where}.position",
+            f"off the surface: {surface.measured} is {distance[worst]:.6g} m, not the "
+            f"radius {radius} m, at {describe_point(layout, samples[:, worst])}",
+        )
     return found
 
 
@@ -136,38 +151,39 @@ def _refuse_singular(layout: Layout, label: str, expr, samples: np.ndarray) -> N
 
 
 def _check_profile(layout: Layout, index: int, mass, samples: np.ndarray) -> dict:
-    """rho(profile(s)) and z(profile(s)) of one mass over the box samples: finite, real and
-    rho >= 0 (LayoutError naming surface.rho or surface.z and the mass if not); their
-    [min, max] (m)."""
-    u, rho, z = layout.profile_curve
-    profile = mass.coordinates["profile"]
+    """rho and z of one mass at its profile value over the box samples: finite, real and
+    rho >= 0 (LayoutError naming its surface's ``profile_key``: surface.rho or surface.z on a
+    surface of revolution, and the mass); their [min, max] (m)."""
+    surface = layout.surface
     where = f"mass[{index}] ({mass.name})"
+    placed = surface.placed(layout, mass.coordinates[surface.coordinates[1]])
     found = {}
-    for key, expr in (("rho", rho), ("z", z)):
-        value = evaluate_on_box(layout, expr.subs(u, profile), samples)
+    for name, expr in zip(("rho", "z"), placed):
+        key, subject = surface.profile_key(where, name)
+        value = evaluate_on_box(layout, expr, samples)
         bad = ~np.isfinite(value) | (np.abs(value.imag) > 1e-12)
         if bad.any():
             point = describe_point(layout, samples[:, np.argmax(bad)])
             raise layout.error(
-                f"surface.{key}",
-                f"is not a finite real number at the profile value of {where} at {point}",
+                key,
+                f"{subject}is not a finite real number at the profile value of {where} at {point}",
             )
-        singular = singular_point(layout, expr.subs(u, profile), samples)
+        singular = singular_point(layout, expr, samples)
         if singular is not None:
             point, why = singular
             raise layout.error(
-                f"surface.{key}",
-                f"is not finite at the profile value of {where} at "
+                key,
+                f"{subject}is not finite at the profile value of {where} at "
                 f"{describe_point(layout, point)} ({why} there)",
             )
-        if key == "rho" and value.real.min() < 0:
+        if name == "rho" and value.real.min() < 0:
             worst = np.argmin(value.real)
             raise layout.error(
-                "surface.rho",
-                f"is negative ({value.real[worst]:.4g} m) at the profile value of {where} at "
-                f"{describe_point(layout, samples[:, worst])}: rho is a distance from the axis",
+                key,
+                f"{subject}is negative ({value.real[worst]:.4g} m) at the profile value of {where} "
+                f"at {describe_point(layout, samples[:, worst])}: rho is a distance from the axis",
             )
-        found[f"{where}.profile {key}"] = [float(value.real.min()), float(value.real.max())]
+        found[f"{where}.profile {name}"] = [float(value.real.min()), float(value.real.max())]
     return found
 
 
@@ -178,35 +194,70 @@ def _conditions(expr) -> list:
     import sympy as sp
 
     found = []
-
-    def add(kind, function, what):
+    for node in sp.postorder_traversal(expr):
+        if isinstance(node, sp.Pow):
+            condition = _power_condition(node)
+        else:
+            condition = next(
+                (rule(node) for kind, rule in _function_conditions() if isinstance(node, kind)),
+                None,
+            )
+        if condition is None:
+            continue
+        kind, function, what = condition
         if function.free_symbols and (kind, function) not in [c[:2] for c in found]:
             found.append((kind, function, what))
-
-    for node in sp.postorder_traversal(expr):
-        if isinstance(node, sp.Pow) and node.base.free_symbols:
-            exponent = node.exp
-            if not exponent.is_number:
-                add("positive", node.base, "the base of a power")
-            elif exponent.is_integer and exponent.is_negative:
-                add("nonzero", node.base, "the denominator")
-            elif not exponent.is_integer and exponent.is_negative:
-                add("positive", node.base, "the base of a negative power")
-            elif not exponent.is_integer:
-                add("nonnegative", node.base, "the argument of a root")
-        elif isinstance(node, sp.log):
-            add("positive", node.args[0], "the argument of log")
-        elif isinstance(node, sp.tan):
-            add("nonzero", sp.cos(node.args[0]), "the cosine under tan")
-        elif isinstance(node, (sp.asin, sp.acos)):
-            add("nonnegative", 1 - node.args[0] ** 2, f"1 - (the argument of {node.func})^2")
-        elif isinstance(node, sp.acosh):
-            add("nonnegative", node.args[0] - 1, "the argument of acosh minus 1")
-        elif isinstance(node, sp.atanh):
-            add("positive", 1 - node.args[0] ** 2, "1 - (the argument of atanh)^2")
-        elif isinstance(node, sp.atan2):
-            add("positive", node.args[0] ** 2 + node.args[1] ** 2, "the arguments of atan2")
     return found
+
+
+def _power_condition(node):
+    """The condition of a power base**exponent (kind, function, what), or None when it holds
+    everywhere (a non-negative integer power, or a number's)."""
+    base, exponent = node.base, node.exp
+    if not base.free_symbols:
+        return None
+    if not exponent.is_number:
+        return "positive", base, "the base of a power"
+    if exponent.is_integer:
+        return ("nonzero", base, "the denominator") if exponent.is_negative else None
+    if exponent.is_negative:
+        return "positive", base, "the base of a negative power"
+    return "nonnegative", base, "the argument of a root"
+
+
+def _function_conditions() -> tuple:
+    """(SymPy function class, node -> (kind, function, what)) of the functions defined on
+    part of the real line only."""
+    import sympy as sp
+
+    return (
+        (sp.log, lambda node: ("positive", node.args[0], "the argument of log")),
+        (sp.tan, lambda node: ("nonzero", sp.cos(node.args[0]), "the cosine under tan")),
+        (
+            (sp.asin, sp.acos),
+            lambda node: (
+                "nonnegative",
+                1 - node.args[0] ** 2,
+                f"1 - (the argument of {node.func})^2",
+            ),
+        ),
+        (
+            sp.acosh,
+            lambda node: ("nonnegative", node.args[0] - 1, "the argument of acosh minus 1"),
+        ),
+        (
+            sp.atanh,
+            lambda node: ("positive", 1 - node.args[0] ** 2, "1 - (the argument of atanh)^2"),
+        ),
+        (
+            sp.atan2,
+            lambda node: (
+                "positive",
+                node.args[0] ** 2 + node.args[1] ** 2,
+                "the arguments of atan2",
+            ),
+        ),
+    )
 
 
 def _holds(kind: str, function) -> bool:

@@ -16,6 +16,7 @@ refused, showing it as an escape, and a message shows such characters escaped, n
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 import unicodedata
@@ -27,16 +28,12 @@ import numpy as np
 from .layout_schema import (
     BODY_KEYS,
     FUNCTION_NAMES,
-    MASS_KEYS,
     MAX_POINT_MASSES,
     MAX_SHAPE_VARIABLES,
     MOTIONS,
     MOTOR_KEYS,
     RADIUS_NAME,
-    REVOLUTION_KEYS,
     SHAPE_KEYS,
-    SURFACE_COORDINATES,
-    SURFACE_KEYS,
     SURFACES,
     TOP_KEYS,
     Layout,
@@ -45,15 +42,18 @@ from .layout_schema import (
     RigidBody,
     ShapeVariable,
     Surface,
+    mass_keys,
+    surface_keys,
 )
 
 if TYPE_CHECKING:
     import sympy as sp
 
-__all__ = ["Parser", "callable_functions", "functions", "printable", "profile_curve"]
+__all__ = ["Parser", "callable_functions", "functions", "printable"]
 
 # Characters a description may hold that are control characters (Unicode category Cc).
 DESCRIPTION_CONTROLS = "\n\t"
+COORDINATE_HINT = "a coordinate may use the shape variables, the parameters and R"
 
 
 def printable(text: str) -> str:
@@ -101,29 +101,6 @@ def callable_functions() -> dict:
     return {name: function for name, function in functions().items() if name not in CONSTANTS}
 
 
-def profile_curve(surface: Surface, parameter_symbols: set, source: str) -> tuple:
-    """(u, rho(u), z(u)) of a surface of revolution, SymPy: the profile coordinate's Symbol and
-    the profile's distance from the axis and height (m), parsed from the layout's text in
-    ``surface`` with only u, ``parameter_symbols`` (which hold R) and the functions allowed.
-    Raises LayoutError (naming ``surface.rho`` or ``surface.z``) on a bad formula, or if neither
-    uses u."""
-    import sympy as sp
-
-    u = sp.Symbol(surface.coordinate)
-    parser = Parser({}, source)
-    allowed = set(parameter_symbols) | {u}
-    hint = f"the profile may use its coordinate {u}, the parameters and R"
-    rho = parser.expression(surface.rho, "surface.rho", allowed, hint)
-    z = parser.expression(surface.z, "surface.z", allowed, hint)
-    if u not in rho.free_symbols | z.free_symbols:
-        parser.fail(
-            "surface.rho",
-            f"neither rho nor z uses the profile coordinate {u}: the profile must be a curve "
-            f"(rho({u}), z({u}))",
-        )
-    return u, rho, z
-
-
 class Parser:
     """Turns one parsed TOML table into a Layout, raising on the first problem."""
 
@@ -152,6 +129,15 @@ class Parser:
         if positive and value <= 0:
             self.fail(key, f"must be positive, not {value!r}")
         return float(value)
+
+    def formula(self, value, key: str) -> str | float:
+        """VALUE kept as written, checked to be a finite number or a string (an expression in
+        quotes, parsed later with the names it may use)."""
+        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+            self.fail(key, f"must be a number or an expression in quotes, not {_shown(value)}")
+        if not isinstance(value, str):
+            self.number(value, key)
+        return value
 
     def motor(self, limits: dict, where: str) -> dict:
         """The optional motor keys of a [shape.NAME] table, checked."""
@@ -306,6 +292,55 @@ class Parser:
 
         self.item_names, self.symbol_names = {}, {}
         table = self.table
+        name, description, motion = self.header(table)
+        surface = self.surface(table["surface"])
+        if motion == "so3" and not surface.free_rotation:
+            self.fail(
+                "motion",
+                f'"so3" (free rotation about the centre) is for a sphere; on a {surface.noun} '
+                'the body turns about its axis only: use motion = "rotation_z"',
+            )
+        radius = sp.Symbol(RADIUS_NAME)
+        values = {radius: surface.radius}
+        values.update(self.parameters(table.get("parameters", {})))
+        shape = self.shape(table["shape"], set(values))
+        parameter_symbols = set(values)
+        curve = surface.parse_curve(self, parameter_symbols, shape)
+        all_symbols = parameter_symbols | {variable.symbol for variable in shape}
+
+        masses = self.items(table["mass"], "mass")
+        self.check_mass_count(masses)
+        point_masses = [
+            self.point_mass(entry, index, surface, parameter_symbols, all_symbols, values)
+            for index, entry in enumerate(masses)
+        ]
+        self.check_derivation_size(point_masses)
+        bodies = [
+            self.rigid_body(entry, index, motion, parameter_symbols, values)
+            for index, entry in enumerate(self.items(table.get("body", []), "body"))
+        ]
+        # masses and bodies given as numbers add parameters, which a surface's names must avoid
+        surface.check_names(self, set(values), shape)
+
+        layout = Layout(
+            name=name,
+            description=description,
+            motion=motion,
+            surface=surface,
+            radius=radius,
+            shape=tuple(shape),
+            masses=tuple(point_masses),
+            bodies=tuple(bodies),
+            values=values,
+            source=self.source,
+            profile_curve=curve,
+        )
+        check_continuous(layout)
+        return layout
+
+    def header(self, table) -> tuple[str, str, str]:
+        """(name, description, motion) of the top level, checked, after its keys and that the
+        required sections are there."""
         self.check_keys(table, TOP_KEYS, "")
         for key in ("name", "surface", "shape", "mass"):
             if key not in table:
@@ -321,25 +356,9 @@ class Parser:
         motion = table.get("motion", "rotation_z")
         if motion not in MOTIONS:
             self.fail("motion", f"must be one of {', '.join(MOTIONS)}, not {_shown(motion)}")
+        return name, description, motion
 
-        surface = self.surface(table["surface"])
-        if motion == "so3" and surface.kind == "revolution":
-            self.fail(
-                "motion",
-                '"so3" (free rotation about the centre) is for a sphere; on a surface of '
-                'revolution the body turns about its axis only: use motion = "rotation_z"',
-            )
-        radius = sp.Symbol(RADIUS_NAME)
-        values = {radius: surface.radius}
-        values.update(self.parameters(table.get("parameters", {})))
-        shape = self.shape(table["shape"], set(values))
-        parameter_symbols = set(values)
-        if surface.kind == "revolution":
-            self.check_coordinate_name(surface, set(values), shape)
-            curve = profile_curve(surface, parameter_symbols, self.source)
-        all_symbols = parameter_symbols | {variable.symbol for variable in shape}
-
-        masses = self.items(table["mass"], "mass")
+    def check_mass_count(self, masses: list):
         if not masses:
             self.fail("mass", "at least one [[mass]] is required")
         if len(masses) > MAX_POINT_MASSES:
@@ -349,33 +368,6 @@ class Parser:
                 "that do not move with the shape can be lumped into one [[body]] with their "
                 "inertia and mass",
             )
-        point_masses = []
-        for index, entry in enumerate(masses):
-            point_masses.append(
-                self.point_mass(entry, index, surface, parameter_symbols, all_symbols, values)
-            )
-        self.check_derivation_size(point_masses)
-        bodies = []
-        for index, entry in enumerate(self.items(table.get("body", []), "body")):
-            bodies.append(self.rigid_body(entry, index, motion, parameter_symbols, values))
-        if surface.kind == "revolution":  # masses and bodies given as numbers add parameters
-            self.check_coordinate_name(surface, set(values), shape)
-
-        layout = Layout(
-            name=name,
-            description=description,
-            motion=motion,
-            surface=surface,
-            radius=radius,
-            shape=tuple(shape),
-            masses=tuple(point_masses),
-            bodies=tuple(bodies),
-            values=values,
-            source=self.source,
-            profile_curve=curve if surface.kind == "revolution" else None,
-        )
-        check_continuous(layout)
-        return layout
 
     def check_derivation_size(self, point_masses):
         """Refuse masses whose coordinates, each within the limits of one expression, would
@@ -401,47 +393,30 @@ class Parser:
         return value
 
     def surface(self, table) -> Surface:
+        """The [surface] table as its registered kind (:data:`SURFACES`): kind and radius here,
+        the kind's own keys (each required, and refused on other kinds) by the kind."""
         if not isinstance(table, dict):
             self.fail("surface", "must be a table, written [surface]")
-        self.check_keys(table, SURFACE_KEYS, "surface.")
         kind = table.get("kind")
-        if kind not in SURFACES:
+        if kind not in SURFACES:  # first: an unknown kind's keys are unknown too
             self.fail("surface.kind", f"must be one of {', '.join(SURFACES)}, not {_shown(kind)}")
+        self.check_keys(table, surface_keys(), "surface.")
         if "radius" not in table:
             self.fail("surface.radius", "missing (required, in m)")
         radius = self.number(table["radius"], "surface.radius", positive=True)
-        if kind != "revolution":
-            for key in REVOLUTION_KEYS:
-                if key in table:
-                    self.fail(f"surface.{key}", 'is only for kind = "revolution"')
-            return Surface(kind=kind, radius=radius)
-        for key in REVOLUTION_KEYS:
-            if key not in table:
-                what = "the profile coordinate's name" if key == "coordinate" else "in m"
-                self.fail(f"surface.{key}", f'missing (required with kind = "revolution", {what})')
-        coordinate = self.identifier(table["coordinate"], "surface.coordinate")
-        profile = {}
-        for key in ("rho", "z"):
-            value = table[key]
-            if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        surface = SURFACES[kind]
+        own = surface.keys()
+        for key in SURFACES.surface_keys():
+            if key in table and key not in own:
+                owners = " or ".join(f'"{k}"' for k, s in SURFACES.items() if key in s.keys())
+                self.fail(f"surface.{key}", f"is only for kind = {owners}")
+        for entry in dataclasses.fields(surface):
+            if entry.name != "radius" and entry.name not in table:
+                what = entry.metadata.get("what", "see docs/layouts.md")
                 self.fail(
-                    f"surface.{key}",
-                    f"must be a number or an expression in quotes, not {_shown(value)}",
+                    f"surface.{entry.name}", f'missing (required with kind = "{kind}", {what})'
                 )
-            if not isinstance(value, str):
-                self.number(value, f"surface.{key}")
-            profile[key] = value
-        return Surface(kind=kind, radius=radius, coordinate=coordinate, **profile)
-
-    def check_coordinate_name(self, surface: Surface, parameter_symbols: set, shape: list):
-        """The profile coordinate's name must be neither a parameter nor a shape variable."""
-        name = surface.coordinate
-        if name in {symbol.name for symbol in parameter_symbols}:
-            self.fail("surface.coordinate", f"'{name}' is already a parameter; name it otherwise")
-        if name in {variable.name for variable in shape}:
-            self.fail(
-                "surface.coordinate", f"'{name}' is already a shape variable; name it otherwise"
-            )
+        return surface.read(table, radius, self)
 
     def parameters(self, table) -> dict:
         import sympy as sp
@@ -490,65 +465,71 @@ class Parser:
     def point_mass(
         self, entry, index, surface, parameter_symbols, all_symbols, values
     ) -> PointMass:
-        import sympy as sp
-
         label = _label(entry.get("name"))
         where = f"mass[{index}] ({label})" if "name" in entry else f"mass[{index}]"
-        self.check_keys(entry, MASS_KEYS, where + ".")
+        self.check_keys(entry, mass_keys(), where + ".")
         name = self.item_name(entry.get("name", f"mass_{index + 1}"), f"{where}.name")
         mass = self.constant(
             entry, "mass", where, f"m_{name}", parameter_symbols, values, required=True
         )
-        own = SURFACE_COORDINATES[surface.kind]
-        other = {key for pair in SURFACE_COORDINATES.values() for key in pair} - set(own)
-        for key in sorted(other):
-            if key in entry:
-                surface_name = (
-                    "surface of revolution" if surface.kind == "revolution" else surface.kind
-                )
-                alternative = "" if surface.kind == "revolution" else " (or position)"
-                self.fail(
-                    f"{where}.{key}",
-                    f"is a {_kind_of(key)} coordinate; on a {surface_name} use "
-                    f"{' and '.join(own)}{alternative}",
-                )
-        hint = "a coordinate may use the shape variables, the parameters and R"
-        if "position" in entry and surface.kind == "revolution":
-            self.fail(
-                f"{where}.position",
-                "not on a surface of revolution (a point cannot be checked to lie on its "
-                "profile): give longitude and profile",
-            )
+        self.check_other_coordinates(entry, where, surface)
         if "position" in entry:
-            for key in own:
-                if key in entry:
-                    self.fail(
-                        f"{where}.{key}",
-                        "give either position or the surface coordinates, not both",
-                    )
-            position = entry["position"]
-            if not isinstance(position, list) or len(position) != 3:
-                self.fail(f"{where}.position", "must be a list of three expressions [x, y, z] (m)")
-            coordinates = {
-                "position": sp.Matrix(
-                    [
-                        self.expression(component, f"{where}.position[{axis}]", all_symbols, hint)
-                        for axis, component in enumerate(position)
-                    ]
-                )
-            }
+            coordinates = {"position": self.position(entry, where, surface, all_symbols)}
         else:
             coordinates = {}
-            for key in own:
+            for key in surface.coordinates:
                 if key not in entry:
+                    alternative = "" if surface.measured is None else ", or position"
                     self.fail(
                         f"{where}.{key}",
-                        f"missing (a mass on a {surface.kind} needs {' and '.join(own)}"
-                        + ("" if surface.kind == "revolution" else ", or position")
-                        + ")",
+                        f"missing (a mass on a {surface.noun} needs "
+                        f"{' and '.join(surface.coordinates)}{alternative})",
                     )
-                coordinates[key] = self.expression(entry[key], f"{where}.{key}", all_symbols, hint)
+                coordinates[key] = self.expression(
+                    entry[key], f"{where}.{key}", all_symbols, COORDINATE_HINT
+                )
         return PointMass(name=name, mass=mass, coordinates=coordinates)
+
+    def check_other_coordinates(self, entry: dict, where: str, surface: Surface):
+        """Refuse a coordinate of another surface kind in a [[mass]]."""
+        own = surface.coordinates
+        alternative = "" if surface.measured is None else " (or position)"
+        for key in sorted(set(SURFACES.mass_coordinates()) - set(own)):
+            if key in entry:
+                self.fail(
+                    f"{where}.{key}",
+                    f"is a {SURFACES.kind_of(key)} coordinate; on a {surface.noun} use "
+                    f"{' and '.join(own)}{alternative}",
+                )
+
+    def position(self, entry: dict, where: str, surface: Surface, all_symbols: set) -> sp.Matrix:
+        """A mass's Cartesian ``position`` (m, body frame), on a surface that takes one and
+        given instead of its coordinates."""
+        import sympy as sp
+
+        if surface.measured is None:
+            self.fail(
+                f"{where}.position",
+                f"not on a {surface.noun} (a point cannot be checked to lie on its "
+                f"profile): give {' and '.join(surface.coordinates)}",
+            )
+        for key in surface.coordinates:
+            if key in entry:
+                self.fail(
+                    f"{where}.{key}",
+                    "give either position or the surface coordinates, not both",
+                )
+        position = entry["position"]
+        if not isinstance(position, list) or len(position) != 3:
+            self.fail(f"{where}.position", "must be a list of three expressions [x, y, z] (m)")
+        return sp.Matrix(
+            [
+                self.expression(
+                    component, f"{where}.position[{axis}]", all_symbols, COORDINATE_HINT
+                )
+                for axis, component in enumerate(position)
+            ]
+        )
 
     def constant(
         self, entry, key, where, default_name, parameter_symbols, values, required, positive=True
@@ -720,10 +701,6 @@ def derivation_terms(masses, coordinates_of) -> tuple[float, str]:
     return total, worst_name
 
 
-def _kind_of(coordinate: str) -> str:
-    return next(kind for kind, pair in SURFACE_COORDINATES.items() if coordinate in pair)
-
-
 def check_continuous(layout: Layout):
     """Refuse a point mass whose position jumps as the shape changes: ``sign`` of an expression in
     the shape variables in its coordinates, or of the profile coordinate in a surface of
@@ -757,7 +734,7 @@ def check_continuous(layout: Layout):
                 if node is not None:
                     where = f"{key}[{axis}]" if key == "position" else key
                     refuse(f"mass[{index}] ({mass.name}).{where}", node, "the mass")
-    if layout.surface.kind == "revolution":
+    if layout.profile_curve is not None:  # a profile written in the layout's text
         u, rho, z = layout.profile_curve
         for key, expr in (("rho", rho), ("z", z)):
             node = first_jump(expr, {u})

@@ -1,6 +1,7 @@
-"""What a layout is: the keys of its schema, its error, and the records Surface, ShapeVariable,
-PointMass, RigidBody and Layout (no reading and no checks: :mod:`curvedswim.model.layout` reads a
-file, :mod:`curvedswim.model.layout_parser` turns its table into these records).
+"""What a layout is: the keys of its schema, its error, and the records ShapeVariable, PointMass,
+RigidBody and Layout, whose surface is one of the registered kinds of
+:mod:`curvedswim.model.surfaces` (no reading and no checks: :mod:`curvedswim.model.layout` reads
+a file, :mod:`curvedswim.model.layout_parser` turns its table into these records).
 
 A layout says where the point masses sit on the surface as SymPy expressions in the shape
 variables, which rigid parts move with the body, and the numbers (SI units) of every parameter.
@@ -16,6 +17,7 @@ import numpy as np
 
 from ..errors import CurvedswimError
 from .shipped import shipped_layouts
+from .surfaces import SURFACES, Surface
 
 if TYPE_CHECKING:  # SymPy is imported where an expression is parsed, not with this module
     import sympy as sp
@@ -25,28 +27,31 @@ __all__ = [
     "LayoutError",
     "PointMass",
     "RigidBody",
+    "SURFACES",
     "ShapeVariable",
     "Surface",
+    "mass_keys",
+    "surface_keys",
 ]
 
 MOTIONS = ("rotation_z", "so3")
-SURFACES = ("sphere", "cylinder", "revolution")
-# The coordinates that place a point mass, per surface kind.  Either the
-# surface's own pair or a Cartesian `position = ["x", "y", "z"]` (body frame, m; not on a
-# surface of revolution, whose points cannot be told from the profile alone).
-SURFACE_COORDINATES = {
-    "sphere": ("longitude", "latitude"),
-    "cylinder": ("angle", "height"),
-    "revolution": ("longitude", "profile"),
-}
 
 TOP_KEYS = ("name", "description", "motion", "surface", "parameters", "shape", "mass", "body")
-SURFACE_KEYS = ("kind", "radius", "coordinate", "rho", "z")
-REVOLUTION_KEYS = ("coordinate", "rho", "z")  # required with kind = "revolution", refused otherwise
 SHAPE_KEYS = ("min", "max")  # required
 MOTOR_KEYS = ("v_max", "a_max", "command_per_rad", "command_offset", "command_min", "command_max")
-MASS_KEYS = ("name", "mass", "longitude", "latitude", "angle", "height", "profile", "position")
 BODY_KEYS = ("name", "mass", "inertia_zz", "inertia", "centre")
+
+
+def surface_keys() -> tuple:
+    """The keys a [surface] table may hold: kind, radius and every registered kind's own."""
+    return ("kind", "radius", *SURFACES.surface_keys())
+
+
+def mass_keys() -> tuple:
+    """The keys a [[mass]] may hold: name, mass, every registered kind's coordinates (a mass
+    gives its surface's pair) and position (a Cartesian point, where the surface takes one)."""
+    return ("name", "mass", *SURFACES.mass_coordinates(), "position")
+
 
 # The functions an expression may call: the elementary ones a track shape needs;
 # with the constants pi and E, the names a layout may not take for its own.
@@ -93,29 +98,6 @@ class LayoutError(CurvedswimError):
         self.source, self.key, self.problem = source, key, problem
         where = f"{source}: {key}" if key else source
         super().__init__(f"{where}: {problem}")
-
-
-@dataclass(frozen=True)
-class Surface:
-    """The surface the masses are confined to; its symmetry axis is +z.
-
-    On a surface of revolution (``kind = "revolution"``) the profile is the curve
-    (rho(u), z(u)) of the coordinate named ``coordinate``: ``rho`` the distance from the axis
-    and ``z`` the height, both in m, held as the layout's text (a string or a number) so that a
-    layout read from its checked record needs no SymPy; :attr:`Layout.profile_curve` parses
-    them.  They are None on a sphere or a cylinder.
-    """
-
-    kind: str  # "sphere", "cylinder" or "revolution"
-    radius: float  # m, the length scale R
-    coordinate: str | None = None  # the profile coordinate's name (revolution only)
-    rho: str | float | None = None  # rho(u), m, as written in the layout (revolution only)
-    z: str | float | None = None  # z(u), m, as written in the layout (revolution only)
-
-    @property
-    def noun(self) -> str:
-        """The surface in words: "sphere", "cylinder" or "surface of revolution"."""
-        return "surface of revolution" if self.kind == "revolution" else self.kind
 
 
 @dataclass(frozen=True)
@@ -167,9 +149,9 @@ class ShapeVariable:
 class PointMass:
     """A point mass on the surface.
 
-    ``coordinates`` maps the coordinate names of the surface (``longitude`` and
-    ``latitude`` in rad on a sphere; ``angle`` in rad and ``height`` in m on a
-    cylinder; ``longitude`` in rad and ``profile``, the value of the profile coordinate u,
+    ``coordinates`` maps the coordinate names of the surface (its kind's ``coordinates``:
+    ``longitude`` and ``latitude`` in rad on a sphere; ``angle`` in rad and ``height`` in m on
+    a cylinder; ``longitude`` in rad and ``profile``, the value of the profile coordinate u,
     on a surface of revolution) or ``position`` (a 3-vector, m, body frame) to SymPy
     expressions in the shape variables and parameters.
     """
@@ -209,8 +191,9 @@ class Layout:
     values: dict  # sp.Symbol -> float
     source: str
     content_hash: str = ""  # SHA-256 of the file's text: results are keyed by it, never by the name
-    # (u, rho(u), z(u)) of a surface of revolution, SymPy (u the profile coordinate's Symbol, rho
-    # and z in m, in u, the parameters and R), None on a sphere or a cylinder; a factory, not a
+    # (u, rho(u), z(u)) of a surface of revolution as its text gives it, SymPy (u the profile
+    # coordinate's Symbol, rho and z in m, in u, the parameters and R), None on a kind whose
+    # profile is its formula (surface.curve(layout) gives every kind's); a factory, not a
     # class default, so that a deferred layout has no such attribute until __getattr__ parses it
     profile_curve: tuple | None = field(default_factory=lambda: None)
 

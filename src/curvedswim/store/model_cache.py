@@ -81,7 +81,8 @@ _JIT_FIELDS = re.compile(
 )
 # the modules whose code decides whether a layout text passes (their source is in checks_key)
 CHECKING_CODE = (
-    "layout.py", "layout_parser.py", "layout_box.py", "expressions.py", "real_functions.py"
+    "layout.py", "layout_parser.py", "layout_box.py", "expressions.py", "real_functions.py",
+    "layout_schema.py", "surfaces.py",
 )  # in model/
 
 

@@ -1,6 +1,6 @@
 """Where an animation's masses are, the tracks they can cover and the surface they ride on, as
 NumPy from the derived model: r(s) of every mass, polylines over the layout's shape box and a
-wireframe of the sphere, cylinder or surface of revolution (body frame, m)."""
+wireframe of the surface they ride on, of whatever kind (body frame, m)."""
 
 from __future__ import annotations
 
@@ -74,57 +74,45 @@ def track_curves(model, points: int = TRACK_POINTS) -> dict:
 
 
 def draw_surface(axis, layout, tracks):
-    """A wireframe of the layout's surface; returns the z range drawn (m)."""
-    R = layout.surface.radius
+    """A wireframe of the layout's surface: the parallels its kind draws
+    (:meth:`~curvedswim.model.surfaces.Surface.drawn_coordinates`) turned about +z; returns the
+    z range drawn (m)."""
+    surface = layout.surface
+    R = surface.radius
     longitudes = np.linspace(0, 2 * np.pi, 25)
-    if layout.surface.kind == "sphere":
-        longitude, latitude = np.meshgrid(longitudes, np.linspace(-np.pi / 2, np.pi / 2, 13))
-        x, y, z = (
-            R * np.cos(latitude) * np.cos(longitude),
-            R * np.cos(latitude) * np.sin(longitude),
-            R * np.sin(latitude),
-        )
-        low, high = -R, R
-    elif layout.surface.kind == "revolution":
-        rho, height = _profile_wireframe(layout)
-        x, y = rho[:, None] * np.cos(longitudes), rho[:, None] * np.sin(longitudes)
-        z = np.repeat(height[:, None], longitudes.size, axis=1)
-        low, high = float(z.min()), float(z.max())
-        if high - low < 0.25 * R:  # a flat disc: room above and below for the 3-D box
-            low, high = low - 0.25 * R, high + 0.25 * R
-    else:
-        heights = np.concatenate([curve[2] for curves in tracks.values() for curve in curves])
-        low, high = float(heights.min()), float(heights.max())
-        pad = max(0.25 * (high - low), 0.25 * R)
-        low, high = low - pad, high + pad
-        angle, z = np.meshgrid(longitudes, np.linspace(low, high, 7))
-        x, y = R * np.cos(angle), R * np.sin(angle)
+    profile = surface.drawn_coordinates(lambda: _reached(layout), lambda: _heights(tracks))
+    rho, height = surface.profile_function(layout)(profile)
+    keep = np.isfinite(rho) & np.isfinite(height) & (rho >= 0)
+    rho, height = rho[keep], height[keep]
+    x, y = rho[:, None] * np.cos(longitudes), rho[:, None] * np.sin(longitudes)
+    z = np.repeat(height[:, None], longitudes.size, axis=1)
+    low, high = float(z.min()), float(z.max())
+    if high - low < 0.25 * R:  # a flat disc: room above and below for the 3-D box
+        low, high = low - 0.25 * R, high + 0.25 * R
     axis.plot_wireframe(x, y, z, color="0.78", linewidth=0.4)
     axis.plot([0, 0], [0, 0], [low, high], color="0.55", lw=0.8, ls=":")  # the symmetry axis +z
     axis.plot([R * 1.12], [0], [0], marker="x", color="0.45", ms=5)  # phi = 0 in the lab
     return low, high
 
 
-def _profile_wireframe(layout, circles: int = 9) -> tuple:
-    """(rho, z) (m) of ``circles`` parallels of a surface of revolution, spanning the profile
-    values its masses take over the shape box, padded by a quarter of that span."""
-    import sympy as sp
+def _heights(tracks) -> tuple:
+    """(low, high) m: the heights the tracks (name -> polylines (3, M)) span."""
+    heights = np.concatenate([curve[2] for curves in tracks.values() for curve in curves])
+    return float(heights.min()), float(heights.max())
 
+
+def _reached(layout) -> tuple:
+    """(low, high): the profile values the masses take over (5 points a side of) the shape box,
+    in the unit of the surface's profile coordinate."""
     from ..model.layout_box import evaluate_on_box, shape_samples
 
-    u, rho, z = layout.profile_curve
+    along = layout.surface.coordinates[1]
     samples = shape_samples(layout, 5)
     reached = np.concatenate(
         [
-            evaluate_on_box(layout, mass.coordinates["profile"], samples).real
+            evaluate_on_box(layout, mass.coordinates[along], samples).real
             for mass in layout.masses
+            if along in mass.coordinates
         ]
     )
-    low, high = float(reached.min()), float(reached.max())
-    pad = max(0.25 * (high - low), 0.1 * layout.surface.radius)
-    profile = np.linspace(low - pad, high + pad, circles)
-    curves = [sp.lambdify(u, expr.subs(layout.values), "numpy") for expr in (rho, z)]
-    with np.errstate(all="ignore"):
-        rho_values, z_values = (np.broadcast_to(f(profile), profile.shape) for f in curves)
-    keep = np.isfinite(rho_values) & np.isfinite(z_values) & (rho_values >= 0)
-    return rho_values[keep], z_values[keep]
+    return float(reached.min()), float(reached.max())

@@ -16,34 +16,16 @@ __all__ = ["LayoutModel", "mass_position", "rotation_z"]
 
 
 def mass_position(layout: Layout, point_mass: PointMass) -> sp.Matrix:
-    """Body-frame position r_i(s) of one point mass, a 3x1 SymPy Matrix in m.
-
-    On a sphere of radius R, longitude lambda and latitude beta place the mass at
-    R (cos beta cos lambda, cos beta sin lambda, sin beta); on a cylinder of
-    radius R, angle theta and height h at (R cos theta, R sin theta, h); on a surface of
-    revolution of profile (rho(u), z(u)), longitude lambda and profile value u(s) at
-    (rho(u) cos lambda, rho(u) sin lambda, z(u)) with u = u(s) substituted.
-    """
+    """Body-frame position r_i(s) of one point mass, a 3x1 SymPy Matrix in m: its ``position``
+    as given, or its surface's (:meth:`~curvedswim.model.surfaces.Surface.position`) from its
+    two coordinates, (rho(u) cos longitude, rho(u) sin longitude, z(u)) at its profile value u:
+    on a sphere of radius R, R (cos beta cos lambda, cos beta sin lambda, sin beta) for
+    longitude lambda and latitude beta; on a cylinder, (R cos theta, R sin theta, h) for angle
+    theta and height h."""
     coordinates = point_mass.coordinates
     if "position" in coordinates:
         return sp.Matrix(coordinates["position"])
-    R = layout.radius
-    if layout.surface.kind == "sphere":
-        longitude, latitude = coordinates["longitude"], coordinates["latitude"]
-        return R * sp.Matrix(
-            [
-                sp.cos(latitude) * sp.cos(longitude),
-                sp.cos(latitude) * sp.sin(longitude),
-                sp.sin(latitude),
-            ]
-        )
-    if layout.surface.kind == "revolution":
-        u, rho, z = layout.profile_curve
-        longitude, profile = coordinates["longitude"], coordinates["profile"]
-        rho, z = rho.subs(u, profile), z.subs(u, profile)
-        return sp.Matrix([rho * sp.cos(longitude), rho * sp.sin(longitude), z])
-    angle, height = coordinates["angle"], coordinates["height"]
-    return sp.Matrix([R * sp.cos(angle), R * sp.sin(angle), height])
+    return layout.surface.position(layout, coordinates)
 
 
 def rotation_z(phi) -> sp.Matrix:
