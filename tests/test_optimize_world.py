@@ -15,7 +15,7 @@ from curvedswim.dynamics.environment import Coulomb, GravityWell, SmoothCoulomb
 from curvedswim.gaits import paper_gait
 from curvedswim.model.numeric import NumericModel
 from curvedswim.optimal import GaitProblem, OptimizationError, optimize
-from curvedswim.optimal import solve as solve_module
+from curvedswim.optimal import objectives as objectives_module
 from curvedswim.orbits.steady import SteadyStateError, periodic_orbit
 
 INTERVALS = 40  # small: each solve takes a second or two
@@ -175,4 +175,4 @@ def test_the_scheme_reaches_the_nlp(numeric, limits):
     euler = GaitProblem(objective="plateau", intervals=INTERVALS, scheme="euler", **limits)
     other = optimize(numeric, euler, resimulate=False)
     assert other.parts["plateau"] != pytest.approx(rk4.parts["plateau"], rel=1e-6)
-    assert solve_module.SMALL_ANGLE_ERROR == 0.01
+    assert objectives_module.SMALL_ANGLE_ERROR == 0.01

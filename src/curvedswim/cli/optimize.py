@@ -11,6 +11,9 @@ in the same shape, in minimum time. Every optimum is re-simulated (plateau: by t
 of the saved gait) in the same environment as simulate and steady build from these flags, and
 refused if the two disagree. Any number of shape variables; motor limits per
 motor (--v-max theta_h=0.3,theta_v=0.2), by default the layout's own v_max and a_max keys.
+The objectives are those registered (curvedswim.optimal.objectives: --objective's help lists
+them); --transcription picks how the path's nodes are tied (--method, its old name, is
+deprecated).
 """
 
 from __future__ import annotations
@@ -28,16 +31,34 @@ from .common import (
 )
 
 
+# the transcriptions of curvedswim.optimal.transcriptions.METHODS, named here so that --help
+# does not import CasADi (a test holds the two equal)
+TRANSCRIPTIONS = ("shooting", "collocation")
+# optimize's objective that is not a GaitProblem's: a free body turned in SO(3)
+REORIENT = "reorient"
+REORIENT_SUMMARY = "a free body (so3 layout) turned to --target-rotation, least time or effort"
+
+
+class DeprecatedFlagWarning(FutureWarning):
+    """A flag kept for one release under its old name (shown by default, as FutureWarning)."""
+
+
+def objective_help() -> str:
+    """--objective's help: every registered objective's name and summary, and reorient's."""
+    from ..optimal.objectives import OBJECTIVES
+
+    lines = [f"{name}: {kind.summary}" for name, kind in OBJECTIVES.items()]
+    lines.append(f"{REORIENT}: {REORIENT_SUMMARY}")
+    return ("; ".join(lines) + " (default displacement)").replace("%", "%%")
+
+
 def add_parser(commands):
     from ..paper import PAPER_PERIOD
 
     parser = verb_parser(commands, __name__, __doc__)
     add = parser.add_argument
-    add(
-        "--objective",
-        choices=("displacement", "speed", "plateau", "dynamic", "reach", "reorient"),
-        default="displacement",
-    )
+    # no argparse choices: an unknown name is one line naming the registered ones (run)
+    add("--objective", default="displacement", metavar="NAME", help=objective_help())
     add(
         "--target-rotation",
         type=_rotation_vector,
@@ -74,7 +95,20 @@ def add_parser(commands):
         help="|s_ddot| limit, rad/s^2: one number or NAME=A,... (default: the layout's a_max)",
     )
     add("--intervals", type=int, default=100, help="N (default 100)")
-    add("--method", choices=("shooting", "collocation"), default="shooting")
+    add(
+        "--transcription",
+        choices=TRANSCRIPTIONS,
+        default=None,
+        help="how the nodes are tied: shooting (the exact flow of the double integrator) or "
+        "collocation (Hermite-Simpson) (default shooting)",
+    )
+    add(
+        "--method",
+        choices=TRANSCRIPTIONS,
+        default=None,
+        help="deprecated: the old name of --transcription (elsewhere --method is the "
+        "integrator), kept for one release",
+    )
     add(
         "--direction",
         choices=("positive", "negative"),
@@ -109,6 +143,17 @@ def add_parser(commands):
     parser.set_defaults(run=run)
 
 
+def _check_objective(name: str) -> None:
+    """BadInput (one line, exit 2) naming the objectives for a name none has."""
+    from ..optimal.objectives import OBJECTIVES
+
+    if name != REORIENT and name not in OBJECTIVES:
+        known = ", ".join((*OBJECTIVES, REORIENT))
+        raise BadInput(
+            f"--objective: invalid choice {name!r}: the objective must be one of {known}"
+        )
+
+
 def _rotation_vector(text: str) -> tuple:
     """X,Y,Z as three finite floats (rad)."""
     import argparse
@@ -127,10 +172,11 @@ def run(options) -> int:
     from ..optimal import GaitProblem, optimize, plot_on_curvature_map
     from ..swimmer import Swimmer, SwimmerError
 
+    _check_objective(options.objective)
     check_outputs(options, files=("save", "save_commands"), figures=("plot",))
     swimmer = Swimmer.from_layout(options.layout)
     limits = {name: _limits(options, name, swimmer) for name in ("v_max", "a_max")}
-    if options.objective == "reorient":
+    if options.objective == REORIENT:
         return _reorient(options, swimmer, limits)
     if options.target_rotation is not None:
         raise BadInput("--target-rotation is for --objective reorient")
@@ -143,12 +189,12 @@ def run(options) -> int:
     problem = GaitProblem(
         objective=options.objective,
         period=options.period,
-        free_period=options.objective == "speed",
+        free_period=False,  # the objective's own class frees T (speed, reach)
         period_bounds=(options.period_min, options.period_max),
         v_max=limits["v_max"],
         a_max=limits["a_max"],
         intervals=options.intervals,
-        method=options.method,
+        method=_transcription(options),
         direction=None
         if options.direction is None
         else (1 if options.direction == "positive" else -1),
@@ -202,18 +248,40 @@ def run(options) -> int:
 ENVIRONMENT_FLAGS = {"friction": "--friction", "gravity_law": "--gravity-law"}
 
 
+def _transcription(options) -> str:
+    """--transcription, or the deprecated --method with a warning (one line on stderr);
+    BadInput when the two are given and differ."""
+    import warnings
+
+    chosen = options.transcription
+    if options.method is not None:
+        warnings.warn(
+            f"--method {options.method} is deprecated in optimize: it is --transcription "
+            f"{options.method} (--method is the integrator elsewhere)",
+            DeprecatedFlagWarning,
+            stacklevel=2,
+        )
+        if chosen is not None and chosen != options.method:
+            raise BadInput(
+                f"--transcription {chosen} and --method {options.method} disagree: give "
+                "--transcription alone"
+            )
+        chosen = options.method
+    return chosen or TRANSCRIPTIONS[0]
+
+
 def _environment_settings(options) -> dict:
     """The GaitProblem's environment fields from the Scenario's flags; BadInput for
     --friction or --gravity-law set away from its default where the objective does not use
     it (displacement, speed and reach are force-free; dynamic has no well)."""
-    from ..optimal.objectives import OBJECTIVE_CLASSES
+    from ..optimal.objectives import OBJECTIVES
     from ..scenario import Scenario
 
-    used = OBJECTIVE_CLASSES[options.objective].environment_settings
+    used = OBJECTIVES[options.objective].environment_settings
     default = Scenario()
     for name, flag in ENVIRONMENT_FLAGS.items():
         if name not in used and getattr(options, name) != getattr(default, name):
-            users = [c.name for c in OBJECTIVE_CLASSES.values() if name in c.environment_settings]
+            users = [c.name for c in OBJECTIVES.values() if name in c.environment_settings]
             raise BadInput(
                 f"{flag} {getattr(options, name)} does not apply to the {options.objective} "
                 f"objective: it is for {' and '.join(users)}"

@@ -20,10 +20,15 @@ The modules, one concern each:
     The path as NLP variables: the :class:`~.transcriptions.Transcription` base (Gauss
     quadrature, Bernstein box constraints, motor limits) and its strategies
     :class:`~.transcriptions.Shooting` and :class:`~.transcriptions.HermiteSimpson`,
-    chosen by ``GaitProblem.method``; the winding constraint.
+    chosen by ``GaitProblem.method`` (``optimize --transcription``); the winding constraint;
+    the saved gait's samples of the path.
 ``objectives``
-    One class per objective (:data:`OBJECTIVES`: displacement, speed, plateau,
-    dynamic, reach), each adding its terms to the Opti problem.
+    One registered class per objective (:data:`OBJECTIVES`: displacement, speed,
+    plateau, dynamic, reach, and any registered with :func:`register_objective`), each
+    describing itself (free period, environment, validation, NLP key, terms,
+    re-simulation, report).
+``errors``
+    :class:`OptimizationError`.
 ``solve``
     :func:`optimize`: the Opti problem from a problem, a transcription and an
     objective; IPOPT; the re-simulation and the agreement check.
@@ -41,24 +46,10 @@ The geometry of the shape space (the curvature map, the Stokes bound) lives in
 :mod:`curvedswim.model.geometry` and is re-exported here.
 """
 
-# The noqa'd names are not in __all__ (nor were they before optimal became a package) but stay
-# importable from curvedswim.optimal, as the module's constants and its agreement check were: the
-# tests import MAX_INTERVALS and _check_agreement from here.
-from ..model.geometry import curvature_map, stokes_bound
-from .objectives import DYNAMIC_SUBSTEPS  # noqa: F401
-from .plot import plot_on_curvature_map
-from .problem import (
-    MAX_INTERVALS,  # noqa: F401
-    OBJECTIVES,
-    SAMPLES_PER_INTERVAL,  # noqa: F401
-    SMALLEST_LOOP,  # noqa: F401
-    GaitProblem,
-    OptimalGait,
-    OptimizationError,
-)
-from .solve import AGREEMENT, PLATEAU_AGREEMENT, _check_agreement, optimize  # noqa: F401
-from .transcriptions import GAUSS_POINTS, GAUSS_WEIGHTS, METHODS  # noqa: F401
-
+# The names below are imported when first asked for (PEP 562), not with the package: the CLI
+# reads the objectives' registry (curvedswim.optimal.objectives) to build its --help, which
+# must not load CasADi or NumPy.  MAX_INTERVALS, _check_agreement and the constants are not in
+# __all__ but stay importable from here, as they were when optimal was one module.
 __all__ = [
     "OBJECTIVES",
     "METHODS",
@@ -68,5 +59,37 @@ __all__ = [
     "optimize",
     "curvature_map",
     "plot_on_curvature_map",
+    "register_objective",
     "stokes_bound",
 ]
+
+_PROBLEM = ("GaitProblem", "MAX_INTERVALS", "OptimalGait", "SMALLEST_LOOP")
+_OBJECTIVES = ("DYNAMIC_SUBSTEPS", "OBJECTIVES", "Objective", "register_objective")
+_SOLVE = ("AGREEMENT", "PLATEAU_AGREEMENT", "_check_agreement", "optimize")
+_TRANSCRIPTIONS = ("GAUSS_POINTS", "GAUSS_WEIGHTS", "METHODS", "SAMPLES_PER_INTERVAL")
+
+
+def __getattr__(name):
+    if name in _PROBLEM:
+        from . import problem as module
+    elif name in _OBJECTIVES:
+        from . import objectives as module
+    elif name in _SOLVE:
+        from . import solve as module
+    elif name in _TRANSCRIPTIONS:
+        from . import transcriptions as module
+    elif name == "OptimizationError":
+        from . import errors as module
+    elif name == "plot_on_curvature_map":
+        from . import plot as module
+    elif name in ("curvature_map", "stokes_bound"):
+        from ..model import geometry as module
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(module, name)
+    globals()[name] = value  # asked once
+    return value
+
+
+def __dir__():
+    return sorted({*globals(), *_PROBLEM, *_OBJECTIVES, *_SOLVE, *_TRANSCRIPTIONS, *__all__})

@@ -1,7 +1,8 @@
 """The NLP of a periodic gait problem, built once per problem structure and kept in this
 process: :func:`periodic_nlp` gives the :class:`PeriodicNLP` of a problem's structure
-(:func:`structure_key`: the layout's content and model, the objective and its environment
-(friction, gravity law, scheme), the transcription, N and which constraints exist), whose
+(:func:`structure_key`: the layout's content and model, the objective and the problem fields it
+names (``Objective.nlp_fields``: its environment, friction, gravity law, scheme), the
+transcription, N and which constraints exist), whose
 Opti parameters take the numbers
 that vary (the box less the margin, the motor limits, the period or its bounds, the winding
 constraint's centre, orientation and keep-out, the direction, the regularisation) and whose
@@ -17,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from .loops import constrain_one_turn
-from .objectives import force_free_displacement, objective_for
+from .objectives import OBJECTIVES, force_free_displacement, objective_for
 from .problem import IPOPT_OPTIONS, GaitProblem, configure_ipopt
 from .transcriptions import ShapePath, constrain_winding, limit_pattern, transcription_for
 
@@ -99,11 +100,7 @@ def structure_key(numeric, problem: GaitProblem, start) -> tuple | None:
         problem.max_iterations,
         tuple(sorted(IPOPT_OPTIONS.items())),
     ]
-    if problem.objective in ("plateau", "dynamic"):
-        key += [problem.friction, problem.tau_c, problem.v_s, problem.eta, problem.allow_ratchet]
-        key += [problem.scheme]
-    if problem.objective == "plateau":
-        key += [problem.theta_g, problem.gravity_law]
+    key += OBJECTIVES[problem.objective].nlp_key(problem)  # what the objective's terms read
     if problem.winding and start.planes is not None:
         key += [
             (

@@ -11,9 +11,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..paper import PAPER_PERIOD, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
+from .errors import OptimizationError
 from .motors import MotorLimitError, limits_summary, motor_limits
-from .transcriptions import METHODS, quadratic
-from ..errors import CurvedswimError
+from .objectives import OBJECTIVES
+from .transcriptions import METHODS, SAMPLES_PER_INTERVAL, path_gait, path_samples
 
 __all__ = [
     "IPOPT_OPTIONS",
@@ -26,18 +27,10 @@ __all__ = [
     "SMALLEST_LOOP",
 ]
 
-OBJECTIVES = ("displacement", "speed", "plateau", "dynamic", "reach")
-# the frictions the plateau and dynamic objectives solve (coulomb: smoothed, re-evaluated sharp)
-NLP_FRICTIONS = ("smooth", "coulomb", "viscous")
 SMALLEST_LOOP = 1e-3  # of the shape box: a loop that the motor limits keep smaller is refused
-SAMPLES_PER_INTERVAL = 4  # of the saved gait: a spline through these stays on the optimum's path
 MAX_INTERVALS = (
     2000  # ~12 000 variables and ~1 min of IPOPT (0.5 s at N = 100, roughly linear in N)
 )
-
-
-class OptimizationError(CurvedswimError):
-    """A request that cannot be solved, or a solve that failed (with IPOPT's status)."""
 
 
 IPOPT_OPTIONS = {"print_level": 0, "tol": 1e-10, "acceptable_tol": 1e-8, "sb": "yes"}
@@ -77,12 +70,15 @@ class GaitProblem:
     Parameters
     ----------
     objective : str
-        One of :data:`OBJECTIVES`: ``displacement``, ``speed``, ``plateau``, ``dynamic``
-        or ``reach`` (see :mod:`curvedswim.optimal.objectives`).
+        The name of a registered objective (:data:`OBJECTIVES`, a registry of
+        :class:`~curvedswim.optimal.objectives.Objective` classes): ``displacement``,
+        ``speed``, ``plateau``, ``dynamic``, ``reach`` or one registered since; another name
+        is refused (:class:`~curvedswim.optimal.objectives.UnknownObjectiveError`).
     period : float
         The period T (s): fixed, or the initial guess when the period is free.
     free_period : bool
-        Let T vary within ``period_bounds`` (always so for ``speed`` and ``reach``).
+        Let T vary within ``period_bounds`` (always so for an objective whose class says
+        ``free_period``: ``speed`` and ``reach``).
     period_bounds : tuple of float
         (min, max) of a free period (s); ``reach`` may take several times max.
     v_max, a_max : float, mapping, sequence or None
@@ -94,8 +90,9 @@ class GaitProblem:
     intervals : int
         N, the intervals of the period (8 to :data:`MAX_INTERVALS`).
     method : str
-        The transcription, one of :data:`METHODS`: ``shooting`` (the exact flow of the
-        double integrator) or ``collocation`` (Hermite-Simpson).
+        The transcription (``optimize --transcription``), one of :data:`METHODS`:
+        ``shooting`` (the exact flow of the double integrator) or ``collocation``
+        (Hermite-Simpson).
     direction : int or None
         +1 or -1, the sign of phi's displacement wanted; None: the sign of the paper's
         default gait on this layout.
@@ -214,25 +211,15 @@ class GaitProblem:
         return self.friction == "coulomb"
 
     def environment_summary(self) -> dict | None:
-        """The world the optimum was solved in, for the summary (None: force-free)."""
-        if self.objective not in ("plateau", "dynamic"):
-            return None
-        summary = {
-            "friction": self.friction,
-            "solved_with": "smooth" if self.sharp else self.friction,
-            "tau_c": self.tau_c,
-            "v_s": self.v_s,
-            "eta": self.eta,
-            "scheme": self.scheme,
-        }
-        if self.objective == "plateau":
-            summary.update(gravity_law=self.gravity_law, theta_g=self.theta_g)
-        return summary
+        """The world the optimum was solved in, for the summary (None: force-free): what the
+        objective says it uses (``Objective.environment_summary``)."""
+        return OBJECTIVES[self.objective].environment_summary(self)
 
     @property
     def period_is_free(self) -> bool:
         """Is T a variable of the NLP?"""
-        return self.free_period or self.objective in ("speed", "reach")
+        kind = OBJECTIVES.get(self.objective)  # an unknown one is refused by validate()
+        return self.free_period or (kind is not None and kind.free_period)
 
     def motor_limits(self, layout) -> tuple[np.ndarray, np.ndarray]:
         """(v_max (n,) in rad/s, a_max (n,) in rad/s^2): the limit of each of ``layout``'s
@@ -256,11 +243,6 @@ class GaitProblem:
                 f"no geometric phase), not {len(layout.shape)} "
                 f"({', '.join(v.name for v in layout.shape)})"
             )
-        if self.objective == "plateau" and not self.theta_g > 0:
-            raise OptimizationError(
-                f"the plateau objective needs a gravity well: theta_g must be positive, not "
-                f"{self.theta_g}"
-            )
         if len(layout.shape) > 2 and self.winding and self.initial_turns != 1:
             raise OptimizationError(
                 f"initial_turns = {self.initial_turns} with the winding constraint on "
@@ -273,10 +255,7 @@ class GaitProblem:
         self._validate_motors(layout)
 
     def _validate_sizes(self, layout):
-        if self.objective not in OBJECTIVES:
-            raise OptimizationError(
-                f"the objective must be one of {', '.join(OBJECTIVES)}, not {self.objective!r}"
-            )
+        OBJECTIVES[self.objective]  # an unknown one: UnknownObjectiveError naming the known
         if self.method not in METHODS:
             raise OptimizationError(
                 f"the method must be one of {', '.join(METHODS)}, not {self.method!r}"
@@ -332,31 +311,11 @@ class GaitProblem:
     def _validate_environment(self):
         from ..dynamics.environment import GRAVITY_LAWS
 
-        if self.objective in ("plateau", "dynamic"):
-            if self.friction not in NLP_FRICTIONS:
-                raise OptimizationError(
-                    f"the {self.objective} objective needs a friction that dissipates, one of "
-                    f"{', '.join(NLP_FRICTIONS)}, not {self.friction!r} (without friction no "
-                    "periodic orbit attracts)"
-                )
-            names = ("eta",) if self.friction == "viscous" else ("tau_c", "v_s")
-            for name in names:
-                value = getattr(self, name)
-                if not 0 < value < math.inf:
-                    raise OptimizationError(
-                        f"the {self.objective} objective needs a positive, finite {name}, "
-                        f"not {value}"
-                    )
-            if not 0 <= self.eta < math.inf:
-                raise OptimizationError(f"eta must be finite and not negative, not {self.eta}")
+        OBJECTIVES[self.objective].validate(self)  # what the objective itself needs
         if self.gravity_law not in GRAVITY_LAWS:
             raise OptimizationError(
                 f"the gravity law must be one of {', '.join(GRAVITY_LAWS)}, not "
                 f"{self.gravity_law!r}"
-            )
-        if self.objective == "reach" and not (math.isfinite(self.target) and self.target != 0):
-            raise OptimizationError(
-                f"the reach objective needs a finite, non-zero target, not {self.target}"
             )
 
     def _validate_motors(self, layout):
@@ -460,7 +419,8 @@ class OptimalGait:
             "setup_s": self.setup_s,
             "resimulate_s": self.resimulate_s,
             "intervals": self.problem.intervals,
-            "method": self.problem.method,
+            "method": self.problem.method,  # the transcription, under its first key
+            "transcription": self.problem.method,
             "parts": self.parts,
             **self._limits_summary(),
             "projection_bounds": self.projection_bounds,
@@ -491,28 +451,6 @@ class OptimalGait:
         else:
             v_max, a_max = self.v_max, self.a_max
         return limits_summary(self.names, v_max, a_max)
-
-
-def path_samples(period, s, s_dot, s_ddot, per_interval: int = SAMPLES_PER_INTERVAL):
-    """(t (M,), s (n, M)): the piecewise-quadratic path from the nodes s, s_dot (n, N + 1)
-    with s_ddot (n, N) on each interval at ``per_interval`` points per interval of one period
-    (s), t = period not repeated."""
-    N = s_ddot.shape[1]
-    h = period / N
-    fraction = np.arange(per_interval) / per_interval
-    values, _ = quadratic(
-        s[:, :N, None], s_dot[:, :N, None], s_ddot[:, :, None], (fraction * h)[None, None, :]
-    )
-    t = (np.arange(N)[:, None] + fraction[None, :]) * h
-    return t.ravel(), values.reshape(s.shape[0], -1)
-
-
-def path_gait(names, period, s, s_dot, s_ddot):
-    """The path of :func:`path_samples` as a Sampled gait (a periodic C2 spline)."""
-    from ..gaits import Sampled
-
-    t, values = path_samples(period, s, s_dot, s_ddot)
-    return Sampled(names, t, values, period=period)
 
 
 def _limits_text(layout, limits) -> str:

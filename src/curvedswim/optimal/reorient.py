@@ -35,7 +35,8 @@ import numpy as np
 
 from ..dynamics import so3
 from ..paper import PAPER_PERIOD
-from .problem import MAX_INTERVALS, OptimizationError, path_samples, run_ipopt
+from .problem import MAX_INTERVALS, OptimizationError, run_ipopt
+from .transcriptions import path_samples
 from .transcriptions import Shooting, quadratic
 
 __all__ = ["Reorientation", "ReorientationError", "check_reachable", "interval_map", "reorient"]

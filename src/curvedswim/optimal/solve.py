@@ -8,7 +8,9 @@ Coulomb law smoothed), and both numbers are reported with their relative gap; an
 re-simulation disagrees with the optimiser's number by more than :data:`AGREEMENT`
 (:data:`PLATEAU_AGREEMENT` for the plateau) is refused.  With sharp Coulomb friction the
 optimum of the smoothed law is re-evaluated on the sharp law too (reported, ``*_sharp``), and
-a small-angle plateau is checked against the law's own range (:func:`law_range_warnings`).
+a small-angle plateau is checked against the law's own range
+(:func:`curvedswim.optimal.objectives.law_range_warnings`).  What each objective re-simulates
+and compares is its own (:meth:`curvedswim.optimal.objectives.Objective.resimulate`, ``claim``).
 An IPOPT failure raises :class:`OptimizationError` with its status and is never returned as a
 result.
 """
@@ -34,7 +36,14 @@ from .loops import (
     projection_report,
     winding_report,
 )
-from .objectives import force_free_displacement, friction_environment, objective_for
+from .objectives import (
+    AGREEMENT,
+    OBJECTIVES,
+    PLATEAU_AGREEMENT,
+    force_free_displacement,
+    objective_for,
+    relative_gap,
+)
 from .nlp import periodic_nlp
 from .problem import (
     SMALLEST_LOOP,
@@ -46,23 +55,7 @@ from .problem import (
 )
 from .transcriptions import ShapePath, transcription_for
 
-__all__ = ["AGREEMENT", "PLATEAU_AGREEMENT", "SMALL_ANGLE_ERROR", "law_range_warnings", "optimize"]
-
-# relative gap between the optimiser's number and its re-simulation above which it is refused
-AGREEMENT = 0.02
-# the plateau's, held to 1 %: the NLP's orbit and periodic_orbit share only the model (measured
-# gaps ~1e-6 at N = 100, from the Sampled spline through the path and the steps)
-PLATEAU_AGREEMENT = 0.01
-# the small-angle well's relative error, 1 - sin(x) / x at the orbit's largest |phi - phi_well|,
-# above which the optimum is warned to lie outside that law's range (1 % at x = 0.245 rad)
-SMALL_ANGLE_ERROR = 0.01
-# why an orbit's optimum is most often refused: its steps (PLATEAU_SUBSTEPS per interval) do not
-# resolve the path, which without motor limits sharpens as N grows (paper2022, full well: 33 rad/s^2
-# at N = 100, 97 at N = 300, a gap of 14 % and 3 %)
-UNRESOLVED = (
-    "; the NLP's steps do not resolve a path this fast: set motor limits (--v-max, --a-max) or "
-    "more --intervals"
-)
+__all__ = ["AGREEMENT", "PLATEAU_AGREEMENT", "optimize"]
 
 
 def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalGait:
@@ -101,7 +94,7 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
     if not objective.periodic:
         result = _solve_reach(numeric, problem)
         if resimulate:
-            _timed_resimulation(result, _resimulate_reach, numeric)
+            _timed_resimulation(result, objective)
         result.setup_s = _setup_seconds(result, began)
         return result
     warm = None
@@ -121,18 +114,19 @@ def optimize(numeric, problem: GaitProblem, resimulate: bool = True) -> OptimalG
         positive, negative = loops.stokes_bound(numeric, functions)
         box = {pair_name(numeric.names, 0, 1): {"positive": positive, "negative": negative}}
     result.projection_bounds = projection_report(numeric, box, path, apex, functions)
-    result.warnings.extend(law_range_warnings(result))
+    result.warnings.extend(objective.warnings(result))
     if resimulate:
-        _timed_resimulation(result, _resimulate, numeric)
+        _timed_resimulation(result, objective)
         _check_agreement(result)
     result.setup_s = _setup_seconds(result, began)
     return result
 
 
-def _timed_resimulation(result: OptimalGait, resimulation, numeric) -> None:
-    """``result.resimulated`` from ``resimulation`` and its seconds in ``result.resimulate_s``."""
+def _timed_resimulation(result: OptimalGait, objective) -> None:
+    """``result.resimulated`` from the objective's re-simulation and its seconds in
+    ``result.resimulate_s``."""
     start = time.perf_counter()
-    result.resimulated = resimulation(numeric, result)
+    result.resimulated = objective.resimulate(result)
     result.resimulate_s = time.perf_counter() - start
 
 
@@ -503,212 +497,28 @@ def _initial_guess(numeric, problem, period, direction, sign_of_region, centre, 
     return s, s_dot, orientation
 
 
-def _relative_gap(claimed: float, simulated: float) -> float:
-    """|claimed - simulated| / max(|claimed|, |simulated|): 0 when they agree, 1 or more when one is
-    negligible against the other or their signs differ (0 for two zeros)."""
-    scale = max(abs(claimed), abs(simulated))
-    return abs(claimed - simulated) / scale if scale > 0 else 0.0
-
-
 def _check_agreement(result: OptimalGait):
     """Add the optimiser's number, the re-simulation's and their relative gap to
     ``result.resimulated`` (keys claimed, simulated, relative_gap), and refuse the optimum
-    (OptimizationError) when the gap exceeds AGREEMENT (PLATEAU_AGREEMENT for the plateau).
+    (OptimizationError) when the gap exceeds the objective's ``agreement`` (AGREEMENT,
+    PLATEAU_AGREEMENT for the plateau).
 
-    Compared: displacement and speed, the force-free phi per cycle of the NLP's quadrature
-    with that of the simulated spline; dynamic, phi per cycle on the NLP's periodic orbit of L
-    with the last cycles of a simulation from rest; plateau, phi_bar = Phi(T) / T on the NLP's
-    periodic orbit in the well with the plateau of :func:`curvedswim.orbits.steady.periodic_orbit`
-    on the saved spline; reach, phi at the end (the target) with the simulated phi there.
+    What is compared is the objective's :meth:`~curvedswim.optimal.objectives.Objective.claim`:
+    displacement and speed, the force-free phi per cycle of the NLP's quadrature with that of
+    the simulated spline; dynamic, phi per cycle on the NLP's periodic orbit of L with the
+    last cycles of a simulation from rest; plateau, phi_bar = Phi(T) / T on the NLP's periodic
+    orbit in the well with the plateau of :func:`curvedswim.orbits.steady.periodic_orbit` on
+    the saved spline; reach, phi at the end (the target) with the simulated phi there.
     """
     problem, simulated_numbers = result.problem, result.resimulated
-    tolerance = AGREEMENT
-    if problem.objective == "reach":
-        claimed, simulated, what = (
-            result.displacement,
-            simulated_numbers["phi_end"],
-            "phi at the end",
-        )
-    elif problem.objective == "dynamic":
-        claimed, simulated = (
-            result.parts["displacement_per_cycle"],
-            simulated_numbers["friction_displacement_per_cycle"],
-        )
-        what = "phi per cycle with friction"
-    elif problem.objective == "plateau":
-        claimed, simulated = result.parts["plateau"], simulated_numbers["phi_ss"]
-        what, tolerance = "the plateau", PLATEAU_AGREEMENT
-    else:
-        claimed, simulated = result.displacement, simulated_numbers["displacement_per_cycle"]
-        what = "force-free phi per cycle"
-    gap = _relative_gap(claimed, simulated) if math.isfinite(simulated) else math.nan
+    kind = OBJECTIVES[problem.objective]
+    claimed, simulated, what = kind.claim(result)
+    tolerance = kind.agreement
+    gap = relative_gap(claimed, simulated) if math.isfinite(simulated) else math.nan
     simulated_numbers.update(claimed=claimed, simulated=simulated, relative_gap=gap)
     if not gap <= tolerance:
         raise OptimizationError(
             f"the {problem.objective} optimum is refused: the optimiser gives {what} = "
             f"{claimed:.6g} rad but its re-simulation {simulated:.6g} rad, a relative gap of "
-            f"{gap:.3g} (above {tolerance:g}); IPOPT said {result.ipopt_status}"
-            + (UNRESOLVED if problem.objective in ("plateau", "dynamic") else "")
+            f"{gap:.3g} (above {tolerance:g}); IPOPT said {result.ipopt_status}" + kind.refusal_hint
         )
-
-
-def _resimulate(numeric, result: OptimalGait) -> dict:
-    """Run the optimum (as the Sampled gait a CSV would give) through the simulation engine."""
-    from ..dynamics.environment import Environment
-    from ..dynamics.simulate import simulate
-
-    gait = result.gait()
-    cycles = 3
-    run = simulate(
-        numeric,
-        gait,
-        Environment(),
-        cycles * gait.period,
-        gait.period / 2000,
-        "rk4",
-        output_dt=gait.period,
-    )
-    resimulated = {
-        "displacement_per_cycle": float(np.mean(np.diff(run.phi))),
-        "displacement_nlp": result.displacement,
-    }
-    if result.problem.objective == "dynamic":
-        cycles = 60
-        problem = result.problem
-        run = simulate(
-            numeric,
-            gait,
-            friction_environment(problem, numeric),
-            cycles * gait.period,
-            gait.period / 1000,
-            problem.scheme,
-            output_dt=gait.period,
-        )
-        resimulated["friction_displacement_per_cycle"] = float(np.mean(np.diff(run.phi)[-10:]))
-        if problem.sharp:  # the optimum of the smoothed law on the sharp one (stick-slip events)
-            sharp = simulate(
-                numeric,
-                gait,
-                problem.environment(numeric, well=False),
-                cycles * gait.period,
-                gait.period / 1000,
-                problem.scheme,
-                output_dt=gait.period,
-            )
-            resimulated["friction_displacement_per_cycle_sharp"] = float(
-                np.mean(np.diff(sharp.phi)[-10:])
-            )
-    if result.problem.objective == "plateau":
-        resimulated.update(_resimulate_plateau(numeric, result, gait))
-    return resimulated
-
-
-def _resimulate_plateau(numeric, result: OptimalGait, gait) -> dict:
-    """The plateau of the saved gait from :func:`curvedswim.orbits.steady.periodic_orbit` (its own
-    period map: RK4 at dt = 0.01 s on the Sampled spline, Newton, the Floquet multipliers),
-    which shares nothing with the NLP but the body's model and the environment, and the
-    averaged theory's plateau of the same gait beside it.  An orbit that does not attract (a
-    simulation would leave it) or that Newton cannot find refuses the optimum.
-
-    Keys: ``phi_ss`` (rad, the orbit's average of phi: what the NLP's plateau is checked
-    against), ``steady_converged`` (True: periodic_orbit raises otherwise), ``phi_ss_general``
-    (rad, :class:`~curvedswim.theory.Theory`'s averaged plateau of the saved gait),
-    ``floquet_max`` (the largest Floquet modulus, < 1), ``orbit_phi0`` (rad), ``orbit_L0``
-    (kg m^2/s), the orbit's state at t = 0, and ``orbit_residual`` (rad, Newton's)."""
-    from ..orbits.steady import SteadyStateError, periodic_orbit
-    from ..theory.averaged import Theory
-
-    problem = result.problem
-    environment = problem.nlp_environment(numeric)  # the NLP's own law and well
-    try:
-        orbit = periodic_orbit(numeric, gait, environment, method=problem.scheme, dt=0.01)
-    except SteadyStateError as why:
-        raise OptimizationError(
-            f"the plateau optimum is refused: its re-simulation under the {problem.gravity_law} "
-            f"well finds no attracting periodic orbit ({why}); IPOPT said {result.ipopt_status}"
-        ) from None
-    resimulated = {
-        "phi_ss": orbit.phi_ss,
-        "steady_converged": True,  # periodic_orbit raises where Newton does not converge
-        "phi_ss_general": Theory(numeric, gait, environment).phi_ss_general,
-        "floquet_max": orbit.floquet_max,
-        "orbit_phi0": orbit.phi0,
-        "orbit_L0": orbit.L0,
-        "orbit_residual": orbit.residual,
-        "gravity_law": problem.gravity_law,
-    }
-    if problem.sharp:
-        resimulated.update(_sharp_plateau(numeric, result, gait))
-    return resimulated
-
-
-def _sharp_plateau(numeric, result: OptimalGait, gait) -> dict:
-    """The smoothed law's optimum re-evaluated on the sharp Coulomb law's periodic orbit (the
-    stick-slip period map): ``phi_ss_sharp`` (rad) and its gap to the NLP's plateau, reported,
-    not held to the agreement (the two laws differ by the smoothing); an orbit the sharp law
-    does not have is a warning (NaN), never a number."""
-    from ..orbits.steady import SteadyStateError, periodic_orbit
-
-    problem = result.problem
-    try:
-        orbit = periodic_orbit(numeric, gait, problem.environment(numeric), method=problem.scheme)
-    except SteadyStateError as why:
-        result.warnings.append(
-            f"the sharp Coulomb law has no attracting orbit for the optimum of the smoothed law "
-            f"(v_s = {problem.v_s:g} rad/s): {why}"
-        )
-        return {"phi_ss_sharp": math.nan, "floquet_max_sharp": math.nan}
-    gap = _relative_gap(result.parts["plateau"], orbit.phi_ss)
-    return {
-        "phi_ss_sharp": orbit.phi_ss,
-        "floquet_max_sharp": orbit.floquet_max,
-        "relative_gap_sharp": gap,
-    }
-
-
-def law_range_warnings(result: OptimalGait) -> list:
-    """Why the optimum lies outside its gravity law's own range (str each): the small-angle
-    well -tau_g (phi - phi_well) stands for the full one -tau_g sin(phi - phi_well) only while
-    1 - sin(x) / x, x the orbit's largest |phi - phi_well| at the NLP's nodes, stays below
-    :data:`SMALL_ANGLE_ERROR`.  (Under ``full`` and ``layout`` the NLP holds the orbit to
-    the well's branch, and the re-simulation checks that it attracts.)"""
-    problem = result.problem
-    phi = result.states.get("phi")
-    if problem.objective != "plateau" or problem.gravity_law != "small_angle" or phi is None:
-        return []
-    reach = float(np.max(np.abs(np.asarray(phi))))  # phi_well = 0: the Scenario's well
-    error = 1 - math.sin(reach) / reach if reach > 0 else 0.0
-    if error <= SMALL_ANGLE_ERROR:
-        return []
-    return [
-        f"the orbit reaches |phi| = {reach:.3g} rad, where the well's torque -tau_g sin(phi) is "
-        f"{100 * error:.3g} % weaker than the small-angle law's -tau_g phi (more than "
-        f"{100 * SMALL_ANGLE_ERROR:g} %): this plateau lies outside the small-angle law's range; "
-        "--gravity-law full or layout solves the well itself"
-    ]
-
-
-def _resimulate_reach(numeric, result: OptimalGait) -> dict:
-    """Run the manoeuvre through the simulation engine: the path, then a hold at its end, a
-    smooth return and a hold at its start, as one periodic Sampled gait simulated to T."""
-    from ..dynamics.environment import Environment
-    from ..gaits import Sampled
-    from ..dynamics.simulate import simulate
-
-    times, shape = result.samples()
-    T, first, last = result.period, result.s[:, :1], result.s[:, -1:]
-    extra = np.linspace(0, 1, 200, endpoint=False)
-    blend = (1 - np.cos(np.pi * extra)) / 2
-    tail_t = np.concatenate([T + extra * T / 2, 1.5 * T + extra * T / 2, 2 * T + extra * T / 2])
-    tail_s = np.hstack(
-        [np.repeat(last, 200, axis=1), last + (first - last) * blend, np.repeat(first, 200, axis=1)]
-    )
-    gait = Sampled(
-        result.names, np.concatenate([times, tail_t]), np.hstack([shape, tail_s]), period=2.5 * T
-    )
-    run = simulate(numeric, gait, Environment(), T, T / 20000, "rk4", output_dt=T / 100)
-    return {
-        "phi_end": float(run.phi[-1]),
-        "phi_dot_end": float(run.phi_dot[-1]),
-        "target": result.problem.target,
-    }

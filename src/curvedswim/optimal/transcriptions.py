@@ -33,18 +33,22 @@ __all__ = [
     "GAUSS_WEIGHTS",
     "HermiteSimpson",
     "METHODS",
+    "SAMPLES_PER_INTERVAL",
     "ShapePath",
     "Shooting",
     "TRANSCRIPTIONS",
     "Transcription",
     "constrain_winding",
     "limit_pattern",
+    "path_gait",
+    "path_samples",
     "quadratic",
     "transcription_for",
 ]
 
 GAUSS_POINTS = (0.5 - math.sqrt(15) / 10, 0.5, 0.5 + math.sqrt(15) / 10)  # on [0, 1]
 GAUSS_WEIGHTS = (5 / 18, 8 / 18, 5 / 18)
+SAMPLES_PER_INTERVAL = 4  # of the saved gait: a spline through these stays on the optimum's path
 
 
 def quadratic(s, s_dot, s_ddot, time):
@@ -55,6 +59,28 @@ def quadratic(s, s_dot, s_ddot, time):
     (2.5, 4.0)
     """
     return s + time * s_dot + time**2 / 2 * s_ddot, s_dot + time * s_ddot
+
+
+def path_samples(period, s, s_dot, s_ddot, per_interval: int = SAMPLES_PER_INTERVAL):
+    """(t (M,), s (n, M)): the piecewise-quadratic path from the nodes s, s_dot (n, N + 1)
+    with s_ddot (n, N) on each interval at ``per_interval`` points per interval of one period
+    (s), t = period not repeated."""
+    N = s_ddot.shape[1]
+    h = period / N
+    fraction = np.arange(per_interval) / per_interval
+    values, _ = quadratic(
+        s[:, :N, None], s_dot[:, :N, None], s_ddot[:, :, None], (fraction * h)[None, None, :]
+    )
+    t = (np.arange(N)[:, None] + fraction[None, :]) * h
+    return t.ravel(), values.reshape(s.shape[0], -1)
+
+
+def path_gait(names, period, s, s_dot, s_ddot):
+    """The path of :func:`path_samples` as a Sampled gait (a periodic C2 spline)."""
+    from ..gaits import Sampled
+
+    t, values = path_samples(period, s, s_dot, s_ddot)
+    return Sampled(names, t, values, period=period)
 
 
 @dataclass
