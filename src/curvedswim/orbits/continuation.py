@@ -3,8 +3,9 @@
 :func:`steady_curve` solves the periodic orbit (:mod:`curvedswim.orbits.steady`) at each value of
 one of the scenario's numbers in turn, each solve started from a secant predictor through
 the last two orbits, so that it follows one branch.  With smooth laws the period map is
-built once, the parameter an input of one (compiled) CasADi function; with sharp Coulomb
-friction each value builds its own event-located map.  Along the way it flags
+built once, the parameter an input of one (compiled) CasADi function; with a sharp law
+(the friction law's ``sharp``: stick-slip) each value builds its own event-located map.
+Along the way it flags
 
 * ``fold``: det(dP - 1) changes sign between two values, so a real Floquet multiplier
   crossed +1 (the branch turns back, or two orbits meet), or the branch ends with a real
@@ -31,22 +32,37 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..dynamics.environment import environment_parameters
 from ..paper import SWEEPABLE_GAIT
 from .period_map import period_map, steps_per_period
 from .steady import SteadyStateError, has_well, solve_orbit, turning_model
 from ..errors import CurvedswimError
 
 __all__ = [
-    "CONTINUABLE",
+    "CONTINUABLE",  # noqa: F822 (live, from the module's __getattr__)
     "ContinuationError",
+    "continuable",
     "SteadyCurve",
     "SteadyGrid",
     "steady_curve",
     "steady_map",
 ]
 
-# The scenario's numbers an orbit depends on (phi0 and L0 only pick the start)
-CONTINUABLE = ("tau_c", "v_s", "eta", "theta_g") + SWEEPABLE_GAIT
+
+def continuable() -> tuple:
+    """The scenario's numbers an orbit can be followed along: the sweepable parameters of the
+    registered friction and gravity laws (a law registered later too) and the sinusoid's
+    (phi0 and L0 only pick the start).  ``CONTINUABLE`` reads it afresh at each use."""
+    laws = tuple(name for name, p in environment_parameters().items() if p.sweepable)
+    return laws + SWEEPABLE_GAIT
+
+
+def __getattr__(name):
+    if name == "CONTINUABLE":  # live: the laws registered so far
+        return continuable()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 SEGMENT = 16  # values: the shortest segment of a curve worth a thread of its own
 FOLD_NEAR = 0.02  # a branch that ends with a real multiplier this close to +1 ends in a fold
 JUMP_FACTOR = 10.0  # a correction this many times the last step's move is a jump off the branch
@@ -136,10 +152,10 @@ def _method(scenario) -> str:
 
 
 def _check_parameter(parameter: str, scenario):
-    if parameter not in CONTINUABLE:
+    names = continuable()
+    if parameter not in names:
         raise ContinuationError(
-            f"cannot follow an orbit along {parameter!r}: the parameters are "
-            f"{', '.join(CONTINUABLE)}"
+            f"cannot follow an orbit along {parameter!r}: the parameters are {', '.join(names)}"
         )
     if parameter in SWEEPABLE_GAIT and not scenario.is_sinusoid:
         raise ContinuationError(
@@ -218,7 +234,7 @@ def steady_curve(
     gaits, environments = _runs(numeric, scenario, [{parameter: value} for value in values])
     shared_map = (
         None
-        if scenario.friction == "coulomb"
+        if scenario.sharp_friction  # stick-slip: an event-located map per value
         else _symbolic_map(numeric, scenario, (parameter,), [g.period for g in gaits], compile)
     )
     # smooth laws: the values in one contiguous segment per thread, followed side by side
@@ -265,8 +281,8 @@ def _branch(numeric, scenario, parameter, values, gaits, environments, shared_ma
     history = []  # (value, z, orbit) of the orbits found on the branch being followed
     well = None
     for value, gait, environment in zip(values, gaits, environments):
-        if has_well(environment) != well:  # phi is neutral without a well: no start for one
-            well, history = has_well(environment), []
+        if has_well(environment, numeric, gait) != well:  # phi neutral without one: no start
+            well, history = has_well(environment, numeric, gait), []
         start = _predictor(history, value)
         try:
             orbit = yield from solve_orbit(
@@ -456,7 +472,7 @@ def steady_map(
     periods = [gait.period for gaits, _ in runs for gait in gaits]
     shared_map = (
         None
-        if scenario.friction == "coulomb"
+        if scenario.sharp_friction  # stick-slip: an event-located map per value
         else _symbolic_map(numeric, scenario, (parameter, across), periods, compile)
     )
     bar = _progress_bar(len(values) * len(across_values), f"{parameter} x {across}", progress)

@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..gaits import Sequence
+from ..dynamics.environment import GRAVITY_LAWS
 from ..dynamics.schemes import DEFAULT_DT, DEFAULT_SCHEME
 from ..store.memo import memoized
 from .period_map import MULTIPLIER_ACCURACY, PeriodMap, answer, period_map, steps_per_period
@@ -58,6 +59,7 @@ __all__ = [
     "periodic_orbit",
     "serve",
     "solve_orbit",
+    "well_stiffness",
     # the map solved on, from curvedswim.orbits.period_map
     "PeriodMap",
     "period_map",
@@ -70,6 +72,8 @@ FALLBACK_PERIODS = 40  # periods simulated from the theory's start when Newton f
 CHORD_RATE = 0.05  # a reused Jacobian is kept while each step shrinks the residual this much
 FAMILY_STEP = 1e-4  # rad: a neighbour that repeats too makes the orbit one of a band
 NEAR = 1e-7  # rad: within this of the orbit dP is evaluated once more, for Newton's last steps
+WELL_SAMPLES = 257  # shapes over a period at which the layout well's stiffness is taken
+ROUNDING = 1e-12  # of m_s R: a mass moment below it is rounding of one that vanishes
 
 
 class SteadyStateError(CurvedswimError):
@@ -192,10 +196,32 @@ def dissipation_problem(environment, well: bool) -> str | None:
     )
 
 
-def has_well(environment) -> bool:
-    """Whether the potential exerts a torque (tau_g != 0): then the orbit is closed in phi."""
+def well_stiffness(environment, numeric=None, gait=None) -> float:
+    """The well's largest torque per radian along one period of ``gait`` (kg m^2/s^2 per
+    rad): the law's own ``largest_slope`` (tau_g for small_angle and full; for layout
+    g sin(theta_g) |M(s)| at the gait's shapes, which needs ``numeric`` and ``gait``);
+    0 without a well."""
     potential = environment.potential
-    return potential is not None and float(potential.tau_g) != 0.0
+    if potential is None:
+        return 0.0
+    if not potential.needs_mass_moment:
+        return float(potential.largest_slope())
+    if numeric is None or gait is None:
+        raise ValueError(f"the gravity law {potential.law}'s stiffness needs the model and gait")
+    shapes = np.atleast_2d(gait(np.linspace(0.0, float(gait.period), WELL_SAMPLES))[0])
+    moment = np.asarray(numeric.require_mass_moment()(shapes), dtype=float)  # (2, samples)
+    slope = np.max(np.abs(potential.largest_slope(moment)))
+    # a mass moment that vanishes by symmetry comes out as rounding: of m_s R, at most
+    scale = abs(potential.gravity_sine) * float(numeric.total_mass) * float(numeric.radius)
+    return float(slope) if slope > ROUNDING * scale else 0.0
+
+
+def has_well(environment, numeric=None, gait=None) -> bool:
+    """Whether the well exerts a torque that depends on phi along the gait (its own
+    :func:`well_stiffness` is not 0): then the orbit is closed in phi.  The law layout
+    decides by the layout's mass moment along the gait (``numeric``, ``gait``), not by
+    m_s g R sin(theta_g): a body whose centre of mass stays on the axis has no well."""
+    return well_stiffness(environment, numeric, gait) != 0.0
 
 
 def periodic_orbit(
@@ -289,13 +315,7 @@ def solve_orbit(
     orbit."""
     started = time.perf_counter()
     numeric = turning_model(swimmer)
-    if isinstance(gait, Sequence):
-        raise SteadyStateError("a steady state needs a periodic gait, not a Sequence")
-    numeric.check_path(gait)  # LayoutError: I or A not finite somewhere on the gait's path
-    well = has_well(environment)
-    problem = dissipation_problem(environment, well)
-    if problem:  # before building anything
-        raise SteadyStateError(problem)
+    well = _solvable(numeric, gait, environment)
     if map_ is None:
         map_ = memoized(  # a study solves the same scenario many times: built once
             "period_map",
@@ -318,8 +338,6 @@ def solve_orbit(
     inertia = float(numeric.inertia_zz(np.atleast_1d(gait(0.0)[0])))
     scales = np.array([1.0, period / inertia])  # rad per unit of (phi, L)
     unknowns = [0, 1] if well else [1]
-    how = [f"Newton on the period map ({map_.how})", origin]
-    z = np.asarray(start, dtype=float)
 
     def residual_of(end, z):
         return float(np.max(np.abs((end[:2] - z)[unknowns] * scales[unknowns])))
@@ -327,6 +345,59 @@ def solve_orbit(
     def request(kind, point):
         return map_, parameters, kind, point
 
+    z, end, jacobian, iterations, second = yield from _converged(
+        request,
+        np.asarray(start, dtype=float),
+        unknowns,
+        residual_of,
+        tolerance,
+        max_iterations,
+        jacobian,
+    )
+    how = [f"Newton on the period map ({map_.how})", origin, second]
+    orbit = PeriodicOrbit(
+        phi0=float(z[0]),
+        L0=float(z[1]),
+        phi_ss=float(end[2] / period) if well else math.nan,
+        L_ss=float(end[3] / period),
+        drift_per_cycle=None if well else float(end[0] - z[0]),
+        multipliers=np.linalg.eigvals(jacobian[np.ix_(unknowns, unknowns)]),
+        residual=residual_of(end, z),
+        iterations=iterations,
+        how="; ".join(part for part in how if part),
+        solve_s=0.0,
+        period=period,
+        method=map_.method,
+        dt=float(map_.dt) if isinstance(map_.dt, (int, float)) else float(period / map_.steps),
+        inertia=inertia,
+        jacobian=jacobian,
+        accuracy=map_.accuracy,
+    )
+    if map_.sharp and well and not orbit.neutral:
+        yield from _refuse_a_band(request, z, residual_of, tolerance)
+    _refuse_unusable(orbit, require_stable)
+    orbit.solve_s = time.perf_counter() - started
+    return orbit
+
+
+def _solvable(numeric, gait, environment) -> bool:
+    """Whether the orbit is closed in phi (a well, :func:`has_well`); SteadyStateError for a
+    Sequence or an environment where no orbit attracts, before anything is built."""
+    if isinstance(gait, Sequence):
+        raise SteadyStateError("a steady state needs a periodic gait, not a Sequence")
+    numeric.check_path(gait)  # LayoutError: I or A not finite somewhere on the gait's path
+    well = has_well(environment, numeric, gait)
+    problem = dissipation_problem(environment, well)
+    if problem:
+        raise SteadyStateError(problem)
+    return well
+
+
+def _converged(request, z, unknowns, residual_of, tolerance, max_iterations, jacobian):
+    """Newton from z and, where it fails, again after FALLBACK_PERIODS periods of simulation
+    from there (a generator of map requests, as :func:`_newton`); returns (z, P(z), dP,
+    iterations, a sentence on the second start or ''), or SteadyStateError."""
+    second = ""
     try:
         z, end, jacobian, iterations, converged = yield from _newton(
             request, z, unknowns, residual_of, tolerance, max_iterations, jacobian
@@ -338,11 +409,9 @@ def solve_orbit(
             z, end, jacobian, more, converged = yield from _newton(
                 request, z, unknowns, residual_of, tolerance, max_iterations, None
             )
-            how.append(
+            second = (
                 f"Newton did not converge from there in {iterations} iterations; after "
                 f"{FALLBACK_PERIODS} periods of simulation it converged in {more}"
-                if converged
-                else ""
             )
             iterations += more
     except np.linalg.LinAlgError:
@@ -356,37 +425,27 @@ def solve_orbit(
             f"Newton on the period map did not converge (residual {residual:.3g} rad after "
             f"{iterations} iterations and a second start after {FALLBACK_PERIODS} periods)"
         )
-    multipliers = np.linalg.eigvals(jacobian[np.ix_(unknowns, unknowns)])
-    orbit = PeriodicOrbit(
-        phi0=float(z[0]),
-        L0=float(z[1]),
-        phi_ss=float(end[2] / period) if well else math.nan,
-        L_ss=float(end[3] / period),
-        drift_per_cycle=None if well else float(end[0] - z[0]),
-        multipliers=multipliers,
-        residual=residual,
-        iterations=iterations,
-        how="; ".join(part for part in how if part),
-        solve_s=0.0,
-        period=period,
-        method=map_.method,
-        dt=float(map_.dt) if isinstance(map_.dt, (int, float)) else float(period / map_.steps),
-        inertia=inertia,
-        jacobian=jacobian,
-        accuracy=map_.accuracy,
-    )
-    if map_.sharp and well and not orbit.neutral:
-        # on the edge of a band of states that stay stuck all period the differences give a
-        # modulus just below 1: a neighbour in phi that repeats too tells the band
-        for shift in (FAMILY_STEP, -FAMILY_STEP):
-            neighbour = z + np.array([shift, 0.0])
-            if residual_of((yield request("end", neighbour)), neighbour) <= tolerance:
-                raise SteadyStateError(
-                    f"the steady state is not isolated: the state {shift:+g} rad from it in "
-                    "phi repeats too, so a family of states repeats (a body that stays stuck "
-                    "through the whole period: every phi in a band is steady); there is no "
-                    "single plateau"
-                )
+    return z, end, jacobian, iterations, second
+
+
+def _refuse_a_band(request, z, residual_of, tolerance):
+    """SteadyStateError where a neighbour of z in phi repeats too (a generator of map
+    requests): on the edge of a band of states that stay stuck all period a sharp law's
+    differences give a modulus just below 1, and the neighbour tells the band."""
+    for shift in (FAMILY_STEP, -FAMILY_STEP):
+        neighbour = z + np.array([shift, 0.0])
+        if residual_of((yield request("end", neighbour)), neighbour) <= tolerance:
+            raise SteadyStateError(
+                f"the steady state is not isolated: the state {shift:+g} rad from it in "
+                "phi repeats too, so a family of states repeats (a body that stays stuck "
+                "through the whole period: every phi in a band is steady); there is no "
+                "single plateau"
+            )
+
+
+def _refuse_unusable(orbit, require_stable: bool):
+    """SteadyStateError for an orbit that is not isolated (a modulus 1) or, when
+    ``require_stable``, does not attract."""
     if orbit.neutral:  # never an isolated orbit
         raise SteadyStateError(
             f"the steady state is not isolated: a Floquet modulus is 1 to within "
@@ -400,8 +459,6 @@ def solve_orbit(
             f"{orbit.floquet_max:.6g} >= 1 (phi_ss = {orbit.phi_ss:.6g} rad); a simulation "
             "would leave it"
         )
-    orbit.solve_s = time.perf_counter() - started
-    return orbit
 
 
 def serve(steps):
@@ -493,10 +550,9 @@ def _theory_start(numeric, gait, environment, well):
             return np.array([0.0, L_ss]), "the averaged theory's L_ss"
         potential = theory.potential  # the law "layout": its well averaged over a period
         torque = float(theory.averaged_friction(L_ss)[0])
-        tau_g = float(potential.tau_g)
-        ratio = torque / tau_g
-        offset = math.asin(max(-1.0, min(1.0, ratio))) if potential.law == "full" else ratio
-        phi_bar = offset + float(potential.phi_well)
+        law = GRAVITY_LAWS[potential.law]
+        ratio = max(-law.reach, min(law.reach, torque / float(potential.tau_g)))
+        phi_bar = law.offset_of(ratio) + float(potential.phi_well)
         phi0 = phi_bar - (theory.averaged_start(0.0) - 0.0)  # phi(0) = phi_bar - <wobble>
         return np.array([phi0, L_ss]), "the averaged theory's plateau and L_ss"
     except (TheoryError, ValueError, ZeroDivisionError):

@@ -2,13 +2,14 @@
 
 Instead of a long transient per value, each value's steady state is the periodic orbit of
 the period map (:mod:`curvedswim.orbits.steady`), followed from value to value by
-:func:`curvedswim.orbits.continuation.steady_curve`: one compiled period map for the smooth laws, an
-event-located map per value for sharp Coulomb ("coulomb").  The values are solved in the
-order given, in batches of consecutive values (the table is rewritten after each); with
-smooth laws each batch is led in by the last (up to :data:`LEAD_IN`) orbits of the batch
-before, re-solved, so that the predictor follows the branch across batches, and steady_curve
-cuts a long batch into one segment per thread, each from its own start.  Sharp Coulomb (about
-0.5 s an orbit, 2 s where there is none) starts each batch from the averaged theory instead.
+:func:`curvedswim.orbits.continuation.steady_curve`: one compiled period map for the smooth
+laws, an event-located map per value for a sharp law (one whose class says ``sharp``, such
+as coulomb).  The values are solved in the order given, in batches of consecutive values
+(the table is rewritten after each); with smooth laws each batch is led in by the last (up
+to :data:`LEAD_IN`) orbits of the batch before, re-solved, so that the predictor follows
+the branch across batches, and steady_curve cuts a long batch into one segment per thread,
+each from its own start.  Sharp Coulomb (about 0.5 s an orbit, 2 s where there is none)
+starts each batch from the averaged theory instead.
 
 A steady table has the columns ``sweep.STEADY_COLUMNS``, COLUMNS then
 
@@ -49,7 +50,7 @@ from collections import Counter
 
 from ..orbits.continuation import steady_curve
 from ..orbits.period_map import steps_per_period
-from ..orbits.steady import TOLERANCE
+from ..orbits.steady import TOLERANCE, has_well
 from .table import BATCH_SECONDS, MAXIMUM_BATCH, STEADY_COLUMNS, SweepError
 
 __all__ = [
@@ -101,14 +102,15 @@ class SteadyBatches:
     def __init__(self, numeric, scenario, parameter, gaits: dict, compile: bool, threads: int):
         self.numeric, self.scenario, self.parameter = numeric, scenario, parameter
         self.gaits, self.compile, self.threads = gaits, compile, threads
-        self.sharp = scenario.friction == "coulomb"
+        self.sharp = scenario.sharp_friction  # the law's own word: an event-located map each
         self.lead: list = []  # the last values whose orbits were found, for the next batch
+        self._wells: dict = {}  # value -> whether its orbit is in a well
         self.notes: list = []
 
     def run(self, chunk: list) -> dict:
-        """value -> table row of each value of ``chunk``, solved in its order.  A swept theta_g
-        that enters or leaves 0 cuts the chunk there: an orbit without a well (phi's direction
-        neutral) is no start for one in a well."""
+        """value -> table row of each value of ``chunk``, solved in its order.  A value whose
+        orbit enters or leaves a well (a swept theta_g through 0, say) cuts the chunk there: an
+        orbit without a well (phi's direction neutral) is no start for one in a well."""
         pieces = []
         for value in chunk:
             if pieces and self._well(value) == self._well(pieces[-1][-1]):
@@ -121,7 +123,13 @@ class SteadyBatches:
         return rows
 
     def _well(self, value: float) -> bool:
-        return self.parameter != "theta_g" or value != 0.0
+        """Whether the orbit at ``value`` is closed in phi: the well's own stiffness along the
+        value's gait (:func:`curvedswim.orbits.steady.has_well`), not the sign of theta_g."""
+        if value not in self._wells:
+            run = self.scenario.replace(**{self.parameter: value})
+            environment = run.build_environment(self.numeric)
+            self._wells[value] = has_well(environment, self.numeric, self.gaits[value])
+        return self._wells[value]
 
     def _solve(self, chunk: list) -> dict:
         """The rows of ``chunk``, values of one kind (in a well or not), one steady_curve."""

@@ -434,25 +434,7 @@ def run_sweep(
         The rows of all values, in order; Ctrl-C raises :class:`SweepInterrupted` (a
         KeyboardInterrupt) saying what ``out`` keeps.
     """
-    if parameter not in SWEEPABLE:
-        raise SweepError(
-            f"cannot sweep {parameter!r}: the sweepable parameters are {', '.join(SWEEPABLE)}"
-        )
-    if parameter in SWEEPABLE_GAIT and not scenario.is_sinusoid:
-        raise SweepError(
-            f"only the sinusoid's parameters can be swept; {parameter} of the gait "
-            f"{scenario.gait!r} cannot"
-        )
-    if scenario.method not in fixed_step_schemes():
-        raise SweepError(
-            f"a sweep runs a fixed-step method ({', '.join(fixed_step_schemes())}), "
-            f"not {scenario.method!r}"
-        )
-    if scenario.friction == "coulomb" and not steady:
-        raise SweepError("a transient sweep runs smooth laws; for sharp Coulomb give --steady")
-    values = [float(value) for value in values]
-    if len(set(values)) != len(values):
-        raise SweepError("the sweep values repeat")
+    values = _checked_sweep(scenario, parameter, values, steady)
     layout = numeric.layout
     path = None if out is None else Path(out)
     header = table_header(layout, parameter, scenario)
@@ -469,23 +451,9 @@ def run_sweep(
             kept = len(rows)
             todo = [value for value in values if value not in rows]
             gaits = dict(zip(todo, checked_runs(scenario, parameter, todo, layout, numeric)))
-            requested, workers = workers, max(1, workers or os.cpu_count() or 1)
-            if steady:
-                batches = sweep_steady.SteadyBatches(  # one thread unless asked: see steady_curve
-                    numeric, scenario, parameter, gaits, compile, requested or 1
-                )
-                run, next_size = batches.run, batches.next_size
-                size, notes = batch or sweep_steady.FIRST_BATCH, batches.notes
-            else:
-                periods = [gait.period for gait in gaits.values()] or [scenario.period]
-                integrator = sweep_march(  # one compiled march, the value its input
-                    numeric, scenario, parameter, gaits, min(periods) / SAMPLES_PER_PERIOD, compile
-                )
-                run = partial(
-                    _run_batch, integrator, scenario, parameter, gaits=gaits, workers=workers
-                )
-                next_size = partial(_next_batch_size, workers * integrator.lanes)
-                size = batch or workers  # the first rows soon: one run per thread
+            run, next_size, size, notes = _runner(
+                numeric, scenario, parameter, gaits, compile, steady, workers, batch
+            )
             bar = progress_bar(len(todo), parameter, progress, "orbit" if steady else "run")
             try:
                 while ran < len(todo):
@@ -507,6 +475,55 @@ def run_sweep(
             table = path if path is not None and path.exists() else None
             raise SweepInterrupted(table, kept if table else 0, ran, len(todo)) from None
     return SweepResult(parameter, [rows[v] for v in values], len(todo), path, steady, notes)
+
+
+def _checked_sweep(scenario: Scenario, parameter: str, values, steady: bool) -> list:
+    """The values as floats; SweepError for a parameter that cannot be swept, a method that
+    is not fixed-step, a sharp law without ``steady``, or values that repeat."""
+    if parameter not in SWEEPABLE:
+        raise SweepError(
+            f"cannot sweep {parameter!r}: the sweepable parameters are {', '.join(SWEEPABLE)}"
+        )
+    if parameter in SWEEPABLE_GAIT and not scenario.is_sinusoid:
+        raise SweepError(
+            f"only the sinusoid's parameters can be swept; {parameter} of the gait "
+            f"{scenario.gait!r} cannot"
+        )
+    if scenario.method not in fixed_step_schemes():
+        raise SweepError(
+            f"a sweep runs a fixed-step method ({', '.join(fixed_step_schemes())}), "
+            f"not {scenario.method!r}"
+        )
+    if scenario.sharp_friction and not steady:  # the law's own word: stick-slip events
+        raise SweepError(
+            f"a transient sweep runs smooth laws ({scenario.friction} is sharp); for sharp "
+            "Coulomb give --steady"
+        )
+    values = [float(value) for value in values]
+    if len(set(values)) != len(values):
+        raise SweepError("the sweep values repeat")
+    return values
+
+
+def _runner(numeric, scenario, parameter, gaits, compile, steady, workers, batch) -> tuple:
+    """(run, next_size, size, notes) of a sweep: run(chunk) -> {value: row}, next_size(seconds,
+    count) -> the next batch's size, the first batch's size and the list the notes gather
+    in (steady sweeps; [] for transients)."""
+    requested, workers = workers, max(1, workers or os.cpu_count() or 1)
+    if steady:
+        from . import steady as sweep_steady
+
+        batches = sweep_steady.SteadyBatches(  # one thread unless asked: see steady_curve
+            numeric, scenario, parameter, gaits, compile, requested or 1
+        )
+        return batches.run, batches.next_size, batch or sweep_steady.FIRST_BATCH, batches.notes
+    periods = [gait.period for gait in gaits.values()] or [scenario.period]
+    integrator = sweep_march(  # one compiled march, the value its input
+        numeric, scenario, parameter, gaits, min(periods) / SAMPLES_PER_PERIOD, compile
+    )
+    run = partial(_run_batch, integrator, scenario, parameter, gaits=gaits, workers=workers)
+    next_size = partial(_next_batch_size, workers * integrator.lanes)
+    return run, next_size, batch or workers, []  # the first rows soon: one run per thread
 
 
 def _rows_to_keep(path: Path | None, header: dict, resume: bool, steps, t_end) -> dict:

@@ -30,7 +30,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from ..dynamics.environment import Coulomb, Environment, FrictionSum, GravityWell, SmoothCoulomb
+from ..dynamics.environment import GRAVITY_LAWS, Environment, GravityWell
 from ..gaits import Sequence
 from ..errors import CurvedswimError
 
@@ -50,13 +50,6 @@ SIMPLE_ZERO = 1e-4
 # error of the quadrature (~ 1e-16 sqrt(SAMPLES) relative) and is reported as 0: the gait has no
 # geometric phase
 ROUNDING = 1e-12
-
-
-def _coulomb_torque(friction) -> float:
-    """tau_C of the Coulomb laws in a friction law, sharp or smoothed (kg m^2/s^2)."""
-    if isinstance(friction, FrictionSum):
-        return sum(_coulomb_torque(law) for law in friction.laws)
-    return float(friction.tau_c) if isinstance(friction, (Coulomb, SmoothCoulomb)) else 0.0
 
 
 @lru_cache(maxsize=16)
@@ -150,7 +143,8 @@ class Theory:
         self.sharp_tau_c, self.smooth = (
             environment.split()
         )  # the part with stick-slip, and the rest
-        self.tau_c = _coulomb_torque(environment.friction)  # sharp or smoothed: the paper's tau_C
+        friction = environment.friction
+        self.tau_c = 0.0 if friction is None else friction.coulomb_torque()  # the paper's tau_C
         self.potential = environment.potential
         if self.potential is not None and self.potential.needs_mass_moment:
             from .well import averaged_well
@@ -397,11 +391,8 @@ class Theory:
         if not self.tau_g:
             return math.nan
         torque = float(self.averaged_friction(self.L_ss)[0])
-        if self.potential.law == "full":
-            if abs(torque) > self.tau_g:
-                return math.nan
-            return math.asin(torque / self.tau_g) + self.well_centre
-        return torque / self.tau_g
+        # the well's own inverse: the linear well's ratio, asin for a sine well (NaN beyond it)
+        return GRAVITY_LAWS[self.potential.law].offset_of(torque / self.tau_g) + self.well_centre
 
     @cached_property
     def ratio(self) -> float:
