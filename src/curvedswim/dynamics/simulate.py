@@ -21,7 +21,7 @@ import numpy as np
 
 from ..files import new_figure, save_figure, write_columns_csv, write_npz
 from .body import body_rates, gait_terms
-from .environment import Environment, well_warnings
+from .environment import CASADI, Environment, well_warnings
 from .march import Grid, March, Samples, compiled_march, uniform_grid
 from ..store.memo import memoized
 from ..model.numeric import NumericModel
@@ -316,33 +316,63 @@ def fixed_step_integrator(
     )
 
 
-def rate_slopes(environment: Environment, parameters=None) -> ca.Function | None:
-    """(phi, phi_dot, p) -> (-d tau_friction / d phi_dot, -d tau_potential / d phi) of the
-    smooth part of ``environment``, whose laws may hold the MX symbols ``parameters`` (a
-    column; a sweep's); None when it has no friction and no well.  The gravity law "layout"
-    is taken at its stiffest_moment (m_s R, 0), the bound of its stiffness on a sphere."""
+@dataclass(frozen=True)
+class RateSlopes:
+    """The slopes of the smooth part of an environment, for the step checks: ``function``
+    (phi_dot, M, p) -> (-d tau_friction / d phi_dot, the well's largest -d tau_potential /
+    d phi), M the mass moment (M_x, M_y) in kg m (read only by a law that
+    ``needs_mass_moment``, which ``needs_mass_moment`` says)."""
+
+    function: ca.Function
+    needs_mass_moment: bool
+
+    def __call__(self, phi_dot, moment, values):
+        return self.function(phi_dot, moment, values)
+
+
+def rate_slopes(environment: Environment, parameters=None) -> RateSlopes | None:
+    """The :class:`RateSlopes` of the smooth part of ``environment``, whose laws may hold the
+    MX symbols ``parameters`` (a column; a sweep's); None when it has no friction and no
+    well.  The well's stiffness is its law's own ``largest_slope`` (tau_g for small_angle
+    and full, g sin(theta_g) |M| for layout, at the gait's mass moment M)."""
     _, smooth = environment.split()
-    phi, phi_dot = ca.MX.sym("phi"), ca.MX.sym("phi_dot")
-    moment = smooth.potential.stiffest_moment if smooth.needs_mass_moment else None
-    torque = smooth.torque(phi, phi_dot, moment)
-    if not isinstance(torque, ca.MX):
+    phi_dot, moment = ca.MX.sym("phi_dot"), ca.MX.sym("M", 2)
+    friction = 0 * phi_dot if smooth.friction is None else smooth.friction.torque(phi_dot)
+    well = smooth.potential
+    stiffness = 0 * phi_dot if well is None else well.largest_slope(moment, CASADI) + 0 * phi_dot
+    if smooth.friction is None and well is None:
         return None  # no friction and no well
     p = ca.MX(0, 1) if parameters is None else parameters
-    return ca.Function(
-        "slopes", [phi, phi_dot, p], [-ca.jacobian(torque, phi_dot), -ca.jacobian(torque, phi)]
+    function = ca.Function(
+        "slopes", [phi_dot, moment, p], [-ca.jacobian(friction, phi_dot), stiffness]
     )
+    return RateSlopes(function, smooth.needs_mass_moment)
 
 
 SPEEDS = np.concatenate([[0.0], np.geomspace(1e-8, 1e3, 45), -np.geomspace(1e-8, 1e3, 45)])
+PATH_SAMPLES = 257  # shapes over a period at which I (and the layout well's M) are taken
 
 
 def fastest_rate(numeric: NumericModel, gait, environment: Environment) -> float:
     """The body's fastest rate (1/s) in the smooth part of its environment: the larger of
-    c / I_min and sqrt(k / I_min), with c = max -d tau_friction / d phi_dot (the steepest slope
-    of the friction law, at phi_dot = 0 for the atan law), k = -d tau_potential / d phi at
-    phi = 0 and I_min the smallest I(s) along one period of the gait.  Sharp Coulomb parts
-    are left out: the event-aware schemes handle them exactly."""
+    c / I_min and max_t sqrt(k(t) / I(t)), with c = max -d tau_friction / d phi_dot (the
+    steepest slope of the friction law, at phi_dot = 0 for the atan law), k the well's
+    largest torque per radian (its law's ``largest_slope``: tau_g, or g sin(theta_g) |M(s(t))|
+    for layout) and I(t) = I(s(t)) along one period of the gait.  Sharp Coulomb parts are left
+    out: the event-aware schemes handle them exactly."""
     return float(fastest_rates(numeric, [gait], rate_slopes(environment), np.zeros((0, 1)))[0])
+
+
+def _path(numeric: NumericModel, gait, needs_mass_moment: bool) -> tuple:
+    """(I, M): I(s(t)) (PATH_SAMPLES,) in kg m^2 and the mass moment (2, PATH_SAMPLES) in kg m
+    (zeros unless ``needs_mass_moment``) along one period of ``gait``."""
+    numeric.check_path(gait)  # a sweep's gaits meet the model here
+    shape = np.atleast_2d(gait(np.linspace(0.0, gait.cycle_period, PATH_SAMPLES))[0])
+    inertia = np.asarray(numeric.inertia_zz(shape), dtype=float).ravel()
+    moment = np.zeros((2, PATH_SAMPLES))
+    if needs_mass_moment:
+        moment = np.asarray(numeric.require_mass_moment()(shape), dtype=float)
+    return inertia, moment
 
 
 def fastest_rates(numeric: NumericModel, gaits: list, slopes, values) -> np.ndarray:
@@ -353,20 +383,22 @@ def fastest_rates(numeric: NumericModel, gaits: list, slopes, values) -> np.ndar
     if slopes is None:
         return np.zeros(runs)  # no friction and no well
     count = len(SPEEDS)
-    friction_slope, well_stiffness = (
-        np.asarray(result).reshape(runs, count)
-        for result in slopes(0.0, np.tile(SPEEDS, runs)[None, :], np.repeat(values, count, axis=1))
-    )
-    inertia = {}  # by gait: the smallest I(s) over a period
+    paths = {}  # by gait: I and M along a period
     for gait in gaits:
-        if id(gait) not in inertia:
-            numeric.check_path(gait)  # a sweep's gaits meet the model here
-            shape = np.atleast_2d(gait(np.linspace(0.0, gait.cycle_period, 257))[0])
-            inertia[id(gait)] = float(np.min(np.asarray(numeric.inertia_zz(shape))))
-    inertia = np.array([inertia[id(gait)] for gait in gaits])
+        if id(gait) not in paths:
+            paths[id(gait)] = _path(numeric, gait, slopes.needs_mass_moment)
+    gaits = list(gaits) * runs if len(gaits) == 1 else list(gaits)
+    inertia = np.array([paths[id(gait)][0] for gait in gaits])  # (runs, PATH_SAMPLES)
+    moment = np.hstack([paths[id(gait)][1] for gait in gaits])  # (2, runs PATH_SAMPLES)
+    friction_slope, _ = slopes(
+        np.tile(SPEEDS, runs)[None, :], np.zeros((2, runs * count)), np.repeat(values, count, 1)
+    )
+    _, stiffness = slopes(0.0, moment, np.repeat(values, PATH_SAMPLES, axis=1))
+    friction_slope = np.asarray(friction_slope).reshape(runs, count)
+    stiffness = np.maximum(np.asarray(stiffness).reshape(runs, PATH_SAMPLES), 0.0)
     return np.maximum(
-        np.max(friction_slope, axis=1) / inertia,
-        np.sqrt(np.maximum(well_stiffness[:, 0], 0.0) / inertia),
+        np.max(friction_slope, axis=1) / np.min(inertia, axis=1),
+        np.sqrt(np.max(stiffness / inertia, axis=1)),
     )
 
 
