@@ -367,12 +367,13 @@ def test_a_cached_model_without_the_mass_moment_is_derived_again(tmp_path, monke
     assert np.array_equal(np.asarray(again.mass_moment([0.1, 0.2])), expected)
 
 
-def test_a_fit_refuses_the_layout_law():
+def test_a_fit_refuses_an_unknown_gravity_law_naming_the_laws():
+    # the layout law is fitted (tests/test_world_edges.py recovers theta_g under it)
     from curvedswim.identify.fit import IdentificationError, RecordingModel
 
     numeric = NumericModel(ShapeDynamics(load_layout("paper2022")))
-    with pytest.raises(IdentificationError, match="layout is not fitted"):
-        RecordingModel(numeric, None, gravity_law="layout")
+    with pytest.raises(IdentificationError, match="small_angle, full, layout, not 'tilted'"):
+        RecordingModel(numeric, None, gravity_law="tilted")
 
 
 def test_the_adaptive_path_takes_the_mass_moment(axis):

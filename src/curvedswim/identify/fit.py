@@ -20,6 +20,7 @@ import numpy as np
 
 from ..dynamics.body import body_rates
 from ..dynamics.environment import (
+    GRAVITY_LAWS,
     STANDARD_GRAVITY,
     Environment,
     GravityWell,
@@ -83,7 +84,10 @@ class RecordingModel:
         phi_dot = (L - a) / (I + I_track),
         dL/dt = -tau_c (2/pi) atan(phi_dot / v_s) - m_s g R sin(theta_g) (phi - phi_well)
 
-    (``gravity_law`` "full": sin(phi - phi_well)), from phi(t_0) = phi0, L(t_0) = L0.
+    (``gravity_law`` "full": sin(phi - phi_well); "layout": the well of the layout's mass
+    moment at the recorded shape, -g sin(theta_g) (sin(phi - phi_well) M_x(s(t)) +
+    cos(phi - phi_well) M_y(s(t))), M taken at the same stage times as I and a; any law of
+    GRAVITY_LAWS), from phi(t_0) = phi0, L(t_0) = L0.
     ``phi(values)`` gives phi at the recorded times (N,) for a dict of the
     parameters (:data:`PARAMETERS`).
     """
@@ -107,15 +111,11 @@ class RecordingModel:
             *(Fraction(f).limit_denominator(1000).denominator for f in self.scheme.fractions)
         )
 
-        if gravity_law == "layout":
+        if gravity_law not in GRAVITY_LAWS:
             raise IdentificationError(
-                "gravity_law layout is not fitted (its well moves with the recorded shape); "
-                "fit with small_angle or full"
+                f"gravity_law must be one of {', '.join(GRAVITY_LAWS)}, not {gravity_law!r}"
             )
-        if gravity_law not in ("small_angle", "full"):
-            raise IdentificationError(
-                f"gravity_law must be small_angle or full, not {gravity_law!r}"
-            )
+        self.takes_moment = GRAVITY_LAWS[gravity_law].needs_mass_moment  # M(s(t)) as terms
         if not (math.isfinite(max_dt) and max_dt > 0):
             raise IdentificationError(f"max_dt must be a positive number (s), not {max_dt}")
         self.numeric, self.recording = numeric, recording
@@ -139,9 +139,11 @@ class RecordingModel:
         s, s_dot = spline(stage_times), spline(stage_times, 1)
         inertia = np.asarray(numeric.inertia_zz(s)).reshape(-1, q * m + 1)
         momentum = np.asarray(numeric.internal_momentum(s, s_dot)).reshape(-1, q * m + 1)
-        self.inputs = ca.DM(
-            np.column_stack([steps, inertia, momentum]).T
-        )  # (1 + 2 (q m + 1), N - 1)
+        columns = [steps, inertia, momentum]
+        if self.takes_moment:  # the layout's well moves with the recorded shape: M at each stage
+            moment = np.asarray(numeric.require_mass_moment()(s), dtype=float)  # (2, stages)
+            columns += [moment[0].reshape(-1, q * m + 1), moment[1].reshape(-1, q * m + 1)]
+        self.inputs = ca.DM(np.column_stack(columns).T)  # (1 + terms (q m + 1), N - 1)
         self.minimum_inertia = float(inertia.min())
         self.gravity_law, self.gravity = gravity_law, gravity
         self._trajectory = self._build()
@@ -151,7 +153,8 @@ class RecordingModel:
         over them."""
         m, q = self.substeps, self.spacing
         x = ca.SX.sym("x", 2)
-        row = ca.SX.sym("row", 1 + 2 * (q * m + 1))
+        stages = q * m + 1
+        row = ca.SX.sym("row", 1 + (4 if self.takes_moment else 2) * stages)
         p = ca.SX.sym("p", len(PARAMETERS))
         tau_c, theta_g, v_s, I_track, _, _, phi_well = (p[k] for k in range(len(PARAMETERS)))
         well = GravityWell(
@@ -164,7 +167,8 @@ class RecordingModel:
         )
         rates = body_rates(Environment(SmoothCoulomb(tau_c, v_s), well), p)
         h = row[0] / m
-        inertia, momentum = row[1 : q * m + 2], row[q * m + 2 :]
+        inertia, momentum = row[1 : stages + 1], row[stages + 1 : 2 * stages + 1]
+        moment = row[2 * stages + 1 :]  # M_x then M_y at the stages (the law layout), or none
 
         def substep(first):
             """The rhs of substep k, whose stage at fraction f is the tabulated stage
@@ -173,6 +177,8 @@ class RecordingModel:
             def rhs(state, fraction):
                 stage = first + round(q * fraction)
                 terms = ca.vertcat(inertia[stage] + I_track, momentum[stage])
+                if self.takes_moment:
+                    terms = ca.vertcat(terms, moment[stage], moment[stages + stage])
                 return rates(ca.vertcat(state, 0, 0), terms, p)[:2]
 
             return rhs
