@@ -3,8 +3,9 @@ through simulate (against scipy's solve_ivp of the formula written again here), 
 orbit against a long simulation) and sweep (its new parameter sweepable), reaches the flags,
 the figures' words and the unit tables, and is unregistered afterwards.
 
-optimize is not covered here: its objectives build their own environment (another part of
-the redesign gives them the Scenario's), so a registered law does not reach them yet.
+optimize takes its environment from the Scenario now, but its friction objectives accept a
+fixed tuple of laws: a registered law is refused there in one line (tested), and the solve
+under it is a strict xfail that says what is missing.
 """
 
 import dataclasses
@@ -229,3 +230,46 @@ def test_a_law_that_does_not_describe_itself_is_refused():
     assert [f.name for f in dataclasses.fields(Scenario)][6:11] == [
         "friction", "tau_c", "v_s", "eta", "theta_g"
     ]
+
+
+
+def _paper_limits(paper) -> dict:
+    """The paper gait's own motor limits (rad/s, rad/s^2)."""
+    from curvedswim.gaits import paper_gait
+
+    gait = paper_gait(paper.layout)
+    _, s_dot, s_ddot = gait(np.linspace(0, gait.period, 4001))
+    return {"v_max": float(np.abs(s_dot).max()), "a_max": float(np.abs(s_ddot).max())}
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="optimize's friction objectives accept a fixed tuple of laws "
+    "(optimal.objectives.NLP_FRICTIONS), not the registry; with the tuple opened the rest "
+    "works (measured: plateau -0.46596 rad, steady's orbit -0.46599 rad, Floquet 0.916)",
+)
+def test_optimize_solves_the_registered_law_and_steady_confirms_its_plateau(stribeck, paper):
+    """optimize takes its environment from the Scenario (GaitProblem.scenario): the plateau
+    objective under the Stribeck law is Stribeck's, confirmed by steady's orbit under the same
+    law, and not the smoothed Coulomb optimum.  GaitProblem carries the built-in laws' numbers
+    only, so the law's own tau_s and v_st stay at their defaults."""
+    from curvedswim.optimal import GaitProblem, optimize
+
+    problem = GaitProblem(objective="plateau", friction="stribeck", intervals=40, **_paper_limits(paper))
+    result = optimize(paper.numeric, problem)
+    orbit = paper.steady(result.gait(), Scenario(friction="stribeck"))
+    assert orbit.floquet_max < 1
+    assert result.parts["plateau"] == pytest.approx(orbit.phi_ss, rel=0.01)
+    assert result.summary()["environment"]["friction"] == "stribeck"
+    smooth = optimize(paper.numeric, dataclasses.replace(problem, friction="smooth"))
+    assert abs(result.parts["plateau"] - smooth.parts["plateau"]) > 0.05 * abs(smooth.parts["plateau"])
+
+
+def test_optimize_refuses_the_registered_law_in_one_line_naming_it(stribeck, capsys):
+    """What works today: the law is an --friction choice of optimize (the flags come from the
+    registry) and the objective refuses it with one line and exit 2, never a silent other law."""
+    code = main(["optimize", "paper2022", "--objective", "plateau", "--friction", "stribeck",
+                 "--intervals", "16"])
+    err = capsys.readouterr().err
+    assert code == 2 and "'stribeck'" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
