@@ -248,6 +248,8 @@ class FrictionLaw:
     - ``sharp``: True where the torque jumps at phi_dot = 0 (stick-slip); ``split`` then
       gives its Coulomb torque (the default: its ``tau_c``, nothing left);
     - ``takes_viscous``: True if a nonzero ``eta`` adds -eta phi_dot to it;
+    - ``coulomb``: True if its ``tau_c`` is a Coulomb torque, sharp or smoothed (the paper's
+      tau_C of the averaged theory's closed forms; ``coulomb_torque`` reads it);
 
     and writes its torque once, ``formula(phi_dot, ops)``, with the functions of ``ops``
     (:data:`CASADI` or :data:`NUMPY`: ``ops.atan``, ``ops.sign``, ``ops.fabs``, ...).
@@ -259,6 +261,7 @@ class FrictionLaw:
     words: ClassVar[str] = ""
     sharp: ClassVar[bool] = False
     takes_viscous: ClassVar[bool] = False
+    coulomb: ClassVar[bool] = False
 
     def __post_init__(self):
         for parameter in self.parameters:
@@ -287,6 +290,10 @@ class FrictionLaw:
         """(tau_c, rest): the total torque of the sharp Coulomb parts (kg m^2/s^2) and the
         smooth rest of the law (None if nothing is left)."""
         return (self.tau_c, None) if self.sharp else (0.0, self)
+
+    def coulomb_torque(self) -> float:
+        """tau_C of its Coulomb parts, sharp or smoothed (kg m^2/s^2; 0 for a law without)."""
+        return float(self.tau_c) if self.coulomb else 0.0
 
     def figure_words(self, number) -> list:
         """The law for a figure, one entry per part of a sum; ``number`` writes a value."""
@@ -364,6 +371,7 @@ class SmoothCoulomb(FrictionLaw):
     formula_text = "-tau_C (2/pi) atan(phi_dot/v_s)"
     words = "smoothed Coulomb friction {tau_c} ({v_s})"
     takes_viscous = True
+    coulomb = True
 
     def formula(self, phi_dot, ops):
         return -self.tau_c * (2 / ops.pi) * ops.atan(phi_dot / self.v_s)
@@ -382,6 +390,7 @@ class Coulomb(FrictionLaw):
     words = "Coulomb friction (stick-slip) {tau_c}"
     sharp = True
     takes_viscous = True
+    coulomb = True
 
     def formula(self, phi_dot, ops):
         return -self.tau_c * ops.sign(phi_dot)
@@ -474,6 +483,9 @@ class FrictionSum(FrictionLaw):
         smooth = None if not rest else rest[0] if len(rest) == 1 else FrictionSum(tuple(rest))
         return sum(tau_c for tau_c, _ in parts), smooth
 
+    def coulomb_torque(self) -> float:
+        return sum(law.coulomb_torque() for law in self.laws)
+
     def figure_words(self, number) -> list:
         return [words for law in self.laws for words in law.figure_words(number)]
 
@@ -501,17 +513,37 @@ class GravityLaw:
 
     and writing the torque once, ``formula(well, offset, mass_moment, ops)``: ``well`` the
     :class:`GravityWell` (``tau_g``, ``gravity_sine``), ``offset`` = phi - phi_well (rad),
-    ``ops`` :data:`CASADI` or :data:`NUMPY`.
+    ``ops`` :data:`CASADI` or :data:`NUMPY`.  It also answers what the verbs ask of a well:
+    ``largest_slope`` (its largest torque per radian, for the step checks and whether there
+    is a well at all; a law that takes the mass moment must write it) and ``offset_of`` with
+    ``reach`` (where its torque balances a given one, for the plateaus of the theory and
+    Newton's start).
     """
 
     name: ClassVar[str | None] = None
     formula_text: ClassVar[str] = ""
     words: ClassVar[str] = ""
     needs_mass_moment: ClassVar[bool] = False
+    reach: ClassVar[float] = math.inf  # the largest |torque| / tau_g its well holds
 
     @classmethod
     def formula(cls, well, offset, mass_moment, ops):
         raise NotImplementedError
+
+    @classmethod
+    def largest_slope(cls, well, mass_moment, ops):
+        """The largest -d tau / d phi over phi (kg m^2/s^2 per rad) at the mass moment
+        ``mass_moment`` (M_x, M_y) in kg m (unused by a law that takes none): the well's
+        stiffness where it is stiffest, which bounds its rate sqrt(k / I).  The default is
+        tau_g, the slope at the bottom of a well of the paper's scale."""
+        return well.tau_g
+
+    @classmethod
+    def offset_of(cls, ratio: float) -> float:
+        """The offset phi - phi_well (rad) where the well's torque is -tau_g ``ratio``, on the
+        branch through the bottom (the inverse of formula / -tau_g); NaN beyond ``reach``.
+        The default is the linear well's: the ratio itself."""
+        return ratio if abs(ratio) <= cls.reach else math.nan
 
 
 def _check_gravity_law(law, registry):
@@ -522,6 +554,11 @@ def _check_gravity_law(law, registry):
         raise TypeError(f"the gravity law {law.name!r} must write formula(well, offset, ...)")
     if not (law.formula_text and law.words):
         raise TypeError(f"the gravity law {law.name!r} needs formula_text and words")
+    if law.needs_mass_moment and law.largest_slope.__func__ is GravityLaw.largest_slope.__func__:
+        raise TypeError(
+            f"the gravity law {law.name!r} takes the mass moment: it must write its "
+            "largest_slope(well, mass_moment, ops), the stiffness the step checks bound"
+        )
 
 
 GRAVITY_LAWS = Registry("gravity law", _check_gravity_law)
@@ -549,9 +586,15 @@ class FullSineWell(GravityLaw):
     formula_text = "-tau_g sin(phi)"
     words = "gravity well, full sine law"
 
+    reach = 1.0
+
     @classmethod
     def formula(cls, well, offset, mass_moment, ops):
         return -well.tau_g * ops.sin(offset)
+
+    @classmethod
+    def offset_of(cls, ratio: float) -> float:
+        return math.asin(ratio) if abs(ratio) <= cls.reach else math.nan
 
 
 @register_gravity_law
@@ -566,10 +609,22 @@ class MassMomentWell(GravityLaw):
     words = "gravity well of the layout's mass moment"
     needs_mass_moment = True
 
+    reach = 1.0  # of the sine its mean well is (curvedswim.theory.well)
+
     @classmethod
     def formula(cls, well, offset, mass_moment, ops):
         M_x, M_y = mass_moment[0], mass_moment[1]
         return -well.gravity_sine * (ops.sin(offset) * M_x + ops.cos(offset) * M_y)
+
+    @classmethod
+    def largest_slope(cls, well, mass_moment, ops):
+        # -d tau / d phi = g sin(theta_g) (cos(phi) M_x - sin(phi) M_y), at most g sin(theta_g) |M|
+        M_x, M_y = mass_moment[0], mass_moment[1]
+        return well.gravity_sine * ops.sqrt(M_x * M_x + M_y * M_y)
+
+    @classmethod
+    def offset_of(cls, ratio: float) -> float:
+        return math.asin(ratio) if abs(ratio) <= cls.reach else math.nan
 
 
 @dataclass(frozen=True)
@@ -637,10 +692,21 @@ class GravityWell:
         return GRAVITY_LAWS[self.law].needs_mass_moment
 
     @property
-    def stiffest_moment(self) -> tuple:
-        """(m_s R, 0) kg m: the mass moment of all the mass at radius R on the tilt's great
-        circle, whose well is ``full``'s; a bound of |M| on a sphere, for the step checks."""
-        return (self.total_mass * self.radius, 0.0)
+    def kind(self) -> type:
+        """The law's class in GRAVITY_LAWS (what the law answers: its slope, its inverse)."""
+        return GRAVITY_LAWS[self.law]
+
+    def largest_slope(self, mass_moment=None, ops=None):
+        """The well's largest torque per radian, -d tau / d phi at its stiffest phi
+        (kg m^2/s^2 per rad), at the mass moment ``mass_moment`` (M_x, M_y) in kg m (numbers,
+        arrays or CasADi expressions; needed by a law that ``needs_mass_moment``): tau_g for
+        small_angle and full, g sin(theta_g) |M| for layout.  ``ops``: :data:`NUMPY` (the
+        default) or :data:`CASADI`."""
+        if self.needs_mass_moment and mass_moment is None:
+            raise EnvironmentSettingError(
+                f"the gravity law {self.law} needs the mass moment (M_x, M_y) of the shape"
+            )
+        return self.kind.largest_slope(self, mass_moment, NUMPY if ops is None else ops)
 
     @property
     def _sin_theta_g(self):
@@ -723,7 +789,7 @@ def well_warnings(numeric, environment: "Environment") -> list:
     from the axis: there the well derived from the layout (gravity law layout) holds."""
     well = getattr(environment, "potential", None)
     surface = getattr(getattr(numeric, "layout", None), "surface", None)
-    if well is None or surface is None or surface.kind != "revolution" or well.needs_mass_moment:
+    if well is None or surface is None or surface.paper_well or well.needs_mass_moment:
         return []
     if isinstance(well.theta_g, (int, float)) and well.theta_g == 0:
         return []

@@ -527,7 +527,5 @@ class _CasadiTranslation:
 
 def _where(surface) -> str:
     """The surface for a generated file's header: "sphere of radius R", "cylinder of radius R"
-    or "surface of revolution (length scale R)"."""
-    if surface.kind == "revolution":
-        return "surface of revolution (length scale R)"
-    return f"{surface.kind} of radius R"
+    or "surface of revolution (length scale R)" (its kind's own words)."""
+    return surface.described
