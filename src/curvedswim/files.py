@@ -175,6 +175,16 @@ def remove_stale_temporaries(target: Path) -> list:
     return removed
 
 
+def make_folder(folder: Path, label: str, error=OutputError) -> None:
+    """Create ``folder`` and its missing parents; where that fails, ``error`` (an
+    :class:`OutputError` unless the caller names its own class) saying ``label``: the
+    folder and why."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as failure:
+        raise error(f"{label}: cannot create the folder {folder} ({failure.strerror})") from None
+
+
 def write_atomic(path: Path, content):
     """Write ``content`` (str, or bytes) to ``path`` so a reader never sees a half-written file.
 
@@ -191,12 +201,7 @@ def write_atomic(path: Path, content):
     path = Path(path)
     target, existing = _write_target(path, str(path))
     _existing_ancestor(target.parent, str(path))
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise OutputError(
-            f"{path}: cannot create the folder {target.parent} ({error.strerror})"
-        ) from None
+    make_folder(target.parent, str(path))
     if existing is not None:
         mode = (
             existing.st_mode & 0o777

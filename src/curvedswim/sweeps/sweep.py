@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..files import new_figure, read_regular, save_figure, write_atomic
+from ..files import make_folder, new_figure, read_regular, save_figure, write_atomic
 from ..limits import limit
 from ..paper import SWEEPABLE_GAIT
 from ..scenario import SWEEPABLE, Scenario
@@ -599,12 +599,7 @@ def table_lock(path: Path | None):
         return
     real = Path(os.path.realpath(path))
     lock_path = real.parent / f".{real.name}.lock"
-    try:
-        lock_path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise SweepError(
-            f"{path}: cannot create the folder {lock_path.parent} ({error.strerror})"
-        ) from None
+    make_folder(lock_path.parent, str(path), SweepError)
     while True:
         try:
             descriptor = os.open(
