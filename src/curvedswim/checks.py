@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import numbers
 
-__all__ = ["is_symbolic", "real_number"]
+__all__ = ["is_symbolic", "real_number", "whole_number"]
 
 
 def is_symbolic(value) -> bool:
@@ -52,4 +52,13 @@ def real_number(
         raise error(f"{what} must be positive, not {value}")
     if non_negative and value < 0:
         raise error(f"{what} must be non-negative, not {value}")
+    return value
+
+
+def whole_number(value, what: str, error, *, minimum: int = 1) -> int:
+    """``value`` if it is an int (not a bool, not a float) of at least ``minimum``, else
+    ``error(message)`` naming ``what``: "a positive integer" for ``minimum`` 1."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        kind = "a positive integer" if minimum == 1 else f"an integer of at least {minimum}"
+        raise error(f"{what} must be {kind}, not {value!r}")
     return value

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..checks import whole_number
 from ..paper import PAPER_PERIOD, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 from .errors import OptimizationError
 from .motors import MotorLimitError, limits_summary, motor_limits
@@ -260,14 +261,7 @@ class GaitProblem:
             raise OptimizationError(
                 f"the method must be one of {', '.join(METHODS)}, not {self.method!r}"
             )
-        if (
-            isinstance(self.intervals, bool)
-            or not isinstance(self.intervals, int)
-            or self.intervals < 8
-        ):
-            raise OptimizationError(
-                f"intervals must be an integer of at least 8, not {self.intervals!r}"
-            )
+        whole_number(self.intervals, "intervals", OptimizationError, minimum=8)
         if self.intervals > MAX_INTERVALS:
             variables = (
                 3 * len(layout.shape) * self.intervals
@@ -279,14 +273,7 @@ class GaitProblem:
                 f"intervals); {MAX_INTERVALS} already resolves the loop far beyond the spline of "
                 "the saved gait"
             )
-        if (
-            isinstance(self.max_iterations, bool)
-            or not isinstance(self.max_iterations, int)
-            or self.max_iterations < 1
-        ):
-            raise OptimizationError(
-                f"max_iterations must be a positive integer, not {self.max_iterations!r}"
-            )
+        whole_number(self.max_iterations, "max_iterations", OptimizationError)
         if not (self.period > 0) or math.isnan(self.period):
             raise OptimizationError(f"period must be positive, not {self.period}")
         self.motor_limits(layout)  # refuses a limit that is not positive or names no variable
