@@ -300,6 +300,17 @@ class Scenario:
     def is_sinusoid(self) -> bool:
         return self.gait in ("sinusoid", "null")
 
+    def check_gait_parameters(self, names, error, verb: str = "swept") -> None:
+        """Refuse with ``error`` the gait parameters (SWEEPABLE_GAIT) among ``names``, in
+        their order, unless the gait is the sinusoid (or null): no other gait has them.
+        ``verb`` says what was asked of them ("swept", "followed")."""
+        gait_names = [name for name in names if name in SWEEPABLE_GAIT]
+        if gait_names and not self.is_sinusoid:
+            raise error(
+                f"only the sinusoid's parameters can be {verb}; {', '.join(gait_names)} "
+                f"of the gait {self.gait!r} cannot"
+            )
+
     @property
     def phase_offset(self) -> float:
         """phi_d in rad (0 for the null gait)."""
@@ -383,11 +394,7 @@ class Scenario:
         gait_symbols = set(symbols) & set(SWEEPABLE_GAIT)
         if not gait_symbols:
             return self.build_gait(layout).casadi(t)
-        if not self.is_sinusoid:
-            raise GaitError(
-                f"only the sinusoid's parameters can be swept; {', '.join(sorted(gait_symbols))} "
-                f"of the gait {self.gait!r} cannot"
-            )
+        self.check_gait_parameters(sorted(gait_symbols), GaitError)
         value = {name: symbols.get(name, getattr(self, name)) for name in SWEEPABLE_GAIT}
         phase_offset = 0.0 if self.gait == "null" else value["phase_offset_deg"] * (math.pi / 180)
         gait = paper_gait(

@@ -157,11 +157,7 @@ def _check_parameter(parameter: str, scenario):
         raise ContinuationError(
             f"cannot follow an orbit along {parameter!r}: the parameters are {', '.join(names)}"
         )
-    if parameter in SWEEPABLE_GAIT and not scenario.is_sinusoid:
-        raise ContinuationError(
-            f"only the sinusoid's parameters can be followed; {parameter} of the gait "
-            f"{scenario.gait!r} cannot"
-        )
+    scenario.check_gait_parameters((parameter,), ContinuationError, "followed")
 
 
 def _checked_values(values) -> np.ndarray:

@@ -36,7 +36,6 @@ import tempfile
 from pathlib import Path
 
 from .. import __version__
-from ..paper import SWEEPABLE_GAIT
 from ..scenario import Scenario
 from .sweep import FLOAT_CELL, SweepError, check_cells
 
@@ -432,12 +431,7 @@ def run_grid(
     from .sweep import progress_bar, table_lock
 
     layout = numeric.layout
-    for name in grid.parameters:
-        if name in SWEEPABLE_GAIT and not scenario.is_sinusoid:
-            raise SweepError(
-                f"only the sinusoid's parameters can be swept; {name} of the gait "
-                f"{scenario.gait!r} cannot"
-            )
+    scenario.check_gait_parameters(grid.parameters, SweepError)
     header, steps, t_end = grid_header(layout, grid, scenario, steady)
     table, folder = Path(table), Path(folder)
     text, _ = read_layout_text(layout_source)

@@ -484,11 +484,7 @@ def _checked_sweep(scenario: Scenario, parameter: str, values, steady: bool) -> 
         raise SweepError(
             f"cannot sweep {parameter!r}: the sweepable parameters are {', '.join(SWEEPABLE)}"
         )
-    if parameter in SWEEPABLE_GAIT and not scenario.is_sinusoid:
-        raise SweepError(
-            f"only the sinusoid's parameters can be swept; {parameter} of the gait "
-            f"{scenario.gait!r} cannot"
-        )
+    scenario.check_gait_parameters((parameter,), SweepError)
     if scenario.method not in fixed_step_schemes():
         raise SweepError(
             f"a sweep runs a fixed-step method ({', '.join(fixed_step_schemes())}), "
