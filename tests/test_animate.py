@@ -165,7 +165,7 @@ def test_prepare_takes_a_swimmer_and_gives_an_animated_run():
     animated = prepare(swimmer, gait, None, gait.period / 4)
     assert isinstance(animated, AnimatedRun) and animated.numeric is swimmer.numeric
     assert prepare("paper2022", gait, None, gait.period / 4).numeric is swimmer.numeric  # one model per layout
-    assert animation_module.Swimmer is AnimatedRun  # the deprecated name still imports
+    assert not hasattr(animation_module, "Swimmer")  # no alias: Swimmer is the robot only
 
 
 def test_a_free_layout_is_refused_in_plain_words():

@@ -58,15 +58,10 @@ from .scene import (  # the figure, re-exported: the public names of animations
     track_curves,
 )
 
-Swimmer = AnimatedRun
-"""Deprecated: the old name of :class:`AnimatedRun`, kept so that old imports work; it is not
-:class:`curvedswim.Swimmer` (the robot), whose name it shares."""
-
 __all__ = [
     "AnimatedRun",
     "AnimationError",
     "FORMATS",
-    "Swimmer",
     "animate",
     "animate_scenario",
     "build_animation",
@@ -89,7 +84,8 @@ MAX_DEFAULT_FRAMES = 400  # a long run (a Sequence) is shown coarser rather than
 
 def _numeric(model):
     """The NumericModel of a Swimmer (its ``numeric``), a NumericModel (itself), a ShapeDynamics
-    (the model of that object), or a Layout, a layout name or path (``Swimmer.from_layout``)."""
+    (the model of that object), or a Layout, a layout name or path (``Swimmer.from_layout``).
+    """
     from ..model.layout_schema import Layout
     from ..model.numeric import NumericModel
     from ..swimmer import Swimmer as Robot
@@ -126,11 +122,39 @@ def prepare(
 ) -> AnimatedRun:
     """Simulate one swimmer for an animation.
 
-    model: a Swimmer, NumericModel, ShapeDynamics, Layout or layout name/path.  gait: a Gait of
-    its shape variables.  environment: an Environment, a function numeric ->
-    Environment (so one recipe fits models of different mass), or None (force-free).
-    t_end (s): default DEFAULT_CYCLES (4) periods of the gait (a Sequence: all of it).  The run
-    keeps samples every ``output_dt`` (default period / 64) for the phi(t) panel.
+    Parameters
+    ----------
+    model : Swimmer, NumericModel, ShapeDynamics, Layout, str or os.PathLike
+        The robot: a Swimmer, its model, a Layout, or a shipped layout name or a path to a
+        layout .toml.  It must turn about +z (a planar layout; a free one raises
+        AnimationError).
+    gait : Gait
+        The shape variables s(t) (rad or m, as the layout declares them) of the model.
+    environment : Environment, callable or None
+        The friction and gravity; a function ``NumericModel -> Environment`` (so one recipe
+        fits models of different mass); None: force-free.
+    t_end : float, optional
+        The end of the run (s), from t = 0; default DEFAULT_CYCLES (4) periods of the gait
+        (a Sequence: all of it).
+    method : str, optional
+        The integration scheme's registered name (default RK4).
+    dt : float, optional
+        The integration step (s), default 0.01.
+    phi0 : float, optional
+        The body's heading at t = 0 (rad).
+    L0 : float, optional
+        The angular momentum about z at t = 0 (kg m^2 / s).
+    label : str, optional
+        The name shown on the frame; default the layout's name.
+    output_dt : float, optional
+        The spacing (s) of the samples kept for the phi(t) panel; default the smaller of
+        a period / 64 and t_end / 32.
+
+    Returns
+    -------
+    AnimatedRun
+        The models, gait, run (its samples every ``output_dt``), mass positions (m) and
+        tracks ((3, M) polylines, m, body frame) the figure draws.
     """
     from ..dynamics.simulate import simulate
 
@@ -159,7 +183,7 @@ def prepare(
 
 
 def _default_end(gait) -> float:
-    """DEFAULT_CYCLES periods of a periodic gait; the whole of a Sequence."""
+    """DEFAULT_CYCLES periods of a periodic gait; the whole of a Sequence (s)."""
     from ..gaits import Sequence
 
     return float(gait.period) if isinstance(gait, Sequence) else DEFAULT_CYCLES * float(gait.period)
@@ -171,7 +195,20 @@ def _default_frames(t_end: float, cycle: float, frames_per_cycle) -> int:
 
 
 def frame_times(t_end: float, frames: int) -> np.ndarray:
-    """The times (s) of ``frames`` frames from 0 to t_end, both ends included."""
+    """The times of the frames of an animation, from 0 to t_end, both ends included.
+
+    Parameters
+    ----------
+    t_end : float
+        The time of the last frame (s).
+    frames : int
+        The number of frames, at least 1 (one frame: t = 0 only).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (frames,): the times (s), evenly spaced.
+    """
     frames = _count(frames, "frames")
     return np.linspace(0.0, t_end, frames) if frames > 1 else np.array([0.0])
 
@@ -180,8 +217,26 @@ def frame_times(t_end: float, frames: int) -> np.ndarray:
 
 
 def check_output(out, fps: int = 10):
-    """The matplotlib writer for ``out`` (.gif: Pillow; .mp4: ffmpeg, which must be on PATH).
-    Raises AnimationError before any work is done when the file cannot be written."""
+    """The matplotlib writer for an animation file, checked before any work is done.
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        The file to write; its suffix picks the writer (.gif: Pillow; .mp4: ffmpeg, which
+        must be on PATH).
+    fps : int, optional
+        Frames per second of the video (a positive integer).
+
+    Returns
+    -------
+    matplotlib.animation.AbstractMovieWriter
+        A PillowWriter (.gif) or an FFMpegWriter (.mp4, H.264, yuv420p).
+
+    Raises
+    ------
+    AnimationError
+        Another suffix, an .mp4 without ffmpeg on PATH, or a bad ``fps``.
+    """
     from matplotlib.animation import FFMpegWriter, PillowWriter
 
     fps = _count(fps, "fps")
@@ -202,14 +257,32 @@ def check_output(out, fps: int = 10):
 
 
 def save_animation(animation, out, fps: int = 10, dpi: int = DPI) -> Path:
-    """Write an animation from :func:`build_animation` (or any FuncAnimation) to ``out``
-    (.gif or .mp4) atomically; returns the path."""
+    """Write an animation from :func:`build_animation` (or any FuncAnimation) atomically.
+
+    Parameters
+    ----------
+    animation : matplotlib.animation.FuncAnimation
+        What :func:`build_animation` returns (its frames drawn once each), or any
+        FuncAnimation.
+    out : str or os.PathLike
+        The file to write, .gif (Pillow) or .mp4 (needs ffmpeg on PATH).
+    fps : int, optional
+        Frames per second of the video.
+    dpi : int, optional
+        Dots per inch of the saved frames (the figure's size is fixed in pixels).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
     return _write(getattr(animation, "scene", None) or animation, out, fps, dpi)
 
 
 def _write(what, out, fps, dpi) -> Path:
     """Write a _Scene (each frame drawn once, straight into the writer: FuncAnimation.save
-    draws every frame twice on a non-interactive canvas) or a FuncAnimation, atomically."""
+    draws every frame twice on a non-interactive canvas) or a FuncAnimation, atomically.
+    """
     writer = check_output(out, fps)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -237,7 +310,8 @@ def _write(what, out, fps, dpi) -> Path:
 
 def _write_gif(scene: _Scene, path, fps: int) -> None:
     """The frames of a scene as a looping GIF (what matplotlib's PillowWriter writes, with
-    each frame from :meth:`_Scene.image`: the still parts of the frame are drawn once)."""
+    each frame from :meth:`_Scene.image`: the still parts of the frame are drawn once).
+    """
     from PIL import Image
 
     frames = []
@@ -277,14 +351,50 @@ def animate(
     dpi: int = DPI,
     curvature: bool = True,
 ) -> Path:
-    """Simulate and animate ``model`` (a Swimmer, NumericModel, ShapeDynamics, Layout or
-    layout name/path) driven by ``gait`` in ``environment`` (an Environment, a function
-    numeric -> Environment, or None for force-free) from t = 0 to t_end (s; default four
-    periods, or all of a Sequence), and write ``out`` (.gif or .mp4).
+    """Simulate a swimmer driven by a gait and write its animation.
 
-    compare: other models (one, or a list) shown beside it with the same gait and
-    environment, e.g. ``compare="cylinder2022"``.  frames: the number of frames
-    (default ``frames_per_cycle`` per period of the gait, at least 2).  Returns the path.
+    Parameters
+    ----------
+    model : Swimmer, NumericModel, ShapeDynamics, Layout, str or os.PathLike
+        The robot, or a shipped layout name or a path to a layout .toml (planar: it turns
+        about +z).
+    gait : Gait
+        The shape variables s(t) (rad or m, as the layout declares them).
+    environment : Environment, callable or None
+        The friction and gravity; a function ``NumericModel -> Environment``; None:
+        force-free.
+    t_end : float or None
+        The end of the run (s), from t = 0; None: four periods of the gait (a Sequence: all
+        of it).
+    out : str or os.PathLike
+        The file to write, .gif (Pillow) or .mp4 (needs ffmpeg on PATH).
+    fps : int, optional
+        Frames per second of the video.
+    frames : int, optional
+        The number of frames; default ``frames_per_cycle`` per period of the gait, plus
+        one (at least 2, at most 400).
+    compare : model or list of models, optional
+        Other robots shown beside it with the same gait and environment, e.g.
+        ``compare="cylinder2022"``.
+    frames_per_cycle : int, optional
+        Frames per period of the gait when ``frames`` is not given.
+    method : str, optional
+        The integration scheme's registered name (default RK4).
+    dt : float, optional
+        The integration step (s).
+    phi0 : float, optional
+        The body's heading at t = 0 (rad).
+    L0 : float, optional
+        The angular momentum about z at t = 0 (kg m^2 / s).
+    dpi : int, optional
+        Dots per inch of the frames (the frame's size is fixed in pixels).
+    curvature : bool, optional
+        Shade the shape-space panel with the curvature map F (rad per unit of s1 s2).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
     """
     check_output(out, fps)  # fail before simulating
     t_end = _default_end(gait) if t_end is None else _positive(t_end, "t_end (s)")
@@ -323,19 +433,53 @@ def animate_scenario(
 ) -> Path:
     """Animate the run a :class:`~curvedswim.scenario.Scenario` describes on a layout.
 
-    layout_name: a shipped layout name, a path to a layout .toml, a Layout or a Swimmer.
-    scenario: the gait (``Scenario.build_gait``), the environment
-    (``Scenario.build_environment``) and phi0, L0; default ``Scenario()`` (the paper's gait,
-    smoothed Coulomb friction and gravity well).  The scenario's ``method``, ``dt`` and
-    ``t_end`` are not used: the run is ``cycles`` periods of the gait, integrated by ``method``
-    (RK4) with step dt (s).
-    out: the file to write, .gif (Pillow) or .mp4 (needs ffmpeg on PATH).  fps: frames
-    per second of the video.  frames: the number of frames (default
-    ``frames_per_cycle`` per period, plus one; a test can ask for a few).
-    compare_cylinder: put ``cylinder`` (default cylinder2022) beside the layout, with
-    the same gait and environment (its own mass in the gravity well), as in the paper's
-    Fig. 2d.  Returns the path written.  Raises AnimationError (bad settings, no
-    ffmpeg), LayoutError or GaitError (a gait outside a layout's limits).
+    The scenario's ``method``, ``dt`` and ``t_end`` are not used: the run is ``cycles``
+    periods of the gait, integrated by the ``method`` and ``dt`` given here.
+
+    Parameters
+    ----------
+    layout_name : str, os.PathLike, Layout or Swimmer
+        A shipped layout name, a path to a layout .toml, a Layout or a Swimmer.
+    scenario : Scenario, optional
+        The gait (``Scenario.build_gait``), the environment
+        (``Scenario.build_environment``) and phi0 (rad), L0 (kg m^2 / s); default
+        ``Scenario()`` (the paper's gait, smoothed Coulomb friction and gravity well).
+    out : str or os.PathLike, optional
+        The file to write, .gif (Pillow) or .mp4 (needs ffmpeg on PATH).
+    cycles : float, optional
+        The length of the run, in periods of the gait (default 4).
+    fps : int, optional
+        Frames per second of the video.
+    compare_cylinder : bool, optional
+        Put ``cylinder`` beside the layout, with the same gait and environment (its own
+        mass in the gravity well), as in the paper's Fig. 2d.
+    frames : int, optional
+        The number of frames; default ``frames_per_cycle`` per period, plus one (a test
+        can ask for a few).
+    frames_per_cycle : int, optional
+        Frames per period of the gait when ``frames`` is not given.
+    cylinder : str, optional
+        The layout put beside it by ``compare_cylinder`` (default cylinder2022).
+    method : str, optional
+        The integration scheme's registered name (default RK4).
+    dt : float, optional
+        The integration step (s), default 0.01.
+    dpi : int, optional
+        Dots per inch of the frames (the frame's size is fixed in pixels).
+    curvature : bool, optional
+        Shade the shape-space panel with the curvature map F (rad per unit of s1 s2).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    AnimationError
+        Bad settings, no ffmpeg for an .mp4, or ``compare_cylinder`` on a cylinder layout.
+    LayoutError, GaitError
+        A bad layout, or a gait outside a layout's limits.
     """
     from ..scenario import Scenario
     from ..swimmer import Swimmer as Robot
