@@ -59,13 +59,15 @@ FLAG_GROUPS = ("gait", "environment", "integrator", "tolerances", "duration", "s
 def _setting(default, group: str, help: str, **flag):
     """A Scenario field: its default, the group of flags it belongs to and its flag's help
     (``{default}`` in the help is replaced by the default); ``flag`` adds argparse keywords
-    such as choices."""
+    such as choices.
+    """
     return field(default=default, metadata={"group": group, "help": help, **flag})
 
 
 class _Names(Sequence):
     """A tuple of names read afresh at each use (``in``, ``join``, ``+``), so that a law
-    registered after this module was imported is among them."""
+    registered after this module was imported is among them.
+    """
 
     def __init__(self, read):
         self._read = read
@@ -144,7 +146,8 @@ def _environment_setting(parameter):
 def _with_environment_parameters(cls):
     """Give ``cls`` (before it is made a dataclass) a field per registered environment
     parameter (:func:`curvedswim.dynamics.environment.environment_parameters`: the friction
-    laws' and the well's), after ``friction`` and in the order registered."""
+    laws' and the well's), after ``friction`` and in the order registered.
+    """
     annotations = {}
     for name, kind in cls.__dict__.get("__annotations__", {}).items():
         annotations[name] = kind
@@ -169,13 +172,50 @@ class Scenario:
     as the fields are: ``scenario.replace(eta2=0.1).eta2``.
     The gaits and their flags are described in docs/gaits.md.
 
+    Each field is also a flag of the command line (``--tau-c`` is ``tau_c``; its help:
+    ``curvedswim simulate --help``).
+
     Parameters
     ----------
     gait : str
         ``sinusoid``, ``null``, ``strokes`` or ``file:PATH`` (a gait TOML or a CSV of commands).
+    phase_offset_deg : float
+        The sinusoid's phase offset phi_d (degrees; 0 is the null gait).
+    period : float
+        The gait's period T (s).
+    amplitude_h : float
+        The amplitude of theta_h (rad); with other than two shape variables, of every one.
+    amplitude_v : float
+        The amplitude of theta_v (rad).
+    centre_v : float
+        The centre of theta_v (rad).
+    friction : str
+        The friction law's registered name (``smooth``, ``coulomb``, ...).
+    tau_c : float
+        The Coulomb torque (kg m^2/s^2).
+    v_s : float
+        The smoothing speed of the atan law (rad/s).
+    eta : float
+        The viscous coefficient (kg m^2/s), added to the laws that take one.
+    theta_g : float
+        The tilt of the equator (rad), which makes the gravity well.
+    gravity_law : str
+        The gravity well's registered law (``small_angle``, ...).
+    method : str
+        The integration scheme's registered name (``rk4``, ``euler``, ``adaptive``, ...).
     dt : float or None
         The fixed step (s); None takes the method's default (RK4 0.01 s, Euler 3.1e-4 s).
-    (the other fields: see their flags' help, ``curvedswim simulate --help``)
+    t_end : float
+        The end of a run (s), from t = 0.
+    rtol, atol : float
+        The relative and absolute (rad, kg m^2/s) tolerances of the adaptive method.
+    phi0 : float
+        phi(0), the body's heading at t = 0 (rad).
+    L0 : float
+        L(0), the angular momentum about z at t = 0 (kg m^2/s).
+    law_parameters : tuple
+        (name, value) pairs of the parameters of laws registered after this class was made
+        (their units: ``environment_parameters()``); also taken by name (``eta2=0.1``).
     """
 
     gait: str = _setting(
@@ -231,6 +271,7 @@ class Scenario:
     law_parameters: tuple = field(default=(), metadata={"group": None})
 
     def __post_init__(self):
+        """Check the laws' names and take the method's own step when dt is None."""
         FRICTION_LAWS[self.friction]  # an unknown law: EnvironmentSettingError naming the laws
         GRAVITY_LAWS[self.gravity_law]
         beyond = later_law_parameters()
@@ -244,8 +285,20 @@ class Scenario:
 
     @classmethod
     def from_options(cls, options) -> "Scenario":
-        """The fields found on an argparse namespace (flags of the same names), and the
-        parameters of laws registered after this class was made."""
+        """The scenario of a command line's flags.
+
+        Parameters
+        ----------
+        options : argparse.Namespace
+            The parsed flags: each attribute named as a field (or as a parameter of a law
+            registered after this class was made) is taken, in that field's unit; the
+            others keep their defaults.
+
+        Returns
+        -------
+        Scenario
+            The scenario those flags describe.
+        """
         names = [setting.name for setting in dataclasses.fields(cls)] + list(later_law_parameters())
         return cls(**{name: getattr(options, name) for name in names if hasattr(options, name)})
 
@@ -269,18 +322,37 @@ class Scenario:
         return swimmer.simulate(self.build_gait(swimmer.layout), self)
 
     def replace(self, **changes) -> "Scenario":
+        """A copy of this scenario with some fields changed.
+
+        Parameters
+        ----------
+        **changes
+            Field name -> new value (in the field's unit), a later law's parameters too.
+
+        Returns
+        -------
+        Scenario
+            A new scenario (this one, frozen, is left as it was).
+        """
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict:
-        """The fields by name; a later law's parameters (``law_parameters``) as fields too, so
-        that ``Scenario(**scenario.as_dict())`` is the same scenario."""
+        """The fields by name, so that ``Scenario(**scenario.as_dict())`` is the same scenario.
+
+        Returns
+        -------
+        dict
+            Field name -> value (in the field's unit); a later law's parameters
+            (``law_parameters``) as fields too.
+        """
         values = dataclasses.asdict(self)
         values.update(values.pop("law_parameters"))
         return values
 
     def __getattr__(self, name):
         """A parameter of a law registered after this class was made: its value, or its
-        default (only called for names that are not fields)."""
+        default (only called for names that are not fields).
+        """
         beyond = later_law_parameters()
         if name in beyond:
             return dict(self.__dict__.get("law_parameters", ())).get(name, beyond[name].default)
@@ -298,12 +370,32 @@ class Scenario:
 
     @property
     def is_sinusoid(self) -> bool:
+        """True if the gait is the sinusoid or the null gait (the one with sweepable numbers)."""
         return self.gait in ("sinusoid", "null")
 
     def check_gait_parameters(self, names, error, verb: str = "swept") -> None:
-        """Refuse with ``error`` the gait parameters (SWEEPABLE_GAIT) among ``names``, in
-        their order, unless the gait is the sinusoid (or null): no other gait has them.
-        ``verb`` says what was asked of them ("swept", "followed")."""
+        """Refuse the gait parameters among ``names`` unless the gait is the sinusoid (or null).
+
+        No other gait has them.
+
+        Parameters
+        ----------
+        names : iterable of str
+            Field names; those of SWEEPABLE_GAIT among them are checked, in their order.
+        error : type
+            The exception class to raise (it takes one message).
+        verb : str, optional
+            What was asked of them ("swept", "followed"), for the message.
+
+        Returns
+        -------
+        None
+
+        Raises
+        ------
+        error
+            A gait parameter named while the gait is not the sinusoid.
+        """
         gait_names = [name for name in names if name in SWEEPABLE_GAIT]
         if gait_names and not self.is_sinusoid:
             raise error(
@@ -317,10 +409,22 @@ class Scenario:
         return 0.0 if self.gait == "null" else math.radians(self.phase_offset_deg)
 
     def ignored_gait_fields(self, layout) -> list:
-        """The gait fields set away from their defaults that the gait on ``layout`` does not use:
-        a file gait uses none of them, the null gait no phase offset, the strokes no phase
+        """The gait fields set away from their defaults that the gait on ``layout`` does not use.
+
+        A file gait uses none of them, the null gait no phase offset, the strokes no phase
         offset, and the staggered sinusoid of a layout with other than two shape variables
-        uses amplitude_h for every variable and neither amplitude_v nor centre_v."""
+        uses amplitude_h for every variable and neither amplitude_v nor centre_v.
+
+        Parameters
+        ----------
+        layout : Layout
+            The layout the gait would drive (its number of shape variables matters).
+
+        Returns
+        -------
+        list of str
+            The names of those fields, in SWEEPABLE_GAIT's order; empty if none.
+        """
         if self.gait.startswith("file:"):
             unused = SWEEPABLE_GAIT
         elif self.gait in ("null", "strokes"):
@@ -333,8 +437,25 @@ class Scenario:
         return [name for name in unused if getattr(self, name) != getattr(default, name)]
 
     def build_gait(self, layout):
-        """The gait on ``layout``, checked against its limits (GaitError if not, and where a
-        gait field is set that this gait does not use)."""
+        """The gait this scenario names, on a layout, checked against its limits.
+
+        Parameters
+        ----------
+        layout : Layout
+            The layout whose shape variables (rad or m) the gait drives.
+
+        Returns
+        -------
+        Gait
+            A Sinusoid (sinusoid, null; staggered with other than two shape variables),
+            Strokes, or the gait of a file; s(t) in the shape variables' units, t in s.
+
+        Raises
+        ------
+        GaitError
+            The gait leaves the layout's box, names other shape variables, or a gait field
+            is set that this gait does not use.
+        """
         from . import gaits
 
         ignored = self.ignored_gait_fields(layout)
@@ -378,7 +499,8 @@ class Scenario:
 
     def _staggered_sinusoid(self, layout):
         """For n != 2 shape variables: s_j = centre_j + a_j sin(w t + j phi_d), each centred in
-        its range with amplitude_h, or 80 % of the half-range where that is smaller."""
+        its range with amplitude_h, or 80 % of the half-range where that is smaller.
+        """
         from .gaits import Sinusoid
 
         half = (layout.upper - layout.lower) / 2
@@ -387,8 +509,25 @@ class Scenario:
         return Sinusoid(layout, self.period, amplitude, (layout.lower + layout.upper) / 2, phases)
 
     def gait_casadi(self, layout, t, symbols: dict):
-        """(s, s_dot, s_ddot) at CasADi time t with some fields replaced by CasADi symbols
-        (a sweep).  Only the sinusoid's fields can be symbols."""
+        """The gait's shape, velocity and acceleration with some fields as CasADi symbols.
+
+        Only the sinusoid's fields can be symbols (a sweep).
+
+        Parameters
+        ----------
+        layout : Layout
+            The layout whose shape variables the gait drives.
+        t : casadi.SX or float
+            The time (s).
+        symbols : dict
+            Field name -> CasADi symbol that replaces its value.
+
+        Returns
+        -------
+        tuple of casadi.SX
+            (s, s_dot, s_ddot), each of shape (n, 1) for n shape variables (their units, per
+            s and per s^2).
+        """
         from .gaits import GaitError, paper_gait
 
         gait_symbols = set(symbols) & set(SWEEPABLE_GAIT)
@@ -408,8 +547,26 @@ class Scenario:
         return gait.casadi(t)  # in the swept symbol; build_gait checks each value's numeric gait
 
     def build_environment(self, numeric, symbols: dict | None = None):
-        """The Environment (friction and the gravity well) for the model ``numeric`` (its mass
-        and radius); ``symbols`` replaces fields by CasADi symbols (a sweep)."""
+        """The Environment (friction and the gravity well) this scenario names, for one model.
+
+        Parameters
+        ----------
+        numeric : NumericModel
+            The model; its total mass (kg) and radius (m) set the well's depth.
+        symbols : dict, optional
+            Field name -> CasADi symbol that replaces its value (a sweep).
+
+        Returns
+        -------
+        Environment
+            Its friction torque (kg m^2/s^2) of phi_dot (rad/s) and the gravity well's torque
+            of phi (rad).
+
+        Raises
+        ------
+        EnvironmentSettingError
+            The gravity law needs a rotation_z layout.
+        """
         from .dynamics.environment import Environment, GravityWell, friction_from
 
         symbols = symbols or {}
@@ -431,7 +588,7 @@ _FIELD_NAMES = frozenset(setting.name for setting in dataclasses.fields(Scenario
 
 
 def later_law_parameters() -> dict:
-    """name -> Parameter of the laws registered after Scenario was made (not its fields)."""
+    """Name -> Parameter of the laws registered after Scenario was made (not its fields)."""
     return {
         name: parameter
         for name, parameter in environment_parameters().items()
@@ -441,7 +598,8 @@ def later_law_parameters() -> dict:
 
 def _taking_law_parameters(init):
     """Scenario's __init__, which also takes a later law's parameters by name (``eta2=``)
-    into ``law_parameters``; any other unknown name is still a TypeError."""
+    into ``law_parameters``; any other unknown name is still a TypeError.
+    """
 
     @functools.wraps(init)
     def __init__(self, *args, law_parameters=(), **values):

@@ -44,7 +44,24 @@ class GeometryError(CurvedswimError):
 
 
 def height_function(numeric):
-    """F(s1, s2) of a two-variable layout as a NumPy function (the curvature 2-form F_12)."""
+    """F(s1, s2) of a two-variable layout as a NumPy function (the curvature 2-form F_12).
+
+    Parameters
+    ----------
+    numeric : NumericModel
+        The model of a layout with two shape variables (s1, s2).
+
+    Returns
+    -------
+    callable
+        ``F(s1, s2)`` (rad per unit of s1 s2), NumPy arrays of any broadcastable shapes in, of
+        their broadcast shape out.
+
+    Raises
+    ------
+    GeometryError
+        The layout has not two shape variables.
+    """
     import sympy as sp
 
     model = numeric.model
@@ -57,14 +74,35 @@ def height_function(numeric):
 
 
 def curvature_map(numeric, resolution: int = 400) -> tuple:
-    """(s1 (R,), s2 (R,), F (R, R)) on cell centres of the layout's box; F[j, i] at (s1_i, s2_j).
+    r"""The curvature 2-form F on the cell centres of a grid of the layout's box.
 
+    Parameters
+    ----------
+    numeric : NumericModel
+        The model of a layout with two shape variables (s1, s2).
+    resolution : int, optional
+        R, the number of cells along each side of the box.
+
+    Returns
+    -------
+    s1, s2 : numpy.ndarray
+        Shape (R,) each: the cell centres along each shape variable (its unit: rad or m).
+    F : numpy.ndarray
+        Shape (R, R): F[j, i] = F_12(s1[i], s2[j]) (rad per unit of s1 s2).
+
+    Raises
+    ------
+    GeometryError
+        The layout has not two shape variables.
+
+    Examples
+    --------
     >>> from curvedswim import ShapeDynamics, load_layout
     >>> from curvedswim.model.numeric import NumericModel
     >>> try:
     ...     curvature_map(NumericModel(ShapeDynamics(load_layout("three_arms"))))
     ... except GeometryError as error:
-    ...     print(*str(error).split(", not "), sep=",\\nnot ")
+    ...     print(*str(error).split(", not "), sep=",\nnot ")
     the curvature map and the Stokes bound need two shape variables,
     not 4 (theta_h, theta_1, theta_2, theta_3)
     """
@@ -79,12 +117,33 @@ def curvature_map(numeric, resolution: int = 400) -> tuple:
 
 
 def stokes_bound(numeric, resolution: int = 1200) -> tuple[float, float]:
-    """(int F+ ds, int F- ds) over the layout's box (rad), by the midpoint rule.
+    """The integrals of F's positive and negative parts over the layout's box.
 
     A simple loop's force-free displacement is the integral of F over what it
     encloses (counter-clockwise in (s1, s2)), so it lies between the second and
     the first of these.
 
+    Parameters
+    ----------
+    numeric : NumericModel
+        The model of a layout with two shape variables (s1, s2).
+    resolution : int, optional
+        The number of cells of the midpoint rule along each side of the box.
+
+    Returns
+    -------
+    positive : float
+        The integral of max(F, 0) over the box (rad), >= 0.
+    negative : float
+        The integral of min(F, 0) over the box (rad), <= 0.
+
+    Raises
+    ------
+    GeometryError
+        The layout has not two shape variables.
+
+    Examples
+    --------
     >>> from curvedswim import ShapeDynamics, load_layout
     >>> from curvedswim.model.numeric import NumericModel
     >>> positive, negative = stokes_bound(NumericModel(ShapeDynamics(load_layout("paper2022"))))
@@ -97,8 +156,23 @@ def stokes_bound(numeric, resolution: int = 1200) -> tuple[float, float]:
 
 
 def region_centre(numeric, sign_of_region: int, resolution: int = 200) -> np.ndarray:
-    """The centroid of the curvature of the wanted sign (+1 or -1), weighted by |F|: the point
-    a loop that collects that curvature goes round."""
+    """The centroid of the curvature of the wanted sign, weighted by |F|: the point a loop that
+    collects that curvature goes round.
+
+    Parameters
+    ----------
+    numeric : NumericModel
+        The model of a layout with two shape variables (s1, s2).
+    sign_of_region : int
+        +1 (the positive curvature) or -1 (the negative).
+    resolution : int, optional
+        The number of grid cells along each side of the box.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (2,): the centroid (s1, s2), in the shape variables' units (rad or m).
+    """
     s1, s2, F = curvature_map(numeric, resolution)
     weight = np.clip(sign_of_region * F, 0, None)
     grid1, grid2 = np.meshgrid(s1, s2)
@@ -106,9 +180,20 @@ def region_centre(numeric, sign_of_region: int, resolution: int = 200) -> np.nda
 
 
 def curvature_functions(numeric) -> dict:
-    """(i, j) -> F_ij(s_1, ..., s_n) as a NumPy function (rad per unit of s_i s_j), for i < j,
-    of the components of the curvature 2-form that are not identically zero (the others are
-    left out); the arguments broadcast."""
+    """The components of the curvature 2-form that are not identically zero, as NumPy functions.
+
+    Parameters
+    ----------
+    numeric : NumericModel
+        The model of a layout with any number n of shape variables.
+
+    Returns
+    -------
+    dict
+        (i, j) -> ``F_ij(s_1, ..., s_n)`` (rad per unit of s_i s_j), for i < j (the
+        components that are identically zero are left out); the arguments broadcast, the
+        value has their broadcast shape.
+    """
     import sympy as sp
 
     model = numeric.model
@@ -124,6 +209,20 @@ def curvature_functions(numeric) -> dict:
 def pair_name(names, i: int, j: int) -> str:
     """The key of the plane (s_i, s_j), as ``derive`` names the curvature form's components.
 
+    Parameters
+    ----------
+    names : sequence of str
+        The shape variables' names, in order.
+    i, j : int
+        The indices of the plane's two variables.
+
+    Returns
+    -------
+    str
+        ``"name_i,name_j"``.
+
+    Examples
+    --------
     >>> pair_name(("theta_h", "theta_v"), 0, 1)
     'theta_h,theta_v'
     """
@@ -131,15 +230,28 @@ def pair_name(names, i: int, j: int) -> str:
 
 
 def projection_bounds(numeric, resolution: int = 120) -> dict:
-    """Per coordinate plane, the Stokes bound of F_ij over the box's projection onto it (rad):
-    ``"s_i,s_j"`` -> {``positive``: iint max(0, max_rest F_ij) ds_i ds_j, ``negative``:
-    iint min(0, min_rest F_ij) ds_i ds_j}, where max_rest and min_rest range over the other
-    variables in their box.  With two shape variables this is :func:`stokes_bound`.
+    """Per coordinate plane, the Stokes bound of F_ij over the box's projection onto it.
+
+    With two shape variables this is :func:`stokes_bound`.
 
     The in-plane integral is the midpoint rule on ``resolution`` x ``resolution`` cells; the
     other variables are sampled on an even grid, ends included, of as many points each as
     :data:`PROJECTION_EVALUATIONS` allows (at least 3): of a smooth F, a grid maximum can fall
     a little short of the true one.  Planes where F_ij is identically zero give 0 and 0.
+
+    Parameters
+    ----------
+    numeric : NumericModel
+        The model of a layout with n >= 2 shape variables.
+    resolution : int, optional
+        The number of in-plane cells along each side of a plane's box.
+
+    Returns
+    -------
+    dict
+        ``"s_i,s_j"`` (:func:`pair_name`) -> {``"positive"``: iint max(0, max_rest F_ij)
+        ds_i ds_j, ``"negative"``: iint min(0, min_rest F_ij) ds_i ds_j} (rad, floats), where
+        max_rest and min_rest range over the other variables in their box.
     """
     layout, names = numeric.layout, numeric.names
     n = len(names)

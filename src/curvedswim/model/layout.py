@@ -50,6 +50,21 @@ def load_layout(name_or_path: str | Path) -> Layout:
     passes, the checks' results are kept in the model cache under the text's SHA-256
     (:func:`curvedswim.store.model_cache.store_checks`).  A text whose record is there was checked
     already: it is read without SymPy, and its expressions are parsed when first used.
+
+    Parameters
+    ----------
+    name_or_path : str or pathlib.Path
+        A shipped layout's name, or the path of a layout .toml file.
+
+    Returns
+    -------
+    Layout
+        The frozen, checked layout (its parameters' values in SI units: m, kg, kg m^2).
+
+    Raises
+    ------
+    LayoutError
+        One line naming the file, the key and what is wrong.
     """
     from ..store import model_cache
 
@@ -75,14 +90,30 @@ def load_layout(name_or_path: str | Path) -> Layout:
 
 
 def read_layout_text(name_or_path) -> tuple[str, str]:
-    """(text, source) of a layout: the shipped one when ``name_or_path`` is a str that is
-    exactly a shipped layout's name (source ``NAME (shipped layout)``), else the file at that
-    path (source: the path as given; ``./`` in front when it would end like a shipped layout's
-    source, so that no file passes for one).
+    """The text of a layout and the name of where it came from, unparsed.
 
     Only a regular file is read (not a FIFO, a device or a folder), and at most
     ``limit("layout_bytes")`` of it; it must be UTF-8 (a byte-order mark is dropped).  A
     message names the path and the problem, never the file's contents.
+
+    Parameters
+    ----------
+    name_or_path : str or os.PathLike
+        A str that is exactly a shipped layout's name is that layout; anything else is the
+        path of a file.
+
+    Returns
+    -------
+    text : str
+        The layout's TOML text.
+    source : str
+        ``NAME (shipped layout)`` for a shipped one, else the path as given (``./`` in front
+        when it would end like a shipped layout's source, so that no file passes for one).
+
+    Raises
+    ------
+    LayoutError
+        No such layout or file, not a regular file, too large, or not UTF-8.
     """
     if isinstance(name_or_path, str) and name_or_path in shipped_layouts():
         shipped = resources.files("curvedswim") / "layouts" / f"{name_or_path}.toml"

@@ -50,9 +50,16 @@ __all__ = [
 
 
 def continuable() -> tuple:
-    """The scenario's numbers an orbit can be followed along: the sweepable parameters of the
-    registered friction and gravity laws (a law registered later too) and the sinusoid's
-    (phi0 and L0 only pick the start).  ``CONTINUABLE`` reads it afresh at each use."""
+    """The scenario's numbers an orbit can be followed along.
+
+    ``CONTINUABLE`` reads it afresh at each use.
+
+    Returns
+    -------
+    tuple of str
+        The sweepable parameters of the registered friction and gravity laws (a law
+        registered later too), then the sinusoid's (phi0 and L0 only pick the start).
+    """
     laws = tuple(name for name, p in environment_parameters().items() if p.sweepable)
     return laws + SWEEPABLE_GAIT
 
@@ -79,7 +86,8 @@ class SteadyCurve:
     was found): phi_ss (rad), L_ss (kg m^2/s), drift (rad per cycle; NaN in a well),
     floquet_max, residual (rad), iterations; ``notes`` lists (value, kind, sentence) with
     kind fold, stability, jump or failed; ``orbits`` the PeriodicOrbit of each value (None
-    where it failed); solve_s the wall time of the whole curve."""
+    where it failed); solve_s the wall time of the whole curve.
+    """
 
     parameter: str
     values: np.ndarray
@@ -92,43 +100,61 @@ class SteadyCurve:
 
     @property
     def phi_ss(self) -> np.ndarray:
+        """The plateau phi_ss of each orbit (rad), shape (N,); NaN where none was found."""
         return self._column(lambda orbit: orbit.phi_ss)
 
     @property
     def L_ss(self) -> np.ndarray:
+        """The angular momentum L_ss of each orbit (kg m^2/s), shape (N,); NaN where none."""
         return self._column(lambda orbit: orbit.L_ss)
 
     @property
     def drift(self) -> np.ndarray:
+        """The drift of phi per cycle (rad), shape (N,); NaN in a well or where none."""
         return self._column(
             lambda orbit: math.nan if orbit.drift_per_cycle is None else orbit.drift_per_cycle
         )
 
     @property
     def floquet_max(self) -> np.ndarray:
+        """The largest Floquet modulus of each orbit, shape (N,); NaN where none."""
         return self._column(lambda orbit: orbit.floquet_max)
 
     @property
     def residual(self) -> np.ndarray:
+        """The solve's residual of each orbit (rad), shape (N,); NaN where none."""
         return self._column(lambda orbit: orbit.residual)
 
     @property
     def iterations(self) -> np.ndarray:
+        """The Newton iterations of each orbit's solve, shape (N,); NaN where none."""
         return self._column(lambda orbit: orbit.iterations)
 
     @property
     def stable(self) -> np.ndarray:
-        """Whether each orbit attracts (False where none was found)."""
+        """Whether each orbit attracts, shape (N,) of bool (False where none was found)."""
         return np.array([orbit is not None and orbit.stable for orbit in self.orbits])
 
     def notes_of(self, kind: str) -> list:
-        """The values flagged with ``kind`` (fold, stability, jump or failed)."""
+        """The values flagged with one kind of note.
+
+        Parameters
+        ----------
+        kind : str
+            ``fold``, ``stability``, ``jump`` or ``failed``.
+
+        Returns
+        -------
+        list of float
+            The parameter's values (in its unit) at which that kind was noted, in order.
+        """
         return [value for value, flagged, _ in self.notes if flagged == kind]
 
 
 def _symbolic_map(numeric, scenario, names: tuple, periods, compile: bool):
     """One period map with the parameters ``names`` as its input p, in that order (smooth
-    laws); ``periods``: every period (s) it will be used for."""
+    laws); ``periods``: every period (s) it will be used for.
+    """
     layout = numeric.layout
     symbols = {name: ca.SX.sym(name) for name in names}
     environment = scenario.build_environment(numeric, symbols)
@@ -206,11 +232,11 @@ def steady_curve(
         phase_offset_deg, period, amplitude_h, amplitude_v or centre_v.
     values : sequence of float
         The values, in the order to follow them (monotone, for a branch to be followed).
-    compile : bool
+    compile : bool, optional
         Compile the smooth laws' period map to C (cached by content).
-    progress : bool
+    progress : bool, optional
         A bar of the values done.
-    threads : int
+    threads : int, optional
         With smooth laws and threads > 1 the values are cut into one contiguous segment per
         thread (of at least SEGMENT values), each followed from its own start, their map
         evaluations made together by CasADi's threaded map; a fold or change of stability at
@@ -221,6 +247,14 @@ def steady_curve(
     Returns
     -------
     SteadyCurve
+        The orbits at the N values, in order: phi_ss (rad), L_ss (kg m^2/s), drift (rad per
+        cycle), floquet_max, residual (rad) and iterations, arrays of shape (N,) (NaN where
+        no orbit was found), the notes (fold, stability, jump, failed) and solve_s (s).
+
+    Raises
+    ------
+    ContinuationError
+        A parameter that cannot be followed, or values that are not finite.
     """
     threads = max(1, int(threads))
     _check_parameter(parameter, scenario)
@@ -271,7 +305,8 @@ def steady_curve(
 def _branch(numeric, scenario, parameter, values, gaits, environments, shared_map, fixed, bar):
     """The SteadyCurve along ``values`` as a generator of period-map requests (see
     :func:`curvedswim.orbits.steady.solve_orbit`); the map's p is (value, *fixed) for smooth
-    laws."""
+    laws.
+    """
     sharp = shared_map is None
     curve = SteadyCurve(parameter, np.asarray(values), [])
     history = []  # (value, z, orbit) of the orbits found on the branch being followed
@@ -320,7 +355,8 @@ def _branch(numeric, scenario, parameter, values, gaits, environments, shared_ma
 def _side_by_side(branches: list, threads: int) -> list:
     """Run the generators ``branches`` to their results, up to ``threads`` at a time: in each
     round the pending requests on one map are evaluated in one threaded call (all of them
-    with the Jacobian where one asks for it).  Returns the results in order."""
+    with the Jacobian where one asks for it).  Returns the results in order.
+    """
     results, pending = [None] * len(branches), {}
     waiting = list(enumerate(branches))[::-1]
 
@@ -353,7 +389,8 @@ def _side_by_side(branches: list, threads: int) -> list:
 def _predictor(history, value):
     """(z, move): the orbit at ``value`` extrapolated through the last orbits of the branch (a
     polynomial through up to three: a quadratic predictor), and its move from the last one;
-    None before any orbit."""
+    None before any orbit.
+    """
     if not history:
         return None
     recent = history[-3:]
@@ -423,7 +460,8 @@ def _flag(curve: SteadyCurve, history, orbit, value, start):
 class SteadyGrid:
     """Orbits over two parameters: ``curves[j]`` follows ``parameter`` along ``values`` at
     ``across`` = ``across_values[j]``.  The 2-D arrays (len(across_values), len(values)) of
-    phi_ss, L_ss and floquet_max come from the curves; solve_s is the wall time."""
+    phi_ss, L_ss and floquet_max come from the curves; solve_s is the wall time.
+    """
 
     parameter: str
     values: np.ndarray
@@ -433,7 +471,19 @@ class SteadyGrid:
     solve_s: float = 0.0
 
     def grid(self, name: str) -> np.ndarray:
-        """The 2-D array of one of SteadyCurve's columns (phi_ss, L_ss, floquet_max, ...)."""
+        """The 2-D array of one of SteadyCurve's columns.
+
+        Parameters
+        ----------
+        name : str
+            A column of SteadyCurve: phi_ss, L_ss, drift, floquet_max, residual, iterations
+            or stable.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (len(across_values), len(values)), in the column's unit.
+        """
         return np.array([getattr(curve, name) for curve in self.curves])
 
 
@@ -452,7 +502,40 @@ def steady_map(
     """Orbits over a grid of two parameters: a :func:`steady_curve` along ``parameter`` at
     each of ``across_values`` of ``across``, all from one period map with both as inputs
     (smooth laws; sharp Coulomb builds a map per orbit), up to ``threads`` curves followed
-    side by side.  Arguments as steady_curve's."""
+    side by side.
+
+    Parameters
+    ----------
+    swimmer : Swimmer or NumericModel
+        A rotation_z swimmer (or its numeric model).
+    scenario : Scenario
+        The fixed settings (its method, rk4 or euler, and dt integrate the period map).
+    parameter : str
+        The parameter each curve follows, one of :data:`CONTINUABLE`.
+    values : sequence of float
+        N values of ``parameter`` (its unit), in the order to follow them.
+    across : str
+        The other parameter, one of :data:`CONTINUABLE` (not ``parameter``).
+    across_values : sequence of float
+        M values of ``across`` (its unit), one curve each.
+    compile : bool, optional
+        Compile the smooth laws' period map to C (cached by content).
+    progress : bool, optional
+        A bar of the orbits done.
+    threads : int, optional
+        The number of curves followed side by side.
+
+    Returns
+    -------
+    SteadyGrid
+        The M curves; ``grid(name)`` gives a column of them as an (M, N) array.
+
+    Raises
+    ------
+    ContinuationError
+        A parameter that cannot be followed, the same one twice, or values that are not
+        finite.
+    """
     threads = max(1, int(threads))
     _check_parameter(parameter, scenario)
     _check_parameter(across, scenario)

@@ -55,7 +55,8 @@ ROUNDING = 1e-12
 @lru_cache(maxsize=16)
 def _terms_function(numeric, n: int, samples: int):
     """(s; s_dot; s_ddot) (3n x samples) -> (I; a; a_dot) (3 x samples): the model's three
-    functions as one SX Function mapped over the samples (one call, shared subexpressions)."""
+    functions as one SX Function mapped over the samples (one call, shared subexpressions).
+    """
     import casadi as ca
 
     x = ca.SX.sym("x", 3 * n)
@@ -71,7 +72,8 @@ def _terms_function(numeric, n: int, samples: int):
 def _gait_terms(numeric, gait, t: np.ndarray) -> tuple:
     """I, a and a_dot (arrays of shape t.shape) of ``gait`` at the times t: one call of CasADi's
     virtual machine on all of them (~2 ms at 8192 points; three calls on NumPy arrays took
-    ~25 ms, most of it CasADi reading the arrays, which it reads ~10x faster from a list)."""
+    ~25 ms, most of it CasADi reading the arrays, which it reads ~10x faster from a list).
+    """
     import casadi as ca
 
     stacked = np.vstack(gait(t)[:3])  # (3n, N)
@@ -156,7 +158,8 @@ class Theory:
     @cached_property
     def omega_g(self) -> float:
         """-(1/T) int a / I dt: the geometric phase per unit time (rad/s); exactly 0 when it is
-        within rounding of 0 (a null gait, whose loop encloses no area)."""
+        within rounding of 0 (a null gait, whose loop encloses no area).
+        """
         rate = -self.momentum / self.inertia
         omega_g = float(np.mean(rate))
         return 0.0 if abs(omega_g) <= ROUNDING * float(np.mean(np.abs(rate))) else omega_g
@@ -164,7 +167,8 @@ class Theory:
     @property
     def geometric(self) -> bool:
         """Whether the gait has a geometric phase (omega_g != 0): without one L_ss = 0 and
-        phi_ss = 0, and -phi_ss / L_ss is 0 / 0."""
+        phi_ss = 0, and -phi_ss / L_ss is 0 / 0.
+        """
         return self.omega_g != 0.0
 
     @cached_property
@@ -175,7 +179,8 @@ class Theory:
     @cached_property
     def I2(self) -> float:
         """<I^2> with <I^2>^-1 = T^-3 int_{-T/2}^{T/2} t^2 / I dt, t from the gait's t = 0 (kg m^2).
-        t^2 is not periodic, so this one is adaptive quadrature, not the periodic grid."""
+        t^2 is not periodic, so this one is adaptive quadrature, not the periodic grid.
+        """
         from scipy.integrate import quad  # here: only <I^2> needs it
 
         def weighted(time):
@@ -222,7 +227,8 @@ class Theory:
     def alpha_ddot(self) -> float:
         """|alpha_ddot| at the zeros of a, as the paper uses it: the value that makes the
         linearised sharp law -4 tau_C L / (T |alpha_ddot|), i.e. 2 / sum_i 1/|a_dot(t_i)|
-        (the common value when the two zeros are alike)."""
+        (the common value when the two zeros are alike).
+        """
         if not self.zeros:
             return math.inf
         if not self._simple_zeros:  # a double zero (or a wobble): no linear law
@@ -232,7 +238,8 @@ class Theory:
     @cached_property
     def _simple_zeros(self) -> bool:
         """Whether every zero of a has |a_dot| above SIMPLE_ZERO of the largest |a_dot| over the
-        period (the gait's own scale, A w for a sinusoid a = A cos(w t))."""
+        period (the gait's own scale, A w for a sinusoid a = A cos(w t)).
+        """
         return all(
             abs(rate) > SIMPLE_ZERO * np.abs(self.momentum_rate).max() for _, rate in self.zeros
         )
@@ -273,8 +280,18 @@ class Theory:
     # -- averaged friction ----------------------------------------------------------------
 
     def averaged_friction(self, L) -> np.ndarray:
-        """F(L) = (1/T) int f((L - a(t)) / I(t)) dt for the environment's friction (kg m^2/s^2);
-        L a number or an array (kg m^2/s)."""
+        """F(L) = (1/T) int f((L - a(t)) / I(t)) dt, the environment's friction averaged.
+
+        Parameters
+        ----------
+        L : float or array_like
+            The angular momentum about z (kg m^2/s), a number or an array of shape (N,).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (N,) (a number: (1,)): F at each L (kg m^2/s^2).
+        """
         L = np.atleast_1d(np.asarray(L, dtype=float))
         sharp = (
             np.array([-self.sharp_tau_c * self._mean_sign(level) for level in L])
@@ -292,7 +309,8 @@ class Theory:
 
     def _tabulated_friction(self, levels: np.ndarray) -> np.ndarray:
         """F on many levels at once, for the averaged ODE's table: the sharp part from the
-        time a spends below each level with a linear between samples (error ~ (T/N)^2)."""
+        time a spends below each level with a linear between samples (error ~ (T/N)^2).
+        """
         a, following = self.momentum, np.roll(self.momentum, -1)
         low, high = np.minimum(a, following), np.maximum(a, following)
         span = np.where(high > low, high - low, 1.0)
@@ -319,7 +337,8 @@ class Theory:
     @cached_property
     def friction_slope(self) -> float:
         """dF/dL at L = 0 (1/s): for a sharp law the exact linearisation
-        -(2 tau_C / T) sum_i 1/|a_dot(t_i)|, plus the smooth laws' slope by quadrature."""
+        -(2 tau_C / T) sum_i 1/|a_dot(t_i)|, plus the smooth laws' slope by quadrature.
+        """
         # a zero where a_dot = 0 too (a stroke that rests) makes the sharp slope infinite
         sharp = (
             -2.0
@@ -338,13 +357,15 @@ class Theory:
     @property
     def tau_g(self) -> float:
         """The well's tau_g (kg m^2/s^2): m_s g R sin(theta_g), or g sin(theta_g) |<M>| for
-        the law "layout"; 0 without a well."""
+        the law "layout"; 0 without a well.
+        """
         return self.potential.tau_g if self.potential is not None else 0.0
 
     @property
     def well_centre(self) -> float:
         """Where the averaged well is centred (rad): -psi for the law "layout", else 0 (the
-        plateaus phi_ss and phi_ss_general are measured from it)."""
+        plateaus phi_ss and phi_ss_general are measured from it).
+        """
         return float(self.potential.phi_well) if self._layout_well else 0.0
 
     @property
@@ -353,7 +374,8 @@ class Theory:
 
     def _formula(self, name: str) -> float:
         """A closed form of the symbolic RotatingWave, evaluated with this gait's numbers: the
-        NumPy code derivations/rotating_wave.py generates from it (no SymPy at run time)."""
+        NumPy code derivations/rotating_wave.py generates from it (no SymPy at run time).
+        """
         from . import generated_rotating_wave as closed_forms
 
         arguments = closed_forms.ARGUMENTS[name]
@@ -380,7 +402,8 @@ class Theory:
     @cached_property
     def phi_ss(self) -> float:
         """The paper's plateau 4 tau_C <I^0> omega_g / (tau_g T |alpha_ddot|) (rad); NaN where
-        its linearised law does not reach L_ss (see the assumption "linear law up to L_ss")."""
+        its linearised law does not reach L_ss (see the assumption "linear law up to L_ss").
+        """
         if not self._linear_to_plateau[0]:
             return math.nan
         return self._formula("phi_ss") + self.well_centre
@@ -397,7 +420,8 @@ class Theory:
     @cached_property
     def ratio(self) -> float:
         """-phi_ss / L_ss = 4 tau_C / (T |alpha_ddot| tau_g) (rad s / (kg m^2)); NaN where phi_ss
-        is, and for a gait without geometric phase (0 / 0)."""
+        is, and for a gait without geometric phase (0 / 0).
+        """
         if not (self.geometric and self._linear_to_plateau[0]):
             return math.nan
         return -1.0 / self._formula("L_ss_over_phi_ss")
@@ -420,7 +444,14 @@ class Theory:
         return self._formula("envelope_period")
 
     def assumptions(self) -> list[Assumption]:
-        """Which assumptions of the paper's first-order theory hold here."""
+        """Which assumptions of the paper's first-order theory hold here.
+
+        Returns
+        -------
+        list of Assumption
+            One per assumption that applies to this gait and environment: its name, whether it
+            holds, and a sentence why (with the numbers, SI units).
+        """
         notes = []
         if self.tau_c:
             ratio = self.tau_c / self.alpha_ddot if self.alpha_ddot > 0 else math.inf
@@ -507,7 +538,18 @@ class Theory:
         return notes
 
     def summary(self) -> dict:
-        """The results as a dict of floats (SI), with the assumptions as sentences."""
+        """The results as a dict (the keys of ``curvedswim theory --json``).
+
+        Returns
+        -------
+        dict
+            Name -> float in SI units (omega_g rad/s, phase_per_cycle rad, period s, I0 and I2
+            kg m^2, alpha_ddot, tau_c, tau_g and tau_c_cutoff kg m^2/s^2, well_centre, phi_ss
+            and phi_ss_general rad, L_ss kg m^2/s, ratio rad s/(kg m^2), envelope_period s,
+            friction_slope 1/s; NaN where the theory gives no number),
+            ``alpha_ddot_at_zeros`` a list of floats (kg m^2/s^2), and ``assumptions`` a list of
+            {name, holds, detail}.
+        """
         zero_rates = [abs(rate) for _, rate in self.zeros]
         return {
             "omega_g": self.omega_g,
@@ -536,8 +578,20 @@ class Theory:
 
     def comparison_lines(self, averaged) -> dict:
         """The theory's curves to draw beside a simulation (``Trajectory.plot``'s phi_lines and
-        L_lines): the averaged model's phi_bar(t) and L(t), and the predicted plateaus and L_ss
-        where they are numbers.  ``averaged``: an :meth:`averaged_trajectory`."""
+        L_lines).
+
+        Parameters
+        ----------
+        averaged : AveragedTrajectory
+            What :meth:`averaged_trajectory` returns.
+
+        Returns
+        -------
+        dict
+            ``phi_lines``: (label, t (N,) s or None, value (N,) or float, rad) of the averaged
+            model's phi_bar(t) and the predicted plateaus that are numbers; ``L_lines``: the
+            same of its L(t) and L_ss (kg m^2/s).  A line with t None is horizontal.
+        """
         phi_lines = [
             (r"averaged model $\bar\phi(t)$", averaged.t, averaged.phi_bar),
             (r"paper's $\phi_{ss}$", None, self.phi_ss),
@@ -555,9 +609,21 @@ class Theory:
     # -- the averaged model as an ODE ---------------------------------------------------------
 
     def averaged_start(self, phi0: float = 0.0) -> float:
-        """phi_bar(0) for a run that starts at phi(0) = phi0 at the gait's t = 0: phi0 minus
-        the zero-mean periodic part of the force-free motion at t = 0 (the initial-phase
-        transform; rad)."""
+        """phi_bar(0) for a run that starts at phi(0) = phi0 at the gait's t = 0.
+
+        It is phi0 minus the zero-mean periodic part of the force-free motion at t = 0 (the
+        initial-phase transform).
+
+        Parameters
+        ----------
+        phi0 : float, optional
+            The body's heading phi(0) (rad).
+
+        Returns
+        -------
+        float
+            phi_bar(0) (rad).
+        """
         wobble = np.cumsum(-self.momentum / self.inertia - self.omega_g) * (
             self.period / self.samples
         )
@@ -581,7 +647,27 @@ class Theory:
         cycle average over [t - T, t] of a simulation compares with phi_bar(t - T/2)).
         F is tabulated once on ``table`` levels of L around 0 and L_ss and interpolated by
         a cubic B-spline; beyond the table it continues with the slope at its ends.
-        Returns ``points`` samples from 0 to t_end.
+
+        Parameters
+        ----------
+        t_end : float
+            The end of the run (s).
+        phi_bar0 : float, optional
+            phi_bar(0) (rad); :meth:`averaged_start` gives it for a run that starts at phi0.
+        L0 : float, optional
+            L(0) (kg m^2/s).
+        points : int, optional
+            N, the number of samples returned, evenly spaced from 0 to t_end.
+        table : int, optional
+            The number of levels of L on which F(L) is tabulated.
+        second_order : bool, optional
+            Add the paper's second-order term T^2 L_ddot / (2 <I^2>) to phi_bar_dot.
+
+        Returns
+        -------
+        AveragedTrajectory
+            t (s), phi_bar (rad) and L (kg m^2/s), each of shape (N,), and the solver's count
+            of right-hand-side evaluations.
         """
         import casadi as ca
 
