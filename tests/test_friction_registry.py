@@ -3,9 +3,9 @@ through simulate (against scipy's solve_ivp of the formula written again here), 
 orbit against a long simulation) and sweep (its new parameter sweepable), reaches the flags,
 the figures' words and the unit tables, and is unregistered afterwards.
 
-optimize takes its environment from the Scenario now, but its friction objectives accept a
-fixed tuple of laws: a registered law is refused there in one line (tested), and the solve
-under it is a strict xfail that says what is missing.
+optimize solves it too (its frictions come from the registry, its tau_s from the flags and
+GaitProblem.law_parameters), confirmed by steady; a sharp law is solved through the smoothed
+form it names, and refused in one line if it names none.
 """
 
 import dataclasses
@@ -242,34 +242,86 @@ def _paper_limits(paper) -> dict:
     return {"v_max": float(np.abs(s_dot).max()), "a_max": float(np.abs(s_ddot).max())}
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="optimize's friction objectives accept a fixed tuple of laws "
-    "(optimal.objectives.NLP_FRICTIONS), not the registry; with the tuple opened the rest "
-    "works (measured: plateau -0.46596 rad, steady's orbit -0.46599 rad, Floquet 0.916)",
-)
 def test_optimize_solves_the_registered_law_and_steady_confirms_its_plateau(stribeck, paper):
-    """optimize takes its environment from the Scenario (GaitProblem.scenario): the plateau
-    objective under the Stribeck law is Stribeck's, confirmed by steady's orbit under the same
-    law, and not the smoothed Coulomb optimum.  GaitProblem carries the built-in laws' numbers
-    only, so the law's own tau_s and v_st stay at their defaults."""
+    """The plateau objective under the Stribeck law with its own tau_s is Stribeck's, confirmed
+    by steady's orbit under the same law and tau_s, and not the optimum at tau_s = 0 (measured:
+    -1.98773 rad against steady's -1.98776 rad, Floquet 0.952; at tau_s = 0, -0.46596 rad)."""
     from curvedswim.optimal import GaitProblem, optimize
 
-    problem = GaitProblem(objective="plateau", friction="stribeck", intervals=40, **_paper_limits(paper))
+    problem = GaitProblem(objective="plateau", friction="stribeck", intervals=40,
+                          law_parameters={"tau_s": TAU_S_VALUE}, **_paper_limits(paper))
     result = optimize(paper.numeric, problem)
-    orbit = paper.steady(result.gait(), Scenario(friction="stribeck"))
+    orbit = paper.steady(result.gait(), Scenario(friction="stribeck", tau_s=TAU_S_VALUE))
     assert orbit.floquet_max < 1
     assert result.parts["plateau"] == pytest.approx(orbit.phi_ss, rel=0.01)
-    assert result.summary()["environment"]["friction"] == "stribeck"
-    smooth = optimize(paper.numeric, dataclasses.replace(problem, friction="smooth"))
-    assert abs(result.parts["plateau"] - smooth.parts["plateau"]) > 0.05 * abs(smooth.parts["plateau"])
+    environment = result.summary()["environment"]
+    assert environment["friction"] == environment["solved_with"] == "stribeck"
+    assert environment["tau_s"] == TAU_S_VALUE
+    no_breakaway = optimize(paper.numeric, dataclasses.replace(problem, law_parameters={}))
+    assert abs(result.parts["plateau"] - no_breakaway.parts["plateau"]) > 0.5
 
 
-def test_optimize_refuses_the_registered_law_in_one_line_naming_it(stribeck, capsys):
-    """What works today: the law is an --friction choice of optimize (the flags come from the
-    registry) and the objective refuses it with one line and exit 2, never a silent other law."""
+def test_optimize_takes_the_laws_flags(stribeck, paper, capsys):
+    import json
+
+    limits = _paper_limits(paper)
     code = main(["optimize", "paper2022", "--objective", "plateau", "--friction", "stribeck",
-                 "--intervals", "16"])
-    err = capsys.readouterr().err
-    assert code == 2 and "'stribeck'" in err and "Traceback" not in err
-    assert len(err.strip().splitlines()) == 1
+                 "--tau-s", str(TAU_S_VALUE), "--intervals", "40", "--v-max", str(limits["v_max"]),
+                 "--a-max", str(limits["a_max"]), "--json"])
+    summary = json.loads(capsys.readouterr().out)
+    assert code == 0 and summary["environment"]["tau_s"] == TAU_S_VALUE
+    assert summary["resimulated"]["phi_ss"] == pytest.approx(summary["parts"]["plateau"], rel=0.01)
+    assert summary["parts"]["plateau"] < -1.5  # tau_s = 0 gives -0.466 rad
+
+
+@dataclass(frozen=True)
+class SharpStribeck(FrictionLaw):
+    """The Stribeck law with a sharp sign: stick-slip, no differentiable torque."""
+
+    tau_c: float
+    tau_s: float
+    v_st: float
+
+    name = "sharp_stribeck"
+    parameters = (TAU_C, TAU_S, V_ST)
+    formula_text = "-(tau_C + (tau_S - tau_C) exp(-(phi_dot/v_st)^2)) sgn(phi_dot)"
+    words = "sharp Stribeck friction {tau_c}, {tau_s}"
+    sharp = True
+
+    def formula(self, phi_dot, ops):
+        level = self.tau_c + (self.tau_s - self.tau_c) * ops.exp(-((phi_dot / self.v_st) ** 2))
+        return -level * ops.sign(phi_dot)
+
+
+def test_a_sharp_law_without_a_smoothed_form_is_refused_in_one_line(stribeck, capsys):
+    from curvedswim.optimal import GaitProblem, OptimizationError
+    from curvedswim.optimal.objectives import OBJECTIVES, nlp_frictions
+
+    register_friction_law(SharpStribeck)
+    try:
+        assert "sharp_stribeck" not in nlp_frictions() and "stribeck" in nlp_frictions()
+        code = main(["optimize", "paper2022", "--objective", "plateau", "--friction",
+                     "sharp_stribeck", "--intervals", "16"])
+        err = capsys.readouterr().err
+        assert code == 2 and "'sharp_stribeck'" in err and "smoothed form" in err
+        assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    finally:
+        FRICTION_LAWS.unregister("sharp_stribeck")
+
+    @dataclass(frozen=True)
+    class SmoothedSharpStribeck(SharpStribeck):
+        name = "smoothed_sharp_stribeck"
+        smoothed_form = "stribeck"  # solved as the atan law of the same numbers and v_s
+
+    register_friction_law(SmoothedSharpStribeck)
+    try:
+        problem = GaitProblem(objective="plateau", friction="smoothed_sharp_stribeck",
+                              v_s=0.02, law_parameters={"tau_s": TAU_S_VALUE})
+        OBJECTIVES["plateau"].validate(problem)
+        assert problem.sharp and problem.solved_with == "stribeck"
+        assert problem.nlp_friction() == Stribeck(tau_c=3.4e-3, tau_s=TAU_S_VALUE, v_s=0.02,
+                                                  v_st=0.02)
+        with pytest.raises(OptimizationError, match="positive, finite tau_c"):
+            OBJECTIVES["plateau"].validate(dataclasses.replace(problem, tau_c=-1.0))
+    finally:
+        FRICTION_LAWS.unregister("smoothed_sharp_stribeck")

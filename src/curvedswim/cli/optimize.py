@@ -275,7 +275,7 @@ def _environment_settings(options) -> dict:
     --friction or --gravity-law set away from its default where the objective does not use
     it (displacement, speed and reach are force-free; dynamic has no well)."""
     from ..optimal.objectives import OBJECTIVES
-    from ..scenario import Scenario
+    from ..scenario import Scenario, later_law_parameters
 
     used = OBJECTIVES[options.objective].environment_settings
     default = Scenario()
@@ -287,7 +287,12 @@ def _environment_settings(options) -> dict:
                 f"objective: it is for {' and '.join(users)}"
             )
     names = ("friction", "tau_c", "v_s", "eta", "theta_g", "gravity_law")
-    return {name: getattr(options, name) for name in names}
+    settings = {name: getattr(options, name) for name in names}
+    # the numbers of a law registered after the Scenario was made (--tau-s), as its flags give
+    later = {
+        name: getattr(options, name) for name in later_law_parameters() if hasattr(options, name)
+    }
+    return {**settings, "law_parameters": later}
 
 
 def _environment_text(environment: dict) -> str:

@@ -48,7 +48,8 @@ from dataclasses import dataclass, field
 
 from typing import TYPE_CHECKING
 
-from ..dynamics.environment import EnvironmentSettingError, Registry
+from ..dynamics.environment import FRICTION_LAWS, EnvironmentSettingError, Registry
+from ..dynamics.schemes import DEFAULT_DT
 from .errors import OptimizationError
 
 if TYPE_CHECKING:
@@ -99,8 +100,9 @@ UNRESOLVED = (
 # the GaitProblem's environment settings an objective may solve with (the CLI's --friction and
 # --gravity-law, refused for an objective that does not name them)
 ENVIRONMENT_SETTINGS = ("friction", "gravity_law")
-# the frictions an objective that solves with friction takes (coulomb: smoothed, re-evaluated sharp)
-NLP_FRICTIONS = ("smooth", "coulomb", "viscous")
+# the speeds (rad/s) at which a friction law must oppose phi_dot to dissipate: about the paper's
+# v_s and the body's largest phi_dot
+DISSIPATION_SPEEDS = (1e-3, 1e-2, 1.0)
 DYNAMIC_SUBSTEPS = 2  # scheme steps per interval of the dynamic objective's periodic orbit of L
 PLATEAU_SUBSTEPS = 2  # scheme steps per interval of the plateau objective's periodic orbit
 # the largest Floquet modulus the plateau's orbit may have under the full and layout wells: a
@@ -112,6 +114,18 @@ FLOQUET_LIMIT = 0.95
 def force_free_displacement(numeric, path: ShapePath):
     """phi's advance along the path with L = 0: int -A(s).s_dot / I(s) dt (rad)."""
     return path.integral(lambda s, v: -numeric.internal_momentum(s, v) / numeric.inertia_zz(s))
+
+
+def nlp_frictions() -> tuple:
+    """The registered friction laws an objective with friction can solve, from the registry:
+    the smooth ones, and a sharp one through the smoothed law it names (coulomb: smooth,
+    re-evaluated sharp); not a law that exerts no torque at all (none: from_values gives no
+    law)."""
+    return tuple(
+        name
+        for name, law in FRICTION_LAWS.items()
+        if law.from_values({}) is not None and (not law.sharp or law.smoothed_form is not None)
+    )
 
 
 def friction_environment(problem, numeric):
@@ -140,8 +154,8 @@ def check_smoothing(numeric, problem, gait, substeps):
     s, s_dot, s_ddot = gait(np.arange(samples) * gait.period / samples)
     rate = np.asarray(numeric.internal_momentum_rate(s, s_dot, s_ddot)).ravel()
     inertia = np.asarray(numeric.inertia_zz(s)).ravel()
-    if problem.friction not in ("smooth", "coulomb"):
-        return
+    if "v_s" not in (p.name for p in FRICTION_LAWS[problem.solved_with].parameters):
+        return  # the law the NLP solves has no smoothing speed (viscous)
     step = gait.period / (problem.intervals * substeps)
     floor = float(np.max(np.abs(rate) / inertia)) * step
     if problem.v_s < floor:
@@ -247,21 +261,47 @@ class Objective:
         finite parameters."""
         if "friction" not in cls.environment_settings:
             return
-        if problem.friction not in NLP_FRICTIONS:
+        if FRICTION_LAWS[problem.friction].sharp and problem.solved_with is None:
+            raise OptimizationError(problem.unsolvable_friction())
+        solvable = nlp_frictions()
+        if problem.friction not in solvable:
             raise OptimizationError(
                 f"the {cls.name} objective needs a friction that dissipates, one of "
-                f"{', '.join(NLP_FRICTIONS)}, not {problem.friction!r} (without friction no "
+                f"{', '.join(solvable)}, not {problem.friction!r} (without friction no "
                 "periodic orbit attracts)"
             )
-        names = ("eta",) if problem.friction == "viscous" else ("tau_c", "v_s")
+        if not 0 <= problem.eta < math.inf:
+            raise OptimizationError(f"eta must be finite and not negative, not {problem.eta}")
+        cls._validate_law_numbers(problem)
+
+    @classmethod
+    def _validate_law_numbers(cls, problem) -> None:
+        """Each number of the law finite and of its sign (zero only where the parameter may be
+        zero), and the law, as the NLP solves it, opposing phi_dot: else it dissipates nothing,
+        and the message names its numbers that are zero."""
+        import numpy as np
+
+        law = FRICTION_LAWS[problem.friction]
+        values = problem.law_values()
+        own = [p.name for p in law.parameters]
+        names = own + (["eta"] if law.takes_viscous else [])
+        kinds = {p.name: p for p in law.parameters}
         for name in names:
-            value = getattr(problem, name)
-            if not 0 < value < math.inf:
+            value, positive = values[name], name in kinds and kinds[name].positive
+            if not (0 <= value < math.inf) or (positive and value == 0):
                 raise OptimizationError(
                     f"the {cls.name} objective needs a positive, finite {name}, not {value}"
                 )
-        if not 0 <= problem.eta < math.inf:
-            raise OptimizationError(f"eta must be finite and not negative, not {problem.eta}")
+        smoothed = problem.nlp_friction()
+        speeds = np.array(DISSIPATION_SPEEDS)
+        if np.all(smoothed.numpy(speeds) < 0) and np.all(smoothed.numpy(-speeds) > 0):
+            return
+        zero = [name for name in own if values[name] == 0] or own
+        raise OptimizationError(
+            f"the {cls.name} objective needs a positive, finite {', '.join(zero)}: the "
+            f"{problem.friction} law with {', '.join(f'{n} = {values[n]:g}' for n in own)} "
+            "dissipates nothing"
+        )
 
     @classmethod
     def nlp_key(cls, problem) -> tuple:
@@ -278,11 +318,12 @@ class Objective:
             return None
         summary = {
             "friction": problem.friction,
-            "solved_with": "smooth" if problem.sharp else problem.friction,
+            "solved_with": problem.solved_with,
             "tau_c": problem.tau_c,
             "v_s": problem.v_s,
             "eta": problem.eta,
             "scheme": problem.scheme,
+            **dict(problem.law_parameters),  # a later law's own numbers (tau_s, ...)
         }
         if "gravity_law" in cls.environment_settings:
             summary.update(gravity_law=problem.gravity_law, theta_g=problem.theta_g)
@@ -453,6 +494,7 @@ class Plateau(Objective):
         "tau_c",
         "v_s",
         "eta",
+        "law_parameters",
         "allow_ratchet",
         "scheme",
         "theta_g",
@@ -665,7 +707,7 @@ class Plateau(Objective):
         numeric, problem, gait = self.numeric, result.problem, result.gait()
         environment = problem.nlp_environment(numeric)  # the NLP's own law and well
         try:
-            orbit = periodic_orbit(numeric, gait, environment, method=problem.scheme, dt=0.01)
+            orbit = periodic_orbit(numeric, gait, environment, method=problem.scheme, dt=DEFAULT_DT)
         except SteadyStateError as why:
             raise OptimizationError(
                 f"the plateau optimum is refused: its re-simulation under the "
@@ -723,7 +765,7 @@ class Dynamic(Objective):
         "phi per cycle, rad, on the periodic orbit of L with the friction (--friction), no well"
     )
     environment_settings = ("friction",)
-    nlp_fields = ("friction", "tau_c", "v_s", "eta", "allow_ratchet", "scheme")
+    nlp_fields = ("friction", "tau_c", "v_s", "eta", "law_parameters", "allow_ratchet", "scheme")
     warm_started = True
     refusal_hint = UNRESOLVED
 

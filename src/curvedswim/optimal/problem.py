@@ -109,6 +109,12 @@ class GaitProblem:
         sharp law's orbit) or viscous (eta, kg m^2/s; added to a Coulomb law when non-zero);
         and (``plateau``) the well of tilt theta_g (rad) under ``gravity_law``
         (``small_angle``, ``full`` or ``layout``; :mod:`curvedswim.dynamics.environment`).
+        Any registered friction law is taken: a smooth one as it is, a sharp one through the
+        smoothed law it names (``FrictionLaw.smoothed_form``; refused if it names none).
+    law_parameters : mapping or tuple of (name, value)
+        The numbers of a friction law registered after the Scenario was made (``tau_s`` of
+        a law of one's own), as the Scenario's ``law_parameters``; the others at their
+        defaults.
     scheme : str
         The fixed-step scheme of the objectives' orbits and of the re-simulation (``rk4``).
     max_iterations : int
@@ -167,6 +173,11 @@ class GaitProblem:
     target: float = 0.05
     initial_turns: int = 1
     saved_limits: bool = False
+    law_parameters: tuple = ()
+
+    def __post_init__(self):
+        pairs = dict(self.law_parameters)  # a mapping or pairs: sorted pairs, hashable
+        object.__setattr__(self, "law_parameters", tuple(sorted(pairs.items())))
 
     def scenario(self):
         """The Scenario of this problem's environment (friction, tau_c, v_s, eta, theta_g,
@@ -181,7 +192,16 @@ class GaitProblem:
             theta_g=self.theta_g,
             gravity_law=self.gravity_law,
             method=self.scheme,
+            law_parameters=self.law_parameters,
         )
+
+    def law_values(self) -> dict:
+        """name -> value of every registered friction law's parameters in this problem
+        (tau_c, v_s, eta and those of ``law_parameters``, the rest at their defaults)."""
+        from ..dynamics.environment import environment_parameters
+
+        scenario = self.scenario()
+        return {name: getattr(scenario, name) for name in environment_parameters()}
 
     def environment(self, numeric, well: bool = True):
         """The Environment ``simulate`` and ``steady`` use for this problem on ``numeric``
@@ -193,23 +213,50 @@ class GaitProblem:
         return environment if well else Environment(environment.friction)
 
     def nlp_environment(self, numeric, well: bool = True):
-        """:meth:`environment` as the NLP solves it: a sharp Coulomb part replaced by the
-        smoothed law of the same tau_c and v_s (an NLP needs a differentiable law)."""
-        from ..dynamics.environment import Environment, SmoothCoulomb
+        """:meth:`environment` as the NLP solves it (an NLP needs a differentiable law): a
+        sharp law replaced by the smoothed law it names (``FrictionLaw.smoothed`` with this
+        problem's numbers: coulomb by smooth of the same tau_c and v_s)."""
+        from ..dynamics.environment import Environment
 
         environment = self.environment(numeric, well)
-        tau_c, smooth = environment.split()
-        if not tau_c:
+        if environment.friction is None or not environment.friction.sharp:
             return environment
-        friction = SmoothCoulomb(tau_c, self.v_s)
-        if smooth.friction is not None:
-            friction = friction + smooth.friction
-        return Environment(friction, environment.potential)
+        smoothed = environment.friction.smoothed(self.law_values())
+        if smoothed is None:  # refused by the objective's validate before any work
+            raise OptimizationError(self.unsolvable_friction())
+        return Environment(smoothed, environment.potential)
+
+    def nlp_friction(self):
+        """The friction law the NLP solves (no body needed): :meth:`nlp_environment`'s."""
+        from ..dynamics.environment import friction_from
+
+        values = self.law_values()
+        friction = friction_from(self.friction, values, viscous=self.eta != 0)
+        return None if friction is None else friction.smoothed(values)
 
     @property
     def sharp(self) -> bool:
-        """Does the problem's friction have a sharp Coulomb part (solved smoothed)?"""
-        return self.friction == "coulomb"
+        """Does the problem's friction law jump at phi_dot = 0 (solved smoothed)?"""
+        from ..dynamics.environment import FRICTION_LAWS
+
+        return FRICTION_LAWS[self.friction].sharp
+
+    @property
+    def solved_with(self) -> str | None:
+        """The name of the friction law the NLP solves: the problem's own if smooth, else the
+        smoothed form it names (None: it names none)."""
+        from ..dynamics.environment import FRICTION_LAWS
+
+        law = FRICTION_LAWS[self.friction]
+        return law.smoothed_form if law.sharp else law.name
+
+    def unsolvable_friction(self) -> str:
+        """Why a sharp friction law without a smoothed form cannot be optimised (one line)."""
+        return (
+            f"the {self.objective} objective cannot solve the sharp friction law "
+            f"{self.friction!r}: an NLP needs a differentiable torque, and the law names no "
+            "smoothed form (FrictionLaw.smoothed_form) to solve in its place"
+        )
 
     def environment_summary(self) -> dict | None:
         """The world the optimum was solved in, for the summary (None: force-free): what the
