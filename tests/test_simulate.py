@@ -214,3 +214,46 @@ def test_so3_swimmers_refuse_rk6():
     swimmer, scenario = Swimmer.from_layout("paper2022_free"), Scenario(method="rk6", t_end=20.0)
     with pytest.raises(SwimmerError, match="euler or rk4 .*not rk6"):
         swimmer.simulate(scenario.build_gait(swimmer.layout), scenario)
+
+
+@pytest.mark.parametrize(
+    "t_end, dt, steps",
+    [(1.0, 0.3, 4), (3 * 0.1, 0.1, 3), (10.73, 0.02, 537), (0.5, 0.5, 1), (5.0, 1e-3, 5000)],
+)
+def test_the_one_grid_rule_counts_the_fewest_steps_of_at_most_dt(t_end, dt, steps):
+    from curvedswim.dynamics.march import uniform_grid, whole_steps
+
+    # 3 * 0.1 / 0.1 is 3.0000000000000004 in doubles: still 3 steps, not 4
+    assert whole_steps(t_end, dt) == steps
+    grid = uniform_grid(t_end, dt, output_dt=2 * t_end / steps)
+    assert (grid.steps, grid.dt) == (steps, t_end / steps) and grid.dt <= dt * (1 + 1e-9)
+    assert grid.output_steps == min(steps, 2)
+
+
+@pytest.mark.parametrize("environment", ["smooth", "sharp"])
+def test_a_run_computes_its_grid_once_and_the_march_uses_it(paper_numeric, monkeypatch, environment):
+    from curvedswim.dynamics import simulate as simulate_module
+    from curvedswim.dynamics.environment import Coulomb
+
+    made = []
+
+    def counted(*args, **kwargs):
+        made.append(simulate_module.TimeGrid.__name__)
+        return uniform_grid(*args, **kwargs)
+
+    uniform_grid = simulate_module.uniform_grid
+    monkeypatch.setattr(simulate_module, "uniform_grid", counted)
+    laws = Environment(SmoothCoulomb(3.4e-3)) if environment == "smooth" else Environment(Coulomb(3.4e-3))
+    run = simulate(paper_numeric, paper_gait(paper_numeric.layout), laws, 2.0, 0.03, "rk4", output_dt=0.3,
+                   compile=False)
+    assert len(made) == 1
+    steps = math.ceil(2.0 / 0.03)  # 66.7: 67 steps of 2/67 s, a sample every round(0.3 / h) = 10
+    assert (run.steps, run.output_steps, run.dt) == (steps, 10, 2.0 / steps)
+    np.testing.assert_array_equal(run.t, np.append(np.arange(0, steps, 10), steps) / steps * 2.0)
+
+
+def test_the_march_has_one_name():
+    from curvedswim.dynamics import simulate as simulate_module
+
+    assert not hasattr(simulate_module, "FixedStepIntegrator")  # no alias of March
+    assert not hasattr(simulate_module, "fixed_step_grid")  # the grid rule lives in dynamics.march

@@ -27,7 +27,16 @@ from ..store.compile_cache import compiled_once
 from ..limits import check_size
 from ..errors import CurvedswimError
 
-__all__ = ["BLOCKS", "Grid", "March", "Samples", "compiled_march", "cycle_grid", "uniform_grid"]
+__all__ = [
+    "BLOCKS",
+    "March",
+    "Samples",
+    "TimeGrid",
+    "compiled_march",
+    "cycle_grid",
+    "uniform_grid",
+    "whole_steps",
+]
 
 BLOCKS = (256, 16)  # samples per call of the compiled blocks (bounded memory, few Python calls)
 
@@ -37,8 +46,9 @@ class GridError(CurvedswimError):
 
 
 @dataclass(frozen=True)
-class Grid:
-    """steps of length dt (s) from t = 0, a sample every output_steps steps and at the end."""
+class TimeGrid:
+    """steps of length dt (s) from t = 0, a sample every output_steps steps and at the end.
+    Made once per run (:func:`uniform_grid`, :func:`cycle_grid`) and handed to the march."""
 
     steps: int
     dt: float
@@ -59,7 +69,15 @@ def _positive_times(error, **times):
             raise error(f"{name} must be positive (s), not {value!r}")
 
 
-def uniform_grid(t_end: float, dt: float, output_dt: float | None = None, error=GridError) -> Grid:
+def whole_steps(span: float, dt: float) -> int:
+    """The fewest whole steps of at most dt (s) that make ``span`` (s), at least one: the one
+    rule every grid uses (a step is then span / whole_steps, never longer than dt)."""
+    return max(1, math.ceil(span / dt - 1e-9))
+
+
+def uniform_grid(
+    t_end: float, dt: float, output_dt: float | None = None, error=GridError
+) -> TimeGrid:
     """The grid from 0 to t_end with dt shortened to t_end / ceil(t_end / dt) so the run ends
     at t_end exactly, sampled every round(output_dt / dt) steps (default: every step).
     ``error`` is the exception class raised for unusable times."""
@@ -67,13 +85,19 @@ def uniform_grid(t_end: float, dt: float, output_dt: float | None = None, error=
     if dt > t_end:
         raise error(f"dt ({dt} s) is longer than the whole run t_end ({t_end} s)")
     check_size("steps", t_end / dt, f"t_end / dt = {t_end:g} s / {dt:g} s = {t_end / dt:.3g} steps")
-    steps = max(1, math.ceil(t_end / dt - 1e-9))
-    dt = t_end / steps
-    output_steps = 1 if output_dt is None else max(1, min(steps, round(output_dt / dt)))
-    return Grid(steps, dt, output_steps)
+    return _uniform(t_end, dt, output_dt)
 
 
-def cycle_grid(t_end: float, dt: float, period: float, output_dt: float, error=GridError) -> Grid:
+def _uniform(t_end: float, dt: float, output_dt: float | None) -> TimeGrid:
+    steps = whole_steps(t_end, dt)
+    h = t_end / steps
+    output_steps = 1 if output_dt is None else max(1, min(steps, round(output_dt / h)))
+    return TimeGrid(steps, h, output_steps)
+
+
+def cycle_grid(
+    t_end: float, dt: float, period: float, output_dt: float, error=GridError
+) -> TimeGrid:
     """A grid on which every t = k T is a sample when it can be: when t_end is a whole number
     K of periods and output_dt divides the period, a period is made a whole number m of
     steps and of samples, h = T / m with m the smallest multiple of the samples per period
@@ -88,11 +112,9 @@ def cycle_grid(t_end: float, dt: float, period: float, output_dt: float, error=G
         and abs(per_period - round(per_period)) < 1e-9 * max(1.0, per_period)
     ):
         outputs = int(round(per_period))
-        m = outputs * max(1, math.ceil(period / (outputs * dt) - 1e-9))
-        return Grid(int(round(cycles)) * m, period / m, m // outputs)
-    steps = max(1, math.ceil(t_end / dt - 1e-9))
-    h = t_end / steps
-    return Grid(steps, h, max(1, min(steps, round(output_dt / h))))
+        m = outputs * whole_steps(period, outputs * dt)  # samples per period x steps per sample
+        return TimeGrid(int(round(cycles)) * m, period / m, m // outputs)
+    return _uniform(t_end, dt, output_dt)
 
 
 @dataclass(kw_only=True)
@@ -119,7 +141,7 @@ class March:
     grid."""
 
     functions: dict
-    grid: Grid
+    grid: TimeGrid
 
     @property
     def steps(self) -> int:
@@ -245,7 +267,7 @@ def _build_shared_map(function: ca.Function, runs: int, threads: int) -> ca.Func
 
 
 def compiled_march(
-    name: str, step: ca.Function, grid: Grid, compile: bool = True, fold_rest: bool = False
+    name: str, step: ca.Function, grid: TimeGrid, compile: bool = True, fold_rest: bool = False
 ) -> March:
     """The march of ``step`` (X, p) -> X_next on ``grid``, compiled to C (cached by the step's
     content and the grid's chunk length) unless ``compile`` is False.  ``fold_rest``: the

@@ -22,14 +22,13 @@ import numpy as np
 from ..files import new_figure, save_figure, write_columns_csv, write_npz
 from .body import body_rates, gait_terms
 from .environment import CASADI, Environment, well_warnings
-from .march import Grid, March, Samples, compiled_march, uniform_grid
+from .march import March, Samples, TimeGrid, compiled_march, uniform_grid
 from ..store.memo import memoized
 from ..model.numeric import NumericModel
 from .schemes import SCHEMES, fixed_step, scheme
 from ..errors import CurvedswimError
 
 __all__ = [
-    "FixedStepIntegrator",
     "SAMPLES",
     "SimulationError",
     "SteadyState",
@@ -37,7 +36,6 @@ __all__ = [
     "cycle_average",
     "fastest_rate",
     "fastest_rates",
-    "fixed_step_grid",
     "fixed_step_integrator",
     "grid_step",
     "rate_slopes",
@@ -276,13 +274,10 @@ def grid_step(dynamics, terms, dt, method: str, parameters=None) -> ca.Function:
     return ca.Function("step", [X, p], [ca.vertcat(k + 1, x_next)], {"cse": True})
 
 
-def fixed_step_grid(t_end: float, dt: float) -> tuple[int, float]:
-    """(steps, dt): dt shortened to t_end / ceil(t_end / dt) so the run ends at t_end."""
-    grid = uniform_grid(t_end, dt, error=SimulationError)
-    return grid.steps, grid.dt
-
-
-FixedStepIntegrator = March  # the march of X = (k, phi, L, Phi, Lambda) and the parameters p
+def _end_grid(grid: TimeGrid) -> TimeGrid:
+    """An end-state run's grid: chunks of END_CHUNK steps (a longer fold runs slower) and one
+    fold of the rest, sampled only at the chunks' ends."""
+    return TimeGrid(grid.steps, grid.dt, min(grid.steps, END_CHUNK))
 
 
 def fixed_step_integrator(
@@ -290,21 +285,16 @@ def fixed_step_integrator(
     shape_path,
     environment: Environment,
     parameters,
-    t_end: float,
-    dt: float,
+    grid: TimeGrid,
     method: str,
-    output_dt: float,
     compile: bool = True,
     name: str = "simulate",
-    end_only: bool = False,
+    fold_rest: bool = False,
 ) -> March:
-    """Generate (and compile, by content hash) the fixed-step integrator of a scenario:
-    states X = (k, phi, L, Phi, Lambda), parameters p (the column of SX symbols ``parameters``).
-    ``end_only``: output_dt is unused and the run is chunks of END_CHUNK steps and one fold
-    of the rest, sampled only at the chunks' ends."""
-    grid = uniform_grid(t_end, dt, output_dt, error=SimulationError)
-    if end_only:
-        grid = Grid(grid.steps, grid.dt, min(grid.steps, END_CHUNK))
+    """Generate (and compile, by content hash) the fixed-step integrator of a scenario on the
+    run's ``grid``: states X = (k, phi, L, Phi, Lambda), parameters p (the column of SX
+    symbols ``parameters``).  ``fold_rest``: the steps after the last whole chunk are one
+    fold too (a run that keeps only its end, on :func:`_end_grid`)."""
     step = grid_step(
         body_rates(environment, parameters),
         gait_terms(numeric, shape_path, parameters, environment),
@@ -312,7 +302,7 @@ def fixed_step_integrator(
         method,
     )
     return compiled_march(
-        f"{name}_{numeric.layout.name}_{method}", step, grid, compile, fold_rest=end_only
+        f"{name}_{numeric.layout.name}_{method}", step, grid, compile, fold_rest=fold_rest
     )
 
 
@@ -453,14 +443,13 @@ def _check_finite(t: np.ndarray, samples: np.ndarray, dt: float):
         )
 
 
-def _adaptive_samples(numeric, shape_path, environment, t_end, output_dt, x0, rtol, atol):
-    """CVODES (variable order BDF/Adams with error control) on the output grid.
-    Returns (times, samples (M, 4), internal steps)."""
+def _adaptive_samples(numeric, shape_path, environment, t_end, outputs, x0, rtol, atol):
+    """CVODES (variable order BDF/Adams with error control) on the output grid of ``outputs``
+    equal intervals to t_end (s).  Returns (times, samples (M, 4), internal steps)."""
     no_parameters = ca.SX(0, 1)
     terms = gait_terms(numeric, shape_path, no_parameters, environment)
     dynamics = body_rates(environment, no_parameters)
     t, x = ca.SX.sym("t"), ca.SX.sym("x", 4)
-    outputs = max(1, math.ceil(t_end / output_dt - 1e-9))
     times = np.linspace(0.0, t_end, outputs + 1)
     integrator = ca.integrator(
         "adaptive",
@@ -578,31 +567,41 @@ def simulate(
             raise SimulationError(
                 f"tolerances must satisfy 0 < rtol < 1 and atol > 0 (rtol = {rtol}, atol = {atol})"
             )
-        fixed_step_grid(t_end, output_dt)
+        outputs = uniform_grid(t_end, output_dt, error=SimulationError).steps
         t, samples, steps = _adaptive_samples(
-            numeric, gait.casadi, environment, t_end, output_dt, [phi0, L0, 0.0, 0.0], rtol, atol
+            numeric, gait.casadi, environment, t_end, outputs, [phi0, L0, 0.0, 0.0], rtol, atol
         )
         settings.update(rtol=rtol, atol=atol, dt=None)
         _check_finite(t, samples, math.nan)
         return _trajectory(numeric, gait, t, samples, method, math.nan, steps, 1, settings)
-    fixed_step_grid(t_end, dt)  # the grid's own checks first
+    grid = uniform_grid(t_end, dt, output_dt, error=SimulationError)  # the run's one grid
     warnings = step_warnings(numeric, gait, environment, dt, method)
     warnings += well_warnings(numeric, environment)
     if sharp:
         run = _simulate_stick_slip(
-            numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile, settings
+            numeric, gait, environment, t_end, grid, method, phi0, L0, compile, settings
         )
     else:
-        options = (t_end, dt, method, output_dt, compile, end_only)
+        grid = _end_grid(grid) if end_only else grid
         integrator = memoized(
             "march",
             numeric,
             gait,
             environment,
             lambda: fixed_step_integrator(
-                numeric, gait.casadi, environment, ca.SX(0, 1), *options[:-1], end_only=end_only
+                numeric,
+                gait.casadi,
+                environment,
+                ca.SX(0, 1),
+                grid,
+                method,
+                compile,
+                fold_rest=end_only,
             ),
-            *options,
+            grid,
+            method,
+            compile,
+            end_only,
         )
         data = integrator.march(np.array([[0.0, phi0, L0, 0.0, 0.0]]).T, np.zeros((0, 1)))[:, :, 0]
         data = data[[0, -1]] if end_only else data
@@ -625,15 +624,12 @@ def simulate(
 
 
 def _simulate_stick_slip(
-    numeric, gait, environment, t_end, dt, method, phi0, L0, output_dt, compile, settings
+    numeric, gait, environment, t_end, grid, method, phi0, L0, compile, settings
 ):
     from .stick_slip import StickSlipError, stick_slip_integrator
 
-    steps, dt = fixed_step_grid(t_end, dt)
-    output_steps = max(1, min(steps, round(output_dt / dt)))
-    integrator = stick_slip_integrator(
-        numeric, gait.casadi, environment, steps, dt, method, output_steps, compile
-    )
+    steps, dt, output_steps = grid.steps, grid.dt, grid.output_steps
+    integrator = stick_slip_integrator(numeric, gait.casadi, environment, grid, method, compile)
     try:
         samples, ks, modes, events = integrator.march([phi0, L0, 0.0, 0.0])
     except StickSlipError as problem:

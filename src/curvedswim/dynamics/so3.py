@@ -45,7 +45,7 @@ import casadi as ca
 import numpy as np
 
 from ..model.codegen import to_casadi
-from .march import Grid, March, Samples, compiled_march, cycle_grid
+from .march import March, Samples, TimeGrid, compiled_march, cycle_grid
 from .simulate import SimulationError
 from ..model.symbolic.so3_dynamics import SO3Dynamics
 
@@ -402,7 +402,7 @@ def so3_integrator(
     steps, h, output_steps = so3_grid(t_end, dt, period, output_dt)
     step = _step(_rates(model, shape_path, _torque_function(torque)), h, method, normalize)
     return compiled_march(
-        f"so3_{model.layout.name}_{method}", step, Grid(steps, h, output_steps), compile
+        f"so3_{model.layout.name}_{method}", step, TimeGrid(steps, h, output_steps), compile
     )
 
 

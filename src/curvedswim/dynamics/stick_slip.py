@@ -35,6 +35,7 @@ import casadi as ca
 import numpy as np
 
 from .body import body_rates
+from .march import TimeGrid
 from ..store.compile_cache import compiled_once
 from .schemes import fixed_step
 from ..errors import CurvedswimError
@@ -59,9 +60,19 @@ class StickSlipIntegrator:
 
     functions: dict
     tau_c: float
-    steps: int
-    dt: float
-    output_steps: int
+    grid: TimeGrid
+
+    @property
+    def steps(self) -> int:
+        return self.grid.steps
+
+    @property
+    def dt(self) -> float:
+        return self.grid.dt
+
+    @property
+    def output_steps(self) -> int:
+        return self.grid.output_steps
 
     def _next_mode(self, t, x, coming_from):
         """The mode after an event at time t in state x = (phi, L, Phi, Lambda)."""
@@ -163,13 +174,13 @@ def stick_slip_integrator(
     numeric,
     shape_path,
     environment,
-    steps: int,
-    dt: float,
+    grid: TimeGrid,
     method: str,
-    output_steps: int,
     compile: bool = True,
 ) -> StickSlipIntegrator:
-    """Build (and compile) the stick-slip functions on the grid t = k dt, k <= steps."""
+    """Build (and compile) the stick-slip functions on the grid t = k dt, k <= steps, sampled
+    every output_steps steps (the run's one :class:`~curvedswim.dynamics.march.TimeGrid`)."""
+    dt, output_steps = grid.dt, grid.output_steps
     tau_c, smooth = environment.split()
     t, length, mode, limit = (
         ca.SX.sym("t"),
@@ -299,4 +310,4 @@ def stick_slip_integrator(
 
     key = f"{try_step.serialize()}|{dt!r}|{output_steps}"
     named = compiled_once(f"stick_slip_{numeric.layout.name}_{method}", key, build, compile)
-    return StickSlipIntegrator(named, float(tau_c), steps, dt, output_steps)
+    return StickSlipIntegrator(named, float(tau_c), grid)

@@ -10,14 +10,13 @@ finite differences.  :mod:`curvedswim.orbits.steady` solves P(z) = z on it.
 
 from __future__ import annotations
 
-import math
-
 import casadi as ca
 import numpy as np
 
 from ..dynamics.body import body_rates, gait_terms
 from ..store.compile_cache import compiled_once
 from ..limits import check_size
+from ..dynamics.march import TimeGrid, whole_steps
 from ..dynamics.schemes import DEFAULT_DT, DEFAULT_SCHEME
 from ..dynamics.simulate import grid_step
 
@@ -85,7 +84,7 @@ def _array(value) -> np.ndarray:
 
 def steps_per_period(period: float, dt: float) -> int:
     """The whole number of fixed steps of at most dt (s) that make one period T (s)."""
-    return max(8, math.ceil(period / dt - 1e-9))
+    return max(8, whole_steps(period, dt))
 
 
 def period_map(
@@ -180,8 +179,9 @@ def _event_map(numeric, shape_path, environment, period, steps, method, compile)
     from ..dynamics.simulate import SimulationError
     from ..dynamics.stick_slip import StickSlipError, stick_slip_integrator
 
+    one_period = TimeGrid(steps, period / steps, steps)  # sampled only at its end
     integrator = stick_slip_integrator(
-        numeric, shape_path, environment, steps, period / steps, method, steps, compile
+        numeric, shape_path, environment, one_period, method, compile
     )
     inertia = float(numeric.inertia_zz(ca.DM(shape_path(0.0)[0])))
     scales = np.array([1.0, inertia / period]) * DIFFERENCE_STEP

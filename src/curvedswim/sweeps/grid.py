@@ -163,7 +163,8 @@ def grid_header(layout, grid: Grid, scenario: Scenario, steady: bool) -> tuple:
     header; with more, ``parameter`` the list of names, ``grid`` the mode, the scenario
     without any of them, and no gait hash when one of them is the gait's.  ``steps`` and
     ``t_end`` are what every row must have (None: they vary over the grid)."""
-    from ..dynamics.simulate import fixed_step_grid
+    from ..dynamics.march import uniform_grid
+    from ..dynamics.simulate import SimulationError
 
     header = table_header(layout, grid.parameters[0], scenario)
     if len(grid.parameters) > 1:
@@ -187,7 +188,8 @@ def grid_header(layout, grid: Grid, scenario: Scenario, steady: bool) -> tuple:
         if "period" in grid.parameters:
             steps, t_end = None, None
         return header, steps, t_end
-    return header, fixed_step_grid(scenario.t_end, scenario.dt)[0], scenario.t_end
+    steps = uniform_grid(scenario.t_end, scenario.dt, error=SimulationError).steps
+    return header, steps, scenario.t_end
 
 
 def point_hash(header: dict, parameters, point) -> str:

@@ -162,10 +162,8 @@ def sweep_march(numeric, scenario, parameter: str, gaits: dict, output_dt: float
             shape_path,
             environment,
             symbol,
-            scenario.t_end,
-            scenario.dt,
+            grid,
             scenario.method,
-            output_dt,
             compile,
             name=f"sweep_{parameter}",
         )

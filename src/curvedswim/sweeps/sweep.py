@@ -48,7 +48,8 @@ from ..paper import SWEEPABLE_GAIT
 from ..scenario import SWEEPABLE, Scenario
 from ..dynamics.schemes import fixed_step_schemes
 from ..dynamics.environment import environment_parameters
-from ..dynamics.simulate import fixed_step_grid, steady_state
+from ..dynamics.march import uniform_grid
+from ..dynamics.simulate import SimulationError, steady_state
 from .march import checked_runs, sweep_march
 from .table import BATCH_SECONDS, COLUMNS, MAXIMUM_BATCH, STEADY_COLUMNS, SweepError
 
@@ -443,7 +444,8 @@ def run_sweep(
 
         header, steps, t_end = sweep_steady.prepared(header, parameter, scenario, layout)
     else:
-        t_end, (steps, _) = scenario.t_end, fixed_step_grid(scenario.t_end, scenario.dt)
+        t_end = scenario.t_end
+        steps = uniform_grid(t_end, scenario.dt, error=SimulationError).steps
     with table_lock(path):
         kept, ran, todo, notes = 0, 0, [], []
         try:
