@@ -247,6 +247,9 @@ class FrictionLaw:
     - ``words``: the law for a figure, ``{tau_c}`` standing for "tau_C = value unit";
     - ``sharp``: True where the torque jumps at phi_dot = 0 (stick-slip); ``split`` then
       gives its Coulomb torque (the default: its ``tau_c``, nothing left);
+    - ``smoothed_form``: for a sharp law, the name of the registered smooth law an optimiser
+      solves in its place (coulomb: smooth), made from the same parameters (``smoothed``);
+      None: it has none, and ``optimize`` refuses it;
     - ``takes_viscous``: True if a nonzero ``eta`` adds -eta phi_dot to it;
     - ``coulomb``: True if its ``tau_c`` is a Coulomb torque, sharp or smoothed (the paper's
       tau_C of the averaged theory's closed forms; ``coulomb_torque`` reads it);
@@ -262,6 +265,7 @@ class FrictionLaw:
     sharp: ClassVar[bool] = False
     takes_viscous: ClassVar[bool] = False
     coulomb: ClassVar[bool] = False
+    smoothed_form: ClassVar[str | None] = None
 
     def __post_init__(self):
         for parameter in self.parameters:
@@ -294,6 +298,17 @@ class FrictionLaw:
     def coulomb_torque(self) -> float:
         """tau_C of its Coulomb parts, sharp or smoothed (kg m^2/s^2; 0 for a law without)."""
         return float(self.tau_c) if self.coulomb else 0.0
+
+    def smoothed(self, values: dict):
+        """The law as an optimiser (which needs a differentiable torque) solves it: itself if
+        smooth, else its ``smoothed_form`` with this law's parameters and, for those this one
+        lacks (v_s), ``values`` (name -> number); None for a sharp law that names none."""
+        if not self.sharp:
+            return self
+        if self.smoothed_form is None:
+            return None
+        own = {p.name: getattr(self, p.name) for p in self.parameters}
+        return FRICTION_LAWS[self.smoothed_form].from_values({**values, **own})
 
     def figure_words(self, number) -> list:
         """The law for a figure, one entry per part of a sum; ``number`` writes a value."""
@@ -391,6 +406,7 @@ class Coulomb(FrictionLaw):
     sharp = True
     takes_viscous = True
     coulomb = True
+    smoothed_form = "smooth"
 
     def formula(self, phi_dot, ops):
         return -self.tau_c * ops.sign(phi_dot)
@@ -485,6 +501,10 @@ class FrictionSum(FrictionLaw):
 
     def coulomb_torque(self) -> float:
         return sum(law.coulomb_torque() for law in self.laws)
+
+    def smoothed(self, values: dict):
+        parts = [law.smoothed(values) for law in self.laws]
+        return None if any(part is None for part in parts) else FrictionSum(tuple(parts))
 
     def figure_words(self, number) -> list:
         return [words for law in self.laws for words in law.figure_words(number)]
