@@ -115,3 +115,17 @@ def test_a_shared_cache_folder_is_one_warning_line_without_chmod(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("curvedswim: warning: the cache folder")
     assert "chmod" not in lines[0] and "set CURVEDSWIM_CACHE to a folder of your own" in lines[0]
     assert os.listdir(shared) == []  # nothing read or written there
+
+
+@pytest.mark.parametrize("output_dt", [float("nan"), float("inf"), -0.1, 0.0])
+def test_an_unusable_output_step_is_a_clear_error(output_dt):
+    """On main (after the grid was made one rule) simulate(..., output_dt=nan) was a bare
+    ValueError from round(); a negative one was taken as every step."""
+    from curvedswim import CurvedswimError, Scenario, Swimmer
+    from curvedswim.dynamics.simulate import simulate
+
+    swimmer = Swimmer.from_layout("paper2022")
+    scenario = Scenario(t_end=20.0)
+    with pytest.raises(CurvedswimError, match="output_dt must be"):
+        simulate(swimmer.numeric, scenario.build_gait(swimmer.layout),
+                 scenario.build_environment(swimmer.numeric), 20.0, 0.01, output_dt=output_dt)

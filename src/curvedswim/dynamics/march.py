@@ -82,6 +82,8 @@ def uniform_grid(
     at t_end exactly, sampled every round(output_dt / dt) steps (default: every step).
     ``error`` is the exception class raised for unusable times."""
     _positive_times(error, t_end=t_end, dt=dt)
+    if output_dt is not None:  # nan reached round() and a bare ValueError
+        _positive_times(error, output_dt=output_dt)
     if dt > t_end:
         raise error(f"dt ({dt} s) is longer than the whole run t_end ({t_end} s)")
     check_size("steps", t_end / dt, f"t_end / dt = {t_end:g} s / {dt:g} s = {t_end / dt:.3g} steps")

@@ -50,7 +50,6 @@ from .simulate import SimulationError
 from ..model.symbolic.so3_dynamics import SO3Dynamics
 
 __all__ = [
-    "SO3Integrator",
     "SO3METHODS",
     "SO3Model",
     "SO3Trajectory",
@@ -379,9 +378,6 @@ def so3_grid(
         error=SimulationError,
     )
     return grid.steps, grid.dt, grid.output_steps
-
-
-SO3Integrator = March  # the march of X = (k, q_w, q_x, q_y, q_z, L_x, L_y, L_z), no parameters
 
 
 def so3_integrator(
