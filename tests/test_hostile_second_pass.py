@@ -129,3 +129,31 @@ def test_an_unusable_output_step_is_a_clear_error(output_dt):
     with pytest.raises(CurvedswimError, match="output_dt must be"):
         simulate(swimmer.numeric, scenario.build_gait(swimmer.layout),
                  scenario.build_environment(swimmer.numeric), 20.0, 0.01, output_dt=output_dt)
+
+
+def test_a_gait_files_terminal_escape_is_printed_escaped(tmp_path):
+    """A review found that a gait TOML's table name reached the terminal raw (the layout parser
+    escapes its messages, the gait reader did not): every line the command prints is escaped."""
+    gait = tmp_path / "g.toml"
+    gait.write_text('kind = "sinusoid"\nperiod = 10.0\n["x\\u001b[31mRED"]\namplitude = 0.1\n')
+    run = curvedswim("simulate", "paper2022", "--gait", f"file:{gait}", "--t-end", "20")
+    assert run.returncode == 2, run.stderr
+    assert "\x1b" not in run.stderr and "\\x1b[31mRED" in run.stderr
+
+
+def test_a_header_of_many_distinct_columns_is_refused_at_once(tmp_path):
+    """header.count(column) per column made a 40 000-column header take 31 s to refuse (a
+    quadratic count); 200 000 columns would have taken about 13 minutes."""
+    path = tmp_path / "wide.csv"
+    path.write_text(",".join(f"c{k}" for k in range(200_000)) + "\n")
+    run = curvedswim("identify", "paper2022", "--envelope", str(path), timeout=60)
+    assert run.returncode == 2 and "missing column(s) 't'" in run.stderr
+
+
+def test_an_unknown_method_is_refused_with_or_without_a_step():
+    """Scenario(method="bogus", dt=0.01) was accepted and failed deep inside a run."""
+    from curvedswim import CurvedswimError, Scenario
+
+    for settings in ({}, {"dt": 0.01}):
+        with pytest.raises(CurvedswimError, match="bogus"):
+            Scenario(method="bogus", **settings)

@@ -460,10 +460,13 @@ def csv_table(path, fail, example_header: str, required=()) -> tuple:
             "sample"
         )
     header_line, header = first
+    from collections import Counter
+
+    counts = Counter(header)  # once: header.count per column was quadratic in the columns
     for position, column in enumerate(header):
         if not column:
             fail(f"line {header_line}: column {position + 1} of the header has no name")
-        if header.count(column) > 1:
+        if counts[column] > 1:
             named = f"'{column}'" if column in required else f"{position + 1} (by position)"
             fail(f"line {header_line}: column {named} appears more than once in the header")
     missing = [name for name in required if name not in header]

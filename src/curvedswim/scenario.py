@@ -280,8 +280,9 @@ class Scenario:
                 raise EnvironmentSettingError(
                     f"{name!r} is not a parameter of a registered friction law"
                 )
+        chosen = scheme(self.method)  # an unknown method is refused here, with or without dt
         if self.dt is None:  # the method's own default step
-            object.__setattr__(self, "dt", scheme(self.method).default_dt)
+            object.__setattr__(self, "dt", chosen.default_dt)
 
     @classmethod
     def from_options(cls, options) -> "Scenario":

@@ -91,6 +91,7 @@ def _negative_values(argv: list) -> list:
             joined
             and joined[-1] == "--values"
             and argument.startswith("-")
+            and argument[1:2] != ""
             and argument[1:2] in "0123456789."
         ):
             joined[-1] = f"--values={argument}"
@@ -100,6 +101,9 @@ def _negative_values(argv: list) -> list:
 
 
 def _one_line(problem) -> str:
-    """The first line of an error, cut to a readable length (a message may quote an expression)."""
+    """The first line of an error, cut to a readable length (a message may quote an expression),
+    with every character that is not printable written as its escape: a message may quote a
+    name from a hostile file, and must not drive the terminal."""
     text = str(problem).strip().splitlines()[0] if str(problem).strip() else type(problem).__name__
+    text = "".join(c if c.isprintable() else ascii(c)[1:-1] for c in text)
     return text if len(text) <= 600 else text[:597] + "..."

@@ -114,12 +114,14 @@ def _checked(folder: Path, create: bool) -> Path | None:
     try:
         if create:
             folder.mkdir(mode=0o700, parents=True, exist_ok=True)
-        status = os.stat(folder)  # of the target, where a symlink points
+        # resolved first, then examined: the path returned is the one whose owner was checked
+        # (a symlink re-pointed between a stat and a realpath would hand over another folder)
+        real = os.path.realpath(folder)
+        status = os.stat(real, follow_symlinks=False)
     except OSError:
         return None
     if not stat.S_ISDIR(status.st_mode):
         return None
-    real = os.path.realpath(folder)
     problem = _ownership_problem(status)
     if problem is None:
         return Path(real)
