@@ -19,6 +19,7 @@ from curvedswim.model.layout_box import shape_samples
 from curvedswim.dynamics.simulate import simulate
 from curvedswim.orbits.steady import periodic_orbit
 from curvedswim.theory.averaged import Theory
+from curvedswim.model.source import source_digest, source_files
 
 PAPER = (resources.files("curvedswim") / "layouts" / "paper2022.toml").read_text(encoding="utf-8")
 EAST = 'longitude = "theta_h + 0.35"'  # mass[2] (horizontal_east)
@@ -64,7 +65,7 @@ def test_the_issues_layout_is_refused_at_load(tmp_path):
     assert found == pytest.approx(POLE, abs=1e-4)  # the point is named, rounded to 4 digits
     # a failed check stores no record, so a second load checks (and refuses) again
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    assert model_cache.checks(digest) is None
+    assert model_cache.checks(digest, code=source_digest()) is None
     with pytest.raises(LayoutError, match="vanishes"):
         load_layout(path)
 
@@ -205,4 +206,4 @@ def test_cli_simulate_of_the_issues_layout_exits_2_with_one_line(tmp_path, capsy
 def test_the_pole_check_runs_inside_the_checked_code():
     """A record written by other checking code (before this check) does not match: the box
     check's source is part of the record's key."""
-    assert "layout_box.py" in model_cache.CHECKING_CODE
+    assert "layout_box.py" in source_files()  # the checks key covers the model layer's source

@@ -26,6 +26,7 @@ from curvedswim.model.numeric import FUNCTIONS
 from curvedswim.optimal import loops, solve
 from curvedswim.store import content
 from curvedswim.swimmer import Swimmer
+from curvedswim.model.source import source_digest
 
 TAG = "does not carry this user's tag"
 
@@ -388,7 +389,7 @@ def test_a_forged_checks_record_does_not_skip_the_check(fresh_state, tmp_path):
     path = tmp_path / "off.toml"
     path.write_text(OFF_SURFACE)
     content_hash = hashlib.sha256(OFF_SURFACE.encode()).hexdigest()
-    key = model_cache.checks_key(content_hash)
+    key = model_cache.checks_key(content_hash, code=source_digest())
     record = json.dumps({"format": model_cache.FORMAT, "key": key, "content_hash": content_hash, "checks": {}})
     plant_as_main_would_trust(fresh_state / "models" / "checks", key, record)  # main's place
     planted = plant_as_main_would_trust(fresh_state / "checks", key, record)  # the store's

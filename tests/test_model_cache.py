@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from curvedswim.model.source import source_digest
 from curvedswim.store import model_cache
 from curvedswim import swimmer as swimmer_module
 from curvedswim.model.numeric import FUNCTIONS
@@ -195,7 +196,7 @@ def test_a_damaged_entry_is_refused_and_rebuilt(damage, message, cache):
         again = fresh("paper2022")
         assert results(again) == expected
     rebuilt = _entry_file(cache)  # the damaged file is gone, one good entry in its place
-    assert rebuilt.read_text() == text and model_cache.load(again.layout, "rotation_z") is not None
+    assert rebuilt.read_text() == text and model_cache.load(again.layout, "rotation_z", code=source_digest()) is not None
     if damage in ("number", "truncated"):
         assert rebuilt == path  # the damaged file had kept the good entry's name
     else:
@@ -219,11 +220,11 @@ def test_the_key_names_content_versions_and_kind(tmp_path):
     from curvedswim.model.layout import load_layout
 
     layout = load_layout("paper2022")
-    assert model_cache.key(layout, "rotation_z") == model_cache.key(load_layout("paper2022"), "rotation_z")
-    assert model_cache.key(layout, "rotation_z") != model_cache.key(layout, "so3")
+    assert model_cache.key(layout, "rotation_z", code=source_digest()) == model_cache.key(load_layout("paper2022"), "rotation_z", code=source_digest())
+    assert model_cache.key(layout, "rotation_z", code=source_digest()) != model_cache.key(layout, "so3", code=source_digest())
     path = tmp_path / "copy.toml"
     path.write_text((resources.files("curvedswim") / "layouts" / "paper2022.toml").read_text() + "\n")
-    assert model_cache.key(load_layout(path), "rotation_z") != model_cache.key(layout, "rotation_z")
+    assert model_cache.key(load_layout(path), "rotation_z", code=source_digest()) != model_cache.key(layout, "rotation_z", code=source_digest())
 
 
 def test_only_plain_sx_functions_are_read_back(tmp_path, monkeypatch):
@@ -243,3 +244,17 @@ def test_only_plain_sx_functions_are_read_back(tmp_path, monkeypatch):
         model_cache.serialized([external])
     with pytest.raises(ValueError, match="plain SXFunction"):  # would load f.so: refused before CasADi reads it
         model_cache.functions({"f": external.serialize()})
+
+
+def test_the_keys_cover_the_deriving_code():
+    """A review found that an edit of the derivation (model/symbolic, model/numeric, codegen)
+    kept serving older entries in a development version, whose number does not change: the
+    keys now hold the model layer's source digest, which covers those files."""
+    from curvedswim.model.layout import load_layout
+    from curvedswim.model.source import source_files
+
+    layout = load_layout("paper2022")
+    assert model_cache.key(layout, "rotation_z", code="a") != model_cache.key(layout, "rotation_z", code="b")
+    assert model_cache.checks_key(layout.content_hash, code="a") != model_cache.checks_key(layout.content_hash, code="b")
+    covered = set(source_files())
+    assert {"numeric.py", "codegen.py", "symbolic/shape_dynamics.py", "layout_box.py", "surfaces.py"} <= covered

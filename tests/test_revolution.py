@@ -13,6 +13,7 @@ from scipy import integrate
 
 from curvedswim import ShapeDynamics, load_layout
 from curvedswim.model.layout_schema import LayoutError
+from curvedswim.model.source import source_digest
 
 LAYOUTS = resources.files("curvedswim") / "layouts"
 PAPER = (LAYOUTS / "paper2022.toml").read_text(encoding="utf-8")
@@ -359,7 +360,7 @@ def test_a_checked_revolution_layout_is_read_back_from_its_record(tmp_path, monk
     path = written(tmp_path, CONE)
     fresh = load_layout(path)
     assert not fresh.deferred
-    record = model_cache.checks(fresh.content_hash)
+    record = model_cache.checks(fresh.content_hash, code=source_digest())
     assert any(key.endswith(".profile rho") for key in record)
     low, high = record["mass[0] (vertical_north).profile rho"]
     R, beta = 0.46, np.pi / 6  # rho = R (1 - theta_v sin beta) over theta_v in [0, 0.7]

@@ -21,6 +21,7 @@ from curvedswim.model.layout import load_layout
 from curvedswim.model.layout_schema import LayoutError
 from curvedswim.model.layout_parser import Parser
 from curvedswim.model.layout_box import check_on_surface
+from curvedswim.model.source import source_digest
 
 PAPER = resources.files("curvedswim") / "layouts" / "paper2022.toml"
 
@@ -55,7 +56,7 @@ def paper_copy(tmp_path, change=None):
 def test_the_cached_checks_equal_a_fresh_check(cache):
     first = load_layout("paper2022")
     assert not first.deferred  # never seen: checked in full
-    stored = model_cache.checks(first.content_hash)
+    stored = model_cache.checks(first.content_hash, code=source_digest())
     _, fresh = full_check("paper2022")
     assert stored == json.loads(json.dumps(fresh)) and stored  # a coordinate per mass at least
     assert any(key.endswith(".latitude") for key in stored)

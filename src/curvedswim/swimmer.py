@@ -116,7 +116,10 @@ class Swimmer:
 
         if not model_cache.enabled() or not self.layout.content_hash:
             return None
-        entry = model_cache.load(self.layout, self.motion)
+        from .model.source import source_digest
+
+        code = source_digest()
+        entry = model_cache.load(self.layout, self.motion, code=code)
         if entry is None:
             entry = {
                 "summary": self._derive_summary(),
@@ -125,7 +128,7 @@ class Swimmer:
                 "numeric": self._numeric_entry(),
             }
             entry = json.loads(json.dumps(entry))  # what a later process reads back, to the letter
-            model_cache.store(self.layout, self.motion, entry)
+            model_cache.store(self.layout, self.motion, entry, code=code)
         return entry
 
     def summary(self) -> dict:

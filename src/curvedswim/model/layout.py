@@ -35,6 +35,7 @@ from .layout_box import check_on_surface
 from .layout_parser import Parser
 from .layout_schema import SHIPPED, Layout, LayoutError
 from .shipped import shipped_layouts
+from .source import source_digest
 
 __all__ = ["load_layout", "read_layout_text"]
 
@@ -82,10 +83,11 @@ def load_layout(name_or_path: str | Path) -> Layout:
         raise LayoutError(source, "", "not a valid TOML file (nested too deeply)") from None
     content_hash = hashlib.sha256(text.encode("utf-8")).hexdigest()
     parser = Parser(table, source)
-    if model_cache.checks(content_hash) is not None:
+    code = source_digest()
+    if model_cache.checks(content_hash, code=code) is not None:
         return parser.outline(content_hash)
     layout = dataclasses.replace(parser.parsed(), content_hash=content_hash)
-    model_cache.store_checks(content_hash, check_on_surface(layout))
+    model_cache.store_checks(content_hash, check_on_surface(layout), code=code)
     return layout
 
 

@@ -3,8 +3,10 @@
 Deriving a layout's equations with SymPy costs a second or more; the results the commands
 print (``Swimmer.summary()``, ``describe()``, ``latex()``) and the numeric model's CasADi
 functions depend only on the layout's text, where it was read from (the LaTeX header and
-the summary name it), the swimmer's kind and the versions of curvedswim, SymPy and CasADi.
-:func:`key` hashes exactly those; an entry is one JSON file of the content store
+the summary name it), the swimmer's kind, the versions of curvedswim, SymPy and CasADi, and
+the code that derives them (the caller's ``code``: the model layer's source digest, so that a
+development version whose code changed derives again).  :func:`key` hashes exactly those; an
+entry is one JSON file of the content store
 (:class:`curvedswim.store.ContentStore` ``("models", ...)``), named ``<key>_<tag>.json`` where
 the tag is an HMAC under this user's secret: an entry no process of this user wrote (planted,
 edited, renamed to its own SHA-256, or named by the SHA-256 scheme of earlier versions) is
@@ -35,11 +37,12 @@ import: its version is read from the installed package.
 >>> from curvedswim.model.layout import load_layout
 >>> os.environ["CURVEDSWIM_CACHE"] = tempfile.mkdtemp()
 >>> layout = load_layout("paper2022")
->>> load(layout, "rotation_z") is None
+>>> code = "a digest of the deriving code"
+>>> load(layout, "rotation_z", code=code) is None
 True
 >>> entry = {"summary": {"a": 1.5}, "describe": "d", "latex": "l", "numeric": None}
->>> path = store(layout, "rotation_z", entry)
->>> load(layout, "rotation_z")["summary"]
+>>> path = store(layout, "rotation_z", entry, code=code)
+>>> load(layout, "rotation_z", code=code)["summary"]
 {'a': 1.5}
 >>> del os.environ["CURVEDSWIM_CACHE"]
 """
@@ -80,10 +83,6 @@ _JIT_FIELDS = re.compile(
     rb"(.)(.)(\x06\x00\x00\x00source|\x04\x00\x00\x00link|\x05\x00\x00\x00embed)", re.S
 )
 # the modules whose code decides whether a layout text passes (their source is in checks_key)
-CHECKING_CODE = (
-    "layout.py", "layout_parser.py", "layout_box.py", "expressions.py", "real_functions.py",
-    "layout_schema.py", "surfaces.py",
-)  # in model/
 
 
 def enabled() -> bool:
@@ -121,7 +120,7 @@ def _version(package: str) -> str:
     return importlib.import_module(package).__version__
 
 
-def key(layout, kind: str) -> str:
+def key(layout, kind: str, *, code: str) -> str:
     """The SHA-256 (hex) naming everything an entry depends on.
 
     Parameters
@@ -130,6 +129,14 @@ def key(layout, kind: str) -> str:
         Its ``content_hash`` (the file's text) and ``source`` (printed in the results).
     kind : str
         The swimmer's kind (its motion: "rotation_z" or "so3").
+    code : str
+        The digest of the code that derives the entry
+        (:func:`curvedswim.model.source.source_digest`).
+
+    Returns
+    -------
+    str
+        64 hex digits.
     """
     import casadi
 
@@ -143,6 +150,7 @@ def key(layout, kind: str) -> str:
         __version__,
         _version("sympy"),
         casadi.__version__,
+        code,
     ]
     return hashlib.sha256("\n".join(parts).encode("utf-8")).hexdigest()
 
@@ -162,12 +170,12 @@ def _valid(entry, name: str) -> bool:
     )
 
 
-def load(layout, kind: str) -> dict | None:
+def load(layout, kind: str, *, code: str) -> dict | None:
     """The entry of ``layout`` for ``kind`` (a dict with ENTRY_KEYS), or None: none stored, the
     cache turned off, or every stored file refused (see the module docstring)."""
     if not layout.content_hash or not enabled():
         return None
-    name = key(layout, kind)
+    name = key(layout, kind, code=code)
     return _read_entry(MODELS, name, lambda entry: _valid(entry, name), ", ".join(ENTRY_KEYS))
 
 
@@ -189,47 +197,45 @@ def _read_entry(where: ContentStore, name: str, valid, keys: str) -> dict | None
     return entry
 
 
-def store(layout, kind: str, entry: dict) -> Path | None:
+def store(layout, kind: str, entry: dict, *, code: str) -> Path | None:
     """Write ``entry`` (summary, describe, latex and numeric: JSON-able) for ``layout``; returns
     the file, or None when the cache is off or its folder cannot be written."""
     if not layout.content_hash or not enabled():
         return None
-    name = key(layout, kind)
+    name = key(layout, kind, code=code)
     text = json.dumps(
         {"format": FORMAT, "key": name, **entry}, allow_nan=True
     )  # order kept: printed as it is
     return MODELS.put(name, text.encode("utf-8"))
 
 
-def checks_key(content_hash: str) -> str:
+def checks_key(content_hash: str, *, code: str) -> str:
     """The SHA-256 (hex) naming the record of a layout text's checks: the text's SHA-256, the
     versions of curvedswim, SymPy (the parser and lambdify) and NumPy (the box's values), and
-    the source of the checking code itself (CHECKING_CODE), so that a changed check (a
-    development version keeps its number) checks every text again."""
+    the digest ``code`` of the checking code itself (the model layer's source), so that a changed
+    check (a development version keeps its number) checks every text again."""
     import numpy
 
     from .. import __version__
 
-    here = Path(__file__).parent.parent / "model"
-    code = hashlib.sha256(b"".join((here / name).read_bytes() for name in CHECKING_CODE))
     parts = [
         f"checks format {FORMAT}",
         content_hash,
         __version__,
         _version("sympy"),
         numpy.__version__,
-        code.hexdigest(),
+        code,
     ]
     return hashlib.sha256("\n".join(parts).encode("utf-8")).hexdigest()
 
 
-def checks(content_hash: str) -> dict | None:
+def checks(content_hash: str, *, code: str) -> dict | None:
     """What the checks of :func:`curvedswim.model.layout.load_layout` found for the layout text
     whose SHA-256 is ``content_hash`` (check_on_surface's dict), or None: never checked (or it
     failed, or the cache is off): check it in full."""
     if not content_hash or not enabled():
         return None
-    name = checks_key(content_hash)
+    name = checks_key(content_hash, code=code)
     entry = _read_entry(
         CHECKS,
         name,
@@ -245,12 +251,12 @@ def checks(content_hash: str) -> dict | None:
     return None if entry is None else entry["checks"]
 
 
-def store_checks(content_hash: str, found: dict) -> Path | None:
+def store_checks(content_hash: str, found: dict, *, code: str) -> Path | None:
     """Record that the layout text of ``content_hash`` passed every check, with what the box
     check found (call it only then); returns the file, or None (cache off or not writable)."""
     if not content_hash or not enabled():
         return None
-    name = checks_key(content_hash)
+    name = checks_key(content_hash, code=code)
     text = json.dumps(
         {"format": FORMAT, "key": name, "content_hash": content_hash, "checks": found},
         allow_nan=False,
