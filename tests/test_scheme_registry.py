@@ -258,3 +258,24 @@ def test_the_default_step_is_written_once():
     assert Scenario(method="euler").dt == 3.1e-4 and Scenario(method="rk6").dt == 0.1
     for function in (period_map, periodic_orbit, prepare, animate):
         assert inspect.signature(function).parameters["dt"].default is DEFAULT_DT
+
+
+def test_an_orbit_asked_of_an_adaptive_scheme_marches_the_registrys_default():
+    """The stand-in for an adaptive scheme in a period map is the registry's default, in one
+    place (it was a literal 'rk4', written twice); an unknown name is refused there too."""
+    from curvedswim.dynamics.schemes import DEFAULT_SCHEME, SchemeError, fixed_step_method
+
+    assert fixed_step_method("adaptive") == DEFAULT_SCHEME
+    assert fixed_step_method("rk6") == "rk6"
+    with pytest.raises(SchemeError, match="bogus"):
+        fixed_step_method("bogus")
+
+
+def test_optimize_refuses_an_adaptive_or_unknown_scheme_before_any_work():
+    """A review found GaitProblem.scheme unchecked: 'adaptive' failed deep inside the NLP."""
+    from curvedswim import load_layout
+    from curvedswim.optimal import GaitProblem, OptimizationError
+
+    for name, words in (("adaptive", "march fixed steps"), ("bogus", "bogus")):
+        with pytest.raises(OptimizationError, match=words):
+            GaitProblem(scheme=name).validate(load_layout("paper2022"))

@@ -534,9 +534,10 @@ class PlanarSwimmer(Swimmer):
         PeriodicOrbit
             phi_ss, L_ss, the drift per cycle without a well, the Floquet multipliers.
         """
+        from .dynamics.schemes import fixed_step_method
         from .orbits.steady import periodic_orbit
 
-        method = "rk4" if scenario.method == "adaptive" else scenario.method  # fixed steps
+        method = fixed_step_method(scenario.method)
         return periodic_orbit(
             self, gait, self.environment(scenario), method=method, dt=scenario.dt, **options
         )
@@ -664,11 +665,11 @@ class FreeSwimmer(Swimmer):
         SO3Trajectory
             With ``warnings``: what of the scenario was not used or was rounded.
         """
-        from .dynamics.so3 import simulate_so3
+        from .dynamics.so3 import SO3METHODS, simulate_so3
 
-        if scenario.method not in ("euler", "rk4"):
+        if scenario.method not in SO3METHODS:
             raise SwimmerError(
-                "so3 layouts are integrated with euler or rk4 (Lie-group schemes), "
+                f"so3 layouts are integrated with {' or '.join(SO3METHODS)} (Lie-group schemes), "
                 f"not {scenario.method}"
             )
         cycles = max(1, math.floor(scenario.t_end / gait.period + 1e-9))  # every t = kT a sample

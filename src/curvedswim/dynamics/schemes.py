@@ -38,6 +38,7 @@ __all__ = [
     "SchemeError",
     "exact_tableau",
     "fixed_step",
+    "fixed_step_method",
     "fixed_step_schemes",
     "register",
     "scheme",
@@ -191,6 +192,13 @@ def scheme(name: str, error=SchemeError) -> Scheme:
         raise error(
             f"unknown integration method {name!r}: the method must be one of {', '.join(SCHEMES)}"
         ) from None
+
+
+def fixed_step_method(name: str) -> str:
+    """The fixed-step scheme that marches where ``name`` is asked for: ``name`` itself, or the
+    default scheme (DEFAULT_SCHEME) in place of an adaptive one, since a period map and an
+    orbit take fixed steps; an unknown name is a SchemeError naming the known ones."""
+    return DEFAULT_SCHEME if scheme(name).adaptive else name
 
 
 def fixed_step_schemes() -> tuple:

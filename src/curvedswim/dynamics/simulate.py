@@ -216,7 +216,7 @@ class Trajectory(Samples):
         summary = self.summary()
         step = (
             "adaptive steps"
-            if self.method == "adaptive"
+            if scheme(self.method).adaptive
             else f"{self.method} steps of {self.dt:.4g} s"
         )
         lines = [

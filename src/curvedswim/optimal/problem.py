@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..checks import whole_number
+from ..dynamics.schemes import DEFAULT_SCHEME, fixed_step_schemes, scheme
 from ..paper import PAPER_PERIOD, PAPER_TAU_C, PAPER_THETA_G, PAPER_V_S
 from .errors import OptimizationError
 from .motors import MotorLimitError, limits_summary, motor_limits
@@ -165,7 +166,7 @@ class GaitProblem:
     friction: str = "smooth"
     eta: float = 0.0
     gravity_law: str = "small_angle"
-    scheme: str = "rk4"
+    scheme: str = DEFAULT_SCHEME
     max_iterations: int = 3000
     regularization: float = 1e-8
     margin: float = 1e-4
@@ -307,6 +308,11 @@ class GaitProblem:
         if self.method not in METHODS:
             raise OptimizationError(
                 f"the method must be one of {', '.join(METHODS)}, not {self.method!r}"
+            )
+        if scheme(self.scheme, OptimizationError).adaptive:  # an unknown one: named, refused
+            raise OptimizationError(
+                f"the objectives march fixed steps: the scheme must be one of "
+                f"{', '.join(fixed_step_schemes())}, not {self.scheme!r}"
             )
         whole_number(self.intervals, "intervals", OptimizationError, minimum=8)
         if self.intervals > MAX_INTERVALS:

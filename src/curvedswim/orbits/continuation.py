@@ -33,6 +33,7 @@ import casadi as ca
 import numpy as np
 
 from ..dynamics.environment import environment_parameters
+from ..dynamics.schemes import fixed_step_method
 from ..paper import SWEEPABLE_GAIT
 from .period_map import period_map, steps_per_period
 from .steady import SteadyStateError, has_well, solve_orbit, turning_model
@@ -174,7 +175,7 @@ def _symbolic_map(numeric, scenario, names: tuple, periods, compile: bool):
 
 
 def _method(scenario) -> str:
-    return "rk4" if scenario.method == "adaptive" else scenario.method  # fixed steps
+    return fixed_step_method(scenario.method)
 
 
 def _check_parameter(parameter: str, scenario):
