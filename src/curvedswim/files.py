@@ -32,6 +32,7 @@ __all__ = [
     "distinct_outputs",
     "figure_formats",
     "new_figure",
+    "process_gone",
     "read_regular",
     "read_text",
     "remove_stale_temporaries",
@@ -56,8 +57,9 @@ class NotRegularFile(OSError):
     message, one line, says which."""
 
 
-# A temporary file of write_atomic left this long untouched is stale whoever made it: its
-# writer is gone or its pid was reused (a write of even a GB-sized table takes seconds).
+# A temporary file of write_atomic (or a compile cache build folder) left this long untouched
+# is stale whoever made it: its writer is gone or its pid was reused (a write of even a
+# GB-sized table takes seconds, a compile minutes).
 STALE_SECONDS = 3600.0
 
 _FILE_KINDS = (
@@ -124,7 +126,7 @@ def _host_tag() -> str:
     return re.sub(r"[^A-Za-z0-9-]", "-", os.uname().nodename)[:40]
 
 
-def _process_gone(pid: int) -> bool:
+def process_gone(pid: int) -> bool:
     """Whether no process ``pid`` runs on this machine (one of another user's still runs)."""
     if pid <= 0:
         return False
@@ -165,7 +167,7 @@ def remove_stale_temporaries(target: Path) -> list:
                 pid is not None
                 and pid != os.getpid()
                 and found["host"] == host
-                and _process_gone(pid)
+                and process_gone(pid)
             )
             if gone or time.time() - status.st_mtime > STALE_SECONDS:
                 os.unlink(entry.path)

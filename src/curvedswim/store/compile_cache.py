@@ -17,15 +17,13 @@ import os
 import tempfile
 from pathlib import Path
 
+from ..files import STALE_SECONDS, process_gone
 from . import ContentStore
 
 __all__ = ["compile_functions", "compiled_once"]
 
 COMPILE_FLAGS = ("-O3", "-fPIC", "-shared")
 BUILD_PREFIX = ".build-"  # + pid + "-" + random: a build folder whose process is gone is abandoned
-ABANDONED_AFTER = (
-    3600.0  # s: a build folder this old is abandoned even if its pid is alive (reused)
-)
 _RESERVED_NAMES = ("null", "jac", "hess")  # names CasADi refuses for a function or generated file
 LIBRARIES = ContentStore("libraries", "shared library 1")
 
@@ -56,20 +54,9 @@ def _c_identifier(name: str) -> str:
     return identifier
 
 
-def _process_alive(pid: int) -> bool:
-    """Whether a process with this id exists (signal 0 only asks)."""
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True  # it exists but belongs to someone else
-    return True
-
-
 def _remove_abandoned_builds(folder: Path) -> None:
     """Remove the build folders in ``folder`` left by a compile that was killed: their process
-    is gone, or they are older than ``ABANDONED_AFTER`` (the pid may have been reused)."""
+    is gone, or they are older than ``files.STALE_SECONDS`` (the pid may have been reused)."""
     import re
     import shutil
     import time
@@ -80,7 +67,7 @@ def _remove_abandoned_builds(folder: Path) -> None:
             age = time.time() - entry.lstat().st_mtime
         except OSError:
             continue  # removed meanwhile
-        if owner and (not _process_alive(int(owner[1])) or age > ABANDONED_AFTER):
+        if owner and (process_gone(int(owner[1])) or age > STALE_SECONDS):
             shutil.rmtree(entry, ignore_errors=True)
 
 
