@@ -53,8 +53,9 @@ class OutputError(CurvedswimError):
 
 class NotRegularFile(OSError):
     """A file :func:`read_regular` will not read: not a regular file (a FIFO, a device, a
-    folder, a symbolic link when links are not followed) or larger than allowed.  The
-    message, one line, says which."""
+    folder, a symbolic link when links are not followed), larger than allowed, or refused by
+    the caller's ``check`` (a cache file not the user's own).  The message, one line, says
+    which."""
 
 
 # A temporary file of write_atomic (or a compile cache build folder) left this long untouched
@@ -239,11 +240,13 @@ def write_atomic(path: Path, content):
         raise
 
 
-def read_regular(path, most: int, *, follow_links: bool = True) -> bytes:
+def read_regular(path, most: int | None, *, follow_links: bool = True, check=None) -> bytes:
     """The bytes of the file ``path``, read only if it is a regular file of at most ``most``
-    bytes; else :class:`NotRegularFile` (a FIFO would block the read, a device such as
-    /dev/zero would fill the memory).  With ``follow_links`` False a symbolic link is
-    refused too, not followed.  Other failures are the OSError of the system call."""
+    bytes (None: any size); else :class:`NotRegularFile` (a FIFO would block the read, a device
+    such as /dev/zero would fill the memory).  With ``follow_links`` False a symbolic link is
+    refused too, not followed.  ``check(status)``, given the open descriptor's ``os.stat_result``,
+    returns what is wrong with the file (refused) or None.  Other failures are the OSError of
+    the system call."""
     flags = os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC | (0 if follow_links else os.O_NOFOLLOW)
     try:
         descriptor = os.open(path, flags)  # O_NONBLOCK: opening a FIFO does not wait
@@ -253,12 +256,17 @@ def read_regular(path, most: int, *, follow_links: bool = True) -> bytes:
         raise
     status = os.fstat(descriptor)  # before fdopen, which refuses a folder with its own error
     if not stat.S_ISREG(status.st_mode):
+        problem = f"is {_kind(status.st_mode)}, not a regular file"
+    else:
+        problem = None if check is None else check(status)
+    if problem is not None:
         os.close(descriptor)
-        raise NotRegularFile(f"is {_kind(status.st_mode)}, not a regular file")
+        raise NotRegularFile(problem)
     with os.fdopen(descriptor, "rb") as stream:
-        content = stream.read(most + 1)  # st_size may lie (a file that grows, /proc)
+        # st_size may lie (a file that grows, /proc)
+        content = stream.read() if most is None else stream.read(most + 1)
     size = max(status.st_size, len(content))
-    if size > most:
+    if most is not None and size > most:
         raise NotRegularFile(f"is {size} bytes or more, larger than the {most} bytes allowed")
     return content
 

@@ -135,25 +135,22 @@ def _checked(folder: Path, create: bool) -> Path | None:
 
 def _read_checked(path: Path) -> bytes | str | None:
     """The bytes of ``path``, opened without following a symlink, once its descriptor shows a
-    regular file owned by this user and not writable by others; else what is wrong (a str), or
-    None when it vanished meanwhile."""
-    import errno
+    regular file owned by this user and not writable by others (:func:`files.read_regular`);
+    else what is wrong (a str), or None when it vanished meanwhile."""
+    from ..files import NotRegularFile, read_regular
 
-    flags = os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0)
+    def ours(status):
+        problem = _ownership_problem(status)
+        return None if problem is None else problem[0]
+
     try:
-        handle = os.open(path, flags)
+        return read_regular(path, None, follow_links=False, check=ours)
     except FileNotFoundError:
         return None
-    except OSError as problem:
-        return "is a symbolic link" if problem.errno == errno.ELOOP else "cannot be opened"
-    with os.fdopen(handle, "rb") as stream:
-        status = os.fstat(stream.fileno())
-        if not stat.S_ISREG(status.st_mode):
-            return "is not a regular file"
-        problem = _ownership_problem(status)
-        if problem is not None:
-            return problem[0]
-        return stream.read()
+    except NotRegularFile as problem:
+        return str(problem)
+    except OSError:
+        return "cannot be opened"
 
 
 def _secret(root: Path) -> bytes | None:
