@@ -30,6 +30,7 @@ from ..errors import CurvedswimError
 __all__ = [
     "BLOCKS",
     "March",
+    "OnGrid",
     "Samples",
     "TimeGrid",
     "compiled_march",
@@ -137,13 +138,9 @@ class Samples:
     warnings: list = field(default_factory=list)  # about the settings (a coarse step), as sentences
 
 
-@dataclass
-class March:
-    """The compiled ``step``, ``chunk``, ``block256`` and ``block16`` of one integrator on one
-    grid."""
-
-    functions: dict
-    grid: TimeGrid
+class OnGrid:
+    """An integrator on one TimeGrid (its ``grid`` field): its steps, dt (s) and output_steps,
+    read from the grid."""
 
     @property
     def steps(self) -> int:
@@ -156,6 +153,15 @@ class March:
     @property
     def output_steps(self) -> int:
         return self.grid.output_steps
+
+
+@dataclass
+class March(OnGrid):
+    """The compiled ``step``, ``chunk``, ``block256`` and ``block16`` of one integrator on one
+    grid."""
+
+    functions: dict
+    grid: TimeGrid
 
     @property
     def parameters(self) -> int:

@@ -35,7 +35,7 @@ import casadi as ca
 import numpy as np
 
 from .body import body_rates
-from .march import TimeGrid
+from .march import OnGrid, TimeGrid
 from ..store.compile_cache import compiled_once
 from .schemes import fixed_step
 from ..errors import CurvedswimError
@@ -55,24 +55,12 @@ def _scheme(rhs, t, x, length, method):
 
 
 @dataclass
-class StickSlipIntegrator:
+class StickSlipIntegrator(OnGrid):
     """Compiled pieces of the stick-slip scheme for one scenario and grid (see module doc)."""
 
     functions: dict
     tau_c: float
     grid: TimeGrid
-
-    @property
-    def steps(self) -> int:
-        return self.grid.steps
-
-    @property
-    def dt(self) -> float:
-        return self.grid.dt
-
-    @property
-    def output_steps(self) -> int:
-        return self.grid.output_steps
 
     def _next_mode(self, t, x, coming_from):
         """The mode after an event at time t in state x = (phi, L, Phi, Lambda)."""
